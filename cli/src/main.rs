@@ -1,0 +1,281 @@
+//! The `meshmorph` command: argument parsing and orchestration only. The work is
+//! done by the library crates; this file wires them and maps outcomes to exit
+//! codes that scripts can trust: 0 success, 1 the job ran but found problems,
+//! 2 bad input or usage.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+use meshmorph_core::{Mesh, WriteOptions};
+use meshmorph_io::Registry;
+use serde::Serialize;
+
+#[derive(Parser)]
+#[command(
+    name = "meshmorph",
+    version,
+    about = "Convert, audit and morph computational meshes",
+    after_help = "Examples:\n  meshmorph convert plate.bdf plate.vtu\n  meshmorph convert model.vtu model.bdf -O field=large\n  meshmorph info plate.bdf --json\n  cat mesh.vtk | meshmorph convert - out.vtu --from vtk\n\nExit codes: 0 success, 1 the job ran but found problems, 2 bad input or usage."
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Convert a mesh from one format to another (formats from the extensions).
+    #[command(
+        after_help = "Examples:\n  meshmorph convert plate.bdf plate.vtu\n  meshmorph convert plate.bdf plate-large.bdf -O field=large\n  meshmorph convert mesh.vtu mesh.vtk -O format=ascii -O version=4.2\n  meshmorph convert - out.vtu --from nastran < deck.bdf"
+    )]
+    Convert {
+        /// Input file, or - for standard input.
+        input: PathBuf,
+        /// Output file, or - for standard output (then --to is needed).
+        output: PathBuf,
+        /// Input format (overrides the extension): see `meshmorph formats`.
+        #[arg(long)]
+        from: Option<String>,
+        /// Output format (overrides the extension).
+        #[arg(long)]
+        to: Option<String>,
+        /// Write option KEY=VALUE, repeatable (e.g. field=large, encoding=raw).
+        #[arg(short = 'O', long = "option", value_name = "KEY=VALUE")]
+        options: Vec<String>,
+    },
+    /// Describe a mesh: points, dimension, cells by type, bounds, sets.
+    #[command(
+        after_help = "Examples:\n  meshmorph info plate.bdf\n  meshmorph info mesh.vtu --json | jq .cells"
+    )]
+    Info {
+        input: PathBuf,
+        #[arg(long)]
+        from: Option<String>,
+        /// Print JSON for scripts.
+        #[arg(long)]
+        json: bool,
+    },
+    /// List the formats meshmorph reads and writes.
+    Formats {
+        #[arg(long)]
+        json: bool,
+    },
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let registry = Registry::default();
+    let result = match cli.command {
+        Command::Convert {
+            input,
+            output,
+            from,
+            to,
+            options,
+        } => convert(
+            &registry,
+            &input,
+            &output,
+            from.as_deref(),
+            to.as_deref(),
+            &options,
+        ),
+        Command::Info { input, from, json } => info(&registry, &input, from.as_deref(), json),
+        Command::Formats { json } => formats(&registry, json),
+    };
+    match result {
+        Ok(code) => code,
+        Err(e) => {
+            eprintln!("meshmorph: {e:#}");
+            ExitCode::from(2)
+        }
+    }
+}
+
+fn parse_options(options: &[String]) -> anyhow::Result<WriteOptions> {
+    let mut out = WriteOptions::new();
+    for o in options {
+        let (k, v) = o
+            .split_once('=')
+            .ok_or_else(|| anyhow::anyhow!("write option {o:?} is not KEY=VALUE"))?;
+        out.set(k.trim(), v.trim());
+    }
+    Ok(out)
+}
+
+fn convert(
+    registry: &Registry,
+    input: &Path,
+    output: &Path,
+    from: Option<&str>,
+    to: Option<&str>,
+    options: &[String],
+) -> anyhow::Result<ExitCode> {
+    let options = parse_options(options)?;
+    let mesh = registry.read(input, from)?;
+    registry.write(&mesh, output, to, &options)?;
+    if output != Path::new("-") {
+        eprintln!(
+            "{} -> {}: {} points, {} cells",
+            input.display(),
+            output.display(),
+            mesh.points().len(),
+            mesh.cell_count()
+        );
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+#[derive(Serialize)]
+struct Info {
+    path: String,
+    format: String,
+    points: usize,
+    dimension: u8,
+    cells: BTreeMap<String, usize>,
+    bounds: Option<[[f64; 3]; 2]>,
+    sets: Sets,
+    point_data: Vec<String>,
+    cell_data: Vec<String>,
+    unsupported_cards: BTreeMap<String, usize>,
+}
+
+#[derive(Serialize)]
+struct Sets {
+    point: BTreeMap<String, usize>,
+    cell: BTreeMap<String, usize>,
+}
+
+fn info(
+    registry: &Registry,
+    input: &Path,
+    from: Option<&str>,
+    json: bool,
+) -> anyhow::Result<ExitCode> {
+    let head = if input == Path::new("-") {
+        Vec::new()
+    } else {
+        let mut h =
+            std::fs::read(input).map_err(|e| anyhow::anyhow!("{}: {e}", input.display()))?;
+        h.truncate(4096);
+        h
+    };
+    let format = registry.detect_read(input, &head, from)?.info().name;
+    // Nastran decks also report the cards meshmorph keeps but does not model.
+    let (mesh, unsupported): (Mesh, BTreeMap<String, usize>) =
+        if format == "nastran" && input != Path::new("-") {
+            let model = meshmorph_nastran::read_bulk_data_file(input)?;
+            let mesh = meshmorph_nastran::bulk_data_to_mesh(&model)?;
+            (mesh, model.unsupported_counts())
+        } else {
+            (registry.read(input, Some(format))?, BTreeMap::new())
+        };
+    let info = Info {
+        path: input.display().to_string(),
+        format: format.to_string(),
+        points: mesh.points().len(),
+        dimension: mesh.dimension(),
+        cells: mesh
+            .cell_counts()
+            .into_iter()
+            .map(|(t, n)| (t.name().to_string(), n))
+            .collect(),
+        bounds: mesh.bounds(),
+        sets: Sets {
+            point: mesh
+                .point_sets()
+                .iter()
+                .map(|(k, v)| (k.clone(), v.len()))
+                .collect(),
+            cell: mesh
+                .cell_sets()
+                .iter()
+                .map(|(k, v)| (k.clone(), v.len()))
+                .collect(),
+        },
+        point_data: mesh.point_data().iter().map(|f| f.name.clone()).collect(),
+        cell_data: mesh.cell_data().iter().map(|f| f.name.clone()).collect(),
+        unsupported_cards: unsupported,
+    };
+    if json {
+        println!("{}", serde_json::to_string_pretty(&info)?);
+    } else {
+        println!("{} ({})", info.path, info.format);
+        println!("  points     {}", info.points);
+        println!("  dimension  {}", info.dimension);
+        for (t, n) in &info.cells {
+            println!("  {t:<10} {n}");
+        }
+        if let Some(b) = info.bounds {
+            println!(
+                "  bounds     [{}, {}, {}] .. [{}, {}, {}]",
+                b[0][0], b[0][1], b[0][2], b[1][0], b[1][1], b[1][2]
+            );
+        }
+        for (k, n) in &info.sets.point {
+            println!("  point set  {k}: {n}");
+        }
+        for (k, n) in &info.sets.cell {
+            println!("  cell set   {k}: {n}");
+        }
+        if !info.unsupported_cards.is_empty() {
+            let list: Vec<String> = info
+                .unsupported_cards
+                .iter()
+                .map(|(k, n)| format!("{k} {n}"))
+                .collect();
+            println!("  kept, not modelled: {}", list.join(", "));
+        }
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+fn formats(registry: &Registry, json: bool) -> anyhow::Result<ExitCode> {
+    #[derive(Serialize)]
+    struct Row<'a> {
+        name: &'a str,
+        description: &'a str,
+        extensions: &'a [&'a str],
+        read: bool,
+        write: bool,
+        write_options: BTreeMap<&'a str, &'a str>,
+    }
+    let rows: Vec<Row> = registry
+        .formats()
+        .map(|f| {
+            let i = f.info();
+            Row {
+                name: i.name,
+                description: i.description,
+                extensions: i.extensions,
+                read: i.can_read,
+                write: i.can_write,
+                write_options: i.write_options.iter().copied().collect(),
+            }
+        })
+        .collect();
+    if json {
+        println!("{}", serde_json::to_string_pretty(&rows)?);
+    } else {
+        println!(
+            "{:<8} {:<5} {:<5} {:<28} description",
+            "name", "read", "write", "extensions"
+        );
+        for r in &rows {
+            println!(
+                "{:<8} {:<5} {:<5} {:<28} {}",
+                r.name,
+                if r.read { "yes" } else { "no" },
+                if r.write { "yes" } else { "no" },
+                r.extensions.join(" "),
+                r.description
+            );
+            for (k, v) in &r.write_options {
+                println!("{:<8} -O {k}=  {v}", "");
+            }
+        }
+    }
+    Ok(ExitCode::SUCCESS)
+}

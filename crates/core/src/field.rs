@@ -1,0 +1,71 @@
+//! Point and cell data arrays.
+
+/// The values of a field, flat, `components` values per entity.
+#[derive(Debug, Clone, PartialEq)]
+pub enum FieldValues {
+    F64(Vec<f64>),
+    I64(Vec<i64>),
+}
+
+impl FieldValues {
+    pub fn len(&self) -> usize {
+        match self {
+            FieldValues::F64(v) => v.len(),
+            FieldValues::I64(v) => v.len(),
+        }
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// Value `i` as `f64` (integers converted).
+    pub fn get_f64(&self, i: usize) -> f64 {
+        match self {
+            FieldValues::F64(v) => v[i],
+            FieldValues::I64(v) => v[i] as f64,
+        }
+    }
+}
+
+/// A named array over the points or over the cells of a mesh. Cell fields run over
+/// all cells in block order (block 0's cells, then block 1's, ...).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Field {
+    pub name: String,
+    pub components: usize,
+    pub values: FieldValues,
+}
+
+impl Field {
+    pub fn f64(name: impl Into<String>, components: usize, values: Vec<f64>) -> Field {
+        Field {
+            name: name.into(),
+            components,
+            values: FieldValues::F64(values),
+        }
+    }
+
+    pub fn i64(name: impl Into<String>, components: usize, values: Vec<i64>) -> Field {
+        Field {
+            name: name.into(),
+            components,
+            values: FieldValues::I64(values),
+        }
+    }
+
+    /// Number of entities (points or cells) the field covers.
+    pub fn entities(&self) -> usize {
+        self.values.len().checked_div(self.components).unwrap_or(0)
+    }
+}
+
+/// Well-known field names that carry ids through formats without id slots (VTK).
+pub mod names {
+    /// Point data: the source's node (GRID) id.
+    pub const NODE_ID: &str = "node_id";
+    /// Cell data: the source's element id.
+    pub const ELEMENT_ID: &str = "element_id";
+    /// Cell data: the Nastran property id (PID) of each element.
+    pub const PROPERTY_ID: &str = "property_id";
+}

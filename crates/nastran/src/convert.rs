@@ -1,0 +1,373 @@
+//! Between the card model and `core::Mesh`.
+//!
+//! Nastran's node order equals VTK's for every element here except the quadratic
+//! solids, whose midside nodes come in a different order: CHEXA20 lists the four
+//! vertical edges (G13-G16) before the top ones (G17-G20), VTK the top ones first;
+//! CPENTA15 likewise. Both permutations are their own inverse.
+
+use std::collections::{BTreeMap, HashMap};
+
+use meshmorph_core::{names, CellBlock, CellType, Field, Mesh, MeshParts};
+
+use crate::coord::{resolve_frames, Frame, ResolveError};
+use crate::error::{ErrorKind, NastranError};
+use crate::model::*;
+
+const HEX20_ORDER: [usize; 20] = [
+    0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 16, 17, 18, 19, 12, 13, 14, 15,
+];
+const WEDGE15_ORDER: [usize; 15] = [0, 1, 2, 3, 4, 5, 6, 7, 8, 12, 13, 14, 9, 10, 11];
+
+/// The VTK cell type an element becomes, given how many nodes it has.
+pub fn cell_type_of(kind: ElementKind, nodes: usize) -> CellType {
+    use ElementKind::*;
+    let quadratic = nodes > kind.allowed_nodes()[0];
+    match kind {
+        Ctria3 | Ctriar => CellType::Triangle,
+        Ctria6 if quadratic => CellType::Triangle6,
+        Ctria6 => CellType::Triangle,
+        Cquad4 | Cquadr | Cshear => CellType::Quad,
+        Cquad8 if quadratic => CellType::Quad8,
+        Cquad8 => CellType::Quad,
+        Ctetra if quadratic => CellType::Tetra10,
+        Ctetra => CellType::Tetra,
+        Cpyram if quadratic => CellType::Pyramid13,
+        Cpyram => CellType::Pyramid,
+        Cpenta if quadratic => CellType::Wedge15,
+        Cpenta => CellType::Wedge,
+        Chexa if quadratic => CellType::Hexahedron20,
+        Chexa => CellType::Hexahedron,
+        Cbar | Cbeam | Crod | Conrod => CellType::Line,
+        Conm2 => CellType::Vertex,
+    }
+}
+
+fn vtk_order(cell_type: CellType) -> Option<&'static [usize]> {
+    match cell_type {
+        CellType::Hexahedron20 => Some(&HEX20_ORDER),
+        CellType::Wedge15 => Some(&WEDGE15_ORDER),
+        _ => None,
+    }
+}
+
+/// Node id to point index, as a table when ids are dense enough, else a hash map.
+pub(crate) enum IdIndex {
+    Dense(Vec<u32>),
+    Sparse(HashMap<u64, usize>),
+}
+
+impl IdIndex {
+    pub(crate) fn new(ids: impl ExactSizeIterator<Item = u64> + Clone) -> IdIndex {
+        let n = ids.len();
+        let max = ids.clone().max().unwrap_or(0);
+        if (max as usize) < 4 * n + 1024 && n < u32::MAX as usize {
+            let mut table = vec![u32::MAX; max as usize + 1];
+            for (i, id) in ids.enumerate() {
+                table[id as usize] = i as u32;
+            }
+            IdIndex::Dense(table)
+        } else {
+            IdIndex::Sparse(ids.enumerate().map(|(i, id)| (id, i)).collect())
+        }
+    }
+
+    pub(crate) fn get(&self, id: u64) -> Option<usize> {
+        match self {
+            IdIndex::Dense(t) => t
+                .get(id as usize)
+                .copied()
+                .filter(|&i| i != u32::MAX)
+                .map(|i| i as usize),
+            IdIndex::Sparse(m) => m.get(&id).copied(),
+        }
+    }
+}
+
+fn file_of(model: &BulkData, origin: Origin) -> Option<std::path::PathBuf> {
+    model
+        .files
+        .0
+        .get(origin.file as usize)
+        .filter(|p| !p.as_os_str().is_empty())
+        .cloned()
+}
+
+fn located(model: &BulkData, origin: Origin, card: String, kind: ErrorKind) -> NastranError {
+    NastranError {
+        file: file_of(model, origin),
+        line: origin.line,
+        card: Some(card),
+        field: None,
+        kind,
+    }
+}
+
+/// Resolve every coordinate system of the deck to a frame in basic.
+pub fn coordinate_frames(model: &BulkData) -> Result<HashMap<u64, Frame>, NastranError> {
+    let grid_index = IdIndex::new(model.grids.iter().map(|g| g.id));
+    let coords: Vec<_> = model
+        .coords
+        .iter()
+        .map(|c| (c.id, c.kind, &c.definition))
+        .collect();
+    resolve_frames(&coords, |id| {
+        grid_index
+            .get(id)
+            .map(|i| (model.grids[i].position, model.grids[i].cp))
+    })
+    .map_err(|e| {
+        let (i, kind) = match e {
+            ResolveError::MissingCoord { coord, missing } => {
+                (coord, ErrorKind::MissingCoord(missing))
+            }
+            ResolveError::MissingGrid { coord, missing } => {
+                (coord, ErrorKind::MissingGrid(missing))
+            }
+            ResolveError::Degenerate { coord } => (coord, ErrorKind::DegenerateCoord),
+            ResolveError::Cycle { coords } => {
+                let ids: Vec<String> = coords
+                    .iter()
+                    .map(|&i| model.coords[i].id.to_string())
+                    .collect();
+                (coords[0], ErrorKind::CoordCycle(ids.join(", ")))
+            }
+        };
+        let c = &model.coords[i];
+        located(
+            model,
+            c.origin,
+            format!("CORD{} {}", c.kind.letter(), c.id),
+            kind,
+        )
+    })
+}
+
+/// Grid positions in the basic system, in GRID order.
+pub fn basic_positions(model: &BulkData) -> Result<Vec<[f64; 3]>, NastranError> {
+    let frames = coordinate_frames(model)?;
+    model
+        .grids
+        .iter()
+        .map(|g| match frames.get(&g.cp) {
+            Some(_) if g.cp == 0 => Ok(g.position),
+            Some(f) => Ok(f.to_basic(g.position)),
+            None => Err(located(
+                model,
+                g.origin,
+                format!("GRID {}", g.id),
+                ErrorKind::MissingCoord(g.cp),
+            )),
+        })
+        .collect()
+}
+
+/// Build the mesh: points in GRID order and in basic, element blocks in card order
+/// (one block per run of elements of one type), ids kept, PIDs as the
+/// `property_id` cell field, SPC/SPC1 sets as point sets `spc_<sid>`, and elements
+/// by property as cell sets `pid_<pid>`.
+pub fn bulk_data_to_mesh(model: &BulkData) -> Result<Mesh, NastranError> {
+    let points = basic_positions(model)?;
+    let index = IdIndex::new(model.grids.iter().map(|g| g.id));
+    let mut blocks: Vec<CellBlock> = Vec::new();
+    let mut run: Option<(CellType, Vec<usize>, Vec<u64>)> = None;
+    let mut pids: Vec<i64> = Vec::with_capacity(model.elements.len());
+    let mut by_pid: BTreeMap<u64, Vec<usize>> = BTreeMap::new();
+    let mut scratch = Vec::with_capacity(20);
+    let flush = |run: &mut Option<(CellType, Vec<usize>, Vec<u64>)>,
+                 blocks: &mut Vec<CellBlock>|
+     -> Result<(), meshmorph_core::MeshError> {
+        if let Some((t, conn, ids)) = run.take() {
+            blocks.push(CellBlock::new(t, conn)?.with_ids(ids)?);
+        }
+        Ok(())
+    };
+    for (cell, e) in model.elements.iter().enumerate() {
+        let nodes = e.mesh_nodes();
+        let cell_type = cell_type_of(e.kind, nodes.len());
+        scratch.clear();
+        for &n in nodes {
+            match index.get(n) {
+                Some(i) => scratch.push(i),
+                None => {
+                    return Err(located(
+                        model,
+                        e.origin,
+                        format!("{} {}", e.kind.name(), e.id),
+                        ErrorKind::MissingGrid(n),
+                    ))
+                }
+            }
+        }
+        if run.as_ref().is_some_and(|r| r.0 != cell_type) {
+            flush(&mut run, &mut blocks).map_err(|err| mesh_error(model, err))?;
+        }
+        let r = run.get_or_insert_with(|| (cell_type, Vec::new(), Vec::new()));
+        match vtk_order(cell_type) {
+            Some(order) => r.1.extend(order.iter().map(|&k| scratch[k])),
+            None => r.1.extend_from_slice(&scratch),
+        }
+        r.2.push(e.id);
+        pids.push(e.pid.map_or(0, |p| p as i64));
+        if let Some(p) = e.pid {
+            by_pid.entry(p).or_default().push(cell);
+        }
+    }
+    flush(&mut run, &mut blocks).map_err(|err| mesh_error(model, err))?;
+
+    let mut point_sets: BTreeMap<String, Vec<usize>> = BTreeMap::new();
+    let mut add = |sid: u64, grid: u64, origin: Origin, card: &str| -> Result<(), NastranError> {
+        let i = index.get(grid).ok_or_else(|| {
+            located(
+                model,
+                origin,
+                format!("{card} {sid}"),
+                ErrorKind::MissingGrid(grid),
+            )
+        })?;
+        point_sets.entry(format!("spc_{sid}")).or_default().push(i);
+        Ok(())
+    };
+    for s in &model.spcs {
+        for c in &s.constraints {
+            add(s.sid, c.grid, s.origin, "SPC")?;
+        }
+    }
+    for s in &model.spc1s {
+        for &g in &s.grids {
+            add(s.sid, g, s.origin, "SPC1")?;
+        }
+    }
+    for members in point_sets.values_mut() {
+        members.sort_unstable();
+        members.dedup();
+    }
+    let cell_sets = by_pid
+        .into_iter()
+        .map(|(p, cells)| (format!("pid_{p}"), cells))
+        .collect();
+    let cell_data = if model.elements.is_empty() {
+        Vec::new()
+    } else {
+        vec![Field::i64(names::PROPERTY_ID, 1, pids)]
+    };
+    Mesh::try_new(MeshParts {
+        points,
+        point_ids: Some(model.grids.iter().map(|g| g.id).collect()),
+        cells: blocks,
+        point_data: Vec::new(),
+        cell_data,
+        point_sets,
+        cell_sets,
+    })
+    .map_err(|err| mesh_error(model, err))
+}
+
+fn mesh_error(model: &BulkData, err: meshmorph_core::MeshError) -> NastranError {
+    NastranError {
+        file: file_of(model, Origin::default()),
+        line: 0,
+        card: None,
+        field: None,
+        kind: ErrorKind::InvalidMesh(err.to_string()),
+    }
+}
+
+/// Why a mesh cannot become bulk data.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ToBulkError {
+    #[error("Nastran bulk data has no card for {0} cells")]
+    NoCard(CellType),
+    #[error("{what} id {id} is used twice")]
+    DuplicateId { what: &'static str, id: u64 },
+    #[error("{what} id 0 is not allowed in Nastran")]
+    ZeroId { what: &'static str },
+}
+
+fn element_kind_for(cell_type: CellType) -> Option<ElementKind> {
+    use CellType::*;
+    Some(match cell_type {
+        Line => ElementKind::Crod,
+        Triangle => ElementKind::Ctria3,
+        Triangle6 => ElementKind::Ctria6,
+        Quad => ElementKind::Cquad4,
+        Quad8 => ElementKind::Cquad8,
+        Tetra | Tetra10 => ElementKind::Ctetra,
+        Pyramid | Pyramid13 => ElementKind::Cpyram,
+        Wedge | Wedge15 => ElementKind::Cpenta,
+        Hexahedron | Hexahedron20 => ElementKind::Chexa,
+        _ => return None,
+    })
+}
+
+/// Bulk data for a mesh: a GRID per point (ids from the mesh, else 1..n), an
+/// element card per cell (ids from the mesh, else 1..n; PID from `property_id`,
+/// else 1). Lines become CROD. Points are written in basic (CP 0).
+pub fn mesh_to_bulk_data(mesh: &Mesh) -> Result<BulkData, ToBulkError> {
+    let point_ids: Vec<u64> = match mesh.point_ids() {
+        Some(ids) => ids.to_vec(),
+        None => (1..=mesh.points().len() as u64).collect(),
+    };
+    check_unique("GRID", &point_ids)?;
+    let element_ids: Vec<u64> = match mesh.element_ids() {
+        Some(ids) => ids,
+        None => (1..=mesh.cell_count() as u64).collect(),
+    };
+    check_unique("element", &element_ids)?;
+    let pid_field = mesh.cell_field(names::PROPERTY_ID);
+    let mut model = BulkData {
+        begin_bulk: true,
+        ..BulkData::default()
+    };
+    model.grids = mesh
+        .points()
+        .iter()
+        .zip(&point_ids)
+        .map(|(p, &id)| Grid {
+            id,
+            cp: 0,
+            position: *p,
+            cd: 0,
+            ps: None,
+            seid: None,
+            origin: Origin::default(),
+        })
+        .collect();
+    let mut cell = 0usize;
+    for block in mesh.cells() {
+        let t = block.cell_type();
+        let kind = element_kind_for(t).ok_or(ToBulkError::NoCard(t))?;
+        for nodes in block.iter() {
+            let mut ids: Vec<u64> = match vtk_order(t) {
+                Some(order) => order.iter().map(|&k| point_ids[nodes[k]]).collect(),
+                None => nodes.iter().map(|&n| point_ids[n]).collect(),
+            };
+            ids.resize(kind.max_nodes(), 0);
+            let pid = pid_field
+                .map(|f| f.values.get_f64(cell) as i64)
+                .filter(|&p| p > 0)
+                .map_or(1, |p| p as u64);
+            model.elements.push(Element {
+                kind,
+                id: element_ids[cell],
+                pid: kind.has_pid().then_some(pid),
+                nodes: ids,
+                extra: Vec::new(),
+                origin: Origin::default(),
+            });
+            cell += 1;
+        }
+    }
+    Ok(model)
+}
+
+fn check_unique(what: &'static str, ids: &[u64]) -> Result<(), ToBulkError> {
+    if ids.contains(&0) {
+        return Err(ToBulkError::ZeroId { what });
+    }
+    let mut sorted = ids.to_vec();
+    sorted.sort_unstable();
+    if let Some(w) = sorted.windows(2).find(|w| w[0] == w[1]) {
+        return Err(ToBulkError::DuplicateId { what, id: w[0] });
+    }
+    Ok(())
+}

@@ -1,0 +1,102 @@
+//! # meshmorph-nastran
+//!
+//! Nastran bulk data, read into a native card model ([`BulkData`]) that round-trips,
+//! and converted to and from `core::Mesh`.
+//!
+//! - Fields: small (8 columns), large (16 columns, `GRID*` and `*` continuations)
+//!   and free (commas), tabs, explicit (`+`, `*`) and implicit (blank first field)
+//!   continuations; columns past 72 ignored; `$` comments; `BEGIN BULK` optional
+//!   (the text before it is kept verbatim as the header); `ENDDATA`; `INCLUDE`
+//!   relative to the including file, quoted, split over lines.
+//! - Cards modelled: GRID, CORD1R/C/S, CORD2R/C/S, CBAR, CBEAM, CROD, CONROD,
+//!   CTRIA3, CTRIA6, CTRIAR, CQUAD4, CQUAD8, CQUADR, CSHEAR, CTETRA, CPYRAM, CPENTA,
+//!   CHEXA, CONM2, PSHELL, PSOLID, MAT1, SPC, SPC1, SPCD. Every other card is kept
+//!   verbatim in [`BulkData::unsupported`] and written back as it was.
+//! - Reading gives located errors (`deck.bdf:812: CHEXA 1034: field 5: expected an
+//!   integer, found "1.5"`), never a panic.
+//! - The f06 displacement table writer is in [`f06`].
+//!
+//! # References
+//! MSC Nastran Quick Reference Guide (bulk data entry formats and the cards above).
+
+pub mod convert;
+pub mod coord;
+pub mod error;
+pub mod f06;
+pub mod model;
+pub mod reader;
+pub mod value;
+pub mod writer;
+
+use std::io::Write;
+
+use meshmorph_core::{FormatError, FormatInfo, Input, Mesh, MeshFormat, WriteOptions};
+
+pub use convert::{bulk_data_to_mesh, mesh_to_bulk_data};
+pub use error::{ErrorKind, NastranError};
+pub use model::BulkData;
+pub use reader::{read_bulk_data, read_bulk_data_file};
+pub use writer::{write_bulk_data, FieldFormat};
+
+/// The registry entry for Nastran bulk data.
+pub struct NastranFormat;
+
+static INFO: FormatInfo = FormatInfo {
+    name: "nastran",
+    description: "Nastran bulk data (small, large and free field)",
+    extensions: &["bdf", "nas", "dat", "blk", "bulk", "inc", "pch"],
+    can_read: true,
+    can_write: true,
+    write_options: &[("field", "small (default), large or free")],
+};
+
+impl MeshFormat for NastranFormat {
+    fn info(&self) -> &FormatInfo {
+        &INFO
+    }
+
+    fn score(&self, head: &[u8]) -> u8 {
+        let text = String::from_utf8_lossy(head).to_ascii_uppercase();
+        if text.contains("BEGIN BULK") {
+            return 90;
+        }
+        let cards = text
+            .lines()
+            .filter(|l| {
+                [
+                    "GRID", "CQUAD", "CTRIA", "CHEXA", "CTETRA", "CPENTA", "CBAR", "CORD2",
+                    "PSHELL", "SOL ",
+                ]
+                .iter()
+                .any(|c| l.starts_with(c))
+            })
+            .count();
+        if cards > 0 {
+            60
+        } else {
+            0
+        }
+    }
+
+    fn read(&self, input: Input<'_>) -> Result<Mesh, FormatError> {
+        let model = read_bulk_data(input.data, input.path)?;
+        Ok(bulk_data_to_mesh(&model)?)
+    }
+
+    fn write(
+        &self,
+        mesh: &Mesh,
+        out: &mut dyn Write,
+        options: &WriteOptions,
+    ) -> Result<(), FormatError> {
+        options.check_known(&INFO)?;
+        let format = match options.choice("field", &["small", "large", "free"], "small")? {
+            "large" => FieldFormat::Large,
+            "free" => FieldFormat::Free,
+            _ => FieldFormat::Small,
+        };
+        let model = mesh_to_bulk_data(mesh).map_err(|e| FormatError::Unsupported(e.to_string()))?;
+        write_bulk_data(&model, out, format)?;
+        Ok(())
+    }
+}

@@ -1,0 +1,164 @@
+//! Field values and the grammar of Nastran numbers, on nom.
+//!
+//! A field is blank, an integer, a real or a word. Reals take Nastran's forms as
+//! well as the usual ones: `1.5`, `.5`, `5.`, `-.2E-3`, `1.5D3` (FORTRAN double), and
+//! the exponent without its letter, `1.-3` (= 1e-3) and `1.+3`. A real must show a
+//! decimal point or an exponent; a field of digits only is an integer.
+
+use nom::branch::alt;
+use nom::character::complete::{digit0, digit1, one_of};
+use nom::combinator::{opt, recognize};
+use nom::sequence::pair;
+use nom::{IResult, Parser};
+
+/// A field value as parsed.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Value<'a> {
+    Blank,
+    Int(i64),
+    Real(f64),
+    Text(&'a str),
+}
+
+/// An owned field value, as kept in the card model.
+#[derive(Debug, Clone, PartialEq)]
+pub enum OwnedValue {
+    Blank,
+    Int(i64),
+    Real(f64),
+    Text(String),
+}
+
+impl Value<'_> {
+    pub fn to_owned_value(self) -> OwnedValue {
+        match self {
+            Value::Blank => OwnedValue::Blank,
+            Value::Int(i) => OwnedValue::Int(i),
+            Value::Real(r) => OwnedValue::Real(r),
+            Value::Text(t) => OwnedValue::Text(t.to_string()),
+        }
+    }
+}
+
+/// `[+-]? (digits [. digits?] | . digits)`; returns the text matched.
+fn mantissa(input: &str) -> IResult<&str, &str> {
+    recognize((
+        opt(one_of("+-")),
+        alt((
+            recognize(pair(
+                digit1,
+                opt(pair(nom::character::complete::char('.'), digit0)),
+            )),
+            recognize(pair(nom::character::complete::char('.'), digit1)),
+        )),
+    ))
+    .parse(input)
+}
+
+/// An exponent: `E`/`D` with an optional sign, or a bare sign; returns (sign, digits).
+fn exponent(input: &str) -> IResult<&str, (Option<char>, &str)> {
+    alt((
+        (
+            nom::combinator::map(pair(one_of("EeDd"), opt(one_of("+-"))), |(_, s)| s),
+            digit1,
+        )
+            .map(|(s, d)| (s, d)),
+        pair(one_of("+-").map(Some), digit1),
+    ))
+    .parse(input)
+}
+
+/// Classify and convert one field's text (already trimmed of blanks).
+pub fn parse_value(text: &str) -> Value<'_> {
+    if text.is_empty() {
+        return Value::Blank;
+    }
+    let bytes = text.as_bytes();
+    let first = bytes[0];
+    if !(first.is_ascii_digit() || first == b'.' || first == b'-' || first == b'+') {
+        return Value::Text(text);
+    }
+    let Ok((rest, mant)) = mantissa(text) else {
+        return Value::Text(text);
+    };
+    let has_point = mant.contains('.');
+    if rest.is_empty() {
+        if has_point {
+            return match lexical_core::parse::<f64>(mant.as_bytes()) {
+                Ok(v) => Value::Real(v),
+                Err(_) => Value::Text(text),
+            };
+        }
+        return match lexical_core::parse::<i64>(mant.as_bytes()) {
+            Ok(v) => Value::Int(v),
+            Err(_) => Value::Text(text),
+        };
+    }
+    let Ok(("", (sign, digits))) = exponent(rest) else {
+        return Value::Text(text);
+    };
+    // Rebuild as `mantissa e sign digits` on the stack for the float parser.
+    let mut buf = [0u8; 64];
+    let needed = mant.len() + 2 + digits.len();
+    if needed > buf.len() {
+        return Value::Text(text);
+    }
+    let mut n = 0;
+    for &b in mant.as_bytes() {
+        buf[n] = b;
+        n += 1;
+    }
+    buf[n] = b'e';
+    n += 1;
+    if let Some(s) = sign {
+        buf[n] = s as u8;
+        n += 1;
+    }
+    for &b in digits.as_bytes() {
+        buf[n] = b;
+        n += 1;
+    }
+    match lexical_core::parse::<f64>(&buf[..n]) {
+        Ok(v) => Value::Real(v),
+        Err(_) => Value::Text(text),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn nastran_reals() {
+        let cases = [
+            ("1.-3", 1e-3),
+            ("1.+3", 1e3),
+            (".5", 0.5),
+            ("-.2E-3", -0.2e-3),
+            ("1.5D3", 1500.0),
+            ("1.5d-3", 1.5e-3),
+            ("5.", 5.0),
+            ("-1.25+2", -125.0),
+            ("+3.E2", 300.0),
+            ("1e3", 1000.0),
+            ("7-2", 0.07),
+        ];
+        for (text, want) in cases {
+            match parse_value(text) {
+                Value::Real(v) => assert!((v - want).abs() <= 1e-15 * want.abs(), "{text}: {v}"),
+                other => panic!("{text}: {other:?}"),
+            }
+        }
+    }
+
+    #[test]
+    fn integers_words_and_blanks() {
+        assert_eq!(parse_value("123456"), Value::Int(123456));
+        assert_eq!(parse_value("-7"), Value::Int(-7));
+        assert_eq!(parse_value(""), Value::Blank);
+        assert_eq!(parse_value("THRU"), Value::Text("THRU"));
+        assert_eq!(parse_value("1.5x"), Value::Text("1.5x"));
+        assert_eq!(parse_value("."), Value::Text("."));
+        assert_eq!(parse_value("-"), Value::Text("-"));
+    }
+}

@@ -1,0 +1,401 @@
+//! Writing the card model as small, large or free field bulk data.
+//!
+//! Reals are written at the best precision the field width allows: the shortest
+//! text that reads back to the same `f64` when it fits, else whichever of the fixed
+//! and exponent forms (`1.2345-5`, Nastran's exponent without `E`) is closest.
+//! A card with a value too wide for small field is written in large field.
+
+use std::io::{self, Write};
+
+use crate::model::*;
+use crate::value::{parse_value, OwnedValue, Value};
+
+/// The three bulk data field formats.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum FieldFormat {
+    /// 8-column fields, 8 per line.
+    Small,
+    /// 16-column fields, 4 per line, `*` continuations.
+    Large,
+    /// Comma separated.
+    Free,
+}
+
+/// Write the whole deck: header, `BEGIN BULK`, cards, `ENDDATA`.
+pub fn write_bulk_data(
+    model: &BulkData,
+    out: &mut dyn Write,
+    format: FieldFormat,
+) -> io::Result<()> {
+    let mut w = CardWriter {
+        out,
+        format,
+        fields: Vec::with_capacity(32),
+        line: String::with_capacity(96),
+    };
+    for line in &model.header {
+        writeln!(w.out, "{line}")?;
+    }
+    if model.begin_bulk || !model.header.is_empty() {
+        writeln!(w.out, "BEGIN BULK")?;
+    }
+    for c in &model.coords {
+        w.coord(c)?;
+    }
+    for g in &model.grids {
+        w.start();
+        w.id(g.id);
+        w.zero_blank(g.cp);
+        for &x in &g.position {
+            w.real(x);
+        }
+        w.zero_blank(g.cd);
+        w.opt_int(g.ps);
+        w.opt_int(g.seid);
+        w.flush("GRID")?;
+    }
+    for e in &model.elements {
+        w.start();
+        w.id(e.id);
+        if let Some(p) = e.pid {
+            w.id(p);
+        }
+        for &n in &e.nodes {
+            w.zero_blank(n);
+        }
+        w.fields.extend(e.extra.iter().cloned());
+        w.flush(e.kind.name())?;
+    }
+    for p in &model.pshells {
+        w.start();
+        w.id(p.pid);
+        w.opt_id(p.mid1);
+        w.opt_real(p.thickness);
+        w.fields.extend(p.extra.iter().cloned());
+        w.flush("PSHELL")?;
+    }
+    for p in &model.psolids {
+        w.start();
+        w.id(p.pid);
+        w.id(p.mid);
+        w.fields.extend(p.extra.iter().cloned());
+        w.flush("PSOLID")?;
+    }
+    for m in &model.mat1s {
+        w.start();
+        w.id(m.mid);
+        w.opt_real(m.e);
+        w.opt_real(m.g);
+        w.opt_real(m.nu);
+        w.fields.extend(m.extra.iter().cloned());
+        w.flush("MAT1")?;
+    }
+    for s in &model.spcs {
+        w.constraints("SPC", s.sid, &s.constraints)?;
+    }
+    for s in &model.spcds {
+        w.constraints("SPCD", s.sid, &s.constraints)?;
+    }
+    for s in &model.spc1s {
+        w.start();
+        w.id(s.sid);
+        w.fields.push(OwnedValue::Int(s.components));
+        for &g in &s.grids {
+            w.id(g);
+        }
+        w.flush("SPC1")?;
+    }
+    for c in &model.unsupported {
+        writeln!(w.out, "{}", c.text)?;
+    }
+    writeln!(w.out, "ENDDATA")
+}
+
+struct CardWriter<'a> {
+    out: &'a mut dyn Write,
+    format: FieldFormat,
+    fields: Vec<OwnedValue>,
+    line: String,
+}
+
+impl CardWriter<'_> {
+    fn start(&mut self) {
+        self.fields.clear();
+    }
+    fn id(&mut self, v: u64) {
+        self.fields.push(OwnedValue::Int(v as i64));
+    }
+    fn zero_blank(&mut self, v: u64) {
+        self.fields.push(if v == 0 {
+            OwnedValue::Blank
+        } else {
+            OwnedValue::Int(v as i64)
+        });
+    }
+    fn opt_id(&mut self, v: Option<u64>) {
+        self.fields
+            .push(v.map_or(OwnedValue::Blank, |v| OwnedValue::Int(v as i64)));
+    }
+    fn opt_int(&mut self, v: Option<i64>) {
+        self.fields
+            .push(v.map_or(OwnedValue::Blank, OwnedValue::Int));
+    }
+    fn real(&mut self, v: f64) {
+        self.fields.push(OwnedValue::Real(v));
+    }
+    fn opt_real(&mut self, v: Option<f64>) {
+        self.fields
+            .push(v.map_or(OwnedValue::Blank, OwnedValue::Real));
+    }
+
+    fn constraints(&mut self, name: &str, sid: u64, cs: &[Constraint]) -> io::Result<()> {
+        for pair in cs.chunks(2) {
+            self.start();
+            self.id(sid);
+            for c in pair {
+                self.id(c.grid);
+                self.fields.push(OwnedValue::Int(c.components));
+                self.real(c.value);
+            }
+            self.flush(name)?;
+        }
+        Ok(())
+    }
+
+    fn coord(&mut self, c: &Coord) -> io::Result<()> {
+        self.start();
+        self.id(c.id);
+        let name = match &c.definition {
+            CoordDefinition::Points { rid, a, b, c: pc } => {
+                self.zero_blank(*rid);
+                for p in [a, b, pc] {
+                    for &x in p {
+                        self.real(x);
+                    }
+                }
+                format!("CORD2{}", c.kind.letter())
+            }
+            CoordDefinition::Grids { g1, g2, g3 } => {
+                self.id(*g1);
+                self.id(*g2);
+                self.id(*g3);
+                format!("CORD1{}", c.kind.letter())
+            }
+        };
+        self.flush(&name)
+    }
+
+    /// Write the card in `fields` (trailing blanks dropped).
+    fn flush(&mut self, name: &str) -> io::Result<()> {
+        while matches!(self.fields.last(), Some(OwnedValue::Blank)) {
+            self.fields.pop();
+        }
+        match self.format {
+            FieldFormat::Free => self.write_free(name),
+            FieldFormat::Small => match self.write_fixed(name, 8) {
+                Ok(()) => Ok(()),
+                Err(TooWide) => match self.write_fixed(name, 16) {
+                    Ok(()) => Ok(()),
+                    Err(TooWide) => self.write_free(name),
+                },
+            },
+            FieldFormat::Large => match self.write_fixed(name, 16) {
+                Ok(()) => Ok(()),
+                Err(TooWide) => self.write_free(name),
+            },
+        }
+    }
+
+    fn write_free(&mut self, name: &str) -> io::Result<()> {
+        self.line.clear();
+        self.line.push_str(name);
+        for (i, f) in self.fields.iter().enumerate() {
+            if i > 0 && i % 8 == 0 {
+                self.line.push_str(",+\n+");
+            }
+            self.line.push(',');
+            format_field(f, usize::MAX, &mut self.line);
+        }
+        self.line.push('\n');
+        self.out.write_all(self.line.as_bytes())
+    }
+
+    /// Fixed-column lines, `width` 8 or 16; `Err` when a value does not fit.
+    fn write_fixed(&mut self, name: &str, width: usize) -> Result<(), TooWide> {
+        let per_line = if width == 8 { 8 } else { 4 };
+        self.line.clear();
+        let mut head = name.to_string();
+        if width == 16 {
+            head.push('*');
+        }
+        if head.len() > 8 {
+            return Err(TooWide);
+        }
+        self.line.push_str(&format!("{head:<8}"));
+        let mut text = String::with_capacity(24);
+        for (i, f) in self.fields.iter().enumerate() {
+            if i > 0 && i % per_line == 0 {
+                trim_end(&mut self.line);
+                self.line.push_str(if width == 16 {
+                    "\n*       "
+                } else {
+                    "\n        "
+                });
+            }
+            text.clear();
+            format_field(f, width, &mut text);
+            if text.len() > width {
+                return Err(TooWide);
+            }
+            let pad = width - text.len();
+            match f {
+                OwnedValue::Text(_) => {
+                    self.line.push_str(&text);
+                    self.line.extend(std::iter::repeat_n(' ', pad));
+                }
+                _ => {
+                    self.line.extend(std::iter::repeat_n(' ', pad));
+                    self.line.push_str(&text);
+                }
+            }
+        }
+        trim_end(&mut self.line);
+        self.line.push('\n');
+        self.out
+            .write_all(self.line.as_bytes())
+            .map_err(|_| TooWide)?;
+        Ok(())
+    }
+}
+
+#[derive(Debug)]
+struct TooWide;
+
+fn trim_end(s: &mut String) {
+    let n = s.trim_end_matches(' ').len();
+    s.truncate(n);
+}
+
+fn format_field(f: &OwnedValue, width: usize, out: &mut String) {
+    match f {
+        OwnedValue::Blank => {}
+        OwnedValue::Int(i) => out.push_str(&i.to_string()),
+        OwnedValue::Real(r) => out.push_str(&format_real(*r, width)),
+        OwnedValue::Text(t) => out.push_str(t),
+    }
+}
+
+/// `v` as a Nastran real in at most `width` characters (always with a decimal
+/// point), as close to `v` as that width allows.
+pub fn format_real(v: f64, width: usize) -> String {
+    if v == 0.0 {
+        return "0.".to_string();
+    }
+    let shortest = compact(&format!("{v:e}"));
+    let plain = compact(&format!("{v}"));
+    let best_exact = if plain.len() <= shortest.len() {
+        plain
+    } else {
+        shortest
+    };
+    if best_exact.len() <= width {
+        return best_exact;
+    }
+    let mut candidates = Vec::new();
+    for decimals in (0..=width.min(17)).rev() {
+        let s = compact(&format!("{v:.decimals$}"));
+        if s.len() <= width {
+            candidates.push(s);
+            break;
+        }
+    }
+    for digits in (0..=width.min(17)).rev() {
+        let s = compact(&format!("{v:.digits$e}"));
+        if s.len() <= width {
+            candidates.push(s);
+            break;
+        }
+    }
+    candidates
+        .into_iter()
+        .filter_map(|s| match parse_value(&s) {
+            Value::Real(r) => Some(((r - v).abs(), s)),
+            _ => None,
+        })
+        .min_by(|a, b| a.0.total_cmp(&b.0).then(a.1.len().cmp(&b.1.len())))
+        .map(|(_, s)| s)
+        .unwrap_or_else(|| format!("{v:e}"))
+}
+
+/// Rust's `1.5e-7` / `0.125` / `3` to Nastran's `1.5-7` / `.125` / `3.`.
+fn compact(s: &str) -> String {
+    let (mantissa, exp) = match s.find('e') {
+        Some(i) => (&s[..i], Some(&s[i + 1..])),
+        None => (s, None),
+    };
+    let (neg, digits) = match mantissa.strip_prefix('-') {
+        Some(d) => (true, d),
+        None => (false, mantissa),
+    };
+    let mut m = digits.to_string();
+    if !m.contains('.') {
+        m.push('.');
+    } else {
+        let n = m.trim_end_matches('0').len();
+        m.truncate(n);
+    }
+    if let Some(rest) = m.strip_prefix("0.") {
+        if !rest.is_empty() {
+            m = format!(".{rest}");
+        }
+    }
+    let mut out = String::with_capacity(m.len() + 5);
+    if neg {
+        out.push('-');
+    }
+    out.push_str(&m);
+    if let Some(e) = exp {
+        let e: i32 = e.parse().unwrap_or(0);
+        if e != 0 {
+            out.push(if e < 0 { '-' } else { '+' });
+            out.push_str(&e.abs().to_string());
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn reals_fit_and_read_back_closely() {
+        for (v, w) in [
+            (0.125, 8),
+            (-1.5e-7, 8),
+            (123456.789, 8),
+            (1.0 / 3.0, 8),
+            (-2.0 / 3.0e-12, 8),
+            (1.0 / 3.0, 16),
+            (6.02214076e23, 8),
+            (1e-300, 8),
+        ] {
+            let s = format_real(v, w);
+            assert!(s.len() <= w, "{v} -> {s}");
+            assert!(s.contains('.'), "{s}");
+            let Value::Real(r) = parse_value(&s) else {
+                panic!("{s} is not a real")
+            };
+            // 8 columns hold as little as 3 significant digits (`-6.67+11`).
+            let digits = if w == 8 { 3.0 } else { 12.0 };
+            assert!(
+                ((r - v) / v).abs() < 10f64.powf(-digits),
+                "{v} -> {s} -> {r}"
+            );
+        }
+        assert_eq!(format_real(0.125, 8), ".125");
+        assert_eq!(format_real(1.0, 8), "1.");
+        assert_eq!(format_real(-1.5e-7, 8), "-1.5-7");
+        assert_eq!(format_real(1.0 / 3.0, 8), ".3333333");
+    }
+}

@@ -1,0 +1,346 @@
+//! Typed data arrays: VTK's scalar types, byte order, and the binary encodings of
+//! XML files (base64 with its byte-count header, zlib-compressed blocks).
+
+use base64::Engine;
+use std::io::Read;
+
+/// VTK's scalar types.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Scalar {
+    I8,
+    U8,
+    I16,
+    U16,
+    I32,
+    U32,
+    I64,
+    U64,
+    F32,
+    F64,
+}
+
+impl Scalar {
+    /// From an XML `type` attribute or a legacy type word.
+    pub fn parse(name: &str) -> Option<Scalar> {
+        Some(match name.to_ascii_lowercase().as_str() {
+            "int8" | "char" | "signed_char" => Scalar::I8,
+            "uint8" | "unsigned_char" | "bit" => Scalar::U8,
+            "int16" | "short" => Scalar::I16,
+            "uint16" | "unsigned_short" => Scalar::U16,
+            "int32" | "int" => Scalar::I32,
+            "uint32" | "unsigned_int" => Scalar::U32,
+            "int64" | "long" | "vtktypeint64" | "vtkidtype" | "long_long" => Scalar::I64,
+            "uint64" | "unsigned_long" | "vtktypeuint64" | "unsigned_long_long" => Scalar::U64,
+            "float32" | "float" => Scalar::F32,
+            "float64" | "double" => Scalar::F64,
+            _ => return None,
+        })
+    }
+
+    pub fn size(self) -> usize {
+        match self {
+            Scalar::I8 | Scalar::U8 => 1,
+            Scalar::I16 | Scalar::U16 => 2,
+            Scalar::I32 | Scalar::U32 | Scalar::F32 => 4,
+            Scalar::I64 | Scalar::U64 | Scalar::F64 => 8,
+        }
+    }
+
+    pub fn is_float(self) -> bool {
+        matches!(self, Scalar::F32 | Scalar::F64)
+    }
+
+    pub fn xml_name(self) -> &'static str {
+        match self {
+            Scalar::I8 => "Int8",
+            Scalar::U8 => "UInt8",
+            Scalar::I16 => "Int16",
+            Scalar::U16 => "UInt16",
+            Scalar::I32 => "Int32",
+            Scalar::U32 => "UInt32",
+            Scalar::I64 => "Int64",
+            Scalar::U64 => "UInt64",
+            Scalar::F32 => "Float32",
+            Scalar::F64 => "Float64",
+        }
+    }
+}
+
+/// Decoded values: floats as `f64`, integers as `i64`.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Values {
+    F64(Vec<f64>),
+    I64(Vec<i64>),
+}
+
+impl Values {
+    pub fn len(&self) -> usize {
+        match self {
+            Values::F64(v) => v.len(),
+            Values::I64(v) => v.len(),
+        }
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    pub fn into_f64(self) -> Vec<f64> {
+        match self {
+            Values::F64(v) => v,
+            Values::I64(v) => v.into_iter().map(|x| x as f64).collect(),
+        }
+    }
+
+    /// Integers; floats must be whole numbers.
+    pub fn into_i64(self) -> Option<Vec<i64>> {
+        match self {
+            Values::I64(v) => Some(v),
+            Values::F64(v) => v
+                .into_iter()
+                .map(|x| (x.fract() == 0.0 && x.abs() < 9.2e18).then_some(x as i64))
+                .collect(),
+        }
+    }
+}
+
+/// Decode `count` values of `scalar` from raw bytes.
+pub fn decode_raw(bytes: &[u8], scalar: Scalar, big_endian: bool, count: usize) -> Option<Values> {
+    let size = scalar.size();
+    let bytes = bytes.get(..count.checked_mul(size)?)?;
+    macro_rules! ints {
+        ($t:ty) => {{
+            Values::I64(
+                bytes
+                    .chunks_exact(size)
+                    .map(|c| {
+                        let a: [u8; std::mem::size_of::<$t>()] = c.try_into().unwrap_or_default();
+                        (if big_endian {
+                            <$t>::from_be_bytes(a)
+                        } else {
+                            <$t>::from_le_bytes(a)
+                        }) as i64
+                    })
+                    .collect(),
+            )
+        }};
+    }
+    Some(match scalar {
+        Scalar::I8 => ints!(i8),
+        Scalar::U8 => ints!(u8),
+        Scalar::I16 => ints!(i16),
+        Scalar::U16 => ints!(u16),
+        Scalar::I32 => ints!(i32),
+        Scalar::U32 => ints!(u32),
+        Scalar::I64 => ints!(i64),
+        Scalar::U64 => ints!(u64),
+        Scalar::F32 => Values::F64(
+            bytes
+                .chunks_exact(4)
+                .map(|c| {
+                    let a: [u8; 4] = c.try_into().unwrap_or_default();
+                    (if big_endian {
+                        f32::from_be_bytes(a)
+                    } else {
+                        f32::from_le_bytes(a)
+                    }) as f64
+                })
+                .collect(),
+        ),
+        Scalar::F64 => Values::F64(
+            bytes
+                .chunks_exact(8)
+                .map(|c| {
+                    let a: [u8; 8] = c.try_into().unwrap_or_default();
+                    if big_endian {
+                        f64::from_be_bytes(a)
+                    } else {
+                        f64::from_le_bytes(a)
+                    }
+                })
+                .collect(),
+        ),
+    })
+}
+
+/// Decode base64 that may be several streams one after another (VTK encodes the
+/// header and the data of a compressed array separately): split after each run of
+/// padding and decode the parts in turn. Whitespace is ignored.
+pub fn decode_base64(text: &[u8]) -> Result<Vec<u8>, String> {
+    let clean: Vec<u8> = text
+        .iter()
+        .copied()
+        .filter(|b| !b.is_ascii_whitespace())
+        .collect();
+    let engine = base64::engine::general_purpose::STANDARD;
+    let mut out = Vec::with_capacity(clean.len() / 4 * 3);
+    let mut start = 0;
+    let mut i = 0;
+    while i < clean.len() {
+        if clean[i] == b'=' {
+            while i < clean.len() && clean[i] == b'=' {
+                i += 1;
+            }
+            engine
+                .decode_vec(&clean[start..i], &mut out)
+                .map_err(|e| format!("bad base64: {e}"))?;
+            start = i;
+        } else {
+            i += 1;
+        }
+    }
+    if start < clean.len() {
+        engine
+            .decode_vec(&clean[start..], &mut out)
+            .map_err(|e| format!("bad base64: {e}"))?;
+    }
+    Ok(out)
+}
+
+fn read_header_int(bytes: &[u8], at: usize, header: Scalar, big_endian: bool) -> Option<usize> {
+    let v = decode_raw(bytes.get(at..)?, header, big_endian, 1)?.into_i64()?;
+    usize::try_from(*v.first()?).ok()
+}
+
+/// From the bytes of one binary array (header then data), the data bytes and how
+/// many bytes were used. Handles zlib-compressed block layout when `zlib`.
+pub fn unpack_binary(
+    bytes: &[u8],
+    header: Scalar,
+    big_endian: bool,
+    zlib: bool,
+) -> Result<(Vec<u8>, usize), String> {
+    let h = header.size();
+    let short = || "the binary array ends before its header says".to_string();
+    if !zlib {
+        let n = read_header_int(bytes, 0, header, big_endian).ok_or_else(short)?;
+        let data = bytes
+            .get(h..h.checked_add(n).ok_or_else(short)?)
+            .ok_or_else(short)?;
+        return Ok((data.to_vec(), h + n));
+    }
+    let blocks = read_header_int(bytes, 0, header, big_endian).ok_or_else(short)?;
+    let block_size = read_header_int(bytes, h, header, big_endian).ok_or_else(short)?;
+    let last_size = read_header_int(bytes, 2 * h, header, big_endian).ok_or_else(short)?;
+    if blocks > bytes.len() / h {
+        return Err(short());
+    }
+    let mut sizes = Vec::with_capacity(blocks);
+    for b in 0..blocks {
+        sizes.push(read_header_int(bytes, (3 + b) * h, header, big_endian).ok_or_else(short)?);
+    }
+    let mut at = (3 + blocks) * h;
+    let total = if blocks == 0 {
+        0
+    } else {
+        block_size * (blocks - 1)
+            + if last_size == 0 {
+                block_size
+            } else {
+                last_size
+            }
+    };
+    let mut out = Vec::with_capacity(total.min(1 << 30));
+    for size in sizes {
+        let chunk = bytes
+            .get(at..at.checked_add(size).ok_or_else(short)?)
+            .ok_or_else(short)?;
+        flate2::read::ZlibDecoder::new(chunk)
+            .read_to_end(&mut out)
+            .map_err(|e| format!("zlib: {e}"))?;
+        at += size;
+    }
+    if out.len() != total {
+        return Err(format!(
+            "the compressed array holds {} bytes, its header says {total}",
+            out.len()
+        ));
+    }
+    Ok((out, at))
+}
+
+/// Header and data for one binary array, little endian, UInt64 header.
+pub fn pack_binary(data: &[u8], zlib: bool) -> Vec<u8> {
+    use std::io::Write;
+    if !zlib {
+        let mut out = Vec::with_capacity(8 + data.len());
+        out.extend_from_slice(&(data.len() as u64).to_le_bytes());
+        out.extend_from_slice(data);
+        return out;
+    }
+    const BLOCK: usize = 1 << 16;
+    let blocks: Vec<Vec<u8>> = data
+        .chunks(BLOCK)
+        .map(|c| {
+            let mut e = flate2::write::ZlibEncoder::new(Vec::new(), flate2::Compression::fast());
+            // Writing to a Vec cannot fail.
+            let _ = e.write_all(c);
+            e.finish().unwrap_or_default()
+        })
+        .collect();
+    let last = if data.is_empty() {
+        0
+    } else {
+        (data.len() - 1) % BLOCK + 1
+    };
+    let mut out = Vec::new();
+    for v in [blocks.len(), BLOCK, last] {
+        out.extend_from_slice(&(v as u64).to_le_bytes());
+    }
+    for b in &blocks {
+        out.extend_from_slice(&(b.len() as u64).to_le_bytes());
+    }
+    for b in &blocks {
+        out.extend_from_slice(b);
+    }
+    out
+}
+
+/// Little-endian bytes of values.
+pub fn f64_bytes(v: &[f64]) -> Vec<u8> {
+    v.iter().flat_map(|x| x.to_le_bytes()).collect()
+}
+
+pub fn i64_bytes(v: &[i64]) -> Vec<u8> {
+    v.iter().flat_map(|x| x.to_le_bytes()).collect()
+}
+
+/// Parse whitespace-separated ASCII numbers.
+pub fn parse_ascii(text: &[u8], scalar: Scalar, count: usize) -> Result<Values, String> {
+    let mut tokens = text
+        .split(|b| b.is_ascii_whitespace())
+        .filter(|t| !t.is_empty());
+    if scalar.is_float() {
+        let mut v = Vec::with_capacity(count.min(1 << 28));
+        for _ in 0..count {
+            let t = tokens.next().ok_or("fewer values than declared")?;
+            v.push(
+                parse_f64(t)
+                    .ok_or_else(|| format!("not a number: {:?}", String::from_utf8_lossy(t)))?,
+            );
+        }
+        Ok(Values::F64(v))
+    } else {
+        let mut v = Vec::with_capacity(count.min(1 << 28));
+        for _ in 0..count {
+            let t = tokens.next().ok_or("fewer values than declared")?;
+            v.push(
+                lexical_core::parse::<i64>(t)
+                    .map_err(|_| format!("not an integer: {:?}", String::from_utf8_lossy(t)))?,
+            );
+        }
+        Ok(Values::I64(v))
+    }
+}
+
+pub fn parse_f64(t: &[u8]) -> Option<f64> {
+    lexical_core::parse::<f64>(t).ok().or_else(|| {
+        let s = std::str::from_utf8(t).ok()?.to_ascii_lowercase();
+        match s.as_str() {
+            "nan" | "-nan" => Some(f64::NAN),
+            "inf" | "infinity" => Some(f64::INFINITY),
+            "-inf" | "-infinity" => Some(f64::NEG_INFINITY),
+            _ => None,
+        }
+    })
+}

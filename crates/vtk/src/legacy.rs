@@ -1,0 +1,640 @@
+//! Legacy `.vtk`: versions 4.2 (`CELLS n size` with counts inline) and 5.1
+//! (`OFFSETS` / `CONNECTIVITY`), ASCII and binary (big endian), datasets
+//! UNSTRUCTURED_GRID and POLYDATA. Arrays: SCALARS, VECTORS, NORMALS, TENSORS and
+//! FIELD; LOOKUP_TABLE and METADATA blocks are skipped.
+
+use std::io::Write;
+
+use meshmorph_core::{CellType, Field, FieldValues, FormatError};
+
+use crate::array::{decode_raw, Scalar, Values};
+use crate::grid::{VtkCells, VtkGrid};
+use crate::polydata::{PolySection, PolySections};
+
+struct Cursor<'a> {
+    data: &'a [u8],
+    pos: usize,
+    binary: bool,
+    section: &'static str,
+}
+
+impl<'a> Cursor<'a> {
+    fn line_at(&self, pos: usize) -> u64 {
+        1 + self.data[..pos.min(self.data.len())]
+            .iter()
+            .filter(|&&b| b == b'\n')
+            .count() as u64
+    }
+
+    fn err(&self, message: impl Into<String>) -> FormatError {
+        let pos = self.pos.min(self.data.len());
+        let mut e =
+            FormatError::at_line(self.line_at(pos), Some(self.section.to_string()), message);
+        if let FormatError::Parse { location, .. } = &mut e {
+            location.byte_offset = Some(pos as u64);
+        }
+        e
+    }
+
+    /// The next non-blank line, trimmed; `None` at the end.
+    fn line(&mut self) -> Option<&'a str> {
+        while self.pos < self.data.len() {
+            let start = self.pos;
+            let end = self.data[start..]
+                .iter()
+                .position(|&b| b == b'\n')
+                .map_or(self.data.len(), |i| start + i);
+            self.pos = (end + 1).min(self.data.len()).max(end);
+            if end == self.data.len() {
+                self.pos = end;
+            }
+            let text = std::str::from_utf8(&self.data[start..end])
+                .unwrap_or("")
+                .trim();
+            if !text.is_empty() {
+                return Some(text);
+            }
+        }
+        None
+    }
+
+    fn values(&mut self, scalar: Scalar, count: usize) -> Result<Values, FormatError> {
+        if self.binary {
+            let size = scalar.size();
+            let n = count
+                .checked_mul(size)
+                .ok_or_else(|| self.err("array size overflows"))?;
+            let bytes = self
+                .data
+                .get(self.pos..self.pos.saturating_add(n))
+                .ok_or_else(|| {
+                    self.err(format!(
+                        "binary data ends early: {count} values of {size} bytes declared"
+                    ))
+                })?;
+            let v = decode_raw(bytes, scalar, true, count)
+                .ok_or_else(|| self.err("binary data ends early"))?;
+            self.pos += n;
+            // The binary block ends with a newline.
+            if self.data.get(self.pos) == Some(&b'\n') {
+                self.pos += 1;
+            }
+            Ok(v)
+        } else {
+            let mut ints = Vec::new();
+            let mut floats = Vec::new();
+            let float = scalar.is_float();
+            for k in 0..count {
+                while self.pos < self.data.len() && self.data[self.pos].is_ascii_whitespace() {
+                    self.pos += 1;
+                }
+                let start = self.pos;
+                while self.pos < self.data.len() && !self.data[self.pos].is_ascii_whitespace() {
+                    self.pos += 1;
+                }
+                let t = &self.data[start..self.pos];
+                if t.is_empty() {
+                    return Err(self.err(format!("{count} values declared, {k} found")));
+                }
+                if float {
+                    floats.push(crate::array::parse_f64(t).ok_or_else(|| {
+                        self.err(format!("not a number: {:?}", String::from_utf8_lossy(t)))
+                    })?);
+                } else {
+                    ints.push(lexical_core::parse::<i64>(t).map_err(|_| {
+                        self.err(format!("not an integer: {:?}", String::from_utf8_lossy(t)))
+                    })?);
+                }
+            }
+            Ok(if float {
+                Values::F64(floats)
+            } else {
+                Values::I64(ints)
+            })
+        }
+    }
+
+    fn indices(&mut self, scalar: Scalar, count: usize) -> Result<Vec<usize>, FormatError> {
+        let v = self
+            .values(scalar, count)?
+            .into_i64()
+            .ok_or_else(|| self.err("indices must be integers"))?;
+        v.into_iter()
+            .map(|x| usize::try_from(x).map_err(|_| self.err(format!("negative index {x}"))))
+            .collect()
+    }
+}
+
+fn number(cur: &Cursor, word: Option<&str>) -> Result<usize, FormatError> {
+    word.and_then(|w| w.parse().ok())
+        .ok_or_else(|| cur.err(format!("expected a count, found {:?}", word.unwrap_or(""))))
+}
+
+fn scalar(cur: &Cursor, word: Option<&str>) -> Result<Scalar, FormatError> {
+    word.and_then(Scalar::parse)
+        .ok_or_else(|| cur.err(format!("unknown data type {:?}", word.unwrap_or(""))))
+}
+
+/// Read a legacy file.
+pub fn read_legacy(data: &[u8]) -> Result<VtkGrid, FormatError> {
+    let mut cur = Cursor {
+        data,
+        pos: 0,
+        binary: false,
+        section: "header",
+    };
+    let magic = cur.line().ok_or_else(|| cur.err("empty file"))?;
+    if !magic
+        .to_ascii_lowercase()
+        .starts_with("# vtk datafile version")
+    {
+        return Err(cur.err("not a legacy VTK file (no '# vtk DataFile Version' line)"));
+    }
+    // The title line may be blank, so take the raw next line.
+    let title_end = data[cur.pos..]
+        .iter()
+        .position(|&b| b == b'\n')
+        .map_or(data.len(), |i| cur.pos + i);
+    cur.pos = (title_end + 1).min(data.len());
+    let mode = cur
+        .line()
+        .ok_or_else(|| cur.err("missing ASCII/BINARY line"))?;
+    cur.binary = match mode.to_ascii_uppercase().as_str() {
+        "ASCII" => false,
+        "BINARY" => true,
+        other => return Err(cur.err(format!("expected ASCII or BINARY, found {other:?}"))),
+    };
+    let dataset = cur.line().ok_or_else(|| cur.err("missing DATASET line"))?;
+    let kind = dataset
+        .split_whitespace()
+        .nth(1)
+        .unwrap_or("")
+        .to_ascii_uppercase();
+    if kind != "UNSTRUCTURED_GRID" && kind != "POLYDATA" {
+        return Err(cur.err(format!(
+            "DATASET {kind} is not supported (UNSTRUCTURED_GRID and POLYDATA are)"
+        )));
+    }
+    let mut grid = VtkGrid::default();
+    let mut cells: Option<(Vec<usize>, Vec<usize>)> = None;
+    let mut types: Option<Vec<u8>> = None;
+    let mut poly = PolySections::default();
+    let mut attribute_target: Option<(bool, usize)> = None;
+    while let Some(line) = cur.line() {
+        let mut words = line.split_whitespace();
+        let key = words.next().unwrap_or("").to_ascii_uppercase();
+        match key.as_str() {
+            "POINTS" => {
+                cur.section = "POINTS";
+                let n = number(&cur, words.next())?;
+                let s = scalar(&cur, words.next())?;
+                let v = cur
+                    .values(
+                        s,
+                        n.checked_mul(3).ok_or_else(|| cur.err("too many points"))?,
+                    )?
+                    .into_f64();
+                grid.points = v.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect();
+            }
+            "CELLS" | "VERTICES" | "LINES" | "POLYGONS" | "TRIANGLE_STRIPS" => {
+                cur.section = match key.as_str() {
+                    "CELLS" => "CELLS",
+                    "VERTICES" => "VERTICES",
+                    "LINES" => "LINES",
+                    "POLYGONS" => "POLYGONS",
+                    _ => "TRIANGLE_STRIPS",
+                };
+                let a = number(&cur, words.next())?;
+                let b = number(&cur, words.next())?;
+                let parsed = read_cell_array(&mut cur, a, b)?;
+                match key.as_str() {
+                    "CELLS" => cells = Some(parsed),
+                    "VERTICES" => poly.verts = Some(PolySection::from_offsets(parsed.0, parsed.1)),
+                    "LINES" => poly.lines = Some(PolySection::from_offsets(parsed.0, parsed.1)),
+                    "POLYGONS" => poly.polys = Some(PolySection::from_offsets(parsed.0, parsed.1)),
+                    _ => poly.strips = Some(PolySection::from_offsets(parsed.0, parsed.1)),
+                }
+            }
+            "CELL_TYPES" => {
+                cur.section = "CELL_TYPES";
+                let n = number(&cur, words.next())?;
+                let v = cur.indices(Scalar::I32, n)?;
+                types = Some(
+                    v.into_iter()
+                        .map(|t| u8::try_from(t).map_err(|_| cur.err(format!("cell type {t}"))))
+                        .collect::<Result<_, _>>()?,
+                );
+            }
+            "POINT_DATA" | "CELL_DATA" => {
+                cur.section = if key == "POINT_DATA" {
+                    "POINT_DATA"
+                } else {
+                    "CELL_DATA"
+                };
+                attribute_target = Some((key == "POINT_DATA", number(&cur, words.next())?));
+            }
+            "SCALARS"
+            | "VECTORS"
+            | "NORMALS"
+            | "TENSORS"
+            | "TEXTURE_COORDINATES"
+            | "COLOR_SCALARS" => {
+                let (is_point, n) = attribute_target
+                    .ok_or_else(|| cur.err(format!("{key} before POINT_DATA or CELL_DATA")))?;
+                let name = words
+                    .next()
+                    .ok_or_else(|| cur.err("missing array name"))?
+                    .to_string();
+                let (s, comps) = match key.as_str() {
+                    "SCALARS" => {
+                        let s = scalar(&cur, words.next())?;
+                        let c = words.next().map_or(Ok(1), |w| number(&cur, Some(w)))?;
+                        // LOOKUP_TABLE line follows (optional in practice).
+                        let save = cur.pos;
+                        match cur.line() {
+                            Some(l) if l.to_ascii_uppercase().starts_with("LOOKUP_TABLE") => {}
+                            _ => cur.pos = save,
+                        }
+                        (s, c)
+                    }
+                    "TEXTURE_COORDINATES" => {
+                        let c = number(&cur, words.next())?;
+                        (scalar(&cur, words.next())?, c)
+                    }
+                    "COLOR_SCALARS" => {
+                        let c = number(&cur, words.next())?;
+                        (if cur.binary { Scalar::U8 } else { Scalar::F32 }, c)
+                    }
+                    "TENSORS" => (scalar(&cur, words.next())?, 9),
+                    _ => (scalar(&cur, words.next())?, 3),
+                };
+                let v = cur.values(
+                    s,
+                    n.checked_mul(comps)
+                        .ok_or_else(|| cur.err("array too large"))?,
+                )?;
+                push_field(&mut grid, is_point, &name, comps, v);
+            }
+            "FIELD" => {
+                let k = number(&cur, words.nth(1))?;
+                for _ in 0..k {
+                    let header = cur.line().ok_or_else(|| cur.err("FIELD ends early"))?;
+                    let mut w = header.split_whitespace();
+                    let name = w.next().unwrap_or("").to_string();
+                    let comps = number(&cur, w.next())?;
+                    let tuples = number(&cur, w.next())?;
+                    let s = scalar(&cur, w.next())?;
+                    let v = cur.values(
+                        s,
+                        comps
+                            .checked_mul(tuples)
+                            .ok_or_else(|| cur.err("array too large"))?,
+                    )?;
+                    if let Some((is_point, n)) = attribute_target {
+                        if tuples == n {
+                            push_field(&mut grid, is_point, &name, comps, v);
+                        }
+                    }
+                    skip_metadata(&mut cur);
+                }
+            }
+            "LOOKUP_TABLE" => {
+                let _name = words.next();
+                let n = number(&cur, words.next())?;
+                let s = if cur.binary { Scalar::U8 } else { Scalar::F32 };
+                cur.values(
+                    s,
+                    n.checked_mul(4).ok_or_else(|| cur.err("table too large"))?,
+                )?;
+            }
+            "METADATA" => skip_metadata_block(&mut cur),
+            other => return Err(cur.err(format!("unknown section {other:?}"))),
+        }
+    }
+    if kind == "POLYDATA" {
+        let (cells, source) = poly.into_cells_with_source().map_err(|m| cur.err(m))?;
+        grid.cells = cells;
+        // A split poly-line or strip repeats its cell data for every piece.
+        grid.cell_data = grid
+            .cell_data
+            .iter()
+            .map(|f| crate::xml::expand(f, &source))
+            .collect();
+    } else {
+        let (offsets, connectivity) = cells.unwrap_or((vec![0], Vec::new()));
+        let types = types.unwrap_or_default();
+        if types.len() + 1 != offsets.len() {
+            return Err(cur.err(format!(
+                "CELLS has {} cells, CELL_TYPES {}",
+                offsets.len() - 1,
+                types.len()
+            )));
+        }
+        grid.cells = legacy_polyhedra(types, offsets, connectivity).map_err(|m| cur.err(m))?;
+    }
+    Ok(grid)
+}
+
+/// Legacy 4.2 polyhedra carry their faces inline: `[nfaces, n0, ids.., n1, ..]`.
+fn legacy_polyhedra(
+    types: Vec<u8>,
+    offsets: Vec<usize>,
+    connectivity: Vec<usize>,
+) -> Result<VtkCells, String> {
+    let poly = CellType::Polyhedron.vtk_id();
+    if !types.contains(&poly) {
+        return Ok(VtkCells {
+            types,
+            offsets,
+            connectivity,
+            faces: Vec::new(),
+        });
+    }
+    let mut out = VtkCells {
+        offsets: vec![0],
+        ..VtkCells::default()
+    };
+    for (i, &t) in types.iter().enumerate() {
+        let cell = &connectivity[offsets[i]..offsets[i + 1]];
+        if t == poly {
+            let mut faces = Vec::new();
+            let nfaces = *cell.first().ok_or("empty polyhedron")?;
+            let mut at = 1;
+            for _ in 0..nfaces {
+                let n = *cell.get(at).ok_or("polyhedron face list ends early")?;
+                let f = cell
+                    .get(at + 1..at + 1 + n)
+                    .ok_or("polyhedron face list ends early")?;
+                faces.push(f.to_vec());
+                at += 1 + n;
+            }
+            let mut pts: Vec<usize> = Vec::new();
+            for f in &faces {
+                for &p in f {
+                    if !pts.contains(&p) {
+                        pts.push(p);
+                    }
+                }
+            }
+            out.connectivity.extend_from_slice(&pts);
+            out.faces.push(Some(faces));
+        } else {
+            out.connectivity.extend_from_slice(cell);
+            out.faces.push(None);
+        }
+        out.types.push(t);
+        out.offsets.push(out.connectivity.len());
+    }
+    Ok(out)
+}
+
+fn skip_metadata(cur: &mut Cursor) {
+    let save = cur.pos;
+    match cur.line() {
+        Some(l) if l.eq_ignore_ascii_case("METADATA") => skip_metadata_block(cur),
+        _ => cur.pos = save,
+    }
+}
+
+/// METADATA blocks end at the first blank line.
+fn skip_metadata_block(cur: &mut Cursor) {
+    while cur.pos < cur.data.len() {
+        let start = cur.pos;
+        let end = cur.data[start..]
+            .iter()
+            .position(|&b| b == b'\n')
+            .map_or(cur.data.len(), |i| start + i);
+        cur.pos = (end + 1).min(cur.data.len());
+        if cur.data[start..end].iter().all(|b| b.is_ascii_whitespace()) {
+            break;
+        }
+    }
+}
+
+fn push_field(grid: &mut VtkGrid, is_point: bool, name: &str, comps: usize, v: Values) {
+    let values = match v {
+        Values::F64(x) => FieldValues::F64(x),
+        Values::I64(x) => FieldValues::I64(x),
+    };
+    let f = Field {
+        name: name.to_string(),
+        components: comps,
+        values,
+    };
+    if is_point {
+        grid.point_data.push(f);
+    } else {
+        grid.cell_data.push(f);
+    }
+}
+
+/// A cell array in either layout; returns (`cells + 1` offsets, connectivity).
+fn read_cell_array(
+    cur: &mut Cursor,
+    a: usize,
+    b: usize,
+) -> Result<(Vec<usize>, Vec<usize>), FormatError> {
+    let save = cur.pos;
+    if let Some(line) = cur.line() {
+        if line.to_ascii_uppercase().starts_with("OFFSETS") {
+            let s = scalar(cur, line.split_whitespace().nth(1))?;
+            let offsets = cur.indices(s, a)?;
+            let line = cur.line().ok_or_else(|| cur.err("missing CONNECTIVITY"))?;
+            if !line.to_ascii_uppercase().starts_with("CONNECTIVITY") {
+                return Err(cur.err(format!("expected CONNECTIVITY, found {line:?}")));
+            }
+            let s = scalar(cur, line.split_whitespace().nth(1))?;
+            let connectivity = cur.indices(s, b)?;
+            if offsets.first().copied().unwrap_or(0) != 0
+                || offsets.last().copied().unwrap_or(0) != connectivity.len()
+                || offsets.windows(2).any(|w| w[0] > w[1])
+            {
+                return Err(cur.err("OFFSETS do not match CONNECTIVITY"));
+            }
+            return Ok((
+                if offsets.is_empty() { vec![0] } else { offsets },
+                connectivity,
+            ));
+        }
+    }
+    cur.pos = save;
+    let flat = cur.indices(Scalar::I32, b)?;
+    let mut offsets = Vec::with_capacity(a + 1);
+    offsets.push(0);
+    let mut connectivity = Vec::with_capacity(b.saturating_sub(a));
+    let mut at = 0;
+    for _ in 0..a {
+        let n = *flat
+            .get(at)
+            .ok_or_else(|| cur.err("cell list ends early"))?;
+        let ids = flat
+            .get(at + 1..at + 1 + n)
+            .ok_or_else(|| cur.err("cell list ends early"))?;
+        connectivity.extend_from_slice(ids);
+        offsets.push(connectivity.len());
+        at += 1 + n;
+    }
+    Ok((offsets, connectivity))
+}
+
+/// Write a legacy UNSTRUCTURED_GRID file.
+pub fn write_legacy(
+    grid: &VtkGrid,
+    out: &mut dyn Write,
+    binary: bool,
+    version51: bool,
+) -> Result<(), FormatError> {
+    let has_poly = grid.cells.faces.iter().any(Option::is_some);
+    let mut w = LegacyWriter { out, binary };
+    writeln!(
+        w.out,
+        "# vtk DataFile Version {}",
+        if version51 { "5.1" } else { "4.2" }
+    )?;
+    writeln!(w.out, "written by meshmorph")?;
+    writeln!(w.out, "{}", if binary { "BINARY" } else { "ASCII" })?;
+    writeln!(w.out, "DATASET UNSTRUCTURED_GRID")?;
+    writeln!(w.out, "POINTS {} double", grid.points.len())?;
+    let flat: Vec<f64> = grid.points.iter().flatten().copied().collect();
+    w.floats(&flat, 3)?;
+    let ncells = grid.cells.types.len();
+    // Polyhedra go inline with their faces, which only the 4.2 layout can hold.
+    let conn: Vec<i64>;
+    let offsets: Vec<i64>;
+    if has_poly {
+        let mut c = Vec::new();
+        let mut o = vec![0i64];
+        for i in 0..ncells {
+            match &grid.cells.faces[i] {
+                Some(faces) => {
+                    c.push(faces.len() as i64);
+                    for f in faces {
+                        c.push(f.len() as i64);
+                        c.extend(f.iter().map(|&p| p as i64));
+                    }
+                }
+                None => c.extend(
+                    grid.cells.connectivity[grid.cells.offsets[i]..grid.cells.offsets[i + 1]]
+                        .iter()
+                        .map(|&p| p as i64),
+                ),
+            }
+            o.push(c.len() as i64);
+        }
+        conn = c;
+        offsets = o;
+    } else {
+        conn = grid.cells.connectivity.iter().map(|&p| p as i64).collect();
+        offsets = grid.cells.offsets.iter().map(|&p| p as i64).collect();
+    }
+    if version51 && !has_poly {
+        writeln!(w.out, "CELLS {} {}", ncells + 1, conn.len())?;
+        writeln!(w.out, "OFFSETS vtktypeint64")?;
+        w.int64(&offsets, 9)?;
+        writeln!(w.out, "CONNECTIVITY vtktypeint64")?;
+        w.int64(&conn, 9)?;
+    } else {
+        if version51 {
+            return Err(FormatError::Unsupported(
+                "legacy VTK 5.1 polyhedra are not written; use version=4.2 or .vtu".into(),
+            ));
+        }
+        writeln!(w.out, "CELLS {} {}", ncells, ncells + conn.len())?;
+        let mut flat = Vec::with_capacity(ncells + conn.len());
+        for i in 0..ncells {
+            let (a, b) = (offsets[i] as usize, offsets[i + 1] as usize);
+            flat.push((b - a) as i64);
+            flat.extend_from_slice(&conn[a..b]);
+        }
+        w.int32(&flat)?;
+    }
+    writeln!(w.out, "CELL_TYPES {ncells}")?;
+    let types: Vec<i64> = grid.cells.types.iter().map(|&t| t as i64).collect();
+    w.int32(&types)?;
+    for (is_point, fields, n) in [
+        (true, &grid.point_data, grid.points.len()),
+        (false, &grid.cell_data, ncells),
+    ] {
+        if fields.is_empty() {
+            continue;
+        }
+        writeln!(
+            w.out,
+            "{} {n}",
+            if is_point { "POINT_DATA" } else { "CELL_DATA" }
+        )?;
+        writeln!(w.out, "FIELD FieldData {}", fields.len())?;
+        for f in fields {
+            let name: String = f
+                .name
+                .chars()
+                .map(|c| if c.is_whitespace() { '_' } else { c })
+                .collect();
+            match &f.values {
+                FieldValues::F64(v) => {
+                    writeln!(w.out, "{name} {} {n} double", f.components)?;
+                    w.floats(v, f.components.max(1))?;
+                }
+                FieldValues::I64(v) => {
+                    writeln!(w.out, "{name} {} {n} vtktypeint64", f.components)?;
+                    w.int64(v, f.components.max(1))?;
+                }
+            }
+        }
+    }
+    Ok(())
+}
+
+struct LegacyWriter<'a> {
+    out: &'a mut dyn Write,
+    binary: bool,
+}
+
+impl LegacyWriter<'_> {
+    fn floats(&mut self, v: &[f64], per_line: usize) -> std::io::Result<()> {
+        if self.binary {
+            let bytes: Vec<u8> = v.iter().flat_map(|x| x.to_be_bytes()).collect();
+            self.out.write_all(&bytes)?;
+            return writeln!(self.out);
+        }
+        let mut s = String::with_capacity(v.len() * 20);
+        for (i, x) in v.iter().enumerate() {
+            s.push_str(&format!("{x:?}"));
+            s.push(if (i + 1) % per_line == 0 { '\n' } else { ' ' });
+        }
+        if !s.ends_with('\n') {
+            s.push('\n');
+        }
+        self.out.write_all(s.as_bytes())
+    }
+
+    fn int64(&mut self, v: &[i64], per_line: usize) -> std::io::Result<()> {
+        if self.binary {
+            let bytes: Vec<u8> = v.iter().flat_map(|x| x.to_be_bytes()).collect();
+            self.out.write_all(&bytes)?;
+            return writeln!(self.out);
+        }
+        self.ints_ascii(v, per_line)
+    }
+
+    fn int32(&mut self, v: &[i64]) -> std::io::Result<()> {
+        if self.binary {
+            let bytes: Vec<u8> = v.iter().flat_map(|&x| (x as i32).to_be_bytes()).collect();
+            self.out.write_all(&bytes)?;
+            return writeln!(self.out);
+        }
+        self.ints_ascii(v, 9)
+    }
+
+    fn ints_ascii(&mut self, v: &[i64], per_line: usize) -> std::io::Result<()> {
+        let mut s = String::with_capacity(v.len() * 8);
+        for (i, x) in v.iter().enumerate() {
+            s.push_str(&x.to_string());
+            s.push(if (i + 1) % per_line == 0 { '\n' } else { ' ' });
+        }
+        if !s.ends_with('\n') {
+            s.push('\n');
+        }
+        self.out.write_all(s.as_bytes())
+    }
+}

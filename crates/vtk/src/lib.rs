@@ -1,0 +1,166 @@
+//! # meshmorph-vtk
+//!
+//! VTK's file formats: legacy `.vtk` (4.2 and 5.1, ASCII and binary,
+//! UNSTRUCTURED_GRID and POLYDATA) and XML `.vtu` / `.vtp` (ascii, inline base64,
+//! appended raw or base64, zlib), read and write.
+//!
+//! Why by hand and not vtkio: vtkio 0.7 is a release candidate whose XML path fails
+//! on raw appended data (invalid UTF-8 through quick-xml) and has open bugs with VTU
+//! polyhedra, and its serde-based XML model copies every array through text
+//! buffers, far from the throughput a binary VTU should read at. Both flavours here
+//! share one typed-array layer ([`array`]) and one cell layer ([`grid`]); quick-xml
+//! parses the XML structure.
+//!
+//! Ids travel as the point array `node_id` and the cell array `element_id` (Int64),
+//! so Nastran -> VTU -> Nastran keeps every id; Nastran PIDs are the cell array
+//! `property_id`. Points keep the input's order.
+//!
+//! # References
+//! "The VTK User's Guide", chapter 19 (VTK file formats); VTK's
+//! `vtkXMLDataParser`, `vtkZLibDataCompressor` and `vtkDataReader` for the details
+//! the guide leaves out (compressed-block headers, 5.1 OFFSETS/CONNECTIVITY).
+
+pub mod array;
+pub mod grid;
+pub mod legacy;
+pub mod polydata;
+pub mod xml;
+
+use std::io::Write;
+
+use meshmorph_core::{FormatError, FormatInfo, Input, Mesh, MeshFormat, WriteOptions};
+
+pub use grid::VtkGrid;
+pub use legacy::{read_legacy, write_legacy};
+pub use xml::{read_xml, write_xml, XmlEncoding};
+
+fn to_mesh(grid: VtkGrid) -> Result<Mesh, FormatError> {
+    grid.into_mesh().map_err(|m| FormatError::Parse {
+        location: Default::default(),
+        message: m,
+    })
+}
+
+/// Legacy `.vtk`.
+pub struct LegacyVtkFormat;
+
+static LEGACY: FormatInfo = FormatInfo {
+    name: "vtk",
+    description: "VTK legacy (4.2 and 5.1, ASCII and binary)",
+    extensions: &["vtk"],
+    can_read: true,
+    can_write: true,
+    write_options: &[
+        ("format", "binary (default) or ascii"),
+        ("version", "5.1 (default) or 4.2"),
+    ],
+};
+
+impl MeshFormat for LegacyVtkFormat {
+    fn info(&self) -> &FormatInfo {
+        &LEGACY
+    }
+    fn score(&self, head: &[u8]) -> u8 {
+        if head.len() >= 22 && head[..22].eq_ignore_ascii_case(b"# vtk DataFile Version") {
+            100
+        } else {
+            0
+        }
+    }
+    fn read(&self, input: Input<'_>) -> Result<Mesh, FormatError> {
+        to_mesh(read_legacy(input.data)?)
+    }
+    fn write(
+        &self,
+        mesh: &Mesh,
+        out: &mut dyn Write,
+        options: &WriteOptions,
+    ) -> Result<(), FormatError> {
+        options.check_known(&LEGACY)?;
+        let binary = options.choice("format", &["binary", "ascii"], "binary")? == "binary";
+        let v51 = options.choice("version", &["5.1", "4.2"], "5.1")? == "5.1";
+        write_legacy(&VtkGrid::from_mesh(mesh), out, binary, v51)
+    }
+}
+
+/// XML `.vtu` and `.vtp`.
+pub struct XmlVtkFormat {
+    polydata: bool,
+}
+
+impl XmlVtkFormat {
+    pub const UNSTRUCTURED: XmlVtkFormat = XmlVtkFormat { polydata: false };
+    pub const POLYDATA: XmlVtkFormat = XmlVtkFormat { polydata: true };
+}
+
+const XML_OPTIONS: &[(&str, &str)] = &[
+    (
+        "encoding",
+        "base64 (default, inline binary), raw (appended), appended-base64 or ascii",
+    ),
+    ("compress", "none (default) or zlib"),
+];
+
+static VTU: FormatInfo = FormatInfo {
+    name: "vtu",
+    description: "VTK XML UnstructuredGrid",
+    extensions: &["vtu"],
+    can_read: true,
+    can_write: true,
+    write_options: XML_OPTIONS,
+};
+
+static VTP: FormatInfo = FormatInfo {
+    name: "vtp",
+    description: "VTK XML PolyData (vertices, lines, polygons)",
+    extensions: &["vtp"],
+    can_read: true,
+    can_write: true,
+    write_options: XML_OPTIONS,
+};
+
+impl MeshFormat for XmlVtkFormat {
+    fn info(&self) -> &FormatInfo {
+        if self.polydata {
+            &VTP
+        } else {
+            &VTU
+        }
+    }
+    fn score(&self, head: &[u8]) -> u8 {
+        let text = String::from_utf8_lossy(&head[..head.len().min(512)]).into_owned();
+        let want = if self.polydata {
+            "type=\"PolyData\""
+        } else {
+            "type=\"UnstructuredGrid\""
+        };
+        if text.contains("<VTKFile") && text.contains(want) {
+            100
+        } else {
+            0
+        }
+    }
+    fn read(&self, input: Input<'_>) -> Result<Mesh, FormatError> {
+        to_mesh(read_xml(input.data)?)
+    }
+    fn write(
+        &self,
+        mesh: &Mesh,
+        out: &mut dyn Write,
+        options: &WriteOptions,
+    ) -> Result<(), FormatError> {
+        options.check_known(self.info())?;
+        let enc = match options.choice(
+            "encoding",
+            &["base64", "raw", "appended-base64", "ascii"],
+            "base64",
+        )? {
+            "raw" => XmlEncoding::Raw,
+            "appended-base64" => XmlEncoding::AppendedBase64,
+            "ascii" => XmlEncoding::Ascii,
+            _ => XmlEncoding::Base64,
+        };
+        let zlib = options.choice("compress", &["none", "zlib"], "none")? == "zlib";
+        write_xml(&VtkGrid::from_mesh(mesh), out, enc, zlib, self.polydata)
+    }
+}

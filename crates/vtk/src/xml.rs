@@ -1,0 +1,923 @@
+//! VTK XML `.vtu` (UnstructuredGrid) and `.vtp` (PolyData): `ascii`, inline
+//! `binary` (base64) and appended data (raw or base64), uncompressed or zlib, UInt32
+//! or UInt64 headers, either byte order, several pieces.
+//!
+//! quick-xml parses the XML part. Raw appended data is not XML (it is binary after
+//! an `_` marker), so the file is cut at `<AppendedData` and only the head goes to
+//! the XML parser; arrays are then sliced from the tail by their offsets. This is
+//! where vtkio fails today (its quick-xml path rejects the raw bytes as invalid
+//! UTF-8), and slicing bytes directly is what makes binary reads fast.
+
+use std::io::Write;
+
+use base64::Engine;
+use meshmorph_core::{Field, FieldValues, FormatError};
+use quick_xml::events::{BytesStart, Event};
+
+use crate::array::{
+    decode_base64, decode_raw, f64_bytes, i64_bytes, pack_binary, parse_ascii, unpack_binary,
+    Scalar, Values,
+};
+use crate::grid::{VtkCells, VtkGrid};
+use crate::polydata::{PolySection, PolySections};
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Section {
+    Points,
+    Cells,
+    PointData,
+    CellData,
+    Verts,
+    Lines,
+    Polys,
+    Strips,
+    Other,
+}
+
+#[derive(Debug)]
+struct ArrayDesc {
+    section: Section,
+    name: String,
+    scalar: Scalar,
+    components: usize,
+    format: String,
+    offset: Option<usize>,
+    text: Vec<u8>,
+    byte_pos: usize,
+}
+
+#[derive(Debug, Default)]
+struct PieceDesc {
+    points: usize,
+    cells: usize,
+    arrays: Vec<ArrayDesc>,
+}
+
+fn attr(e: &BytesStart, key: &str) -> Option<String> {
+    e.attributes()
+        .flatten()
+        .find(|a| a.key.as_ref() == key)
+        .map(|a| a.value.to_string())
+}
+
+fn err_at(data: &[u8], pos: usize, context: &str, message: impl Into<String>) -> FormatError {
+    let line = 1 + data[..pos.min(data.len())]
+        .iter()
+        .filter(|&&b| b == b'\n')
+        .count() as u64;
+    let mut e = FormatError::at_line(line, Some(context.to_string()), message);
+    if let FormatError::Parse { location, .. } = &mut e {
+        location.byte_offset = Some(pos as u64);
+    }
+    e
+}
+
+/// Read a `.vtu` or `.vtp` file.
+pub fn read_xml(data: &[u8]) -> Result<VtkGrid, FormatError> {
+    let appended_at = find(data, b"<AppendedData");
+    let head = &data[..appended_at.unwrap_or(data.len())];
+    let mut reader = quick_xml::Reader::from_reader(head);
+    let mut buf = Vec::new();
+    let mut file_type = String::new();
+    let mut big_endian = false;
+    let mut header = Scalar::U32;
+    let mut zlib = false;
+    let mut pieces: Vec<PieceDesc> = Vec::new();
+    let mut section = Section::Other;
+    let mut current: Option<ArrayDesc> = None;
+    loop {
+        let pos = reader.buffer_position() as usize;
+        let event = reader
+            .read_event_into(&mut buf)
+            .map_err(|e| err_at(data, pos, "XML", e.to_string()))?;
+        match event {
+            Event::Start(_) | Event::Empty(_) => {
+                let (e, is_empty) = match &event {
+                    Event::Start(e) => (e, false),
+                    Event::Empty(e) => (e, true),
+                    _ => continue,
+                };
+                match e.name().as_ref() {
+                    "VTKFile" => {
+                        file_type = attr(e, "type").unwrap_or_default();
+                        big_endian = attr(e, "byte_order").as_deref() == Some("BigEndian");
+                        if let Some(h) = attr(e, "header_type") {
+                            header = Scalar::parse(&h).ok_or_else(|| {
+                                err_at(data, pos, "VTKFile", format!("header_type {h:?}"))
+                            })?;
+                        }
+                        if let Some(c) = attr(e, "compressor") {
+                            match c.as_str() {
+                                "vtkZLibDataCompressor" => zlib = true,
+                                "" => {}
+                                other => {
+                                    return Err(err_at(
+                                        data,
+                                        pos,
+                                        "VTKFile",
+                                        format!("compressor {other} is not supported (zlib is)"),
+                                    ))
+                                }
+                            }
+                        }
+                    }
+                    "Piece" => {
+                        let n = |k: &str| {
+                            attr(e, k)
+                                .and_then(|v| v.trim().parse::<usize>().ok())
+                                .unwrap_or(0)
+                        };
+                        pieces.push(PieceDesc {
+                            points: n("NumberOfPoints"),
+                            cells: n("NumberOfCells")
+                                + n("NumberOfVerts")
+                                + n("NumberOfLines")
+                                + n("NumberOfPolys")
+                                + n("NumberOfStrips"),
+                            arrays: Vec::new(),
+                        });
+                    }
+                    "Points" => section = Section::Points,
+                    "Cells" => section = Section::Cells,
+                    "PointData" => section = Section::PointData,
+                    "CellData" => section = Section::CellData,
+                    "Verts" => section = Section::Verts,
+                    "Lines" => section = Section::Lines,
+                    "Polys" => section = Section::Polys,
+                    "Strips" => section = Section::Strips,
+                    "FieldData" => section = Section::Other,
+                    "DataArray" => {
+                        let t = attr(e, "type").unwrap_or_default();
+                        let scalar = Scalar::parse(&t)
+                            .ok_or_else(|| err_at(data, pos, "DataArray", format!("type {t:?}")))?;
+                        let desc = ArrayDesc {
+                            section,
+                            name: attr(e, "Name").unwrap_or_default(),
+                            scalar,
+                            components: attr(e, "NumberOfComponents")
+                                .and_then(|v| v.parse().ok())
+                                .unwrap_or(1),
+                            format: attr(e, "format").unwrap_or_else(|| "ascii".into()),
+                            offset: attr(e, "offset").and_then(|v| v.trim().parse().ok()),
+                            text: Vec::new(),
+                            byte_pos: pos,
+                        };
+                        if let Some(p) = pieces.last_mut() {
+                            if is_empty {
+                                p.arrays.push(desc);
+                            } else {
+                                current = Some(desc);
+                            }
+                        }
+                    }
+                    _ => {}
+                }
+            }
+            Event::Text(t) => {
+                if let Some(c) = current.as_mut() {
+                    c.text
+                        .extend_from_slice(AsRef::<str>::as_ref(&t).as_bytes());
+                }
+            }
+            Event::CData(t) => {
+                if let Some(c) = current.as_mut() {
+                    c.text
+                        .extend_from_slice(AsRef::<str>::as_ref(&t).as_bytes());
+                }
+            }
+            Event::End(e) => match e.name().as_ref() {
+                "DataArray" => {
+                    if let (Some(c), Some(p)) = (current.take(), pieces.last_mut()) {
+                        p.arrays.push(c);
+                    }
+                }
+                "Points" | "Cells" | "PointData" | "CellData" | "Verts" | "Lines" | "Polys"
+                | "Strips" | "FieldData" => section = Section::Other,
+                _ => {}
+            },
+            Event::Eof => break,
+            _ => {}
+        }
+        buf.clear();
+    }
+    if file_type != "UnstructuredGrid" && file_type != "PolyData" {
+        return Err(err_at(
+            data,
+            0,
+            "VTKFile",
+            format!("type {file_type:?} is not supported (UnstructuredGrid and PolyData are)"),
+        ));
+    }
+    // The appended block: raw or base64 bytes after the '_' marker.
+    let (appended, appended_base64) = match appended_at {
+        Some(at) => {
+            let tag_end = data[at..]
+                .iter()
+                .position(|&b| b == b'>')
+                .map(|i| at + i)
+                .ok_or_else(|| err_at(data, at, "AppendedData", "unterminated tag"))?;
+            let tag = String::from_utf8_lossy(&data[at..tag_end]);
+            let base64 = tag.contains("base64");
+            let underscore = data[tag_end..]
+                .iter()
+                .position(|&b| b == b'_')
+                .map(|i| tag_end + i + 1)
+                .ok_or_else(|| err_at(data, tag_end, "AppendedData", "no '_' marker"))?;
+            (Some((underscore, &data[underscore..])), base64)
+        }
+        None => (None, false),
+    };
+    let ctx = Ctx {
+        data,
+        big_endian,
+        header,
+        zlib,
+        appended,
+        appended_base64,
+    };
+    let mut grid = VtkGrid::default();
+    for piece in pieces {
+        let part = ctx.piece(piece, file_type == "PolyData")?;
+        merge(&mut grid, part);
+    }
+    Ok(grid)
+}
+
+fn find(hay: &[u8], needle: &[u8]) -> Option<usize> {
+    hay.windows(needle.len()).position(|w| w == needle)
+}
+
+struct Ctx<'a> {
+    data: &'a [u8],
+    big_endian: bool,
+    header: Scalar,
+    zlib: bool,
+    appended: Option<(usize, &'a [u8])>,
+    appended_base64: bool,
+}
+
+impl Ctx<'_> {
+    fn values(&self, a: &ArrayDesc, count: Option<usize>) -> Result<Values, FormatError> {
+        let ctx = format!("DataArray {:?}", a.name);
+        let fail = |m: String| err_at(self.data, a.byte_pos, &ctx, m);
+        let bytes: Vec<u8> = match a.format.as_str() {
+            "ascii" => {
+                let n = count.unwrap_or(usize::MAX);
+                return parse_ascii_all(&a.text, a.scalar, n).map_err(fail);
+            }
+            "binary" => {
+                let raw = decode_base64(&a.text).map_err(fail)?;
+                unpack_binary(&raw, self.header, self.big_endian, self.zlib)
+                    .map_err(fail)?
+                    .0
+            }
+            "appended" => {
+                let (start, tail) = self.appended.ok_or_else(|| {
+                    fail("format=\"appended\" but the file has no AppendedData".into())
+                })?;
+                let off = a
+                    .offset
+                    .ok_or_else(|| fail("appended array without offset".into()))?;
+                let from = tail.get(off..).ok_or_else(|| {
+                    err_at(
+                        self.data,
+                        start + tail.len(),
+                        &ctx,
+                        format!("offset {off} is past the end of the appended data"),
+                    )
+                })?;
+                if self.appended_base64 {
+                    let end = from.iter().position(|&b| b == b'<').unwrap_or(from.len());
+                    let raw = decode_appended_base64(&from[..end], self.header, self.zlib)
+                        .map_err(fail)?;
+                    unpack_binary(&raw, self.header, self.big_endian, self.zlib)
+                        .map_err(fail)?
+                        .0
+                } else {
+                    unpack_binary(from, self.header, self.big_endian, self.zlib)
+                        .map_err(|m| err_at(self.data, start + off, &ctx, m))?
+                        .0
+                }
+            }
+            other => return Err(fail(format!("format {other:?}"))),
+        };
+        let n = bytes.len() / a.scalar.size();
+        if let Some(c) = count {
+            if c != n {
+                return Err(fail(format!("{c} values expected, {n} found")));
+            }
+        }
+        decode_raw(&bytes, a.scalar, self.big_endian, n)
+            .ok_or_else(|| fail("bad binary data".into()))
+    }
+
+    fn indices(&self, a: &ArrayDesc, count: Option<usize>) -> Result<Vec<usize>, FormatError> {
+        let v = self.values(a, count)?;
+        let bad = || {
+            err_at(
+                self.data,
+                a.byte_pos,
+                &format!("DataArray {:?}", a.name),
+                "indices must be non-negative integers",
+            )
+        };
+        v.into_i64()
+            .ok_or_else(bad)?
+            .into_iter()
+            .map(|x| usize::try_from(x).map_err(|_| bad()))
+            .collect()
+    }
+
+    fn piece(&self, p: PieceDesc, polydata: bool) -> Result<VtkGrid, FormatError> {
+        let mut grid = VtkGrid::default();
+        let find_array =
+            |s: Section, name: &str| p.arrays.iter().find(|a| a.section == s && a.name == name);
+        let points = p.arrays.iter().find(|a| a.section == Section::Points);
+        if let Some(a) = points {
+            let v = self.values(a, Some(p.points * 3))?.into_f64();
+            grid.points = v.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect();
+        } else if p.points > 0 {
+            return Err(err_at(
+                self.data,
+                0,
+                "Points",
+                "a piece with points has no Points array",
+            ));
+        }
+        let mut source: Option<Vec<usize>> = None;
+        if polydata {
+            let mut sections = PolySections::default();
+            for (s, slot) in [
+                (Section::Verts, &mut sections.verts),
+                (Section::Lines, &mut sections.lines),
+                (Section::Polys, &mut sections.polys),
+                (Section::Strips, &mut sections.strips),
+            ] {
+                if let (Some(c), Some(o)) =
+                    (find_array(s, "connectivity"), find_array(s, "offsets"))
+                {
+                    let conn = self.indices(c, None)?;
+                    let mut offsets = vec![0];
+                    offsets.extend(self.indices(o, None)?);
+                    *slot = Some(PolySection::from_offsets(offsets, conn));
+                }
+            }
+            let (cells, src) = sections
+                .into_cells_with_source()
+                .map_err(|m| err_at(self.data, 0, "PolyData", m))?;
+            grid.cells = cells;
+            source = Some(src);
+        } else if p.cells > 0 {
+            let get = |name: &str| {
+                find_array(Section::Cells, name)
+                    .ok_or_else(|| err_at(self.data, 0, "Cells", format!("no {name:?} array")))
+            };
+            let conn = self.indices(get("connectivity")?, None)?;
+            let mut offsets = vec![0];
+            offsets.extend(self.indices(get("offsets")?, Some(p.cells))?);
+            let types: Vec<u8> = self
+                .indices(get("types")?, Some(p.cells))?
+                .into_iter()
+                .map(|t| u8::try_from(t).unwrap_or(0))
+                .collect();
+            let mut faces = Vec::new();
+            if let (Some(f), Some(fo)) = (
+                find_array(Section::Cells, "faces"),
+                find_array(Section::Cells, "faceoffsets"),
+            ) {
+                let stream = self.indices(f, None)?;
+                let ends = self
+                    .values(fo, Some(p.cells))?
+                    .into_i64()
+                    .unwrap_or_default();
+                let mut start = 0usize;
+                for &end in &ends {
+                    if end < 0 {
+                        faces.push(None);
+                        continue;
+                    }
+                    let cell = stream.get(start..end as usize).ok_or_else(|| {
+                        err_at(self.data, f.byte_pos, "faces", "faceoffsets run past faces")
+                    })?;
+                    faces.push(Some(split_faces(cell).ok_or_else(|| {
+                        err_at(self.data, f.byte_pos, "faces", "bad polyhedron face stream")
+                    })?));
+                    start = end as usize;
+                }
+            }
+            if offsets.last().copied() != Some(conn.len())
+                || offsets.windows(2).any(|w| w[0] > w[1])
+            {
+                return Err(err_at(
+                    self.data,
+                    0,
+                    "Cells",
+                    "offsets do not match connectivity",
+                ));
+            }
+            grid.cells = VtkCells {
+                types,
+                offsets,
+                connectivity: conn,
+                faces,
+            };
+        }
+        let expected_cells = source.as_ref().map_or(p.cells, |_| p.cells);
+        for a in &p.arrays {
+            let (is_point, n) = match a.section {
+                Section::PointData => (true, p.points),
+                Section::CellData => (false, expected_cells),
+                _ => continue,
+            };
+            let v = self.values(a, Some(n * a.components))?;
+            let values = match v {
+                Values::F64(x) => FieldValues::F64(x),
+                Values::I64(x) => FieldValues::I64(x),
+            };
+            let mut f = Field {
+                name: a.name.clone(),
+                components: a.components,
+                values,
+            };
+            if !is_point {
+                if let Some(src) = &source {
+                    f = expand(&f, src);
+                }
+                grid.cell_data.push(f);
+            } else {
+                grid.point_data.push(f);
+            }
+        }
+        Ok(grid)
+    }
+}
+
+fn parse_ascii_all(text: &[u8], scalar: Scalar, count: usize) -> Result<Values, String> {
+    if count != usize::MAX {
+        return parse_ascii(text, scalar, count);
+    }
+    let n = text
+        .split(|b| b.is_ascii_whitespace())
+        .filter(|t| !t.is_empty())
+        .count();
+    parse_ascii(text, scalar, n)
+}
+
+/// Appended base64 arrays: decode just enough of the stream for the header, then
+/// the whole array.
+fn decode_appended_base64(text: &[u8], header: Scalar, zlib: bool) -> Result<Vec<u8>, String> {
+    let engine = base64::engine::general_purpose::STANDARD;
+    let h = header.size();
+    let clean: Vec<u8> = text
+        .iter()
+        .copied()
+        .filter(|b| !b.is_ascii_whitespace())
+        .collect();
+    let head_chars = if zlib {
+        (3 * h).div_ceil(3) * 4
+    } else {
+        h.div_ceil(3) * 4
+    };
+    let head = engine
+        .decode(clean.get(..head_chars.min(clean.len())).unwrap_or(&[]))
+        .or_else(|_| decode_base64(&clean[..head_chars.min(clean.len())]))
+        .map_err(|e| format!("bad base64: {e}"))?;
+    let read = |at: usize| -> Option<usize> {
+        let v = decode_raw(head.get(at..)?, header, false, 1)?.into_i64()?;
+        usize::try_from(*v.first()?).ok()
+    };
+    let total_raw = if zlib {
+        let blocks = read(0).ok_or("short header")?;
+        // Header then the compressed sizes; encoded together or separately, so
+        // decode the header with its block sizes first.
+        let hchars = ((3 + blocks) * h).div_ceil(3) * 4;
+        let full_head = decode_base64(clean.get(..hchars.min(clean.len())).unwrap_or(&[]))?;
+        let sum: usize = (0..blocks)
+            .map(|b| {
+                decode_raw(
+                    full_head.get((3 + b) * h..).unwrap_or(&[]),
+                    header,
+                    false,
+                    1,
+                )
+                .and_then(|v| v.into_i64())
+                .and_then(|v| v.first().copied())
+                .unwrap_or(0) as usize
+            })
+            .sum();
+        // Separate encodings: header chars then data chars.
+        let sep = hchars + sum.div_ceil(3) * 4;
+        let joint = ((3 + blocks) * h + sum).div_ceil(3) * 4;
+        let take = if clean.get(hchars - 1) == Some(&b'=') {
+            sep
+        } else {
+            joint
+        };
+        return decode_base64(clean.get(..take.min(clean.len())).unwrap_or(&[]));
+    } else {
+        read(0).ok_or("short header")? + h
+    };
+    let joint = total_raw.div_ceil(3) * 4;
+    let sep = head_chars + (total_raw - h).div_ceil(3) * 4;
+    let take = if clean.get(head_chars - 1) == Some(&b'=') {
+        sep
+    } else {
+        joint
+    };
+    decode_base64(clean.get(..take.min(clean.len())).unwrap_or(&[]))
+}
+
+fn split_faces(cell: &[usize]) -> Option<Vec<Vec<usize>>> {
+    let n = *cell.first()?;
+    let mut at = 1;
+    let mut faces = Vec::with_capacity(n);
+    for _ in 0..n {
+        let k = *cell.get(at)?;
+        faces.push(cell.get(at + 1..at + 1 + k)?.to_vec());
+        at += 1 + k;
+    }
+    Some(faces)
+}
+
+pub(crate) fn expand(f: &Field, source: &[usize]) -> Field {
+    let c = f.components;
+    let values = match &f.values {
+        FieldValues::F64(v) => FieldValues::F64(
+            source
+                .iter()
+                .flat_map(|&s| v[s * c..(s + 1) * c].iter().copied())
+                .collect(),
+        ),
+        FieldValues::I64(v) => FieldValues::I64(
+            source
+                .iter()
+                .flat_map(|&s| v[s * c..(s + 1) * c].iter().copied())
+                .collect(),
+        ),
+    };
+    Field {
+        name: f.name.clone(),
+        components: c,
+        values,
+    }
+}
+
+/// Append piece `b` to `a`, shifting point indices.
+fn merge(a: &mut VtkGrid, b: VtkGrid) {
+    if a.points.is_empty() && a.cells.types.is_empty() {
+        *a = b;
+        return;
+    }
+    let shift = a.points.len();
+    a.points.extend(b.points);
+    let base = a.cells.connectivity.len();
+    a.cells
+        .connectivity
+        .extend(b.cells.connectivity.iter().map(|&p| p + shift));
+    a.cells
+        .offsets
+        .extend(b.cells.offsets.iter().skip(1).map(|&o| o + base));
+    a.cells.types.extend(b.cells.types);
+    if !a.cells.faces.is_empty() || !b.cells.faces.is_empty() {
+        let na = a.cells.types.len() - b.cells.offsets.len() + 1;
+        a.cells.faces.resize(na, None);
+        let nb = b.cells.offsets.len() - 1;
+        let mut bf = b.cells.faces;
+        bf.resize(nb, None);
+        a.cells.faces.extend(bf.into_iter().map(|f| {
+            f.map(|fs| {
+                fs.into_iter()
+                    .map(|x| x.into_iter().map(|p| p + shift).collect())
+                    .collect()
+            })
+        }));
+    }
+    for (mine, theirs) in [
+        (&mut a.point_data, b.point_data),
+        (&mut a.cell_data, b.cell_data),
+    ] {
+        for f in theirs {
+            if let Some(m) = mine
+                .iter_mut()
+                .find(|m| m.name == f.name && m.components == f.components)
+            {
+                match (&mut m.values, f.values) {
+                    (FieldValues::F64(x), FieldValues::F64(y)) => x.extend(y),
+                    (FieldValues::I64(x), FieldValues::I64(y)) => x.extend(y),
+                    (FieldValues::F64(x), FieldValues::I64(y)) => {
+                        x.extend(y.into_iter().map(|v| v as f64))
+                    }
+                    (FieldValues::I64(_), FieldValues::F64(_)) => {}
+                }
+            }
+        }
+    }
+}
+
+/// How array data is stored in a written file.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum XmlEncoding {
+    Ascii,
+    /// Inline base64 (`format="binary"`).
+    Base64,
+    /// Appended raw binary.
+    Raw,
+    /// Appended base64.
+    AppendedBase64,
+}
+
+struct OutArray {
+    name: String,
+    scalar: Scalar,
+    components: usize,
+    bytes: Vec<u8>,
+    ascii: String,
+}
+
+fn out_f64(name: &str, components: usize, v: &[f64], enc: XmlEncoding) -> OutArray {
+    let (bytes, ascii) = if enc == XmlEncoding::Ascii {
+        (
+            Vec::new(),
+            v.iter()
+                .map(|x| format!("{x:?}"))
+                .collect::<Vec<_>>()
+                .join(" "),
+        )
+    } else {
+        (f64_bytes(v), String::new())
+    };
+    OutArray {
+        name: name.into(),
+        scalar: Scalar::F64,
+        components,
+        bytes,
+        ascii,
+    }
+}
+
+fn out_i64(name: &str, components: usize, v: &[i64], enc: XmlEncoding) -> OutArray {
+    let (bytes, ascii) = if enc == XmlEncoding::Ascii {
+        (
+            Vec::new(),
+            v.iter()
+                .map(|x| x.to_string())
+                .collect::<Vec<_>>()
+                .join(" "),
+        )
+    } else {
+        (i64_bytes(v), String::new())
+    };
+    OutArray {
+        name: name.into(),
+        scalar: Scalar::I64,
+        components,
+        bytes,
+        ascii,
+    }
+}
+
+fn out_u8(name: &str, v: &[u8], enc: XmlEncoding) -> OutArray {
+    let (bytes, ascii) = if enc == XmlEncoding::Ascii {
+        (
+            Vec::new(),
+            v.iter()
+                .map(|x| x.to_string())
+                .collect::<Vec<_>>()
+                .join(" "),
+        )
+    } else {
+        (v.to_vec(), String::new())
+    };
+    OutArray {
+        name: name.into(),
+        scalar: Scalar::U8,
+        components: 1,
+        bytes,
+        ascii,
+    }
+}
+
+fn field_arrays(fields: &[Field], enc: XmlEncoding) -> Vec<OutArray> {
+    fields
+        .iter()
+        .map(|f| match &f.values {
+            FieldValues::F64(v) => out_f64(&f.name, f.components, v, enc),
+            FieldValues::I64(v) => out_i64(&f.name, f.components, v, enc),
+        })
+        .collect()
+}
+
+fn escape(s: &str) -> String {
+    s.replace('&', "&amp;")
+        .replace('"', "&quot;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+}
+
+struct XmlWriter<'a> {
+    out: &'a mut dyn Write,
+    enc: XmlEncoding,
+    zlib: bool,
+    appended: Vec<u8>,
+}
+
+impl XmlWriter<'_> {
+    fn array(&mut self, a: &OutArray, indent: &str) -> std::io::Result<()> {
+        let comps = if a.components > 1 {
+            format!(" NumberOfComponents=\"{}\"", a.components)
+        } else {
+            String::new()
+        };
+        let head = format!(
+            "{indent}<DataArray type=\"{}\" Name=\"{}\"{comps}",
+            a.scalar.xml_name(),
+            escape(&a.name)
+        );
+        match self.enc {
+            XmlEncoding::Ascii => writeln!(
+                self.out,
+                "{head} format=\"ascii\">\n{indent}  {}\n{indent}</DataArray>",
+                a.ascii
+            ),
+            XmlEncoding::Base64 => {
+                let packed = pack_binary(&a.bytes, self.zlib);
+                let text = if self.zlib {
+                    // VTK encodes a compressed array's header and data separately.
+                    let hlen = (3 + u64_at(&packed, 0)) * 8;
+                    let e = base64::engine::general_purpose::STANDARD;
+                    format!("{}{}", e.encode(&packed[..hlen]), e.encode(&packed[hlen..]))
+                } else {
+                    base64::engine::general_purpose::STANDARD.encode(&packed)
+                };
+                writeln!(
+                    self.out,
+                    "{head} format=\"binary\">\n{indent}  {text}\n{indent}</DataArray>"
+                )
+            }
+            XmlEncoding::Raw | XmlEncoding::AppendedBase64 => {
+                let packed = pack_binary(&a.bytes, self.zlib);
+                let offset = self.appended.len();
+                if self.enc == XmlEncoding::Raw {
+                    self.appended.extend_from_slice(&packed);
+                } else {
+                    self.appended.extend_from_slice(
+                        base64::engine::general_purpose::STANDARD
+                            .encode(&packed)
+                            .as_bytes(),
+                    );
+                }
+                writeln!(self.out, "{head} format=\"appended\" offset=\"{offset}\"/>")
+            }
+        }
+    }
+}
+
+fn u64_at(b: &[u8], at: usize) -> usize {
+    b.get(at..at + 8)
+        .and_then(|s| s.try_into().ok())
+        .map_or(0, u64::from_le_bytes) as usize
+}
+
+/// Write a `.vtu` (or, with `polydata`, a `.vtp` of vertices, lines and polygons).
+pub fn write_xml(
+    grid: &VtkGrid,
+    out: &mut dyn Write,
+    enc: XmlEncoding,
+    zlib: bool,
+    polydata: bool,
+) -> Result<(), FormatError> {
+    let mut w = XmlWriter {
+        out,
+        enc,
+        zlib,
+        appended: Vec::new(),
+    };
+    let kind = if polydata {
+        "PolyData"
+    } else {
+        "UnstructuredGrid"
+    };
+    let compressor = if zlib && enc != XmlEncoding::Ascii {
+        " compressor=\"vtkZLibDataCompressor\""
+    } else {
+        ""
+    };
+    writeln!(w.out, "<?xml version=\"1.0\"?>")?;
+    writeln!(w.out, "<VTKFile type=\"{kind}\" version=\"1.0\" byte_order=\"LittleEndian\" header_type=\"UInt64\"{compressor}>")?;
+    writeln!(w.out, "  <{kind}>")?;
+    let n = grid.cells.types.len();
+    let mut order: Vec<usize> = (0..n).collect();
+    if polydata {
+        let rank = |t: u8| match t {
+            1 => Ok(0),
+            3 => Ok(1),
+            5 | 9 | 7 => Ok(2),
+            other => Err(FormatError::Unsupported(format!(
+                ".vtp holds vertices, lines and polygons, not VTK cell type {other}; write .vtu"
+            ))),
+        };
+        let ranks: Vec<u8> = grid
+            .cells
+            .types
+            .iter()
+            .map(|&t| rank(t))
+            .collect::<Result<_, _>>()?;
+        order.sort_by_key(|&i| ranks[i]);
+        let count = |r: u8| ranks.iter().filter(|&&x| x == r).count();
+        writeln!(w.out, "    <Piece NumberOfPoints=\"{}\" NumberOfVerts=\"{}\" NumberOfLines=\"{}\" NumberOfStrips=\"0\" NumberOfPolys=\"{}\">", grid.points.len(), count(0), count(1), count(2))?;
+    } else {
+        writeln!(
+            w.out,
+            "    <Piece NumberOfPoints=\"{}\" NumberOfCells=\"{n}\">",
+            grid.points.len()
+        )?;
+    }
+    let reorder = |f: &Field| -> Field {
+        if !polydata {
+            return f.clone();
+        }
+        expand(f, &order)
+    };
+    writeln!(w.out, "      <PointData>")?;
+    for a in field_arrays(&grid.point_data, enc) {
+        w.array(&a, "        ")?;
+    }
+    writeln!(w.out, "      </PointData>")?;
+    writeln!(w.out, "      <CellData>")?;
+    let cell_fields: Vec<Field> = grid.cell_data.iter().map(reorder).collect();
+    for a in field_arrays(&cell_fields, enc) {
+        w.array(&a, "        ")?;
+    }
+    writeln!(w.out, "      </CellData>")?;
+    writeln!(w.out, "      <Points>")?;
+    let flat: Vec<f64> = grid.points.iter().flatten().copied().collect();
+    w.array(&out_f64("Points", 3, &flat, enc), "        ")?;
+    writeln!(w.out, "      </Points>")?;
+    let cell =
+        |i: usize| &grid.cells.connectivity[grid.cells.offsets[i]..grid.cells.offsets[i + 1]];
+    if polydata {
+        for (r, tag) in [(0u8, "Verts"), (1, "Lines"), (2, "Polys")] {
+            let members: Vec<usize> = order
+                .iter()
+                .copied()
+                .filter(|&i| match grid.cells.types[i] {
+                    1 => r == 0,
+                    3 => r == 1,
+                    _ => r == 2,
+                })
+                .collect();
+            let mut conn = Vec::new();
+            let mut offs = Vec::new();
+            for &i in &members {
+                conn.extend(cell(i).iter().map(|&p| p as i64));
+                offs.push(conn.len() as i64);
+            }
+            writeln!(w.out, "      <{tag}>")?;
+            w.array(&out_i64("connectivity", 1, &conn, enc), "        ")?;
+            w.array(&out_i64("offsets", 1, &offs, enc), "        ")?;
+            writeln!(w.out, "      </{tag}>")?;
+        }
+    } else {
+        writeln!(w.out, "      <Cells>")?;
+        let conn: Vec<i64> = grid.cells.connectivity.iter().map(|&p| p as i64).collect();
+        let offs: Vec<i64> = grid.cells.offsets[1..].iter().map(|&p| p as i64).collect();
+        w.array(&out_i64("connectivity", 1, &conn, enc), "        ")?;
+        w.array(&out_i64("offsets", 1, &offs, enc), "        ")?;
+        w.array(&out_u8("types", &grid.cells.types, enc), "        ")?;
+        if grid.cells.faces.iter().any(Option::is_some) {
+            let mut stream = Vec::new();
+            let mut ends = Vec::new();
+            for f in &grid.cells.faces {
+                match f {
+                    Some(faces) => {
+                        stream.push(faces.len() as i64);
+                        for face in faces {
+                            stream.push(face.len() as i64);
+                            stream.extend(face.iter().map(|&p| p as i64));
+                        }
+                        ends.push(stream.len() as i64);
+                    }
+                    None => ends.push(-1),
+                }
+            }
+            w.array(&out_i64("faces", 1, &stream, enc), "        ")?;
+            w.array(&out_i64("faceoffsets", 1, &ends, enc), "        ")?;
+        }
+        writeln!(w.out, "      </Cells>")?;
+    }
+    writeln!(w.out, "    </Piece>")?;
+    writeln!(w.out, "  </{kind}>")?;
+    if matches!(enc, XmlEncoding::Raw | XmlEncoding::AppendedBase64) {
+        let e = if enc == XmlEncoding::Raw {
+            "raw"
+        } else {
+            "base64"
+        };
+        write!(w.out, "  <AppendedData encoding=\"{e}\">\n   _")?;
+        let appended = std::mem::take(&mut w.appended);
+        w.out.write_all(&appended)?;
+        writeln!(w.out, "\n  </AppendedData>")?;
+    }
+    writeln!(w.out, "</VTKFile>")?;
+    Ok(())
+}

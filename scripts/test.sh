@@ -1,0 +1,23 @@
+#!/usr/bin/env bash
+# The one test command: builds the oracle venv on first use (or when its pinned
+# requirements change), then runs every Rust test in the workspace. CI runs this
+# same script through .ci/run.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+root=$(pwd)
+
+venv="$root/.venv"
+req="$root/scripts/requirements-oracle.txt"
+stamp="$venv/.meshmorph-requirements"
+want=$(sha256sum "$req" | cut -d' ' -f1)
+if [ ! -x "$venv/bin/python" ] || [ "$(cat "$stamp" 2>/dev/null)" != "$want" ]; then
+  echo "scripts/test.sh: building the oracle venv in .venv (pinned in scripts/requirements-oracle.txt)"
+  rm -rf "$venv"
+  python3 -m venv "$venv"
+  "$venv/bin/python" -m pip install --quiet --upgrade pip
+  "$venv/bin/python" -m pip install --quiet -r "$req"
+  echo "$want" > "$stamp"
+fi
+export MESHMORPH_ORACLE_PYTHON="$venv/bin/python"
+
+cargo test --workspace --locked "$@"
