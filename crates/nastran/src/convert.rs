@@ -301,7 +301,8 @@ fn element_kind_for(cell_type: CellType) -> Option<ElementKind> {
 
 /// Bulk data for a mesh: a GRID per point (ids from the mesh, else 1..n), an
 /// element card per cell (ids from the mesh, else 1..n; PID from `property_id`,
-/// else 1). Lines become CROD. Points are written in basic (CP 0).
+/// else 1). Lines become CROD. Points are written in basic (CP 0). The result has
+/// no executive or case control: it is bulk data to INCLUDE from a deck.
 pub fn mesh_to_bulk_data(mesh: &Mesh) -> Result<BulkData, ToBulkError> {
     let point_ids: Vec<u64> = match mesh.point_ids() {
         Some(ids) => ids.to_vec(),
@@ -314,11 +315,8 @@ pub fn mesh_to_bulk_data(mesh: &Mesh) -> Result<BulkData, ToBulkError> {
     };
     check_unique("element", &element_ids)?;
     let pid_field = mesh.cell_field(names::PROPERTY_ID);
-    let mut model = BulkData {
-        begin_bulk: true,
-        ..BulkData::default()
-    };
-    model.grids = mesh
+    // Pure bulk data (no BEGIN BULK): a file to INCLUDE from a deck's case control.
+    let grids = mesh
         .points()
         .iter()
         .zip(&point_ids)
@@ -332,6 +330,10 @@ pub fn mesh_to_bulk_data(mesh: &Mesh) -> Result<BulkData, ToBulkError> {
             origin: Origin::default(),
         })
         .collect();
+    let mut model = BulkData {
+        grids,
+        ..BulkData::default()
+    };
     let mut cell = 0usize;
     for block in mesh.cells() {
         let t = block.cell_type();

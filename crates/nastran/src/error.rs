@@ -36,6 +36,14 @@ pub enum ErrorKind {
         given: usize,
         allowed: &'static str,
     },
+    #[error("the line ends with the continuation marker {0:?}, but no continuation line follows")]
+    UnterminatedContinuation(String),
+    #[error("a NUL byte at byte {0}: this is a binary file, not a Nastran deck")]
+    Binary(u64),
+    #[error("no GRID or element cards: is this a Nastran deck?")]
+    NoMesh,
+    #[error("the deck has BEGIN BULK but ends without ENDDATA: was it cut short?")]
+    NoEnddata,
     #[error("the continuation has no card to continue")]
     OrphanContinuation,
     #[error("the quoted path is never closed")]

@@ -47,7 +47,13 @@ static INFO: FormatInfo = FormatInfo {
     extensions: &["bdf", "nas", "dat", "blk", "bulk", "inc", "pch"],
     can_read: true,
     can_write: true,
-    write_options: &[("field", "small (default), large or free")],
+    write_options: &[
+        ("field", "small (default), large or free"),
+        (
+            "deck",
+            "full (default: CEND and BEGIN BULK around the cards) or bulk (cards only, to INCLUDE)",
+        ),
+    ],
 };
 
 impl MeshFormat for NastranFormat {
@@ -80,6 +86,16 @@ impl MeshFormat for NastranFormat {
 
     fn read(&self, input: Input<'_>) -> Result<Mesh, FormatError> {
         let model = read_bulk_data(input.data, input.path)?;
+        if model.grids.is_empty() && model.elements.is_empty() {
+            return Err(NastranError {
+                file: input.path.map(Into::into),
+                line: 1,
+                card: None,
+                field: None,
+                kind: ErrorKind::NoMesh,
+            }
+            .into());
+        }
         Ok(bulk_data_to_mesh(&model)?)
     }
 
@@ -95,7 +111,14 @@ impl MeshFormat for NastranFormat {
             "free" => FieldFormat::Free,
             _ => FieldFormat::Small,
         };
-        let model = mesh_to_bulk_data(mesh).map_err(|e| FormatError::Unsupported(e.to_string()))?;
+        let mut model =
+            mesh_to_bulk_data(mesh).map_err(|e| FormatError::Unsupported(e.to_string()))?;
+        if options.choice("deck", &["full", "bulk"], "full")? == "full" {
+            // The smallest deck that Nastran's readers accept as one: an empty
+            // executive and case control.
+            model.header = vec!["CEND".to_string()];
+            model.begin_bulk = true;
+        }
         write_bulk_data(&model, out, format)?;
         Ok(())
     }

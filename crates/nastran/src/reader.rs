@@ -66,6 +66,9 @@ struct CardBuf {
     file: u32,
     /// Byte range of the card's lines in its file, for verbatim copies.
     bytes: Range<usize>,
+    /// The continuation marker (field 10) of the card's last line, if it has one:
+    /// a line must follow that continues the card.
+    pending: Option<(String, u64)>,
 }
 
 struct Reader {
@@ -109,12 +112,17 @@ impl Reader {
         top: bool,
         depth: usize,
     ) -> Result<(), NastranError> {
+        if let Some(at) = memchr::memchr(0, data) {
+            let line = 1 + data[..at].iter().filter(|&&b| b == b'\n').count() as u64;
+            return Err(self.error(file, line, ErrorKind::Binary(at as u64)));
+        }
         let text: Cow<str> = String::from_utf8_lossy(data);
         let text = text.as_ref();
         let mut in_bulk = !top || !has_begin_bulk(text);
         let mut offset = 0usize;
         let mut line_no = 0u64;
         let mut expanded = String::new();
+        let mut ended = false;
         let mut lines = text.split_inclusive('\n');
         while let Some(raw) = lines.next() {
             line_no += 1;
@@ -140,6 +148,7 @@ impl Reader {
             }
             let lead = content.trim_start();
             if starts_with_ignore_case(lead, "ENDDATA") {
+                ended = true;
                 break;
             }
             if starts_with_ignore_case(lead, "INCLUDE")
@@ -180,7 +189,13 @@ impl Reader {
             };
             self.add_line(content, file, line_no, start..offset, text)?;
         }
-        self.finish_card(text)
+        self.finish_card(text)?;
+        // A deck with executive and case control must close its bulk data; one that
+        // does not was cut short.
+        if top && self.model.begin_bulk && !ended {
+            return Err(self.error(file, line_no, ErrorKind::NoEnddata));
+        }
+        Ok(())
     }
 
     fn include(
@@ -241,6 +256,7 @@ impl Reader {
                 return Err(self.error(file, line_no, ErrorKind::OrphanContinuation));
             }
             self.card.bytes.end = bytes.end;
+            self.card.pending = None;
         } else {
             self.finish_card(source)?;
             let card = &mut self.card;
@@ -262,11 +278,18 @@ impl Reader {
             if data > per_line + 1 {
                 return Err(self.error(file, line_no, ErrorKind::FreeFieldTooLong(tokens.len())));
             }
+            if data == per_line + 1 {
+                card.pending = continuation_marker(tokens[per_line + 1]).map(|m| (m, line_no));
+            }
             for i in 0..per_line {
                 push_field(card, tokens.get(i + 1).copied().unwrap_or(""), line_no);
             }
         } else {
             let width = if large { 16 } else { 8 };
+            card.pending = line
+                .get(72..)
+                .and_then(continuation_marker)
+                .map(|m| (m, line_no));
             let body = line.get(..72).unwrap_or(line);
             for i in 0..per_line {
                 let start = 8 + i * width;
@@ -287,6 +310,12 @@ impl Reader {
             return Ok(());
         }
         self.card.active = false;
+        if let Some((marker, line)) = self.card.pending.take() {
+            let file = self.card.file;
+            let mut e = self.error(file, line, ErrorKind::UnterminatedContinuation(marker));
+            e.card = Some(self.card.name.clone());
+            return Err(e);
+        }
         // Trailing blank fields carry no meaning; drop them so "given" counts work.
         while let Some((r, _)) = self.card.fields.last() {
             if r.is_empty() {
@@ -393,6 +422,12 @@ impl Reader {
         }
         Ok(())
     }
+}
+
+/// A field 10 that announces a continuation: `+` or `*` then a name.
+fn continuation_marker(field: &str) -> Option<String> {
+    let f = field.trim();
+    (f.starts_with('+') || f.starts_with('*')).then(|| f.to_string())
 }
 
 fn push_field(card: &mut CardBuf, text: &str, line: u64) {

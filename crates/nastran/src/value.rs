@@ -6,8 +6,8 @@
 //! decimal point or an exponent; a field of digits only is an integer.
 
 use nom::branch::alt;
-use nom::character::complete::{digit0, digit1, one_of};
-use nom::combinator::{opt, recognize};
+use nom::character::complete::{digit1, one_of};
+use nom::combinator::opt;
 use nom::sequence::pair;
 use nom::{IResult, Parser};
 
@@ -40,19 +40,34 @@ impl Value<'_> {
     }
 }
 
-/// `[+-]? (digits [. digits?] | . digits)`; returns the text matched.
+/// `[+-]? digits? [. digits?]` with at least one digit; returns the text matched.
+///
+/// Scanned by hand: nom 8's `recognize` measures what its parser consumed by
+/// pointer offsets, and `digit0` can return an empty remainder that does not point
+/// into the input, so `recognize(digit0)` gives `""` for `"123"`.
 fn mantissa(input: &str) -> IResult<&str, &str> {
-    recognize((
-        opt(one_of("+-")),
-        alt((
-            recognize(pair(
-                digit1,
-                opt(pair(nom::character::complete::char('.'), digit0)),
-            )),
-            recognize(pair(nom::character::complete::char('.'), digit1)),
-        )),
-    ))
-    .parse(input)
+    let b = input.as_bytes();
+    let mut i = usize::from(matches!(b.first(), Some(b'+' | b'-')));
+    let digits_start = i;
+    while b.get(i).is_some_and(u8::is_ascii_digit) {
+        i += 1;
+    }
+    let mut digits = i - digits_start;
+    if b.get(i) == Some(&b'.') {
+        i += 1;
+        let frac_start = i;
+        while b.get(i).is_some_and(u8::is_ascii_digit) {
+            i += 1;
+        }
+        digits += i - frac_start;
+    }
+    if digits == 0 {
+        return Err(nom::Err::Error(nom::error::Error::new(
+            input,
+            nom::error::ErrorKind::Digit,
+        )));
+    }
+    Ok((&input[i..], &input[..i]))
 }
 
 /// An exponent: `E`/`D` with an optional sign, or a bare sign; returns (sign, digits).
@@ -142,6 +157,10 @@ mod tests {
             ("+3.E2", 300.0),
             ("1e3", 1000.0),
             ("7-2", 0.07),
+            ("1.5", 1.5),
+            ("8.313", 8.313),
+            ("-12.75", -12.75),
+            ("0.009999999999999998", 0.009999999999999998),
         ];
         for (text, want) in cases {
             match parse_value(text) {

@@ -233,14 +233,21 @@ impl CardWriter<'_> {
         }
         self.line.push_str(&format!("{head:<8}"));
         let mut text = String::with_capacity(24);
+        // Explicit continuation markers (`+` in column 73 and column 1, `*` for
+        // large field): every reader accepts them, while some (meshio) ignore the
+        // implicit blank-field kind.
+        let marker = if width == 16 { '*' } else { '+' };
+        let mut line_start = 0;
         for (i, f) in self.fields.iter().enumerate() {
             if i > 0 && i % per_line == 0 {
-                trim_end(&mut self.line);
-                self.line.push_str(if width == 16 {
-                    "\n*       "
-                } else {
-                    "\n        "
-                });
+                while self.line.len() < line_start + 72 {
+                    self.line.push(' ');
+                }
+                self.line.push(marker);
+                self.line.push('\n');
+                line_start = self.line.len();
+                self.line.push(marker);
+                self.line.push_str("       ");
             }
             text.clear();
             format_field(f, width, &mut text);

@@ -24,6 +24,46 @@ pub struct VtkCells {
     pub faces: Vec<Option<Vec<Vec<usize>>>>,
 }
 
+impl VtkCells {
+    /// Check what the mesh model will rely on: known cell types with the right
+    /// node counts and point indices in range. The message names the cell.
+    pub fn check(&self, points: usize) -> Result<(), String> {
+        let n = self.types.len();
+        if self.offsets.len() != n + 1 {
+            return Err(format!(
+                "{n} cell types but {} cells",
+                self.offsets.len().saturating_sub(1)
+            ));
+        }
+        for i in 0..n {
+            let nodes = self
+                .connectivity
+                .get(self.offsets[i]..self.offsets[i + 1])
+                .ok_or_else(|| format!("cell {i}: offsets run past the connectivity"))?;
+            let vtk = self.types[i];
+            let expected = match vtk {
+                VTK_PIXEL => Some(4),
+                VTK_VOXEL => Some(8),
+                _ => CellType::from_vtk_id(vtk)
+                    .ok_or_else(|| format!("cell {i}: VTK cell type {vtk} is not supported"))?
+                    .node_count(),
+            };
+            if let Some(k) = expected.filter(|&k| k != nodes.len()) {
+                return Err(format!(
+                    "cell {i}: VTK cell type {vtk} has {k} nodes, this one {}",
+                    nodes.len()
+                ));
+            }
+            if let Some(&p) = nodes.iter().find(|&&p| p >= points) {
+                return Err(format!(
+                    "cell {i} refers to point {p}, but there are {points} points"
+                ));
+            }
+        }
+        Ok(())
+    }
+}
+
 /// Points, cells and arrays of one dataset.
 #[derive(Debug, Clone, Default)]
 pub struct VtkGrid {

@@ -180,6 +180,7 @@ pub fn read_legacy(data: &[u8]) -> Result<VtkGrid, FormatError> {
     let mut types: Option<Vec<u8>> = None;
     let mut poly = PolySections::default();
     let mut attribute_target: Option<(bool, usize)> = None;
+    let mut cells_at = 0usize;
     while let Some(line) = cur.line() {
         let mut words = line.split_whitespace();
         let key = words.next().unwrap_or("").to_ascii_uppercase();
@@ -204,6 +205,7 @@ pub fn read_legacy(data: &[u8]) -> Result<VtkGrid, FormatError> {
                     "POLYGONS" => "POLYGONS",
                     _ => "TRIANGLE_STRIPS",
                 };
+                cells_at = cur.pos;
                 let a = number(&cur, words.next())?;
                 let b = number(&cur, words.next())?;
                 let parsed = read_cell_array(&mut cur, a, b)?;
@@ -332,6 +334,11 @@ pub fn read_legacy(data: &[u8]) -> Result<VtkGrid, FormatError> {
         }
         grid.cells = legacy_polyhedra(types, offsets, connectivity).map_err(|m| cur.err(m))?;
     }
+    cur.pos = cells_at;
+    cur.section = "CELLS";
+    grid.cells
+        .check(grid.points.len())
+        .map_err(|m| cur.err(m))?;
     Ok(grid)
 }
 
@@ -546,11 +553,11 @@ pub fn write_legacy(
             flat.push((b - a) as i64);
             flat.extend_from_slice(&conn[a..b]);
         }
-        w.int32(&flat)?;
+        w.int32(&flat, 9)?;
     }
     writeln!(w.out, "CELL_TYPES {ncells}")?;
     let types: Vec<i64> = grid.cells.types.iter().map(|&t| t as i64).collect();
-    w.int32(&types)?;
+    w.int32(&types, 9)?;
     for (is_point, fields, n) in [
         (true, &grid.point_data, grid.points.len()),
         (false, &grid.cell_data, ncells),
@@ -574,6 +581,14 @@ pub fn write_legacy(
                 FieldValues::F64(v) => {
                     writeln!(w.out, "{name} {} {n} double", f.components)?;
                     w.floats(v, f.components.max(1))?;
+                }
+                // 4.2 readers (meshio's among them) know `int` but not
+                // `vtktypeint64`; `int` is 32 bits on every platform, unlike `long`.
+                FieldValues::I64(v)
+                    if !version51 && v.iter().all(|&x| i32::try_from(x).is_ok()) =>
+                {
+                    writeln!(w.out, "{name} {} {n} int", f.components)?;
+                    w.int32(v, f.components.max(1))?;
                 }
                 FieldValues::I64(v) => {
                     writeln!(w.out, "{name} {} {n} vtktypeint64", f.components)?;
@@ -617,13 +632,13 @@ impl LegacyWriter<'_> {
         self.ints_ascii(v, per_line)
     }
 
-    fn int32(&mut self, v: &[i64]) -> std::io::Result<()> {
+    fn int32(&mut self, v: &[i64], per_line: usize) -> std::io::Result<()> {
         if self.binary {
             let bytes: Vec<u8> = v.iter().flat_map(|&x| (x as i32).to_be_bytes()).collect();
             self.out.write_all(&bytes)?;
             return writeln!(self.out);
         }
-        self.ints_ascii(v, 9)
+        self.ints_ascii(v, per_line)
     }
 
     fn ints_ascii(&mut self, v: &[i64], per_line: usize) -> std::io::Result<()> {

@@ -74,6 +74,15 @@ fn err_at(data: &[u8], pos: usize, context: &str, message: impl Into<String>) ->
 
 /// Read a `.vtu` or `.vtp` file.
 pub fn read_xml(data: &[u8]) -> Result<VtkGrid, FormatError> {
+    let trimmed = data.trim_ascii_end();
+    if !trimmed.ends_with(b"</VTKFile>") {
+        return Err(err_at(
+            data,
+            data.len(),
+            "VTKFile",
+            "the file ends before </VTKFile>: was it cut short?",
+        ));
+    }
     let appended_at = find(data, b"<AppendedData");
     let head = &data[..appended_at.unwrap_or(data.len())];
     let mut reader = quick_xml::Reader::from_reader(head);
@@ -740,35 +749,37 @@ impl XmlWriter<'_> {
                 a.ascii
             ),
             XmlEncoding::Base64 => {
-                let packed = pack_binary(&a.bytes, self.zlib);
-                let text = if self.zlib {
-                    // VTK encodes a compressed array's header and data separately.
-                    let hlen = (3 + u64_at(&packed, 0)) * 8;
-                    let e = base64::engine::general_purpose::STANDARD;
-                    format!("{}{}", e.encode(&packed[..hlen]), e.encode(&packed[hlen..]))
-                } else {
-                    base64::engine::general_purpose::STANDARD.encode(&packed)
-                };
+                let text = encode_base64(&a.bytes, self.zlib);
                 writeln!(
                     self.out,
                     "{head} format=\"binary\">\n{indent}  {text}\n{indent}</DataArray>"
                 )
             }
             XmlEncoding::Raw | XmlEncoding::AppendedBase64 => {
-                let packed = pack_binary(&a.bytes, self.zlib);
                 let offset = self.appended.len();
                 if self.enc == XmlEncoding::Raw {
-                    self.appended.extend_from_slice(&packed);
+                    self.appended
+                        .extend_from_slice(&pack_binary(&a.bytes, self.zlib));
                 } else {
-                    self.appended.extend_from_slice(
-                        base64::engine::general_purpose::STANDARD
-                            .encode(&packed)
-                            .as_bytes(),
-                    );
+                    self.appended
+                        .extend_from_slice(encode_base64(&a.bytes, self.zlib).as_bytes());
                 }
                 writeln!(self.out, "{head} format=\"appended\" offset=\"{offset}\"/>")
             }
         }
+    }
+}
+
+/// Base64 of one array as VTK writes it: header and data in one stream when
+/// uncompressed; a compressed array's block header encoded on its own, then its data.
+fn encode_base64(data: &[u8], zlib: bool) -> String {
+    let packed = pack_binary(data, zlib);
+    let e = base64::engine::general_purpose::STANDARD;
+    if zlib {
+        let hlen = (3 + u64_at(&packed, 0)) * 8;
+        format!("{}{}", e.encode(&packed[..hlen]), e.encode(&packed[hlen..]))
+    } else {
+        e.encode(&packed)
     }
 }
 

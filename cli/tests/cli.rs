@@ -1,0 +1,220 @@
+//! End-to-end tests of the `meshmorph` binary: exit codes, located errors, no
+//! output left behind on failure, `info --json`, standard input and output.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+
+fn bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_meshmorph"))
+}
+
+fn fixtures() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../fixtures")
+}
+
+#[test]
+fn every_bad_fixture_fails_with_a_located_error_and_leaves_no_output() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let mut count = 0;
+    for entry in std::fs::read_dir(fixtures().join("bad")).expect("fixtures/bad") {
+        let path = entry.expect("entry").path();
+        if path.extension().is_some_and(|e| e == "md") {
+            continue;
+        }
+        count += 1;
+        let name = path
+            .file_name()
+            .expect("name")
+            .to_string_lossy()
+            .to_string();
+        for ext in ["vtu", "bdf"] {
+            let out = dir.path().join(format!("{name}.{ext}"));
+            let result = bin()
+                .arg("convert")
+                .arg(&path)
+                .arg(&out)
+                .output()
+                .expect("run");
+            let stderr = String::from_utf8_lossy(&result.stderr);
+            assert_eq!(
+                result.status.code(),
+                Some(2),
+                "{name}: exit code; stderr: {stderr}"
+            );
+            assert!(
+                stderr.contains(&name),
+                "{name}: the error names the file: {stderr}"
+            );
+            // Located: `file:LINE:` or a byte offset.
+            let located = stderr.split(&name).nth(1).is_some_and(|rest| {
+                rest.starts_with(':')
+                    && rest[1..].chars().next().is_some_and(|c| c.is_ascii_digit())
+            }) || stderr.contains("byte ");
+            assert!(
+                located,
+                "{name}: the error gives a line or byte offset: {stderr}"
+            );
+            assert!(!out.exists(), "{name}: no output file may be left");
+        }
+        let leftovers: Vec<_> = std::fs::read_dir(dir.path()).expect("dir").collect();
+        assert!(
+            leftovers.is_empty(),
+            "{name}: temporary files left: {leftovers:?}"
+        );
+    }
+    assert!(count >= 17, "{count} bad fixtures");
+}
+
+#[test]
+fn the_errors_the_issue_names_read_as_promised() {
+    let out = bin()
+        .arg("info")
+        .arg(fixtures().join("bad/bad_integer.bdf"))
+        .output()
+        .expect("run");
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        stderr
+            .contains("bad_integer.bdf:4: CHEXA 1034: field 5: expected an integer, found \"1.5\""),
+        "{stderr}"
+    );
+    assert_eq!(out.status.code(), Some(2));
+}
+
+#[test]
+fn info_json_describes_the_bracket() {
+    let out = bin()
+        .args(["info", "--json"])
+        .arg(fixtures().join("bracket.bdf"))
+        .output()
+        .expect("run");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("json");
+    assert_eq!(v["points"], 14);
+    assert_eq!(v["dimension"], 3);
+    for (t, n) in [
+        ("hexahedron", 1),
+        ("wedge", 1),
+        ("tetra", 1),
+        ("quad", 1),
+        ("triangle", 1),
+        ("line", 1),
+    ] {
+        assert_eq!(v["cells"][t], n, "{t}");
+    }
+    // GRID 13 sits at r = 1, theta = 90 deg, z = 2 in CORD2C 5: y = 1, z = 2 in basic.
+    assert_eq!(v["bounds"][1][2], 2.0);
+    assert_eq!(v["bounds"][0][0], 0.0);
+    assert_eq!(v["bounds"][1][0], 2.0);
+    assert_eq!(
+        v["sets"]["point"]["spc_1"], 5,
+        "SPC1 1 THRU 4 and SPC 1 on grid 9"
+    );
+    assert_eq!(v["unsupported_cards"]["PLOAD4"], 1);
+}
+
+#[test]
+fn convert_through_stdin_and_stdout_keeps_ids() {
+    let deck = std::fs::read(fixtures().join("bracket.bdf")).expect("deck");
+    let mut child = bin()
+        .args([
+            "convert",
+            "-",
+            "-",
+            "--from",
+            "nastran",
+            "--to",
+            "vtu",
+            "-O",
+            "encoding=ascii",
+        ])
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .spawn()
+        .expect("spawn");
+    {
+        use std::io::Write;
+        child
+            .stdin
+            .take()
+            .expect("stdin")
+            .write_all(&deck)
+            .expect("write");
+    }
+    let out = child.wait_with_output().expect("wait");
+    assert!(out.status.success());
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        text.contains("Name=\"node_id\""),
+        "node ids travel as point data"
+    );
+    assert!(
+        text.contains("1 2 3 10 11 20"),
+        "element ids in file order: {text}"
+    );
+}
+
+#[test]
+fn unknown_write_option_and_format_are_usage_errors() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let out = dir.path().join("x.bdf");
+    let r = bin()
+        .arg("convert")
+        .arg(fixtures().join("bracket.bdf"))
+        .arg(&out)
+        .args(["-O", "colour=blue"])
+        .output()
+        .expect("run");
+    assert_eq!(r.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&r.stderr).contains("it takes: field, deck"));
+    assert!(!out.exists());
+    let r = bin()
+        .arg("convert")
+        .arg(fixtures().join("bracket.bdf"))
+        .arg(dir.path().join("x.unknown"))
+        .output()
+        .expect("run");
+    assert_eq!(r.status.code(), Some(2));
+    let r = bin()
+        .args(["convert", "--frobnicate"])
+        .output()
+        .expect("run");
+    assert_eq!(r.status.code(), Some(2), "clap usage errors exit 2");
+}
+
+/// A VTU cannot say which line card an element was, so CBAR 20 comes back as CROD
+/// 20, with its id and PID.
+#[test]
+fn nastran_to_vtu_to_nastran_keeps_every_id() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let vtu = dir.path().join("b.vtu");
+    let back = dir.path().join("b.bdf");
+    assert!(bin()
+        .arg("convert")
+        .arg(fixtures().join("bracket.bdf"))
+        .arg(&vtu)
+        .status()
+        .expect("run")
+        .success());
+    assert!(bin()
+        .arg("convert")
+        .arg(&vtu)
+        .arg(&back)
+        .args(["-O", "field=large"])
+        .status()
+        .expect("run")
+        .success());
+    let text = std::fs::read_to_string(&back).expect("deck");
+    for card in [
+        "GRID*                 13",
+        "CHEXA*                 1               1",
+        "CROD*                 20               3",
+        "CQUAD4*               10               2",
+    ] {
+        assert!(text.contains(card), "{card:?} in\n{text}");
+    }
+}

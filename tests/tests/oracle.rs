@@ -1,0 +1,286 @@
+//! Oracle tests: independent programs read the same files and must agree.
+//!
+//! - pyNastran: every deck we read (gmsh-generated in free, small and large field,
+//!   the corpus, the bundled example) gives pyNastran's node positions in the basic
+//!   system and its element card counts; every deck we write reads back in pyNastran
+//!   with the same nodes and elements.
+//! - pyvista (VTK's own readers) and meshio: every VTK file we write, in every
+//!   encoding, has the same points and cells for them as for us.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use meshmorph_core::{Mesh, WriteOptions};
+use meshmorph_io::Registry;
+use meshmorph_tests::*;
+
+fn corpus_decks() -> Vec<PathBuf> {
+    let Some(c) = corpus() else { return Vec::new() };
+    let mut out = Vec::new();
+    let mut stack = vec![c.join("nastran")];
+    while let Some(dir) = stack.pop() {
+        for e in std::fs::read_dir(&dir).expect("corpus dir").flatten() {
+            let p = e.path();
+            if p.is_dir() {
+                stack.push(p);
+            } else if matches!(p.extension().and_then(|e| e.to_str()), Some("bdf" | "blk")) {
+                out.push(p);
+            }
+        }
+    }
+    out.sort();
+    out
+}
+
+fn gmsh_decks(python: &Path, dir: &Path) -> Vec<PathBuf> {
+    let v = oracle(python, "gmsh-decks", &[dir.to_path_buf()]);
+    v.as_array()
+        .expect("paths")
+        .iter()
+        .map(|p| PathBuf::from(p.as_str().expect("path")))
+        .collect()
+}
+
+/// Our reading of a deck against pyNastran's.
+fn assert_deck_matches_pynastran(
+    deck: &Path,
+    ours: &meshmorph_nastran::BulkData,
+    theirs: &serde_json::Value,
+) {
+    let what = deck.display().to_string();
+    let mesh = meshmorph_nastran::bulk_data_to_mesh(ours).unwrap_or_else(|e| panic!("{e}"));
+    let nodes = theirs["nodes"].as_object().expect("nodes");
+    assert_eq!(nodes.len(), mesh.points().len(), "{what}: node count");
+    let scale = mesh.bounds().map_or(1.0, |b| {
+        (0..3)
+            .map(|k| (b[1][k] - b[0][k]).abs())
+            .fold(1e-12, f64::max)
+    });
+    let ids = mesh.point_ids().expect("GRID ids");
+    for (id, p) in ids.iter().zip(mesh.points()) {
+        let q = floats(&nodes[&id.to_string()]);
+        for k in 0..3 {
+            assert!(
+                (p[k] - q[k]).abs() <= 1e-12 * scale,
+                "{what}: GRID {id}: ours {p:?}, pyNastran {q:?}"
+            );
+        }
+    }
+    let mut ours_count: BTreeMap<String, i64> = BTreeMap::new();
+    for e in &ours.elements {
+        *ours_count.entry(e.kind.name().to_string()).or_default() += 1;
+    }
+    for (card, n) in &ours_count {
+        assert_eq!(
+            theirs["card_count"][card].as_i64(),
+            Some(*n),
+            "{what}: {card} count"
+        );
+    }
+    for kind in meshmorph_nastran::model::ElementKind::ALL {
+        if let Some(n) = theirs["card_count"][kind.name()].as_i64() {
+            assert_eq!(
+                ours_count.get(kind.name()),
+                Some(&n),
+                "{what}: {} count",
+                kind.name()
+            );
+        }
+    }
+}
+
+#[test]
+fn decks_read_like_pynastran() {
+    let Some(python) = oracle_python() else {
+        return;
+    };
+    let dir = tempfile::tempdir().expect("tempdir");
+    let mut decks = gmsh_decks(&python, dir.path());
+    let generated = decks.len();
+    // Nine meshes, each in free, small and large field.
+    assert_eq!(generated, 27, "gmsh wrote {generated} decks");
+    decks.push(root().join("fixtures/bracket.bdf"));
+    decks.extend(corpus_decks());
+    let answers = oracle(&python, "nastran", &decks);
+    for deck in &decks {
+        let ours = meshmorph_nastran::read_bulk_data_file(deck).unwrap_or_else(|e| panic!("{e}"));
+        assert_deck_matches_pynastran(deck, &ours, entry(&answers, deck));
+    }
+    eprintln!(
+        "{} decks agree with pyNastran ({generated} from gmsh)",
+        decks.len()
+    );
+}
+
+#[test]
+fn decks_we_write_read_in_pynastran() {
+    let Some(python) = oracle_python() else {
+        return;
+    };
+    let dir = tempfile::tempdir().expect("tempdir");
+    let sources = gmsh_decks(&python, dir.path());
+    let registry = Registry::default();
+    let mut written = Vec::new();
+    let mut meshes = Vec::new();
+    for (i, src) in sources
+        .iter()
+        .enumerate()
+        .filter(|(_, p)| p.to_string_lossy().ends_with("_free.bdf"))
+    {
+        let mesh = registry.read(src, None).unwrap_or_else(|e| panic!("{e}"));
+        for field in ["small", "large", "free"] {
+            let out = dir.path().join(format!("ours_{i}_{field}.bdf"));
+            registry
+                .write(&mesh, &out, None, &WriteOptions::new().with("field", field))
+                .expect("write");
+            written.push(out);
+            meshes.push(mesh.clone());
+        }
+    }
+    let answers = oracle(&python, "nastran", &written);
+    let meshio = oracle(
+        &python,
+        "meshio",
+        &written
+            .iter()
+            .filter(|p| p.to_string_lossy().ends_with("_small.bdf"))
+            .cloned()
+            .collect::<Vec<_>>(),
+    );
+    for (path, mesh) in written.iter().zip(&meshes) {
+        let ours = meshmorph_nastran::read_bulk_data_file(path).unwrap_or_else(|e| panic!("{e}"));
+        assert_deck_matches_pynastran(path, &ours, entry(&answers, path));
+        let back = meshmorph_nastran::bulk_data_to_mesh(&ours).expect("mesh");
+        assert_eq!(back.cell_count(), mesh.cell_count(), "{}", path.display());
+        if path.to_string_lossy().ends_with("_small.bdf") {
+            // meshio reads small field only (its large-field reader loses cells).
+            assert_matches_meshio(
+                &path.display().to_string(),
+                &back,
+                entry(&meshio, path),
+                1e-12,
+                MeshioSource::Nastran,
+            );
+        }
+    }
+}
+
+/// The encodings each VTK writer has, as write options.
+fn vtk_variants() -> Vec<(&'static str, Vec<(&'static str, &'static str)>)> {
+    let mut v = Vec::new();
+    for enc in ["base64", "raw", "appended-base64", "ascii"] {
+        for compress in ["none", "zlib"] {
+            if enc == "ascii" && compress == "zlib" {
+                continue;
+            }
+            v.push(("vtu", vec![("encoding", enc), ("compress", compress)]));
+        }
+    }
+    for format in ["binary", "ascii"] {
+        for version in ["5.1", "4.2"] {
+            v.push(("vtk", vec![("format", format), ("version", version)]));
+        }
+    }
+    v
+}
+
+#[test]
+fn vtk_files_we_write_load_in_pyvista_and_meshio() {
+    let Some(python) = oracle_python() else {
+        return;
+    };
+    let dir = tempfile::tempdir().expect("tempdir");
+    let registry = Registry::default();
+    let mut meshes: Vec<(String, Mesh)> = sample_meshes();
+    for src in gmsh_decks(&python, dir.path())
+        .iter()
+        .filter(|p| p.to_string_lossy().ends_with("_large.bdf"))
+    {
+        meshes.push((
+            src.display().to_string(),
+            registry.read(src, None).expect("gmsh deck"),
+        ));
+    }
+    for deck in corpus_decks() {
+        meshes.push((
+            deck.display().to_string(),
+            registry.read(&deck, None).expect("corpus deck"),
+        ));
+    }
+    let mut files: Vec<(PathBuf, usize, bool)> = Vec::new();
+    for (m, (name, mesh)) in meshes.iter().enumerate() {
+        let poly = mesh
+            .cells()
+            .iter()
+            .any(|b| b.cell_type() == meshmorph_core::CellType::Polyhedron);
+        for (v, (ext, opts)) in vtk_variants().into_iter().enumerate() {
+            if poly && ext == "vtk" && opts.contains(&("version", "5.1")) {
+                continue;
+            }
+            let path = dir.path().join(format!("m{m}_v{v}.{ext}"));
+            let mut o = WriteOptions::new();
+            for (k, val) in &opts {
+                o.set(*k, *val);
+            }
+            registry
+                .write(mesh, &path, None, &o)
+                .unwrap_or_else(|e| panic!("{name} {opts:?}: {e}"));
+            // meshio cannot read raw appended data (its reader expects base64), nor
+            // polyhedra in legacy files; VTK checks those.
+            // meshio 5.3.5's VTK readers fail on pyramid13 and wedge15 (KeyError).
+            let meshio_lacks = mesh.cells().iter().any(|b| {
+                matches!(
+                    b.cell_type(),
+                    meshmorph_core::CellType::Pyramid13 | meshmorph_core::CellType::Wedge15
+                )
+            });
+            let meshio_reads =
+                !(opts.contains(&("encoding", "raw")) || meshio_lacks || poly && ext == "vtk");
+            files.push((path, m, meshio_reads));
+        }
+        let surface = mesh.cells().iter().all(|b| {
+            b.cell_type().dimension() < 3
+                && b.cell_type().node_count().is_none_or(|n| n <= 4)
+                && !matches!(b.cell_type(), meshmorph_core::CellType::Line3)
+        });
+        if surface {
+            let path = dir.path().join(format!("m{m}.vtp"));
+            registry
+                .write(mesh, &path, None, &WriteOptions::new())
+                .unwrap_or_else(|e| panic!("{name} vtp: {e}"));
+            // meshio has no .vtp reader.
+            files.push((path, m, false));
+        }
+    }
+    let paths: Vec<PathBuf> = files.iter().map(|f| f.0.clone()).collect();
+    let pv = oracle(&python, "pyvista", &paths);
+    let meshio_paths: Vec<PathBuf> = files.iter().filter(|f| f.2).map(|f| f.0.clone()).collect();
+    let mi = oracle(&python, "meshio", &meshio_paths);
+    for (path, m, meshio_reads) in &files {
+        let (name, mesh) = &meshes[*m];
+        let what = format!("{name} as {}", path.display());
+        let ordered = if path.extension().and_then(|e| e.to_str()) == Some("vtp") {
+            // .vtp stores vertices, lines, then polygons: compare with what we read.
+            registry.read(path, None).expect("read back")
+        } else {
+            mesh.clone()
+        };
+        assert_matches_pyvista(&what, &ordered, entry(&pv, path), 0.0);
+        let ids = entry(&pv, path)["point_data"]["node_id"].clone();
+        if let Some(point_ids) = mesh.point_ids() {
+            assert_eq!(
+                ints(&ids),
+                point_ids.iter().map(|&i| i as i64).collect::<Vec<_>>(),
+                "{what}: node_id"
+            );
+        }
+        if *meshio_reads {
+            assert_matches_meshio(&what, mesh, entry(&mi, path), 0.0, MeshioSource::Vtk);
+        }
+    }
+    eprintln!(
+        "{} files checked with pyvista, {} with meshio",
+        paths.len(),
+        meshio_paths.len()
+    );
+}
