@@ -157,18 +157,14 @@ fn info(
     let head = if input == Path::new("-") {
         Vec::new()
     } else {
-        let mut h =
-            std::fs::read(input).map_err(|e| anyhow::anyhow!("{}: {e}", input.display()))?;
-        h.truncate(4096);
-        h
+        meshmorph_io::read_head(input)?
     };
     let format = registry.detect_read(input, &head, from)?.info().name;
     // Nastran decks also report the cards meshmorph keeps but does not model.
     let (mesh, unsupported): (Mesh, BTreeMap<String, usize>) =
         if format == "nastran" && input != Path::new("-") {
-            let model = meshmorph_nastran::read_bulk_data_file(input)?;
-            let mesh = meshmorph_nastran::bulk_data_to_mesh(&model)?;
-            (mesh, model.unsupported_counts())
+            let read = meshmorph_nastran::read_mesh_file(input)?;
+            (read.mesh, read.unsupported)
         } else {
             (registry.read(input, Some(format))?, BTreeMap::new())
         };

@@ -102,6 +102,19 @@ pub trait MeshFormat: Send + Sync {
 
     fn read(&self, input: Input<'_>) -> Result<Mesh, FormatError>;
 
+    /// Read a file. The default reads it whole and calls [`MeshFormat::read`];
+    /// formats that can stream (text formats, large files) override it.
+    fn read_path(&self, path: &std::path::Path) -> Result<Mesh, FormatError> {
+        let data = std::fs::read(path).map_err(|e| FormatError::Io {
+            path: Some(path.to_path_buf()),
+            source: e,
+        })?;
+        self.read(Input {
+            path: Some(path),
+            data: &data,
+        })
+    }
+
     fn write(
         &self,
         mesh: &Mesh,

@@ -47,6 +47,21 @@ impl Default for Registry {
     }
 }
 
+/// The first bytes of a file, for content sniffing.
+pub fn read_head(path: &Path) -> Result<Vec<u8>, IoError> {
+    let io = |e| FormatError::Io {
+        path: Some(path.to_path_buf()),
+        source: e,
+    };
+    let mut head = Vec::with_capacity(HEAD);
+    std::fs::File::open(path)
+        .map_err(io)?
+        .take(HEAD as u64)
+        .read_to_end(&mut head)
+        .map_err(io)?;
+    Ok(head)
+}
+
 fn extension(path: &Path) -> Option<String> {
     path.extension()
         .map(|e| e.to_string_lossy().to_ascii_lowercase())
@@ -121,37 +136,28 @@ impl Registry {
             })
     }
 
-    /// Read a mesh from `path` (`-` for standard input).
+    /// Read a mesh from `path` (`-` for standard input). Files are not loaded
+    /// whole here: only their head, to detect the format, which then reads the file
+    /// its own way (streaming, for text formats).
     pub fn read(&self, path: &Path, format: Option<&str>) -> Result<Mesh, IoError> {
-        let stdin = path == Path::new("-");
-        let data = if stdin {
-            let mut d = Vec::new();
+        if path == Path::new("-") {
+            let mut data = Vec::new();
             std::io::stdin()
-                .read_to_end(&mut d)
+                .read_to_end(&mut data)
                 .map_err(|e| FormatError::Io {
                     path: None,
                     source: e,
                 })?;
-            d
-        } else {
-            std::fs::read(path).map_err(|e| FormatError::Io {
-                path: Some(path.to_path_buf()),
-                source: e,
-            })?
-        };
-        let head = &data[..data.len().min(HEAD)];
-        let f = self.detect_read(path, head, format)?;
-        let input = Input {
-            path: (!stdin).then_some(path),
-            data: &data,
-        };
-        f.read(input).map_err(|e| {
-            if stdin {
-                IoError::Format(e)
-            } else {
-                IoError::Format(e.in_file(path))
-            }
-        })
+            let f = self.detect_read(path, &data[..data.len().min(HEAD)], format)?;
+            return Ok(f.read(Input {
+                path: None,
+                data: &data,
+            })?);
+        }
+        let head = read_head(path)?;
+        let f = self.detect_read(path, &head, format)?;
+        f.read_path(path)
+            .map_err(|e| IoError::Format(e.in_file(path)))
     }
 
     /// Write `mesh` to `path` (`-` for standard output) atomically.

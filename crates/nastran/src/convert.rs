@@ -42,7 +42,7 @@ pub fn cell_type_of(kind: ElementKind, nodes: usize) -> CellType {
     }
 }
 
-fn vtk_order(cell_type: CellType) -> Option<&'static [usize]> {
+pub(crate) fn vtk_order(cell_type: CellType) -> Option<&'static [usize]> {
     match cell_type {
         CellType::Hexahedron20 => Some(&HEX20_ORDER),
         CellType::Wedge15 => Some(&WEDGE15_ORDER),

@@ -23,20 +23,39 @@ pub mod convert;
 pub mod coord;
 pub mod error;
 pub mod f06;
+pub mod mesh_reader;
 pub mod model;
 pub mod reader;
 pub mod value;
 pub mod writer;
 
 use std::io::Write;
+use std::path::Path;
 
 use meshmorph_core::{FormatError, FormatInfo, Input, Mesh, MeshFormat, WriteOptions};
 
 pub use convert::{bulk_data_to_mesh, mesh_to_bulk_data};
 pub use error::{ErrorKind, NastranError};
+pub use mesh_reader::{read_mesh, read_mesh_file, MeshRead};
 pub use model::BulkData;
 pub use reader::{read_bulk_data, read_bulk_data_file};
 pub use writer::{write_bulk_data, FieldFormat};
+
+/// A deck without a single GRID or element is not a mesh (and is most likely not a
+/// deck at all).
+fn mesh_of(read: MeshRead, path: Option<&Path>) -> Result<Mesh, FormatError> {
+    if read.mesh.points().is_empty() && read.mesh.cells().is_empty() {
+        return Err(NastranError {
+            file: path.map(Into::into),
+            line: 1,
+            card: None,
+            field: None,
+            kind: ErrorKind::NoMesh,
+        }
+        .into());
+    }
+    Ok(read.mesh)
+}
 
 /// The registry entry for Nastran bulk data.
 pub struct NastranFormat;
@@ -85,18 +104,11 @@ impl MeshFormat for NastranFormat {
     }
 
     fn read(&self, input: Input<'_>) -> Result<Mesh, FormatError> {
-        let model = read_bulk_data(input.data, input.path)?;
-        if model.grids.is_empty() && model.elements.is_empty() {
-            return Err(NastranError {
-                file: input.path.map(Into::into),
-                line: 1,
-                card: None,
-                field: None,
-                kind: ErrorKind::NoMesh,
-            }
-            .into());
-        }
-        Ok(bulk_data_to_mesh(&model)?)
+        mesh_of(read_mesh(input.data, input.path)?, input.path)
+    }
+
+    fn read_path(&self, path: &Path) -> Result<Mesh, FormatError> {
+        mesh_of(read_mesh_file(path)?, Some(path))
     }
 
     fn write(

@@ -1,17 +1,20 @@
-//! From deck text to the card model.
+//! From deck text to cards, and cards to the card model.
 //!
-//! Lines are sliced by column (small field: 8 columns, large field: 16, columns past
-//! 72 ignored), split at commas (free field), or tab-expanded to 8-column stops, then
-//! assembled into cards: a line whose first field is blank or starts with `+` or `*`
-//! continues the card before it. Field values go through the nom grammar in
-//! [`crate::value`]. Positional slicing is done by hand because fixed-column fields
-//! are not a grammar: nom would add nothing there but overhead on the hot path.
+//! Lines are streamed from the file (never the whole file in memory), sliced by
+//! column (small field: 8 columns, large field: 16, columns past 72 ignored), split at
+//! commas (free field), or tab-expanded to 8-column stops, then assembled into cards:
+//! a line whose first field is blank or starts with `+` or `*` continues the card
+//! before it. Each complete card goes to a [`CardSink`]: [`ModelSink`] builds the
+//! full card model, the mesh reader (`crate::mesh_reader`) only what a mesh needs.
+//! Field values go through the nom grammar in [`crate::value`]. Positional slicing is
+//! done by hand because fixed-column fields are not a grammar: nom would add nothing
+//! there but overhead on the hot path.
 //!
-//! Memory: one reusable buffer holds the card being assembled, so a deck is read in
-//! one pass with no allocation per field.
+//! Memory: one reusable buffer holds the card being assembled, and one the line, so
+//! a deck is read in one pass with no allocation per field.
 
-use std::borrow::Cow;
 use std::collections::HashMap;
+use std::io::{BufRead, BufReader};
 use std::ops::Range;
 use std::path::{Path, PathBuf};
 
@@ -20,10 +23,40 @@ use crate::model::*;
 use crate::value::{parse_value, OwnedValue, Value};
 
 const MAX_INCLUDE_DEPTH: usize = 32;
+pub(crate) const READ_BUFFER: usize = 1 << 16;
+
+/// Where complete cards go.
+pub(crate) trait CardSink {
+    fn card(&mut self, card: &Card<'_>) -> Result<(), NastranError>;
+    /// A line of executive or case control, verbatim.
+    fn header(&mut self, _line: &str) {}
+    /// Whether the sink wants the verbatim text of cards (unmodelled ones).
+    fn wants_text(&self) -> bool {
+        false
+    }
+}
 
 /// Read a deck from a file, following INCLUDEs relative to it.
 pub fn read_bulk_data_file(path: &Path) -> Result<BulkData, NastranError> {
-    let data = std::fs::read(path).map_err(|e| NastranError {
+    let mut sink = ModelSink::default();
+    let deck = read_deck_file(path, &mut sink)?;
+    sink.model.files.0 = deck.files;
+    sink.model.begin_bulk = deck.begin_bulk;
+    Ok(sink.model)
+}
+
+/// Read a deck from bytes. `path` names the file in errors and is where relative
+/// INCLUDEs are resolved (the working directory when `None`).
+pub fn read_bulk_data(data: &[u8], path: Option<&Path>) -> Result<BulkData, NastranError> {
+    let mut sink = ModelSink::default();
+    let deck = read_deck_bytes(data, path, &mut sink)?;
+    sink.model.files.0 = deck.files;
+    sink.model.begin_bulk = deck.begin_bulk;
+    Ok(sink.model)
+}
+
+fn open_error(path: &Path, e: std::io::Error) -> NastranError {
+    NastranError {
         file: Some(path.to_path_buf()),
         line: 0,
         card: None,
@@ -32,31 +65,123 @@ pub fn read_bulk_data_file(path: &Path) -> Result<BulkData, NastranError> {
             path: path.display().to_string(),
             message: e.to_string(),
         },
-    })?;
-    read_bulk_data(&data, Some(path))
+    }
 }
 
-/// Read a deck from bytes. `path` names the file in errors and is where relative
-/// INCLUDEs are resolved (the working directory when `None`).
-pub fn read_bulk_data(data: &[u8], path: Option<&Path>) -> Result<BulkData, NastranError> {
-    let mut reader = Reader {
-        model: BulkData::default(),
-        card: CardBuf::default(),
-        grid_lines: HashMap::new(),
-        element_lines: HashMap::new(),
-    };
-    reader
-        .model
-        .files
-        .0
-        .push(path.map(Path::to_path_buf).unwrap_or_default());
-    reader.read_file(data, 0, true, 0)?;
-    Ok(reader.model)
+/// What the lexer learnt of a deck besides its cards.
+pub(crate) struct DeckInfo {
+    /// The files read: the main file first, then INCLUDEs in the order met.
+    pub(crate) files: Vec<PathBuf>,
+    pub(crate) begin_bulk: bool,
+    /// Whether the main file's ENDDATA was met.
+    pub(crate) ended: bool,
+}
+
+/// Stream a deck file into `sink`.
+pub(crate) fn read_deck_file<S: CardSink>(
+    path: &Path,
+    sink: &mut S,
+) -> Result<DeckInfo, NastranError> {
+    let open = || std::fs::File::open(path).map_err(|e| open_error(path, e));
+    let has_header = find_begin_bulk(BufReader::with_capacity(READ_BUFFER, open()?))
+        .map_err(|e| open_error(path, e))?
+        .is_some();
+    let mut lexer = Lexer::new(sink, Some(path));
+    lexer.read(
+        BufReader::with_capacity(READ_BUFFER, open()?),
+        0,
+        has_header,
+        0,
+    )?;
+    Ok(lexer.info())
+}
+
+/// Read a deck held in memory into `sink`.
+pub(crate) fn read_deck_bytes<S: CardSink>(
+    data: &[u8],
+    path: Option<&Path>,
+    sink: &mut S,
+) -> Result<DeckInfo, NastranError> {
+    let has_header = find_begin_bulk(data).ok().flatten().is_some();
+    let mut lexer = Lexer::new(sink, path);
+    lexer.read(data, 0, has_header, 0)?;
+    Ok(lexer.info())
+}
+
+/// Read bytes `start..start + len` of a deck file into `sink`: one piece of a deck
+/// read in parallel. The range must begin at a card's first line (or at 0, with
+/// `header` when the deck has executive and case control). The ENDDATA check is the
+/// caller's, who sees every piece.
+pub(crate) fn read_deck_range<S: CardSink>(
+    path: &Path,
+    sink: &mut S,
+    start: u64,
+    len: u64,
+    header: bool,
+) -> Result<DeckInfo, NastranError> {
+    use std::io::{Read, Seek, SeekFrom};
+    let mut file = std::fs::File::open(path).map_err(|e| open_error(path, e))?;
+    file.seek(SeekFrom::Start(start))
+        .map_err(|e| open_error(path, e))?;
+    let mut lexer = Lexer::new(sink, Some(path));
+    lexer.check_enddata = false;
+    lexer.read(
+        BufReader::with_capacity(READ_BUFFER, file.take(len)),
+        0,
+        header,
+        0,
+    )?;
+    Ok(lexer.info())
+}
+
+/// Where bulk data starts: just past a line `BEGIN BULK` (or `BEGIN SUPER`), when
+/// there is one; everything before it is executive and case control.
+pub(crate) fn find_begin_bulk<R: BufRead>(mut r: R) -> std::io::Result<Option<u64>> {
+    let mut line = Vec::with_capacity(256);
+    let mut offset = 0u64;
+    loop {
+        line.clear();
+        let n = read_line(&mut r, &mut line)?;
+        if n == 0 {
+            return Ok(None);
+        }
+        offset += n as u64;
+        let text = String::from_utf8_lossy(&line);
+        let t = text.trim_start();
+        if starts_with_ignore_case(t, "BEGIN") && is_begin_bulk(t) {
+            return Ok(Some(offset));
+        }
+    }
+}
+
+/// Append the next line (with its newline) to `out`; the bytes read, 0 at the end.
+/// `BufRead::read_until` scans byte by byte; this uses the SIMD `memchr`.
+pub(crate) fn read_line<R: BufRead>(reader: &mut R, out: &mut Vec<u8>) -> std::io::Result<usize> {
+    let mut total = 0;
+    loop {
+        let buf = reader.fill_buf()?;
+        if buf.is_empty() {
+            return Ok(total);
+        }
+        match memchr::memchr(b'\n', buf) {
+            Some(i) => {
+                out.extend_from_slice(&buf[..=i]);
+                reader.consume(i + 1);
+                return Ok(total + i + 1);
+            }
+            None => {
+                let n = buf.len();
+                out.extend_from_slice(buf);
+                reader.consume(n);
+                total += n;
+            }
+        }
+    }
 }
 
 /// The card being assembled: its fields' text in one buffer.
 #[derive(Default)]
-struct CardBuf {
+pub(crate) struct CardBuf {
     active: bool,
     name: String,
     text: String,
@@ -64,32 +189,61 @@ struct CardBuf {
     fields: Vec<(Range<usize>, u64)>,
     first_line: u64,
     file: u32,
-    /// Byte range of the card's lines in its file, for verbatim copies.
-    bytes: Range<usize>,
+    /// The card's lines verbatim (comment lines between them included), kept only
+    /// when the sink wants them.
+    raw: String,
+    /// Comment lines met inside the card, kept until a continuation shows they
+    /// belong to it.
+    stash: String,
     /// The continuation marker (field 10) of the card's last line, if it has one:
     /// a line must follow that continues the card.
-    pending: Option<(String, u64)>,
+    /// (Kept as a line number and a reused buffer: most card lines of a long deck
+    /// carry one, and they must not cost an allocation each.)
+    pending: Option<u64>,
+    pending_marker: String,
 }
 
-struct Reader {
-    model: BulkData,
+struct Lexer<'s, S: CardSink> {
+    sink: &'s mut S,
     card: CardBuf,
-    grid_lines: HashMap<u64, u64>,
-    element_lines: HashMap<u64, u64>,
+    files: Vec<PathBuf>,
+    begin_bulk: bool,
+    keep_text: bool,
+    check_enddata: bool,
+    ended: bool,
 }
 
 /// A view of one complete card for the card parsers.
-struct Card<'a> {
-    name: &'a str,
+pub(crate) struct Card<'a> {
+    pub(crate) name: &'a str,
     buf: &'a CardBuf,
     file: Option<&'a Path>,
 }
 
-impl Reader {
+impl<'s, S: CardSink> Lexer<'s, S> {
+    fn new(sink: &'s mut S, path: Option<&Path>) -> Self {
+        let keep_text = sink.wants_text();
+        Lexer {
+            sink,
+            card: CardBuf::default(),
+            files: vec![path.map(Path::to_path_buf).unwrap_or_default()],
+            begin_bulk: false,
+            keep_text,
+            check_enddata: true,
+            ended: false,
+        }
+    }
+
+    fn info(self) -> DeckInfo {
+        DeckInfo {
+            files: self.files,
+            begin_bulk: self.begin_bulk,
+            ended: self.ended,
+        }
+    }
+
     fn file_path(&self, file: u32) -> Option<PathBuf> {
-        self.model
-            .files
-            .0
+        self.files
             .get(file as usize)
             .filter(|p| !p.as_os_str().is_empty())
             .cloned()
@@ -105,37 +259,57 @@ impl Reader {
         }
     }
 
-    fn read_file(
+    /// Read one file. `header` says that the file has executive and case control
+    /// before `BEGIN BULK` (only ever true for the main file).
+    fn read<R: BufRead>(
         &mut self,
-        data: &[u8],
+        mut reader: R,
         file: u32,
-        top: bool,
+        header: bool,
         depth: usize,
     ) -> Result<(), NastranError> {
-        if let Some(at) = memchr::memchr(0, data) {
-            let line = 1 + data[..at].iter().filter(|&&b| b == b'\n').count() as u64;
-            return Err(self.error(file, line, ErrorKind::Binary(at as u64)));
-        }
-        let text: Cow<str> = String::from_utf8_lossy(data);
-        let text = text.as_ref();
-        let mut in_bulk = !top || !has_begin_bulk(text);
-        let mut offset = 0usize;
+        let mut in_bulk = !header;
+        let mut offset = 0u64;
         let mut line_no = 0u64;
+        let mut bytes = Vec::with_capacity(256);
         let mut expanded = String::new();
         let mut ended = false;
-        let mut lines = text.split_inclusive('\n');
-        while let Some(raw) = lines.next() {
+        let io = |s: &Self, e: std::io::Error, line: u64| {
+            s.error(
+                file,
+                line,
+                ErrorKind::Include {
+                    path: s
+                        .file_path(file)
+                        .map(|p| p.display().to_string())
+                        .unwrap_or_default(),
+                    message: e.to_string(),
+                },
+            )
+        };
+        loop {
+            bytes.clear();
+            let n = read_line(&mut reader, &mut bytes).map_err(|e| io(self, e, line_no))?;
+            if n == 0 {
+                break;
+            }
             line_no += 1;
-            let start = offset;
-            offset += raw.len();
-            let line = raw.trim_end_matches(['\n', '\r']);
+            if let Some(at) = memchr::memchr(0, &bytes) {
+                return Err(self.error(file, line_no, ErrorKind::Binary(offset + at as u64)));
+            }
+            offset += n as u64;
+            let text = match std::str::from_utf8(&bytes) {
+                Ok(t) => std::borrow::Cow::Borrowed(t),
+                Err(_) => String::from_utf8_lossy(&bytes),
+            };
+            let line = text.trim_end_matches(['\n', '\r']);
             if !in_bulk {
-                let upper = line.trim_start();
-                if starts_with_ignore_case(upper, "BEGIN") && is_begin_bulk(upper) {
+                let t = line.trim_start();
+                if starts_with_ignore_case(t, "BEGIN") && is_begin_bulk(t) {
                     in_bulk = true;
-                    self.model.begin_bulk = true;
+                    self.begin_bulk = true;
                 } else {
-                    self.model.header.push(line.to_string());
+                    self.sink.header(line);
                 }
                 continue;
             }
@@ -143,7 +317,11 @@ impl Reader {
                 Some(i) => &line[..i],
                 None => line,
             };
-            if content.trim().is_empty() {
+            if content.bytes().all(|b| b.is_ascii_whitespace()) {
+                if self.keep_text && self.card.active {
+                    self.card.stash.push('\n');
+                    self.card.stash.push_str(line);
+                }
                 continue;
             }
             let lead = content.trim_start();
@@ -154,20 +332,24 @@ impl Reader {
             if starts_with_ignore_case(lead, "INCLUDE")
                 && lead[7..].starts_with([' ', '\t', '\'', '"'])
             {
-                self.finish_card(text)?;
+                self.finish_card()?;
                 let include_line = line_no;
                 let mut spec = lead[7..].trim().to_string();
                 if let Some(quote) = spec.chars().next().filter(|c| *c == '\'' || *c == '"') {
                     while spec[1..].find(quote).is_none() {
-                        let Some(next) = lines.next() else {
+                        bytes.clear();
+                        let n =
+                            read_line(&mut reader, &mut bytes).map_err(|e| io(self, e, line_no))?;
+                        if n == 0 {
                             return Err(self.error(
                                 file,
                                 include_line,
                                 ErrorKind::UnterminatedInclude,
                             ));
-                        };
+                        }
                         line_no += 1;
-                        offset += next.len();
+                        offset += n as u64;
+                        let next = String::from_utf8_lossy(&bytes);
                         let next = next.trim_end_matches(['\n', '\r']);
                         let next = match memchr::memchr(b'$', next.as_bytes()) {
                             Some(i) => &next[..i],
@@ -181,19 +363,30 @@ impl Reader {
                 self.include(&spec, file, include_line, depth)?;
                 continue;
             }
-            let content = if content.contains('\t') && !content.contains(',') {
+            let (mut comma, mut tab) = (false, false);
+            for i in memchr::memchr2_iter(b',', b'\t', content.as_bytes()) {
+                if content.as_bytes()[i] == b',' {
+                    comma = true;
+                } else {
+                    tab = true;
+                }
+            }
+            let content = if tab && !comma {
                 expand_tabs(content, &mut expanded);
                 expanded.as_str()
             } else {
                 content
             };
-            self.add_line(content, file, line_no, start..offset, text)?;
+            self.add_line(content, line, comma, file, line_no)?;
         }
-        self.finish_card(text)?;
+        self.finish_card()?;
         // A deck with executive and case control must close its bulk data; one that
         // does not was cut short.
-        if top && self.model.begin_bulk && !ended {
-            return Err(self.error(file, line_no, ErrorKind::NoEnddata));
+        if file == 0 {
+            self.ended = ended;
+            if self.check_enddata && self.begin_bulk && !ended {
+                return Err(self.error(file, line_no, ErrorKind::NoEnddata));
+            }
         }
         Ok(())
     }
@@ -213,7 +406,7 @@ impl Reader {
             .and_then(|p| p.parent().map(Path::to_path_buf))
             .unwrap_or_default();
         let target = base.join(spec);
-        let data = std::fs::read(&target).map_err(|e| {
+        let reader = std::fs::File::open(&target).map_err(|e| {
             let mut err = self.error(
                 file,
                 line,
@@ -225,26 +418,32 @@ impl Reader {
             err.card = Some("INCLUDE".into());
             err
         })?;
-        let index = self.model.files.0.len() as u32;
-        self.model.files.0.push(target);
-        self.read_file(&data, index, false, depth + 1)
+        let index = self.files.len() as u32;
+        self.files.push(target);
+        self.read(
+            BufReader::with_capacity(READ_BUFFER, reader),
+            index,
+            false,
+            depth + 1,
+        )
     }
 
+    /// One card line: `line` is its content (comment cut, tabs expanded), `raw` the
+    /// line as written, `free` whether it has a comma (free field).
     fn add_line(
         &mut self,
         line: &str,
+        raw: &str,
+        free: bool,
         file: u32,
         line_no: u64,
-        bytes: Range<usize>,
-        source: &str,
     ) -> Result<(), NastranError> {
-        let free = line.contains(',');
         let first: &str = if free {
             line.split(',').next().unwrap_or("")
         } else {
             line.get(..8).unwrap_or(line)
         };
-        let first = first.trim();
+        let first = first.trim_ascii();
         let continuation = first.is_empty() || first.starts_with('+') || first.starts_with('*');
         let large = if continuation {
             first.starts_with('*')
@@ -255,63 +454,91 @@ impl Reader {
             if !self.card.active {
                 return Err(self.error(file, line_no, ErrorKind::OrphanContinuation));
             }
-            self.card.bytes.end = bytes.end;
             self.card.pending = None;
+            if self.keep_text {
+                let card = &mut self.card;
+                card.raw.push_str(&card.stash);
+                card.stash.clear();
+                card.raw.push('\n');
+                card.raw.push_str(raw);
+            }
         } else {
-            self.finish_card(source)?;
+            self.finish_card()?;
             let card = &mut self.card;
             card.active = true;
             card.name.clear();
-            card.name
-                .push_str(&first.trim_end_matches('*').to_ascii_uppercase());
+            card.name.extend(
+                first
+                    .trim_end_matches('*')
+                    .chars()
+                    .map(|c| c.to_ascii_uppercase()),
+            );
             card.text.clear();
             card.fields.clear();
             card.first_line = line_no;
             card.file = file;
-            card.bytes = bytes;
+            card.stash.clear();
+            card.raw.clear();
+            if self.keep_text {
+                card.raw.push_str(raw);
+            }
         }
         let per_line = if large { 4 } else { 8 };
         let card = &mut self.card;
         if free {
-            let tokens: Vec<&str> = line.split(',').collect();
-            let data = tokens.len() - 1;
-            if data > per_line + 1 {
-                return Err(self.error(file, line_no, ErrorKind::FreeFieldTooLong(tokens.len())));
+            let mut tokens = line.split(',');
+            tokens.next();
+            let mut count = 0;
+            for token in tokens {
+                count += 1;
+                if count <= per_line {
+                    push_field(card, token, line_no);
+                } else if count == per_line + 1 {
+                    card.set_pending(token, line_no);
+                } else {
+                    return Err(self.error(file, line_no, ErrorKind::FreeFieldTooLong(count + 1)));
+                }
             }
-            if data == per_line + 1 {
-                card.pending = continuation_marker(tokens[per_line + 1]).map(|m| (m, line_no));
-            }
-            for i in 0..per_line {
-                push_field(card, tokens.get(i + 1).copied().unwrap_or(""), line_no);
+            for _ in count..per_line {
+                push_field(card, "", line_no);
             }
         } else {
             let width = if large { 16 } else { 8 };
-            card.pending = line
-                .get(72..)
-                .and_then(continuation_marker)
-                .map(|m| (m, line_no));
+            match line.get(72..) {
+                Some(field10) => card.set_pending(field10, line_no),
+                None => card.pending = None,
+            }
             let body = line.get(..72).unwrap_or(line);
+            // One copy of the line; the fields are trimmed ranges of it.
+            let base = card.text.len();
+            card.text.push_str(body);
+            let bytes = body.as_bytes();
             for i in 0..per_line {
-                let start = 8 + i * width;
-                let end = (start + width).min(body.len());
-                let text = if start < body.len() {
-                    body.get(start..end).unwrap_or("")
-                } else {
-                    ""
-                };
-                push_field(card, text, line_no);
+                let mut a = (8 + i * width).min(bytes.len());
+                let mut b = (8 + (i + 1) * width).min(bytes.len());
+                if !body.is_char_boundary(a) || !body.is_char_boundary(b) {
+                    a = b;
+                }
+                while a < b && bytes[a].is_ascii_whitespace() {
+                    a += 1;
+                }
+                while b > a && bytes[b - 1].is_ascii_whitespace() {
+                    b -= 1;
+                }
+                card.fields.push((base + a..base + b, line_no));
             }
         }
         Ok(())
     }
 
-    fn finish_card(&mut self, source: &str) -> Result<(), NastranError> {
+    fn finish_card(&mut self) -> Result<(), NastranError> {
         if !self.card.active {
             return Ok(());
         }
         self.card.active = false;
-        if let Some((marker, line)) = self.card.pending.take() {
+        if let Some(line) = self.card.pending.take() {
             let file = self.card.file;
+            let marker = self.card.pending_marker.clone();
             let mut e = self.error(file, line, ErrorKind::UnterminatedContinuation(marker));
             e.card = Some(self.card.name.clone());
             return Err(e);
@@ -324,27 +551,39 @@ impl Reader {
                 break;
             }
         }
-        let name = std::mem::take(&mut self.card.name);
-        let result = self.parse_card(&name, source);
-        self.card.name = name;
-        result
-    }
-
-    fn parse_card(&mut self, name: &str, source: &str) -> Result<(), NastranError> {
         let file = self.file_path(self.card.file);
         let card = Card {
-            name,
+            name: &self.card.name,
             buf: &self.card,
             file: file.as_deref(),
         };
-        let origin = Origin {
-            file: self.card.file,
-            line: self.card.first_line,
-        };
+        self.sink.card(&card)
+    }
+}
+
+/// Builds the full card model.
+#[derive(Default)]
+pub(crate) struct ModelSink {
+    pub(crate) model: BulkData,
+    grid_lines: HashMap<u64, u64>,
+    element_lines: HashMap<u64, u64>,
+}
+
+impl CardSink for ModelSink {
+    fn wants_text(&self) -> bool {
+        true
+    }
+
+    fn header(&mut self, line: &str) {
+        self.model.header.push(line.to_string());
+    }
+
+    fn card(&mut self, card: &Card<'_>) -> Result<(), NastranError> {
+        let origin = card.origin();
         let m = &mut self.model;
-        match name {
+        match card.name {
             "GRID" => {
-                let grid = parse_grid(&card, origin)?;
+                let grid = parse_grid(card, origin)?;
                 if let Some(&first_line) = self.grid_lines.get(&grid.id) {
                     return Err(card.error(
                         None,
@@ -357,8 +596,8 @@ impl Reader {
                 self.grid_lines.insert(grid.id, origin.line);
                 m.grids.push(grid);
             }
-            "CORD2R" | "CORD2C" | "CORD2S" => m.coords.push(parse_cord2(&card, origin)?),
-            "CORD1R" | "CORD1C" | "CORD1S" => m.coords.extend(parse_cord1(&card, origin)?),
+            "CORD2R" | "CORD2C" | "CORD2S" => m.coords.push(parse_cord2(card, origin)?),
+            "CORD1R" | "CORD1C" | "CORD1S" => m.coords.extend(parse_cord1(card, origin)?),
             "PSHELL" => m.pshells.push(Pshell {
                 pid: card.id(1)?,
                 mid1: card.opt_id(2)?,
@@ -390,48 +629,53 @@ impl Reader {
                 constraints: card.constraints()?,
                 origin,
             }),
-            "SPC1" => m.spc1s.push(parse_spc1(&card, origin)?),
-            _ => match crate::model::ElementKind::from_name(name) {
+            "SPC1" => m.spc1s.push(parse_spc1(card, origin)?),
+            name => match ElementKind::from_name(name) {
                 Some(kind) => {
-                    let element = parse_element(&card, kind, origin)?;
-                    if let Some(&first_line) = self.element_lines.get(&element.id) {
-                        return Err(card.error(
-                            None,
-                            ErrorKind::DuplicateElement {
-                                id: element.id,
-                                first_line,
-                            },
-                        ));
+                    let (id, pid, nodes) = parse_element_nodes(card, kind)?;
+                    if let Some(&first_line) = self.element_lines.get(&id) {
+                        return Err(
+                            card.error(None, ErrorKind::DuplicateElement { id, first_line })
+                        );
                     }
-                    self.element_lines.insert(element.id, origin.line);
-                    m.elements.push(element);
-                }
-                None => {
-                    let text = source
-                        .get(self.card.bytes.clone())
-                        .unwrap_or("")
-                        .trim_end_matches(['\n', '\r'])
-                        .to_string();
-                    m.unsupported.push(RawCard {
-                        name: name.to_string(),
-                        text,
+                    self.element_lines.insert(id, origin.line);
+                    let first_node = if kind.has_pid() { 3 } else { 2 };
+                    m.elements.push(Element {
+                        kind,
+                        id,
+                        pid,
+                        nodes: nodes[..kind.max_nodes()].to_vec(),
+                        extra: card.rest(first_node + kind.max_nodes()),
                         origin,
                     });
                 }
+                None => m.unsupported.push(RawCard {
+                    name: name.to_string(),
+                    text: card.buf.raw.clone(),
+                    origin,
+                }),
             },
         }
         Ok(())
     }
 }
 
-/// A field 10 that announces a continuation: `+` or `*` then a name.
-fn continuation_marker(field: &str) -> Option<String> {
-    let f = field.trim();
-    (f.starts_with('+') || f.starts_with('*')).then(|| f.to_string())
+impl CardBuf {
+    /// Field 10 of a line: a `+` or `*` there announces a continuation.
+    fn set_pending(&mut self, field10: &str, line: u64) {
+        let f = field10.trim_ascii();
+        if f.starts_with('+') || f.starts_with('*') {
+            self.pending = Some(line);
+            self.pending_marker.clear();
+            self.pending_marker.push_str(f);
+        } else {
+            self.pending = None;
+        }
+    }
 }
 
 fn push_field(card: &mut CardBuf, text: &str, line: u64) {
-    let text = text.trim();
+    let text = text.trim_ascii();
     let start = card.text.len();
     card.text.push_str(text);
     card.fields.push((start..card.text.len(), line));
@@ -446,13 +690,6 @@ fn is_begin_bulk(line: &str) -> bool {
     words.len() == 2
         && words[0].eq_ignore_ascii_case("BEGIN")
         && (starts_with_ignore_case(words[1], "BULK") || starts_with_ignore_case(words[1], "SUPER"))
-}
-
-fn has_begin_bulk(text: &str) -> bool {
-    text.lines().any(|l| {
-        let l = l.trim_start();
-        starts_with_ignore_case(l, "BEGIN") && is_begin_bulk(l)
-    })
 }
 
 fn expand_tabs(line: &str, out: &mut String) {
@@ -473,6 +710,13 @@ fn expand_tabs(line: &str, out: &mut String) {
 }
 
 impl Card<'_> {
+    pub(crate) fn origin(&self) -> Origin {
+        Origin {
+            file: self.buf.file,
+            line: self.buf.first_line,
+        }
+    }
+
     fn text(&self, i: usize) -> &str {
         match i.checked_sub(1).and_then(|k| self.buf.fields.get(k)) {
             Some((r, _)) => &self.buf.text[r.clone()],
@@ -480,22 +724,22 @@ impl Card<'_> {
         }
     }
 
-    fn value(&self, i: usize) -> Value<'_> {
+    pub(crate) fn value(&self, i: usize) -> Value<'_> {
         parse_value(self.text(i))
     }
 
-    fn len(&self) -> usize {
+    pub(crate) fn len(&self) -> usize {
         self.buf.fields.len() + 1
     }
 
-    fn label(&self) -> String {
+    pub(crate) fn label(&self) -> String {
         match self.value(1) {
             Value::Int(id) => format!("{} {id}", self.name),
             _ => self.name.to_string(),
         }
     }
 
-    fn error(&self, field: Option<usize>, kind: ErrorKind) -> NastranError {
+    pub(crate) fn error(&self, field: Option<usize>, kind: ErrorKind) -> NastranError {
         let line = field
             .and_then(|i| i.checked_sub(1))
             .and_then(|k| self.buf.fields.get(k))
@@ -509,7 +753,7 @@ impl Card<'_> {
         }
     }
 
-    fn opt_int(&self, i: usize) -> Result<Option<i64>, NastranError> {
+    pub(crate) fn opt_int(&self, i: usize) -> Result<Option<i64>, NastranError> {
         match self.value(i) {
             Value::Blank => Ok(None),
             Value::Int(v) => Ok(Some(v)),
@@ -517,12 +761,12 @@ impl Card<'_> {
         }
     }
 
-    fn int(&self, i: usize) -> Result<i64, NastranError> {
+    pub(crate) fn int(&self, i: usize) -> Result<i64, NastranError> {
         self.opt_int(i)?
             .ok_or_else(|| self.error(Some(i), ErrorKind::Missing))
     }
 
-    fn opt_id(&self, i: usize) -> Result<Option<u64>, NastranError> {
+    pub(crate) fn opt_id(&self, i: usize) -> Result<Option<u64>, NastranError> {
         match self.opt_int(i)? {
             None => Ok(None),
             Some(v) if v > 0 => Ok(Some(v as u64)),
@@ -530,13 +774,13 @@ impl Card<'_> {
         }
     }
 
-    fn id(&self, i: usize) -> Result<u64, NastranError> {
+    pub(crate) fn id(&self, i: usize) -> Result<u64, NastranError> {
         self.opt_id(i)?
             .ok_or_else(|| self.error(Some(i), ErrorKind::Missing))
     }
 
     /// A non-negative id where 0 or blank means "basic" / "none".
-    fn id_or_zero(&self, i: usize) -> Result<u64, NastranError> {
+    pub(crate) fn id_or_zero(&self, i: usize) -> Result<u64, NastranError> {
         match self.opt_int(i)? {
             None => Ok(0),
             Some(v) if v >= 0 => Ok(v as u64),
@@ -546,7 +790,7 @@ impl Card<'_> {
 
     /// A real; integers are accepted where a real is expected (hand-written decks
     /// often write `0` for `0.`).
-    fn opt_real(&self, i: usize) -> Result<Option<f64>, NastranError> {
+    pub(crate) fn opt_real(&self, i: usize) -> Result<Option<f64>, NastranError> {
         let v = match self.value(i) {
             Value::Blank => return Ok(None),
             Value::Real(v) => v,
@@ -561,18 +805,18 @@ impl Card<'_> {
         Ok(Some(v))
     }
 
-    fn real_or(&self, i: usize, default: f64) -> Result<f64, NastranError> {
+    pub(crate) fn real_or(&self, i: usize, default: f64) -> Result<f64, NastranError> {
         Ok(self.opt_real(i)?.unwrap_or(default))
     }
 
     /// Fields from `i` on, as read (trailing blanks were dropped already).
-    fn rest(&self, i: usize) -> Vec<OwnedValue> {
+    pub(crate) fn rest(&self, i: usize) -> Vec<OwnedValue> {
         (i..self.len())
             .map(|k| self.value(k).to_owned_value())
             .collect()
     }
 
-    fn constraints(&self) -> Result<Vec<Constraint>, NastranError> {
+    pub(crate) fn constraints(&self) -> Result<Vec<Constraint>, NastranError> {
         let mut out = Vec::new();
         for start in [2, 5] {
             if let Some(grid) = self.opt_id(start)? {
@@ -587,7 +831,7 @@ impl Card<'_> {
     }
 }
 
-fn parse_grid(card: &Card, origin: Origin) -> Result<Grid, NastranError> {
+pub(crate) fn parse_grid(card: &Card, origin: Origin) -> Result<Grid, NastranError> {
     Ok(Grid {
         id: card.id(1)?,
         cp: card.id_or_zero(2)?,
@@ -611,7 +855,7 @@ fn coord_kind(name: &str) -> CoordKind {
     }
 }
 
-fn parse_cord2(card: &Card, origin: Origin) -> Result<Coord, NastranError> {
+pub(crate) fn parse_cord2(card: &Card, origin: Origin) -> Result<Coord, NastranError> {
     let p = |i: usize| -> Result<[f64; 3], NastranError> {
         Ok([
             card.real_or(i, 0.0)?,
@@ -632,7 +876,7 @@ fn parse_cord2(card: &Card, origin: Origin) -> Result<Coord, NastranError> {
     })
 }
 
-fn parse_cord1(card: &Card, origin: Origin) -> Result<Vec<Coord>, NastranError> {
+pub(crate) fn parse_cord1(card: &Card, origin: Origin) -> Result<Vec<Coord>, NastranError> {
     let mut out = Vec::new();
     for start in [1, 5] {
         if let Some(id) = card.opt_id(start)? {
@@ -651,7 +895,7 @@ fn parse_cord1(card: &Card, origin: Origin) -> Result<Vec<Coord>, NastranError> 
     Ok(out)
 }
 
-fn parse_spc1(card: &Card, origin: Origin) -> Result<Spc1, NastranError> {
+pub(crate) fn parse_spc1(card: &Card, origin: Origin) -> Result<Spc1, NastranError> {
     let sid = card.id(1)?;
     let components = card.int(2)?;
     let mut grids = Vec::new();
@@ -680,7 +924,12 @@ fn parse_spc1(card: &Card, origin: Origin) -> Result<Spc1, NastranError> {
     })
 }
 
-fn parse_element(card: &Card, kind: ElementKind, origin: Origin) -> Result<Element, NastranError> {
+/// EID, PID and the node fields (0 where blank) of an element card, without
+/// allocating; corner nodes are required, Nastran lets any midside node be left out.
+pub(crate) fn parse_element_nodes(
+    card: &Card,
+    kind: ElementKind,
+) -> Result<(u64, Option<u64>, [u64; 20]), NastranError> {
     let id = card.id(1)?;
     let (pid, first_node) = if kind.has_pid() {
         // A blank PID defaults to the EID (MSC's rule for elements).
@@ -688,31 +937,20 @@ fn parse_element(card: &Card, kind: ElementKind, origin: Origin) -> Result<Eleme
     } else {
         (None, 2)
     };
-    let max = kind.max_nodes();
-    let mut nodes = Vec::with_capacity(max);
-    for i in first_node..first_node + max {
-        nodes.push(card.id_or_zero(i)?);
+    let mut nodes = [0u64; 20];
+    for (k, slot) in nodes.iter_mut().enumerate().take(kind.max_nodes()) {
+        *slot = card.id_or_zero(first_node + k)?;
     }
-    let extra = card.rest(first_node + max);
-    let element = Element {
-        kind,
-        id,
-        pid,
-        nodes,
-        extra,
-        origin,
-    };
-    // Corner nodes are required; Nastran lets any midside node be left out.
     let corners = kind.allowed_nodes()[0];
-    if element.nodes[..corners].contains(&0) {
+    if nodes[..corners].contains(&0) {
         return Err(card.error(
             None,
             ErrorKind::NodeCount {
                 kind: kind.name(),
-                given: element.nodes[..corners].iter().filter(|&&n| n != 0).count(),
+                given: nodes[..corners].iter().filter(|&&n| n != 0).count(),
                 allowed: "all its corner nodes",
             },
         ));
     }
-    Ok(element)
+    Ok((id, pid, nodes))
 }

@@ -83,15 +83,68 @@ fn exponent(input: &str) -> IResult<&str, (Option<char>, &str)> {
     .parse(input)
 }
 
+/// Powers of ten that are exact in `f64`.
+const POW10: [f64; 23] = [
+    1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9, 1e10, 1e11, 1e12, 1e13, 1e14, 1e15, 1e16,
+    1e17, 1e18, 1e19, 1e20, 1e21, 1e22,
+];
+
+/// `[-+]digits.digits` with at most 15 significant digits and no exponent, the
+/// common case, without the general parser: the digits make an integer `m` below
+/// 2^53 and the value is `m / 10^k`, one correctly rounded division of two exact
+/// doubles, so the result is the correctly rounded value (Clinger's fast path).
+fn plain_decimal(b: &[u8]) -> Option<f64> {
+    let (neg, digits) = match b.first()? {
+        b'-' => (true, &b[1..]),
+        b'+' => (false, &b[1..]),
+        _ => (false, b),
+    };
+    let mut m: u64 = 0;
+    let mut count = 0;
+    let mut frac: Option<usize> = None;
+    for (i, &c) in digits.iter().enumerate() {
+        match c {
+            b'0'..=b'9' => {
+                if count > 0 || c != b'0' {
+                    count += 1;
+                }
+                m = m * 10 + u64::from(c - b'0');
+            }
+            b'.' if frac.is_none() => frac = Some(i),
+            _ => return None,
+        }
+        if count > 15 {
+            return None;
+        }
+    }
+    let point = frac?;
+    let decimals = digits.len() - point - 1;
+    if digits.len() == 1 || decimals >= POW10.len() {
+        return None;
+    }
+    let v = m as f64 / POW10[decimals];
+    Some(if neg { -v } else { v })
+}
+
 /// Classify and convert one field's text (already trimmed of blanks).
 pub fn parse_value(text: &str) -> Value<'_> {
     if text.is_empty() {
         return Value::Blank;
     }
     let bytes = text.as_bytes();
+    // Most fields are plain integers (ids, node numbers): read them directly.
+    if bytes.len() <= 18 && bytes.iter().all(u8::is_ascii_digit) {
+        let v = bytes
+            .iter()
+            .fold(0i64, |acc, &b| acc * 10 + i64::from(b - b'0'));
+        return Value::Int(v);
+    }
     let first = bytes[0];
     if !(first.is_ascii_digit() || first == b'.' || first == b'-' || first == b'+') {
         return Value::Text(text);
+    }
+    if let Some(v) = plain_decimal(bytes) {
+        return Value::Real(v);
     }
     let Ok((rest, mant)) = mantissa(text) else {
         return Value::Text(text);
@@ -161,9 +214,20 @@ mod tests {
             ("8.313", 8.313),
             ("-12.75", -12.75),
             ("0.009999999999999998", 0.009999999999999998),
+            ("-0.00295", -0.00295),
+            ("123456.7890123", 123456.7890123),
+            // Seventeen digits: past the fast path, through the general parser.
+            ("98765432109876543.", 9.876543210987654e16),
+            (".", f64::NAN),
         ];
         for (text, want) in cases {
+            if want.is_nan() {
+                assert_eq!(parse_value(text), Value::Text(text));
+                continue;
+            }
             match parse_value(text) {
+                // Correctly rounded: the same double as the standard library's parse
+                // of the same digits (Nastran's forms rewritten with an `e`).
                 Value::Real(v) => assert!((v - want).abs() <= 1e-15 * want.abs(), "{text}: {v}"),
                 other => panic!("{text}: {other:?}"),
             }
@@ -179,5 +243,34 @@ mod tests {
         assert_eq!(parse_value("1.5x"), Value::Text("1.5x"));
         assert_eq!(parse_value("."), Value::Text("."));
         assert_eq!(parse_value("-"), Value::Text("-"));
+    }
+}
+
+#[cfg(test)]
+mod plain_decimal_tests {
+    use super::*;
+
+    /// The fast path gives exactly the standard library's double for every
+    /// decimal it accepts (a sweep over digit counts and point positions).
+    #[test]
+    fn fast_path_is_exact() {
+        let mut x: u64 = 0x9E37_79B9_7F4A_7C15;
+        for _ in 0..200_000 {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            let digits = 1 + (x % 15) as usize;
+            let m = x % 10u64.pow(digits as u32);
+            let s = format!("{m:0digits$}");
+            let point = (x >> 40) as usize % (digits + 1);
+            let text = format!(
+                "{}{}.{}",
+                if x & 1 == 0 { "-" } else { "" },
+                &s[..point],
+                &s[point..]
+            );
+            let want: f64 = text.parse().expect("std parses it");
+            assert_eq!(parse_value(&text), Value::Real(want), "{text}");
+        }
     }
 }

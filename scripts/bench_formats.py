@@ -1,0 +1,177 @@
+#!/usr/bin/env python3
+"""Format benchmark: meshmorph against meshio, pyNastran and VTK on the same files.
+
+Generates a structured block of N^3 hexahedra (default N=100: 1,000,000 cells,
+1,030,301 nodes) once, as a small-field Nastran deck and as VTU files (inline base64,
+which meshio reads, and appended raw, which VTK writes by default), then runs each
+reader as its own process, several times, and prints medians of wall time, throughput
+and peak resident memory, with the ratio to meshmorph.
+
+  scripts/bench_formats.py [--n 100] [--repeat 3] [--peer-repeat 1]
+
+Run from the repository root after `cargo build --release`. Uses the oracle venv.
+"""
+import argparse
+import json
+import os
+import resource
+import statistics
+import subprocess
+import sys
+import time
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+PY = os.environ.get("MESHMORPH_ORACLE_PYTHON", os.path.join(ROOT, ".venv/bin/python"))
+BIN = os.path.join(ROOT, "target/release/meshmorph")
+
+
+def generate_deck(path, n):
+    import numpy as np
+    m = n + 1
+    ids = np.arange(1, m ** 3 + 1)
+    k, j, i = np.meshgrid(np.arange(m), np.arange(m), np.arange(m), indexing="ij")
+    # Irregular spacing so that the reals need several digits.
+    x = (i * 0.01 + 0.003 * np.sin(j * 0.7)).ravel()
+    y = (j * 0.01 + 0.002 * np.cos(k * 0.3)).ravel()
+    z = (k * 0.01 + 0.001 * np.sin(i * 1.1)).ravel()
+    with open(path, "w") as f:
+        f.write("SOL 101\nCEND\nBEGIN BULK\n")
+        lines = [f"GRID    {g:8d}        {a:8.5f}{b:8.5f}{c:8.5f}\n" for g, a, b, c in zip(ids, x, y, z)]
+        f.writelines(lines)
+        del lines
+        c = np.arange(n)
+        K, J, I = np.meshgrid(c, c, c, indexing="ij")
+        base = (K * m * m + J * m + I).ravel() + 1
+        nodes = np.stack([base, base + 1, base + 1 + m, base + m,
+                          base + m * m, base + m * m + 1, base + m * m + 1 + m, base + m * m + m], axis=1)
+        out = []
+        for e, row in enumerate(nodes, start=1):
+            out.append("CHEXA   %8d       1%8d%8d%8d%8d%8d%8d+\n+       %8d%8d\n" % (e, *row))
+            if len(out) >= 100000:
+                f.writelines(out)
+                out = []
+        f.writelines(out)
+        f.write("PSOLID         1       1\nMAT1           1  2.1+05             0.3\nENDDATA\n")
+
+
+def run(cmd, repeat):
+    """Median wall time and the largest peak RSS (MiB) over `repeat` runs."""
+    times, rss = [], []
+    for _ in range(repeat):
+        before = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
+        t = time.perf_counter()
+        p = subprocess.run(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+        dt = time.perf_counter() - t
+        if p.returncode != 0:
+            raise SystemExit(f"{cmd} failed: {p.stderr.decode()[-2000:]}")
+        # ru_maxrss of children is the max over all children so far; measure each
+        # run with a wrapper instead when it grows.
+        rss.append(child_peak(p, before))
+        times.append(dt)
+    return statistics.median(times), max(rss), p.stdout.decode()
+
+
+def child_peak(p, before):
+    return resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024.0
+
+
+def timed_py(code, repeat):
+    """Run Python code in a fresh interpreter; it prints the seconds of its own read."""
+    cmd = [PY, "-c", code]
+    times, inner, rss = [], [], []
+    for _ in range(repeat):
+        t = time.perf_counter()
+        p = subprocess.run(["/usr/bin/time", "-f", "%M"] + cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+        times.append(time.perf_counter() - t)
+        if p.returncode != 0:
+            raise SystemExit(f"{code} failed: {p.stderr.decode()[-2000:]}")
+        inner.append(float(p.stdout.decode().split()[-1]))
+        rss.append(int(p.stderr.decode().split()[-1]) / 1024.0)
+    return statistics.median(times), statistics.median(inner), max(rss)
+
+
+def timed_bin(args, repeat):
+    times, rss = [], []
+    for _ in range(repeat):
+        t = time.perf_counter()
+        p = subprocess.run(["/usr/bin/time", "-f", "%M", BIN] + args, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+        times.append(time.perf_counter() - t)
+        if p.returncode != 0:
+            raise SystemExit(f"{args} failed: {p.stderr.decode()[-2000:]}")
+        rss.append(int(p.stderr.decode().split()[-1]) / 1024.0)
+    return statistics.median(times), max(rss), p.stdout.decode()
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--n", type=int, default=100)
+    ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--peer-repeat", type=int, default=1)
+    ap.add_argument("--data", default=os.path.join(ROOT, "target/bench-data"))
+    args = ap.parse_args()
+    os.makedirs(args.data, exist_ok=True)
+    n = args.n
+    deck = os.path.join(args.data, f"hex{n}.bdf")
+    vtu64 = os.path.join(args.data, f"hex{n}_base64.vtu")
+    vturaw = os.path.join(args.data, f"hex{n}_raw.vtu")
+    if not os.path.exists(deck):
+        print(f"generating {deck}", file=sys.stderr)
+        generate_deck(deck, n)
+    for path, enc in [(vtu64, "base64"), (vturaw, "raw")]:
+        if not os.path.exists(path):
+            subprocess.run([BIN, "convert", deck, path, "-O", f"encoding={enc}"], check=True, stderr=subprocess.DEVNULL)
+    cells = n ** 3
+    # The mesh itself, as meshmorph holds it: points, node ids, connectivity,
+    # element ids, property ids (8 bytes each).
+    mesh_mib = ((n + 1) ** 3 * (24 + 8) + cells * (8 * 8 + 8 + 8)) / 2 ** 20
+    rows = []
+
+    def size(p):
+        return os.path.getsize(p) / 1e6
+
+    # Nastran read.
+    t, rss, _ = timed_bin(["info", "--json", deck], args.repeat)
+    rows.append(("nastran read", "meshmorph", t, t, size(deck), rss))
+    code = f"import time,meshio; t=time.perf_counter(); m=meshio.read({deck!r}); print(time.perf_counter()-t)"
+    t, inner, rss = timed_py(code, args.peer_repeat)
+    rows.append(("nastran read", "meshio", t, inner, size(deck), rss))
+    code = ("import time; from pyNastran.bdf.bdf import BDF; b=BDF(debug=None); b.log.level='error'; "
+            f"t=time.perf_counter(); b.read_bdf({deck!r}, xref=False); print(time.perf_counter()-t)")
+    t, inner, rss = timed_py(code, args.peer_repeat)
+    rows.append(("nastran read", "pyNastran", t, inner, size(deck), rss))
+    # VTU read, binary.
+    t, rss, _ = timed_bin(["info", "--json", vturaw], args.repeat)
+    rows.append(("vtu raw read", "meshmorph", t, t, size(vturaw), rss))
+    code = ("import time,vtk; r=vtk.vtkXMLUnstructuredGridReader(); r.SetFileName(%r); "
+            "t=time.perf_counter(); r.Update(); print(time.perf_counter()-t)") % vturaw
+    t, inner, rss = timed_py(code, args.peer_repeat)
+    rows.append(("vtu raw read", "VTK", t, inner, size(vturaw), rss))
+    t, rss, _ = timed_bin(["info", "--json", vtu64], args.repeat)
+    rows.append(("vtu base64 read", "meshmorph", t, t, size(vtu64), rss))
+    code = f"import time,meshio; t=time.perf_counter(); m=meshio.read({vtu64!r}); print(time.perf_counter()-t)"
+    t, inner, rss = timed_py(code, args.peer_repeat)
+    rows.append(("vtu base64 read", "meshio", t, inner, size(vtu64), rss))
+    # Writes: Nastran deck to VTU and VTU to deck (whole process, read included).
+    out = os.path.join(args.data, "out")
+    t, rss, _ = timed_bin(["convert", vturaw, out + ".bdf"], args.repeat)
+    rows.append(("vtu->nastran convert", "meshmorph", t, t, size(out + ".bdf"), rss))
+    code = (f"import time,meshio; m=meshio.read({vtu64!r}); t=time.perf_counter(); "
+            f"meshio.write({out + '_meshio.bdf'!r}, m); print(time.perf_counter()-t)")
+    t, inner, rss = timed_py(code, args.peer_repeat)
+    rows.append(("nastran write", "meshio", t, inner, size(out + "_meshio.bdf"), rss))
+    t, rss, _ = timed_bin(["convert", deck, out + ".vtu", "-O", "encoding=raw"], args.repeat)
+    rows.append(("nastran->vtu convert", "meshmorph", t, t, size(out + ".vtu"), rss))
+
+    print(f"\n{cells} hexahedra, {(n + 1) ** 3} nodes; the mesh itself: {mesh_mib:.0f} MiB")
+    print(f"{'task':<22} {'tool':<10} {'process s':>10} {'read s':>8} {'MB/s':>8} {'peak MiB':>9} {'x mesh':>7} {'ratio':>7}")
+    base = {}
+    for task, tool, t, inner, mb, rss in rows:
+        if tool == "meshmorph":
+            base[task.split()[0]] = t
+        ratio = t / base.get(task.split()[0], t)
+        print(f"{task:<22} {tool:<10} {t:>10.2f} {inner:>8.2f} {mb / inner:>8.0f} {rss:>9.0f} {rss / mesh_mib:>7.2f} {ratio:>7.1f}")
+    print(json.dumps({"rows": rows, "mesh_mib": mesh_mib}), file=open(os.path.join(args.data, "last.json"), "w"))
+
+
+if __name__ == "__main__":
+    main()
