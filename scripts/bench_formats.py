@@ -14,7 +14,6 @@ Run from the repository root after `cargo build --release`. Uses the oracle venv
 import argparse
 import json
 import os
-import resource
 import statistics
 import subprocess
 import sys
@@ -52,27 +51,6 @@ def generate_deck(path, n):
                 out = []
         f.writelines(out)
         f.write("PSOLID         1       1\nMAT1           1  2.1+05             0.3\nENDDATA\n")
-
-
-def run(cmd, repeat):
-    """Median wall time and the largest peak RSS (MiB) over `repeat` runs."""
-    times, rss = [], []
-    for _ in range(repeat):
-        before = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
-        t = time.perf_counter()
-        p = subprocess.run(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
-        dt = time.perf_counter() - t
-        if p.returncode != 0:
-            raise SystemExit(f"{cmd} failed: {p.stderr.decode()[-2000:]}")
-        # ru_maxrss of children is the max over all children so far; measure each
-        # run with a wrapper instead when it grows.
-        rss.append(child_peak(p, before))
-        times.append(dt)
-    return statistics.median(times), max(rss), p.stdout.decode()
-
-
-def child_peak(p, before):
-    return resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024.0
 
 
 def timed_py(code, repeat):
@@ -121,56 +99,59 @@ def main():
         if not os.path.exists(path):
             subprocess.run([BIN, "convert", deck, path, "-O", f"encoding={enc}"], check=True, stderr=subprocess.DEVNULL)
     cells = n ** 3
-    # The mesh itself, as meshmorph holds it: points, node ids, connectivity,
-    # element ids, property ids (8 bytes each).
-    mesh_mib = ((n + 1) ** 3 * (24 + 8) + cells * (8 * 8 + 8 + 8)) / 2 ** 20
+    # The mesh itself, as meshmorph holds it: points (24 bytes), node ids (8),
+    # connectivity (8 x 8), element ids, property ids and the pid_1 cell set (8 each).
+    mesh_mib = ((n + 1) ** 3 * (24 + 8) + cells * (8 * 8 + 8 + 8 + 8)) / 2 ** 20
     rows = []
 
     def size(p):
         return os.path.getsize(p) / 1e6
 
-    # Nastran read.
-    t, rss, _ = timed_bin(["info", "--json", deck], args.repeat)
-    rows.append(("nastran read", "meshmorph", t, t, size(deck), rss))
-    code = f"import time,meshio; t=time.perf_counter(); m=meshio.read({deck!r}); print(time.perf_counter()-t)"
-    t, inner, rss = timed_py(code, args.peer_repeat)
-    rows.append(("nastran read", "meshio", t, inner, size(deck), rss))
-    code = ("import time; from pyNastran.bdf.bdf import BDF; b=BDF(debug=None); b.log.level='error'; "
-            f"t=time.perf_counter(); b.read_bdf({deck!r}, xref=False); print(time.perf_counter()-t)")
-    t, inner, rss = timed_py(code, args.peer_repeat)
-    rows.append(("nastran read", "pyNastran", t, inner, size(deck), rss))
-    # VTU read, binary.
-    t, rss, _ = timed_bin(["info", "--json", vturaw], args.repeat)
-    rows.append(("vtu raw read", "meshmorph", t, t, size(vturaw), rss))
-    code = ("import time,vtk; r=vtk.vtkXMLUnstructuredGridReader(); r.SetFileName(%r); "
-            "t=time.perf_counter(); r.Update(); print(time.perf_counter()-t)") % vturaw
-    t, inner, rss = timed_py(code, args.peer_repeat)
-    rows.append(("vtu raw read", "VTK", t, inner, size(vturaw), rss))
-    t, rss, _ = timed_bin(["info", "--json", vtu64], args.repeat)
-    rows.append(("vtu base64 read", "meshmorph", t, t, size(vtu64), rss))
-    code = f"import time,meshio; t=time.perf_counter(); m=meshio.read({vtu64!r}); print(time.perf_counter()-t)"
-    t, inner, rss = timed_py(code, args.peer_repeat)
-    rows.append(("vtu base64 read", "meshio", t, inner, size(vtu64), rss))
-    # Writes: Nastran deck to VTU and VTU to deck (whole process, read included).
+    def ours(task, args_, mb_path):
+        t, rss, _ = timed_bin(args_, args.repeat)
+        rows.append((task, "meshmorph", t, t, size(mb_path), rss))
+
+    def peer(task, tool, code, mb_path):
+        t, inner, rss = timed_py(code, args.peer_repeat)
+        rows.append((task, tool, t, inner, size(mb_path), rss))
+
     out = os.path.join(args.data, "out")
-    t, rss, _ = timed_bin(["convert", vturaw, out + ".bdf"], args.repeat)
-    rows.append(("vtu->nastran convert", "meshmorph", t, t, size(out + ".bdf"), rss))
-    code = (f"import time,meshio; m=meshio.read({vtu64!r}); t=time.perf_counter(); "
-            f"meshio.write({out + '_meshio.bdf'!r}, m); print(time.perf_counter()-t)")
-    t, inner, rss = timed_py(code, args.peer_repeat)
-    rows.append(("nastran write", "meshio", t, inner, size(out + "_meshio.bdf"), rss))
-    t, rss, _ = timed_bin(["convert", deck, out + ".vtu", "-O", "encoding=raw"], args.repeat)
-    rows.append(("nastran->vtu convert", "meshmorph", t, t, size(out + ".vtu"), rss))
+    ours("nastran read", ["info", "--json", deck], deck)
+    peer("nastran read", "meshio", f"import time,meshio; t=time.perf_counter(); m=meshio.read({deck!r}); print(time.perf_counter()-t)", deck)
+    peer("nastran read", "pyNastran", "import time; from pyNastran.bdf.bdf import BDF; b=BDF(debug=None); b.log.level='error'; "
+         f"t=time.perf_counter(); b.read_bdf({deck!r}, xref=False); print(time.perf_counter()-t)", deck)
+    ours("vtu raw read", ["info", "--json", vturaw], vturaw)
+    peer("vtu raw read", "VTK", "import time,vtk; r=vtk.vtkXMLUnstructuredGridReader(); r.SetFileName(%r); "
+         "t=time.perf_counter(); r.Update(); print(time.perf_counter()-t)" % vturaw, vturaw)
+    ours("vtu base64 read", ["info", "--json", vtu64], vtu64)
+    peer("vtu base64 read", "meshio", f"import time,meshio; t=time.perf_counter(); m=meshio.read({vtu64!r}); print(time.perf_counter()-t)", vtu64)
+    peer("vtu base64 read", "VTK", "import time,vtk; r=vtk.vtkXMLUnstructuredGridReader(); r.SetFileName(%r); "
+         "t=time.perf_counter(); r.Update(); print(time.perf_counter()-t)" % vtu64, vtu64)
+    # Writes: ours is the whole convert process (its read included); the peers' time
+    # is their write call alone.
+    ours("nastran write", ["convert", vturaw, out + ".bdf"], out + ".bdf")
+    peer("nastran write", "meshio", f"import time,meshio; m=meshio.read({vtu64!r}); t=time.perf_counter(); "
+         f"meshio.write({out + '_meshio.bdf'!r}, m); print(time.perf_counter()-t)", out + "_meshio.bdf")
+    ours("vtu raw write", ["convert", deck, out + ".vtu", "-O", "encoding=raw"], out + ".vtu")
+    peer("vtu raw write", "VTK", "import time,vtk; r=vtk.vtkXMLUnstructuredGridReader(); r.SetFileName(%r); r.Update(); "
+         "w=vtk.vtkXMLUnstructuredGridWriter(); w.SetInputData(r.GetOutput()); w.SetFileName(%r); w.SetDataModeToAppended(); "
+         "w.EncodeAppendedDataOff(); w.SetCompressorTypeToNone(); t=time.perf_counter(); w.Write(); print(time.perf_counter()-t)"
+         % (vturaw, out + "_vtk.vtu"), out + "_vtk.vtu")
+    ours("vtu base64 write", ["convert", deck, out + "_b64.vtu"], out + "_b64.vtu")
+    peer("vtu base64 write", "meshio", f"import time,meshio; m=meshio.read({vtu64!r}); t=time.perf_counter(); "
+         f"meshio.write({out + '_meshio.vtu'!r}, m, binary=True, compression=None); print(time.perf_counter()-t)", out + "_meshio.vtu")
 
     print(f"\n{cells} hexahedra, {(n + 1) ** 3} nodes; the mesh itself: {mesh_mib:.0f} MiB")
-    print(f"{'task':<22} {'tool':<10} {'process s':>10} {'read s':>8} {'MB/s':>8} {'peak MiB':>9} {'x mesh':>7} {'ratio':>7}")
+    print("meshmorph: whole process, median of %d; peers: their own read/write call, median of %d" % (args.repeat, args.peer_repeat))
+    print(f"{'task':<18} {'tool':<10} {'process s':>10} {'call s':>8} {'MB/s':>8} {'peak MiB':>9} {'x mesh':>7} {'speed-up':>9}")
     base = {}
     for task, tool, t, inner, mb, rss in rows:
         if tool == "meshmorph":
-            base[task.split()[0]] = t
-        ratio = t / base.get(task.split()[0], t)
-        print(f"{task:<22} {tool:<10} {t:>10.2f} {inner:>8.2f} {mb / inner:>8.0f} {rss:>9.0f} {rss / mesh_mib:>7.2f} {ratio:>7.1f}")
-    print(json.dumps({"rows": rows, "mesh_mib": mesh_mib}), file=open(os.path.join(args.data, "last.json"), "w"))
+            base[task] = t
+        ratio = inner / base[task]
+        print(f"{task:<18} {tool:<10} {t:>10.2f} {inner:>8.2f} {mb / inner:>8.0f} {rss:>9.0f} {rss / mesh_mib:>7.2f} {ratio:>8.1f}x")
+    with open(os.path.join(args.data, "last.json"), "w") as f:
+        json.dump({"rows": rows, "mesh_mib": mesh_mib}, f)
 
 
 if __name__ == "__main__":

@@ -100,6 +100,7 @@ fn decks_read_like_pynastran() {
     // Nine meshes, each in free, small and large field.
     assert_eq!(generated, 27, "gmsh wrote {generated} decks");
     decks.push(root().join("fixtures/bracket.bdf"));
+    decks.push(root().join("fixtures/coords.bdf"));
     decks.extend(corpus_decks());
     let answers = oracle(&python, "nastran", &decks);
     for deck in &decks {

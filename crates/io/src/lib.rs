@@ -186,6 +186,17 @@ impl Registry {
     }
 }
 
+#[cfg(unix)]
+fn default_permissions(_file: &std::fs::File) -> std::io::Result<std::fs::Permissions> {
+    use std::os::unix::fs::PermissionsExt;
+    Ok(std::fs::Permissions::from_mode(0o644))
+}
+
+#[cfg(not(unix))]
+fn default_permissions(file: &std::fs::File) -> std::io::Result<std::fs::Permissions> {
+    Ok(file.metadata()?.permissions())
+}
+
 /// Write through `body` into a temporary file beside `path`, then rename it over
 /// `path`. On any error the temporary file is removed and `path` is untouched.
 pub fn write_atomically(
@@ -208,7 +219,15 @@ pub fn write_atomically(
     let mut writer = std::io::BufWriter::with_capacity(1 << 20, tmp);
     body(&mut writer)?;
     let tmp = writer.into_inner().map_err(|e| io(e.into_error()))?;
-    tmp.as_file().sync_all().map_err(io)?;
+    // Temporary files are created private (0600); the output should not be. Keep
+    // the mode of a file being replaced, else give the usual 0644.
+    let permissions = match std::fs::metadata(path) {
+        Ok(m) => m.permissions(),
+        Err(_) => default_permissions(tmp.as_file()).map_err(io)?,
+    };
+    tmp.as_file().set_permissions(permissions).map_err(io)?;
+    // No fsync: the rename already guarantees that a failed write leaves no
+    // half-written mesh; durability across a power cut would cost seconds per file.
     tmp.persist(path).map_err(|e| io(e.error))?;
     Ok(())
 }

@@ -195,6 +195,8 @@ pub(crate) struct CardBuf {
     /// Comment lines met inside the card, kept until a continuation shows they
     /// belong to it.
     stash: String,
+    /// Whether the card's last line was in large field.
+    large: bool,
     /// The continuation marker (field 10) of the card's last line, if it has one:
     /// a line must follow that continues the card.
     /// (Kept as a line number and a reused buffer: most card lines of a long deck
@@ -445,11 +447,16 @@ impl<'s, S: CardSink> Lexer<'s, S> {
         };
         let first = first.trim_ascii();
         let continuation = first.is_empty() || first.starts_with('+') || first.starts_with('*');
-        let large = if continuation {
-            first.starts_with('*')
-        } else {
+        // `*` continues in large field and `+` in small; a blank first field keeps
+        // the format of the line before.
+        let large = if !continuation {
             first.ends_with('*')
+        } else if first.is_empty() {
+            self.card.large
+        } else {
+            first.starts_with('*')
         };
+        self.card.large = large;
         if continuation {
             if !self.card.active {
                 return Err(self.error(file, line_no, ErrorKind::OrphanContinuation));

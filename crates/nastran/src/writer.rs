@@ -294,12 +294,28 @@ fn format_field(f: &OwnedValue, width: usize, out: &mut String) {
 
 /// `v` as a Nastran real in at most `width` characters (always with a decimal
 /// point), as close to `v` as that width allows.
+///
+/// The shortest text that reads back exactly (Rust's `{:e}`, which is the shortest
+/// round-trip form) is used when it fits; otherwise the one fixed form and the one
+/// exponent form that fill the width are computed from the value's decimal
+/// exponent, and the closer of the two is kept. A rounding that carries into one
+/// more digit (9.9996 -> 10.000) is retried with one digit less.
 pub fn format_real(v: f64, width: usize) -> String {
     if v == 0.0 {
         return "0.".to_string();
     }
-    let shortest = compact(&format!("{v:e}"));
-    let plain = compact(&format!("{v}"));
+    let sci = format!("{v:e}");
+    let exponent: i32 = sci
+        .split_once('e')
+        .and_then(|(_, e)| e.parse().ok())
+        .unwrap_or(0);
+    let shortest = compact(&sci);
+    // The same digits in fixed form, when that is no longer: 0.125 -> .125.
+    let plain = if (-5..=15).contains(&exponent) {
+        compact(&format!("{v}"))
+    } else {
+        shortest.clone()
+    };
     let best_exact = if plain.len() <= shortest.len() {
         plain
     } else {
@@ -308,19 +324,46 @@ pub fn format_real(v: f64, width: usize) -> String {
     if best_exact.len() <= width {
         return best_exact;
     }
-    let mut candidates = Vec::new();
-    for decimals in (0..=width.min(17)).rev() {
-        let s = compact(&format!("{v:.decimals$}"));
-        if s.len() <= width {
-            candidates.push(s);
-            break;
+    let sign = usize::from(v < 0.0);
+    let mut candidates: Vec<String> = Vec::with_capacity(2);
+    // Fixed: sign, integer digits (none below 1), the point, decimals.
+    let int_digits = if exponent >= 0 {
+        exponent as usize + 1
+    } else {
+        0
+    };
+    if let Some(mut decimals) = width.checked_sub(sign + int_digits + 1) {
+        loop {
+            let s = compact(&format!("{v:.decimals$}"));
+            if s.len() <= width {
+                candidates.push(s);
+                break;
+            }
+            if decimals == 0 {
+                break;
+            }
+            decimals -= 1;
         }
     }
-    for digits in (0..=width.min(17)).rev() {
-        let s = compact(&format!("{v:.digits$e}"));
-        if s.len() <= width {
-            candidates.push(s);
-            break;
+    // Exponent: sign, one digit, the point, p digits, the exponent's sign and digits.
+    let e_digits = |e: i32| {
+        if e == 0 {
+            0
+        } else {
+            1 + e.unsigned_abs().to_string().len()
+        }
+    };
+    if let Some(mut p) = width.checked_sub(sign + 2 + e_digits(exponent)) {
+        loop {
+            let s = compact(&format!("{v:.p$e}"));
+            if s.len() <= width {
+                candidates.push(s);
+                break;
+            }
+            if p == 0 {
+                break;
+            }
+            p -= 1;
         }
     }
     candidates
@@ -331,7 +374,7 @@ pub fn format_real(v: f64, width: usize) -> String {
         })
         .min_by(|a, b| a.0.total_cmp(&b.0).then(a.1.len().cmp(&b.1.len())))
         .map(|(_, s)| s)
-        .unwrap_or_else(|| format!("{v:e}"))
+        .unwrap_or(best_exact)
 }
 
 /// Rust's `1.5e-7` / `0.125` / `3` to Nastran's `1.5-7` / `.125` / `3.`.
@@ -404,5 +447,46 @@ mod tests {
         assert_eq!(format_real(1.0, 8), "1.");
         assert_eq!(format_real(-1.5e-7, 8), "-1.5-7");
         assert_eq!(format_real(1.0 / 3.0, 8), ".3333333");
+    }
+}
+
+#[cfg(test)]
+mod precision_tests {
+    use super::*;
+
+    /// Against a brute force over every decimal count and exponent precision: the
+    /// writer's choice is as close to the value as the best text that fits.
+    #[test]
+    fn as_close_as_any_text_that_fits() {
+        let mut x: u64 = 0x2545_F491_4F6C_DD1D;
+        for _ in 0..20_000 {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            let mantissa = (x >> 11) as f64 / (1u64 << 53) as f64 + 0.1;
+            let exp = ((x >> 3) % 40) as i32 - 20;
+            let v = if x & 1 == 0 { mantissa } else { -mantissa } * 10f64.powi(exp);
+            for width in [8usize, 16] {
+                let ours = format_real(v, width);
+                assert!(ours.len() <= width, "{v} -> {ours}");
+                let err = |s: &str| match parse_value(s) {
+                    Value::Real(r) => (r - v).abs(),
+                    _ => f64::INFINITY,
+                };
+                let mut best = f64::INFINITY;
+                for d in 0..=17 {
+                    for s in [compact(&format!("{v:.d$}")), compact(&format!("{v:.d$e}"))] {
+                        if s.len() <= width {
+                            best = best.min(err(&s));
+                        }
+                    }
+                }
+                assert!(
+                    err(&ours) <= best,
+                    "{v} in {width}: {ours} (error {}) but {best} was possible",
+                    err(&ours)
+                );
+            }
+        }
     }
 }

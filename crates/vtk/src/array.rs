@@ -202,14 +202,14 @@ fn read_header_int(bytes: &[u8], at: usize, header: Scalar, big_endian: bool) ->
     usize::try_from(*v.first()?).ok()
 }
 
-/// From the bytes of one binary array (header then data), the data bytes and how
-/// many bytes were used. Handles zlib-compressed block layout when `zlib`.
+/// From the bytes of one binary array (header then data), the data bytes (borrowed
+/// when uncompressed) and how many bytes were used. Handles zlib's block layout.
 pub fn unpack_binary(
     bytes: &[u8],
     header: Scalar,
     big_endian: bool,
     zlib: bool,
-) -> Result<(Vec<u8>, usize), String> {
+) -> Result<(std::borrow::Cow<'_, [u8]>, usize), String> {
     let h = header.size();
     let short = || "the binary array ends before its header says".to_string();
     if !zlib {
@@ -217,7 +217,7 @@ pub fn unpack_binary(
         let data = bytes
             .get(h..h.checked_add(n).ok_or_else(short)?)
             .ok_or_else(short)?;
-        return Ok((data.to_vec(), h + n));
+        return Ok((std::borrow::Cow::Borrowed(data), h + n));
     }
     let blocks = read_header_int(bytes, 0, header, big_endian).ok_or_else(short)?;
     let block_size = read_header_int(bytes, h, header, big_endian).ok_or_else(short)?;
@@ -256,7 +256,50 @@ pub fn unpack_binary(
             out.len()
         ));
     }
-    Ok((out, at))
+    Ok((std::borrow::Cow::Owned(out), at))
+}
+
+/// Points (three floats each) straight from binary data.
+pub fn decode_points(bytes: &[u8], scalar: Scalar, big_endian: bool) -> Option<Vec<[f64; 3]>> {
+    match (scalar, big_endian) {
+        (Scalar::F64, false) => Some(
+            bytes
+                .chunks_exact(24)
+                .map(|c| {
+                    let f = |k: usize| {
+                        f64::from_le_bytes(c[8 * k..8 * k + 8].try_into().unwrap_or_default())
+                    };
+                    [f(0), f(1), f(2)]
+                })
+                .collect(),
+        ),
+        _ => {
+            let v = decode_raw(bytes, scalar, big_endian, bytes.len() / scalar.size())?.into_f64();
+            Some(v.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect())
+        }
+    }
+}
+
+/// Non-negative integers straight from binary data (`None` if one is negative).
+pub fn decode_indices(bytes: &[u8], scalar: Scalar, big_endian: bool) -> Option<Vec<usize>> {
+    match (scalar, big_endian) {
+        (Scalar::I64, false) => {
+            let v: Vec<i64> = bytes
+                .chunks_exact(8)
+                .map(|c| i64::from_le_bytes(c.try_into().unwrap_or_default()))
+                .collect();
+            // One vectorised pass for the sign, then a free reinterpretation.
+            if v.iter().any(|&x| x < 0) {
+                return None;
+            }
+            Some(v.into_iter().map(|x| x as usize).collect())
+        }
+        _ => decode_raw(bytes, scalar, big_endian, bytes.len() / scalar.size())?
+            .into_i64()?
+            .into_iter()
+            .map(|x| usize::try_from(x).ok())
+            .collect(),
+    }
 }
 
 /// Header and data for one binary array, little endian, UInt64 header.

@@ -24,6 +24,18 @@ pub struct VtkCells {
     pub faces: Vec<Option<Vec<Vec<usize>>>>,
 }
 
+/// Nodes per cell by VTK type id: `Some(n)` fixed, `Some(0)` variable (polygon,
+/// polyhedron), `None` for types the model does not hold.
+fn node_counts() -> [Option<usize>; 256] {
+    let mut table = [None; 256];
+    for t in CellType::ALL {
+        table[t.vtk_id() as usize] = Some(t.node_count().unwrap_or(0));
+    }
+    table[VTK_PIXEL as usize] = Some(4);
+    table[VTK_VOXEL as usize] = Some(8);
+    table
+}
+
 impl VtkCells {
     /// Check what the mesh model will rely on: known cell types with the right
     /// node counts and point indices in range. The message names the cell.
@@ -35,30 +47,42 @@ impl VtkCells {
                 self.offsets.len().saturating_sub(1)
             ));
         }
-        for i in 0..n {
-            let nodes = self
+        if self.offsets.last().copied() != Some(self.connectivity.len())
+            || self.offsets.windows(2).any(|w| w[0] > w[1])
+        {
+            return Err("cell offsets do not match the connectivity".into());
+        }
+        let table = node_counts();
+        for (i, (&vtk, w)) in self.types.iter().zip(self.offsets.windows(2)).enumerate() {
+            let count = w[1] - w[0];
+            match table[vtk as usize] {
+                None => return Err(format!("cell {i}: VTK cell type {vtk} is not supported")),
+                Some(k) if k != 0 && k != count => {
+                    return Err(format!(
+                        "cell {i}: VTK cell type {vtk} has {k} nodes, this one {count}"
+                    ));
+                }
+                _ => {}
+            }
+        }
+        // One pass for the range; find the culprit only when there is one.
+        if self
+            .connectivity
+            .iter()
+            .copied()
+            .max()
+            .is_some_and(|m| m >= points)
+        {
+            let at = self
                 .connectivity
-                .get(self.offsets[i]..self.offsets[i + 1])
-                .ok_or_else(|| format!("cell {i}: offsets run past the connectivity"))?;
-            let vtk = self.types[i];
-            let expected = match vtk {
-                VTK_PIXEL => Some(4),
-                VTK_VOXEL => Some(8),
-                _ => CellType::from_vtk_id(vtk)
-                    .ok_or_else(|| format!("cell {i}: VTK cell type {vtk} is not supported"))?
-                    .node_count(),
-            };
-            if let Some(k) = expected.filter(|&k| k != nodes.len()) {
-                return Err(format!(
-                    "cell {i}: VTK cell type {vtk} has {k} nodes, this one {}",
-                    nodes.len()
-                ));
-            }
-            if let Some(&p) = nodes.iter().find(|&&p| p >= points) {
-                return Err(format!(
-                    "cell {i} refers to point {p}, but there are {points} points"
-                ));
-            }
+                .iter()
+                .position(|&p| p >= points)
+                .unwrap_or(0);
+            let cell = self.offsets.partition_point(|&o| o <= at).saturating_sub(1);
+            let p = self.connectivity[at];
+            return Err(format!(
+                "cell {cell} refers to point {p}, but there are {points} points"
+            ));
         }
         Ok(())
     }
@@ -71,6 +95,9 @@ pub struct VtkGrid {
     pub cells: VtkCells,
     pub point_data: Vec<Field>,
     pub cell_data: Vec<Field>,
+    /// The cells passed [`VtkCells::check`] for these points (the readers check
+    /// where they can locate an error; `into_mesh` checks what was not).
+    pub checked: bool,
 }
 
 fn take_field(fields: &mut Vec<Field>, name: &str) -> Option<Field> {
@@ -91,7 +118,9 @@ fn as_ids(f: &Field) -> Option<Vec<u64>> {
 }
 
 impl VtkGrid {
-    /// Build the mesh; errors are plain messages for the reader to locate.
+    /// Build the mesh; errors are plain messages for the reader to locate. Runs of
+    /// one fixed-size type become blocks by moving (one run: the whole array) or
+    /// slicing the connectivity, not cell by cell.
     pub fn into_mesh(mut self) -> Result<Mesh, String> {
         let point_ids = take_field(&mut self.point_data, names::NODE_ID)
             .as_ref()
@@ -99,122 +128,80 @@ impl VtkGrid {
         let element_ids = take_field(&mut self.cell_data, names::ELEMENT_ID)
             .as_ref()
             .and_then(as_ids);
-        let c = &self.cells;
-        let n = c.types.len();
-        if c.offsets.len() != n + 1 {
-            return Err(format!(
-                "{} cell types but {} offsets",
-                n,
-                c.offsets.len().saturating_sub(1)
-            ));
+        if !self.checked {
+            self.cells.check(self.points.len())?;
         }
-        let mut blocks = Vec::new();
-        let mut run_type: Option<CellType> = None;
-        let mut conn: Vec<usize> = Vec::new();
-        let mut offsets: Vec<usize> = vec![0];
-        let mut faces = PolyhedronFaces::default();
-        let mut run_start = 0usize;
-        let flush = |t: CellType,
-                     conn: &mut Vec<usize>,
-                     offsets: &mut Vec<usize>,
-                     faces: &mut PolyhedronFaces,
-                     start: usize,
-                     end: usize,
-                     blocks: &mut Vec<CellBlock>|
-         -> Result<(), String> {
-            let block = match t {
-                CellType::Polygon => {
-                    CellBlock::polygons(std::mem::take(conn), std::mem::replace(offsets, vec![0]))
+        let n = self.cells.types.len();
+        let mut runs: Vec<(usize, usize)> = Vec::new();
+        let mut start = 0;
+        for i in 1..=n {
+            if i == n || self.cells.types[i] != self.cells.types[start] {
+                runs.push((start, i));
+                start = i;
+            }
+        }
+        let single = runs.len() == 1;
+        let mut blocks = Vec::with_capacity(runs.len());
+        for (s, e) in runs {
+            let vtk = self.cells.types[s];
+            let c = &self.cells;
+            let block = match vtk {
+                VTK_PIXEL | VTK_VOXEL => {
+                    let (t, order): (CellType, &[usize]) = if vtk == VTK_PIXEL {
+                        (CellType::Quad, &[0, 1, 3, 2])
+                    } else {
+                        (CellType::Hexahedron, &[0, 1, 3, 2, 4, 5, 7, 6])
+                    };
+                    let mut conn = Vec::with_capacity((e - s) * order.len());
+                    for i in s..e {
+                        let nodes = &c.connectivity[c.offsets[i]..c.offsets[i + 1]];
+                        conn.extend(order.iter().map(|&k| nodes[k]));
+                    }
+                    CellBlock::new(t, conn)
                 }
-                CellType::Polyhedron => {
-                    conn.clear();
-                    *offsets = vec![0];
-                    CellBlock::polyhedra(std::mem::take(faces))
+                _ => {
+                    let t = CellType::from_vtk_id(vtk)
+                        .ok_or_else(|| format!("VTK cell type {vtk} is not supported"))?;
+                    let slice = c.offsets[s]..c.offsets[e];
+                    match t {
+                        CellType::Polygon => CellBlock::polygons(
+                            c.connectivity[slice.clone()].to_vec(),
+                            c.offsets[s..=e].iter().map(|&o| o - c.offsets[s]).collect(),
+                        ),
+                        CellType::Polyhedron => {
+                            let mut faces = PolyhedronFaces {
+                                face_offsets: vec![0],
+                                cell_face_offsets: vec![0],
+                                ..PolyhedronFaces::default()
+                            };
+                            for i in s..e {
+                                let cell_faces =
+                                    c.faces.get(i).and_then(|f| f.as_ref()).ok_or_else(|| {
+                                        format!("cell {i}: a polyhedron without faces")
+                                    })?;
+                                for f in cell_faces {
+                                    faces.face_connectivity.extend_from_slice(f);
+                                    faces.face_offsets.push(faces.face_connectivity.len());
+                                }
+                                faces.cell_face_offsets.push(faces.face_offsets.len() - 1);
+                            }
+                            CellBlock::polyhedra(faces)
+                        }
+                        _ if single => {
+                            CellBlock::new(t, std::mem::take(&mut self.cells.connectivity))
+                        }
+                        _ => CellBlock::new(t, c.connectivity[slice].to_vec()),
+                    }
                 }
-                _ => CellBlock::new(t, std::mem::take(conn)),
             }
             .map_err(|e| e.to_string())?;
             let block = match &element_ids {
                 Some(ids) => block
-                    .with_ids(ids[start..end].to_vec())
+                    .with_ids(ids[s..e].to_vec())
                     .map_err(|e| e.to_string())?,
                 None => block,
             };
             blocks.push(block);
-            Ok(())
-        };
-        for i in 0..n {
-            let (a, b) = (c.offsets[i], c.offsets[i + 1]);
-            let nodes = c
-                .connectivity
-                .get(a..b)
-                .ok_or("cell offsets run past the connectivity")?;
-            let vtk = c.types[i];
-            let t = match vtk {
-                VTK_PIXEL => CellType::Quad,
-                VTK_VOXEL => CellType::Hexahedron,
-                _ => CellType::from_vtk_id(vtk)
-                    .ok_or_else(|| format!("cell {i}: VTK cell type {vtk} is not supported"))?,
-            };
-            if let Some(k) = t.node_count() {
-                if nodes.len() != k {
-                    return Err(format!(
-                        "cell {i}: a {t} has {k} nodes, this one {}",
-                        nodes.len()
-                    ));
-                }
-            }
-            if run_type.is_some_and(|r| r != t) {
-                if let Some(r) = run_type {
-                    flush(
-                        r,
-                        &mut conn,
-                        &mut offsets,
-                        &mut faces,
-                        run_start,
-                        i,
-                        &mut blocks,
-                    )?;
-                }
-                run_start = i;
-            }
-            run_type = Some(t);
-            match vtk {
-                VTK_PIXEL => conn.extend([nodes[0], nodes[1], nodes[3], nodes[2]]),
-                VTK_VOXEL => conn.extend([0, 1, 3, 2, 4, 5, 7, 6].map(|k| nodes[k])),
-                _ => conn.extend_from_slice(nodes),
-            }
-            match t {
-                CellType::Polygon => offsets.push(conn.len()),
-                CellType::Polyhedron => {
-                    let cell_faces = c
-                        .faces
-                        .get(i)
-                        .and_then(|f| f.as_ref())
-                        .ok_or_else(|| format!("cell {i}: a polyhedron without faces"))?;
-                    if faces.face_offsets.is_empty() {
-                        faces.face_offsets.push(0);
-                        faces.cell_face_offsets.push(0);
-                    }
-                    for f in cell_faces {
-                        faces.face_connectivity.extend_from_slice(f);
-                        faces.face_offsets.push(faces.face_connectivity.len());
-                    }
-                    faces.cell_face_offsets.push(faces.face_offsets.len() - 1);
-                }
-                _ => {}
-            }
-        }
-        if let Some(r) = run_type {
-            flush(
-                r,
-                &mut conn,
-                &mut offsets,
-                &mut faces,
-                run_start,
-                n,
-                &mut blocks,
-            )?;
         }
         Mesh::try_new(MeshParts {
             points: self.points,
@@ -274,6 +261,7 @@ impl VtkGrid {
             cells,
             point_data,
             cell_data,
+            checked: true,
         }
     }
 }

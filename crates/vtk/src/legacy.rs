@@ -339,6 +339,7 @@ pub fn read_legacy(data: &[u8]) -> Result<VtkGrid, FormatError> {
     grid.cells
         .check(grid.points.len())
         .map_err(|m| cur.err(m))?;
+    grid.checked = true;
     Ok(grid)
 }
 

@@ -24,6 +24,7 @@ pub mod array;
 pub mod grid;
 pub mod legacy;
 pub mod polydata;
+pub mod vtu_writer;
 pub mod xml;
 
 use std::io::Write;
@@ -32,7 +33,7 @@ use meshmorph_core::{FormatError, FormatInfo, Input, Mesh, MeshFormat, WriteOpti
 
 pub use grid::VtkGrid;
 pub use legacy::{read_legacy, write_legacy};
-pub use xml::{read_xml, write_xml, XmlEncoding};
+pub use xml::{read_xml, read_xml_file, write_xml, XmlEncoding};
 
 fn to_mesh(grid: VtkGrid) -> Result<Mesh, FormatError> {
     grid.into_mesh().map_err(|m| FormatError::Parse {
@@ -143,6 +144,9 @@ impl MeshFormat for XmlVtkFormat {
     fn read(&self, input: Input<'_>) -> Result<Mesh, FormatError> {
         to_mesh(read_xml(input.data)?)
     }
+    fn read_path(&self, path: &std::path::Path) -> Result<Mesh, FormatError> {
+        to_mesh(read_xml_file(path)?)
+    }
     fn write(
         &self,
         mesh: &Mesh,
@@ -161,6 +165,10 @@ impl MeshFormat for XmlVtkFormat {
             _ => XmlEncoding::Base64,
         };
         let zlib = options.choice("compress", &["none", "zlib"], "none")? == "zlib";
-        write_xml(&VtkGrid::from_mesh(mesh), out, enc, zlib, self.polydata)
+        if self.polydata {
+            write_xml(&VtkGrid::from_mesh(mesh), out, enc, zlib, true)
+        } else {
+            vtu_writer::write_vtu(mesh, out, enc, zlib)
+        }
     }
 }

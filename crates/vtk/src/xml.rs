@@ -9,14 +9,16 @@
 //! UTF-8), and slicing bytes directly is what makes binary reads fast.
 
 use std::io::Write;
+use std::path::Path;
 
 use base64::Engine;
 use meshmorph_core::{Field, FieldValues, FormatError};
 use quick_xml::events::{BytesStart, Event};
+use std::borrow::Cow;
 
 use crate::array::{
-    decode_base64, decode_raw, f64_bytes, i64_bytes, pack_binary, parse_ascii, unpack_binary,
-    Scalar, Values,
+    decode_base64, decode_indices, decode_points, decode_raw, f64_bytes, i64_bytes, pack_binary,
+    parse_ascii, unpack_binary, Scalar, Values,
 };
 use crate::grid::{VtkCells, VtkGrid};
 use crate::polydata::{PolySection, PolySections};
@@ -83,6 +85,85 @@ pub fn read_xml(data: &[u8]) -> Result<VtkGrid, FormatError> {
             "the file ends before </VTKFile>: was it cut short?",
         ));
     }
+    read_xml_from(data, None)
+}
+
+/// Read a `.vtu` or `.vtp` file. Raw appended data is read array by array from the
+/// file straight into the arrays (the file is never held whole); other files are
+/// read into memory first.
+pub fn read_xml_file(path: &Path) -> Result<VtkGrid, FormatError> {
+    use std::io::{Read, Seek, SeekFrom};
+    let io = |e: std::io::Error| FormatError::Io {
+        path: Some(path.to_path_buf()),
+        source: e,
+    };
+    let mut file = std::fs::File::open(path).map_err(io)?;
+    let size = file.metadata().map_err(io)?.len();
+    let mut last = Vec::new();
+    file.seek(SeekFrom::Start(size.saturating_sub(256)))
+        .map_err(io)?;
+    file.read_to_end(&mut last).map_err(io)?;
+    if !last.trim_ascii_end().ends_with(b"</VTKFile>") {
+        return Err(FormatError::at_byte(
+            size,
+            Some("VTKFile".into()),
+            "the file ends before </VTKFile>: was it cut short?",
+        ));
+    }
+    file.seek(SeekFrom::Start(0)).map_err(io)?;
+    // Read the XML part, up to the '_' that opens raw appended data.
+    let mut head = Vec::new();
+    let mut chunk = vec![0u8; 1 << 20];
+    let marker = loop {
+        let n = file.read(&mut chunk).map_err(io)?;
+        let from = head.len().saturating_sub(64);
+        head.extend_from_slice(&chunk[..n]);
+        if let Some(at) = find(&head[from..], b"<AppendedData").map(|i| from + i) {
+            if let Some(gt) = head[at..].iter().position(|&b| b == b'>').map(|i| at + i) {
+                if let Some(us) = head[gt..]
+                    .iter()
+                    .position(|&b| b == b'_')
+                    .map(|i| gt + i + 1)
+                {
+                    let tag = String::from_utf8_lossy(&head[at..gt]).into_owned();
+                    break Some((us, tag.contains("base64")));
+                }
+            }
+        }
+        if n == 0 {
+            break None;
+        }
+    };
+    match marker {
+        Some((underscore, false)) => {
+            head.truncate(underscore);
+            read_xml_from(
+                &head,
+                Some(AppendedFile {
+                    path,
+                    start: underscore as u64,
+                    end: size,
+                }),
+            )
+        }
+        _ => {
+            file.read_to_end(&mut head).map_err(io)?;
+            read_xml(&head)
+        }
+    }
+}
+
+/// Raw appended data left in the file: bytes `start..end` after the '_' marker.
+#[derive(Clone, Copy)]
+struct AppendedFile<'a> {
+    path: &'a Path,
+    start: u64,
+    end: u64,
+}
+
+/// Parse the XML part of `data`; appended data is in `data` itself, or, when `file`
+/// is given, raw in the file after `data`.
+fn read_xml_from(data: &[u8], file: Option<AppendedFile<'_>>) -> Result<VtkGrid, FormatError> {
     let appended_at = find(data, b"<AppendedData");
     let head = &data[..appended_at.unwrap_or(data.len())];
     let mut reader = quick_xml::Reader::from_reader(head);
@@ -243,6 +324,7 @@ pub fn read_xml(data: &[u8]) -> Result<VtkGrid, FormatError> {
         zlib,
         appended,
         appended_base64,
+        file,
     };
     let mut grid = VtkGrid::default();
     for piece in pieces {
@@ -263,23 +345,24 @@ struct Ctx<'a> {
     zlib: bool,
     appended: Option<(usize, &'a [u8])>,
     appended_base64: bool,
+    file: Option<AppendedFile<'a>>,
 }
 
 impl Ctx<'_> {
-    fn values(&self, a: &ArrayDesc, count: Option<usize>) -> Result<Values, FormatError> {
+    /// The binary data of an array (`None` for ASCII arrays), borrowed from the
+    /// file when it is raw and uncompressed.
+    fn binary(&self, a: &ArrayDesc) -> Result<Option<Cow<'_, [u8]>>, FormatError> {
         let ctx = format!("DataArray {:?}", a.name);
         let fail = |m: String| err_at(self.data, a.byte_pos, &ctx, m);
-        let bytes: Vec<u8> = match a.format.as_str() {
-            "ascii" => {
-                let n = count.unwrap_or(usize::MAX);
-                return parse_ascii_all(&a.text, a.scalar, n).map_err(fail);
-            }
+        match a.format.as_str() {
+            "ascii" => Ok(None),
             "binary" => {
                 let raw = decode_base64(&a.text).map_err(fail)?;
-                unpack_binary(&raw, self.header, self.big_endian, self.zlib)
-                    .map_err(fail)?
-                    .0
+                let (data, _) =
+                    unpack_binary(&raw, self.header, self.big_endian, self.zlib).map_err(fail)?;
+                Ok(Some(Cow::Owned(data.into_owned())))
             }
+            "appended" if self.file.is_some() => self.file_array(a).map(|v| Some(Cow::Owned(v))),
             "appended" => {
                 let (start, tail) = self.appended.ok_or_else(|| {
                     fail("format=\"appended\" but the file has no AppendedData".into())
@@ -299,61 +382,225 @@ impl Ctx<'_> {
                     let end = from.iter().position(|&b| b == b'<').unwrap_or(from.len());
                     let raw = decode_appended_base64(&from[..end], self.header, self.zlib)
                         .map_err(fail)?;
-                    unpack_binary(&raw, self.header, self.big_endian, self.zlib)
-                        .map_err(fail)?
-                        .0
+                    let (data, _) = unpack_binary(&raw, self.header, self.big_endian, self.zlib)
+                        .map_err(fail)?;
+                    Ok(Some(Cow::Owned(data.into_owned())))
                 } else {
-                    unpack_binary(from, self.header, self.big_endian, self.zlib)
-                        .map_err(|m| err_at(self.data, start + off, &ctx, m))?
-                        .0
+                    let (data, _) = unpack_binary(from, self.header, self.big_endian, self.zlib)
+                        .map_err(|m| err_at(self.data, start + off, &ctx, m))?;
+                    Ok(Some(data))
                 }
             }
-            other => return Err(fail(format!("format {other:?}"))),
-        };
-        let n = bytes.len() / a.scalar.size();
-        if let Some(c) = count {
-            if c != n {
-                return Err(fail(format!("{c} values expected, {n} found")));
-            }
+            other => Err(fail(format!("format {other:?}"))),
         }
-        decode_raw(&bytes, a.scalar, self.big_endian, n)
-            .ok_or_else(|| fail("bad binary data".into()))
+    }
+
+    /// Where an appended array's bytes (header included) start in the file, and the
+    /// byte count its header gives, for raw uncompressed data.
+    fn file_payload(&self, a: &ArrayDesc) -> Result<(std::fs::File, u64, usize), FormatError> {
+        use std::io::{Read, Seek, SeekFrom};
+        let f = self.file.ok_or_else(|| self.fail(a, "no appended data"))?;
+        let off = a
+            .offset
+            .ok_or_else(|| self.fail(a, "appended array without offset"))? as u64;
+        let at = f.start + off;
+        let io = |e: std::io::Error| FormatError::Io {
+            path: Some(f.path.to_path_buf()),
+            source: e,
+        };
+        let mut file = std::fs::File::open(f.path).map_err(io)?;
+        file.seek(SeekFrom::Start(at)).map_err(io)?;
+        let h = self.header.size();
+        let mut head = [0u8; 8];
+        file.read_exact(&mut head[..h]).map_err(|_| {
+            FormatError::at_byte(
+                at,
+                Some(format!("DataArray {:?}", a.name)),
+                "the appended data ends inside this array's header",
+            )
+        })?;
+        let n = decode_raw(&head[..h], self.header, self.big_endian, 1)
+            .and_then(|v| v.into_i64())
+            .and_then(|v| v.first().copied())
+            .and_then(|n| usize::try_from(n).ok())
+            .ok_or_else(|| self.fail(a, "bad array header"))?;
+        if at + (h + n) as u64 > f.end {
+            return Err(FormatError::at_byte(
+                at,
+                Some(format!("DataArray {:?}", a.name)),
+                format!("the array's {n} bytes run past the end of the file"),
+            ));
+        }
+        Ok((file, at + h as u64, n))
+    }
+
+    /// An appended array read from the file: its data bytes (decompressed).
+    fn file_array(&self, a: &ArrayDesc) -> Result<Vec<u8>, FormatError> {
+        use std::io::{Read, Seek, SeekFrom};
+        let f = self.file.ok_or_else(|| self.fail(a, "no appended data"))?;
+        let io = |e: std::io::Error| FormatError::Io {
+            path: Some(f.path.to_path_buf()),
+            source: e,
+        };
+        if !self.zlib {
+            let (mut file, _, n) = self.file_payload(a)?;
+            let mut data = vec![0u8; n];
+            file.read_exact(&mut data).map_err(io)?;
+            return Ok(data);
+        }
+        // Compressed: the block header says how many bytes follow.
+        let off = a
+            .offset
+            .ok_or_else(|| self.fail(a, "appended array without offset"))? as u64;
+        let mut file = std::fs::File::open(f.path).map_err(io)?;
+        file.seek(SeekFrom::Start(f.start + off)).map_err(io)?;
+        let h = self.header.size();
+        let mut first = vec![0u8; 3 * h];
+        file.read_exact(&mut first)
+            .map_err(|_| self.fail(a, "the appended data ends inside a compression header"))?;
+        let blocks = decode_raw(&first, self.header, self.big_endian, 1)
+            .and_then(|v| v.into_i64())
+            .and_then(|v| v.first().copied())
+            .and_then(|n| usize::try_from(n).ok())
+            .filter(|&b| (b as u64) < f.end)
+            .ok_or_else(|| self.fail(a, "bad compression header"))?;
+        let mut sizes = vec![0u8; blocks * h];
+        file.read_exact(&mut sizes)
+            .map_err(|_| self.fail(a, "the appended data ends inside a compression header"))?;
+        let total: u64 = decode_raw(&sizes, self.header, self.big_endian, blocks)
+            .and_then(|v| v.into_i64())
+            .ok_or_else(|| self.fail(a, "bad compression header"))?
+            .iter()
+            .map(|&x| x.max(0) as u64)
+            .sum();
+        if f.start + off + total > f.end {
+            return Err(self.fail(a, "the compressed blocks run past the end of the file"));
+        }
+        let mut all = first;
+        all.extend_from_slice(&sizes);
+        let mut rest = vec![0u8; total as usize];
+        file.read_exact(&mut rest).map_err(io)?;
+        all.extend_from_slice(&rest);
+        let (data, _) =
+            unpack_binary(&all, self.header, self.big_endian, true).map_err(|m| self.fail(a, m))?;
+        Ok(data.into_owned())
+    }
+
+    /// Raw uncompressed little-endian 64-bit data read from the file straight into
+    /// its array, when that is what the array is.
+    fn file_direct<T: bytemuck::Pod>(
+        &self,
+        a: &ArrayDesc,
+        scalar: Scalar,
+    ) -> Result<Option<Vec<T>>, FormatError> {
+        use std::io::Read;
+        if self.file.is_none()
+            || a.format != "appended"
+            || self.zlib
+            || self.big_endian
+            || a.scalar != scalar
+        {
+            return Ok(None);
+        }
+        let (mut file, _, n) = self.file_payload(a)?;
+        if n % std::mem::size_of::<T>() != 0 {
+            return Err(self.fail(a, format!("{n} bytes is not a whole number of values")));
+        }
+        let mut v: Vec<T> = vec![T::zeroed(); n / std::mem::size_of::<T>()];
+        file.read_exact(bytemuck::cast_slice_mut(&mut v))
+            .map_err(|e| FormatError::Io {
+                path: self.file.map(|f| f.path.to_path_buf()),
+                source: e,
+            })?;
+        Ok(Some(v))
+    }
+
+    fn fail(&self, a: &ArrayDesc, m: impl Into<String>) -> FormatError {
+        err_at(self.data, a.byte_pos, &format!("DataArray {:?}", a.name), m)
+    }
+
+    fn check_count(
+        &self,
+        a: &ArrayDesc,
+        bytes: &[u8],
+        count: Option<usize>,
+    ) -> Result<(), FormatError> {
+        let n = bytes.len() / a.scalar.size();
+        match count {
+            Some(c) if c != n => Err(self.fail(a, format!("{c} values expected, {n} found"))),
+            _ => Ok(()),
+        }
+    }
+
+    fn values(&self, a: &ArrayDesc, count: Option<usize>) -> Result<Values, FormatError> {
+        let Some(bytes) = self.binary(a)? else {
+            return parse_ascii_all(&a.text, a.scalar, count.unwrap_or(usize::MAX))
+                .map_err(|m| self.fail(a, m));
+        };
+        self.check_count(a, &bytes, count)?;
+        decode_raw(
+            &bytes,
+            a.scalar,
+            self.big_endian,
+            bytes.len() / a.scalar.size(),
+        )
+        .ok_or_else(|| self.fail(a, "bad binary data"))
     }
 
     fn indices(&self, a: &ArrayDesc, count: Option<usize>) -> Result<Vec<usize>, FormatError> {
-        let v = self.values(a, count)?;
-        let bad = || {
-            err_at(
-                self.data,
-                a.byte_pos,
-                &format!("DataArray {:?}", a.name),
-                "indices must be non-negative integers",
-            )
+        let bad = || self.fail(a, "indices must be non-negative integers");
+        if let Some(v) = self.file_direct::<i64>(a, Scalar::I64)? {
+            if count.is_some_and(|c| c != v.len()) || v.iter().any(|&x| x < 0) {
+                return Err(if v.iter().any(|&x| x < 0) {
+                    bad()
+                } else {
+                    self.fail(
+                        a,
+                        format!("{} values expected, {} found", count.unwrap_or(0), v.len()),
+                    )
+                });
+            }
+            // Same size: collected in place, no second buffer.
+            return Ok(v.into_iter().map(|x| x as usize).collect());
+        }
+        let Some(bytes) = self.binary(a)? else {
+            return self
+                .values(a, count)?
+                .into_i64()
+                .ok_or_else(bad)?
+                .into_iter()
+                .map(|x| usize::try_from(x).map_err(|_| bad()))
+                .collect();
         };
-        v.into_i64()
-            .ok_or_else(bad)?
-            .into_iter()
-            .map(|x| usize::try_from(x).map_err(|_| bad()))
-            .collect()
+        self.check_count(a, &bytes, count)?;
+        decode_indices(&bytes, a.scalar, self.big_endian).ok_or_else(bad)
     }
 
-    fn piece(&self, p: PieceDesc, polydata: bool) -> Result<VtkGrid, FormatError> {
-        let mut grid = VtkGrid::default();
+    fn points(&self, a: &ArrayDesc, count: usize) -> Result<Vec<[f64; 3]>, FormatError> {
+        if let Some(v) = self.file_direct::<[f64; 3]>(a, Scalar::F64)? {
+            if v.len() != count || a.components != 3 {
+                return Err(self.fail(a, format!("{count} points expected, {} found", v.len())));
+            }
+            return Ok(v);
+        }
+        let Some(bytes) = self.binary(a)? else {
+            let v = self.values(a, Some(count * 3))?.into_f64();
+            return Ok(v.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect());
+        };
+        self.check_count(a, &bytes, Some(count * 3))?;
+        decode_points(&bytes, a.scalar, self.big_endian)
+            .ok_or_else(|| self.fail(a, "bad binary data"))
+    }
+
+    /// The cells of a piece, and for polydata the polydata cell each came from.
+    #[allow(clippy::type_complexity)]
+    fn cells(
+        &self,
+        p: &PieceDesc,
+        polydata: bool,
+    ) -> Result<(VtkCells, Option<Vec<usize>>), FormatError> {
         let find_array =
             |s: Section, name: &str| p.arrays.iter().find(|a| a.section == s && a.name == name);
-        let points = p.arrays.iter().find(|a| a.section == Section::Points);
-        if let Some(a) = points {
-            let v = self.values(a, Some(p.points * 3))?.into_f64();
-            grid.points = v.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect();
-        } else if p.points > 0 {
-            return Err(err_at(
-                self.data,
-                0,
-                "Points",
-                "a piece with points has no Points array",
-            ));
-        }
-        let mut source: Option<Vec<usize>> = None;
         if polydata {
             let mut sections = PolySections::default();
             for (s, slot) in [
@@ -374,72 +621,127 @@ impl Ctx<'_> {
             let (cells, src) = sections
                 .into_cells_with_source()
                 .map_err(|m| err_at(self.data, 0, "PolyData", m))?;
-            grid.cells = cells;
-            source = Some(src);
-        } else if p.cells > 0 {
-            let get = |name: &str| {
-                find_array(Section::Cells, name)
-                    .ok_or_else(|| err_at(self.data, 0, "Cells", format!("no {name:?} array")))
-            };
-            let conn = self.indices(get("connectivity")?, None)?;
-            let mut offsets = vec![0];
-            offsets.extend(self.indices(get("offsets")?, Some(p.cells))?);
-            let types: Vec<u8> = self
-                .indices(get("types")?, Some(p.cells))?
-                .into_iter()
-                .map(|t| u8::try_from(t).unwrap_or(0))
-                .collect();
-            let mut faces = Vec::new();
-            if let (Some(f), Some(fo)) = (
-                find_array(Section::Cells, "faces"),
-                find_array(Section::Cells, "faceoffsets"),
-            ) {
-                let stream = self.indices(f, None)?;
-                let ends = self
-                    .values(fo, Some(p.cells))?
-                    .into_i64()
-                    .unwrap_or_default();
-                let mut start = 0usize;
-                for &end in &ends {
-                    if end < 0 {
-                        faces.push(None);
-                        continue;
-                    }
-                    let cell = stream.get(start..end as usize).ok_or_else(|| {
-                        err_at(self.data, f.byte_pos, "faces", "faceoffsets run past faces")
-                    })?;
-                    faces.push(Some(split_faces(cell).ok_or_else(|| {
-                        err_at(self.data, f.byte_pos, "faces", "bad polyhedron face stream")
-                    })?));
-                    start = end as usize;
+            return Ok((cells, Some(src)));
+        }
+        if p.cells == 0 {
+            return Ok((
+                VtkCells {
+                    offsets: vec![0],
+                    ..VtkCells::default()
+                },
+                None,
+            ));
+        }
+        let get = |name: &str| {
+            find_array(Section::Cells, name)
+                .ok_or_else(|| err_at(self.data, 0, "Cells", format!("no {name:?} array")))
+        };
+        let conn = self.indices(get("connectivity")?, None)?;
+        let mut offsets = Vec::with_capacity(p.cells + 1);
+        offsets.push(0);
+        offsets.extend(self.indices(get("offsets")?, Some(p.cells))?);
+        let types: Vec<u8> = self
+            .indices(get("types")?, Some(p.cells))?
+            .into_iter()
+            .map(|t| u8::try_from(t).unwrap_or(0))
+            .collect();
+        let mut faces = Vec::new();
+        if let (Some(f), Some(fo)) = (
+            find_array(Section::Cells, "faces"),
+            find_array(Section::Cells, "faceoffsets"),
+        ) {
+            let stream = self.indices(f, None)?;
+            let ends = self
+                .values(fo, Some(p.cells))?
+                .into_i64()
+                .unwrap_or_default();
+            let mut start = 0usize;
+            for &end in &ends {
+                if end < 0 {
+                    faces.push(None);
+                    continue;
                 }
+                let cell = stream.get(start..end as usize).ok_or_else(|| {
+                    err_at(self.data, f.byte_pos, "faces", "faceoffsets run past faces")
+                })?;
+                faces.push(Some(split_faces(cell).ok_or_else(|| {
+                    err_at(self.data, f.byte_pos, "faces", "bad polyhedron face stream")
+                })?));
+                start = end as usize;
             }
-            if offsets.last().copied() != Some(conn.len())
-                || offsets.windows(2).any(|w| w[0] > w[1])
-            {
-                return Err(err_at(
-                    self.data,
-                    0,
-                    "Cells",
-                    "offsets do not match connectivity",
-                ));
-            }
-            grid.cells = VtkCells {
+        }
+        if offsets.last().copied() != Some(conn.len()) || offsets.windows(2).any(|w| w[0] > w[1]) {
+            return Err(err_at(
+                self.data,
+                get("offsets")?.byte_pos,
+                "Cells",
+                "offsets do not match connectivity",
+            ));
+        }
+        Ok((
+            VtkCells {
                 types,
                 offsets,
                 connectivity: conn,
                 faces,
-            };
+            },
+            None,
+        ))
+    }
+
+    fn piece(&self, p: PieceDesc, polydata: bool) -> Result<VtkGrid, FormatError> {
+        let mut grid = VtkGrid::default();
+        let points = p.arrays.iter().find(|a| a.section == Section::Points);
+        if points.is_none() && p.points > 0 {
+            return Err(err_at(
+                self.data,
+                0,
+                "Points",
+                "a piece with points has no Points array",
+            ));
         }
-        let expected_cells = source.as_ref().map_or(p.cells, |_| p.cells);
+        // The points decode on a second thread while this one decodes the cells.
+        let (decoded, cells) = std::thread::scope(|scope| {
+            let job = points.map(|a| scope.spawn(|| self.points(a, p.points)));
+            let cells = self.cells(&p, polydata);
+            let decoded = job.map(|h| {
+                h.join().unwrap_or_else(|_| {
+                    Err(err_at(
+                        self.data,
+                        0,
+                        "Points",
+                        "the decoder thread panicked",
+                    ))
+                })
+            });
+            (decoded, cells)
+        });
+        if let Some(points) = decoded {
+            grid.points = points?;
+        }
+        let (cells, source) = cells?;
+        grid.cells = cells;
+        let at = p
+            .arrays
+            .iter()
+            .find(|a| a.section == Section::Cells)
+            .map_or(0, |a| a.byte_pos);
+        grid.cells.check(grid.points.len()).map_err(|m| {
+            err_at(
+                self.data,
+                at,
+                if polydata { "PolyData" } else { "Cells" },
+                m,
+            )
+        })?;
+        grid.checked = true;
         for a in &p.arrays {
             let (is_point, n) = match a.section {
                 Section::PointData => (true, p.points),
-                Section::CellData => (false, expected_cells),
+                Section::CellData => (false, p.cells),
                 _ => continue,
             };
-            let v = self.values(a, Some(n * a.components))?;
-            let values = match v {
+            let values = match self.values(a, Some(n * a.components))? {
                 Values::F64(x) => FieldValues::F64(x),
                 Values::I64(x) => FieldValues::I64(x),
             };
@@ -448,13 +750,13 @@ impl Ctx<'_> {
                 components: a.components,
                 values,
             };
-            if !is_point {
+            if is_point {
+                grid.point_data.push(f);
+            } else {
                 if let Some(src) = &source {
                     f = expand(&f, src);
                 }
                 grid.cell_data.push(f);
-            } else {
-                grid.point_data.push(f);
             }
         }
         Ok(grid)
