@@ -523,9 +523,15 @@ impl<'s, S: CardSink> Lexer<'s, S> {
             for i in 0..per_line {
                 let mut a = (8 + i * width).min(bytes.len());
                 let mut b = (8 + (i + 1) * width).min(bytes.len());
-                if !body.is_char_boundary(a) || !body.is_char_boundary(b) {
-                    a = b;
+                // A column may fall inside a multi-byte character (bad bytes read
+                // lossily become U+FFFD): keep whole characters.
+                while !body.is_char_boundary(a) {
+                    a -= 1;
                 }
+                while !body.is_char_boundary(b) {
+                    b -= 1;
+                }
+                b = b.max(a);
                 while a < b && bytes[a].is_ascii_whitespace() {
                     a += 1;
                 }
@@ -726,7 +732,7 @@ impl Card<'_> {
 
     fn text(&self, i: usize) -> &str {
         match i.checked_sub(1).and_then(|k| self.buf.fields.get(k)) {
-            Some((r, _)) => &self.buf.text[r.clone()],
+            Some((r, _)) => self.buf.text.get(r.clone()).unwrap_or(""),
             None => "",
         }
     }
@@ -960,4 +966,16 @@ pub(crate) fn parse_element_nodes(
         ));
     }
     Ok((id, pid, nodes))
+}
+
+#[cfg(test)]
+mod tests {
+    /// Found by cargo fuzz: a 0xff byte in a fixed-field line (read lossily as the
+    /// three-byte U+FFFD) put a field boundary inside a character.
+    #[test]
+    fn regression_fuzz_field_boundary_inside_a_character() {
+        let deck = b"BEGIN BULK\nGRID  2.      0.\nCQUAD4   1    \xffD   1       1      \n";
+        assert!(super::read_bulk_data(deck, None).is_err());
+        assert!(crate::read_mesh(deck, None).is_err());
+    }
 }

@@ -167,27 +167,33 @@ pub fn decode_raw(bytes: &[u8], scalar: Scalar, big_endian: bool, count: usize) 
 /// header and the data of a compressed array separately): split after each run of
 /// padding and decode the parts in turn. Whitespace is ignored.
 pub fn decode_base64(text: &[u8]) -> Result<Vec<u8>, String> {
-    let clean: Vec<u8> = text
-        .iter()
-        .copied()
-        .filter(|b| !b.is_ascii_whitespace())
-        .collect();
+    let text = text.trim_ascii();
+    // Whitespace only around the data (as VTK and meshmorph write it): no copy.
+    let inner_space = memchr::memchr3(b' ', b'\n', b'\r', text).is_some()
+        || memchr::memchr(b'\t', text).is_some();
+    let clean: std::borrow::Cow<[u8]> = if inner_space {
+        std::borrow::Cow::Owned(
+            text.iter()
+                .copied()
+                .filter(|b| !b.is_ascii_whitespace())
+                .collect(),
+        )
+    } else {
+        std::borrow::Cow::Borrowed(text)
+    };
     let engine = base64::engine::general_purpose::STANDARD;
     let mut out = Vec::with_capacity(clean.len() / 4 * 3);
     let mut start = 0;
-    let mut i = 0;
-    while i < clean.len() {
-        if clean[i] == b'=' {
-            while i < clean.len() && clean[i] == b'=' {
-                i += 1;
-            }
-            engine
-                .decode_vec(&clean[start..i], &mut out)
-                .map_err(|e| format!("bad base64: {e}"))?;
-            start = i;
-        } else {
-            i += 1;
+    // Each run of padding ends one stream.
+    while let Some(i) = memchr::memchr(b'=', &clean[start..]).map(|i| start + i) {
+        let mut end = i;
+        while end < clean.len() && clean[end] == b'=' {
+            end += 1;
         }
+        engine
+            .decode_vec(&clean[start..end], &mut out)
+            .map_err(|e| format!("bad base64: {e}"))?;
+        start = end;
     }
     if start < clean.len() {
         engine

@@ -44,7 +44,8 @@ struct ArrayDesc {
     components: usize,
     format: String,
     offset: Option<usize>,
-    text: Vec<u8>,
+    /// Where the element's text is in the file (no copy is made of it).
+    text: std::ops::Range<usize>,
     byte_pos: usize,
 }
 
@@ -167,7 +168,6 @@ fn read_xml_from(data: &[u8], file: Option<AppendedFile<'_>>) -> Result<VtkGrid,
     let appended_at = find(data, b"<AppendedData");
     let head = &data[..appended_at.unwrap_or(data.len())];
     let mut reader = quick_xml::Reader::from_reader(head);
-    let mut buf = Vec::new();
     let mut file_type = String::new();
     let mut big_endian = false;
     let mut header = Scalar::U32;
@@ -177,8 +177,9 @@ fn read_xml_from(data: &[u8], file: Option<AppendedFile<'_>>) -> Result<VtkGrid,
     let mut current: Option<ArrayDesc> = None;
     loop {
         let pos = reader.buffer_position() as usize;
+        // The borrowing reader: events point into the file, text is never copied.
         let event = reader
-            .read_event_into(&mut buf)
+            .read_event()
             .map_err(|e| err_at(data, pos, "XML", e.to_string()))?;
         match event {
             Event::Start(_) | Event::Empty(_) => {
@@ -249,7 +250,7 @@ fn read_xml_from(data: &[u8], file: Option<AppendedFile<'_>>) -> Result<VtkGrid,
                                 .unwrap_or(1),
                             format: attr(e, "format").unwrap_or_else(|| "ascii".into()),
                             offset: attr(e, "offset").and_then(|v| v.trim().parse().ok()),
-                            text: Vec::new(),
+                            text: 0..0,
                             byte_pos: pos,
                         };
                         if let Some(p) = pieces.last_mut() {
@@ -263,16 +264,20 @@ fn read_xml_from(data: &[u8], file: Option<AppendedFile<'_>>) -> Result<VtkGrid,
                     _ => {}
                 }
             }
-            Event::Text(t) => {
+            Event::Text(_) | Event::CData(_) => {
                 if let Some(c) = current.as_mut() {
-                    c.text
-                        .extend_from_slice(AsRef::<str>::as_ref(&t).as_bytes());
-                }
-            }
-            Event::CData(t) => {
-                if let Some(c) = current.as_mut() {
-                    c.text
-                        .extend_from_slice(AsRef::<str>::as_ref(&t).as_bytes());
+                    let end = reader.buffer_position() as usize;
+                    // CDATA's markers are not data.
+                    let (from, to) = if matches!(event, Event::CData(_)) {
+                        (pos + 9, end.saturating_sub(3))
+                    } else {
+                        (pos, end)
+                    };
+                    if c.text.is_empty() {
+                        c.text = from..to;
+                    } else {
+                        c.text.end = to;
+                    }
                 }
             }
             Event::End(e) => match e.name().as_ref() {
@@ -288,7 +293,6 @@ fn read_xml_from(data: &[u8], file: Option<AppendedFile<'_>>) -> Result<VtkGrid,
             Event::Eof => break,
             _ => {}
         }
-        buf.clear();
     }
     if file_type != "UnstructuredGrid" && file_type != "PolyData" {
         return Err(err_at(
@@ -335,7 +339,7 @@ fn read_xml_from(data: &[u8], file: Option<AppendedFile<'_>>) -> Result<VtkGrid,
 }
 
 fn find(hay: &[u8], needle: &[u8]) -> Option<usize> {
-    hay.windows(needle.len()).position(|w| w == needle)
+    memchr::memmem::find(hay, needle)
 }
 
 struct Ctx<'a> {
@@ -357,10 +361,10 @@ impl Ctx<'_> {
         match a.format.as_str() {
             "ascii" => Ok(None),
             "binary" => {
-                let raw = decode_base64(&a.text).map_err(fail)?;
-                let (data, _) =
-                    unpack_binary(&raw, self.header, self.big_endian, self.zlib).map_err(fail)?;
-                Ok(Some(Cow::Owned(data.into_owned())))
+                let raw = decode_base64(&self.data[a.text.clone()]).map_err(fail)?;
+                let data =
+                    into_payload(raw, self.header, self.big_endian, self.zlib).map_err(fail)?;
+                Ok(Some(Cow::Owned(data)))
             }
             "appended" if self.file.is_some() => self.file_array(a).map(|v| Some(Cow::Owned(v))),
             "appended" => {
@@ -382,9 +386,9 @@ impl Ctx<'_> {
                     let end = from.iter().position(|&b| b == b'<').unwrap_or(from.len());
                     let raw = decode_appended_base64(&from[..end], self.header, self.zlib)
                         .map_err(fail)?;
-                    let (data, _) = unpack_binary(&raw, self.header, self.big_endian, self.zlib)
-                        .map_err(fail)?;
-                    Ok(Some(Cow::Owned(data.into_owned())))
+                    let data =
+                        into_payload(raw, self.header, self.big_endian, self.zlib).map_err(fail)?;
+                    Ok(Some(Cow::Owned(data)))
                 } else {
                     let (data, _) = unpack_binary(from, self.header, self.big_endian, self.zlib)
                         .map_err(|m| err_at(self.data, start + off, &ctx, m))?;
@@ -534,8 +538,12 @@ impl Ctx<'_> {
 
     fn values(&self, a: &ArrayDesc, count: Option<usize>) -> Result<Values, FormatError> {
         let Some(bytes) = self.binary(a)? else {
-            return parse_ascii_all(&a.text, a.scalar, count.unwrap_or(usize::MAX))
-                .map_err(|m| self.fail(a, m));
+            return parse_ascii_all(
+                &self.data[a.text.clone()],
+                a.scalar,
+                count.unwrap_or(usize::MAX),
+            )
+            .map_err(|m| self.fail(a, m));
         };
         self.check_count(a, &bytes, count)?;
         decode_raw(
@@ -761,6 +769,26 @@ impl Ctx<'_> {
         }
         Ok(grid)
     }
+}
+
+/// The data of a decoded binary array, reusing its buffer when it is not
+/// compressed (the header is cut off in place).
+fn into_payload(
+    mut raw: Vec<u8>,
+    header: Scalar,
+    big_endian: bool,
+    zlib: bool,
+) -> Result<Vec<u8>, String> {
+    if zlib {
+        return Ok(unpack_binary(&raw, header, big_endian, true)?
+            .0
+            .into_owned());
+    }
+    let n = unpack_binary(&raw, header, big_endian, false)?.0.len();
+    let h = header.size();
+    raw.truncate(h + n);
+    raw.drain(..h);
+    Ok(raw)
 }
 
 fn parse_ascii_all(text: &[u8], scalar: Scalar, count: usize) -> Result<Values, String> {
