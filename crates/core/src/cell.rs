@@ -238,14 +238,7 @@ impl CellBlock {
         let mut offsets = vec![0];
         let ncells = faces.cell_face_offsets.len() - 1;
         for c in 0..ncells {
-            let start = connectivity.len();
-            for face in faces.cell_faces(c) {
-                for &p in face {
-                    if !connectivity[start..].contains(&p) {
-                        connectivity.push(p);
-                    }
-                }
-            }
+            connectivity.extend(unique_in_order(faces.cell_faces(c).flatten().copied()));
             offsets.push(connectivity.len());
         }
         Ok(CellBlock {
@@ -330,6 +323,32 @@ impl CellBlock {
             .and_then(|f| f.face_connectivity.iter().copied().max());
         a.max(b)
     }
+}
+
+/// The distinct values of `items`, in order of first appearance. Linear for small
+/// cells, hashed for large ones: a polyhedron's face list may be long, and a
+/// quadratic scan of a hostile file would not end.
+pub fn unique_in_order(items: impl Iterator<Item = usize>) -> Vec<usize> {
+    let mut out: Vec<usize> = Vec::new();
+    let mut seen: Option<std::collections::HashSet<usize>> = None;
+    for p in items {
+        match &mut seen {
+            Some(set) => {
+                if set.insert(p) {
+                    out.push(p);
+                }
+            }
+            None => {
+                if !out.contains(&p) {
+                    out.push(p);
+                    if out.len() > 32 {
+                        seen = Some(out.iter().copied().collect());
+                    }
+                }
+            }
+        }
+    }
+    out
 }
 
 fn check_offsets(offsets: &[usize], len: usize) -> Result<(), MeshError> {

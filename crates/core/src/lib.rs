@@ -20,7 +20,7 @@ mod field;
 mod format;
 mod mesh;
 
-pub use cell::{CellBlock, CellType, PolyhedronFaces};
+pub use cell::{unique_in_order, CellBlock, CellType, PolyhedronFaces};
 pub use error::{FormatError, Location, MeshError};
 pub use field::{names, Field, FieldValues};
 pub use format::{FormatInfo, Input, MeshFormat, WriteOptions};

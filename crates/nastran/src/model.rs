@@ -139,7 +139,27 @@ impl ElementKind {
     }
 
     pub fn from_name(name: &str) -> Option<ElementKind> {
-        ElementKind::ALL.iter().copied().find(|k| k.name() == name)
+        use ElementKind::*;
+        // A match, not a search over ALL: this runs once per card of a deck.
+        Some(match name {
+            "CTRIA3" => Ctria3,
+            "CTRIA6" => Ctria6,
+            "CTRIAR" => Ctriar,
+            "CQUAD4" => Cquad4,
+            "CQUAD8" => Cquad8,
+            "CQUADR" => Cquadr,
+            "CSHEAR" => Cshear,
+            "CTETRA" => Ctetra,
+            "CPYRAM" => Cpyram,
+            "CPENTA" => Cpenta,
+            "CHEXA" => Chexa,
+            "CBAR" => Cbar,
+            "CBEAM" => Cbeam,
+            "CROD" => Crod,
+            "CONROD" => Conrod,
+            "CONM2" => Conm2,
+            _ => return None,
+        })
     }
 
     /// Whether field 2 is a property id (CONROD has G1 there, CONM2 G).
@@ -326,5 +346,16 @@ impl BulkData {
             *counts.entry(c.name.clone()).or_insert(0) += 1;
         }
         counts
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn names_round_trip() {
+        for k in super::ElementKind::ALL {
+            assert_eq!(super::ElementKind::from_name(k.name()), Some(k));
+        }
+        assert_eq!(super::ElementKind::from_name("CELAS1"), None);
     }
 }

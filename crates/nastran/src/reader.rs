@@ -564,11 +564,16 @@ impl<'s, S: CardSink> Lexer<'s, S> {
                 break;
             }
         }
-        let file = self.file_path(self.card.file);
+        // Borrowed, not cloned: this runs once per card.
+        let file = self
+            .files
+            .get(self.card.file as usize)
+            .filter(|p| !p.as_os_str().is_empty())
+            .map(PathBuf::as_path);
         let card = Card {
             name: &self.card.name,
             buf: &self.card,
-            file: file.as_deref(),
+            file,
         };
         self.sink.card(&card)
     }
@@ -919,7 +924,9 @@ pub(crate) fn parse_spc1(card: &Card, origin: Origin) -> Result<Spc1, NastranErr
             Value::Text(t) if t.eq_ignore_ascii_case("THRU") => {
                 let from = card.int(i - 1)?;
                 let to = card.int(i + 1)?;
-                if to < from || to - from > 100_000_000 {
+                // Ten million grids: beyond any real range, and a hostile one cannot
+                // expand to gigabytes.
+                if to < from || to - from > 10_000_000 {
                     return Err(card.error(Some(i), ErrorKind::BadThru(from, to)));
                 }
                 grids.extend((from + 1..=to).map(|g| g as u64));

@@ -376,14 +376,7 @@ fn legacy_polyhedra(
                 faces.push(f.to_vec());
                 at += 1 + n;
             }
-            let mut pts: Vec<usize> = Vec::new();
-            for f in &faces {
-                for &p in f {
-                    if !pts.contains(&p) {
-                        pts.push(p);
-                    }
-                }
-            }
+            let pts = meshmorph_core::unique_in_order(faces.iter().flatten().copied());
             out.connectivity.extend_from_slice(&pts);
             out.faces.push(Some(faces));
         } else {

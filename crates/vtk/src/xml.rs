@@ -466,7 +466,7 @@ impl Ctx<'_> {
             .and_then(|v| v.into_i64())
             .and_then(|v| v.first().copied())
             .and_then(|n| usize::try_from(n).ok())
-            .filter(|&b| (b as u64) < f.end)
+            .filter(|&b| ((3 + b) * h) as u64 <= f.end.saturating_sub(f.start + off))
             .ok_or_else(|| self.fail(a, "bad compression header"))?;
         let mut sizes = vec![0u8; blocks * h];
         file.read_exact(&mut sizes)
@@ -827,6 +827,11 @@ fn decode_appended_base64(text: &[u8], header: Scalar, zlib: bool) -> Result<Vec
     };
     let total_raw = if zlib {
         let blocks = read(0).ok_or("short header")?;
+        // Each block needs a size in the header: more blocks than the text could hold
+        // is a bad header (and must not drive the loops below).
+        if blocks > clean.len() / 4 * 3 / h {
+            return Err(format!("the compression header claims {blocks} blocks"));
+        }
         // Header then the compressed sizes; encoded together or separately, so
         // decode the header with its block sizes first.
         let hchars = ((3 + blocks) * h).div_ceil(3) * 4;
@@ -1261,4 +1266,22 @@ pub fn write_xml(
     }
     writeln!(w.out, "</VTKFile>")?;
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    /// Found by cargo fuzz: appended base64 with a zlib header whose block count
+    /// was garbage looped over that count.
+    #[test]
+    fn regression_fuzz_huge_block_count_is_an_error_not_a_hang() {
+        let mut text = String::from(
+            "<?xml version=\"1.0\"?>\n<VTKFile type=\"UnstructuredGrid\" version=\"1.0\" byte_order=\"LittleEndian\" header_type=\"UInt64\" compressor=\"vtkZLibDataCompressor\">\n<UnstructuredGrid><Piece NumberOfPoints=\"1\" NumberOfCells=\"0\"><Points><DataArray type=\"Float64\" NumberOfComponents=\"3\" format=\"appended\" offset=\"0\"/></Points></Piece></UnstructuredGrid>\n<AppendedData encoding=\"base64\">_",
+        );
+        // Block count 2^56: eight bytes, then a few more, base64.
+        text.push_str("AAAAAAAAAAEAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAA=");
+        text.push_str("\n</AppendedData>\n</VTKFile>\n");
+        let start = std::time::Instant::now();
+        assert!(super::read_xml(text.as_bytes()).is_err());
+        assert!(start.elapsed().as_secs() < 5);
+    }
 }
