@@ -3,7 +3,7 @@
 
 use std::path::PathBuf;
 
-use meshmorph_core::{CellBlock, CellType, Mesh, MeshParts};
+use meshmorph_core::{CellType, Mesh};
 use meshmorph_nastran::{
     bulk_data_to_mesh, read_bulk_data_file, read_mesh_file, write_bulk_data, FieldFormat,
 };
@@ -65,53 +65,11 @@ fn fast_reader_equals_card_model_on_every_deck() {
     }
 }
 
-/// A block of `n`^3 hexahedra, elements before their GRIDs in the file half of the
-/// time (the reader resolves node ids at the end).
-fn big_deck(n: usize) -> Mesh {
-    let m = n + 1;
-    let mut points = Vec::new();
-    for k in 0..m {
-        for j in 0..m {
-            for i in 0..m {
-                points.push([
-                    i as f64 * 0.125,
-                    j as f64 * 0.25 + 1.0 / 3.0,
-                    k as f64 * 0.5,
-                ]);
-            }
-        }
-    }
-    let mut conn = Vec::new();
-    for k in 0..n {
-        for j in 0..n {
-            for i in 0..n {
-                let b = k * m * m + j * m + i;
-                conn.extend([
-                    b,
-                    b + 1,
-                    b + 1 + m,
-                    b + m,
-                    b + m * m,
-                    b + m * m + 1,
-                    b + m * m + 1 + m,
-                    b + m * m + m,
-                ]);
-            }
-        }
-    }
-    Mesh::try_new(MeshParts {
-        point_ids: Some((0..points.len() as u64).map(|i| 10 + 2 * i).collect()),
-        points,
-        cells: vec![CellBlock::new(CellType::Hexahedron, conn).expect("hexes")],
-        ..MeshParts::default()
-    })
-    .expect("mesh")
-}
-
 #[test]
 fn parallel_reader_on_a_large_deck_and_its_errors() {
     let dir = tempfile::tempdir().expect("tempdir");
-    let mesh = big_deck(50);
+    // Written with elements before their GRIDs (below): forward references.
+    let mesh = meshmorph_tests::hex_block(50);
     let mut model = meshmorph_nastran::mesh_to_bulk_data(&mesh).expect("bulk");
     // Elements first, then GRIDs: forward references across the pieces.
     model.header = vec!["SOL 101".into(), "CEND".into()];
@@ -144,7 +102,7 @@ fn parallel_reader_on_a_large_deck_and_its_errors() {
     // located one of the card model.
     let at = text.len() - "ENDDATA\n".len();
     let mut bad = text[..at].to_vec();
-    bad.extend_from_slice(b"GRID          10              9.      9.      9.\nENDDATA\n");
+    bad.extend_from_slice(b"GRID          11              9.      9.      9.\nENDDATA\n");
     let bad_path = dir.path().join("bad.bdf");
     std::fs::write(&bad_path, &bad).expect("write deck");
     let err = read_mesh_file(&bad_path)
@@ -154,7 +112,7 @@ fn parallel_reader_on_a_large_deck_and_its_errors() {
     let lines = bad.iter().filter(|&&b| b == b'\n').count() - 1;
     assert!(
         err.contains(&format!(
-            "bad.bdf:{lines}: GRID 10: GRID 10 is defined twice"
+            "bad.bdf:{lines}: GRID 11: GRID 11 is defined twice"
         )),
         "{err}"
     );

@@ -14,7 +14,7 @@ use base64::write::EncoderWriter;
 use meshmorph_core::{names, CellType, FieldValues, FormatError, Mesh};
 
 use crate::array::{pack_binary, Scalar};
-use crate::xml::XmlEncoding;
+use crate::xml::{escape, XmlEncoding};
 
 /// Where an array's values come from.
 enum Source<'a> {
@@ -174,13 +174,6 @@ impl Source<'_> {
         self.write_bytes(&mut data)?;
         Ok(pack_binary(&data, zlib))
     }
-}
-
-fn escape(s: &str) -> String {
-    s.replace('&', "&amp;")
-        .replace('"', "&quot;")
-        .replace('<', "&lt;")
-        .replace('>', "&gt;")
 }
 
 /// The arrays of a mesh, as VTK lays them out.

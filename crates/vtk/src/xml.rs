@@ -1051,7 +1051,7 @@ fn field_arrays(fields: &[Field], enc: XmlEncoding) -> Vec<OutArray> {
         .collect()
 }
 
-fn escape(s: &str) -> String {
+pub(crate) fn escape(s: &str) -> String {
     s.replace('&', "&amp;")
         .replace('"', "&quot;")
         .replace('<', "&lt;")
