@@ -246,7 +246,8 @@ pub fn unpack_binary(
                 last_size
             }
     };
-    let mut out = Vec::with_capacity(total.min(1 << 30));
+    // The header's total is a claim; reserve no more than a few blocks' worth up front.
+    let mut out = Vec::with_capacity(total.min(bytes.len().saturating_mul(4)).min(64 << 20));
     for size in sizes {
         let chunk = bytes
             .get(at..at.checked_add(size).ok_or_else(short)?)
@@ -360,7 +361,8 @@ pub fn parse_ascii(text: &[u8], scalar: Scalar, count: usize) -> Result<Values, 
         .split(|b| b.is_ascii_whitespace())
         .filter(|t| !t.is_empty());
     if scalar.is_float() {
-        let mut v = Vec::with_capacity(count.min(1 << 28));
+        // Every value needs at least two bytes of text: reserve no more than that.
+        let mut v = Vec::with_capacity(count.min(text.len() / 2 + 1));
         for _ in 0..count {
             let t = tokens.next().ok_or("fewer values than declared")?;
             v.push(
@@ -370,7 +372,8 @@ pub fn parse_ascii(text: &[u8], scalar: Scalar, count: usize) -> Result<Values, 
         }
         Ok(Values::F64(v))
     } else {
-        let mut v = Vec::with_capacity(count.min(1 << 28));
+        // Every value needs at least two bytes of text: reserve no more than that.
+        let mut v = Vec::with_capacity(count.min(text.len() / 2 + 1));
         for _ in 0..count {
             let t = tokens.next().ok_or("fewer values than declared")?;
             v.push(

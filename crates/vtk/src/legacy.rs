@@ -460,9 +460,10 @@ fn read_cell_array(
     }
     cur.pos = save;
     let flat = cur.indices(Scalar::I32, b)?;
-    let mut offsets = Vec::with_capacity(a + 1);
+    // `a` and `b` are the file's claims: reserve only what `flat` can back.
+    let mut offsets = Vec::with_capacity(a.min(flat.len()) + 1);
     offsets.push(0);
-    let mut connectivity = Vec::with_capacity(b.saturating_sub(a));
+    let mut connectivity = Vec::with_capacity(b.saturating_sub(a).min(flat.len()));
     let mut at = 0;
     for _ in 0..a {
         let n = *flat
@@ -645,5 +646,18 @@ impl LegacyWriter<'_> {
             s.push('\n');
         }
         self.out.write_all(s.as_bytes())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    /// Found by cargo fuzz: `CELLS 6000000008 ...` reserved memory for six billion
+    /// cells before reading any (48 GB). Reservations are now capped by the data.
+    #[test]
+    fn regression_fuzz_huge_declared_count_is_an_error_not_an_allocation() {
+        let text = b"# vtk DataFile Version 4.2\nt\nASCII\nDATASET UNSTRUCTURED_GRID\nPOINTS 1 double\n0 0 0\nCELLS 6000000008 0 1 2 3\n";
+        assert!(super::read_legacy(text).is_err());
+        let text = b"# vtk DataFile Version 4.2\nt\nASCII\nDATASET UNSTRUCTURED_GRID\nPOINTS 900000000000 double\n0 0 0\n";
+        assert!(super::read_legacy(text).is_err());
     }
 }

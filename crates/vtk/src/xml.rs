@@ -645,7 +645,7 @@ impl Ctx<'_> {
                 .ok_or_else(|| err_at(self.data, 0, "Cells", format!("no {name:?} array")))
         };
         let conn = self.indices(get("connectivity")?, None)?;
-        let mut offsets = Vec::with_capacity(p.cells + 1);
+        let mut offsets = Vec::with_capacity(p.cells.min(conn.len()) + 1);
         offsets.push(0);
         offsets.extend(self.indices(get("offsets")?, Some(p.cells))?);
         let types: Vec<u8> = self
@@ -874,7 +874,7 @@ fn decode_appended_base64(text: &[u8], header: Scalar, zlib: bool) -> Result<Vec
 fn split_faces(cell: &[usize]) -> Option<Vec<Vec<usize>>> {
     let n = *cell.first()?;
     let mut at = 1;
-    let mut faces = Vec::with_capacity(n);
+    let mut faces = Vec::with_capacity(n.min(cell.len()));
     for _ in 0..n {
         let k = *cell.get(at)?;
         faces.push(cell.get(at + 1..at + 1 + k)?.to_vec());
