@@ -315,10 +315,19 @@ impl<'s, S: CardSink> Lexer<'s, S> {
                 }
                 continue;
             }
-            let content = match memchr::memchr(b'$', line.as_bytes()) {
-                Some(i) => &line[..i],
-                None => line,
-            };
+            // One pass finds the comment, commas and tabs.
+            let (mut comma, mut tab, mut cut) = (false, false, line.len());
+            for i in memchr::memchr3_iter(b'$', b',', b'\t', line.as_bytes()) {
+                match line.as_bytes()[i] {
+                    b'$' => {
+                        cut = i;
+                        break;
+                    }
+                    b',' => comma = true,
+                    _ => tab = true,
+                }
+            }
+            let content = &line[..cut];
             if content.bytes().all(|b| b.is_ascii_whitespace()) {
                 if self.keep_text && self.card.active {
                     self.card.stash.push('\n');
@@ -364,14 +373,6 @@ impl<'s, S: CardSink> Lexer<'s, S> {
                 }
                 self.include(&spec, file, include_line, depth)?;
                 continue;
-            }
-            let (mut comma, mut tab) = (false, false);
-            for i in memchr::memchr2_iter(b',', b'\t', content.as_bytes()) {
-                if content.as_bytes()[i] == b',' {
-                    comma = true;
-                } else {
-                    tab = true;
-                }
             }
             let content = if tab && !comma {
                 expand_tabs(content, &mut expanded);
@@ -735,6 +736,7 @@ impl Card<'_> {
         }
     }
 
+    #[inline]
     fn text(&self, i: usize) -> &str {
         match i.checked_sub(1).and_then(|k| self.buf.fields.get(k)) {
             Some((r, _)) => self.buf.text.get(r.clone()).unwrap_or(""),
@@ -742,6 +744,7 @@ impl Card<'_> {
         }
     }
 
+    #[inline]
     pub(crate) fn value(&self, i: usize) -> Value<'_> {
         parse_value(self.text(i))
     }
@@ -771,6 +774,7 @@ impl Card<'_> {
         }
     }
 
+    #[inline]
     pub(crate) fn opt_int(&self, i: usize) -> Result<Option<i64>, NastranError> {
         match self.value(i) {
             Value::Blank => Ok(None),
@@ -784,6 +788,7 @@ impl Card<'_> {
             .ok_or_else(|| self.error(Some(i), ErrorKind::Missing))
     }
 
+    #[inline]
     pub(crate) fn opt_id(&self, i: usize) -> Result<Option<u64>, NastranError> {
         match self.opt_int(i)? {
             None => Ok(None),
@@ -792,12 +797,14 @@ impl Card<'_> {
         }
     }
 
+    #[inline]
     pub(crate) fn id(&self, i: usize) -> Result<u64, NastranError> {
         self.opt_id(i)?
             .ok_or_else(|| self.error(Some(i), ErrorKind::Missing))
     }
 
     /// A non-negative id where 0 or blank means "basic" / "none".
+    #[inline]
     pub(crate) fn id_or_zero(&self, i: usize) -> Result<u64, NastranError> {
         match self.opt_int(i)? {
             None => Ok(0),
@@ -808,6 +815,7 @@ impl Card<'_> {
 
     /// A real; integers are accepted where a real is expected (hand-written decks
     /// often write `0` for `0.`).
+    #[inline]
     pub(crate) fn opt_real(&self, i: usize) -> Result<Option<f64>, NastranError> {
         let v = match self.value(i) {
             Value::Blank => return Ok(None),
@@ -823,6 +831,7 @@ impl Card<'_> {
         Ok(Some(v))
     }
 
+    #[inline]
     pub(crate) fn real_or(&self, i: usize, default: f64) -> Result<f64, NastranError> {
         Ok(self.opt_real(i)?.unwrap_or(default))
     }
@@ -958,7 +967,9 @@ pub(crate) fn parse_element_nodes(
         (None, 2)
     };
     let mut nodes = [0u64; 20];
-    for (k, slot) in nodes.iter_mut().enumerate().take(kind.max_nodes()) {
+    // Fields past the card's last are blank: stop there (a CHEXA8 has 12 fewer).
+    let given = kind.max_nodes().min(card.len().saturating_sub(first_node));
+    for (k, slot) in nodes.iter_mut().enumerate().take(given) {
         *slot = card.id_or_zero(first_node + k)?;
     }
     let corners = kind.allowed_nodes()[0];

@@ -93,6 +93,7 @@ const POW10: [f64; 23] = [
 /// common case, without the general parser: the digits make an integer `m` below
 /// 2^53 and the value is `m / 10^k`, one correctly rounded division of two exact
 /// doubles, so the result is the correctly rounded value (Clinger's fast path).
+#[inline]
 fn plain_decimal(b: &[u8]) -> Option<f64> {
     let (neg, digits) = match b.first()? {
         b'-' => (true, &b[1..]),
@@ -126,12 +127,15 @@ fn plain_decimal(b: &[u8]) -> Option<f64> {
     Some(if neg { -v } else { v })
 }
 
-/// Classify and convert one field's text (already trimmed of blanks).
+/// Classify and convert one field's text (already trimmed of blanks). The common
+/// cases (blank, a plain integer, a plain decimal) are decided inline; the rest go
+/// to the general grammar.
+#[inline]
 pub fn parse_value(text: &str) -> Value<'_> {
-    if text.is_empty() {
+    let bytes = text.as_bytes();
+    if bytes.is_empty() {
         return Value::Blank;
     }
-    let bytes = text.as_bytes();
     // Most fields are plain integers (ids, node numbers): read them directly.
     if bytes.len() <= 18 && bytes.iter().all(u8::is_ascii_digit) {
         let v = bytes
@@ -139,12 +143,20 @@ pub fn parse_value(text: &str) -> Value<'_> {
             .fold(0i64, |acc, &b| acc * 10 + i64::from(b - b'0'));
         return Value::Int(v);
     }
+    if let Some(v) = plain_decimal(bytes) {
+        return Value::Real(v);
+    }
+    parse_value_general(text)
+}
+
+/// Everything but the common cases: words, signed integers, exponents in all of
+/// Nastran's forms.
+#[inline(never)]
+fn parse_value_general(text: &str) -> Value<'_> {
+    let bytes = text.as_bytes();
     let first = bytes[0];
     if !(first.is_ascii_digit() || first == b'.' || first == b'-' || first == b'+') {
         return Value::Text(text);
-    }
-    if let Some(v) = plain_decimal(bytes) {
-        return Value::Real(v);
     }
     let Ok((rest, mant)) = mantissa(text) else {
         return Value::Text(text);
