@@ -130,7 +130,7 @@ fn plain_decimal(b: &[u8]) -> Option<f64> {
 /// Classify and convert one field's text (already trimmed of blanks). The common
 /// cases (blank, a plain integer, a plain decimal) are decided inline; the rest go
 /// to the general grammar.
-#[inline]
+#[inline(always)]
 pub fn parse_value(text: &str) -> Value<'_> {
     let bytes = text.as_bytes();
     if bytes.is_empty() {
