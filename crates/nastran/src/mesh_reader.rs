@@ -50,6 +50,9 @@ pub fn read_mesh_file(path: &Path) -> Result<MeshRead, NastranError> {
     })
 }
 
+/// One range of a deck read: its sink and whether it met ENDDATA.
+type PieceResult = Result<(MeshSink, bool), NastranError>;
+
 /// Files smaller than this are read on one thread.
 const PARALLEL_MIN_BYTES: u64 = 8 << 20;
 
@@ -73,9 +76,12 @@ fn read_mesh_file_fast(path: &Path) -> Result<MeshRead, NastranError> {
     let bulk_start = find_begin_bulk(BufReader::new(open()?)).map_err(io)?;
     let has_header = bulk_start.is_some();
     let bulk_start = bulk_start.unwrap_or(0);
+    // Four ranges a thread, taken in turn: GRID and element lines cost differently
+    // per byte, so equal halves would leave one thread idle.
+    let pieces_wanted = threads * 4;
     let mut starts = vec![0u64];
-    for k in 1..threads {
-        let nominal = bulk_start + (size - bulk_start) * k / threads;
+    for k in 1..pieces_wanted {
+        let nominal = bulk_start + (size - bulk_start) * k / pieces_wanted;
         if let Some(at) = card_start_after(open()?, nominal).map_err(io)? {
             if at > *starts.last().unwrap_or(&0) {
                 starts.push(at);
@@ -83,31 +89,49 @@ fn read_mesh_file_fast(path: &Path) -> Result<MeshRead, NastranError> {
         }
     }
     starts.push(size);
-    let pieces: Vec<Result<(MeshSink, bool), NastranError>> = std::thread::scope(|scope| {
-        let handles: Vec<_> = starts
-            .windows(2)
-            .enumerate()
-            .map(|(k, w)| {
-                let (start, end) = (w[0], w[1]);
-                scope.spawn(move || {
-                    let mut sink = MeshSink::default();
-                    let info =
-                        read_deck_range(path, &mut sink, start, end - start, k == 0 && has_header)?;
-                    Ok((sink, info.ended))
+    let ranges: Vec<(u64, u64)> = starts.windows(2).map(|w| (w[0], w[1])).collect();
+    let next = std::sync::atomic::AtomicUsize::new(0);
+    let mut pieces: Vec<(usize, PieceResult)> = std::thread::scope(|scope| {
+        let handles: Vec<_> = (0..threads as usize)
+            .map(|_| {
+                scope.spawn(|| {
+                    let mut done = Vec::new();
+                    loop {
+                        let k = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                        let Some(&(start, end)) = ranges.get(k) else {
+                            break;
+                        };
+                        let mut sink = MeshSink::default();
+                        let result = read_deck_range(
+                            path,
+                            &mut sink,
+                            start,
+                            end - start,
+                            k == 0 && has_header,
+                        )
+                        .map(|info| (sink, info.ended));
+                        done.push((k, result));
+                    }
+                    done
                 })
             })
             .collect();
         handles
             .into_iter()
-            .map(|h| {
+            .flat_map(|h| {
                 h.join().unwrap_or_else(|_| {
-                    Err(unlocated(ErrorKind::InvalidMesh(
-                        "a reader thread panicked".into(),
-                    )))
+                    vec![(
+                        0,
+                        Err(unlocated(ErrorKind::InvalidMesh(
+                            "a reader thread panicked".into(),
+                        ))),
+                    )]
                 })
             })
             .collect()
     });
+    pieces.sort_by_key(|(k, _)| *k);
+    let pieces = pieces.into_iter().map(|(_, p)| p);
     let mut whole = MeshSink::default();
     let mut ended = false;
     for piece in pieces {
