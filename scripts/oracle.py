@@ -10,6 +10,10 @@ importing VTK and pyNastran is the slow part.
   oracle.py nastran FILE...    node positions in the basic system, card counts (pyNastran)
   oracle.py gmsh-decks DIR     generate meshes with gmsh and write them as Nastran decks
                                in free, small and large field; print their paths
+  oracle.py gmsh-msh DIR       generate meshes with gmsh and write them as .msh 2.2 and
+                               4.1, ASCII and binary; print their paths
+  oracle.py gmsh FILE...       what gmsh itself reads: node tags and coordinates, each
+                               element's type, tag and node tags, physical group names
 """
 import json
 import os
@@ -144,12 +148,95 @@ def gmsh_decks(out):
     return paths
 
 
+def gmsh_msh(out):
+    import gmsh
+    os.makedirs(out, exist_ok=True)
+    paths = []
+    cases = [("tet", 1), ("tet", 2), ("hex", 1), ("hex", 2), ("wedge", 1), ("quad", 2)]
+    for shape, order in cases:
+        gmsh.initialize()
+        gmsh.option.setNumber("General.Terminal", 0)
+        gmsh.option.setNumber("Mesh.SecondOrderIncomplete", 1 if shape != "quad" else 0)
+        if shape == "tet":
+            gmsh.model.occ.addBox(0, 0, 0, 1, 0.5, 0.5)
+            gmsh.model.occ.synchronize()
+            gmsh.model.addPhysicalGroup(3, [1], 11, "body")
+            gmsh.model.addPhysicalGroup(2, [1, 2], 12, "ends")
+            gmsh.option.setNumber("Mesh.MeshSizeMax", 0.25)
+            gmsh.model.mesh.generate(3)
+        elif shape == "hex":
+            gmsh.model.occ.addBox(0, 0, 0, 1, 1, 0.5)
+            gmsh.model.occ.synchronize()
+            for _, t in gmsh.model.getEntities(1):
+                gmsh.model.mesh.setTransfiniteCurve(t, 3)
+            for _, t in gmsh.model.getEntities(2):
+                gmsh.model.mesh.setTransfiniteSurface(t)
+                gmsh.model.mesh.setRecombine(2, t)
+            gmsh.model.mesh.setTransfiniteVolume(1)
+            gmsh.model.addPhysicalGroup(3, [1], 21, "block")
+            gmsh.model.mesh.generate(3)
+        elif shape == "wedge":
+            d = gmsh.model.occ.addDisk(0, 0, 0, 1, 1)
+            gmsh.model.occ.extrude([(2, d)], 0, 0, 0.3, numElements=[2], recombine=True)
+            gmsh.model.occ.synchronize()
+            gmsh.option.setNumber("Mesh.MeshSizeMax", 0.4)
+            gmsh.model.addPhysicalGroup(3, [1], 31, "disc")
+            gmsh.model.mesh.generate(3)
+        else:
+            gmsh.model.occ.addRectangle(0, 0, 0, 1, 1)
+            gmsh.model.occ.synchronize()
+            gmsh.model.mesh.setRecombine(2, 1)
+            gmsh.model.addPhysicalGroup(2, [1], 41)
+            gmsh.option.setNumber("Mesh.MeshSizeMax", 0.3)
+            gmsh.model.mesh.generate(2)
+        gmsh.model.mesh.setOrder(order)
+        for version in (2.2, 4.1):
+            for binary in (0, 1):
+                gmsh.option.setNumber("Mesh.MshFileVersion", version)
+                gmsh.option.setNumber("Mesh.Binary", binary)
+                p = os.path.join(out, f"{shape}{order}_v{version}_{'bin' if binary else 'ascii'}.msh")
+                gmsh.write(p)
+                paths.append(p)
+        gmsh.finalize()
+    return paths
+
+
+def read_gmsh(path):
+    import gmsh
+    gmsh.initialize()
+    gmsh.option.setNumber("General.Terminal", 0)
+    try:
+        gmsh.open(path)
+        tags, coords, _ = gmsh.model.mesh.getNodes()
+        elements = {}
+        types, etags, enodes = gmsh.model.mesh.getElements()
+        for t, e, n in zip(types, etags, enodes):
+            k = len(n) // max(len(e), 1)
+            for i, tag in enumerate(e):
+                elements[str(int(tag))] = [int(t)] + [int(x) for x in n[i * k:(i + 1) * k]]
+        groups = {}
+        for dim, tag in gmsh.model.getPhysicalGroups():
+            name = gmsh.model.getPhysicalName(dim, tag) or f"gmsh_physical_{dim}_{tag}"
+            count = 0
+            for ent in gmsh.model.getEntitiesForPhysicalGroup(dim, tag):
+                _, et, _ = gmsh.model.mesh.getElements(dim, ent)
+                count += sum(len(x) for x in et)
+            groups[name] = count
+        return {"nodes": {str(int(t)): [float(c) for c in coords[3 * i:3 * i + 3]] for i, t in enumerate(tags)},
+                "elements": elements, "groups": groups}
+    finally:
+        gmsh.finalize()
+
+
 def main():
     cmd, args = sys.argv[1], sys.argv[2:]
     if cmd == "gmsh-decks":
         print(json.dumps(gmsh_decks(args[0])))
         return
-    reader = {"pyvista": read_pyvista, "meshio": read_meshio, "nastran": read_nastran}[cmd]
+    if cmd == "gmsh-msh":
+        print(json.dumps(gmsh_msh(args[0])))
+        return
+    reader = {"pyvista": read_pyvista, "meshio": read_meshio, "nastran": read_nastran, "gmsh": read_gmsh}[cmd]
     out = {}
     for path in args:
         try:

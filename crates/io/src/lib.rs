@@ -42,6 +42,7 @@ impl Default for Registry {
                 Box::new(meshmorph_vtk::XmlVtkFormat::UNSTRUCTURED),
                 Box::new(meshmorph_vtk::XmlVtkFormat::POLYDATA),
                 Box::new(meshmorph_vtk::LegacyVtkFormat),
+                Box::new(meshmorph_gmsh::GmshFormat),
             ],
         }
     }

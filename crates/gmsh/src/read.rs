@@ -1,0 +1,650 @@
+//! Reading `.msh` 2.2 and 4.1, ASCII and binary.
+
+use std::collections::{BTreeMap, HashMap};
+
+use meshmorph_core::{CellBlock, Field, FormatError, Mesh, MeshParts};
+
+use crate::{by_gmsh, GEOMETRICAL, PHYSICAL};
+
+struct Cursor<'a> {
+    data: &'a [u8],
+    pos: usize,
+    section: &'static str,
+}
+
+impl<'a> Cursor<'a> {
+    fn err(&self, message: impl Into<String>) -> FormatError {
+        let line = 1 + self.data[..self.pos.min(self.data.len())]
+            .iter()
+            .filter(|&&b| b == b'\n')
+            .count() as u64;
+        let mut e = FormatError::at_line(line, Some(self.section.to_string()), message);
+        if let FormatError::Parse { location, .. } = &mut e {
+            location.byte_offset = Some(self.pos as u64);
+        }
+        e
+    }
+
+    fn skip_space(&mut self) {
+        while self.pos < self.data.len() && self.data[self.pos].is_ascii_whitespace() {
+            self.pos += 1;
+        }
+    }
+
+    /// The next line, trimmed (`None` at the end).
+    fn line(&mut self) -> Option<&'a str> {
+        self.skip_space();
+        if self.pos >= self.data.len() {
+            return None;
+        }
+        let start = self.pos;
+        let end = self.data[start..]
+            .iter()
+            .position(|&b| b == b'\n')
+            .map_or(self.data.len(), |i| start + i);
+        self.pos = end;
+        Some(
+            std::str::from_utf8(&self.data[start..end])
+                .unwrap_or("")
+                .trim(),
+        )
+    }
+
+    fn token(&mut self) -> Result<&'a [u8], FormatError> {
+        self.skip_space();
+        let start = self.pos;
+        while self.pos < self.data.len() && !self.data[self.pos].is_ascii_whitespace() {
+            self.pos += 1;
+        }
+        if start == self.pos {
+            return Err(self.err("the file ends inside the section"));
+        }
+        Ok(&self.data[start..self.pos])
+    }
+
+    fn int(&mut self) -> Result<i64, FormatError> {
+        let t = self.token()?;
+        lexical_core::parse::<i64>(t).map_err(|_| {
+            self.err(format!(
+                "expected an integer, found {:?}",
+                String::from_utf8_lossy(t)
+            ))
+        })
+    }
+
+    fn count(&mut self) -> Result<usize, FormatError> {
+        let v = self.int()?;
+        usize::try_from(v).map_err(|_| self.err(format!("expected a count, found {v}")))
+    }
+
+    fn real(&mut self) -> Result<f64, FormatError> {
+        let t = self.token()?;
+        lexical_core::parse::<f64>(t).map_err(|_| {
+            self.err(format!(
+                "expected a number, found {:?}",
+                String::from_utf8_lossy(t)
+            ))
+        })
+    }
+
+    fn bytes(&mut self, n: usize) -> Result<&'a [u8], FormatError> {
+        let b = self
+            .data
+            .get(self.pos..self.pos.saturating_add(n))
+            .ok_or_else(|| self.err(format!("binary data ends early ({n} bytes wanted)")))?;
+        self.pos += n;
+        Ok(b)
+    }
+
+    fn bin_i32(&mut self) -> Result<i32, FormatError> {
+        let b = self.bytes(4)?;
+        Ok(i32::from_le_bytes([b[0], b[1], b[2], b[3]]))
+    }
+
+    fn bin_u64(&mut self) -> Result<u64, FormatError> {
+        let b = self.bytes(8)?;
+        let mut a = [0u8; 8];
+        a.copy_from_slice(b);
+        Ok(u64::from_le_bytes(a))
+    }
+
+    fn bin_f64(&mut self) -> Result<f64, FormatError> {
+        Ok(f64::from_bits(self.bin_u64()?))
+    }
+
+    /// A binary count (size_t), bounded by what the rest of the file could hold.
+    fn bin_count(&mut self, bytes_each: usize) -> Result<usize, FormatError> {
+        let n = self.bin_u64()?;
+        let room = (self.data.len() - self.pos) / bytes_each.max(1);
+        usize::try_from(n)
+            .ok()
+            .filter(|&n| n <= room)
+            .ok_or_else(|| self.err(format!("a count of {n} does not fit in the file")))
+    }
+
+    /// Binary data starts right after the newline that ends its header line: step
+    /// over exactly that (skipping whitespace could eat data bytes).
+    fn newline(&mut self) {
+        if self.data.get(self.pos) == Some(&b'\r') {
+            self.pos += 1;
+        }
+        if self.data.get(self.pos) == Some(&b'\n') {
+            self.pos += 1;
+        }
+    }
+
+    /// Skip to the line `$End<name>`.
+    fn end_section(&mut self, name: &str) -> Result<(), FormatError> {
+        let marker = format!("$End{name}");
+        while let Some(l) = self.line() {
+            if l == marker {
+                return Ok(());
+            }
+        }
+        Err(self.err(format!("no {marker}")))
+    }
+}
+
+/// Elements of one type and entity as read, nodes still as tags.
+struct RawBlock {
+    gmsh_type: i32,
+    dim: i32,
+    entity: i32,
+    /// 2.2 gives each element its physical tag; 4.1 gives it through the entity.
+    physical: Option<i32>,
+    ids: Vec<u64>,
+    nodes: Vec<u64>,
+}
+
+#[derive(Default)]
+struct Elements {
+    blocks: Vec<RawBlock>,
+}
+
+/// Read a `.msh` file.
+pub fn read_msh(data: &[u8]) -> Result<Mesh, FormatError> {
+    let mut c = Cursor {
+        data,
+        pos: 0,
+        section: "MeshFormat",
+    };
+    if c.line() != Some("$MeshFormat") {
+        return Err(c.err("not a Gmsh file (no $MeshFormat)"));
+    }
+    let header = c.line().ok_or_else(|| c.err("no version line"))?;
+    let words: Vec<&str> = header.split_whitespace().collect();
+    let version = words.first().copied().unwrap_or("");
+    let v41 = match version {
+        "4.1" => true,
+        "2.2" | "2" | "2.1" | "2.0" => false,
+        other => {
+            return Err(c.err(format!(
+                "version {other} is not supported (2.2 and 4.1 are)"
+            )))
+        }
+    };
+    let binary = words.get(1) == Some(&"1");
+    if words.get(2).is_some_and(|w| *w != "8") {
+        return Err(c.err("only 8-byte data is supported"));
+    }
+    if binary {
+        c.newline();
+        if c.bin_i32()? != 1 {
+            return Err(c.err("big-endian binary files are not supported"));
+        }
+    }
+    c.end_section("MeshFormat")?;
+    let mut names: HashMap<(i32, i32), String> = HashMap::new();
+    let mut entity_physicals: HashMap<(i32, i32), Vec<i32>> = HashMap::new();
+    let mut node_tags: Vec<u64> = Vec::new();
+    let mut points: Vec<[f64; 3]> = Vec::new();
+    let mut elements = Elements::default();
+    while let Some(l) = c.line() {
+        match l {
+            "$PhysicalNames" => {
+                c.section = "PhysicalNames";
+                let n = c.count()?;
+                for _ in 0..n.min(data.len()) {
+                    let line = c.line().ok_or_else(|| c.err("the section ends early"))?;
+                    let mut parts = line.splitn(3, ' ');
+                    let dim = parts
+                        .next()
+                        .and_then(|p| p.parse().ok())
+                        .ok_or_else(|| c.err("bad physical name"))?;
+                    let tag = parts
+                        .next()
+                        .and_then(|p| p.parse().ok())
+                        .ok_or_else(|| c.err("bad physical name"))?;
+                    let name = parts
+                        .next()
+                        .unwrap_or("")
+                        .trim()
+                        .trim_matches('"')
+                        .to_string();
+                    names.insert((dim, tag), name);
+                }
+                c.end_section("PhysicalNames")?;
+            }
+            "$Entities" if v41 => {
+                c.section = "Entities";
+                read_entities(&mut c, binary, &mut entity_physicals)?;
+                c.end_section("Entities")?;
+            }
+            "$Nodes" => {
+                c.section = "Nodes";
+                if v41 {
+                    read_nodes41(&mut c, binary, &mut node_tags, &mut points)?;
+                } else {
+                    read_nodes22(&mut c, binary, &mut node_tags, &mut points)?;
+                }
+                c.end_section("Nodes")?;
+            }
+            "$Elements" => {
+                c.section = "Elements";
+                if v41 {
+                    read_elements41(&mut c, binary, &mut elements)?;
+                } else {
+                    read_elements22(&mut c, binary, &mut elements)?;
+                }
+                c.end_section("Elements")?;
+            }
+            other if other.starts_with('$') && !other.starts_with("$End") => {
+                let name = other[1..].to_string();
+                c.end_section(&name)?;
+            }
+            _ => {}
+        }
+    }
+    build(
+        c,
+        node_tags,
+        points,
+        elements,
+        &names,
+        &entity_physicals,
+        v41,
+    )
+}
+
+fn read_entities(
+    c: &mut Cursor,
+    binary: bool,
+    out: &mut HashMap<(i32, i32), Vec<i32>>,
+) -> Result<(), FormatError> {
+    if binary {
+        c.newline();
+    }
+    let counts: Vec<usize> = if binary {
+        (0..4).map(|_| c.bin_count(4)).collect::<Result<_, _>>()?
+    } else {
+        (0..4).map(|_| c.count()).collect::<Result<_, _>>()?
+    };
+    for (dim, &n) in counts.iter().enumerate() {
+        for _ in 0..n {
+            let tag = if binary {
+                c.bin_i32()?
+            } else {
+                c.int()? as i32
+            };
+            let reals = if dim == 0 { 3 } else { 6 };
+            for _ in 0..reals {
+                if binary {
+                    c.bin_f64()?;
+                } else {
+                    c.real()?;
+                }
+            }
+            let nphys = if binary { c.bin_count(4)? } else { c.count()? };
+            let mut phys = Vec::with_capacity(nphys.min(64));
+            for _ in 0..nphys {
+                phys.push(if binary {
+                    c.bin_i32()?
+                } else {
+                    c.int()? as i32
+                });
+            }
+            if dim > 0 {
+                let nbound = if binary { c.bin_count(4)? } else { c.count()? };
+                for _ in 0..nbound {
+                    if binary {
+                        c.bin_i32()?;
+                    } else {
+                        c.int()?;
+                    }
+                }
+            }
+            out.insert((dim as i32, tag), phys);
+        }
+    }
+    Ok(())
+}
+
+fn read_nodes41(
+    c: &mut Cursor,
+    binary: bool,
+    tags: &mut Vec<u64>,
+    points: &mut Vec<[f64; 3]>,
+) -> Result<(), FormatError> {
+    if binary {
+        c.newline();
+    }
+    let (blocks, total) = if binary {
+        let b = c.bin_count(1)?;
+        let n = c.bin_count(1)?;
+        c.bin_u64()?;
+        c.bin_u64()?;
+        (b, n)
+    } else {
+        let b = c.count()?;
+        let n = c.count()?;
+        c.int()?;
+        c.int()?;
+        (b, n)
+    };
+    tags.reserve(total.min(c.data.len() / 8));
+    points.reserve(total.min(c.data.len() / 8));
+    for _ in 0..blocks {
+        let (parametric, n, dim) = if binary {
+            let dim = c.bin_i32()?;
+            c.bin_i32()?;
+            let p = c.bin_i32()?;
+            (p != 0, c.bin_count(32)?, dim)
+        } else {
+            let dim = c.int()?;
+            c.int()?;
+            let p = c.int()?;
+            (p != 0, c.count()?, dim as i32)
+        };
+        let extra = if parametric {
+            dim.clamp(0, 3) as usize
+        } else {
+            0
+        };
+        let first = tags.len();
+        for _ in 0..n {
+            tags.push(if binary {
+                c.bin_u64()?
+            } else {
+                c.count()? as u64
+            });
+        }
+        for _ in 0..n {
+            let mut p = [0.0; 3];
+            for v in p.iter_mut() {
+                *v = if binary { c.bin_f64()? } else { c.real()? };
+            }
+            for _ in 0..extra {
+                if binary {
+                    c.bin_f64()?;
+                } else {
+                    c.real()?;
+                }
+            }
+            points.push(p);
+        }
+        debug_assert_eq!(points.len() - first, n);
+    }
+    Ok(())
+}
+
+fn read_nodes22(
+    c: &mut Cursor,
+    binary: bool,
+    tags: &mut Vec<u64>,
+    points: &mut Vec<[f64; 3]>,
+) -> Result<(), FormatError> {
+    let n = c.count()?;
+    if binary {
+        c.newline();
+    }
+    for _ in 0..n.min(c.data.len()) {
+        if binary {
+            let t = c.bin_i32()?;
+            tags.push(u64::try_from(t).map_err(|_| c.err(format!("node tag {t}")))?);
+            points.push([c.bin_f64()?, c.bin_f64()?, c.bin_f64()?]);
+        } else {
+            tags.push(c.count()? as u64);
+            points.push([c.real()?, c.real()?, c.real()?]);
+        }
+    }
+    Ok(())
+}
+
+fn node_count(c: &Cursor, gmsh_type: i32) -> Result<usize, FormatError> {
+    let t = by_gmsh(gmsh_type)
+        .ok_or_else(|| c.err(format!("element type {gmsh_type} is not supported")))?;
+    Ok(t.cell_type.node_count().unwrap_or(0))
+}
+
+fn read_elements41(c: &mut Cursor, binary: bool, out: &mut Elements) -> Result<(), FormatError> {
+    if binary {
+        c.newline();
+    }
+    let blocks = if binary {
+        let b = c.bin_count(1)?;
+        for _ in 0..3 {
+            c.bin_u64()?;
+        }
+        b
+    } else {
+        let b = c.count()?;
+        for _ in 0..3 {
+            c.int()?;
+        }
+        b
+    };
+    for _ in 0..blocks {
+        let (dim, tag, t, n) = if binary {
+            let dim = c.bin_i32()?;
+            let tag = c.bin_i32()?;
+            let t = c.bin_i32()?;
+            let k = node_count(c, t)?;
+            (dim, tag, t, c.bin_count(8 * (k + 1))?)
+        } else {
+            let dim = c.int()? as i32;
+            let tag = c.int()? as i32;
+            let t = c.int()? as i32;
+            (dim, tag, t, c.count()?)
+        };
+        let k = node_count(c, t)?;
+        let mut ids = Vec::with_capacity(n.min(c.data.len()));
+        let mut conn = Vec::with_capacity((n * k).min(c.data.len()));
+        for _ in 0..n {
+            ids.push(if binary {
+                c.bin_u64()?
+            } else {
+                c.count()? as u64
+            });
+            for _ in 0..k {
+                conn.push(if binary {
+                    c.bin_u64()?
+                } else {
+                    c.count()? as u64
+                });
+            }
+        }
+        out.blocks.push(RawBlock {
+            gmsh_type: t,
+            dim,
+            entity: tag,
+            physical: None,
+            ids,
+            nodes: conn,
+        });
+    }
+    Ok(())
+}
+
+fn read_elements22(c: &mut Cursor, binary: bool, out: &mut Elements) -> Result<(), FormatError> {
+    let n = c.count()?;
+    let push =
+        |out: &mut Elements, t: i32, phys: i32, geo: i32, id: u64, nodes: &[u64], dim: i32| {
+            match out.blocks.last_mut() {
+                Some(b) if b.gmsh_type == t && b.entity == geo && b.physical == Some(phys) => {
+                    b.ids.push(id);
+                    b.nodes.extend_from_slice(nodes);
+                }
+                _ => out.blocks.push(RawBlock {
+                    gmsh_type: t,
+                    dim,
+                    entity: geo,
+                    physical: Some(phys),
+                    ids: vec![id],
+                    nodes: nodes.to_vec(),
+                }),
+            }
+        };
+    let mut nodes = Vec::new();
+    if binary {
+        c.newline();
+        let mut read = 0;
+        while read < n {
+            let t = c.bin_i32()?;
+            let count =
+                usize::try_from(c.bin_i32()?).map_err(|_| c.err("negative element count"))?;
+            let ntags = usize::try_from(c.bin_i32()?).map_err(|_| c.err("negative tag count"))?;
+            let k = node_count(c, t)?;
+            if count == 0 || count > n - read {
+                return Err(c.err("bad element block header"));
+            }
+            for _ in 0..count {
+                let id = c.bin_i32()? as u64;
+                let mut tags = Vec::with_capacity(ntags.min(16));
+                for _ in 0..ntags {
+                    tags.push(c.bin_i32()?);
+                }
+                nodes.clear();
+                for _ in 0..k {
+                    nodes.push(c.bin_i32()? as u64);
+                }
+                let dim = i32::from(by_gmsh(t).map_or(0, |e| e.cell_type.dimension()));
+                push(
+                    out,
+                    t,
+                    tags.first().copied().unwrap_or(0),
+                    tags.get(1).copied().unwrap_or(0),
+                    id,
+                    &nodes,
+                    dim,
+                );
+            }
+            read += count;
+        }
+        return Ok(());
+    }
+    for _ in 0..n.min(c.data.len()) {
+        let id = c.count()? as u64;
+        let t = c.int()? as i32;
+        let ntags = c.count()?;
+        let mut tags = Vec::with_capacity(ntags.min(16));
+        for _ in 0..ntags {
+            tags.push(c.int()? as i32);
+        }
+        let k = node_count(c, t)?;
+        nodes.clear();
+        for _ in 0..k {
+            nodes.push(c.count()? as u64);
+        }
+        let dim = i32::from(by_gmsh(t).map_or(0, |e| e.cell_type.dimension()));
+        push(
+            out,
+            t,
+            tags.first().copied().unwrap_or(0),
+            tags.get(1).copied().unwrap_or(0),
+            id,
+            &nodes,
+            dim,
+        );
+    }
+    Ok(())
+}
+
+fn build(
+    c: Cursor,
+    node_tags: Vec<u64>,
+    points: Vec<[f64; 3]>,
+    elements: Elements,
+    names: &HashMap<(i32, i32), String>,
+    entity_physicals: &HashMap<(i32, i32), Vec<i32>>,
+    v41: bool,
+) -> Result<Mesh, FormatError> {
+    let index: HashMap<u64, usize> = node_tags.iter().enumerate().map(|(i, &t)| (t, i)).collect();
+    if index.len() != node_tags.len() {
+        return Err(c.err("a node tag is used twice"));
+    }
+    let mut cells: Vec<CellBlock> = Vec::new();
+    let mut physical = Vec::new();
+    let mut geometrical = Vec::new();
+    let mut sets: BTreeMap<String, Vec<usize>> = BTreeMap::new();
+    let mut cell = 0usize;
+    for RawBlock {
+        gmsh_type: t,
+        dim,
+        entity: tag,
+        physical: phys,
+        ids,
+        nodes: conn,
+    } in elements.blocks
+    {
+        let et = by_gmsh(t).ok_or_else(|| c.err(format!("element type {t} is not supported")))?;
+        let k = et.cell_type.node_count().unwrap_or(1).max(1);
+        let mut vtk = Vec::with_capacity(conn.len());
+        for (nodes, id) in conn.chunks_exact(k).zip(&ids) {
+            let mut local = [0usize; 27];
+            for (slot, tag) in local.iter_mut().zip(nodes) {
+                *slot = *index.get(tag).ok_or_else(|| {
+                    c.err(format!(
+                        "element {id} refers to node {tag}, which is not defined"
+                    ))
+                })?;
+            }
+            match et.order {
+                Some(order) => vtk.extend(order.iter().map(|&o| local[o])),
+                None => vtk.extend_from_slice(&local[..k]),
+            }
+        }
+        let physicals: Vec<i32> = match phys {
+            Some(p) if p != 0 => vec![p],
+            Some(_) => Vec::new(),
+            None if v41 => entity_physicals
+                .get(&(dim, tag))
+                .cloned()
+                .unwrap_or_default(),
+            None => Vec::new(),
+        };
+        for &p in &physicals {
+            let name = names
+                .get(&(dim, p))
+                .cloned()
+                .unwrap_or_else(|| format!("gmsh_physical_{dim}_{p}"));
+            sets.entry(name).or_default().extend(cell..cell + ids.len());
+        }
+        physical.extend(std::iter::repeat_n(
+            i64::from(physicals.first().copied().unwrap_or(0)),
+            ids.len(),
+        ));
+        geometrical.extend(std::iter::repeat_n(i64::from(tag), ids.len()));
+        cell += ids.len();
+        let block = CellBlock::new(et.cell_type, vtk)
+            .and_then(|b| b.with_ids(ids))
+            .map_err(|e| c.err(e.to_string()))?;
+        cells.push(block);
+    }
+    let cell_data = if cell == 0 {
+        Vec::new()
+    } else {
+        vec![
+            Field::i64(PHYSICAL, 1, physical),
+            Field::i64(GEOMETRICAL, 1, geometrical),
+        ]
+    };
+    Mesh::try_new(MeshParts {
+        points,
+        point_ids: Some(node_tags),
+        cells,
+        cell_data,
+        cell_sets: sets,
+        ..MeshParts::default()
+    })
+    .map_err(|e| c.err(e.to_string()))
+}

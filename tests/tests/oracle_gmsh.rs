@@ -1,0 +1,163 @@
+//! Gmsh as the oracle for `.msh`: every file gmsh writes (2.2 and 4.1, ASCII and
+//! binary; linear and quadratic tetrahedra and hexahedra, wedges, quad9) reads with
+//! gmsh's node tags, coordinates, element tags and nodes, and physical groups; and
+//! gmsh itself opens every file we write, in all four variants, with the same.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use meshmorph_core::{Mesh, WriteOptions};
+use meshmorph_io::Registry;
+use meshmorph_tests::*;
+use serde_json::Value;
+
+/// Each element as gmsh lists it: `[type, node tags in gmsh order...]`, by tag.
+fn gmsh_view(mesh: &Mesh) -> BTreeMap<u64, Vec<i64>> {
+    let ids = mesh.point_ids().expect("node tags");
+    let element_ids = mesh.element_ids().expect("element tags");
+    let mut out = BTreeMap::new();
+    let mut cell = 0;
+    for b in mesh.cells() {
+        let (gmsh_type, order): (i64, Option<&[usize]>) = gmsh_type(b.cell_type());
+        for nodes in b.iter() {
+            let mut g = vec![0i64; nodes.len()];
+            for (k, &p) in nodes.iter().enumerate() {
+                g[order.map_or(k, |o| o[k])] = ids[p] as i64;
+            }
+            let mut row = vec![gmsh_type];
+            row.extend(g);
+            out.insert(element_ids[cell], row);
+            cell += 1;
+        }
+    }
+    out
+}
+
+/// Gmsh's type number and node order (`vtk[k] = gmsh[order[k]]`), written out here
+/// independently of the crate's table.
+fn gmsh_type(t: meshmorph_core::CellType) -> (i64, Option<&'static [usize]>) {
+    use meshmorph_core::CellType::*;
+    match t {
+        Vertex => (15, None),
+        Line => (1, None),
+        Line3 => (8, None),
+        Triangle => (2, None),
+        Triangle6 => (9, None),
+        Quad => (3, None),
+        Quad8 => (16, None),
+        Quad9 => (10, None),
+        Tetra => (4, None),
+        Tetra10 => (11, Some(&[0, 1, 2, 3, 4, 5, 6, 7, 9, 8])),
+        Hexahedron => (5, None),
+        Hexahedron20 => (
+            17,
+            Some(&[
+                0, 1, 2, 3, 4, 5, 6, 7, 8, 11, 13, 9, 16, 18, 19, 17, 10, 12, 14, 15,
+            ]),
+        ),
+        Wedge => (6, None),
+        Pyramid => (7, None),
+        other => panic!("no gmsh type in this test for {other}"),
+    }
+}
+
+fn assert_matches_gmsh(what: &str, mesh: &Mesh, g: &Value) {
+    let nodes = g["nodes"].as_object().expect("nodes");
+    assert_eq!(nodes.len(), mesh.points().len(), "{what}: node count");
+    for (id, p) in mesh.point_ids().expect("ids").iter().zip(mesh.points()) {
+        let q = floats(&nodes[&id.to_string()]);
+        assert_eq!(&q, p, "{what}: node {id}");
+    }
+    let ours = gmsh_view(mesh);
+    let theirs = g["elements"].as_object().expect("elements");
+    assert_eq!(ours.len(), theirs.len(), "{what}: element count");
+    for (tag, row) in &ours {
+        assert_eq!(
+            &ints(&theirs[&tag.to_string()]),
+            row,
+            "{what}: element {tag}"
+        );
+    }
+    for (name, count) in g["groups"].as_object().expect("groups") {
+        let n = mesh.cell_sets().get(name).map_or(0, Vec::len);
+        assert_eq!(
+            Some(n as u64),
+            count.as_u64(),
+            "{what}: physical group {name}"
+        );
+    }
+}
+
+#[test]
+fn gmsh_files_read_as_gmsh_reads_them_and_ours_open_in_gmsh() {
+    let Some(python) = oracle_python() else {
+        return;
+    };
+    let dir = tempfile::tempdir().expect("tempdir");
+    let generated: Vec<PathBuf> = oracle(&python, "gmsh-msh", &[dir.path().to_path_buf()])
+        .as_array()
+        .expect("paths")
+        .iter()
+        .map(|p| PathBuf::from(p.as_str().expect("path")))
+        .collect();
+    assert_eq!(generated.len(), 24, "six meshes in four variants");
+    let registry = Registry::default();
+    let mut ours: Vec<(PathBuf, Mesh)> = Vec::new();
+    for (i, src) in generated.iter().enumerate() {
+        let mesh = registry.read(src, None).unwrap_or_else(|e| panic!("{e}"));
+        for (version, format) in [
+            ("4.1", "ascii"),
+            ("4.1", "binary"),
+            ("2.2", "ascii"),
+            ("2.2", "binary"),
+        ] {
+            let out = dir.path().join(format!("ours_{i}_{version}_{format}.msh"));
+            registry
+                .write(
+                    &mesh,
+                    &out,
+                    None,
+                    &WriteOptions::new()
+                        .with("version", version)
+                        .with("format", format),
+                )
+                .unwrap_or_else(|e| panic!("{}: {e}", out.display()));
+            ours.push((out, mesh.clone()));
+        }
+    }
+    let all: Vec<PathBuf> = generated
+        .iter()
+        .cloned()
+        .chain(ours.iter().map(|(p, _)| p.clone()))
+        .collect();
+    let answers = oracle(&python, "gmsh", &all);
+    for src in &generated {
+        let mesh = registry.read(src, None).expect("read");
+        assert_matches_gmsh(&src.display().to_string(), &mesh, entry(&answers, src));
+    }
+    for (path, mesh) in &ours {
+        assert_matches_gmsh(&path.display().to_string(), mesh, entry(&answers, path));
+        // And we read back what we wrote: same mesh.
+        let back = registry.read(path, None).expect("read back");
+        assert_eq!(gmsh_view(&back), gmsh_view(mesh), "{}", path.display());
+        assert_eq!(back.cell_sets(), mesh.cell_sets(), "{}", path.display());
+    }
+    eprintln!(
+        "{} gmsh files, {} written by us, agree with gmsh",
+        generated.len(),
+        ours.len()
+    );
+}
+
+#[test]
+fn gmsh_detection_tells_msh_by_content() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let p = dir.path().join("x.msh");
+    std::fs::write(
+        &p,
+        "$MeshFormat\n4.1 0 8\n$EndMeshFormat\n$Nodes\n1 1 1 1\n0 1 0 1\n1\n0 0 0\n$EndNodes\n",
+    )
+    .expect("write");
+    let m = Registry::default().read(Path::new(&p), None).expect("read");
+    assert_eq!(m.points(), &[[0.0, 0.0, 0.0]]);
+}
