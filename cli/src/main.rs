@@ -7,6 +7,8 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
+mod batch;
+
 use clap::{Parser, Subcommand};
 use meshmorph_core::{Mesh, WriteOptions};
 use meshmorph_io::Registry;
@@ -28,22 +30,40 @@ struct Cli {
 enum Command {
     /// Convert a mesh from one format to another (formats from the extensions).
     #[command(
-        after_help = "Examples:\n  meshmorph convert plate.bdf plate.vtu\n  meshmorph convert plate.bdf plate-large.bdf -O field=large\n  meshmorph convert mesh.vtu mesh.vtk -O format=ascii -O version=4.2\n  meshmorph convert - out.vtu --from nastran < deck.bdf"
+        after_help = "Examples:\n  meshmorph convert plate.bdf plate.vtu\n  meshmorph convert --batch decks/ --recursive --to vtu --out-dir vtu/\n  meshmorph convert plate.bdf plate-large.bdf -O field=large\n  meshmorph convert mesh.vtu mesh.vtk -O format=ascii -O version=4.2\n  meshmorph convert - out.vtu --from nastran < deck.bdf"
     )]
     Convert {
-        /// Input file, or - for standard input.
-        input: PathBuf,
-        /// Output file, or - for standard output (then --to is needed).
-        output: PathBuf,
+        /// INPUT OUTPUT (- for standard input or output); with --batch, every path is an
+        /// input: files, folders or glob patterns.
+        #[arg(required = true, value_name = "PATH")]
+        paths: Vec<PathBuf>,
         /// Input format (overrides the extension): see `meshmorph formats`.
         #[arg(long)]
         from: Option<String>,
-        /// Output format (overrides the extension).
+        /// Output format (overrides the extension; required with --batch).
         #[arg(long)]
         to: Option<String>,
         /// Write option KEY=VALUE, repeatable (e.g. field=large, encoding=raw).
         #[arg(short = 'O', long = "option", value_name = "KEY=VALUE")]
         options: Vec<String>,
+        /// Convert every mesh in the given files, folders and globs, in parallel.
+        #[arg(long)]
+        batch: bool,
+        /// Where batch outputs go (the inputs' folder structure is kept).
+        #[arg(long, value_name = "DIR", requires = "batch")]
+        out_dir: Option<PathBuf>,
+        /// Look into subfolders of folder inputs.
+        #[arg(long, requires = "batch")]
+        recursive: bool,
+        /// Conversions at once (default: one per core).
+        #[arg(long, value_name = "N", requires = "batch")]
+        jobs: Option<usize>,
+        /// Replace batch outputs that exist (a single conversion always replaces).
+        #[arg(long, requires = "batch")]
+        force: bool,
+        /// Print a JSON summary of the batch.
+        #[arg(long, requires = "batch")]
+        json: bool,
     },
     /// Describe a mesh: points, dimension, cells by type, bounds, sets.
     #[command(
@@ -69,19 +89,47 @@ fn main() -> ExitCode {
     let registry = Registry::default();
     let result = match cli.command {
         Command::Convert {
-            input,
-            output,
+            paths,
             from,
             to,
             options,
-        } => convert(
-            &registry,
-            &input,
-            &output,
-            from.as_deref(),
-            to.as_deref(),
-            &options,
-        ),
+            batch,
+            out_dir,
+            recursive,
+            jobs,
+            force,
+            json,
+        } => {
+            if batch {
+                batch::run(
+                    &registry,
+                    &batch::Job {
+                        inputs: paths,
+                        from,
+                        to,
+                        options,
+                        out_dir,
+                        recursive,
+                        jobs,
+                        force,
+                        json,
+                    },
+                )
+            } else if paths.len() != 2 {
+                Err(anyhow::anyhow!(
+                    "convert takes INPUT and OUTPUT (or --batch PATHS... --to FMT --out-dir DIR)"
+                ))
+            } else {
+                convert(
+                    &registry,
+                    &paths[0],
+                    &paths[1],
+                    from.as_deref(),
+                    to.as_deref(),
+                    &options,
+                )
+            }
+        }
         Command::Info { input, from, json } => info(&registry, &input, from.as_deref(), json),
         Command::Formats { json } => formats(&registry, json),
     };
@@ -94,7 +142,7 @@ fn main() -> ExitCode {
     }
 }
 
-fn parse_options(options: &[String]) -> anyhow::Result<WriteOptions> {
+pub(crate) fn parse_options(options: &[String]) -> anyhow::Result<WriteOptions> {
     let mut out = WriteOptions::new();
     for o in options {
         let (k, v) = o

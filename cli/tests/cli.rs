@@ -218,3 +218,75 @@ fn nastran_to_vtu_to_nastran_keeps_every_id() {
         assert!(text.contains(card), "{card:?} in\n{text}");
     }
 }
+
+/// Batch conversion of a folder with a broken deck in a subfolder: the good files are
+/// converted (structure kept, read back with their counts), the bad one is listed
+/// with its located error, the exit code is 1, and nothing is overwritten without
+/// --force.
+#[test]
+fn batch_converts_a_folder_past_a_broken_file() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let input = dir.path().join("in");
+    std::fs::create_dir_all(input.join("sub")).expect("mkdir");
+    std::fs::copy(fixtures().join("bracket.bdf"), input.join("bracket.bdf")).expect("copy");
+    std::fs::copy(fixtures().join("coords.bdf"), input.join("sub/coords.bdf")).expect("copy");
+    std::fs::copy(
+        fixtures().join("bad/missing_node.bdf"),
+        input.join("sub/broken.bdf"),
+    )
+    .expect("copy");
+    std::fs::write(input.join("notes.txt"), "not a mesh").expect("write");
+    let out = dir.path().join("out");
+    let run = |extra: &[&str]| {
+        bin()
+            .args(["convert", "--batch"])
+            .arg(&input)
+            .args(["--recursive", "--to", "vtu", "--out-dir"])
+            .arg(&out)
+            .args(["--json", "--jobs", "2"])
+            .args(extra)
+            .output()
+            .expect("run")
+    };
+    let first = run(&[]);
+    assert_eq!(
+        first.status.code(),
+        Some(1),
+        "a failed file makes exit code 1"
+    );
+    let summary: serde_json::Value = serde_json::from_slice(&first.stdout).expect("json");
+    assert_eq!(summary["converted"].as_array().map(Vec::len), Some(2));
+    let failed = summary["failed"].as_array().expect("failed");
+    assert_eq!(failed.len(), 1);
+    assert!(
+        failed[0]["error"]
+            .as_str()
+            .is_some_and(|e| e.contains("broken.bdf:6: CQUAD4 1")),
+        "{failed:?}"
+    );
+    assert!(out.join("bracket.vtu").exists() && out.join("sub/coords.vtu").exists());
+    assert!(!out.join("sub/broken.vtu").exists());
+    let info = bin()
+        .args(["info", "--json"])
+        .arg(out.join("sub/coords.vtu"))
+        .output()
+        .expect("info");
+    let v: serde_json::Value = serde_json::from_slice(&info.stdout).expect("json");
+    assert_eq!(v["points"], 10);
+    assert_eq!(v["cells"]["tetra"], 2);
+
+    let again = run(&[]);
+    let summary: serde_json::Value = serde_json::from_slice(&again.stdout).expect("json");
+    assert_eq!(
+        summary["converted"].as_array().map(Vec::len),
+        Some(0),
+        "existing outputs are kept"
+    );
+    assert!(summary["failed"][0]["error"]
+        .as_str()
+        .is_some_and(|e| e.contains("--force")));
+    let forced = run(&["--force"]);
+    let summary: serde_json::Value = serde_json::from_slice(&forced.stdout).expect("json");
+    assert_eq!(summary["converted"].as_array().map(Vec::len), Some(2));
+    assert_eq!(forced.status.code(), Some(1), "the broken file still fails");
+}

@@ -1,0 +1,201 @@
+//! `convert --batch`: every mesh under the given files, folders and globs, converted
+//! in parallel (rayon), each failure reported and the rest carried on. The folder
+//! structure below each folder input is kept under `--out-dir`; outputs that exist
+//! are left alone unless `--force`. Exit code 1 when any file failed.
+
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::sync::Mutex;
+
+use indicatif::{ProgressBar, ProgressStyle};
+use meshmorph_io::Registry;
+use rayon::prelude::*;
+use serde::Serialize;
+
+pub(crate) struct Job {
+    pub inputs: Vec<PathBuf>,
+    pub from: Option<String>,
+    pub to: Option<String>,
+    pub options: Vec<String>,
+    pub out_dir: Option<PathBuf>,
+    pub recursive: bool,
+    pub jobs: Option<usize>,
+    pub force: bool,
+    pub json: bool,
+}
+
+#[derive(Serialize)]
+struct Done {
+    input: String,
+    output: String,
+    points: usize,
+    cells: usize,
+}
+
+#[derive(Serialize)]
+struct Failed {
+    input: String,
+    error: String,
+}
+
+#[derive(Serialize)]
+struct Summary {
+    converted: Vec<Done>,
+    failed: Vec<Failed>,
+}
+
+/// Files of a known mesh extension in `dir` (and below, when `recursive`), sorted.
+fn mesh_files(
+    registry: &Registry,
+    dir: &Path,
+    recursive: bool,
+    out: &mut Vec<PathBuf>,
+) -> std::io::Result<()> {
+    let mut entries: Vec<PathBuf> = std::fs::read_dir(dir)?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .collect();
+    entries.sort();
+    for p in entries {
+        if p.is_dir() {
+            if recursive {
+                mesh_files(registry, &p, true, out)?;
+            }
+        } else if known_extension(registry, &p) {
+            out.push(p);
+        }
+    }
+    Ok(())
+}
+
+fn known_extension(registry: &Registry, p: &Path) -> bool {
+    let Some(ext) = p
+        .extension()
+        .map(|e| e.to_string_lossy().to_ascii_lowercase())
+    else {
+        return false;
+    };
+    registry
+        .formats()
+        .any(|f| f.info().can_read && f.info().extensions.contains(&ext.as_str()))
+}
+
+/// Inputs as (file, the folder it was found under: outputs keep the path below it).
+fn expand(registry: &Registry, job: &Job) -> anyhow::Result<Vec<(PathBuf, PathBuf)>> {
+    let mut out = Vec::new();
+    for input in &job.inputs {
+        let text = input.to_string_lossy();
+        if input.is_dir() {
+            let mut files = Vec::new();
+            mesh_files(registry, input, job.recursive, &mut files)?;
+            out.extend(files.into_iter().map(|f| (f, input.clone())));
+        } else if input.exists() {
+            out.push((
+                input.clone(),
+                input.parent().map(Path::to_path_buf).unwrap_or_default(),
+            ));
+        } else if text.contains(['*', '?', '[']) {
+            let mut matched: Vec<PathBuf> = glob::glob(&text)?
+                .filter_map(Result::ok)
+                .filter(|p| p.is_file())
+                .collect();
+            matched.sort();
+            out.extend(matched.into_iter().map(|f| {
+                let base = f.parent().map(Path::to_path_buf).unwrap_or_default();
+                (f, base)
+            }));
+        } else {
+            anyhow::bail!("{}: no such file or folder", input.display());
+        }
+    }
+    Ok(out)
+}
+
+pub(crate) fn run(registry: &Registry, job: &Job) -> anyhow::Result<ExitCode> {
+    let to = job
+        .to
+        .as_deref()
+        .ok_or_else(|| anyhow::anyhow!("--batch needs --to FORMAT"))?;
+    let out_dir = job
+        .out_dir
+        .as_deref()
+        .ok_or_else(|| anyhow::anyhow!("--batch needs --out-dir DIR"))?;
+    let format = registry.by_name(to)?;
+    let ext = format.info().extensions.first().copied().unwrap_or(to);
+    let options = crate::parse_options(&job.options)?;
+    let files = expand(registry, job)?;
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(job.jobs.unwrap_or(0))
+        .build()?;
+    // indicatif draws nothing when standard error is not a terminal.
+    let bar = ProgressBar::new(files.len() as u64);
+    bar.set_style(
+        ProgressStyle::with_template("{bar:40} {pos}/{len} {wide_msg}")
+            .unwrap_or_else(|_| ProgressStyle::default_bar()),
+    );
+    let done = Mutex::new(Vec::new());
+    let failed = Mutex::new(Vec::new());
+    pool.install(|| {
+        files.par_iter().for_each(|(file, base)| {
+            let relative = file.strip_prefix(base).unwrap_or(file);
+            let output = out_dir.join(relative).with_extension(ext);
+            let result = (|| -> anyhow::Result<Done> {
+                if output.exists() && !job.force {
+                    anyhow::bail!("{} exists (use --force to replace it)", output.display());
+                }
+                if let Some(parent) = output.parent() {
+                    std::fs::create_dir_all(parent)?;
+                }
+                let mesh = registry.read(file, job.from.as_deref())?;
+                registry.write(&mesh, &output, Some(to), &options)?;
+                Ok(Done {
+                    input: file.display().to_string(),
+                    output: output.display().to_string(),
+                    points: mesh.points().len(),
+                    cells: mesh.cell_count(),
+                })
+            })();
+            match result {
+                Ok(d) => done.lock().unwrap_or_else(|e| e.into_inner()).push(d),
+                Err(e) => failed
+                    .lock()
+                    .unwrap_or_else(|e| e.into_inner())
+                    .push(Failed {
+                        input: file.display().to_string(),
+                        error: format!("{e:#}"),
+                    }),
+            }
+            bar.set_message(file.display().to_string());
+            bar.inc(1);
+        });
+    });
+    bar.finish_and_clear();
+    let mut summary = Summary {
+        converted: done.into_inner().unwrap_or_else(|e| e.into_inner()),
+        failed: failed.into_inner().unwrap_or_else(|e| e.into_inner()),
+    };
+    summary.converted.sort_by(|a, b| a.input.cmp(&b.input));
+    summary.failed.sort_by(|a, b| a.input.cmp(&b.input));
+    if job.json {
+        println!("{}", serde_json::to_string_pretty(&summary)?);
+    } else {
+        for d in &summary.converted {
+            eprintln!(
+                "{} -> {}: {} points, {} cells",
+                d.input, d.output, d.points, d.cells
+            );
+        }
+        eprintln!(
+            "{} converted, {} failed",
+            summary.converted.len(),
+            summary.failed.len()
+        );
+        for f in &summary.failed {
+            eprintln!("failed: {}", f.error);
+        }
+    }
+    Ok(if summary.failed.is_empty() {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::from(1)
+    })
+}
