@@ -12,6 +12,7 @@ importing VTK and pyNastran is the slow part.
                                in free, small and large field; print their paths
   oracle.py gmsh-msh DIR       generate meshes with gmsh and write them as .msh 2.2 and
                                4.1, ASCII and binary; print their paths
+  oracle.py vtk-stl IN OUT B   VTK writes IN's surface, triangulated, as STL (B: 1 binary)
   oracle.py gmsh FILE...       what gmsh itself reads: node tags and coordinates, each
                                element's type, tag and node tags, physical group names
 """
@@ -232,6 +233,12 @@ def main():
     cmd, args = sys.argv[1], sys.argv[2:]
     if cmd == "gmsh-decks":
         print(json.dumps(gmsh_decks(args[0])))
+        return
+    if cmd == "vtk-stl":
+        import pyvista as pv
+        surf = pv.read(args[0]).extract_surface().triangulate()
+        surf.save(args[1], binary=args[2] == "1")
+        print(json.dumps({"triangles": int(surf.n_cells)}))
         return
     if cmd == "gmsh-msh":
         print(json.dumps(gmsh_msh(args[0])))

@@ -146,6 +146,7 @@ pub(crate) fn run(registry: &Registry, job: &Job) -> anyhow::Result<ExitCode> {
                     std::fs::create_dir_all(parent)?;
                 }
                 let mesh = registry.read(file, job.from.as_deref())?;
+                crate::note_surface(registry, &mesh, &output, Some(to));
                 registry.write(&mesh, &output, Some(to), &options)?;
                 Ok(Done {
                     input: file.display().to_string(),

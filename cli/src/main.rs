@@ -142,6 +142,19 @@ fn main() -> ExitCode {
     }
 }
 
+/// Say so when a volume mesh goes to a surface format (its boundary is written).
+pub(crate) fn note_surface(registry: &Registry, mesh: &Mesh, output: &Path, to: Option<&str>) {
+    let surface = registry
+        .detect_write(output, to)
+        .is_ok_and(|f| f.info().surface_only);
+    if surface && mesh.cells().iter().any(|b| b.cell_type().dimension() == 3) {
+        eprintln!(
+            "meshmorph: {} holds surfaces: writing the boundary surface of the volume mesh",
+            output.display()
+        );
+    }
+}
+
 pub(crate) fn parse_options(options: &[String]) -> anyhow::Result<WriteOptions> {
     let mut out = WriteOptions::new();
     for o in options {
@@ -163,6 +176,7 @@ fn convert(
 ) -> anyhow::Result<ExitCode> {
     let options = parse_options(options)?;
     let mesh = registry.read(input, from)?;
+    note_surface(registry, &mesh, output, to);
     registry.write(&mesh, output, to, &options)?;
     if output != Path::new("-") {
         eprintln!(

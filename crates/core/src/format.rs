@@ -18,6 +18,8 @@ pub struct FormatInfo {
     pub can_write: bool,
     /// Write options the format understands, as `(key, meaning)`.
     pub write_options: &'static [(&'static str, &'static str)],
+    /// A surface format: a volume mesh is written as its boundary surface.
+    pub surface_only: bool,
 }
 
 /// The bytes of one input, and its path when it came from a file (needed to resolve

@@ -19,6 +19,7 @@ mod error;
 mod field;
 mod format;
 mod mesh;
+pub mod surface;
 
 pub use cell::{unique_in_order, CellBlock, CellType, PolyhedronFaces};
 pub use error::{FormatError, Location, MeshError};

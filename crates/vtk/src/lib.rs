@@ -55,6 +55,7 @@ static LEGACY: FormatInfo = FormatInfo {
         ("format", "binary (default) or ascii"),
         ("version", "5.1 (default) or 4.2"),
     ],
+    surface_only: false,
 };
 
 impl MeshFormat for LegacyVtkFormat {
@@ -109,6 +110,7 @@ static VTU: FormatInfo = FormatInfo {
     can_read: true,
     can_write: true,
     write_options: XML_OPTIONS,
+    surface_only: false,
 };
 
 static VTP: FormatInfo = FormatInfo {
@@ -118,6 +120,7 @@ static VTP: FormatInfo = FormatInfo {
     can_read: true,
     can_write: true,
     write_options: XML_OPTIONS,
+    surface_only: false,
 };
 
 impl MeshFormat for XmlVtkFormat {

@@ -1,0 +1,204 @@
+//! The boundary surface of a mesh: the faces of its 3D cells that no other cell
+//! shares, oriented outward, plus its 2D cells as they are. Surface formats (STL,
+//! OBJ, glTF) write this when given a volume mesh.
+//!
+//! Faces are taken on the corner nodes (a quadratic cell contributes its linear
+//! faces). Outward orientation follows VTK's reference cells: for each type the face
+//! lists below have normals pointing out of a cell of positive volume.
+
+use std::collections::HashMap;
+
+use crate::{CellBlock, CellType, Mesh, MeshError, MeshParts};
+
+fn faces(t: CellType) -> &'static [&'static [usize]] {
+    use CellType::*;
+    match t {
+        Tetra | Tetra10 => &[&[0, 2, 1], &[0, 1, 3], &[0, 3, 2], &[1, 2, 3]],
+        Pyramid | Pyramid13 => &[
+            &[0, 3, 2, 1],
+            &[0, 1, 4],
+            &[1, 2, 4],
+            &[2, 3, 4],
+            &[3, 0, 4],
+        ],
+        Wedge | Wedge15 => &[
+            &[0, 2, 1],
+            &[3, 4, 5],
+            &[0, 1, 4, 3],
+            &[1, 2, 5, 4],
+            &[2, 0, 3, 5],
+        ],
+        Hexahedron | Hexahedron20 | Hexahedron27 => &[
+            &[0, 3, 2, 1],
+            &[4, 5, 6, 7],
+            &[0, 1, 5, 4],
+            &[1, 2, 6, 5],
+            &[2, 3, 7, 6],
+            &[3, 0, 4, 7],
+        ],
+        _ => &[],
+    }
+}
+
+/// Faces of the 3D cells used by exactly one cell, outward, as point indices; then
+/// the 2D cells' corners. Polyhedra give their own faces.
+pub fn boundary_faces(mesh: &Mesh) -> Vec<Vec<usize>> {
+    let mut count: HashMap<Vec<usize>, (usize, Vec<usize>)> = HashMap::new();
+    let mut order: Vec<Vec<usize>> = Vec::new();
+    let mut surface: Vec<Vec<usize>> = Vec::new();
+    let mut add = |face: Vec<usize>| {
+        let mut key = face.clone();
+        key.sort_unstable();
+        let e = count.entry(key.clone()).or_insert_with(|| {
+            order.push(key);
+            (0, face)
+        });
+        e.0 += 1;
+    };
+    for b in mesh.cells() {
+        let t = b.cell_type();
+        match t.dimension() {
+            3 if t == CellType::Polyhedron => {
+                if let Some(f) = b.faces() {
+                    for c in 0..b.len() {
+                        for face in f.cell_faces(c) {
+                            add(face.to_vec());
+                        }
+                    }
+                }
+            }
+            3 => {
+                for cell in b.iter() {
+                    for face in faces(t) {
+                        add(face.iter().map(|&k| cell[k]).collect());
+                    }
+                }
+            }
+            2 => {
+                let corners = match t {
+                    CellType::Triangle6 => 3,
+                    CellType::Quad8 | CellType::Quad9 => 4,
+                    _ => usize::MAX,
+                };
+                for cell in b.iter() {
+                    surface.push(cell[..corners.min(cell.len())].to_vec());
+                }
+            }
+            _ => {}
+        }
+    }
+    let mut out: Vec<Vec<usize>> = order
+        .into_iter()
+        .filter_map(|k| count.remove(&k).filter(|(n, _)| *n == 1).map(|(_, f)| f))
+        .collect();
+    out.extend(surface);
+    out
+}
+
+/// The boundary surface as a mesh of triangles, quads and polygons on the same
+/// points (ids kept).
+pub fn boundary_surface(mesh: &Mesh) -> Result<Mesh, MeshError> {
+    let mut tris = Vec::new();
+    let mut quads = Vec::new();
+    let mut poly = Vec::new();
+    let mut poly_offsets = vec![0];
+    for f in boundary_faces(mesh) {
+        match f.len() {
+            3 => tris.extend(f),
+            4 => quads.extend(f),
+            n if n > 4 => {
+                poly.extend(f);
+                poly_offsets.push(poly.len());
+            }
+            _ => {}
+        }
+    }
+    let mut cells = Vec::new();
+    if !tris.is_empty() {
+        cells.push(CellBlock::new(CellType::Triangle, tris)?);
+    }
+    if !quads.is_empty() {
+        cells.push(CellBlock::new(CellType::Quad, quads)?);
+    }
+    if !poly.is_empty() {
+        cells.push(CellBlock::polygons(poly, poly_offsets)?);
+    }
+    Mesh::try_new(MeshParts {
+        points: mesh.points().to_vec(),
+        point_ids: mesh.point_ids().map(<[u64]>::to_vec),
+        cells,
+        ..MeshParts::default()
+    })
+}
+
+/// Triangles of a surface: triangles as they are, quads and polygons as fans.
+pub fn triangles(mesh: &Mesh) -> Vec<[usize; 3]> {
+    let mut out = Vec::new();
+    for b in mesh.cells() {
+        if b.cell_type().dimension() != 2 {
+            continue;
+        }
+        let corners = match b.cell_type() {
+            CellType::Triangle | CellType::Triangle6 => 3,
+            CellType::Quad | CellType::Quad8 | CellType::Quad9 => 4,
+            _ => usize::MAX,
+        };
+        for c in b.iter() {
+            let c = &c[..corners.min(c.len())];
+            for k in 1..c.len().saturating_sub(1) {
+                out.push([c[0], c[k], c[k + 1]]);
+            }
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Two hexahedra side by side: 10 outer quads, the shared one gone, all outward.
+    #[test]
+    fn two_hexes_have_ten_outward_faces() {
+        let mut points = Vec::new();
+        for z in [0.0, 1.0] {
+            for y in [0.0, 1.0] {
+                for x in [0.0, 1.0, 2.0] {
+                    points.push([x, y, z]);
+                }
+            }
+        }
+        // Index i + 3 j + 6 k.
+        let hex = |i: usize| [i, i + 1, i + 4, i + 3, i + 6, i + 7, i + 10, i + 9];
+        let conn: Vec<usize> = hex(0).into_iter().chain(hex(1)).collect();
+        let mesh = Mesh::try_new(MeshParts {
+            points: points.clone(),
+            cells: vec![CellBlock::new(CellType::Hexahedron, conn).expect("hexes")],
+            ..MeshParts::default()
+        })
+        .expect("mesh");
+        let faces = boundary_faces(&mesh);
+        assert_eq!(faces.len(), 10);
+        let centre = [1.0, 0.5, 0.5];
+        for f in &faces {
+            let p = |k: usize| points[f[k]];
+            let (a, b, c) = (p(0), p(1), p(2));
+            let u = [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
+            let v = [c[0] - a[0], c[1] - a[1], c[2] - a[2]];
+            let n = [
+                u[1] * v[2] - u[2] * v[1],
+                u[2] * v[0] - u[0] * v[2],
+                u[0] * v[1] - u[1] * v[0],
+            ];
+            let out = [a[0] - centre[0], a[1] - centre[1], a[2] - centre[2]];
+            assert!(
+                n[0] * out[0] + n[1] * out[1] + n[2] * out[2] > 0.0,
+                "face {f:?} points inward"
+            );
+        }
+        assert_eq!(
+            triangles(&boundary_surface(&mesh).expect("surface")).len(),
+            20
+        );
+    }
+}
