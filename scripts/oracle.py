@@ -13,6 +13,7 @@ importing VTK and pyNastran is the slow part.
   oracle.py gmsh-msh DIR       generate meshes with gmsh and write them as .msh 2.2 and
                                4.1, ASCII and binary; print their paths
   oracle.py vtk-stl IN OUT B   VTK writes IN's surface, triangulated, as STL (B: 1 binary)
+  oracle.py vtk-obj IN OUT     VTK writes IN's surface as OBJ
   oracle.py gmsh FILE...       what gmsh itself reads: node tags and coordinates, each
                                element's type, tag and node tags, physical group names
 """
@@ -239,6 +240,12 @@ def main():
         surf = pv.read(args[0]).extract_surface().triangulate()
         surf.save(args[1], binary=args[2] == "1")
         print(json.dumps({"triangles": int(surf.n_cells)}))
+        return
+    if cmd == "vtk-obj":
+        import pyvista as pv
+        surf = pv.read(args[0]).extract_surface()
+        surf.save(args[1])
+        print(json.dumps({"cells": int(surf.n_cells), "points": int(surf.n_points)}))
         return
     if cmd == "gmsh-msh":
         print(json.dumps(gmsh_msh(args[0])))

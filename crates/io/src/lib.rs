@@ -44,6 +44,7 @@ impl Default for Registry {
                 Box::new(meshmorph_vtk::LegacyVtkFormat),
                 Box::new(meshmorph_gmsh::GmshFormat),
                 Box::new(meshmorph_stl::StlFormat),
+                Box::new(meshmorph_obj::ObjFormat),
             ],
         }
     }

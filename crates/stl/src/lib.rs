@@ -55,7 +55,13 @@ impl Merger {
         for dx in -1..=1 {
             for dy in -1..=1 {
                 for dz in -1..=1 {
-                    if let Some(list) = self.grid.get(&[cell[0] + dx, cell[1] + dy, cell[2] + dz]) {
+                    // Huge coordinates saturate the cell index: neighbours must too.
+                    let key = [
+                        cell[0].saturating_add(dx),
+                        cell[1].saturating_add(dy),
+                        cell[2].saturating_add(dz),
+                    ];
+                    if let Some(list) = self.grid.get(&key) {
                         for &i in list {
                             let q = self.points[i];
                             let d2 = (0..3).map(|k| (p[k] - q[k]).powi(2)).sum::<f64>();
@@ -330,6 +336,14 @@ mod tests {
         let merged = read_stl(text, 1e-6).expect("read");
         assert_eq!(merged.points().len(), 4);
         assert_eq!(merged.cells()[0].cell(1), &[1, 3, 2]);
+    }
+
+    /// Found by cargo fuzz: a corner near f64's limit, merged with a tolerance,
+    /// overflowed the grid cell index.
+    #[test]
+    fn regression_fuzz_huge_coordinate_with_a_tolerance() {
+        let text = b"solid t\nfacet normal 0 0 1\nouter loop\nvertex 1e308 -1e308 0\nvertex 1 0 0\nvertex 0 1 0\nendloop\nendfacet\nendsolid\n";
+        assert_eq!(read_stl(text, 1e-3).expect("read").points().len(), 3);
     }
 
     #[test]
