@@ -14,6 +14,9 @@ importing VTK and pyNastran is the slow part.
                                4.1, ASCII and binary; print their paths
   oracle.py vtk-stl IN OUT B   VTK writes IN's surface, triangulated, as STL (B: 1 binary)
   oracle.py vtk-obj IN OUT     VTK writes IN's surface as OBJ
+  oracle.py trimesh FILE...    trimesh's reading of a glTF (unprocessed) and pygltflib's counts
+  oracle.py trimesh-scene OUT  trimesh writes a scene (a transformed icosphere and a box) as
+                               .gltf or .glb; prints the world-space vertices and faces
   oracle.py gmsh FILE...       what gmsh itself reads: node tags and coordinates, each
                                element's type, tag and node tags, physical group names
 """
@@ -230,6 +233,29 @@ def read_gmsh(path):
         gmsh.finalize()
 
 
+def read_trimesh(path):
+    import pygltflib
+    import trimesh
+    m = trimesh.load(path, force="mesh", process=False)
+    g = pygltflib.GLTF2().load(path)
+    return {"vertices": as_list(m.vertices), "faces": as_list(m.faces),
+            "accessor_counts": [a.count for a in g.accessors]}
+
+
+def trimesh_scene(out):
+    import numpy as np
+    import trimesh
+    scene = trimesh.Scene()
+    ico = trimesh.creation.icosphere(subdivisions=1)
+    m = trimesh.transformations.compose_matrix(scale=[2, 2, 2], angles=[0.3, 0.2, 0.1], translate=[1, 2, 3])
+    scene.add_geometry(ico, node_name="ico", geom_name="ico", transform=m)
+    scene.add_geometry(trimesh.creation.box(extents=[1, 2, 3]), node_name="box", geom_name="box")
+    scene.export(out)
+    world = scene.dump(concatenate=True)
+    return {"vertices": as_list(np.asarray(world.vertices)), "faces": int(len(world.faces)),
+            "bounds": as_list(world.bounds)}
+
+
 def main():
     cmd, args = sys.argv[1], sys.argv[2:]
     if cmd == "gmsh-decks":
@@ -247,10 +273,13 @@ def main():
         surf.save(args[1])
         print(json.dumps({"cells": int(surf.n_cells), "points": int(surf.n_points)}))
         return
+    if cmd == "trimesh-scene":
+        print(json.dumps(trimesh_scene(args[0])))
+        return
     if cmd == "gmsh-msh":
         print(json.dumps(gmsh_msh(args[0])))
         return
-    reader = {"pyvista": read_pyvista, "meshio": read_meshio, "nastran": read_nastran, "gmsh": read_gmsh}[cmd]
+    reader = {"pyvista": read_pyvista, "meshio": read_meshio, "nastran": read_nastran, "gmsh": read_gmsh, "trimesh": read_trimesh}[cmd]
     out = {}
     for path in args:
         try:

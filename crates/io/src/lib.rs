@@ -45,6 +45,8 @@ impl Default for Registry {
                 Box::new(meshmorph_gmsh::GmshFormat),
                 Box::new(meshmorph_stl::StlFormat),
                 Box::new(meshmorph_obj::ObjFormat),
+                Box::new(meshmorph_gltf::GltfFormat::GLTF),
+                Box::new(meshmorph_gltf::GltfFormat::GLB),
             ],
         }
     }
