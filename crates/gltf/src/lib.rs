@@ -31,6 +31,146 @@ fn bad(message: impl Into<String>) -> FormatError {
     FormatError::at_byte(0, Some("glTF".into()), message)
 }
 
+/// Check the index references of the JSON before the gltf crate sees it: gltf-json
+/// 1.4's validation indexes `accessors` by a primitive's POSITION without a bounds
+/// check, and panics on a file where it is out of range (found by cargo fuzz).
+fn check_references(data: &[u8]) -> Result<(), FormatError> {
+    let json: &[u8] = if data.starts_with(b"glTF") {
+        // The header's total length must cover the header and the JSON chunk's header
+        // (gltf 1.4 subtracts 12 from it unchecked).
+        let total = data
+            .get(8..12)
+            .map(|b| u32::from_le_bytes([b[0], b[1], b[2], b[3]]) as usize);
+        if !total.is_some_and(|t| (20..=data.len()).contains(&t)) {
+            return Err(FormatError::at_byte(
+                8,
+                Some("GLB header".into()),
+                "the GLB length does not match the file",
+            ));
+        }
+        let len = data
+            .get(12..16)
+            .map(|b| u32::from_le_bytes([b[0], b[1], b[2], b[3]]) as usize);
+        match len.and_then(|n| data.get(20..20usize.saturating_add(n))) {
+            Some(j) => j,
+            None => return Err(bad("the GLB JSON chunk runs past the end of the file")),
+        }
+    } else {
+        data
+    };
+    // glTF JSON is UTF-8 JSON; what serde_json rejects is not glTF (the gltf crate
+    // is more lenient, and its validation then meets unchecked references).
+    let v: serde_json::Value = serde_json::from_slice(json).map_err(|e| {
+        FormatError::at_line(
+            e.line() as u64,
+            Some("glTF JSON".into()),
+            format!("not valid JSON: {e}"),
+        )
+    })?;
+    let len = |key: &str| v.get(key).and_then(|a| a.as_array()).map_or(0, Vec::len);
+    let (accessors, meshes, nodes) = (len("accessors"), len("meshes"), len("nodes"));
+    let within = |x: &serde_json::Value, n: usize| x.as_u64().is_none_or(|i| (i as usize) < n);
+    let fail = |what: &str| {
+        Err(bad(format!(
+            "{what} refers to an index that does not exist"
+        )))
+    };
+    let views = v
+        .get("bufferViews")
+        .and_then(|a| a.as_array())
+        .cloned()
+        .unwrap_or_default();
+    let accessor_list = v
+        .get("accessors")
+        .and_then(|a| a.as_array())
+        .cloned()
+        .unwrap_or_default();
+    // What the crate's readers assume of an accessor (debug-asserted there): its
+    // type and component type, a view that exists, a stride of one element at least.
+    let accessor_ok =
+        |i: &serde_json::Value, types: &[&str], components: &[u64], size: u64| -> bool {
+            let Some(a) = i.as_u64().and_then(|i| accessor_list.get(i as usize)) else {
+                return true;
+            };
+            let t = a.get("type").and_then(|t| t.as_str()).unwrap_or("");
+            let c = a.get("componentType").and_then(|c| c.as_u64()).unwrap_or(0);
+            let size = size
+                * if c == 5121 {
+                    1
+                } else if c == 5123 {
+                    2
+                } else {
+                    4
+                };
+            let count = a.get("count").and_then(|c| c.as_u64()).unwrap_or(0);
+            let offset = a.get("byteOffset").and_then(|o| o.as_u64()).unwrap_or(0);
+            let view_ok = match a.get("bufferView").and_then(|b| b.as_u64()) {
+                None => true,
+                Some(b) => views.get(b as usize).is_some_and(|view| {
+                    let stride = view
+                        .get("byteStride")
+                        .and_then(|s| s.as_u64())
+                        .unwrap_or(size);
+                    let length = view.get("byteLength").and_then(|l| l.as_u64()).unwrap_or(0);
+                    // The last element must end inside the view (checked: the crate's own
+                    // arithmetic overflows on hostile counts and strides).
+                    let end = stride
+                        .checked_mul(count.saturating_sub(1))
+                        .and_then(|x| x.checked_add(offset))
+                        .and_then(|x| x.checked_add(size));
+                    stride >= size && end.is_some_and(|e| e <= length)
+                }),
+            };
+            types.contains(&t) && components.contains(&c) && count >= 1 && view_ok
+        };
+    for m in v
+        .get("meshes")
+        .and_then(|m| m.as_array())
+        .into_iter()
+        .flatten()
+    {
+        for p in m
+            .get("primitives")
+            .and_then(|p| p.as_array())
+            .into_iter()
+            .flatten()
+        {
+            let attrs = p.get("attributes").and_then(|a| a.as_object());
+            if attrs.is_some_and(|a| a.values().any(|x| !within(x, accessors)))
+                || p.get("indices").is_some_and(|x| !within(x, accessors))
+            {
+                return fail("a primitive");
+            }
+            if attrs
+                .and_then(|a| a.get("POSITION"))
+                .is_some_and(|x| !accessor_ok(x, &["VEC3"], &[5126], 3))
+            {
+                return Err(bad("POSITION must be a float VEC3 accessor"));
+            }
+            if p.get("indices")
+                .is_some_and(|x| !accessor_ok(x, &["SCALAR"], &[5121, 5123, 5125], 1))
+            {
+                return Err(bad("indices must be an unsigned SCALAR accessor"));
+            }
+        }
+    }
+    for n in v
+        .get("nodes")
+        .and_then(|n| n.as_array())
+        .into_iter()
+        .flatten()
+    {
+        if n.get("mesh").is_some_and(|x| !within(x, meshes))
+            || n.get("children")
+                .and_then(|c| c.as_array())
+                .is_some_and(|c| c.iter().any(|x| !within(x, nodes)))
+        {
+            return fail("a node");
+        }
+    }
+    Ok(())
+}
+
 type Matrix = [[f64; 4]; 4];
 
 fn multiply(a: &Matrix, b: &Matrix) -> Matrix {
@@ -45,6 +185,7 @@ fn multiply(a: &Matrix, b: &Matrix) -> Matrix {
 
 /// Read a `.gltf` or `.glb` (`base` resolves external buffer files).
 pub fn read_gltf(data: &[u8], base: Option<&Path>) -> Result<Mesh, FormatError> {
+    check_references(data)?;
     let g = gltf::Gltf::from_slice(data).map_err(|e| bad(e.to_string()))?;
     let mut buffers: Vec<Vec<u8>> = Vec::new();
     for b in g.buffers() {
@@ -359,5 +500,16 @@ impl MeshFormat for GltfFormat {
     ) -> Result<(), FormatError> {
         options.check_known(self.info())?;
         write_gltf(mesh, out, self.glb)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    /// Found by cargo fuzz: POSITION pointing past the accessors made gltf-json's
+    /// validation panic.
+    #[test]
+    fn regression_fuzz_position_beyond_accessors_is_an_error() {
+        let text = br#"{"asset":{"version":"2.0"},"meshes":[{"primitives":[{"attributes":{"POSITION":5}}]}],"accessors":[]}"#;
+        assert!(super::read_gltf(text, None).is_err());
     }
 }
