@@ -127,6 +127,16 @@ def main():
     peer("vtu base64 read", "meshio", f"import time,meshio; t=time.perf_counter(); m=meshio.read({vtu64!r}); print(time.perf_counter()-t)", vtu64)
     peer("vtu base64 read", "VTK", "import time,vtk; r=vtk.vtkXMLUnstructuredGridReader(); r.SetFileName(%r); "
          "t=time.perf_counter(); r.Update(); print(time.perf_counter()-t)" % vtu64, vtu64)
+    # Issue 3's formats, written once by meshmorph; both tools read the same file.
+    msh = os.path.join(args.data, f"hex{n}_41bin.msh")
+    stl = os.path.join(args.data, f"hex{n}_surface.stl")
+    obj = os.path.join(args.data, f"hex{n}_surface.obj")
+    for path, extra in [(msh, ["-O", "format=binary"]), (stl, []), (obj, [])]:
+        if not os.path.exists(path):
+            subprocess.run([BIN, "convert", vturaw, path] + extra, check=True, stderr=subprocess.DEVNULL)
+    for task, path in [("gmsh 4.1 bin read", msh), ("stl bin read", stl), ("obj read", obj)]:
+        ours(task, ["info", "--json", path], path)
+        peer(task, "meshio", f"import time,meshio; t=time.perf_counter(); m=meshio.read({path!r}); print(time.perf_counter()-t)", path)
     # Writes: ours is the whole convert process (its read included); the peers' time
     # is their write call alone.
     ours("nastran write", ["convert", vturaw, out + ".bdf"], out + ".bdf")

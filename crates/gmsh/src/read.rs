@@ -361,6 +361,22 @@ fn read_nodes41(
             0
         };
         let first = tags.len();
+        if binary && extra == 0 {
+            // One slice for the block's tags and one for its coordinates.
+            let t = c.bytes(n * 8)?;
+            tags.extend(
+                t.chunks_exact(8)
+                    .map(|b| u64::from_le_bytes(b.try_into().unwrap_or_default())),
+            );
+            let x = c.bytes(n * 24)?;
+            points.extend(x.chunks_exact(24).map(|b| {
+                let f = |k: usize| {
+                    f64::from_le_bytes(b[8 * k..8 * k + 8].try_into().unwrap_or_default())
+                };
+                [f(0), f(1), f(2)]
+            }));
+            continue;
+        }
         for _ in 0..n {
             tags.push(if binary {
                 c.bin_u64()?
@@ -449,6 +465,26 @@ fn read_elements41(c: &mut Cursor, binary: bool, out: &mut Elements) -> Result<(
         let k = node_count(c, t)?;
         let mut ids = Vec::with_capacity(n.min(c.data.len()));
         let mut conn = Vec::with_capacity((n * k).min(c.data.len()));
+        if binary {
+            // The block's tags and nodes as one slice of u64.
+            let data = c.bytes(n * (k + 1) * 8)?;
+            for row in data.chunks_exact((k + 1) * 8) {
+                let v = |j: usize| {
+                    u64::from_le_bytes(row[8 * j..8 * j + 8].try_into().unwrap_or_default())
+                };
+                ids.push(v(0));
+                conn.extend((1..=k).map(v));
+            }
+            out.blocks.push(RawBlock {
+                gmsh_type: t,
+                dim,
+                entity: tag,
+                physical: None,
+                ids,
+                nodes: conn,
+            });
+            continue;
+        }
         for _ in 0..n {
             ids.push(if binary {
                 c.bin_u64()?
@@ -559,6 +595,44 @@ fn read_elements22(c: &mut Cursor, binary: bool, out: &mut Elements) -> Result<(
     Ok(())
 }
 
+/// Node tag to index: a table when tags are dense (Gmsh numbers nodes 1..n), a hash
+/// map otherwise.
+enum TagIndex {
+    Dense(Vec<u32>),
+    Sparse(HashMap<u64, usize>),
+}
+
+impl TagIndex {
+    /// `None` when a tag repeats.
+    fn new(tags: &[u64]) -> Option<TagIndex> {
+        let max = tags.iter().copied().max().unwrap_or(0) as usize;
+        if max < 4 * tags.len() + 1024 && tags.len() < u32::MAX as usize {
+            let mut t = vec![u32::MAX; max + 1];
+            for (i, &tag) in tags.iter().enumerate() {
+                let slot = &mut t[tag as usize];
+                if *slot != u32::MAX {
+                    return None;
+                }
+                *slot = i as u32;
+            }
+            Some(TagIndex::Dense(t))
+        } else {
+            let m: HashMap<u64, usize> = tags.iter().enumerate().map(|(i, &t)| (t, i)).collect();
+            (m.len() == tags.len()).then_some(TagIndex::Sparse(m))
+        }
+    }
+
+    fn get(&self, tag: u64) -> Option<usize> {
+        match self {
+            TagIndex::Dense(t) => t
+                .get(tag as usize)
+                .filter(|&&i| i != u32::MAX)
+                .map(|&i| i as usize),
+            TagIndex::Sparse(m) => m.get(&tag).copied(),
+        }
+    }
+}
+
 fn build(
     c: Cursor,
     node_tags: Vec<u64>,
@@ -568,10 +642,7 @@ fn build(
     entity_physicals: &HashMap<(i32, i32), Vec<i32>>,
     v41: bool,
 ) -> Result<Mesh, FormatError> {
-    let index: HashMap<u64, usize> = node_tags.iter().enumerate().map(|(i, &t)| (t, i)).collect();
-    if index.len() != node_tags.len() {
-        return Err(c.err("a node tag is used twice"));
-    }
+    let index = TagIndex::new(&node_tags).ok_or_else(|| c.err("a node tag is used twice"))?;
     let mut cells: Vec<CellBlock> = Vec::new();
     let mut physical = Vec::new();
     let mut geometrical = Vec::new();
@@ -592,7 +663,7 @@ fn build(
         for (nodes, id) in conn.chunks_exact(k).zip(&ids) {
             let mut local = [0usize; 27];
             for (slot, tag) in local.iter_mut().zip(nodes) {
-                *slot = *index.get(tag).ok_or_else(|| {
+                *slot = index.get(*tag).ok_or_else(|| {
                     c.err(format!(
                         "element {id} refers to node {tag}, which is not defined"
                     ))
