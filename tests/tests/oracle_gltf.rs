@@ -35,13 +35,8 @@ fn gltf_we_write_loads_in_trimesh_and_trimesh_scenes_load_in_ours() {
     let answers = oracle(&python, "trimesh", &paths);
     for (path, i) in &files {
         let (name, mesh) = &meshes[*i];
-        let surf;
-        let m = if mesh.cells().iter().any(|b| b.cell_type().dimension() == 3) {
-            surf = surface::boundary_surface(mesh).expect("surface");
-            &surf
-        } else {
-            mesh
-        };
+        let surf = surface::as_surface(mesh).expect("surface");
+        let m: &Mesh = &surf;
         let v = entry(&answers, path);
         let verts = floats(&v["vertices"]);
         assert_eq!(

@@ -51,13 +51,8 @@ fn obj_we_write_loads_in_vtk_and_vtk_obj_loads_in_ours() {
     }
     let pv = oracle(&python, "pyvista", &files);
     for (path, (name, mesh)) in files.iter().zip(&meshes) {
-        let surf;
-        let m = if mesh.cells().iter().any(|b| b.cell_type().dimension() == 3) {
-            surf = surface::boundary_surface(mesh).expect("surface");
-            &surf
-        } else {
-            mesh
-        };
+        let surf = surface::as_surface(mesh).expect("surface");
+        let m: &Mesh = &surf;
         let ours = cells_as_corners(
             m.points(),
             m.cells()

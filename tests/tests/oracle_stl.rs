@@ -11,13 +11,8 @@ use meshmorph_tests::*;
 
 /// Each triangle's corners, in order.
 fn corners(mesh: &Mesh) -> Vec<[[f64; 3]; 3]> {
-    let surf;
-    let m = if mesh.cells().iter().any(|b| b.cell_type().dimension() == 3) {
-        surf = surface::boundary_surface(mesh).expect("surface");
-        &surf
-    } else {
-        mesh
-    };
+    let surf = surface::as_surface(mesh).expect("surface");
+    let m: &Mesh = &surf;
     surface::triangles(m)
         .iter()
         .map(|t| t.map(|i| m.points()[i]))

@@ -131,6 +131,16 @@ pub fn boundary_surface(mesh: &Mesh) -> Result<Mesh, MeshError> {
     })
 }
 
+/// What a surface format writes: the mesh itself when it has no 3D cells, else its
+/// boundary surface.
+pub fn as_surface(mesh: &Mesh) -> Result<std::borrow::Cow<'_, Mesh>, MeshError> {
+    if mesh.cells().iter().any(|b| b.cell_type().dimension() == 3) {
+        Ok(std::borrow::Cow::Owned(boundary_surface(mesh)?))
+    } else {
+        Ok(std::borrow::Cow::Borrowed(mesh))
+    }
+}
+
 /// Triangles of a surface: triangles as they are, quads and polygons as fans.
 pub fn triangles(mesh: &Mesh) -> Vec<[usize; 3]> {
     let mut out = Vec::new();

@@ -22,7 +22,7 @@ use std::io::Write;
 use std::path::Path;
 
 use base64::Engine;
-use meshmorph_core::surface::{boundary_surface, triangles};
+use meshmorph_core::surface::{as_surface, triangles};
 use meshmorph_core::{
     CellBlock, CellType, FormatError, FormatInfo, Input, Mesh, MeshFormat, MeshParts, WriteOptions,
 };
@@ -335,13 +335,8 @@ pub fn read_gltf(data: &[u8], base: Option<&Path>) -> Result<Mesh, FormatError> 
 
 /// Write a mesh as `.gltf` (JSON with a data-URI buffer) or `.glb`.
 pub fn write_gltf(mesh: &Mesh, out: &mut dyn Write, glb: bool) -> Result<(), FormatError> {
-    let surface;
-    let mesh = if mesh.cells().iter().any(|b| b.cell_type().dimension() == 3) {
-        surface = boundary_surface(mesh)?;
-        &surface
-    } else {
-        mesh
-    };
+    let surface = as_surface(mesh)?;
+    let mesh: &Mesh = &surface;
     let mut bin: Vec<u8> = Vec::new();
     let (mut min, mut max) = ([f32::INFINITY; 3], [f32::NEG_INFINITY; 3]);
     for p in mesh.points() {

@@ -18,7 +18,7 @@
 use std::collections::{BTreeMap, HashMap};
 use std::io::Write;
 
-use meshmorph_core::surface::boundary_surface;
+use meshmorph_core::surface::as_surface;
 use meshmorph_core::{
     CellBlock, CellType, FormatError, FormatInfo, Input, Mesh, MeshFormat, MeshParts, WriteOptions,
 };
@@ -187,13 +187,8 @@ fn locate(data: &[u8], message: &str) -> FormatError {
 
 /// Write an OBJ file (a volume mesh as its boundary surface).
 pub fn write_obj(mesh: &Mesh, out: &mut dyn Write) -> Result<(), FormatError> {
-    let surface;
-    let mesh = if mesh.cells().iter().any(|b| b.cell_type().dimension() == 3) {
-        surface = boundary_surface(mesh)?;
-        &surface
-    } else {
-        mesh
-    };
+    let surface = as_surface(mesh)?;
+    let mesh: &Mesh = &surface;
     let mut s = String::with_capacity(mesh.points().len() * 60 + 64);
     s.push_str("# written by meshmorph\n");
     for p in mesh.points() {

@@ -18,7 +18,7 @@
 use std::collections::{BTreeMap, HashMap};
 use std::io::Write;
 
-use meshmorph_core::surface::{boundary_surface, triangles};
+use meshmorph_core::surface::{as_surface, triangles};
 use meshmorph_core::{
     CellBlock, CellType, FormatError, FormatInfo, Input, Mesh, MeshFormat, MeshParts, WriteOptions,
 };
@@ -229,13 +229,8 @@ fn normal(a: [f64; 3], b: [f64; 3], c: [f64; 3]) -> [f64; 3] {
 
 /// Write the triangles of a mesh (its boundary surface when it has 3D cells).
 pub fn write_stl(mesh: &Mesh, out: &mut dyn Write, binary: bool) -> Result<(), FormatError> {
-    let surface;
-    let mesh = if mesh.cells().iter().any(|b| b.cell_type().dimension() == 3) {
-        surface = boundary_surface(mesh)?;
-        &surface
-    } else {
-        mesh
-    };
+    let surface = as_surface(mesh)?;
+    let mesh: &Mesh = &surface;
     let tris = triangles(mesh);
     let p = mesh.points();
     if binary {
