@@ -530,6 +530,20 @@ fn read_elements22(c: &mut Cursor, binary: bool, out: &mut Elements) -> Result<(
                 }),
             }
         };
+    // One element, as both encodings give it: its first tag is its physical group,
+    // its second its entity.
+    let record = |out: &mut Elements, t: i32, tags: &[i32], id: u64, nodes: &[u64]| {
+        let dim = i32::from(by_gmsh(t).map_or(0, |e| e.cell_type.dimension()));
+        push(
+            out,
+            t,
+            tags.first().copied().unwrap_or(0),
+            tags.get(1).copied().unwrap_or(0),
+            id,
+            nodes,
+            dim,
+        );
+    };
     let mut nodes = Vec::new();
     if binary {
         c.newline();
@@ -553,16 +567,7 @@ fn read_elements22(c: &mut Cursor, binary: bool, out: &mut Elements) -> Result<(
                 for _ in 0..k {
                     nodes.push(c.bin_i32()? as u64);
                 }
-                let dim = i32::from(by_gmsh(t).map_or(0, |e| e.cell_type.dimension()));
-                push(
-                    out,
-                    t,
-                    tags.first().copied().unwrap_or(0),
-                    tags.get(1).copied().unwrap_or(0),
-                    id,
-                    &nodes,
-                    dim,
-                );
+                record(out, t, &tags, id, &nodes);
             }
             read += count;
         }
@@ -581,16 +586,7 @@ fn read_elements22(c: &mut Cursor, binary: bool, out: &mut Elements) -> Result<(
         for _ in 0..k {
             nodes.push(c.count()? as u64);
         }
-        let dim = i32::from(by_gmsh(t).map_or(0, |e| e.cell_type.dimension()));
-        push(
-            out,
-            t,
-            tags.first().copied().unwrap_or(0),
-            tags.get(1).copied().unwrap_or(0),
-            id,
-            &nodes,
-            dim,
-        );
+        record(out, t, &tags, id, &nodes);
     }
     Ok(())
 }

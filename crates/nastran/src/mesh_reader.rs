@@ -90,48 +90,11 @@ fn read_mesh_file_fast(path: &Path) -> Result<MeshRead, NastranError> {
     }
     starts.push(size);
     let ranges: Vec<(u64, u64)> = starts.windows(2).map(|w| (w[0], w[1])).collect();
-    let next = std::sync::atomic::AtomicUsize::new(0);
-    let mut pieces: Vec<(usize, PieceResult)> = std::thread::scope(|scope| {
-        let handles: Vec<_> = (0..threads as usize)
-            .map(|_| {
-                scope.spawn(|| {
-                    let mut done = Vec::new();
-                    loop {
-                        let k = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-                        let Some(&(start, end)) = ranges.get(k) else {
-                            break;
-                        };
-                        let mut sink = MeshSink::default();
-                        let result = read_deck_range(
-                            path,
-                            &mut sink,
-                            start,
-                            end - start,
-                            k == 0 && has_header,
-                        )
-                        .map(|info| (sink, info.ended));
-                        done.push((k, result));
-                    }
-                    done
-                })
-            })
-            .collect();
-        handles
-            .into_iter()
-            .flat_map(|h| {
-                h.join().unwrap_or_else(|_| {
-                    vec![(
-                        0,
-                        Err(unlocated(ErrorKind::InvalidMesh(
-                            "a reader thread panicked".into(),
-                        ))),
-                    )]
-                })
-            })
-            .collect()
-    });
-    pieces.sort_by_key(|(k, _)| *k);
-    let pieces = pieces.into_iter().map(|(_, p)| p);
+    let pieces: Vec<PieceResult> = in_parallel(ranges, threads as usize, |k, (start, end)| {
+        let mut sink = MeshSink::default();
+        read_deck_range(path, &mut sink, start, end - start, k == 0 && has_header)
+            .map(|info| (sink, info.ended))
+    })?;
     let mut whole = MeshSink::default();
     let mut ended = false;
     for piece in pieces {
@@ -268,6 +231,44 @@ struct MeshSink {
 fn join<T: Copy>(to: &mut Vec<T>, more: Vec<T>) {
     to.reserve_exact(more.len());
     to.extend_from_slice(&more);
+}
+
+/// `work` on every item, on up to `threads` threads that take the items in turn;
+/// the results in item order. A worker that panics makes the whole an error.
+fn in_parallel<T: Send, R: Send>(
+    items: Vec<T>,
+    threads: usize,
+    work: impl Fn(usize, T) -> R + Sync,
+) -> Result<Vec<R>, NastranError> {
+    let count = items.len();
+    let queue = std::sync::Mutex::new(items.into_iter().enumerate());
+    let mut done: Vec<(usize, R)> = std::thread::scope(|scope| {
+        let handles: Vec<_> = (0..threads.clamp(1, count.max(1)))
+            .map(|_| {
+                scope.spawn(|| {
+                    let mut out = Vec::new();
+                    loop {
+                        let next = queue.lock().unwrap_or_else(|e| e.into_inner()).next();
+                        let Some((i, item)) = next else { break };
+                        out.push((i, work(i, item)));
+                    }
+                    out
+                })
+            })
+            .collect();
+        handles
+            .into_iter()
+            .filter_map(|h| h.join().ok())
+            .flatten()
+            .collect()
+    });
+    if done.len() != count {
+        return Err(unlocated(ErrorKind::InvalidMesh(
+            "a reader thread panicked".into(),
+        )));
+    }
+    done.sort_by_key(|(i, _)| *i);
+    Ok(done.into_iter().map(|(_, r)| r).collect())
 }
 
 /// An unlocated error: the caller re-reads through the card model to locate it.
@@ -444,64 +445,19 @@ impl MeshSink {
                 points[i] = frame.to_basic(points[i]);
             }
         }
-        // Node ids to point indices, the blocks shared among as many threads as
-        // there are cores (a deck read in parallel has a block per piece at least).
-        let threads = std::thread::available_parallelism()
-            .map_or(1, |n| n.get())
-            .min(blocks.len().max(1));
-        let mut shares: Vec<Vec<(usize, Block)>> = (0..threads).map(|_| Vec::new()).collect();
-        for (i, b) in blocks.into_iter().enumerate() {
-            shares[i % threads].push((i, b));
-        }
-        let mut resolved: Vec<(usize, Result<CellBlock, NastranError>)> =
-            std::thread::scope(|scope| {
-                let index = &index;
-                let handles: Vec<_> = shares
-                    .into_iter()
-                    .map(|share| {
-                        scope.spawn(move || {
-                            share
-                                .into_iter()
-                                .map(|(i, mut b)| {
-                                    let block = b
-                                        .connectivity
-                                        .iter_mut()
-                                        .try_for_each(|n| {
-                                            *n = index.get(*n as u64).ok_or_else(|| {
-                                                unlocated(ErrorKind::MissingGrid(*n as u64))
-                                            })?;
-                                            Ok(())
-                                        })
-                                        .and_then(|()| {
-                                            CellBlock::new(b.cell_type, b.connectivity)
-                                                .and_then(|block| block.with_ids(b.ids))
-                                                .map_err(|e| {
-                                                    unlocated(ErrorKind::InvalidMesh(e.to_string()))
-                                                })
-                                        });
-                                    (i, block)
-                                })
-                                .collect::<Vec<_>>()
-                        })
-                    })
-                    .collect();
-                handles
-                    .into_iter()
-                    .flat_map(|h| {
-                        h.join().unwrap_or_else(|_| {
-                            vec![(
-                                0,
-                                Err(unlocated(ErrorKind::InvalidMesh(
-                                    "a thread panicked".into(),
-                                ))),
-                            )]
-                        })
-                    })
-                    .collect()
-            });
-        resolved.sort_by_key(|(i, _)| *i);
-        let resolved: Vec<Result<CellBlock, NastranError>> =
-            resolved.into_iter().map(|(_, b)| b).collect();
+        // Node ids to point indices, block by block on every core (a deck read in
+        // parallel has a block per piece at least).
+        let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
+        let resolved = in_parallel(blocks, threads, |_, mut b: Block| {
+            for n in b.connectivity.iter_mut() {
+                *n = index
+                    .get(*n as u64)
+                    .ok_or_else(|| unlocated(ErrorKind::MissingGrid(*n as u64)))?;
+            }
+            CellBlock::new(b.cell_type, b.connectivity)
+                .and_then(|block| block.with_ids(b.ids))
+                .map_err(|e| unlocated(ErrorKind::InvalidMesh(e.to_string())))
+        })?;
         let cells = resolved.into_iter().collect::<Result<Vec<_>, _>>()?;
         let mut point_sets = BTreeMap::new();
         for (sid, grids) in spc {
