@@ -17,6 +17,9 @@ importing VTK and pyNastran is the slow part.
   oracle.py trimesh FILE...    trimesh's reading of a glTF (unprocessed) and pygltflib's counts
   oracle.py trimesh-scene OUT  trimesh writes a scene (a transformed icosphere and a box) as
                                .gltf or .glb; prints the world-space vertices and faces
+  oracle.py fluent FILE...     VTK's vtkFLUENTReader: per zone block, its name, cell types,
+                               connectivity, and each cell's signed size (VTK's volume
+                               measure for 3D cells, the shoelace area for 2D ones)
   oracle.py gmsh FILE...       what gmsh itself reads: node tags and coordinates, each
                                element's type, tag and node tags, physical group names
 """
@@ -233,6 +236,50 @@ def read_gmsh(path):
         gmsh.finalize()
 
 
+def read_fluent(path):
+    import numpy as np
+    import vtk
+    from vtk.util.numpy_support import vtk_to_numpy
+    reader = vtk.vtkFLUENTReader()
+    reader.SetFileName(path)
+    reader.Update()
+    out = reader.GetOutput()
+    blocks = []
+    points = []
+    for i in range(out.GetNumberOfBlocks()):
+        b = out.GetBlock(i)
+        if b is None:
+            continue
+        name = out.GetMetaData(i).Get(vtk.vtkCompositeDataSet.NAME())
+        pts = vtk_to_numpy(b.GetPoints().GetData()).astype(float) if b.GetPoints() else np.zeros((0, 3))
+        if len(points) == 0:
+            points = as_list(pts)
+        n = b.GetNumberOfCells()
+        types = [b.GetCellType(j) for j in range(n)]
+        conn, offsets = [], [0]
+        for j in range(n):
+            ids = b.GetCell(j).GetPointIds()
+            conn.extend(ids.GetId(k) for k in range(ids.GetNumberOfIds()))
+            offsets.append(len(conn))
+        sizes = []
+        if n and b.GetCell(0).GetCellDimension() == 3:
+            q = vtk.vtkMeshQuality()
+            q.SetInputData(b)
+            for setter in ("SetTetQualityMeasureToVolume", "SetHexQualityMeasureToVolume",
+                           "SetWedgeQualityMeasureToVolume", "SetPyramidQualityMeasureToVolume"):
+                getattr(q, setter)()
+            q.Update()
+            sizes = as_list(vtk_to_numpy(q.GetOutput().GetCellData().GetArray("Quality")))
+        elif n and b.GetCell(0).GetCellDimension() == 2:
+            for j in range(n):
+                c = pts[conn[offsets[j]:offsets[j + 1]]]
+                x, y = c[:, 0], c[:, 1]
+                sizes.append(float(0.5 * np.sum(x * np.roll(y, -1) - np.roll(x, -1) * y)))
+        blocks.append({"name": name, "types": types, "offsets": offsets,
+                       "connectivity": conn, "sizes": sizes})
+    return {"points": points, "blocks": blocks}
+
+
 def read_trimesh(path):
     import pygltflib
     import trimesh
@@ -279,7 +326,7 @@ def main():
     if cmd == "gmsh-msh":
         print(json.dumps(gmsh_msh(args[0])))
         return
-    reader = {"pyvista": read_pyvista, "meshio": read_meshio, "nastran": read_nastran, "gmsh": read_gmsh, "trimesh": read_trimesh}[cmd]
+    reader = {"pyvista": read_pyvista, "meshio": read_meshio, "nastran": read_nastran, "gmsh": read_gmsh, "trimesh": read_trimesh, "fluent": read_fluent}[cmd]
     out = {}
     for path in args:
         try:

@@ -10,7 +10,10 @@ use std::collections::HashMap;
 
 use crate::{CellBlock, CellType, Mesh, MeshError, MeshParts};
 
-fn faces(t: CellType) -> &'static [&'static [usize]] {
+/// The faces of a 3D cell type as local node indices (corner nodes only), each
+/// listed so that its right-hand normal points out of a cell of positive volume.
+/// Empty for other types.
+pub fn outward_faces(t: CellType) -> &'static [&'static [usize]] {
     use CellType::*;
     match t {
         Tetra | Tetra10 => &[&[0, 2, 1], &[0, 1, 3], &[0, 3, 2], &[1, 2, 3]],
@@ -69,7 +72,7 @@ pub fn boundary_faces(mesh: &Mesh) -> Vec<Vec<usize>> {
             }
             3 => {
                 for cell in b.iter() {
-                    for face in faces(t) {
+                    for face in outward_faces(t) {
                         add(face.iter().map(|&k| cell[k]).collect());
                     }
                 }

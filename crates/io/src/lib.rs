@@ -43,6 +43,7 @@ impl Default for Registry {
                 Box::new(meshmorph_vtk::XmlVtkFormat::POLYDATA),
                 Box::new(meshmorph_vtk::LegacyVtkFormat),
                 Box::new(meshmorph_gmsh::GmshFormat),
+                Box::new(meshmorph_fluent::FluentFormat),
                 Box::new(meshmorph_stl::StlFormat),
                 Box::new(meshmorph_obj::ObjFormat),
                 Box::new(meshmorph_gltf::GltfFormat::GLTF),

@@ -1,0 +1,496 @@
+//! Writing a [`Mesh`] as a Fluent mesh file, ASCII or binary.
+//!
+//! Faces are derived from the cells: each cell's faces are taken outward (VTK's
+//! face lists), shared faces are merged, and each face is written with the
+//! right-hand rule Fluent uses: the normal of its node order points into `c0`, and
+//! a boundary face has `c1 = 0` (in 2D, `c0` lies left of `n0 -> n1`).
+//!
+//! Zones come from the mesh: the cell field `fluent:zone` when the mesh came from a
+//! Fluent file, else `property_id` (Nastran) or `gmsh:physical` (Gmsh), else one
+//! zone. A zone is named after the cell set holding exactly its cells, and typed by
+//! `fluent:zone_type` (default fluid for cells, wall for boundary faces). Boundary
+//! cells (lines in 2D; triangles, quads and polygons in 3D) put the boundary faces
+//! they cover in their zone; boundary faces no cell covers go to a `wall` zone, and
+//! every interior face to one `interior` zone.
+
+use std::collections::HashMap;
+use std::io::Write;
+
+use meshmorph_core::surface::outward_faces;
+use meshmorph_core::{CellType, FormatError, Mesh};
+
+use crate::cells::{ZONE, ZONE_TYPE};
+use crate::model::bc_type_name;
+
+struct Zone {
+    id: u32,
+    name: String,
+    code: u32,
+    /// Global cell indices (volume cells) or boundary faces' keys, in order.
+    cells: Vec<usize>,
+}
+
+struct Faces {
+    offsets: Vec<usize>,
+    nodes: Vec<u32>,
+    cells: Vec<[u32; 2]>,
+}
+
+fn io(e: std::io::Error) -> FormatError {
+    FormatError::Io {
+        path: None,
+        source: e,
+    }
+}
+
+fn key_of(nodes: &[u32]) -> FaceKey {
+    if nodes.len() <= 4 {
+        let mut k = [u32::MAX; 4];
+        k[..nodes.len()].copy_from_slice(nodes);
+        k.sort_unstable();
+        FaceKey::Small(k)
+    } else {
+        let mut v = nodes.to_vec();
+        v.sort_unstable();
+        FaceKey::Large(v)
+    }
+}
+
+#[derive(Hash, PartialEq, Eq)]
+enum FaceKey {
+    Small([u32; 4]),
+    Large(Vec<u32>),
+}
+
+/// Write `mesh` as a Fluent mesh (`.msh` / `.cas` mesh sections).
+pub fn write_fluent(mesh: &Mesh, out: &mut dyn Write, binary: bool) -> Result<(), FormatError> {
+    let dim = mesh.dimension();
+    if mesh.points().len() > u32::MAX as usize - 1 {
+        return Err(FormatError::Unsupported(
+            "Fluent indices are 32-bit: too many nodes".into(),
+        ));
+    }
+    // Per cell: its block, index in block and zone key.
+    let key_field = [ZONE, meshmorph_core::names::PROPERTY_ID, "gmsh:physical"]
+        .into_iter()
+        .find_map(|n| mesh.cell_field(n).map(|f| (n, f)));
+    let type_field = mesh.cell_field(ZONE_TYPE);
+    let mut cell_ref: Vec<(usize, usize)> = Vec::with_capacity(mesh.cell_count());
+    for (b, block) in mesh.cells().iter().enumerate() {
+        cell_ref.extend((0..block.len()).map(|i| (b, i)));
+    }
+    let key = |gi: usize| {
+        key_field
+            .map(|(_, f)| f.values.get_f64(gi) as i64)
+            .unwrap_or(0)
+    };
+
+    let mut volume: Vec<Zone> = Vec::new();
+    let mut boundary: Vec<Zone> = Vec::new();
+    let mut volume_keys: Vec<i64> = Vec::new();
+    let mut boundary_keys: Vec<i64> = Vec::new();
+    for (gi, &(b, _)) in cell_ref.iter().enumerate() {
+        let t = mesh.cells()[b].cell_type();
+        let (zones, keys) = if t.dimension() == dim {
+            check_type(t, dim)?;
+            (&mut volume, &mut volume_keys)
+        } else if t.dimension() + 1 == dim && t != CellType::Vertex {
+            if !matches!(
+                t,
+                CellType::Line | CellType::Triangle | CellType::Quad | CellType::Polygon
+            ) {
+                continue;
+            }
+            (&mut boundary, &mut boundary_keys)
+        } else {
+            continue;
+        };
+        let k = key(gi);
+        let z = match keys.iter().position(|&x| x == k) {
+            Some(z) => z,
+            None => {
+                keys.push(k);
+                zones.push(Zone {
+                    id: 0,
+                    name: String::new(),
+                    code: type_field.map(|f| f.values.get_f64(gi) as u32).unwrap_or(0),
+                    cells: Vec::new(),
+                });
+                zones.len() - 1
+            }
+        };
+        zones[z].cells.push(gi);
+    }
+    if volume.is_empty() {
+        return Err(FormatError::Unsupported(format!(
+            "Fluent meshes need {dim}D cells; this mesh has none"
+        )));
+    }
+
+    // Zone ids: Fluent's own when they came from a Fluent file, else 2, 3, ...
+    let keep_ids = key_field.is_some_and(|(n, _)| n == ZONE) && {
+        let mut all: Vec<i64> = volume_keys.iter().chain(&boundary_keys).copied().collect();
+        let n = all.len();
+        all.sort_unstable();
+        all.dedup();
+        all.len() == n && all.iter().all(|&k| k > 0 && k < u32::MAX as i64 / 2)
+    };
+    let mut next_id = 1u32;
+    for (zones, keys) in [(&mut volume, &volume_keys), (&mut boundary, &boundary_keys)] {
+        for (z, &k) in zones.iter_mut().zip(keys.iter()) {
+            z.id = if keep_ids {
+                k as u32
+            } else {
+                next_id += 1;
+                next_id
+            };
+        }
+    }
+    let max_id = volume
+        .iter()
+        .chain(&boundary)
+        .map(|z| z.id)
+        .max()
+        .unwrap_or(1);
+    let (node_zone, interior_zone, wall_zone) = (max_id + 1, max_id + 2, max_id + 3);
+    name_zones(mesh, &mut volume, "fluid", 1);
+    name_zones(mesh, &mut boundary, "wall", 3);
+
+    // Cells numbered zone by zone.
+    let mut number = vec![0u32; cell_ref.len()];
+    let mut n = 0u32;
+    for z in &volume {
+        for &gi in &z.cells {
+            n += 1;
+            number[gi] = n;
+        }
+    }
+    let ncells = n;
+
+    // Faces.
+    let mut faces = Faces {
+        offsets: vec![0],
+        nodes: Vec::new(),
+        cells: Vec::new(),
+    };
+    let mut index: HashMap<FaceKey, u32> = HashMap::new();
+    let mut face_nodes: Vec<u32> = Vec::new();
+    let points = mesh.points();
+    for z in &volume {
+        for &gi in &z.cells {
+            let (b, i) = cell_ref[gi];
+            let block = &mesh.cells()[b];
+            let cell = block.cell(i);
+            let c = number[gi];
+            let mut add = |nodes: &[u32]| -> Result<(), FormatError> {
+                match index.entry(key_of(nodes)) {
+                    std::collections::hash_map::Entry::Vacant(e) => {
+                        e.insert(faces.cells.len() as u32);
+                        faces.nodes.extend_from_slice(nodes);
+                        faces.offsets.push(faces.nodes.len());
+                        faces.cells.push(if dim == 2 { [c, 0] } else { [0, c] });
+                    }
+                    std::collections::hash_map::Entry::Occupied(e) => {
+                        let f = &mut faces.cells[*e.get() as usize];
+                        let slot = if dim == 2 { 1 } else { 0 };
+                        if f[slot] != 0 {
+                            return Err(FormatError::Unsupported(format!(
+                                "a face of cell {gi} is shared by more than two cells"
+                            )));
+                        }
+                        f[slot] = c;
+                    }
+                }
+                Ok(())
+            };
+            if dim == 2 {
+                let ccw = signed_area(points, cell) >= 0.0;
+                let k = cell.len();
+                for j in 0..k {
+                    let (p, q) = (cell[j], cell[(j + 1) % k]);
+                    let (p, q) = if ccw { (p, q) } else { (q, p) };
+                    add(&[p as u32 + 1, q as u32 + 1])?;
+                }
+            } else if let Some(pf) = block.faces() {
+                for f in pf.cell_faces(i) {
+                    face_nodes.clear();
+                    face_nodes.extend(f.iter().map(|&p| p as u32 + 1));
+                    add(&face_nodes)?;
+                }
+            } else {
+                for f in outward_faces(block.cell_type()) {
+                    face_nodes.clear();
+                    face_nodes.extend(f.iter().map(|&k| cell[k] as u32 + 1));
+                    add(&face_nodes)?;
+                }
+            }
+        }
+    }
+    // Boundary faces: c0 is their cell, c1 = 0; in 3D flip them so the normal
+    // points into c0.
+    for f in 0..faces.cells.len() {
+        let c = faces.cells[f];
+        if dim == 3 && c[0] == 0 {
+            faces.cells[f] = [c[1], 0];
+            faces.nodes[faces.offsets[f]..faces.offsets[f + 1]].reverse();
+        }
+    }
+
+    // Faces grouped by zone: interior, the mesh's boundary zones, the rest.
+    let mut boundary_zone_of: HashMap<FaceKey, usize> = HashMap::new();
+    for (z, zone) in boundary.iter().enumerate() {
+        for &gi in &zone.cells {
+            let (b, i) = cell_ref[gi];
+            let nodes: Vec<u32> = mesh.cells()[b]
+                .cell(i)
+                .iter()
+                .map(|&p| p as u32 + 1)
+                .collect();
+            boundary_zone_of.insert(key_of(&nodes), z);
+        }
+    }
+    let mut interior = Vec::new();
+    let mut by_zone: Vec<Vec<u32>> = vec![Vec::new(); boundary.len() + 1];
+    for f in 0..faces.cells.len() {
+        if faces.cells[f][1] != 0 {
+            interior.push(f as u32);
+        } else {
+            let nodes = &faces.nodes[faces.offsets[f]..faces.offsets[f + 1]];
+            let z = boundary_zone_of
+                .get(&key_of(nodes))
+                .copied()
+                .unwrap_or(boundary.len());
+            by_zone[z].push(f as u32);
+        }
+    }
+    let mut face_zones: Vec<(u32, u32, String, Vec<u32>)> = Vec::new();
+    if !interior.is_empty() {
+        face_zones.push((interior_zone, 2, "interior".into(), interior));
+    }
+    for (z, list) in by_zone.into_iter().enumerate() {
+        if list.is_empty() {
+            continue;
+        }
+        match boundary.get(z) {
+            Some(zone) => face_zones.push((zone.id, zone.code, zone.name.clone(), list)),
+            None => face_zones.push((wall_zone, 3, "wall".into(), list)),
+        }
+    }
+    let nfaces = faces.cells.len() as u32;
+
+    // Output.
+    let mut w = std::io::BufWriter::with_capacity(1 << 16, out);
+    let npoints = points.len() as u32;
+    writeln!(w, "(0 \"written by meshmorph\")").map_err(io)?;
+    writeln!(w, "(0 \"Dimensions:\")\n(2 {dim})").map_err(io)?;
+    writeln!(w, "(10 (0 1 {npoints:x} 0 {dim}))").map_err(io)?;
+    writeln!(w, "(13 (0 1 {nfaces:x} 0))").map_err(io)?;
+    writeln!(w, "(12 (0 1 {ncells:x} 0))").map_err(io)?;
+    let d = dim as usize;
+    if npoints > 0 {
+        if binary {
+            write!(w, "(3010 ({node_zone:x} 1 {npoints:x} 1 {dim})\n(").map_err(io)?;
+            for p in points {
+                for c in &p[..d] {
+                    w.write_all(&c.to_le_bytes()).map_err(io)?;
+                }
+            }
+            writeln!(w, ")\nEnd of Binary Section 3010)").map_err(io)?;
+        } else {
+            writeln!(w, "(10 ({node_zone:x} 1 {npoints:x} 1 {dim})\n(").map_err(io)?;
+            for p in points {
+                let line: Vec<String> = p[..d].iter().map(|&c| real(c)).collect();
+                writeln!(w, "{}", line.join(" ")).map_err(io)?;
+            }
+            writeln!(w, "))").map_err(io)?;
+        }
+    }
+    let mut first = 1u32;
+    for z in &volume {
+        let last = first + z.cells.len() as u32 - 1;
+        let types: Vec<u32> = z
+            .cells
+            .iter()
+            .map(|&gi| element_type(mesh.cells()[cell_ref[gi].0].cell_type()))
+            .collect();
+        let uniform = types.iter().all(|&t| t == types[0]);
+        let etype = if uniform { types[0] } else { 0 };
+        if uniform && binary {
+            // As ANSYS Meshing writes it; VTK finds binary sections by their end marker.
+            writeln!(
+                w,
+                "(2012 ({:x} {first:x} {last:x} 1 {etype:x})\nEnd of Binary Section 2012)",
+                z.id
+            )
+            .map_err(io)?;
+        } else if uniform {
+            writeln!(w, "(12 ({:x} {first:x} {last:x} 1 {etype:x}))", z.id).map_err(io)?;
+        } else if binary {
+            write!(w, "(2012 ({:x} {first:x} {last:x} 1 0)\n(", z.id).map_err(io)?;
+            for t in &types {
+                w.write_all(&t.to_le_bytes()).map_err(io)?;
+            }
+            writeln!(w, ")\nEnd of Binary Section 2012)").map_err(io)?;
+        } else {
+            writeln!(w, "(12 ({:x} {first:x} {last:x} 1 0)\n(", z.id).map_err(io)?;
+            for chunk in types.chunks(20) {
+                let line: Vec<String> = chunk.iter().map(|t| format!("{t:x}")).collect();
+                writeln!(w, "{}", line.join(" ")).map_err(io)?;
+            }
+            writeln!(w, "))").map_err(io)?;
+        }
+        first = last + 1;
+    }
+    let mut first = 1u32;
+    for (id, code, _, list) in &face_zones {
+        let last = first + list.len() as u32 - 1;
+        let len = |f: u32| faces.offsets[f as usize + 1] - faces.offsets[f as usize];
+        let n0 = len(list[0]);
+        let uniform = n0 <= 4 && list.iter().all(|&f| len(f) == n0);
+        let ftype = if uniform { n0 as u32 } else { 0 };
+        if binary {
+            write!(w, "(2013 ({id:x} {first:x} {last:x} {code:x} {ftype:x})\n(").map_err(io)?;
+        } else {
+            writeln!(w, "(13 ({id:x} {first:x} {last:x} {code:x} {ftype:x})\n(").map_err(io)?;
+        }
+        let mut line = String::new();
+        for &f in list {
+            let f = f as usize;
+            let nodes = &faces.nodes[faces.offsets[f]..faces.offsets[f + 1]];
+            let [c0, c1] = faces.cells[f];
+            if binary {
+                if !uniform {
+                    w.write_all(&(nodes.len() as u32).to_le_bytes())
+                        .map_err(io)?;
+                }
+                for v in nodes.iter().chain([&c0, &c1]) {
+                    w.write_all(&v.to_le_bytes()).map_err(io)?;
+                }
+            } else {
+                use std::fmt::Write as _;
+                line.clear();
+                if !uniform {
+                    let _ = write!(line, "{:x} ", nodes.len());
+                }
+                for v in nodes.iter().chain([&c0, &c1]) {
+                    let _ = write!(line, "{v:x} ");
+                }
+                writeln!(w, "{}", line.trim_end()).map_err(io)?;
+            }
+        }
+        if binary {
+            writeln!(w, ")\nEnd of Binary Section 2013)").map_err(io)?;
+        } else {
+            writeln!(w, "))").map_err(io)?;
+        }
+        first = last + 1;
+    }
+    for z in &volume {
+        let kind = bc_type_name(z.code).unwrap_or("fluid");
+        writeln!(w, "(45 ({} {kind} {})())", z.id, zone_label(&z.name)).map_err(io)?;
+    }
+    for (id, code, name, _) in &face_zones {
+        let kind = bc_type_name(*code).unwrap_or("wall");
+        writeln!(w, "(45 ({id} {kind} {})())", zone_label(name)).map_err(io)?;
+    }
+    w.flush().map_err(io)
+}
+
+/// Zone names are bare words in Fluent files.
+fn zone_label(name: &str) -> String {
+    let s: String = name
+        .chars()
+        .map(|c| {
+            if c.is_whitespace() || c == '(' || c == ')' || c == '"' {
+                '_'
+            } else {
+                c
+            }
+        })
+        .collect();
+    if s.is_empty() {
+        "zone".into()
+    } else {
+        s
+    }
+}
+
+fn name_zones(mesh: &Mesh, zones: &mut [Zone], fallback: &str, default_code: u32) {
+    let mut zone_of: HashMap<usize, usize> = HashMap::new();
+    for (z, zone) in zones.iter().enumerate() {
+        for &gi in &zone.cells {
+            zone_of.insert(gi, z);
+        }
+    }
+    for (name, members) in mesh.cell_sets() {
+        let Some(&z) = members.first().and_then(|m| zone_of.get(m)) else {
+            continue;
+        };
+        if zones[z].name.is_empty()
+            && members.len() == zones[z].cells.len()
+            && members.iter().all(|m| zone_of.get(m) == Some(&z))
+        {
+            zones[z].name = name.clone();
+        }
+    }
+    let mut used: Vec<String> = Vec::new();
+    for z in zones.iter_mut() {
+        if z.name.is_empty() || used.contains(&z.name) {
+            z.name = format!("{fallback}-{}", z.id);
+        }
+        used.push(z.name.clone());
+        if bc_type_name(z.code).is_none() {
+            z.code = default_code;
+        }
+    }
+}
+
+fn check_type(t: CellType, dim: u8) -> Result<(), FormatError> {
+    use CellType::*;
+    let ok = match dim {
+        2 => matches!(t, Triangle | Quad | Polygon),
+        _ => matches!(t, Tetra | Pyramid | Wedge | Hexahedron | Polyhedron),
+    };
+    if ok {
+        Ok(())
+    } else {
+        Err(FormatError::Unsupported(format!(
+            "Fluent meshes hold linear cells; {t} cells cannot be written"
+        )))
+    }
+}
+
+fn element_type(t: CellType) -> u32 {
+    use CellType::*;
+    match t {
+        Triangle => 1,
+        Tetra => 2,
+        Quad => 3,
+        Hexahedron => 4,
+        Pyramid => 5,
+        Wedge => 6,
+        Polyhedron => 7,
+        // Polygons: Fluent has no 2D polygon cell type; 7 is the closest it reads.
+        _ => 7,
+    }
+}
+
+fn signed_area(points: &[[f64; 3]], cell: &[usize]) -> f64 {
+    let n = cell.len();
+    (0..n)
+        .map(|j| {
+            let (p, q) = (points[cell[j]], points[cell[(j + 1) % n]]);
+            p[0] * q[1] - q[0] * p[1]
+        })
+        .sum()
+}
+
+/// Shortest text that reads back to the same value.
+fn real(v: f64) -> String {
+    let a = v.abs();
+    if v == 0.0 || (1e-4..1e15).contains(&a) {
+        format!("{v}")
+    } else {
+        format!("{v:e}")
+    }
+}
