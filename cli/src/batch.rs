@@ -17,6 +17,7 @@ pub(crate) struct Job {
     pub from: Option<String>,
     pub to: Option<String>,
     pub options: Vec<String>,
+    pub read_options: Vec<String>,
     pub out_dir: Option<PathBuf>,
     pub recursive: bool,
     pub jobs: Option<usize>,
@@ -122,6 +123,7 @@ pub(crate) fn run(registry: &Registry, job: &Job) -> anyhow::Result<ExitCode> {
     let format = registry.by_name(to)?;
     let ext = format.info().extensions.first().copied().unwrap_or(to);
     let options = crate::parse_options(&job.options)?;
+    let read_options = crate::parse_options(&job.read_options)?;
     let files = expand(registry, job)?;
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(job.jobs.unwrap_or(0))
@@ -145,7 +147,7 @@ pub(crate) fn run(registry: &Registry, job: &Job) -> anyhow::Result<ExitCode> {
                 if let Some(parent) = output.parent() {
                     std::fs::create_dir_all(parent)?;
                 }
-                let mesh = registry.read(file, job.from.as_deref())?;
+                let mesh = registry.read_with(file, job.from.as_deref(), &read_options)?;
                 crate::note_surface(registry, &mesh, &output, Some(to));
                 registry.write(&mesh, &output, Some(to), &options)?;
                 Ok(Done {

@@ -30,7 +30,7 @@ struct Cli {
 enum Command {
     /// Convert a mesh from one format to another (formats from the extensions).
     #[command(
-        after_help = "Examples:\n  meshmorph convert plate.bdf plate.vtu\n  meshmorph convert --batch decks/ --recursive --to vtu --out-dir vtu/\n  meshmorph convert plate.bdf plate-large.bdf -O field=large\n  meshmorph convert mesh.vtu mesh.vtk -O format=ascii -O version=4.2\n  meshmorph convert - out.vtu --from nastran < deck.bdf"
+        after_help = "Examples:\n  meshmorph convert plate.bdf plate.vtu\n  meshmorph convert --batch decks/ --recursive --to vtu --out-dir vtu/\n  meshmorph convert plate.bdf plate-large.bdf -O field=large\n  meshmorph convert mesh.vtu mesh.vtk -O format=ascii -O version=4.2\n  meshmorph convert part.stl part.vtu -I tolerance=1e-6\n  meshmorph convert case.msh case.cas -O format=binary\n  meshmorph convert - out.vtu --from nastran < deck.bdf"
     )]
     Convert {
         /// INPUT OUTPUT (- for standard input or output); with --batch, every path is an
@@ -46,6 +46,10 @@ enum Command {
         /// Write option KEY=VALUE, repeatable (e.g. field=large, encoding=raw).
         #[arg(short = 'O', long = "option", value_name = "KEY=VALUE")]
         options: Vec<String>,
+        /// Read option KEY=VALUE, repeatable (e.g. triangulate=yes for OBJ,
+        /// tolerance=1e-6 for STL).
+        #[arg(short = 'I', long = "read-option", value_name = "KEY=VALUE")]
+        read_options: Vec<String>,
         /// Convert every mesh in the given files, folders and globs, in parallel.
         #[arg(long)]
         batch: bool,
@@ -73,6 +77,9 @@ enum Command {
         input: PathBuf,
         #[arg(long)]
         from: Option<String>,
+        /// Read option KEY=VALUE, repeatable (see `meshmorph formats`).
+        #[arg(short = 'I', long = "read-option", value_name = "KEY=VALUE")]
+        read_options: Vec<String>,
         /// Print JSON for scripts.
         #[arg(long)]
         json: bool,
@@ -93,6 +100,7 @@ fn main() -> ExitCode {
             from,
             to,
             options,
+            read_options,
             batch,
             out_dir,
             recursive,
@@ -108,6 +116,7 @@ fn main() -> ExitCode {
                         from,
                         to,
                         options,
+                        read_options,
                         out_dir,
                         recursive,
                         jobs,
@@ -127,10 +136,16 @@ fn main() -> ExitCode {
                     from.as_deref(),
                     to.as_deref(),
                     &options,
+                    &read_options,
                 )
             }
         }
-        Command::Info { input, from, json } => info(&registry, &input, from.as_deref(), json),
+        Command::Info {
+            input,
+            from,
+            read_options,
+            json,
+        } => info(&registry, &input, from.as_deref(), &read_options, json),
         Command::Formats { json } => formats(&registry, json),
     };
     match result {
@@ -160,7 +175,7 @@ pub(crate) fn parse_options(options: &[String]) -> anyhow::Result<WriteOptions> 
     for o in options {
         let (k, v) = o
             .split_once('=')
-            .ok_or_else(|| anyhow::anyhow!("write option {o:?} is not KEY=VALUE"))?;
+            .ok_or_else(|| anyhow::anyhow!("option {o:?} is not KEY=VALUE"))?;
         out.set(k.trim(), v.trim());
     }
     Ok(out)
@@ -173,9 +188,11 @@ fn convert(
     from: Option<&str>,
     to: Option<&str>,
     options: &[String],
+    read_options: &[String],
 ) -> anyhow::Result<ExitCode> {
     let options = parse_options(options)?;
-    let mesh = registry.read(input, from)?;
+    let read_options = parse_options(read_options)?;
+    let mesh = registry.read_with(input, from, &read_options)?;
     note_surface(registry, &mesh, output, to);
     registry.write(&mesh, output, to, &options)?;
     if output != Path::new("-") {
@@ -214,8 +231,10 @@ fn info(
     registry: &Registry,
     input: &Path,
     from: Option<&str>,
+    read_options: &[String],
     json: bool,
 ) -> anyhow::Result<ExitCode> {
+    let read_options = parse_options(read_options)?;
     let head = if input == Path::new("-") {
         Vec::new()
     } else {
@@ -224,11 +243,14 @@ fn info(
     let format = registry.detect_read(input, &head, from)?.info().name;
     // Nastran decks also report the cards meshmorph keeps but does not model.
     let (mesh, unsupported): (Mesh, BTreeMap<String, usize>) =
-        if format == "nastran" && input != Path::new("-") {
+        if format == "nastran" && input != Path::new("-") && read_options.is_empty() {
             let read = meshmorph_nastran::read_mesh_file(input)?;
             (read.mesh, read.unsupported)
         } else {
-            (registry.read(input, Some(format))?, BTreeMap::new())
+            (
+                registry.read_with(input, Some(format), &read_options)?,
+                BTreeMap::new(),
+            )
         };
     let info = Info {
         path: input.display().to_string(),
@@ -299,6 +321,7 @@ fn formats(registry: &Registry, json: bool) -> anyhow::Result<ExitCode> {
         read: bool,
         write: bool,
         write_options: BTreeMap<&'a str, &'a str>,
+        read_options: BTreeMap<&'a str, &'a str>,
     }
     let rows: Vec<Row> = registry
         .formats()
@@ -311,6 +334,7 @@ fn formats(registry: &Registry, json: bool) -> anyhow::Result<ExitCode> {
                 read: i.can_read,
                 write: i.can_write,
                 write_options: i.write_options.iter().copied().collect(),
+                read_options: i.read_options.iter().copied().collect(),
             }
         })
         .collect();
@@ -330,6 +354,9 @@ fn formats(registry: &Registry, json: bool) -> anyhow::Result<ExitCode> {
                 r.extensions.join(" "),
                 r.description
             );
+            for (k, v) in &r.read_options {
+                println!("{:<8} -I {k}=  {v}", "");
+            }
             for (k, v) in &r.write_options {
                 println!("{:<8} -O {k}=  {v}", "");
             }

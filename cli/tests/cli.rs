@@ -290,3 +290,87 @@ fn batch_converts_a_folder_past_a_broken_file() {
     assert_eq!(summary["converted"].as_array().map(Vec::len), Some(2));
     assert_eq!(forced.status.code(), Some(1), "the broken file still fails");
 }
+
+fn info_json(args: &[&str], input: &Path) -> serde_json::Value {
+    let out = bin()
+        .arg("info")
+        .arg(input)
+        .arg("--json")
+        .args(args)
+        .output()
+        .expect("run");
+    assert!(
+        out.status.success(),
+        "info {args:?}: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_slice(&out.stdout).expect("json")
+}
+
+#[test]
+fn read_options_triangulate_obj_and_merge_stl_within_a_tolerance() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let obj = dir.path().join("faces.obj");
+    std::fs::write(
+        &obj,
+        "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nv 2 0 0\nv 2.5 0.5 0\nv 2 1 0\nf 1 2 3 4\nf 2 5 6 7 3\n",
+    )
+    .expect("obj");
+    let kept = info_json(&[], &obj);
+    assert_eq!(kept["cells"]["quad"], 1);
+    assert_eq!(kept["cells"]["polygon"], 1);
+    let split = info_json(&["-I", "triangulate=yes"], &obj);
+    assert_eq!(split["cells"]["triangle"], 2 + 3);
+    assert!(split["cells"].get("quad").is_none());
+
+    // Two facets whose shared edge differs by 1e-9 in x.
+    let stl = dir.path().join("near.stl");
+    std::fs::write(
+        &stl,
+        "solid s\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 0 0\nvertex 1 1 0\nendloop\nendfacet\n\
+         facet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1.000000001 1 0\nvertex 0 1 0\nendloop\nendfacet\nendsolid s\n",
+    )
+    .expect("stl");
+    assert_eq!(info_json(&[], &stl)["points"], 5);
+    assert_eq!(info_json(&["-I", "tolerance=1e-6"], &stl)["points"], 4);
+
+    // A read option the format does not take is a usage error, exit 2.
+    let out = bin()
+        .arg("info")
+        .arg(fixtures().join("bracket.bdf"))
+        .args(["-I", "triangulate=yes"])
+        .output()
+        .expect("run");
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("does not take the read option"));
+}
+
+#[test]
+fn msh_is_told_apart_by_content_gmsh_or_fluent() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let gmsh = dir.path().join("a.msh");
+    let fluent = dir.path().join("b.msh");
+    let bracket = fixtures().join("bracket.bdf");
+    for (out, to) in [(&gmsh, "gmsh"), (&fluent, "fluent")] {
+        let status = bin()
+            .arg("convert")
+            .arg(&bracket)
+            .arg(out)
+            .args(["--to", to])
+            .output()
+            .expect("run")
+            .status;
+        assert!(status.success());
+    }
+    let g = info_json(&[], &gmsh);
+    let f = info_json(&[], &fluent);
+    assert_eq!(g["format"], "gmsh");
+    assert_eq!(f["format"], "fluent");
+    // Gmsh keeps the bracket's cells as they are; Fluent rebuilds the three solids
+    // from their faces and writes the boundary faces as its wall zones.
+    assert_eq!(g["cells"]["hexahedron"], 1);
+    assert_eq!(f["cells"]["hexahedron"], 1);
+    assert_eq!(f["cells"]["wedge"], 1);
+    assert_eq!(f["cells"]["tetra"], 1);
+    assert_eq!(f["points"], 14);
+}

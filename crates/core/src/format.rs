@@ -18,6 +18,8 @@ pub struct FormatInfo {
     pub can_write: bool,
     /// Write options the format understands, as `(key, meaning)`.
     pub write_options: &'static [(&'static str, &'static str)],
+    /// Read options the format understands, as `(key, meaning)`.
+    pub read_options: &'static [(&'static str, &'static str)],
     /// A surface format: a volume mesh is written as its boundary surface.
     pub surface_only: bool,
 }
@@ -30,15 +32,20 @@ pub struct Input<'a> {
     pub data: &'a [u8],
 }
 
-/// Format-specific write options, `key=value` pairs from the command line
-/// (`--option field=large`). Each format lists the keys it takes in
-/// [`FormatInfo::write_options`] and rejects the rest.
+/// Format-specific options, `key=value` pairs from the command line (`-O field=large`
+/// for writing, `-I triangulate=yes` for reading). Each format lists the keys it takes
+/// in [`FormatInfo::write_options`] / [`FormatInfo::read_options`] and rejects the rest.
 #[derive(Debug, Clone, Default)]
-pub struct WriteOptions {
+pub struct FormatOptions {
     values: BTreeMap<String, String>,
 }
 
-impl WriteOptions {
+/// Options for writing (see [`FormatOptions`]).
+pub type WriteOptions = FormatOptions;
+/// Options for reading (see [`FormatOptions`]).
+pub type ReadOptions = FormatOptions;
+
+impl FormatOptions {
     pub fn new() -> Self {
         Self::default()
     }
@@ -57,18 +64,35 @@ impl WriteOptions {
         self.values.get(key).map(String::as_str)
     }
 
-    /// Fail on any key the format does not know.
+    pub fn is_empty(&self) -> bool {
+        self.values.is_empty()
+    }
+
+    /// Fail on any key the format does not take for writing.
     pub fn check_known(&self, info: &FormatInfo) -> Result<(), FormatError> {
+        self.check_keys(info.name, "write", info.write_options)
+    }
+
+    /// Fail on any key the format does not take for reading.
+    pub fn check_known_read(&self, info: &FormatInfo) -> Result<(), FormatError> {
+        self.check_keys(info.name, "read", info.read_options)
+    }
+
+    fn check_keys(
+        &self,
+        name: &str,
+        what: &str,
+        known: &[(&str, &str)],
+    ) -> Result<(), FormatError> {
         for key in self.values.keys() {
-            if !info.write_options.iter().any(|(k, _)| k == key) {
-                let known: Vec<&str> = info.write_options.iter().map(|(k, _)| *k).collect();
+            if !known.iter().any(|(k, _)| k == key) {
+                let keys: Vec<&str> = known.iter().map(|(k, _)| *k).collect();
                 return Err(FormatError::Unsupported(format!(
-                    "{} does not take the write option {key:?} (it takes: {})",
-                    info.name,
-                    if known.is_empty() {
+                    "{name} does not take the {what} option {key:?} (it takes: {})",
+                    if keys.is_empty() {
                         "none".to_string()
                     } else {
-                        known.join(", ")
+                        keys.join(", ")
                     }
                 )));
             }
@@ -87,9 +111,25 @@ impl WriteOptions {
             None => Ok(default),
             Some(v) if choices.contains(&v) => Ok(v),
             Some(v) => Err(FormatError::Unsupported(format!(
-                "write option {key}={v}: expected one of {}",
+                "option {key}={v}: expected one of {}",
                 choices.join(", ")
             ))),
+        }
+    }
+
+    /// The value of `key` as a finite, non-negative number, or `default` when unset.
+    pub fn non_negative(&self, key: &str, default: f64) -> Result<f64, FormatError> {
+        match self.get(key) {
+            None => Ok(default),
+            Some(v) => v
+                .parse::<f64>()
+                .ok()
+                .filter(|x| x.is_finite() && *x >= 0.0)
+                .ok_or_else(|| {
+                    FormatError::Unsupported(format!(
+                        "option {key}={v}: expected a non-negative number"
+                    ))
+                }),
         }
     }
 }
@@ -103,6 +143,37 @@ pub trait MeshFormat: Send + Sync {
     fn score(&self, head: &[u8]) -> u8;
 
     fn read(&self, input: Input<'_>) -> Result<Mesh, FormatError>;
+
+    /// Read with options. The default takes none; formats with read options
+    /// override it.
+    fn read_with(&self, input: Input<'_>, options: &ReadOptions) -> Result<Mesh, FormatError> {
+        options.check_known_read(self.info())?;
+        self.read(input)
+    }
+
+    /// Read a file with options: [`MeshFormat::read_path`] when there are none, else
+    /// the whole file through [`MeshFormat::read_with`].
+    fn read_path_with(
+        &self,
+        path: &std::path::Path,
+        options: &ReadOptions,
+    ) -> Result<Mesh, FormatError> {
+        if options.is_empty() {
+            return self.read_path(path);
+        }
+        options.check_known_read(self.info())?;
+        let data = std::fs::read(path).map_err(|e| FormatError::Io {
+            path: Some(path.to_path_buf()),
+            source: e,
+        })?;
+        self.read_with(
+            Input {
+                path: Some(path),
+                data: &data,
+            },
+            options,
+        )
+    }
 
     /// Read a file. The default reads it whole and calls [`MeshFormat::read`];
     /// formats that can stream (text formats, large files) override it.

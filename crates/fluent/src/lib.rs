@@ -55,6 +55,7 @@ static INFO: FormatInfo = FormatInfo {
     can_read: true,
     can_write: true,
     write_options: &[("format", "ascii (default) or binary")],
+    read_options: &[],
     surface_only: false,
 };
 

@@ -121,7 +121,9 @@ fn push_u32(out: &mut Vec<u8>, values: &[u32]) {
 /// whose bytes hold parentheses, and coordinates whose bytes hold `\r\n` and `)`.
 fn binary_tet() -> Vec<u8> {
     let mut f = Vec::new();
-    f.extend_from_slice(b"(0 \"binary\")\n(2 3)\n(10 (0 1 4 0 3))\n(12 (0 1 1 0))\n(13 (0 1 4 0))\n");
+    f.extend_from_slice(
+        b"(0 \"binary\")\n(2 3)\n(10 (0 1 4 0 3))\n(12 (0 1 1 0))\n(13 (0 1 4 0))\n",
+    );
     // A coordinate whose little-endian bytes are 0d 0a 29 28 ...: "\r\n)(".
     let tricky = f64::from_le_bytes([0x0d, 0x0a, 0x29, 0x28, 0, 0, 0xf0, 0x3f]);
     assert!(tricky > 1.0 && tricky < 1.01);
@@ -174,15 +176,15 @@ fn binary_sections_with_awkward_bytes() {
     assert!(det > 0.0, "tet volume * 6 = {det}");
     assert_eq!(mesh.cell_sets()["steel"], vec![0]);
     assert_eq!(mesh.cell_sets()["skin"].len(), 4);
-    assert_eq!(mesh.cell_field(ZONE_TYPE).expect("type").values.get_f64(0), 17.0);
+    assert_eq!(
+        mesh.cell_field(ZONE_TYPE).expect("type").values.get_f64(0),
+        17.0
+    );
 }
 
 #[test]
 fn periodic_shadows_are_kept() {
-    let text = format!(
-        "{}(18 (1 2 e d)(\n1 6\n2 7\n))\n",
-        TWO_D
-    );
+    let text = format!("{}(18 (1 2 e d)(\n1 6\n2 7\n))\n", TWO_D);
     let fluent = read_fluent(text.as_bytes()).expect("read");
     assert_eq!(fluent.periodic_shadows.len(), 1);
     assert_eq!(fluent.periodic_shadows[0].periodic_zone, 0xe);
@@ -269,7 +271,10 @@ fn truncated_and_malformed_input_is_located() {
         );
     }
     let err = read_mesh(b"(2 3)\n(12 (1 1 2 1 9))\n").expect_err("element type 9");
-    assert!(err.to_string().starts_with("line 2: section 12 (cells)"), "{err}");
+    assert!(
+        err.to_string().starts_with("line 2: section 12 (cells)"),
+        "{err}"
+    );
     let err = read_mesh(b"(2 2)\n(12 (1 1 1 1 0)(\n))\n").expect_err("short type list");
     assert!(err.to_string().contains("section 12"), "{err}");
 }

@@ -456,6 +456,7 @@ static GLTF_INFO: FormatInfo = FormatInfo {
     can_read: true,
     can_write: true,
     write_options: &[],
+    read_options: &[],
     surface_only: true,
 };
 
@@ -466,6 +467,7 @@ static GLB_INFO: FormatInfo = FormatInfo {
     can_read: true,
     can_write: true,
     write_options: &[],
+    read_options: &[],
     surface_only: true,
 };
 

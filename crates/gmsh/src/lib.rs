@@ -153,6 +153,7 @@ static INFO: FormatInfo = FormatInfo {
         ("version", "4.1 (default) or 2.2"),
         ("format", "ascii (default) or binary"),
     ],
+    read_options: &[],
     surface_only: false,
 };
 

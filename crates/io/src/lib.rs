@@ -13,7 +13,7 @@
 use std::io::{Read, Write};
 use std::path::{Path, PathBuf};
 
-use meshmorph_core::{FormatError, Input, Mesh, MeshFormat, WriteOptions};
+use meshmorph_core::{FormatError, Input, Mesh, MeshFormat, ReadOptions, WriteOptions};
 
 /// Every format meshmorph knows.
 pub struct Registry {
@@ -146,6 +146,16 @@ impl Registry {
     /// whole here: only their head, to detect the format, which then reads the file
     /// its own way (streaming, for text formats).
     pub fn read(&self, path: &Path, format: Option<&str>) -> Result<Mesh, IoError> {
+        self.read_with(path, format, &ReadOptions::new())
+    }
+
+    /// [`Registry::read`] with the format's read options (`-I KEY=VALUE`).
+    pub fn read_with(
+        &self,
+        path: &Path,
+        format: Option<&str>,
+        options: &ReadOptions,
+    ) -> Result<Mesh, IoError> {
         if path == Path::new("-") {
             let mut data = Vec::new();
             std::io::stdin()
@@ -155,14 +165,17 @@ impl Registry {
                     source: e,
                 })?;
             let f = self.detect_read(path, &data[..data.len().min(HEAD)], format)?;
-            return Ok(f.read(Input {
-                path: None,
-                data: &data,
-            })?);
+            return Ok(f.read_with(
+                Input {
+                    path: None,
+                    data: &data,
+                },
+                options,
+            )?);
         }
         let head = read_head(path)?;
         let f = self.detect_read(path, &head, format)?;
-        f.read_path(path)
+        f.read_path_with(path, options)
             .map_err(|e| IoError::Format(e.in_file(path)))
     }
 

@@ -73,6 +73,7 @@ static INFO: FormatInfo = FormatInfo {
             "full (default: CEND and BEGIN BULK around the cards) or bulk (cards only, to INCLUDE)",
         ),
     ],
+    read_options: &[],
     surface_only: false,
 };
 

@@ -20,13 +20,21 @@ use std::io::Write;
 
 use meshmorph_core::surface::as_surface;
 use meshmorph_core::{
-    CellBlock, CellType, FormatError, FormatInfo, Input, Mesh, MeshFormat, MeshParts, WriteOptions,
+    CellBlock, CellType, FormatError, FormatInfo, Input, Mesh, MeshFormat, MeshParts, ReadOptions,
+    WriteOptions,
 };
 
-/// Read an OBJ file.
+/// Read an OBJ file, polygons kept as they are.
 pub fn read_obj(data: &[u8]) -> Result<Mesh, FormatError> {
+    read_obj_with(data, false)
+}
+
+/// Read an OBJ file; with `triangulate`, quads and polygons are split into
+/// triangles (tobj's fan from each face's first corner, which suits the convex
+/// faces OBJ exporters write).
+pub fn read_obj_with(data: &[u8], triangulate: bool) -> Result<Mesh, FormatError> {
     let options = tobj::LoadOptions {
-        triangulate: false,
+        triangulate,
         single_index: false,
         ignore_points: false,
         ignore_lines: false,
@@ -252,6 +260,7 @@ static INFO: FormatInfo = FormatInfo {
     can_read: true,
     can_write: true,
     write_options: &[],
+    read_options: &[("triangulate", "no (default: polygons kept) or yes")],
     surface_only: true,
 };
 
@@ -269,6 +278,11 @@ impl MeshFormat for ObjFormat {
     }
     fn read(&self, input: Input<'_>) -> Result<Mesh, FormatError> {
         read_obj(input.data)
+    }
+    fn read_with(&self, input: Input<'_>, options: &ReadOptions) -> Result<Mesh, FormatError> {
+        options.check_known_read(&INFO)?;
+        let triangulate = options.choice("triangulate", &["no", "yes"], "no")? == "yes";
+        read_obj_with(input.data, triangulate)
     }
     fn write(
         &self,

@@ -20,7 +20,8 @@ use std::io::Write;
 
 use meshmorph_core::surface::{as_surface, triangles};
 use meshmorph_core::{
-    CellBlock, CellType, FormatError, FormatInfo, Input, Mesh, MeshFormat, MeshParts, WriteOptions,
+    CellBlock, CellType, FormatError, FormatInfo, Input, Mesh, MeshFormat, MeshParts, ReadOptions,
+    WriteOptions,
 };
 
 /// Corner positions to shared points.
@@ -289,6 +290,10 @@ static INFO: FormatInfo = FormatInfo {
     can_read: true,
     can_write: true,
     write_options: &[("format", "binary (default) or ascii")],
+    read_options: &[(
+        "tolerance",
+        "merge corners closer than this distance (default 0: identical corners only)",
+    )],
     surface_only: true,
 };
 
@@ -305,6 +310,10 @@ impl MeshFormat for StlFormat {
     }
     fn read(&self, input: Input<'_>) -> Result<Mesh, FormatError> {
         read_stl(input.data, 0.0)
+    }
+    fn read_with(&self, input: Input<'_>, options: &ReadOptions) -> Result<Mesh, FormatError> {
+        options.check_known_read(&INFO)?;
+        read_stl(input.data, options.non_negative("tolerance", 0.0)?)
     }
     fn write(
         &self,

@@ -55,6 +55,7 @@ static LEGACY: FormatInfo = FormatInfo {
         ("format", "binary (default) or ascii"),
         ("version", "5.1 (default) or 4.2"),
     ],
+    read_options: &[],
     surface_only: false,
 };
 
@@ -110,6 +111,7 @@ static VTU: FormatInfo = FormatInfo {
     can_read: true,
     can_write: true,
     write_options: XML_OPTIONS,
+    read_options: &[],
     surface_only: false,
 };
 
@@ -120,6 +122,7 @@ static VTP: FormatInfo = FormatInfo {
     can_read: true,
     can_write: true,
     write_options: XML_OPTIONS,
+    read_options: &[],
     surface_only: false,
 };
 
