@@ -7,7 +7,7 @@ which meshio reads, and appended raw, which VTK writes by default), then runs ea
 reader as its own process, several times, and prints medians of wall time, throughput
 and peak resident memory, with the ratio to meshmorph.
 
-  scripts/bench_formats.py [--n 100] [--repeat 3] [--peer-repeat 1]
+  scripts/bench_formats.py [--n 100] [--repeat 3] [--peer-repeat 1] [--only TASK]
 
 Run from the repository root after `cargo build --release`. Uses the oracle venv.
 """
@@ -86,6 +86,8 @@ def main():
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--peer-repeat", type=int, default=1)
     ap.add_argument("--data", default=os.path.join(ROOT, "target/bench-data"))
+    ap.add_argument("--only", action="append", default=[],
+                    help="run only the tasks whose name contains this (repeatable), e.g. --only fluent")
     args = ap.parse_args()
     os.makedirs(args.data, exist_ok=True)
     n = args.n
@@ -107,11 +109,18 @@ def main():
     def size(p):
         return os.path.getsize(p) / 1e6
 
+    def wanted(task):
+        return not args.only or any(o in task for o in args.only)
+
     def ours(task, args_, mb_path):
+        if not wanted(task):
+            return
         t, rss, _ = timed_bin(args_, args.repeat)
         rows.append((task, "meshmorph", t, t, size(mb_path), rss))
 
     def peer(task, tool, code, mb_path):
+        if not wanted(task):
+            return
         t, inner, rss = timed_py(code, args.peer_repeat)
         rows.append((task, tool, t, inner, size(mb_path), rss))
 
@@ -131,12 +140,24 @@ def main():
     msh = os.path.join(args.data, f"hex{n}_41bin.msh")
     stl = os.path.join(args.data, f"hex{n}_surface.stl")
     obj = os.path.join(args.data, f"hex{n}_surface.obj")
+    flu_bin = os.path.join(args.data, f"hex{n}_fluent_bin.msh")
+    flu_ascii = os.path.join(args.data, f"hex{n}_fluent.msh")
     for path, extra in [(msh, ["-O", "format=binary"]), (stl, []), (obj, [])]:
         if not os.path.exists(path):
             subprocess.run([BIN, "convert", vturaw, path] + extra, check=True, stderr=subprocess.DEVNULL)
     for task, path in [("gmsh 4.1 bin read", msh), ("stl bin read", stl), ("obj read", obj)]:
         ours(task, ["info", "--json", path], path)
         peer(task, "meshio", f"import time,meshio; t=time.perf_counter(); m=meshio.read({path!r}); print(time.perf_counter()-t)", path)
+    # Fluent: VTK's reader rebuilds the cells from the faces as meshmorph does;
+    # meshio's "ansys" reader returns the faces only, so it is not the same work.
+    for path, extra in [(flu_bin, ["-O", "format=binary"]), (flu_ascii, [])]:
+        if not os.path.exists(path):
+            subprocess.run([BIN, "convert", vturaw, path, "--to", "fluent"] + extra, check=True, stderr=subprocess.DEVNULL)
+    for task, path in [("fluent bin read", flu_bin), ("fluent ascii read", flu_ascii)]:
+        ours(task, ["info", "--json", path], path)
+        peer(task, "VTK", "import time,vtk; r=vtk.vtkFLUENTReader(); r.SetFileName(%r); "
+             "t=time.perf_counter(); r.Update(); print(time.perf_counter()-t)" % path, path)
+    ours("fluent bin write", ["convert", vturaw, out + "_fluent.cas", "-O", "format=binary"], out + "_fluent.cas")
     # Writes: ours is the whole convert process (its read included); the peers' time
     # is their write call alone.
     ours("nastran write", ["convert", vturaw, out + ".bdf"], out + ".bdf")
@@ -158,7 +179,7 @@ def main():
     for task, tool, t, inner, mb, rss in rows:
         if tool == "meshmorph":
             base[task] = t
-        ratio = inner / base[task]
+        ratio = inner / base[task] if task in base else float("nan")
         print(f"{task:<18} {tool:<10} {t:>10.2f} {inner:>8.2f} {mb / inner:>8.0f} {rss:>9.0f} {rss / mesh_mib:>7.2f} {ratio:>8.1f}x")
     with open(os.path.join(args.data, "last.json"), "w") as f:
         json.dump({"rows": rows, "mesh_mib": mesh_mib}, f)

@@ -16,6 +16,8 @@
 use std::collections::HashMap;
 use std::io::Write;
 
+use rustc_hash::FxHashMap;
+
 use meshmorph_core::surface::outward_faces;
 use meshmorph_core::{CellType, FormatError, Mesh};
 
@@ -173,7 +175,10 @@ pub fn write_fluent(mesh: &Mesh, out: &mut dyn Write, binary: bool) -> Result<()
         nodes: Vec::new(),
         cells: Vec::new(),
     };
-    let mut index: HashMap<FaceKey, u32> = HashMap::new();
+    // Faces are keyed by their sorted nodes; Fx hashing, since the keys are small
+    // integers from the file and a hostile file can only slow its own conversion.
+    let mut index: FxHashMap<FaceKey, u32> = FxHashMap::default();
+    index.reserve(cell_ref.len() * 3);
     let mut face_nodes: Vec<u32> = Vec::new();
     let points = mesh.points();
     for z in &volume {
@@ -237,7 +242,7 @@ pub fn write_fluent(mesh: &Mesh, out: &mut dyn Write, binary: bool) -> Result<()
     }
 
     // Faces grouped by zone: interior, the mesh's boundary zones, the rest.
-    let mut boundary_zone_of: HashMap<FaceKey, usize> = HashMap::new();
+    let mut boundary_zone_of: FxHashMap<FaceKey, usize> = FxHashMap::default();
     for (z, zone) in boundary.iter().enumerate() {
         for &gi in &zone.cells {
             let (b, i) = cell_ref[gi];
@@ -290,11 +295,13 @@ pub fn write_fluent(mesh: &Mesh, out: &mut dyn Write, binary: bool) -> Result<()
     if npoints > 0 {
         if binary {
             write!(w, "(3010 ({node_zone:x} 1 {npoints:x} 1 {dim})\n(").map_err(io)?;
+            let mut chunk = Chunk::new();
             for p in points {
                 for c in &p[..d] {
-                    w.write_all(&c.to_le_bytes()).map_err(io)?;
+                    chunk.push(&mut w, &c.to_le_bytes())?;
                 }
             }
+            chunk.flush(&mut w)?;
             writeln!(w, ")\nEnd of Binary Section 3010)").map_err(io)?;
         } else {
             writeln!(w, "(10 ({node_zone:x} 1 {npoints:x} 1 {dim})\n(").map_err(io)?;
@@ -327,9 +334,11 @@ pub fn write_fluent(mesh: &Mesh, out: &mut dyn Write, binary: bool) -> Result<()
             writeln!(w, "(12 ({:x} {first:x} {last:x} 1 {etype:x}))", z.id).map_err(io)?;
         } else if binary {
             write!(w, "(2012 ({:x} {first:x} {last:x} 1 0)\n(", z.id).map_err(io)?;
+            let mut chunk = Chunk::new();
             for t in &types {
-                w.write_all(&t.to_le_bytes()).map_err(io)?;
+                chunk.push(&mut w, &t.to_le_bytes())?;
             }
+            chunk.flush(&mut w)?;
             writeln!(w, ")\nEnd of Binary Section 2012)").map_err(io)?;
         } else {
             writeln!(w, "(12 ({:x} {first:x} {last:x} 1 0)\n(", z.id).map_err(io)?;
@@ -354,17 +363,17 @@ pub fn write_fluent(mesh: &Mesh, out: &mut dyn Write, binary: bool) -> Result<()
             writeln!(w, "(13 ({id:x} {first:x} {last:x} {code:x} {ftype:x})\n(").map_err(io)?;
         }
         let mut line = String::new();
+        let mut chunk = Chunk::new();
         for &f in list {
             let f = f as usize;
             let nodes = &faces.nodes[faces.offsets[f]..faces.offsets[f + 1]];
             let [c0, c1] = faces.cells[f];
             if binary {
                 if !uniform {
-                    w.write_all(&(nodes.len() as u32).to_le_bytes())
-                        .map_err(io)?;
+                    chunk.push(&mut w, &(nodes.len() as u32).to_le_bytes())?;
                 }
                 for v in nodes.iter().chain([&c0, &c1]) {
-                    w.write_all(&v.to_le_bytes()).map_err(io)?;
+                    chunk.push(&mut w, &v.to_le_bytes())?;
                 }
             } else {
                 use std::fmt::Write as _;
@@ -378,6 +387,7 @@ pub fn write_fluent(mesh: &Mesh, out: &mut dyn Write, binary: bool) -> Result<()
                 writeln!(w, "{}", line.trim_end()).map_err(io)?;
             }
         }
+        chunk.flush(&mut w)?;
         if binary {
             writeln!(w, ")\nEnd of Binary Section 2013)").map_err(io)?;
         } else {
@@ -394,6 +404,30 @@ pub fn write_fluent(mesh: &Mesh, out: &mut dyn Write, binary: bool) -> Result<()
         writeln!(w, "(45 ({id} {kind} {})())", zone_label(name)).map_err(io)?;
     }
     w.flush().map_err(io)
+}
+
+/// Binary values gathered into one buffer, written a megabyte at a time (a
+/// `write_all` per 4-byte value costs more than the values).
+struct Chunk(Vec<u8>);
+
+impl Chunk {
+    fn new() -> Chunk {
+        Chunk(Vec::with_capacity(1 << 20))
+    }
+
+    fn push(&mut self, w: &mut impl Write, bytes: &[u8]) -> Result<(), FormatError> {
+        self.0.extend_from_slice(bytes);
+        if self.0.len() >= 1 << 20 {
+            self.flush(w)?;
+        }
+        Ok(())
+    }
+
+    fn flush(&mut self, w: &mut impl Write) -> Result<(), FormatError> {
+        w.write_all(&self.0).map_err(io)?;
+        self.0.clear();
+        Ok(())
+    }
 }
 
 /// Zone names are bare words in Fluent files.
