@@ -20,6 +20,10 @@ importing VTK and pyNastran is the slow part.
   oracle.py fluent FILE...     VTK's vtkFLUENTReader: per zone block, its name, cell types,
                                connectivity, and each cell's signed size (VTK's volume
                                measure for 3D cells, the shoelace area for 2D ones)
+  oracle.py rbf CASE.json      scipy's RBFInterpolator (global kernels) or a dense numpy
+                               solve of the saddle system (Wendland kernels) for each
+                               case: sources, displacements, targets, kernel, epsilon,
+                               degree; prints the values at the targets
   oracle.py gmsh FILE...       what gmsh itself reads: node tags and coordinates, each
                                element's type, tag and node tags, physical group names
 """
@@ -280,6 +284,60 @@ def read_fluent(path):
     return {"points": points, "blocks": blocks}
 
 
+SCIPY_KERNELS = {"linear": "linear", "cubic": "cubic", "quintic": "quintic",
+                 "tps": "thin_plate_spline", "mq": "multiquadric", "imq": "inverse_multiquadric",
+                 "iq": "inverse_quadratic", "gaussian": "gaussian"}
+
+
+def wendland(name, r, radius):
+    import numpy as np
+    q = r / radius
+    s = np.clip(1.0 - q, 0.0, None)
+    if name == "wendland-c0":
+        return s ** 2
+    if name == "wendland-c2":
+        return s ** 4 * (4 * q + 1)
+    if name == "wendland-c4":
+        return s ** 6 * (35 * q ** 2 + 18 * q + 3) / 3
+    return s ** 8 * (32 * q ** 3 + 25 * q ** 2 + 8 * q + 1)
+
+
+def rbf_cases(path):
+    import warnings
+    import numpy as np
+    from scipy.interpolate import RBFInterpolator
+    from scipy.spatial.distance import cdist
+    cases = json.load(open(path))
+    out = []
+    for c in cases:
+        y = np.array(c["sources"], float)
+        d = np.array(c["displacements"], float)
+        x = np.array(c["targets"], float)
+        if c["kernel"] in SCIPY_KERNELS:
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                f = RBFInterpolator(y, d, kernel=SCIPY_KERNELS[c["kernel"]], epsilon=c["epsilon"],
+                                    degree=c["degree"])
+            out.append(as_list(f(x)))
+        else:
+            # Wendland: phi(|y_i - y_j|), polynomial 1, x, y[, z] (degree 1) or 1.
+            m = wendland(c["kernel"], cdist(y, y), c["radius"])
+            n, dim = y.shape
+            if c["degree"] == 1:
+                p = np.hstack([np.ones((n, 1)), y])
+            elif c["degree"] == 0:
+                p = np.ones((n, 1))
+            else:
+                p = np.zeros((n, 0))
+            k = p.shape[1]
+            a = np.block([[m, p], [p.T, np.zeros((k, k))]])
+            sol = np.linalg.solve(a, np.vstack([d, np.zeros((k, d.shape[1]))]))
+            mx = wendland(c["kernel"], cdist(x, y), c["radius"])
+            px = np.hstack([np.ones((len(x), 1)), x])[:, :k] if k else np.zeros((len(x), 0))
+            out.append(as_list(mx @ sol[:n] + px @ sol[n:]))
+    return out
+
+
 def read_trimesh(path):
     import pygltflib
     import trimesh
@@ -322,6 +380,9 @@ def main():
         return
     if cmd == "trimesh-scene":
         print(json.dumps(trimesh_scene(args[0])))
+        return
+    if cmd == "rbf":
+        print(json.dumps(rbf_cases(args[0])))
         return
     if cmd == "gmsh-msh":
         print(json.dumps(gmsh_msh(args[0])))

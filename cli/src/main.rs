@@ -8,6 +8,7 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 mod batch;
+mod morph;
 
 use clap::{Parser, Subcommand};
 use meshmorph_core::{Mesh, WriteOptions};
@@ -84,6 +85,12 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Deform a mesh: the boundary moves as a motion spec (or a deck's SPC/SPCD)
+    /// says, the interior follows (RBF or IDW).
+    #[command(
+        after_help = "Examples:\n  meshmorph morph plate.bdf -o plate-morphed.bdf                  # SPC nodes move by SPCD\n  meshmorph morph wing.vtu -o wing2.vtu --motion motion.toml --kernel wendland-c2 --radius 2\n  meshmorph morph duct.msh -o duct2.vtu --motion twist.toml --steps 4 --report report.json\n  meshmorph morph box.vtu -o box2.vtu --motion m.toml --greedy 1e-3 --kernel gaussian --shape 2\n  meshmorph morph box.vtu -o box2.vtu --motion m.toml --method idw --weights shepard --power 3"
+    )]
+    Morph(Box<morph::MorphArgs>),
     /// List the formats meshmorph reads and writes.
     Formats {
         #[arg(long)]
@@ -147,6 +154,7 @@ fn main() -> ExitCode {
             json,
         } => info(&registry, &input, from.as_deref(), &read_options, json),
         Command::Formats { json } => formats(&registry, json),
+        Command::Morph(args) => morph::run(&registry, &args),
     };
     match result {
         Ok(code) => code,

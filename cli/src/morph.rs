@@ -1,0 +1,434 @@
+//! `meshmorph morph`: read, resolve the motion (a spec, or a deck's SPC/SPCD), morph,
+//! report quality before and after, write. Wiring only: the work is in
+//! meshmorph-morph and meshmorph-quality.
+
+use std::collections::{BTreeMap, HashMap};
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::time::Instant;
+
+use anyhow::{anyhow, bail, Context};
+use meshmorph_core::Mesh;
+use meshmorph_io::Registry;
+use meshmorph_morph::spec::{MotionSpec, Resources, SpecFile};
+use meshmorph_morph::{BoundaryMotion, Kernel, Method, Motion, Polynomial, RbfSettings};
+use serde::Serialize;
+
+#[derive(clap::Args, Debug)]
+pub struct MorphArgs {
+    /// The mesh to morph (a Nastran deck drives itself through its SPC/SPCD cards).
+    pub input: PathBuf,
+    /// Where the morphed mesh goes (format from the extension).
+    #[arg(short = 'o', long = "output")]
+    pub output: PathBuf,
+    /// rbf or idw.
+    #[arg(long, default_value = "rbf")]
+    pub method: String,
+    /// RBF kernel: linear, cubic, quintic, tps, mq, imq, iq, gaussian, wendland-c0,
+    /// wendland-c2, wendland-c4, wendland-c6.
+    #[arg(long, default_value = "tps")]
+    pub kernel: String,
+    /// Shape parameter EPS of global kernels, applied as phi(EPS r).
+    #[arg(long, default_value_t = 1.0)]
+    pub shape: f64,
+    /// Support radius of Wendland kernels.
+    #[arg(long)]
+    pub radius: Option<f64>,
+    /// Polynomial term: linear, constant or none.
+    #[arg(long, default_value = "linear")]
+    pub poly: String,
+    /// Greedy centre selection: stop when every source is within TOL times the
+    /// largest displacement.
+    #[arg(long, value_name = "TOL")]
+    pub greedy: Option<f64>,
+    /// At most this many centres with --greedy.
+    #[arg(long, default_value_t = 10_000)]
+    pub max_centres: usize,
+    /// IDW weights: shepard or witteveen (IDWarp's two-exponent weights).
+    #[arg(long, default_value = "witteveen")]
+    pub weights: String,
+    /// Shepard's exponent.
+    #[arg(long, default_value_t = 2.0)]
+    pub power: f64,
+    /// The motion spec (TOML); without it a Nastran deck's SPC/SPC1 nodes are the
+    /// sources, moved by its SPCD cards (0 where none).
+    #[arg(long, value_name = "SPEC.toml")]
+    pub motion: Option<PathBuf>,
+    /// The SPC set to use when the deck has several.
+    #[arg(long, value_name = "SID")]
+    pub spc_set: Option<u64>,
+    /// Increments for large motions (overrides the spec's `steps`).
+    #[arg(long)]
+    pub steps: Option<usize>,
+    /// Write every node's displacement as Nastran's DISPLACEMENT VECTOR table.
+    #[arg(long, value_name = "FILE")]
+    pub f06: Option<PathBuf>,
+    /// Write a JSON report: method, parameters, sources, centres, errors, quality,
+    /// time per phase.
+    #[arg(long, value_name = "FILE.json")]
+    pub report: Option<PathBuf>,
+    /// Exit 0 even when the result has inverted cells.
+    #[arg(long)]
+    pub allow_inverted: bool,
+    #[arg(long)]
+    pub from: Option<String>,
+    #[arg(long)]
+    pub to: Option<String>,
+    /// Write option KEY=VALUE (see `meshmorph formats`).
+    #[arg(short = 'O', long = "option", value_name = "KEY=VALUE")]
+    pub options: Vec<String>,
+    /// Read option KEY=VALUE.
+    #[arg(short = 'I', long = "read-option", value_name = "KEY=VALUE")]
+    pub read_options: Vec<String>,
+}
+
+#[derive(Serialize)]
+struct QualityJson {
+    min_scaled_jacobian: Option<f64>,
+    inverted: usize,
+    cells: usize,
+}
+
+impl From<meshmorph_quality::Summary> for QualityJson {
+    fn from(s: meshmorph_quality::Summary) -> Self {
+        QualityJson {
+            min_scaled_jacobian: s.min_scaled_jacobian,
+            inverted: s.inverted,
+            cells: s.cells,
+        }
+    }
+}
+
+#[derive(Serialize)]
+struct Report {
+    input: String,
+    output: String,
+    #[serde(flatten)]
+    morph: meshmorph_morph::MorphReport,
+    max_displacement: f64,
+    quality_before: QualityJson,
+    quality_after: QualityJson,
+}
+
+fn method(args: &MorphArgs, dimension: usize) -> anyhow::Result<Method> {
+    match args.method.as_str() {
+        "rbf" => {
+            let kernel =
+                Kernel::from_name(&args.kernel, args.shape, args.radius).map_err(|e| anyhow!(e))?;
+            let polynomial = Polynomial::from_name(&args.poly).map_err(|e| anyhow!(e))?;
+            Ok(Method::Rbf {
+                settings: RbfSettings {
+                    kernel,
+                    polynomial,
+                    dimension,
+                },
+                greedy: args
+                    .greedy
+                    .map(|tolerance| meshmorph_morph::greedy::GreedySettings {
+                        tolerance,
+                        max_centres: args.max_centres.max(1),
+                    }),
+            })
+        }
+        "idw" => Ok(Method::Idw(match args.weights.as_str() {
+            "shepard" => meshmorph_morph::idw::IdwWeights::Shepard { power: args.power },
+            "witteveen" => meshmorph_morph::idw::IdwWeights::WITTEVEEN,
+            w => bail!("--weights must be shepard or witteveen, not {w:?}"),
+        })),
+        m => bail!("unknown --method {m:?} (rbf or idw)"),
+    }
+}
+
+/// The motion from a spec file, with the files it names loaded (relative to it).
+fn motion_from_spec(
+    registry: &Registry,
+    path: &Path,
+    mesh: &Mesh,
+    steps: Option<usize>,
+) -> anyhow::Result<BoundaryMotion> {
+    let text = std::fs::read_to_string(path).with_context(|| format!("{}", path.display()))?;
+    let spec = MotionSpec::from_toml(&text).map_err(|e| anyhow!("{}: {e}", path.display()))?;
+    let base = path.parent().unwrap_or(Path::new("."));
+    let mut resources = Resources::default();
+    for file in spec.files() {
+        match file {
+            SpecFile::Displacements(f) => {
+                let full = base.join(&f);
+                resources
+                    .displacements
+                    .insert(f, read_displacements(&full)?);
+            }
+            SpecFile::Surface(f) => {
+                let full = base.join(&f);
+                let surface = registry.read(&full, None)?;
+                let surface = meshmorph_core::surface::as_surface(&surface)?;
+                let triangles = meshmorph_core::surface::triangles(&surface);
+                let t = meshmorph_morph::surface::TriangleSurface::new(
+                    surface.points().to_vec(),
+                    triangles,
+                )
+                .map_err(|e| anyhow!("{}: {e}", full.display()))?;
+                resources.surfaces.insert(f, t);
+            }
+        }
+    }
+    spec.resolve(mesh, &resources, steps)
+        .map_err(|e| anyhow!("{}: {e}", path.display()))
+}
+
+/// `id, dx, dy, dz` rows; a header line is allowed.
+fn read_displacements(path: &Path) -> anyhow::Result<Vec<(u64, [f64; 3])>> {
+    let mut reader = csv::ReaderBuilder::new()
+        .has_headers(false)
+        .trim(csv::Trim::All)
+        .comment(Some(b'#'))
+        .from_path(path)
+        .with_context(|| format!("{}", path.display()))?;
+    let mut rows = Vec::new();
+    for (i, record) in reader.records().enumerate() {
+        let record = record.with_context(|| format!("{}", path.display()))?;
+        let line = record.position().map_or(i as u64 + 1, |p| p.line());
+        let fields: Vec<&str> = record.iter().collect();
+        if i == 0 && fields.first().is_some_and(|f| f.parse::<u64>().is_err()) {
+            continue; // a header
+        }
+        if fields.len() != 4 {
+            bail!(
+                "{}:{line}: expected id, dx, dy, dz; found {} fields",
+                path.display(),
+                fields.len()
+            );
+        }
+        let id = fields[0].parse::<u64>().map_err(|_| {
+            anyhow!(
+                "{}:{line}: {:?} is not a node id",
+                path.display(),
+                fields[0]
+            )
+        })?;
+        let mut d = [0.0; 3];
+        for k in 0..3 {
+            d[k] = fields[k + 1]
+                .parse::<f64>()
+                .ok()
+                .filter(|v| v.is_finite())
+                .ok_or_else(|| {
+                    anyhow!(
+                        "{}:{line}: {:?} is not a number",
+                        path.display(),
+                        fields[k + 1]
+                    )
+                })?;
+        }
+        rows.push((id, d));
+    }
+    Ok(rows)
+}
+
+/// The seed's default: a deck's SPC/SPC1 nodes are the sources; SPCD moves them.
+fn motion_from_deck(path: &Path, mesh: &Mesh, args: &MorphArgs) -> anyhow::Result<BoundaryMotion> {
+    let deck = meshmorph_nastran::read_bulk_data_file(path)?;
+    let mut sets: BTreeMap<u64, Vec<u64>> = BTreeMap::new();
+    for s in &deck.spcs {
+        sets.entry(s.sid)
+            .or_default()
+            .extend(s.constraints.iter().map(|c| c.grid));
+    }
+    for s in &deck.spc1s {
+        sets.entry(s.sid)
+            .or_default()
+            .extend(s.grids.iter().copied());
+    }
+    if sets.is_empty() {
+        bail!(
+            "{}: no SPC or SPC1 cards to drive the morph; give a motion spec with --motion",
+            path.display()
+        );
+    }
+    let sid = match args.spc_set {
+        Some(s) if sets.contains_key(&s) => s,
+        Some(s) => bail!(
+            "no SPC set {s} (the deck has {:?})",
+            sets.keys().collect::<Vec<_>>()
+        ),
+        None if sets.len() == 1 => *sets.keys().next().unwrap_or(&0),
+        None => bail!(
+            "the deck has SPC sets {:?}: pick one with --spc-set",
+            sets.keys().collect::<Vec<_>>()
+        ),
+    };
+    let mut displacement: HashMap<u64, [f64; 3]> = HashMap::new();
+    for s in &deck.spcds {
+        for c in &s.constraints {
+            let d = displacement.entry(c.grid).or_insert([0.0; 3]);
+            for digit in c.components.to_string().chars() {
+                if let Some(k) = digit.to_digit(10).filter(|k| (1..=3).contains(k)) {
+                    d[k as usize - 1] = c.value;
+                }
+            }
+        }
+    }
+    let ids = mesh
+        .point_ids()
+        .ok_or_else(|| anyhow!("the deck's mesh has no GRID ids"))?;
+    let index: HashMap<u64, usize> = ids.iter().enumerate().map(|(i, &id)| (id, i)).collect();
+    let mut nodes = sets.remove(&sid).unwrap_or_default();
+    nodes.sort_unstable();
+    nodes.dedup();
+    let mut prescribed = Vec::with_capacity(nodes.len());
+    for g in nodes {
+        let n = *index.get(&g).ok_or_else(|| {
+            anyhow!("SPC set {sid} names GRID {g}, which the deck does not define")
+        })?;
+        let m = match displacement.get(&g) {
+            Some(d) => Motion::Displacement(*d),
+            None => Motion::Fixed,
+        };
+        prescribed.push((n, m));
+    }
+    Ok(BoundaryMotion {
+        prescribed,
+        steps: args.steps.unwrap_or(1).max(1),
+        ..BoundaryMotion::default()
+    })
+}
+
+fn print_quality(label: &str, q: &meshmorph_quality::Summary) {
+    let sj = q
+        .min_scaled_jacobian
+        .map_or("n/a".to_string(), |v| format!("{v:.4}"));
+    eprintln!(
+        "quality {label:<6} min scaled Jacobian {sj}, inverted cells {} of {}",
+        q.inverted, q.cells
+    );
+}
+
+pub fn run(registry: &Registry, args: &MorphArgs) -> anyhow::Result<ExitCode> {
+    let read_options = crate::parse_options(&args.read_options)?;
+    let options = crate::parse_options(&args.options)?;
+    let started = Instant::now();
+    let mut mesh = registry.read_with(&args.input, args.from.as_deref(), &read_options)?;
+    let read_seconds = started.elapsed().as_secs_f64();
+    let dimension = mesh.dimension() as usize;
+    let method = method(args, dimension)?;
+    let motion = match &args.motion {
+        Some(spec) => motion_from_spec(registry, spec, &mesh, args.steps)?,
+        None => {
+            let format = registry
+                .detect_read(
+                    &args.input,
+                    &meshmorph_io::read_head(&args.input)?,
+                    args.from.as_deref(),
+                )?
+                .info()
+                .name;
+            if format != "nastran" {
+                bail!(
+                    "{}: without --motion, only a Nastran deck says what moves",
+                    args.input.display()
+                );
+            }
+            motion_from_deck(&args.input, &mesh, args)?
+        }
+    };
+    let before = meshmorph_quality::summary(&mesh);
+    print_quality("before", &before);
+    let bar = if std::io::stderr().is_terminal() && motion.steps > 1 {
+        let b = indicatif::ProgressBar::new(motion.steps as u64);
+        b.set_style(
+            indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} steps {elapsed}")
+                .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+        );
+        Some(b)
+    } else {
+        None
+    };
+    let progress = |step: usize, _steps: usize| {
+        if let Some(b) = &bar {
+            b.set_position(step as u64);
+        }
+    };
+    let original = mesh.points().to_vec();
+    let (points, mut report) = meshmorph_morph::morph(&original, &motion, &method, &progress)?;
+    if let Some(b) = &bar {
+        b.finish_and_clear();
+    }
+    mesh.set_points(points)?;
+    let after = meshmorph_quality::summary(&mesh);
+    print_quality("after", &after);
+    report.seconds.insert("read".into(), read_seconds);
+    let started = Instant::now();
+    registry.write(&mesh, &args.output, args.to.as_deref(), &options)?;
+    report
+        .seconds
+        .insert("write".into(), started.elapsed().as_secs_f64());
+    let displacement: Vec<[f64; 3]> = mesh
+        .points()
+        .iter()
+        .zip(&original)
+        .map(|(p, o)| [p[0] - o[0], p[1] - o[1], p[2] - o[2]])
+        .collect();
+    let max_displacement = displacement
+        .iter()
+        .map(|d| (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt())
+        .fold(0.0, f64::max);
+    if let Some(f06) = &args.f06 {
+        let ids: Vec<u64> = match mesh.point_ids() {
+            Some(ids) => ids.to_vec(),
+            None => (1..=mesh.points().len() as u64).collect(),
+        };
+        let rows: Vec<meshmorph_nastran::f06::DisplacementRow> = ids
+            .iter()
+            .zip(&displacement)
+            .map(|(&grid, d)| meshmorph_nastran::f06::DisplacementRow {
+                grid,
+                values: [d[0], d[1], d[2], 0.0, 0.0, 0.0],
+            })
+            .collect();
+        meshmorph_io::write_atomically(f06, |w| {
+            meshmorph_nastran::f06::write_displacement_vector(w, "MESHMORPH MORPH", 1, &rows)
+                .map_err(|e| meshmorph_core::FormatError::Io {
+                    path: Some(f06.clone()),
+                    source: e,
+                })
+        })?;
+    }
+    if let Some(path) = &args.report {
+        let r = Report {
+            input: args.input.display().to_string(),
+            output: args.output.display().to_string(),
+            morph: report.clone(),
+            max_displacement,
+            quality_before: before.into(),
+            quality_after: after.into(),
+        };
+        let text = serde_json::to_string_pretty(&r)?;
+        meshmorph_io::write_atomically(path, |w| {
+            w.write_all(text.as_bytes())
+                .map_err(|e| meshmorph_core::FormatError::Io {
+                    path: Some(path.clone()),
+                    source: e,
+                })
+        })?;
+    }
+    eprintln!(
+        "{} -> {}: {} method, {} sources ({} sliding), {} centres, max source error {:.2e}, max displacement {:.4e}",
+        args.input.display(),
+        args.output.display(),
+        report.method,
+        report.sources,
+        report.sliding,
+        report.centres,
+        report.max_source_error,
+        max_displacement
+    );
+    if after.inverted > 0 && !args.allow_inverted {
+        eprintln!(
+            "meshmorph: the result has {} inverted cell(s) (written anyway; --allow-inverted to accept)",
+            after.inverted
+        );
+        return Ok(ExitCode::from(1));
+    }
+    Ok(ExitCode::SUCCESS)
+}

@@ -1,0 +1,364 @@
+//! # meshmorph-morph
+//!
+//! Mesh deformation without remeshing: the boundary moves as prescribed and the
+//! interior follows. This crate knows meshes ([`meshmorph_core::Mesh`]) and motions,
+//! never files.
+//!
+//! - [`rbf`]: radial basis functions, every kernel in [`kernel`], with the
+//!   polynomial term, dense (faer) or sparse (compact support) solvers, and greedy
+//!   centre selection ([`greedy`]).
+//! - [`idw`]: inverse distance weighting (Shepard; Witteveen / IDWarp weights).
+//! - [`motion`]: what the boundary does ([`BoundaryMotion`]); [`spec`] reads it from
+//!   the TOML motion spec; [`surface`] projects onto triangulated surfaces.
+//! - [`morph`]: the driver. In each of `steps` increments the prescribed nodes (set A)
+//!   drive the method. With sliding nodes (set B) it is the two-step strategy of the
+//!   seed: B is first moved by the field built on A alone, projected onto its
+//!   surface, and then A and B together drive every other node; B ends exactly on
+//!   its surface and A exactly on its target.
+//!
+//! # References
+//! A. de Boer, M. van der Schoot, H. Bijl, "Mesh deformation based on radial basis
+//! function interpolation", Computers & Structures 85 (2007) 784-795.
+//! T. C. S. Rendall, C. B. Allen, "Efficient mesh motion using radial basis functions
+//! with data reduction algorithms", J. Comput. Phys. 228 (2009) 6231-6249.
+
+pub mod greedy;
+pub mod idw;
+pub mod kernel;
+pub mod motion;
+pub mod rbf;
+mod sparse;
+pub mod spec;
+pub mod surface;
+
+use std::collections::BTreeMap;
+use std::time::Instant;
+
+pub use kernel::{Kernel, RadialKernel};
+pub use motion::{BoundaryMotion, Motion, SlideSurface};
+pub use rbf::{Polynomial, RbfInterpolant, RbfSettings};
+
+/// Why a morph could not be done.
+#[derive(Debug, thiserror::Error)]
+pub enum MorphError {
+    #[error("{0}")]
+    Input(String),
+    #[error("{0}")]
+    IllPosed(String),
+    #[error("{0}")]
+    Singular(String),
+    #[error("motion spec: {0}")]
+    Spec(String),
+}
+
+/// The method and its parameters.
+#[derive(Debug, Clone)]
+pub enum Method {
+    Rbf {
+        settings: RbfSettings,
+        greedy: Option<greedy::GreedySettings>,
+    },
+    Idw(idw::IdwWeights),
+}
+
+impl Method {
+    pub fn name(&self) -> &'static str {
+        match self {
+            Method::Rbf { .. } => "rbf",
+            Method::Idw(_) => "idw",
+        }
+    }
+
+    /// The parameters, for reports.
+    pub fn parameters(&self) -> BTreeMap<String, String> {
+        let mut p = BTreeMap::new();
+        match self {
+            Method::Rbf { settings, greedy } => {
+                p.insert("kernel".into(), settings.kernel.name().into());
+                match settings.kernel {
+                    Kernel::WendlandC0(k) => p.insert("radius".into(), k.radius.to_string()),
+                    Kernel::WendlandC2(k) => p.insert("radius".into(), k.radius.to_string()),
+                    Kernel::WendlandC4(k) => p.insert("radius".into(), k.radius.to_string()),
+                    Kernel::WendlandC6(k) => p.insert("radius".into(), k.radius.to_string()),
+                    Kernel::Linear(k) => p.insert("shape".into(), k.shape.to_string()),
+                    Kernel::Cubic(k) => p.insert("shape".into(), k.shape.to_string()),
+                    Kernel::Quintic(k) => p.insert("shape".into(), k.shape.to_string()),
+                    Kernel::ThinPlateSpline(k) => p.insert("shape".into(), k.shape.to_string()),
+                    Kernel::Multiquadric(k) => p.insert("shape".into(), k.shape.to_string()),
+                    Kernel::InverseMultiquadric(k) => p.insert("shape".into(), k.shape.to_string()),
+                    Kernel::InverseQuadratic(k) => p.insert("shape".into(), k.shape.to_string()),
+                    Kernel::Gaussian(k) => p.insert("shape".into(), k.shape.to_string()),
+                };
+                p.insert("poly".into(), settings.polynomial.name().into());
+                if let Some(g) = greedy {
+                    p.insert("greedy".into(), g.tolerance.to_string());
+                    p.insert("max_centres".into(), g.max_centres.to_string());
+                }
+            }
+            Method::Idw(w) => match w {
+                idw::IdwWeights::Shepard { power } => {
+                    p.insert("weights".into(), "shepard".into());
+                    p.insert("power".into(), power.to_string());
+                }
+                idw::IdwWeights::Witteveen {
+                    a,
+                    b,
+                    alpha,
+                    ldef_factor,
+                } => {
+                    p.insert("weights".into(), "witteveen".into());
+                    p.insert("a".into(), a.to_string());
+                    p.insert("b".into(), b.to_string());
+                    p.insert("alpha".into(), alpha.to_string());
+                    p.insert("ldef_factor".into(), ldef_factor.to_string());
+                }
+            },
+        }
+        p
+    }
+}
+
+/// A field fitted to the sources' displacements.
+pub enum Interpolant {
+    Rbf(RbfInterpolant),
+    Idw(idw::IdwInterpolant),
+}
+
+impl Interpolant {
+    pub fn eval(&self, points: &[[f64; 3]], out: &mut [[f64; 3]]) {
+        match self {
+            Interpolant::Rbf(r) => r.eval(points, out),
+            Interpolant::Idw(i) => i.eval(points, out),
+        }
+    }
+
+    pub fn centres(&self) -> usize {
+        match self {
+            Interpolant::Rbf(r) => r.centres().len(),
+            Interpolant::Idw(_) => 0,
+        }
+    }
+}
+
+/// Fit `method` to `displacements` at `sources`.
+pub fn fit(
+    method: &Method,
+    sources: &[[f64; 3]],
+    displacements: &[[f64; 3]],
+) -> Result<Interpolant, MorphError> {
+    match method {
+        Method::Rbf {
+            settings,
+            greedy: None,
+        } => Ok(Interpolant::Rbf(rbf::fit(
+            settings,
+            sources,
+            displacements,
+        )?)),
+        Method::Rbf {
+            settings,
+            greedy: Some(g),
+        } => Ok(Interpolant::Rbf(greedy::fit(
+            settings,
+            g,
+            sources,
+            displacements,
+        )?)),
+        Method::Idw(w) => Ok(Interpolant::Idw(idw::fit(*w, sources, displacements)?)),
+    }
+}
+
+/// What a morph did, for `--report`.
+#[derive(Debug, Clone, Default, serde::Serialize)]
+pub struct MorphReport {
+    pub method: String,
+    pub parameters: BTreeMap<String, String>,
+    pub steps: usize,
+    /// Prescribed (set A) and sliding (set B) nodes.
+    pub sources: usize,
+    pub sliding: usize,
+    /// Centres the last fit used (all sources, or fewer with greedy selection).
+    pub centres: usize,
+    /// The largest |field - prescribed| at the sources, over all steps, before the
+    /// sources are set to their targets.
+    pub max_source_error: f64,
+    /// Seconds per phase, summed over steps.
+    pub seconds: BTreeMap<String, f64>,
+}
+
+fn add_time(report: &mut MorphReport, phase: &str, since: Instant) {
+    *report.seconds.entry(phase.to_string()).or_default() += since.elapsed().as_secs_f64();
+}
+
+fn max_error(field: &[[f64; 3]], want: &[[f64; 3]]) -> f64 {
+    field
+        .iter()
+        .zip(want)
+        .map(|(a, b)| motion::norm(motion::sub(*a, *b)))
+        .fold(0.0, f64::max)
+}
+
+/// Morph `points` by `motion` with `method`; `progress(step, steps)` is called after
+/// each increment. Returns the new points (same order) and a report.
+pub fn morph(
+    points: &[[f64; 3]],
+    motion: &BoundaryMotion,
+    method: &Method,
+    progress: &(dyn Fn(usize, usize) + Sync),
+) -> Result<(Vec<[f64; 3]>, MorphReport), MorphError> {
+    let steps = motion.steps.max(1);
+    if motion.prescribed.is_empty() {
+        return Err(MorphError::Input(
+            "no prescribed nodes: nothing drives the morph (select some in the motion spec, \
+             or give a deck with SPC nodes)"
+                .into(),
+        ));
+    }
+    let nodes = motion
+        .prescribed
+        .iter()
+        .map(|(n, _)| *n)
+        .chain(motion.sliding.iter().map(|(n, _)| *n));
+    for n in nodes {
+        if n >= points.len() {
+            return Err(MorphError::Input(format!(
+                "node index {n} is past the mesh's {} points",
+                points.len()
+            )));
+        }
+    }
+    if let Some((_, s)) = motion
+        .sliding
+        .iter()
+        .find(|(_, s)| *s >= motion.surfaces.len())
+    {
+        return Err(MorphError::Input(format!(
+            "sliding surface {s} is not defined"
+        )));
+    }
+    let mut report = MorphReport {
+        method: method.name().into(),
+        parameters: method.parameters(),
+        steps,
+        sources: motion.prescribed.len(),
+        sliding: motion.sliding.len(),
+        ..MorphReport::default()
+    };
+    let original = points.to_vec();
+    let mut current = points.to_vec();
+    let a_nodes: Vec<usize> = motion.prescribed.iter().map(|(n, _)| *n).collect();
+    let b_nodes: Vec<usize> = motion.sliding.iter().map(|(n, _)| *n).collect();
+    let mut increments = vec![[0.0; 3]; points.len()];
+    for step in 1..=steps {
+        let t = step as f64 / steps as f64;
+        let targets: Vec<[f64; 3]> = motion
+            .prescribed
+            .iter()
+            .map(|(n, m)| m.at(original[*n], t))
+            .collect();
+        let a_pos: Vec<[f64; 3]> = a_nodes.iter().map(|&n| current[n]).collect();
+        let a_disp: Vec<[f64; 3]> = targets
+            .iter()
+            .zip(&a_pos)
+            .map(|(t, p)| motion::sub(*t, *p))
+            .collect();
+        let started = Instant::now();
+        let first = fit(method, &a_pos, &a_disp)?;
+        add_time(&mut report, "fit", started);
+        let (field, sources, wanted) = if b_nodes.is_empty() {
+            (first, a_pos, a_disp)
+        } else {
+            // Two-step: move B with A's field, put it back on its surface, then fit A
+            // and B together.
+            let started = Instant::now();
+            let b_pos: Vec<[f64; 3]> = b_nodes.iter().map(|&n| current[n]).collect();
+            let mut b_moved = vec![[0.0; 3]; b_pos.len()];
+            first.eval(&b_pos, &mut b_moved);
+            let b_disp: Vec<[f64; 3]> = motion
+                .sliding
+                .iter()
+                .zip(b_pos.iter().zip(&b_moved))
+                .map(|((_, s), (p, d))| {
+                    let moved = [p[0] + d[0], p[1] + d[1], p[2] + d[2]];
+                    motion::sub(motion.surfaces[*s].project(moved), *p)
+                })
+                .collect();
+            add_time(&mut report, "slide", started);
+            let started = Instant::now();
+            let mut sources = a_pos;
+            sources.extend_from_slice(&b_pos);
+            let mut wanted = a_disp;
+            wanted.extend_from_slice(&b_disp);
+            let both = fit(method, &sources, &wanted)?;
+            add_time(&mut report, "fit", started);
+            (both, sources, wanted)
+        };
+        report.centres = field.centres();
+        let started = Instant::now();
+        field.eval(&current, &mut increments);
+        add_time(&mut report, "evaluate", started);
+        let source_field: Vec<[f64; 3]> = a_nodes
+            .iter()
+            .chain(&b_nodes)
+            .map(|&n| increments[n])
+            .collect();
+        report.max_source_error = report
+            .max_source_error
+            .max(max_error(&source_field, &wanted));
+        let _ = sources;
+        for (p, d) in current.iter_mut().zip(&increments) {
+            for k in 0..3 {
+                p[k] += d[k];
+            }
+        }
+        // Sources end exactly where they must.
+        for ((n, _), target) in motion.prescribed.iter().zip(&targets) {
+            current[*n] = *target;
+        }
+        for (n, s) in &motion.sliding {
+            current[*n] = motion.surfaces[*s].project(current[*n]);
+        }
+        progress(step, steps);
+    }
+    Ok((current, report))
+}
+
+/// Nodes on the mesh's boundary: the corners of faces of 3D cells that no other
+/// cell shares, or in a 2D mesh the ends of edges used by one cell only.
+pub fn boundary_nodes(mesh: &meshmorph_core::Mesh) -> Vec<bool> {
+    let mut on = vec![false; mesh.points().len()];
+    if mesh.dimension() == 3 && mesh.cells().iter().any(|b| b.cell_type().dimension() == 3) {
+        for f in meshmorph_core::surface::boundary_faces(mesh) {
+            for n in f {
+                on[n] = true;
+            }
+        }
+        return on;
+    }
+    let mut edges: std::collections::HashMap<(usize, usize), usize> =
+        std::collections::HashMap::new();
+    for b in mesh.cells() {
+        let corners = match b.cell_type() {
+            meshmorph_core::CellType::Triangle | meshmorph_core::CellType::Triangle6 => 3,
+            meshmorph_core::CellType::Quad
+            | meshmorph_core::CellType::Quad8
+            | meshmorph_core::CellType::Quad9 => 4,
+            meshmorph_core::CellType::Polygon => usize::MAX,
+            _ => continue,
+        };
+        for c in b.iter() {
+            let k = corners.min(c.len());
+            for j in 0..k {
+                let (p, q) = (c[j], c[(j + 1) % k]);
+                *edges.entry((p.min(q), p.max(q))).or_default() += 1;
+            }
+        }
+    }
+    for ((p, q), n) in edges {
+        if n == 1 {
+            on[p] = true;
+            on[q] = true;
+        }
+    }
+    on
+}

@@ -1,0 +1,166 @@
+//! What the boundary does: prescribed motions of source nodes, sliding surfaces,
+//! and increments.
+
+/// How a prescribed node moves. `at(p, t)` is its position after the fraction `t`
+/// of the motion (so that a rotation in `n` increments rotates by `angle / n` each).
+#[derive(Debug, Clone, PartialEq)]
+pub enum Motion {
+    Fixed,
+    /// A displacement, applied proportionally.
+    Displacement([f64; 3]),
+    /// Rotation by `degrees` about `axis` through `origin`, then `translate`.
+    Rigid {
+        axis: [f64; 3],
+        origin: [f64; 3],
+        degrees: f64,
+        translate: [f64; 3],
+    },
+}
+
+impl Motion {
+    pub fn at(&self, p: [f64; 3], t: f64) -> [f64; 3] {
+        match self {
+            Motion::Fixed => p,
+            Motion::Displacement(d) => [p[0] + t * d[0], p[1] + t * d[1], p[2] + t * d[2]],
+            Motion::Rigid {
+                axis,
+                origin,
+                degrees,
+                translate,
+            } => {
+                let r = rotate(sub(p, *origin), *axis, degrees.to_radians() * t);
+                [
+                    origin[0] + r[0] + t * translate[0],
+                    origin[1] + r[1] + t * translate[1],
+                    origin[2] + r[2] + t * translate[2],
+                ]
+            }
+        }
+    }
+}
+
+pub(crate) fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+}
+
+pub(crate) fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+
+pub(crate) fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
+}
+
+pub(crate) fn norm(a: [f64; 3]) -> f64 {
+    dot(a, a).sqrt()
+}
+
+pub(crate) fn unit(a: [f64; 3]) -> [f64; 3] {
+    let n = norm(a);
+    if n > 0.0 {
+        [a[0] / n, a[1] / n, a[2] / n]
+    } else {
+        a
+    }
+}
+
+/// Rodrigues' rotation of `v` by `angle` radians about the unit of `axis`.
+pub(crate) fn rotate(v: [f64; 3], axis: [f64; 3], angle: f64) -> [f64; 3] {
+    let k = unit(axis);
+    let (s, c) = angle.sin_cos();
+    let kv = cross(k, v);
+    let kd = dot(k, v) * (1.0 - c);
+    [
+        v[0] * c + kv[0] * s + k[0] * kd,
+        v[1] * c + kv[1] * s + k[1] * kd,
+        v[2] * c + kv[2] * s + k[2] * kd,
+    ]
+}
+
+/// A surface nodes slide on: each step ends with them projected onto it.
+#[derive(Debug, Clone)]
+pub enum SlideSurface {
+    Plane {
+        point: [f64; 3],
+        normal: [f64; 3],
+    },
+    Sphere {
+        center: [f64; 3],
+        radius: f64,
+    },
+    /// An infinite cylinder.
+    Cylinder {
+        origin: [f64; 3],
+        axis: [f64; 3],
+        radius: f64,
+    },
+    Triangles(crate::surface::TriangleSurface),
+}
+
+impl SlideSurface {
+    /// The closest point of the surface to `p`.
+    pub fn project(&self, p: [f64; 3]) -> [f64; 3] {
+        match self {
+            SlideSurface::Plane { point, normal } => {
+                let n = unit(*normal);
+                let d = dot(sub(p, *point), n);
+                [p[0] - d * n[0], p[1] - d * n[1], p[2] - d * n[2]]
+            }
+            SlideSurface::Sphere { center, radius } => {
+                let v = sub(p, *center);
+                let u = if norm(v) > 0.0 {
+                    unit(v)
+                } else {
+                    [1.0, 0.0, 0.0]
+                };
+                [
+                    center[0] + radius * u[0],
+                    center[1] + radius * u[1],
+                    center[2] + radius * u[2],
+                ]
+            }
+            SlideSurface::Cylinder {
+                origin,
+                axis,
+                radius,
+            } => {
+                let a = unit(*axis);
+                let v = sub(p, *origin);
+                let h = dot(v, a);
+                let foot = [
+                    origin[0] + h * a[0],
+                    origin[1] + h * a[1],
+                    origin[2] + h * a[2],
+                ];
+                let radial = sub(p, foot);
+                let u = if norm(radial) > 0.0 {
+                    unit(radial)
+                } else {
+                    unit(cross(a, [1.0, 0.0, 0.0]))
+                };
+                [
+                    foot[0] + radius * u[0],
+                    foot[1] + radius * u[1],
+                    foot[2] + radius * u[2],
+                ]
+            }
+            SlideSurface::Triangles(t) => t.project(p),
+        }
+    }
+}
+
+/// The boundary's motion for one morph.
+#[derive(Debug, Clone, Default)]
+pub struct BoundaryMotion {
+    /// Prescribed nodes (set A) and how each moves.
+    pub prescribed: Vec<(usize, Motion)>,
+    /// Sliding nodes (set B) and the index of their surface.
+    pub sliding: Vec<(usize, usize)>,
+    pub surfaces: Vec<SlideSurface>,
+    /// Increments (at least 1).
+    pub steps: usize,
+}

@@ -1,0 +1,484 @@
+//! Radial basis function interpolation of boundary displacements.
+//!
+//! # Formula
+//! ```text
+//! s(x) = sum_i lambda_i phi(|x - c_i|) + p(x),   p in span{1, x, y[, z]}
+//!
+//! [ M   P ] [ lambda ]   [ d ]      M_ij = phi(|c_i - c_j|)
+//! [ P^T 0 ] [ beta   ] = [ 0 ]      P_i  = (1, x_i, y_i[, z_i])
+//! ```
+//! one system, three right-hand sides (dx, dy, dz). The polynomial columns use
+//! coordinates shifted to the centres' mean and scaled by their spread (as scipy
+//! does), which spans the same space and keeps the system well conditioned.
+//!
+//! Solvers, chosen by the matrix:
+//! - positive definite kernel, no polynomial: Cholesky of M (when rounding makes M
+//!   numerically semi-definite, the LBL^T route below, checked by its residual);
+//! - positive definite kernel with a polynomial: Cholesky of M and the small Schur
+//!   complement `P^T M^-1 P` (an exact block elimination);
+//! - conditionally positive definite kernel (linear, cubic, quintic, tps, mq): the
+//!   symmetric indefinite saddle system through Bunch-Kaufman LBL^T;
+//! - compact support (Wendland): M is sparse (neighbours within the radius from a
+//!   kd-tree), factored by sparse Cholesky, with the same Schur step for the
+//!   polynomial.
+//!
+//! # References
+//! A. de Boer, M. van der Schoot, H. Bijl, "Mesh deformation based on radial basis
+//! function interpolation", Computers & Structures 85 (2007) 784-795.
+//! T. C. S. Rendall, C. B. Allen, "Efficient mesh motion using radial basis functions
+//! with data reduction algorithms", J. Comput. Phys. 228 (2009) 6231-6249.
+
+use faer::linalg::solvers::Solve;
+use faer::{Mat, Side};
+use rayon::prelude::*;
+
+use crate::kernel::{Kernel, RadialKernel};
+use crate::{with_kernel, MorphError};
+
+/// The polynomial added to the kernel sum.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Polynomial {
+    None,
+    Constant,
+    Linear,
+}
+
+impl Polynomial {
+    pub fn from_name(name: &str) -> Result<Polynomial, String> {
+        match name {
+            "none" => Ok(Polynomial::None),
+            "constant" => Ok(Polynomial::Constant),
+            "linear" => Ok(Polynomial::Linear),
+            _ => Err(format!(
+                "--poly must be linear, constant or none, not {name:?}"
+            )),
+        }
+    }
+
+    fn degree(self) -> Option<u8> {
+        match self {
+            Polynomial::None => None,
+            Polynomial::Constant => Some(0),
+            Polynomial::Linear => Some(1),
+        }
+    }
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Polynomial::None => "none",
+            Polynomial::Constant => "constant",
+            Polynomial::Linear => "linear",
+        }
+    }
+}
+
+/// What to fit.
+#[derive(Debug, Clone, Copy)]
+pub struct RbfSettings {
+    pub kernel: Kernel,
+    pub polynomial: Polynomial,
+    /// 2 or 3: the linear polynomial's variables (2D meshes use 1, x, y).
+    pub dimension: usize,
+}
+
+/// A fitted interpolant: evaluate it anywhere.
+#[derive(Debug, Clone)]
+pub struct RbfInterpolant {
+    pub kernel: Kernel,
+    pub polynomial: Polynomial,
+    dimension: usize,
+    centres: Vec<[f64; 3]>,
+    /// One row of three weights per centre.
+    weights: Vec<[f64; 3]>,
+    /// Coefficients of the polynomial terms (shifted, scaled variables).
+    poly: Vec<[f64; 3]>,
+    shift: [f64; 3],
+    scale: f64,
+    /// A kd-tree of the centres, for compact kernels.
+    tree: Option<kiddo::ImmutableKdTree<f64, 3>>,
+}
+
+/// The shift and scale of the polynomial variables.
+fn frame(points: &[[f64; 3]]) -> ([f64; 3], f64) {
+    let n = points.len().max(1) as f64;
+    let mut shift = [0.0; 3];
+    for p in points {
+        for k in 0..3 {
+            shift[k] += p[k] / n;
+        }
+    }
+    let mut scale: f64 = 0.0;
+    for p in points {
+        for k in 0..3 {
+            scale = scale.max((p[k] - shift[k]).abs());
+        }
+    }
+    (shift, if scale > 0.0 { scale } else { 1.0 })
+}
+
+/// The number of polynomial terms.
+pub fn terms(polynomial: Polynomial, dimension: usize) -> usize {
+    match polynomial {
+        Polynomial::None => 0,
+        Polynomial::Constant => 1,
+        Polynomial::Linear => 1 + dimension,
+    }
+}
+
+#[inline(always)]
+fn poly_row(p: &[f64; 3], shift: &[f64; 3], scale: f64, terms: usize, out: &mut [f64; 4]) {
+    out[0] = 1.0;
+    for k in 1..terms {
+        out[k] = (p[k - 1] - shift[k - 1]) / scale;
+    }
+}
+
+#[inline(always)]
+fn distance(a: &[f64; 3], b: &[f64; 3]) -> f64 {
+    let (x, y, z) = (a[0] - b[0], a[1] - b[1], a[2] - b[2]);
+    (x * x + y * y + z * z).sqrt()
+}
+
+/// Whether the kernel and polynomial make a uniquely solvable system; an error that
+/// says what to change when they do not.
+pub fn check_well_posed(kernel: Kernel, polynomial: Polynomial) -> Result<(), MorphError> {
+    let need = with_kernel!(kernel, k => k.min_degree());
+    match (need, polynomial.degree()) {
+        (Some(n), have) if have.is_none_or(|h| h < n) && n <= 1 => {
+            Err(MorphError::IllPosed(format!(
+                "the {} kernel needs at least a {} polynomial term for a unique answer (--poly {})",
+                kernel.name(),
+                if n == 0 { "constant" } else { "linear" },
+                if n == 0 {
+                    "constant or linear"
+                } else {
+                    "linear"
+                },
+            )))
+        }
+        _ => Ok(()),
+    }
+}
+
+/// Fit an RBF to `displacements` at `centres`.
+pub fn fit(
+    settings: &RbfSettings,
+    centres: &[[f64; 3]],
+    displacements: &[[f64; 3]],
+) -> Result<RbfInterpolant, MorphError> {
+    check_well_posed(settings.kernel, settings.polynomial)?;
+    if centres.len() != displacements.len() {
+        return Err(MorphError::Input(format!(
+            "{} centres but {} displacements",
+            centres.len(),
+            displacements.len()
+        )));
+    }
+    let terms = terms(settings.polynomial, settings.dimension);
+    if centres.len() < terms.max(1) {
+        return Err(MorphError::IllPosed(format!(
+            "{} source node(s) cannot fix a polynomial of {terms} terms: add sources or lower --poly",
+            centres.len()
+        )));
+    }
+    with_kernel!(settings.kernel, k => fit_with(k, settings, centres, displacements, terms))
+}
+
+fn fit_with<K: RadialKernel>(
+    kernel: K,
+    settings: &RbfSettings,
+    centres: &[[f64; 3]],
+    displacements: &[[f64; 3]],
+    terms: usize,
+) -> Result<RbfInterpolant, MorphError> {
+    let (shift, scale) = frame(centres);
+    let n = centres.len();
+    let positive_definite = kernel.min_degree().is_none();
+    let (weights, poly, tree) = if let Some(radius) = kernel.support() {
+        let tree = kiddo::ImmutableKdTree::new_from_slice(centres);
+        let (w, p) = crate::sparse::solve_compact(
+            kernel,
+            radius,
+            &tree,
+            centres,
+            displacements,
+            shift,
+            scale,
+            terms,
+        )?;
+        (w, p, Some(tree))
+    } else {
+        let m = Mat::<f64>::from_fn(n, n, |i, j| kernel.phi(distance(&centres[i], &centres[j])));
+        // A positive definite kernel can still give a numerically semi-definite
+        // matrix (a flat gaussian); then the indefinite solver, checked by its
+        // residual, decides.
+        let (w, p) = match positive_definite {
+            true => match solve_spd_schur(m.clone(), centres, displacements, shift, scale, terms) {
+                Ok(x) => x,
+                Err(_) => solve_saddle(m, centres, displacements, shift, scale, terms)?,
+            },
+            false => solve_saddle(m, centres, displacements, shift, scale, terms)?,
+        };
+        (w, p, None)
+    };
+    let interpolant = RbfInterpolant {
+        kernel: settings.kernel,
+        polynomial: settings.polynomial,
+        dimension: settings.dimension,
+        centres: centres.to_vec(),
+        weights,
+        poly,
+        shift,
+        scale,
+        tree,
+    };
+    Ok(interpolant)
+}
+
+/// An interpolant on `centres` whose kernel matrix `solve` inverts (a factor kept
+/// elsewhere, such as greedy selection's growing Cholesky factor).
+pub(crate) fn from_solver(
+    settings: &RbfSettings,
+    centres: &[[f64; 3]],
+    displacements: &[[f64; 3]],
+    solve: &dyn Fn(&mut Mat<f64>),
+) -> Result<RbfInterpolant, MorphError> {
+    let (shift, scale) = frame(centres);
+    let terms = terms(settings.polynomial, settings.dimension);
+    let (weights, poly) = schur_solve(solve, centres, displacements, shift, scale, terms)?;
+    Ok(RbfInterpolant {
+        kernel: settings.kernel,
+        polynomial: settings.polynomial,
+        dimension: settings.dimension,
+        centres: centres.to_vec(),
+        weights,
+        poly,
+        shift,
+        scale,
+        tree: None,
+    })
+}
+
+/// The polynomial block P (n x terms).
+pub(crate) fn p_matrix(
+    centres: &[[f64; 3]],
+    shift: [f64; 3],
+    scale: f64,
+    terms: usize,
+) -> Mat<f64> {
+    let mut row = [0.0; 4];
+    Mat::from_fn(centres.len(), terms, |i, j| {
+        poly_row(&centres[i], &shift, scale, terms, &mut row);
+        row[j]
+    })
+}
+
+fn rhs(displacements: &[[f64; 3]], extra: usize) -> Mat<f64> {
+    let n = displacements.len();
+    Mat::from_fn(
+        n + extra,
+        3,
+        |i, k| if i < n { displacements[i][k] } else { 0.0 },
+    )
+}
+
+fn split(x: &Mat<f64>, n: usize, terms: usize) -> (Vec<[f64; 3]>, Vec<[f64; 3]>) {
+    let w = (0..n).map(|i| [x[(i, 0)], x[(i, 1)], x[(i, 2)]]).collect();
+    let p = (0..terms)
+        .map(|i| [x[(n + i, 0)], x[(n + i, 1)], x[(n + i, 2)]])
+        .collect();
+    (w, p)
+}
+
+pub(crate) type Solved = (Vec<[f64; 3]>, Vec<[f64; 3]>);
+
+/// Cholesky of M, then the polynomial by block elimination.
+fn solve_spd_schur(
+    m: Mat<f64>,
+    centres: &[[f64; 3]],
+    displacements: &[[f64; 3]],
+    shift: [f64; 3],
+    scale: f64,
+    terms: usize,
+) -> Result<Solved, MorphError> {
+    let llt = m.llt(Side::Lower).map_err(|_| {
+        MorphError::Singular(
+            "the kernel matrix is not positive definite (repeated source points, or a shape \
+             parameter so small that the kernel is flat)"
+                .into(),
+        )
+    })?;
+    schur_solve(
+        &|x: &mut Mat<f64>| llt.solve_in_place(x.as_mut()),
+        centres,
+        displacements,
+        shift,
+        scale,
+        terms,
+    )
+}
+
+/// Given a solver for M (positive definite), solve the saddle system by the Schur
+/// complement S = P^T M^-1 P: S beta = P^T M^-1 d, lambda = M^-1 (d - P beta).
+pub(crate) fn schur_solve(
+    solve: &dyn Fn(&mut Mat<f64>),
+    centres: &[[f64; 3]],
+    displacements: &[[f64; 3]],
+    shift: [f64; 3],
+    scale: f64,
+    terms: usize,
+) -> Result<Solved, MorphError> {
+    let n = centres.len();
+    let d = rhs(displacements, 0);
+    if terms == 0 {
+        let mut x = d;
+        solve(&mut x);
+        check_finite(&x)?;
+        return Ok(split(&x, n, 0));
+    }
+    let p = p_matrix(centres, shift, scale, terms);
+    let mut mp = p.clone();
+    solve(&mut mp);
+    let mut md = d.clone();
+    solve(&mut md);
+    let s = p.transpose() * &mp;
+    let b = p.transpose() * &md;
+    let beta = s.partial_piv_lu().solve(&b);
+    check_finite(&beta)?;
+    if (&s * &beta - &b).norm_max() > 1e-8 * b.norm_max().max(1e-300) {
+        return Err(MorphError::Singular(
+            "the sources do not fix the polynomial (all on one plane or line?): use --poly \
+             constant or none"
+                .into(),
+        ));
+    }
+    let mut lambda = &d - &p * &beta;
+    solve(&mut lambda);
+    check_finite(&lambda)?;
+    let w = (0..n)
+        .map(|i| [lambda[(i, 0)], lambda[(i, 1)], lambda[(i, 2)]])
+        .collect();
+    let c = (0..terms)
+        .map(|i| [beta[(i, 0)], beta[(i, 1)], beta[(i, 2)]])
+        .collect();
+    Ok((w, c))
+}
+
+/// The full saddle system by LBL^T (symmetric indefinite), checked by its residual.
+fn solve_saddle(
+    m: Mat<f64>,
+    centres: &[[f64; 3]],
+    displacements: &[[f64; 3]],
+    shift: [f64; 3],
+    scale: f64,
+    terms: usize,
+) -> Result<Solved, MorphError> {
+    let n = centres.len();
+    let size = n + terms;
+    let p = p_matrix(centres, shift, scale, terms);
+    let a = Mat::<f64>::from_fn(size, size, |i, j| match (i < n, j < n) {
+        (true, true) => m[(i, j)],
+        (true, false) => p[(i, j - n)],
+        (false, true) => p[(j, i - n)],
+        (false, false) => 0.0,
+    });
+    drop(m);
+    let b = rhs(displacements, terms);
+    let x = a.lblt(Side::Lower).solve(&b);
+    check_finite(&x)?;
+    let r = &a * &x - &b;
+    let scale_b = b.norm_max().max(f64::MIN_POSITIVE);
+    if r.norm_max() > 1e-6 * scale_b.max(1.0) {
+        return Err(MorphError::Singular(format!(
+            "the RBF system is singular (residual {:.1e}): repeated source points, or too few \
+             sources off one plane for the polynomial",
+            r.norm_max()
+        )));
+    }
+    Ok(split(&x, n, terms))
+}
+
+fn check_finite(x: &Mat<f64>) -> Result<(), MorphError> {
+    let finite = (0..x.nrows()).all(|i| (0..x.ncols()).all(|j| x[(i, j)].is_finite()));
+    if finite {
+        Ok(())
+    } else {
+        Err(MorphError::Singular(
+            "the RBF system is singular (non-finite weights)".into(),
+        ))
+    }
+}
+
+impl RbfInterpolant {
+    pub fn centres(&self) -> &[[f64; 3]] {
+        &self.centres
+    }
+
+    pub fn weights(&self) -> &[[f64; 3]] {
+        &self.weights
+    }
+
+    /// The interpolated displacement at each of `points`, in parallel.
+    pub fn eval(&self, points: &[[f64; 3]], out: &mut [[f64; 3]]) {
+        with_kernel!(self.kernel, k => self.eval_with(k, points, out))
+    }
+
+    pub fn eval_one(&self, p: &[f64; 3]) -> [f64; 3] {
+        let mut out = [[0.0; 3]];
+        self.eval(std::slice::from_ref(p), &mut out);
+        out[0]
+    }
+
+    fn eval_with<K: RadialKernel>(&self, kernel: K, points: &[[f64; 3]], out: &mut [[f64; 3]]) {
+        let terms = self.poly.len();
+        // Structure of arrays, so that the inner loop streams through the centres.
+        let cx: Vec<f64> = self.centres.iter().map(|c| c[0]).collect();
+        let cy: Vec<f64> = self.centres.iter().map(|c| c[1]).collect();
+        let cz: Vec<f64> = self.centres.iter().map(|c| c[2]).collect();
+        let w0: Vec<f64> = self.weights.iter().map(|w| w[0]).collect();
+        let w1: Vec<f64> = self.weights.iter().map(|w| w[1]).collect();
+        let w2: Vec<f64> = self.weights.iter().map(|w| w[2]).collect();
+        let radius = kernel.support();
+        out.par_chunks_mut(256)
+            .zip(points.par_chunks(256))
+            .for_each(|(out, points)| {
+                let mut row = [0.0; 4];
+                let mut near = Vec::new();
+                for (o, p) in out.iter_mut().zip(points) {
+                    let mut s = [0.0; 3];
+                    if let (Some(r), Some(tree)) = (radius, &self.tree) {
+                        near.clear();
+                        near.extend(
+                            tree.within_unsorted::<kiddo::SquaredEuclidean>(p, r * r)
+                                .into_iter()
+                                .map(|nb| nb.item as usize),
+                        );
+                        for &i in &near {
+                            let phi = kernel.phi(distance(p, &self.centres[i]));
+                            s[0] += self.weights[i][0] * phi;
+                            s[1] += self.weights[i][1] * phi;
+                            s[2] += self.weights[i][2] * phi;
+                        }
+                    } else {
+                        for i in 0..cx.len() {
+                            let (x, y, z) = (p[0] - cx[i], p[1] - cy[i], p[2] - cz[i]);
+                            let phi = kernel.phi((x * x + y * y + z * z).sqrt());
+                            s[0] += w0[i] * phi;
+                            s[1] += w1[i] * phi;
+                            s[2] += w2[i] * phi;
+                        }
+                    }
+                    if terms > 0 {
+                        poly_row(p, &self.shift, self.scale, terms, &mut row);
+                        for (t, c) in self.poly.iter().enumerate() {
+                            for k in 0..3 {
+                                s[k] += c[k] * row[t];
+                            }
+                        }
+                    }
+                    *o = s;
+                }
+            });
+        let _ = self.dimension;
+    }
+}

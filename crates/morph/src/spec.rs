@@ -1,0 +1,523 @@
+//! The motion spec (TOML): groups of nodes, each with a motion or a sliding surface.
+//!
+//! ```toml
+//! steps = 1
+//! [[group]]
+//! select = { box = [xmin, ymin, zmin, xmax, ymax, zmax] }
+//! boundary_only = true
+//! motion = "fixed"
+//! [[group]]
+//! select = { sphere = { center = [0.5, 0.5, 0.5], radius = 0.2, tolerance = 1e-6 } }
+//! motion = { rotate = { axis = [0, 0, 1], origin = [0.5, 0.5, 0.5], degrees = 20 }, translate = [0.05, 0, 0] }
+//! [[group]]
+//! select = { cylinder = { origin = [0, 0, 0], axis = [0, 0, 1], radius = 1.0, tolerance = 1e-6 } }
+//! slide = { cylinder = { origin = [0, 0, 0], axis = [0, 0, 1], radius = 1.0 } }
+//! ```
+//! Groups apply in order; a node takes the motion of the last group that selects
+//! it; unselected nodes are free. Unknown keys are errors that name their line.
+//! Files the spec names (`displacement_file`, `slide.surface`) are read by the
+//! caller and handed over in [`Resources`]; this crate reads no files.
+
+use std::collections::{BTreeMap, HashMap};
+
+use serde::Deserialize;
+
+use meshmorph_core::Mesh;
+
+use crate::motion::{dot, norm, sub, unit, BoundaryMotion, Motion, SlideSurface};
+use crate::surface::TriangleSurface;
+use crate::MorphError;
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MotionSpec {
+    #[serde(default)]
+    pub steps: Option<usize>,
+    #[serde(default, rename = "group")]
+    pub groups: Vec<Group>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Group {
+    pub select: Select,
+    #[serde(default)]
+    pub boundary_only: bool,
+    #[serde(default)]
+    pub motion: Option<MotionValue>,
+    #[serde(default)]
+    pub slide: Option<Slide>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Select {
+    #[serde(rename = "box")]
+    pub bbox: Option<[f64; 6]>,
+    pub sphere: Option<SphereSelect>,
+    pub cylinder: Option<CylinderSelect>,
+    pub plane: Option<PlaneSelect>,
+    pub ids: Option<Vec<IdItem>>,
+    pub set: Option<String>,
+    pub all_boundary: Option<bool>,
+}
+
+fn default_tolerance() -> f64 {
+    1e-6
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SphereSelect {
+    pub center: [f64; 3],
+    pub radius: f64,
+    #[serde(default = "default_tolerance")]
+    pub tolerance: f64,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CylinderSelect {
+    pub origin: [f64; 3],
+    pub axis: [f64; 3],
+    pub radius: f64,
+    #[serde(default = "default_tolerance")]
+    pub tolerance: f64,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PlaneSelect {
+    pub point: [f64; 3],
+    pub normal: [f64; 3],
+    #[serde(default = "default_tolerance")]
+    pub tolerance: f64,
+}
+
+/// A node id, or a range `"first-last"`.
+#[derive(Debug, Deserialize)]
+#[serde(untagged)]
+pub enum IdItem {
+    One(u64),
+    Range(String),
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(untagged)]
+pub enum MotionValue {
+    /// `"fixed"`.
+    Word(String),
+    Table(MotionTable),
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MotionTable {
+    pub rotate: Option<Rotate>,
+    pub translate: Option<[f64; 3]>,
+    pub displacement_file: Option<String>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Rotate {
+    pub axis: [f64; 3],
+    pub origin: [f64; 3],
+    pub degrees: f64,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Slide {
+    pub plane: Option<PlaneSurface>,
+    pub cylinder: Option<CylinderSurface>,
+    pub sphere: Option<SphereSurface>,
+    pub surface: Option<String>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PlaneSurface {
+    pub point: [f64; 3],
+    pub normal: [f64; 3],
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CylinderSurface {
+    pub origin: [f64; 3],
+    pub axis: [f64; 3],
+    pub radius: f64,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SphereSurface {
+    pub center: [f64; 3],
+    pub radius: f64,
+}
+
+/// The data behind the files a spec names, loaded by the caller.
+#[derive(Debug, Default)]
+pub struct Resources {
+    /// `displacement_file` -> rows of (node id, displacement).
+    pub displacements: HashMap<String, Vec<(u64, [f64; 3])>>,
+    /// `slide.surface` -> the triangulated surface.
+    pub surfaces: HashMap<String, TriangleSurface>,
+}
+
+/// A file the spec needs.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum SpecFile {
+    Displacements(String),
+    Surface(String),
+}
+
+impl MotionSpec {
+    /// Parse a spec; errors name the line (TOML's own messages).
+    pub fn from_toml(text: &str) -> Result<MotionSpec, MorphError> {
+        let spec: MotionSpec = toml::from_str(text)
+            .map_err(|e| MorphError::Spec(e.to_string().trim_end().to_string()))?;
+        for (g, group) in spec.groups.iter().enumerate() {
+            let s = &group.select;
+            let chosen = [
+                s.bbox.is_some(),
+                s.sphere.is_some(),
+                s.cylinder.is_some(),
+                s.plane.is_some(),
+                s.ids.is_some(),
+                s.set.is_some(),
+                s.all_boundary == Some(true),
+            ]
+            .iter()
+            .filter(|b| **b)
+            .count();
+            if chosen != 1 {
+                return Err(MorphError::Spec(format!(
+                    "group {}: select takes exactly one of box, sphere, cylinder, plane, ids, set, all_boundary",
+                    g + 1
+                )));
+            }
+            match (&group.motion, &group.slide) {
+                (None, None) => {
+                    return Err(MorphError::Spec(format!(
+                        "group {}: give it a motion or a slide",
+                        g + 1
+                    )))
+                }
+                (Some(_), Some(_)) => {
+                    return Err(MorphError::Spec(format!(
+                        "group {}: a group either moves (motion) or slides (slide), not both",
+                        g + 1
+                    )))
+                }
+                _ => {}
+            }
+            if let Some(MotionValue::Word(w)) = &group.motion {
+                if w != "fixed" {
+                    return Err(MorphError::Spec(format!(
+                        "group {}: motion {w:?}: a word motion can only be \"fixed\"",
+                        g + 1
+                    )));
+                }
+            }
+            if let Some(MotionValue::Table(t)) = &group.motion {
+                if t.displacement_file.is_some() && (t.rotate.is_some() || t.translate.is_some()) {
+                    return Err(MorphError::Spec(format!(
+                        "group {}: displacement_file cannot be combined with rotate or translate",
+                        g + 1
+                    )));
+                }
+                if t.displacement_file.is_none() && t.rotate.is_none() && t.translate.is_none() {
+                    return Err(MorphError::Spec(format!(
+                        "group {}: motion needs rotate, translate or displacement_file",
+                        g + 1
+                    )));
+                }
+            }
+            if let Some(sl) = &group.slide {
+                let n = [
+                    sl.plane.is_some(),
+                    sl.cylinder.is_some(),
+                    sl.sphere.is_some(),
+                    sl.surface.is_some(),
+                ]
+                .iter()
+                .filter(|b| **b)
+                .count();
+                if n != 1 {
+                    return Err(MorphError::Spec(format!(
+                        "group {}: slide takes exactly one of plane, cylinder, sphere, surface",
+                        g + 1
+                    )));
+                }
+            }
+        }
+        Ok(spec)
+    }
+
+    /// The files the caller must load into [`Resources`].
+    pub fn files(&self) -> Vec<SpecFile> {
+        let mut out = Vec::new();
+        for g in &self.groups {
+            if let Some(MotionValue::Table(MotionTable {
+                displacement_file: Some(f),
+                ..
+            })) = &g.motion
+            {
+                out.push(SpecFile::Displacements(f.clone()));
+            }
+            if let Some(Slide {
+                surface: Some(f), ..
+            }) = &g.slide
+            {
+                out.push(SpecFile::Surface(f.clone()));
+            }
+        }
+        out
+    }
+
+    /// The boundary motion on `mesh`. `steps` overrides the spec's when given.
+    pub fn resolve(
+        &self,
+        mesh: &Mesh,
+        resources: &Resources,
+        steps: Option<usize>,
+    ) -> Result<BoundaryMotion, MorphError> {
+        let points = mesh.points();
+        let boundary = crate::boundary_nodes(mesh);
+        let ids: Vec<u64> = match mesh.point_ids() {
+            Some(ids) => ids.to_vec(),
+            None => (1..=points.len() as u64).collect(),
+        };
+        let index_of: HashMap<u64, usize> =
+            ids.iter().enumerate().map(|(i, &id)| (id, i)).collect();
+        // Per node: the group that selected it last.
+        let mut owner: Vec<Option<usize>> = vec![None; points.len()];
+        for (g, group) in self.groups.iter().enumerate() {
+            let selected = select(mesh, &group.select, &boundary, &index_of, g)?;
+            for n in selected {
+                if !group.boundary_only || boundary[n] {
+                    owner[n] = Some(g);
+                }
+            }
+        }
+        let mut motion = BoundaryMotion {
+            steps: steps.or(self.steps).unwrap_or(1).max(1),
+            ..BoundaryMotion::default()
+        };
+        // One surface per sliding group.
+        let mut surface_of: BTreeMap<usize, usize> = BTreeMap::new();
+        for (g, group) in self.groups.iter().enumerate() {
+            if let Some(sl) = &group.slide {
+                surface_of.insert(g, motion.surfaces.len());
+                motion.surfaces.push(slide_surface(sl, resources, g)?);
+            }
+        }
+        let mut file_rows: HashMap<&str, HashMap<u64, [f64; 3]>> = HashMap::new();
+        for (n, g) in owner.iter().enumerate() {
+            let Some(g) = *g else { continue };
+            let group = &self.groups[g];
+            match (&group.motion, &group.slide) {
+                (_, Some(_)) => motion.sliding.push((n, surface_of[&g])),
+                (Some(MotionValue::Word(_)), _) => motion.prescribed.push((n, Motion::Fixed)),
+                (Some(MotionValue::Table(t)), _) => {
+                    if let Some(f) = &t.displacement_file {
+                        let rows = file_rows.entry(f.as_str()).or_insert_with(|| {
+                            resources
+                                .displacements
+                                .get(f)
+                                .map(|r| r.iter().copied().collect())
+                                .unwrap_or_default()
+                        });
+                        let d = rows.get(&ids[n]).copied().ok_or_else(|| {
+                            MorphError::Spec(format!(
+                                "group {}: {f} has no row for node {}",
+                                g + 1,
+                                ids[n]
+                            ))
+                        })?;
+                        motion.prescribed.push((n, Motion::Displacement(d)));
+                    } else {
+                        let translate = t.translate.unwrap_or([0.0; 3]);
+                        let m = match &t.rotate {
+                            Some(r) => {
+                                if norm(r.axis) == 0.0 {
+                                    return Err(MorphError::Spec(format!(
+                                        "group {}: rotate.axis is zero",
+                                        g + 1
+                                    )));
+                                }
+                                Motion::Rigid {
+                                    axis: r.axis,
+                                    origin: r.origin,
+                                    degrees: r.degrees,
+                                    translate,
+                                }
+                            }
+                            None => Motion::Displacement(translate),
+                        };
+                        motion.prescribed.push((n, m));
+                    }
+                }
+                (None, None) => {}
+            }
+        }
+        Ok(motion)
+    }
+}
+
+fn select(
+    mesh: &Mesh,
+    s: &Select,
+    boundary: &[bool],
+    index_of: &HashMap<u64, usize>,
+    g: usize,
+) -> Result<Vec<usize>, MorphError> {
+    let points = mesh.points();
+    let pick = |f: &dyn Fn(&[f64; 3]) -> bool| -> Vec<usize> {
+        points
+            .iter()
+            .enumerate()
+            .filter(|(_, p)| f(p))
+            .map(|(i, _)| i)
+            .collect()
+    };
+    if let Some(b) = s.bbox {
+        return Ok(pick(&|p| (0..3).all(|k| p[k] >= b[k] && p[k] <= b[k + 3])));
+    }
+    if let Some(sp) = &s.sphere {
+        return Ok(pick(&|p| {
+            (norm(sub(*p, sp.center)) - sp.radius).abs() <= sp.tolerance
+        }));
+    }
+    if let Some(c) = &s.cylinder {
+        let a = unit(c.axis);
+        return Ok(pick(&|p| {
+            let v = sub(*p, c.origin);
+            let h = dot(v, a);
+            let radial = norm([v[0] - h * a[0], v[1] - h * a[1], v[2] - h * a[2]]);
+            (radial - c.radius).abs() <= c.tolerance
+        }));
+    }
+    if let Some(pl) = &s.plane {
+        let n = unit(pl.normal);
+        return Ok(pick(&|p| dot(sub(*p, pl.point), n).abs() <= pl.tolerance));
+    }
+    if let Some(items) = &s.ids {
+        let mut out = Vec::new();
+        for item in items {
+            let (lo, hi) = match item {
+                IdItem::One(i) => (*i, *i),
+                IdItem::Range(r) => {
+                    let parsed = r
+                        .split_once('-')
+                        .and_then(|(a, b)| Some((a.trim().parse().ok()?, b.trim().parse().ok()?)));
+                    parsed.filter(|(a, b)| a <= b).ok_or_else(|| {
+                        MorphError::Spec(format!(
+                            "group {}: ids: {r:?} is not a range like \"10-20\"",
+                            g + 1
+                        ))
+                    })?
+                }
+            };
+            let mut found = false;
+            for id in lo..=hi.min(lo.saturating_add(100_000_000)) {
+                if let Some(&n) = index_of.get(&id) {
+                    out.push(n);
+                    found = true;
+                }
+            }
+            if !found {
+                return Err(MorphError::Spec(format!(
+                    "group {}: no node has an id in {lo}..={hi}",
+                    g + 1
+                )));
+            }
+        }
+        return Ok(out);
+    }
+    if let Some(name) = &s.set {
+        if let Some(nodes) = mesh.point_sets().get(name) {
+            return Ok(nodes.clone());
+        }
+        if let Some(cells) = mesh.cell_sets().get(name) {
+            let mut flat: Vec<&[usize]> = Vec::new();
+            for b in mesh.cells() {
+                flat.extend(b.iter());
+            }
+            let mut out: Vec<usize> = cells
+                .iter()
+                .flat_map(|&c| flat[c].iter().copied())
+                .collect();
+            out.sort_unstable();
+            out.dedup();
+            return Ok(out);
+        }
+        let mut known: Vec<&String> = mesh
+            .point_sets()
+            .keys()
+            .chain(mesh.cell_sets().keys())
+            .collect();
+        known.truncate(20);
+        return Err(MorphError::Spec(format!(
+            "group {}: no point or cell set named {name:?} (the mesh has: {})",
+            g + 1,
+            known
+                .iter()
+                .map(|s| s.as_str())
+                .collect::<Vec<_>>()
+                .join(", ")
+        )));
+    }
+    Ok((0..points.len()).filter(|&n| boundary[n]).collect())
+}
+
+fn slide_surface(sl: &Slide, resources: &Resources, g: usize) -> Result<SlideSurface, MorphError> {
+    if let Some(p) = &sl.plane {
+        if norm(p.normal) == 0.0 {
+            return Err(MorphError::Spec(format!(
+                "group {}: slide.plane.normal is zero",
+                g + 1
+            )));
+        }
+        return Ok(SlideSurface::Plane {
+            point: p.point,
+            normal: p.normal,
+        });
+    }
+    if let Some(c) = &sl.cylinder {
+        if norm(c.axis) == 0.0 || c.radius <= 0.0 {
+            return Err(MorphError::Spec(format!(
+                "group {}: slide.cylinder needs a non-zero axis and radius > 0",
+                g + 1
+            )));
+        }
+        return Ok(SlideSurface::Cylinder {
+            origin: c.origin,
+            axis: c.axis,
+            radius: c.radius,
+        });
+    }
+    if let Some(s) = &sl.sphere {
+        if s.radius <= 0.0 {
+            return Err(MorphError::Spec(format!(
+                "group {}: slide.sphere needs radius > 0",
+                g + 1
+            )));
+        }
+        return Ok(SlideSurface::Sphere {
+            center: s.center,
+            radius: s.radius,
+        });
+    }
+    let path = sl.surface.as_deref().unwrap_or_default();
+    resources
+        .surfaces
+        .get(path)
+        .cloned()
+        .map(SlideSurface::Triangles)
+        .ok_or_else(|| {
+            MorphError::Spec(format!("group {}: surface {path:?} was not loaded", g + 1))
+        })
+}
