@@ -294,6 +294,40 @@ fn motion_from_deck(path: &Path, mesh: &Mesh, args: &MorphArgs) -> anyhow::Resul
     })
 }
 
+/// Nastran in and out: the deck as read, with only its GRID positions changed
+/// (each in its own CP system); every other card is written back as it was.
+fn write_deck(
+    input: &Path,
+    output: &Path,
+    mesh: &Mesh,
+    options: &meshmorph_core::WriteOptions,
+) -> anyhow::Result<()> {
+    let mut deck = meshmorph_nastran::read_bulk_data_file(input)?;
+    let ids = mesh
+        .point_ids()
+        .ok_or_else(|| anyhow!("the morphed deck lost its GRID ids"))?;
+    let position: HashMap<u64, [f64; 3]> = ids
+        .iter()
+        .copied()
+        .zip(mesh.points().iter().copied())
+        .collect();
+    meshmorph_nastran::set_basic_positions(&mut deck, |id| position.get(&id).copied())?;
+    let format = match options.choice("field", &["small", "large", "free"], "small")? {
+        "large" => meshmorph_nastran::FieldFormat::Large,
+        "free" => meshmorph_nastran::FieldFormat::Free,
+        _ => meshmorph_nastran::FieldFormat::Small,
+    };
+    meshmorph_io::write_atomically(output, |w| {
+        meshmorph_nastran::write_bulk_data(&deck, w, format).map_err(|e| {
+            meshmorph_core::FormatError::Io {
+                path: Some(output.to_path_buf()),
+                source: e,
+            }
+        })
+    })?;
+    Ok(())
+}
+
 fn print_quality(label: &str, q: &meshmorph_quality::Summary) {
     let sj = q
         .min_scaled_jacobian
@@ -312,18 +346,22 @@ pub fn run(registry: &Registry, args: &MorphArgs) -> anyhow::Result<ExitCode> {
     let read_seconds = started.elapsed().as_secs_f64();
     let dimension = mesh.dimension() as usize;
     let method = method(args, dimension)?;
+    let in_format = if args.input == Path::new("-") {
+        ""
+    } else {
+        registry
+            .detect_read(
+                &args.input,
+                &meshmorph_io::read_head(&args.input)?,
+                args.from.as_deref(),
+            )?
+            .info()
+            .name
+    };
     let motion = match &args.motion {
         Some(spec) => motion_from_spec(registry, spec, &mesh, args.steps)?,
         None => {
-            let format = registry
-                .detect_read(
-                    &args.input,
-                    &meshmorph_io::read_head(&args.input)?,
-                    args.from.as_deref(),
-                )?
-                .info()
-                .name;
-            if format != "nastran" {
+            if in_format != "nastran" {
                 bail!(
                     "{}: without --motion, only a Nastran deck says what moves",
                     args.input.display()
@@ -359,7 +397,15 @@ pub fn run(registry: &Registry, args: &MorphArgs) -> anyhow::Result<ExitCode> {
     print_quality("after", &after);
     report.seconds.insert("read".into(), read_seconds);
     let started = Instant::now();
-    registry.write(&mesh, &args.output, args.to.as_deref(), &options)?;
+    let out_format = registry
+        .detect_write(&args.output, args.to.as_deref())?
+        .info()
+        .name;
+    if in_format == "nastran" && out_format == "nastran" && args.output != Path::new("-") {
+        write_deck(&args.input, &args.output, &mesh, &options)?;
+    } else {
+        registry.write(&mesh, &args.output, args.to.as_deref(), &options)?;
+    }
     report
         .seconds
         .insert("write".into(), started.elapsed().as_secs_f64());

@@ -142,6 +142,34 @@ pub fn coordinate_frames(model: &BulkData) -> Result<HashMap<u64, Frame>, Nastra
     })
 }
 
+/// Move GRIDs to new positions given in the basic system, by GRID id, writing each
+/// back in its own CP system (resolved from the deck as read, so that a system
+/// defined through GRIDs keeps its frame). Every other card stays as it is: this is
+/// how a morphed deck comes back with only its coordinates changed. Returns how many
+/// GRIDs were moved.
+pub fn set_basic_positions(
+    model: &mut BulkData,
+    position_of: impl Fn(u64) -> Option<[f64; 3]>,
+) -> Result<usize, NastranError> {
+    let frames = coordinate_frames(model)?;
+    if let Some(g) = model.grids.iter().find(|g| !frames.contains_key(&g.cp)) {
+        return Err(located(
+            model,
+            g.origin,
+            format!("GRID {}", g.id),
+            ErrorKind::MissingCoord(g.cp),
+        ));
+    }
+    let mut moved = 0;
+    for g in &mut model.grids {
+        if let (Some(p), Some(frame)) = (position_of(g.id), frames.get(&g.cp)) {
+            g.position = frame.from_basic(p);
+            moved += 1;
+        }
+    }
+    Ok(moved)
+}
+
 /// Grid positions in the basic system, in GRID order.
 pub fn basic_positions(model: &BulkData) -> Result<Vec<[f64; 3]>, NastranError> {
     let frames = coordinate_frames(model)?;

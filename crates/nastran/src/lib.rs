@@ -34,7 +34,7 @@ use std::path::Path;
 
 use meshmorph_core::{FormatError, FormatInfo, Input, Mesh, MeshFormat, WriteOptions};
 
-pub use convert::{bulk_data_to_mesh, mesh_to_bulk_data};
+pub use convert::{bulk_data_to_mesh, mesh_to_bulk_data, set_basic_positions};
 pub use error::{ErrorKind, NastranError};
 pub use mesh_reader::{read_mesh, read_mesh_file, MeshRead};
 pub use model::BulkData;

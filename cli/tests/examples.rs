@@ -1,0 +1,336 @@
+//! The seed's morphing cases in `examples/`, run through the binary: each checks the
+//! promise of its motion spec on the written mesh (prescribed nodes exactly where
+//! they must be, fixed nodes unmoved, sliding nodes on their surface, no inverted
+//! cell) and the report's numbers.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use meshmorph_core::Mesh;
+use meshmorph_io::Registry;
+
+fn examples() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../examples")
+}
+
+/// Run `meshmorph morph`, return the original mesh, the morphed one and the report.
+fn morph(mesh: &str, spec: &str, extra: &[&str]) -> (Mesh, Mesh, serde_json::Value) {
+    let dir = tempfile::tempdir().expect("tmp");
+    let out = dir.path().join("out.vtu");
+    let report = dir.path().join("report.json");
+    let input = examples().join(mesh);
+    let result = Command::new(env!("CARGO_BIN_EXE_meshmorph"))
+        .arg("morph")
+        .arg(&input)
+        .arg("-o")
+        .arg(&out)
+        .arg("--motion")
+        .arg(examples().join(spec))
+        .arg("--report")
+        .arg(&report)
+        .args(extra)
+        .output()
+        .expect("run");
+    assert!(
+        result.status.success(),
+        "{spec}: {}",
+        String::from_utf8_lossy(&result.stderr)
+    );
+    let registry = Registry::default();
+    let before = registry.read(&input, None).expect("input");
+    let after = registry.read(&out, None).expect("output");
+    let r: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(&report).expect("report")).expect("json");
+    assert_eq!(r["quality_after"]["inverted"], 0, "{spec}: inverted cells");
+    (before, after, r)
+}
+
+fn dist(a: [f64; 3], b: [f64; 3]) -> f64 {
+    ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
+}
+
+fn on_box_face(p: [f64; 3], dim: usize) -> bool {
+    p[..dim]
+        .iter()
+        .any(|&c| c.abs() < 1e-9 || (c - 1.0).abs() < 1e-9)
+}
+
+#[test]
+fn hole2d_with_12_and_with_4_sources() {
+    for spec in ["hole2d/motion_12.toml", "hole2d/motion_4.toml"] {
+        let (before, after, report) = morph("hole2d/plate_with_hole.msh", spec, &[]);
+        let mut hole = 0;
+        let mut exact = 0;
+        for (p, q) in before.points().iter().zip(after.points()) {
+            if on_box_face(*p, 2) {
+                assert_eq!(p, q, "{spec}: an outer node moved");
+            }
+            if (dist(*p, [0.5, 0.5, 0.0]) - 0.15).abs() < 1e-6 {
+                hole += 1;
+                let moved = [p[0] + 0.1, p[1] + 0.05, 0.0];
+                if dist(*q, moved) < 1e-12 {
+                    exact += 1;
+                } else {
+                    // A free hole node follows, but not all the way.
+                    assert!(dist(*q, *p) > 0.01 && dist(*q, *p) < 0.2, "{spec}");
+                }
+            }
+        }
+        assert_eq!(hole, 12);
+        assert_eq!(
+            exact,
+            if spec.ends_with("12.toml") { 12 } else { 4 },
+            "{spec}"
+        );
+        assert!(
+            report["quality_after"]["min_scaled_jacobian"]
+                .as_f64()
+                .expect("sj")
+                > 0.3
+        );
+        assert!(report["max_source_error"].as_f64().expect("err") < 1e-12);
+    }
+}
+
+#[test]
+fn sphere_shell_with_four_control_points() {
+    let (before, after, report) = morph("sphere_shell/shell.msh", "sphere_shell/motion.toml", &[]);
+    let mut outer = 0;
+    let mut moved = 0;
+    for (p, q) in before.points().iter().zip(after.points()) {
+        let r = dist(*p, [0.0; 3]);
+        if (r - 1.0).abs() < 1e-6 {
+            outer += 1;
+            assert_eq!(p, q);
+        }
+        if dist(*q, [p[0] + 0.1, p[1], p[2]]) < 1e-12 {
+            moved += 1;
+        }
+    }
+    assert!(outer > 100);
+    let sources = report["sources"].as_u64().expect("sources") as usize;
+    assert_eq!(
+        moved,
+        sources - outer,
+        "every control node moved by exactly 0.1 in x"
+    );
+    assert!(moved >= 4);
+}
+
+#[test]
+fn hole3d_rotates_and_translates_its_cavity() {
+    let (before, after, report) = morph("hole3d/block_with_cavity.msh", "hole3d/motion.toml", &[]);
+    assert_eq!(report["steps"], 2);
+    let (s, c) = 20f64.to_radians().sin_cos();
+    let mut cavity = 0;
+    for (p, q) in before.points().iter().zip(after.points()) {
+        if on_box_face(*p, 3) {
+            assert_eq!(p, q);
+        }
+        if (dist(*p, [0.5; 3]) - 0.2).abs() < 1e-6 {
+            cavity += 1;
+            let (x, y) = (p[0] - 0.5, p[1] - 0.5);
+            let want = [0.5 + c * x - s * y + 0.05, 0.5 + s * x + c * y, p[2]];
+            assert!(
+                dist(*q, want) < 1e-12,
+                "cavity node off by {}",
+                dist(*q, want)
+            );
+        }
+    }
+    assert!(cavity > 50);
+}
+
+#[test]
+fn cylinder_keeps_its_shape_while_the_hole_moves() {
+    let (before, after, report) = morph(
+        "cylinder_slide/cylinder_with_hole.msh",
+        "cylinder_slide/motion.toml",
+        &[
+            "--kernel",
+            "wendland-c2",
+            "--radius",
+            "1.5",
+            "--poly",
+            "none",
+        ],
+    );
+    let mut lateral = 0;
+    for (p, q) in before.points().iter().zip(after.points()) {
+        let r = (p[0] * p[0] + p[1] * p[1]).sqrt();
+        if (r - 1.0).abs() < 1e-6 {
+            lateral += 1;
+            let r2 = (q[0] * q[0] + q[1] * q[1]).sqrt();
+            assert!(
+                (r2 - 1.0).abs() < 1e-12,
+                "a sliding node left the cylinder: r = {r2}"
+            );
+        }
+        for z in [0.0, 1.0] {
+            if (p[2] - z).abs() < 1e-9 {
+                assert!((q[2] - z).abs() < 1e-12, "an end-face node left its plane");
+            }
+        }
+        let hole = ((p[0] - 0.3).powi(2) + p[1] * p[1]).sqrt();
+        if (hole - 0.2).abs() < 1e-6 {
+            assert!(dist(*q, [p[0] + 0.1, p[1], p[2]]) < 1e-12);
+        }
+    }
+    assert!(lateral > 100);
+    assert!(report["sliding"].as_u64().expect("sliding") as usize >= lateral);
+    assert!(
+        report["quality_after"]["min_scaled_jacobian"]
+            .as_f64()
+            .expect("sj")
+            > 0.15
+    );
+}
+
+fn run(args: &[&std::ffi::OsStr]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_meshmorph"))
+        .args(args)
+        .output()
+        .expect("run")
+}
+
+#[test]
+fn a_deck_drives_itself_and_comes_back_with_only_its_coordinates_changed() {
+    let dir = tempfile::tempdir().expect("tmp");
+    let input = Path::new(env!("CARGO_MANIFEST_DIR")).join("../fixtures/plate_spcd.bdf");
+    let out = dir.path().join("plate.bdf");
+    let f06 = dir.path().join("plate.f06");
+    let r = run(&[
+        "morph".as_ref(),
+        input.as_os_str(),
+        "-o".as_ref(),
+        out.as_os_str(),
+        "--f06".as_ref(),
+        f06.as_os_str(),
+    ]);
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    let registry = Registry::default();
+    let before = registry.read(&input, None).expect("deck");
+    let after = registry.read(&out, None).expect("morphed deck");
+    assert_eq!(before.point_ids(), after.point_ids());
+    // The SPCD field is linear in x (0 at x = 0, 0.1 at x = 4); the linear
+    // polynomial reproduces it exactly at every GRID, including GRID 25 in CP 5.
+    for (p, q) in before.points().iter().zip(after.points()) {
+        assert!((q[0] - p[0] * 1.025).abs() < 1e-9, "{p:?} -> {q:?}");
+        assert!((q[1] - p[1]).abs() < 1e-9 && q[2].abs() < 1e-12);
+    }
+    let text = std::fs::read_to_string(&out).expect("deck text");
+    let original = std::fs::read_to_string(&input).expect("deck text");
+    assert!(text.contains("SOL 101") && text.contains("LOAD = 2"));
+    for card in ["CQUAD4", "SPC1", "SPCD", "PSHELL", "MAT1", "CORD2R"] {
+        let count = |t: &str| t.lines().filter(|l| l.starts_with(card)).count();
+        assert_eq!(count(&text), count(&original), "{card} cards");
+    }
+    // GRID 25 stays in system 5 (origin (4, 4, 0)): written as (0.1, 0, 0).
+    let g25 = text
+        .lines()
+        .find(|l| l.starts_with("GRID") && l[8..16].trim() == "25")
+        .expect("GRID 25");
+    assert_eq!(g25[16..24].trim(), "5");
+    assert_eq!(g25[24..32].trim(), ".1");
+    // The f06 table: T1 of GRID 3 (x = 2) is 0.05.
+    let table = std::fs::read_to_string(&f06).expect("f06");
+    let row = table
+        .lines()
+        .find(|l| l.split_whitespace().next() == Some("3") && l.contains(" G "))
+        .expect("row 3");
+    let t1: f64 = row
+        .split_whitespace()
+        .nth(2)
+        .expect("T1")
+        .parse()
+        .expect("number");
+    assert!((t1 - 0.05).abs() < 1e-6, "{row}");
+}
+
+#[test]
+fn spec_errors_name_their_line_and_inverted_results_exit_1() {
+    let dir = tempfile::tempdir().expect("tmp");
+    let mesh = examples().join("hole2d/plate_with_hole.msh");
+    let spec = dir.path().join("bad.toml");
+    std::fs::write(
+        &spec,
+        "[[group]]\nselect = { all_boundary = true }\nmotion = \"fixed\"\nspeed = 3\n",
+    )
+    .expect("spec");
+    let out = dir.path().join("out.vtu");
+    let r = run(&[
+        "morph".as_ref(),
+        mesh.as_os_str(),
+        "-o".as_ref(),
+        out.as_os_str(),
+        "--motion".as_ref(),
+        spec.as_os_str(),
+    ]);
+    let err = String::from_utf8_lossy(&r.stderr);
+    assert_eq!(r.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("bad.toml") && err.contains("line 4") && err.contains("speed"),
+        "{err}"
+    );
+    assert!(!out.exists());
+
+    // The hole pushed through the outer edge: cells invert; the mesh is written,
+    // the exit code says so, and --allow-inverted accepts it.
+    std::fs::write(
+        &spec,
+        "[[group]]\nselect = { all_boundary = true }\nmotion = \"fixed\"\n\
+         [[group]]\nselect = { sphere = { center = [0.5, 0.5, 0], radius = 0.15 } }\nmotion = { translate = [0.45, 0, 0] }\n",
+    )
+    .expect("spec");
+    let r = run(&[
+        "morph".as_ref(),
+        mesh.as_os_str(),
+        "-o".as_ref(),
+        out.as_os_str(),
+        "--motion".as_ref(),
+        spec.as_os_str(),
+    ]);
+    assert_eq!(
+        r.status.code(),
+        Some(1),
+        "{}",
+        String::from_utf8_lossy(&r.stderr)
+    );
+    assert!(out.exists());
+    let r = run(&[
+        "morph".as_ref(),
+        mesh.as_os_str(),
+        "-o".as_ref(),
+        out.as_os_str(),
+        "--motion".as_ref(),
+        spec.as_os_str(),
+        "--allow-inverted".as_ref(),
+    ]);
+    assert_eq!(r.status.code(), Some(0));
+}
+
+#[test]
+fn idw_and_greedy_rbf_from_the_command_line() {
+    for extra in [
+        vec!["--method", "idw", "--weights", "shepard", "--power", "3"],
+        vec!["--method", "idw"],
+        vec!["--kernel", "gaussian", "--shape", "3", "--greedy", "1e-3"],
+    ] {
+        let (before, after, report) =
+            morph("hole3d/block_with_cavity.msh", "hole3d/motion.toml", &extra);
+        let (s, c) = 20f64.to_radians().sin_cos();
+        for (p, q) in before.points().iter().zip(after.points()) {
+            if (dist(*p, [0.5; 3]) - 0.2).abs() < 1e-6 {
+                let (x, y) = (p[0] - 0.5, p[1] - 0.5);
+                let want = [0.5 + c * x - s * y + 0.05, 0.5 + s * x + c * y, p[2]];
+                assert!(dist(*q, want) < 1e-12, "{extra:?}");
+            }
+        }
+        if extra.contains(&"--greedy") {
+            let centres = report["centres"].as_u64().expect("centres");
+            let sources = report["sources"].as_u64().expect("sources");
+            assert!(centres < sources, "greedy kept {centres} of {sources}");
+            assert!(report["max_source_error"].as_f64().expect("err") <= 1e-3 * 0.118 * 1.01);
+        }
+    }
+}
