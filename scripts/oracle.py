@@ -24,6 +24,8 @@ importing VTK and pyNastran is the slow part.
                                solve of the saddle system (Wendland kernels) for each
                                case: sources, displacements, targets, kernel, epsilon,
                                degree; prints the values at the targets
+  oracle.py quality FILE M...  VTK's vtkMeshQuality (through pyvista's cell_quality) for each
+                               measure M, per cell
   oracle.py gmsh FILE...       what gmsh itself reads: node tags and coordinates, each
                                element's type, tag and node tags, physical group names
 """
@@ -380,6 +382,15 @@ def main():
         return
     if cmd == "trimesh-scene":
         print(json.dumps(trimesh_scene(args[0])))
+        return
+    if cmd == "quality":
+        import pyvista as pv
+        mesh = pv.read(args[0])
+        out = {}
+        for m in args[1:]:
+            q = mesh.cell_quality(m)
+            out[m] = as_list(q.cell_data[m])
+        print(json.dumps(out))
         return
     if cmd == "rbf":
         print(json.dumps(rbf_cases(args[0])))

@@ -12,6 +12,8 @@
 //! scaled Jacobian:            min_i J_i / (|e1| |e2| |e3|)        (hexahedron: also
 //!                             the centre's principal axes)
 //! tetrahedron:                sqrt(2) J / max over corners of the edge-length product
+//! pyramid:                    the least tetrahedron value of 0124, 0234, 0134, 1234,
+//!                             times sqrt(2), folded above 1, 0 when one is inverted
 //! triangle:                   (2 / sqrt 3) |e1 x e2| / max over corners of |e1||e2|
 //! quadrilateral:              min over corners of (e1 x e2) . n / (|e1||e2|), n the
 //!                             unit normal at the centre
@@ -168,7 +170,22 @@ pub fn scaled_jacobian(t: CellType, points: &[V], nodes: &[usize]) -> Option<f64
             // Verdict scales the wedge's corners so that the ideal prism gives 1.
             normalized_corners(t, points, nodes).map(|v| (v * 2.0 / 3f64.sqrt()).min(1.0))
         }
-        CellType::Pyramid | CellType::Pyramid13 => normalized_corners(t, points, nodes),
+        CellType::Pyramid | CellType::Pyramid13 => {
+            // Verdict: the least scaled Jacobian of the four tets (0124, 0234, 0134,
+            // 1234), scaled so the ideal pyramid gives 1, folded above 1, and 0 when
+            // any tet is inverted.
+            let tets = [[0, 1, 2, 4], [0, 2, 3, 4], [0, 1, 3, 4], [1, 2, 3, 4]];
+            let mut least = f64::INFINITY;
+            for t in tets {
+                let n = t.map(|k| nodes[k]);
+                least = least.min(scaled_jacobian(CellType::Tetra, points, &n)?);
+            }
+            if least <= 0.0 {
+                return Some(0.0);
+            }
+            let v = least * 2.0 / 2f64.sqrt();
+            Some(if v < 1.0 { v } else { 1.0 - (v - 1.0) })
+        }
         _ => None,
     }
 }
