@@ -135,12 +135,11 @@ fn scaled_jacobian_matches_vtk_on_every_linear_type() {
     meshes.push(("hex block".into(), hex_block(3)));
     meshes.push(("hexes and pyramids".into(), hexes_and_pyramids()));
     meshes.push(("quads".into(), quad_grid(6)));
-    for (name, mesh) in [("triangles", "examples/hole2d/plate_with_hole.msh")] {
-        meshes.push((
-            name.into(),
-            registry.read(&root().join(mesh), None).expect(name),
-        ));
-    }
+    let triangles = root().join("examples/hole2d/plate_with_hole.msh");
+    meshes.push((
+        "triangles".into(),
+        registry.read(&triangles, None).expect("triangles"),
+    ));
     let sources: Vec<(String, Mesh)> = meshes.clone();
     for (name, mesh) in &sources {
         for (amount, seed) in [(0.05, 1), (0.3, 2)] {
