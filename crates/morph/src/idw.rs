@@ -118,16 +118,16 @@ impl IdwInterpolant {
                 return *d;
             }
             let w = match self.weights {
-                IdwWeights::Shepard { power } => {
-                    if power == 2.0 {
+                IdwWeights::Shepard { power: p } => {
+                    if p == 2.0 {
                         1.0 / r2
                     } else {
-                        r.powf(-power)
+                        1.0 / power(r, p)
                     }
                 }
                 IdwWeights::Witteveen { a, b, alpha, .. } => {
                     let q = self.ldef / r;
-                    q.powf(a) + (alpha * q).powf(b)
+                    power(q, a) + power(alpha * q, b)
                 }
             };
             den += w;
@@ -136,5 +136,16 @@ impl IdwInterpolant {
             }
         }
         [num[0] / den, num[1] / den, num[2] / den]
+    }
+}
+
+/// x^e, by repeated multiplication when e is a small whole number (IDWarp's 3 and 5),
+/// else through `powf`.
+#[inline(always)]
+fn power(x: f64, e: f64) -> f64 {
+    if e.fract() == 0.0 && (0.0..=16.0).contains(&e) {
+        x.powi(e as i32)
+    } else {
+        x.powf(e)
     }
 }

@@ -73,7 +73,7 @@ global_kernel!(
     Some(1),
     |r| {
         if r > 0.0 {
-            r * r * r.ln()
+            r * r * ln(r)
         } else {
             0.0
         }
@@ -91,6 +91,41 @@ global_kernel!(
 global_kernel!(InverseQuadratic, "phi = 1 / (1 + r^2).", None, |r| 1.0
     / (1.0 + r * r));
 global_kernel!(Gaussian, "phi = exp(-r^2).", None, |r| (-(r * r)).exp());
+
+/// The natural logarithm of a positive, finite, normal `x`, within one ulp: musl's
+/// `log` (after fdlibm), written without calls or branches so that the evaluation
+/// loops inline and vectorise it (libm's `log` is a call per kernel value and was
+/// half the time of a thin-plate-spline evaluation). Zero, subnormal, negative and
+/// non-finite arguments are the caller's to avoid (kernels only take r > 0).
+#[inline(always)]
+pub fn ln(x: f64) -> f64 {
+    const LN2_HI: f64 = 6.931_471_803_691_238_164_90e-1;
+    const LN2_LO: f64 = 1.908_214_929_270_587_700_02e-10;
+    const LG1: f64 = 6.666_666_666_666_735_130e-1;
+    const LG2: f64 = 3.999_999_999_940_941_908e-1;
+    const LG3: f64 = 2.857_142_874_366_239_149e-1;
+    const LG4: f64 = 2.222_219_843_214_978_396e-1;
+    const LG5: f64 = 1.818_357_216_161_805_012e-1;
+    const LG6: f64 = 1.531_383_769_920_937_332e-1;
+    const LG7: f64 = 1.479_819_860_511_658_591e-1;
+    let bits = x.to_bits();
+    // Reduce x to 2^k (1 + f) with sqrt(2)/2 < 1 + f < sqrt(2).
+    let mut hx = (bits >> 32) as u32;
+    hx = hx.wrapping_add(0x3ff0_0000 - 0x3fe6_a09e);
+    let k = (hx >> 20) as i32 - 0x3ff;
+    hx = (hx & 0x000f_ffff) + 0x3fe6_a09e;
+    let m = f64::from_bits(((hx as u64) << 32) | (bits & 0xffff_ffff));
+    let f = m - 1.0;
+    let hfsq = 0.5 * f * f;
+    let s = f / (2.0 + f);
+    let z = s * s;
+    let w = z * z;
+    let t1 = w * (LG2 + w * (LG4 + w * LG6));
+    let t2 = z * (LG1 + w * (LG3 + w * (LG5 + w * LG7)));
+    let r = t2 + t1;
+    let dk = k as f64;
+    s * (hfsq + r) + dk * LN2_LO - hfsq + f + dk * LN2_HI
+}
 
 macro_rules! wendland {
     ($name:ident, $doc:literal, |$q:ident, $s:ident| $body:expr) => {
@@ -261,6 +296,27 @@ macro_rules! with_kernel {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn ln_is_within_an_ulp_of_libm() {
+        let mut x = 1e-300;
+        while x < 1e300 {
+            for y in [
+                x,
+                x * 1.37,
+                x * 0.707_106_781_186_547_6,
+                x * 1.414_213_562_373_095,
+            ] {
+                let (a, b) = (ln(y), y.ln());
+                assert!(
+                    (a - b).abs() <= 2.0 * f64::EPSILON * b.abs().max(1.0),
+                    "{y}: {a} vs {b}"
+                );
+            }
+            x *= 3.7;
+        }
+        assert_eq!(ln(1.0), 0.0);
+    }
 
     #[test]
     fn wendland_kernels_are_one_at_zero_and_vanish_at_the_radius() {

@@ -409,6 +409,57 @@ fn check_finite(x: &Mat<f64>) -> Result<(), MorphError> {
     }
 }
 
+/// Lanes of the dense sum: independent partial sums, so that the compiler may
+/// evaluate several centres at once (a single running sum is a serial chain it must
+/// not reorder).
+const LANES: usize = 8;
+
+/// sum_i w_i phi(|p - c_i|) over every centre, with the centres as arrays.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn dense_sum<K: RadialKernel>(
+    kernel: K,
+    p: &[f64; 3],
+    cx: &[f64],
+    cy: &[f64],
+    cz: &[f64],
+    w0: &[f64],
+    w1: &[f64],
+    w2: &[f64],
+) -> [f64; 3] {
+    let n = cx.len();
+    let full = n - n % LANES;
+    let mut a0 = [0.0; LANES];
+    let mut a1 = [0.0; LANES];
+    let mut a2 = [0.0; LANES];
+    let mut i = 0;
+    while i < full {
+        let (x, y, z) = (&cx[i..i + LANES], &cy[i..i + LANES], &cz[i..i + LANES]);
+        let (u, v, w) = (&w0[i..i + LANES], &w1[i..i + LANES], &w2[i..i + LANES]);
+        for l in 0..LANES {
+            let (dx, dy, dz) = (p[0] - x[l], p[1] - y[l], p[2] - z[l]);
+            let phi = kernel.phi((dx * dx + dy * dy + dz * dz).sqrt());
+            a0[l] += u[l] * phi;
+            a1[l] += v[l] * phi;
+            a2[l] += w[l] * phi;
+        }
+        i += LANES;
+    }
+    let mut s = [
+        a0.iter().sum::<f64>(),
+        a1.iter().sum::<f64>(),
+        a2.iter().sum::<f64>(),
+    ];
+    for j in full..n {
+        let (dx, dy, dz) = (p[0] - cx[j], p[1] - cy[j], p[2] - cz[j]);
+        let phi = kernel.phi((dx * dx + dy * dy + dz * dz).sqrt());
+        s[0] += w0[j] * phi;
+        s[1] += w1[j] * phi;
+        s[2] += w2[j] * phi;
+    }
+    s
+}
+
 impl RbfInterpolant {
     pub fn centres(&self) -> &[[f64; 3]] {
         &self.centres
@@ -460,13 +511,7 @@ impl RbfInterpolant {
                             s[2] += self.weights[i][2] * phi;
                         }
                     } else {
-                        for i in 0..cx.len() {
-                            let (x, y, z) = (p[0] - cx[i], p[1] - cy[i], p[2] - cz[i]);
-                            let phi = kernel.phi((x * x + y * y + z * z).sqrt());
-                            s[0] += w0[i] * phi;
-                            s[1] += w1[i] * phi;
-                            s[2] += w2[i] * phi;
-                        }
+                        s = dense_sum(kernel, p, &cx, &cy, &cz, &w0, &w1, &w2);
                     }
                     if terms > 0 {
                         poly_row(p, &self.shift, self.scale, terms, &mut row);
