@@ -98,6 +98,7 @@ global_kernel!(Gaussian, "phi = exp(-r^2).", None, |r| (-(r * r)).exp());
 /// half the time of a thin-plate-spline evaluation). Zero, subnormal, negative and
 /// non-finite arguments are the caller's to avoid (kernels only take r > 0).
 #[inline(always)]
+#[allow(clippy::excessive_precision)] // the constants as musl and fdlibm publish them
 pub fn ln(x: f64) -> f64 {
     const LN2_HI: f64 = 6.931_471_803_691_238_164_90e-1;
     const LN2_LO: f64 = 1.908_214_929_270_587_700_02e-10;
