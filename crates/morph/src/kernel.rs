@@ -305,8 +305,8 @@ mod tests {
             for y in [
                 x,
                 x * 1.37,
-                x * 0.707_106_781_186_547_6,
-                x * 1.414_213_562_373_095,
+                x * std::f64::consts::FRAC_1_SQRT_2,
+                x * std::f64::consts::SQRT_2,
             ] {
                 let (a, b) = (ln(y), y.ln());
                 assert!(
