@@ -107,11 +107,14 @@ def main():
         rows.append((name, (n + 1) ** 3, s, r["centres"], ours_t, r["seconds"], peer_t, fit_s, eval_s))
     print(f"\nkernel {args.kernel}; meshmorph: whole `morph` process (read VTU, fit, evaluate, quality, write VTU), "
           f"median of {args.repeat}; scipy: fit + evaluate in its process, median of {args.peer_repeat}")
+    print("process ratio: scipy's whole process / ours; work ratio: scipy's fit + evaluate / ours")
     print(f"{'case':<8} {'nodes':>9} {'sources':>8} {'centres':>8} {'ours s':>8} {'fit':>6} {'eval':>6} "
-          f"{'scipy s':>8} {'fit':>7} {'eval':>7} {'ratio':>6}")
+          f"{'scipy s':>8} {'fit':>7} {'eval':>7} {'process':>8} {'work':>6}")
     for name, nodes, s, centres, t, secs, pt, fit_s, eval_s in rows:
+        work = secs.get("fit", 0) + secs.get("evaluate", 0)
         print(f"{name:<8} {nodes:>9} {s:>8} {centres:>8} {t:>8.2f} {secs.get('fit', 0):>6.2f} "
-              f"{secs.get('evaluate', 0):>6.2f} {pt:>8.2f} {fit_s:>7.2f} {eval_s:>7.2f} {(fit_s + eval_s) / t:>5.1f}x")
+              f"{secs.get('evaluate', 0):>6.2f} {pt:>8.2f} {fit_s:>7.2f} {eval_s:>7.2f} {pt / t:>7.1f}x "
+              f"{(fit_s + eval_s) / max(work, 1e-9):>5.1f}x")
 
 
 if __name__ == "__main__":

@@ -45,18 +45,32 @@ pub fn outward_faces(t: CellType) -> &'static [&'static [usize]] {
 
 /// Faces of the 3D cells used by exactly one cell, outward, as point indices; then
 /// the 2D cells' corners. Polyhedra give their own faces.
+///
+/// Faces are matched by their sorted corners: faces of up to four corners (every
+/// fixed type) through one sort of fixed-size keys, larger polyhedron faces through
+/// a map. Boundary faces come out in the order their cells list them.
 pub fn boundary_faces(mesh: &Mesh) -> Vec<Vec<usize>> {
-    let mut count: HashMap<Vec<usize>, (usize, Vec<usize>)> = HashMap::new();
-    let mut order: Vec<Vec<usize>> = Vec::new();
+    // Every face, flat: nodes[offsets[f]..offsets[f + 1]].
+    let mut nodes: Vec<usize> = Vec::new();
+    let mut offsets: Vec<usize> = vec![0];
+    let mut small: Vec<([usize; 4], usize)> = Vec::new();
+    let mut large: HashMap<Vec<usize>, (usize, usize)> = HashMap::new();
     let mut surface: Vec<Vec<usize>> = Vec::new();
-    let mut add = |face: Vec<usize>| {
-        let mut key = face.clone();
-        key.sort_unstable();
-        let e = count.entry(key.clone()).or_insert_with(|| {
-            order.push(key);
-            (0, face)
-        });
-        e.0 += 1;
+    let mut add = |face: &mut dyn Iterator<Item = usize>| {
+        let f = offsets.len() - 1;
+        nodes.extend(face);
+        offsets.push(nodes.len());
+        let this = &nodes[offsets[f]..];
+        if this.len() <= 4 {
+            let mut key = [usize::MAX; 4];
+            key[..this.len()].copy_from_slice(this);
+            key.sort_unstable();
+            small.push((key, f));
+        } else {
+            let mut key = this.to_vec();
+            key.sort_unstable();
+            large.entry(key).or_insert((0, f)).0 += 1;
+        }
     };
     for b in mesh.cells() {
         let t = b.cell_type();
@@ -65,7 +79,7 @@ pub fn boundary_faces(mesh: &Mesh) -> Vec<Vec<usize>> {
                 if let Some(f) = b.faces() {
                     for c in 0..b.len() {
                         for face in f.cell_faces(c) {
-                            add(face.to_vec());
+                            add(&mut face.iter().copied());
                         }
                     }
                 }
@@ -73,7 +87,7 @@ pub fn boundary_faces(mesh: &Mesh) -> Vec<Vec<usize>> {
             3 => {
                 for cell in b.iter() {
                     for face in outward_faces(t) {
-                        add(face.iter().map(|&k| cell[k]).collect());
+                        add(&mut face.iter().map(|&k| cell[k]));
                     }
                 }
             }
@@ -90,9 +104,24 @@ pub fn boundary_faces(mesh: &Mesh) -> Vec<Vec<usize>> {
             _ => {}
         }
     }
-    let mut out: Vec<Vec<usize>> = order
+    small.sort_unstable();
+    let mut kept: Vec<usize> = Vec::new();
+    let mut i = 0;
+    while i < small.len() {
+        let mut j = i + 1;
+        while j < small.len() && small[j].0 == small[i].0 {
+            j += 1;
+        }
+        if j == i + 1 {
+            kept.push(small[i].1);
+        }
+        i = j;
+    }
+    kept.extend(large.into_values().filter(|(n, _)| *n == 1).map(|(_, f)| f));
+    kept.sort_unstable();
+    let mut out: Vec<Vec<usize>> = kept
         .into_iter()
-        .filter_map(|k| count.remove(&k).filter(|(n, _)| *n == 1).map(|(_, f)| f))
+        .map(|f| nodes[offsets[f]..offsets[f + 1]].to_vec())
         .collect();
     out.extend(surface);
     out
