@@ -368,3 +368,37 @@ pub fn hex_block(n: usize) -> Mesh {
     })
     .expect("mesh")
 }
+
+/// `hex_block(3)` with its middle hex split into six pyramids around its centre:
+/// conforming, since each pyramid's base is one of the hex's faces.
+pub fn hexes_and_pyramids() -> Mesh {
+    let block = hex_block(3);
+    let hexes = &block.cells()[0];
+    let middle = 13;
+    let corners = hexes.cell(middle).to_vec();
+    let mut points = block.points().to_vec();
+    let centre = [0, 1, 2].map(|k| corners.iter().map(|&p| points[p][k]).sum::<f64>() / 8.0);
+    points.push(centre);
+    let apex = points.len() - 1;
+    let hex_conn: Vec<usize> = hexes
+        .iter()
+        .enumerate()
+        .filter(|(i, _)| *i != middle)
+        .flat_map(|(_, c)| c.to_vec())
+        .collect();
+    let mut pyramids = Vec::new();
+    for face in meshmorph_core::surface::outward_faces(CellType::Hexahedron) {
+        // The base's normal must point at the apex: the outward face reversed.
+        pyramids.extend(face.iter().rev().map(|&k| corners[k]));
+        pyramids.push(apex);
+    }
+    Mesh::try_new(MeshParts {
+        points,
+        cells: vec![
+            CellBlock::new(CellType::Hexahedron, hex_conn).expect("hexes"),
+            CellBlock::new(CellType::Pyramid, pyramids).expect("pyramids"),
+        ],
+        ..MeshParts::default()
+    })
+    .expect("mesh")
+}

@@ -259,40 +259,6 @@ fn det(a: [f64; 3], b: [f64; 3], c: [f64; 3]) -> f64 {
         + a[2] * (b[0] * c[1] - b[1] * c[0])
 }
 
-/// `hex_block(3)` with its middle hex split into six pyramids around its centre:
-/// conforming, since each pyramid's base is one of the hex's faces.
-fn hexes_and_pyramids() -> Mesh {
-    let block = hex_block(3);
-    let hexes = &block.cells()[0];
-    let middle = 13;
-    let corners = hexes.cell(middle).to_vec();
-    let mut points = block.points().to_vec();
-    let centre = [0, 1, 2].map(|k| corners.iter().map(|&p| points[p][k]).sum::<f64>() / 8.0);
-    points.push(centre);
-    let apex = points.len() - 1;
-    let mut hex_conn = Vec::new();
-    for (i, c) in hexes.iter().enumerate() {
-        if i != middle {
-            hex_conn.extend_from_slice(c);
-        }
-    }
-    let mut pyramids = Vec::new();
-    for face in meshmorph_core::surface::outward_faces(CellType::Hexahedron) {
-        // The base's normal must point at the apex: the outward face reversed.
-        pyramids.extend(face.iter().rev().map(|&k| corners[k]));
-        pyramids.push(apex);
-    }
-    Mesh::try_new(meshmorph_core::MeshParts {
-        points,
-        cells: vec![
-            meshmorph_core::CellBlock::new(CellType::Hexahedron, hex_conn).expect("hexes"),
-            meshmorph_core::CellBlock::new(CellType::Pyramid, pyramids).expect("pyramids"),
-        ],
-        ..Default::default()
-    })
-    .expect("mesh")
-}
-
 #[test]
 fn vtk_reads_what_we_write() {
     let Some(python) = oracle_python() else {

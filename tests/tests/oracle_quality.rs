@@ -54,37 +54,6 @@ fn ours(mesh: &Mesh) -> Vec<Option<f64>> {
     out
 }
 
-/// `hex_block(3)` with its middle hex split into six pyramids around its centre.
-fn hexes_and_pyramids() -> Mesh {
-    use meshmorph_core::{CellBlock, CellType};
-    let block = hex_block(3);
-    let hexes = &block.cells()[0];
-    let corners = hexes.cell(13).to_vec();
-    let mut points = block.points().to_vec();
-    points.push([0, 1, 2].map(|k| corners.iter().map(|&p| points[p][k]).sum::<f64>() / 8.0));
-    let apex = points.len() - 1;
-    let mut pyramids = Vec::new();
-    for face in meshmorph_core::surface::outward_faces(CellType::Hexahedron) {
-        pyramids.extend(face.iter().rev().map(|&k| corners[k]));
-        pyramids.push(apex);
-    }
-    let hex_conn: Vec<usize> = hexes
-        .iter()
-        .enumerate()
-        .filter(|(i, _)| *i != 13)
-        .flat_map(|(_, c)| c.to_vec())
-        .collect();
-    Mesh::try_new(MeshParts {
-        points,
-        cells: vec![
-            CellBlock::new(CellType::Hexahedron, hex_conn).expect("hexes"),
-            CellBlock::new(CellType::Pyramid, pyramids).expect("pyramids"),
-        ],
-        ..MeshParts::default()
-    })
-    .expect("mesh")
-}
-
 /// An n x n grid of quads in z = 0, slightly skewed.
 fn quad_grid(n: usize) -> Mesh {
     use meshmorph_core::{CellBlock, CellType};

@@ -221,7 +221,20 @@ fn fit_with<K: RadialKernel>(
         };
         (w, p, None)
     };
-    let interpolant = RbfInterpolant {
+    Ok(RbfInterpolant {
+        tree,
+        ..assemble(settings, centres, (weights, poly), shift, scale)
+    })
+}
+
+fn assemble(
+    settings: &RbfSettings,
+    centres: &[[f64; 3]],
+    (weights, poly): Solved,
+    shift: [f64; 3],
+    scale: f64,
+) -> RbfInterpolant {
+    RbfInterpolant {
         kernel: settings.kernel,
         polynomial: settings.polynomial,
         dimension: settings.dimension,
@@ -230,9 +243,8 @@ fn fit_with<K: RadialKernel>(
         poly,
         shift,
         scale,
-        tree,
-    };
-    Ok(interpolant)
+        tree: None,
+    }
 }
 
 /// An interpolant on `centres` whose kernel matrix `solve` inverts (a factor kept
@@ -245,18 +257,8 @@ pub(crate) fn from_solver(
 ) -> Result<RbfInterpolant, MorphError> {
     let (shift, scale) = frame(centres);
     let terms = terms(settings.polynomial, settings.dimension);
-    let (weights, poly) = schur_solve(solve, centres, displacements, shift, scale, terms)?;
-    Ok(RbfInterpolant {
-        kernel: settings.kernel,
-        polynomial: settings.polynomial,
-        dimension: settings.dimension,
-        centres: centres.to_vec(),
-        weights,
-        poly,
-        shift,
-        scale,
-        tree: None,
-    })
+    let solved = schur_solve(solve, centres, displacements, shift, scale, terms)?;
+    Ok(assemble(settings, centres, solved, shift, scale))
 }
 
 /// The polynomial block P (n x terms).
