@@ -334,3 +334,99 @@ fn idw_and_greedy_rbf_from_the_command_line() {
         }
     }
 }
+
+#[test]
+fn spec_sets_ids_ranges_and_a_displacement_file() {
+    let dir = tempfile::tempdir().expect("tmp");
+    let input = Path::new(env!("CARGO_MANIFEST_DIR")).join("../fixtures/plate_spcd.bdf");
+    // The same morph as the deck's own SPC/SPCD, said by a spec: the SPC set's nodes
+    // fixed, then the right edge (ids 5, 10, ..., 25) moved by a CSV file.
+    std::fs::write(
+        dir.path().join("motion.toml"),
+        "[[group]]\nselect = { set = \"spc_1\" }\nmotion = \"fixed\"\n\
+         [[group]]\nselect = { ids = [5, \"10-10\", 15, \"20-20\", 25] }\nmotion = { displacement_file = \"right.csv\" }\n",
+    )
+    .expect("spec");
+    std::fs::write(
+        dir.path().join("right.csv"),
+        "id, dx, dy, dz\n# the right edge\n5, 0.1, 0, 0\n10, 0.1, 0, 0\n15, 0.1, 0, 0\n20, 0.1, 0, 0\n25, 0.1, 0, 0\n",
+    )
+    .expect("csv");
+    let out = dir.path().join("plate.vtu");
+    let r = run(&[
+        "morph".as_ref(),
+        input.as_os_str(),
+        "-o".as_ref(),
+        out.as_os_str(),
+        "--motion".as_ref(),
+        dir.path().join("motion.toml").as_os_str(),
+    ]);
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    let registry = Registry::default();
+    let before = registry.read(&input, None).expect("deck");
+    let after = registry.read(&out, None).expect("vtu");
+    for (p, q) in before.points().iter().zip(after.points()) {
+        assert!((q[0] - p[0] * 1.025).abs() < 1e-9, "{p:?} -> {q:?}");
+    }
+    // A CSV row that is not a number is located.
+    std::fs::write(dir.path().join("right.csv"), "5, 0.1, zero, 0\n").expect("csv");
+    let r = run(&[
+        "morph".as_ref(),
+        input.as_os_str(),
+        "-o".as_ref(),
+        out.as_os_str(),
+        "--motion".as_ref(),
+        dir.path().join("motion.toml").as_os_str(),
+    ]);
+    let err = String::from_utf8_lossy(&r.stderr);
+    assert_eq!(r.status.code(), Some(2), "{err}");
+    assert!(err.contains("right.csv:1") && err.contains("zero"), "{err}");
+}
+
+#[test]
+fn nodes_slide_on_a_triangulated_surface_and_past_its_edge() {
+    let dir = tempfile::tempdir().expect("tmp");
+    // Two triangles covering only x, y in [0, 0.6] of the cube's top face z = 1.
+    std::fs::write(
+        dir.path().join("top.obj"),
+        "v 0 0 1\nv 0.6 0 1\nv 0.6 0.6 1\nv 0 0.6 1\nf 1 2 3\nf 1 3 4\n",
+    )
+    .expect("obj");
+    std::fs::write(
+        dir.path().join("motion.toml"),
+        "[[group]]\nselect = { plane = { point = [0, 0, 0], normal = [0, 0, 1] } }\nmotion = \"fixed\"\n\
+         [[group]]\nselect = { plane = { point = [0, 0, 1], normal = [0, 0, 1] } }\nslide = { surface = \"top.obj\" }\n\
+         [[group]]\nselect = { sphere = { center = [0.5, 0.5, 0.5], radius = 0.2 } }\nmotion = { translate = [0.05, 0.05, 0.05] }\n",
+    )
+    .expect("spec");
+    let input = examples().join("hole3d/block_with_cavity.msh");
+    let out = dir.path().join("out.vtu");
+    let r = run(&[
+        "morph".as_ref(),
+        input.as_os_str(),
+        "-o".as_ref(),
+        out.as_os_str(),
+        "--motion".as_ref(),
+        dir.path().join("motion.toml").as_os_str(),
+    ]);
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    let registry = Registry::default();
+    let before = registry.read(&input, None).expect("in");
+    let after = registry.read(&out, None).expect("out");
+    let mut outside = 0;
+    let mut moved = 0;
+    for (p, q) in before.points().iter().zip(after.points()) {
+        if (p[2] - 1.0).abs() < 1e-9 {
+            assert!((q[2] - 1.0).abs() < 1e-12, "a top node left the surface: {q:?}");
+            if p[0] > 0.7 || p[1] > 0.7 {
+                // Past the triangles' edge: on their plane, not pulled back to the edge.
+                outside += 1;
+                assert!(q[0] > 0.65 || q[1] > 0.65, "{p:?} -> {q:?}");
+            }
+            if dist(*p, *q) > 1e-6 {
+                moved += 1;
+            }
+        }
+    }
+    assert!(outside > 20 && moved > 10, "{outside} outside, {moved} moved");
+}
