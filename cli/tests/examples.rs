@@ -417,7 +417,10 @@ fn nodes_slide_on_a_triangulated_surface_and_past_its_edge() {
     let mut moved = 0;
     for (p, q) in before.points().iter().zip(after.points()) {
         if (p[2] - 1.0).abs() < 1e-9 {
-            assert!((q[2] - 1.0).abs() < 1e-12, "a top node left the surface: {q:?}");
+            assert!(
+                (q[2] - 1.0).abs() < 1e-12,
+                "a top node left the surface: {q:?}"
+            );
             if p[0] > 0.7 || p[1] > 0.7 {
                 // Past the triangles' edge: on their plane, not pulled back to the edge.
                 outside += 1;
@@ -428,5 +431,8 @@ fn nodes_slide_on_a_triangulated_surface_and_past_its_edge() {
             }
         }
     }
-    assert!(outside > 20 && moved > 10, "{outside} outside, {moved} moved");
+    assert!(
+        outside > 20 && moved > 10,
+        "{outside} outside, {moved} moved"
+    );
 }

@@ -16,8 +16,13 @@
 //!   numerically semi-definite, the LBL^T route below, checked by its residual);
 //! - positive definite kernel with a polynomial: Cholesky of M and the small Schur
 //!   complement `P^T M^-1 P` (an exact block elimination);
-//! - conditionally positive definite kernel (linear, cubic, quintic, tps, mq): the
-//!   symmetric indefinite saddle system through Bunch-Kaufman LBL^T;
+//! - conditionally positive definite kernel (linear, cubic, tps, mq) with the
+//!   polynomial it needs: the kernel matrix is positive definite on the null space of
+//!   P^T, so Householder QR of P, a two-sided update of M, and Cholesky of the
+//!   trailing block (Beatson, Light and Billings' approach);
+//! - otherwise (quintic with a linear term, or when that Cholesky fails): the
+//!   symmetric indefinite saddle system through Bunch-Kaufman LBL^T, checked by its
+//!   residual;
 //! - compact support (Wendland): M is sparse (neighbours within the radius from a
 //!   kd-tree), factored by sparse Cholesky, with the same Schur step for the
 //!   polynomial.
@@ -217,6 +222,23 @@ fn fit_with<K: RadialKernel>(
                 Ok(x) => x,
                 Err(_) => solve_saddle(m, centres, displacements, shift, scale, terms)?,
             },
+            // Conditionally positive definite, with the polynomial it needs: the
+            // kernel matrix is positive definite on the polynomials' null space.
+            false
+                if kernel
+                    .min_degree()
+                    .is_some_and(|d| d as usize + 1 <= terms.min(2)) =>
+            {
+                match solve_null_space(m, centres, displacements, shift, scale, terms) {
+                    Ok(x) => x,
+                    Err(_) => {
+                        let m = Mat::<f64>::from_fn(n, n, |i, j| {
+                            kernel.phi(distance(&centres[i], &centres[j]))
+                        });
+                        solve_saddle(m, centres, displacements, shift, scale, terms)?
+                    }
+                }
+            }
             false => solve_saddle(m, centres, displacements, shift, scale, terms)?,
         };
         (w, p, None)
@@ -361,6 +383,117 @@ pub(crate) fn schur_solve(
         .map(|i| [lambda[(i, 0)], lambda[(i, 1)], lambda[(i, 2)]])
         .collect();
     let c = (0..terms)
+        .map(|i| [beta[(i, 0)], beta[(i, 1)], beta[(i, 2)]])
+        .collect();
+    Ok((w, c))
+}
+
+/// Householder reflectors of P = Q [R; 0]: (v, tau) per column, and R.
+fn householder(p: &Mat<f64>) -> (Vec<(Vec<f64>, f64)>, Vec<Vec<f64>>) {
+    let (n, k) = (p.nrows(), p.ncols());
+    let mut a: Vec<Vec<f64>> = (0..k)
+        .map(|j| (0..n).map(|i| p[(i, j)]).collect())
+        .collect();
+    let mut reflectors = Vec::with_capacity(k);
+    for j in 0..k {
+        let norm = a[j][j..].iter().map(|x| x * x).sum::<f64>().sqrt();
+        let alpha = if a[j][j] > 0.0 { -norm } else { norm };
+        let mut v = vec![0.0; n];
+        v[j..].copy_from_slice(&a[j][j..]);
+        v[j] -= alpha;
+        let vv: f64 = v.iter().map(|x| x * x).sum();
+        let tau = if vv > 0.0 { 2.0 / vv } else { 0.0 };
+        for col in a.iter_mut().skip(j) {
+            let dot: f64 = v[j..].iter().zip(&col[j..]).map(|(x, y)| x * y).sum();
+            for (c, x) in col[j..].iter_mut().zip(&v[j..]) {
+                *c -= tau * dot * x;
+            }
+        }
+        reflectors.push((v, tau));
+    }
+    let r = (0..k).map(|i| (0..k).map(|j| a[j][i]).collect()).collect();
+    (reflectors, r)
+}
+
+/// x <- H x for each reflector in turn (H = I - tau v v^T), on every column of x.
+fn reflect(reflectors: &[(Vec<f64>, f64)], x: &mut Mat<f64>, reverse: bool) {
+    let order: Vec<usize> = if reverse {
+        (0..reflectors.len()).rev().collect()
+    } else {
+        (0..reflectors.len()).collect()
+    };
+    for j in order {
+        let (v, tau) = &reflectors[j];
+        for c in 0..x.ncols() {
+            let dot: f64 = (0..x.nrows()).map(|i| v[i] * x[(i, c)]).sum();
+            for i in 0..x.nrows() {
+                x[(i, c)] -= tau * dot * v[i];
+            }
+        }
+    }
+}
+
+/// The saddle system of a conditionally positive definite kernel through the null
+/// space of P^T: with P = Q [R; 0] and lambda = Q [0; y], Z^T M Z y = (Q^T d)_2 is
+/// positive definite (Cholesky, about half the cost of LBL^T) and
+/// R beta = (Q^T d)_1 - (Q^T M Q)_12 y.
+fn solve_null_space(
+    mut m: Mat<f64>,
+    centres: &[[f64; 3]],
+    displacements: &[[f64; 3]],
+    shift: [f64; 3],
+    scale: f64,
+    terms: usize,
+) -> Result<Solved, MorphError> {
+    let n = centres.len();
+    let k = terms;
+    let p = p_matrix(centres, shift, scale, terms);
+    let (reflectors, r) = householder(&p);
+    // M <- H M H for each reflector: a symmetric rank-two update.
+    for (v, tau) in &reflectors {
+        let vm = Mat::<f64>::from_fn(n, 1, |i, _| v[i]);
+        let w = &m * &vm;
+        let vw: f64 = (0..n).map(|i| v[i] * w[(i, 0)]).sum();
+        let c = tau * tau * vw;
+        for j in 0..n {
+            let (vj, wj) = (v[j], w[(j, 0)]);
+            for i in 0..n {
+                m[(i, j)] += -tau * (v[i] * wj + w[(i, 0)] * vj) + c * v[i] * vj;
+            }
+        }
+    }
+    let mut d = rhs(displacements, 0);
+    reflect(&reflectors, &mut d, false);
+    let a22 = m.submatrix(k, k, n - k, n - k).to_owned();
+    let llt = a22
+        .llt(Side::Lower)
+        .map_err(|_| MorphError::Singular("not positive definite on the null space".into()))?;
+    let mut y = d.submatrix(k, 0, n - k, 3).to_owned();
+    llt.solve_in_place(y.as_mut());
+    let a12y = m.submatrix(0, k, k, n - k) * &y;
+    let mut beta = Mat::<f64>::from_fn(k, 3, |i, c| d[(i, c)] - a12y[(i, c)]);
+    for c in 0..3 {
+        for i in (0..k).rev() {
+            let mut v = beta[(i, c)];
+            for j in i + 1..k {
+                v -= r[i][j] * beta[(j, c)];
+            }
+            if r[i][i] == 0.0 {
+                return Err(MorphError::Singular(
+                    "the sources do not fix the polynomial (all on one plane or line?)".into(),
+                ));
+            }
+            beta[(i, c)] = v / r[i][i];
+        }
+    }
+    let mut lambda = Mat::<f64>::from_fn(n, 3, |i, c| if i < k { 0.0 } else { y[(i - k, c)] });
+    reflect(&reflectors, &mut lambda, true);
+    check_finite(&lambda)?;
+    check_finite(&beta)?;
+    let w = (0..n)
+        .map(|i| [lambda[(i, 0)], lambda[(i, 1)], lambda[(i, 2)]])
+        .collect();
+    let c = (0..k)
         .map(|i| [beta[(i, 0)], beta[(i, 1)], beta[(i, 2)]])
         .collect();
     Ok((w, c))
