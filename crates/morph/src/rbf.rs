@@ -227,7 +227,7 @@ fn fit_with<K: RadialKernel>(
             false
                 if kernel
                     .min_degree()
-                    .is_some_and(|d| d as usize + 1 <= terms.min(2)) =>
+                    .is_some_and(|d| (d as usize) < terms.min(2)) =>
             {
                 match solve_null_space(m, centres, displacements, shift, scale, terms) {
                     Ok(x) => x,
@@ -388,8 +388,11 @@ pub(crate) fn schur_solve(
     Ok((w, c))
 }
 
-/// Householder reflectors of P = Q [R; 0]: (v, tau) per column, and R.
-fn householder(p: &Mat<f64>) -> (Vec<(Vec<f64>, f64)>, Vec<Vec<f64>>) {
+/// A Householder reflector I - tau v v^T.
+type Reflector = (Vec<f64>, f64);
+
+/// Householder reflectors of P = Q [R; 0]: one per column, and R (rows).
+fn householder(p: &Mat<f64>) -> (Vec<Reflector>, Vec<Vec<f64>>) {
     let (n, k) = (p.nrows(), p.ncols());
     let mut a: Vec<Vec<f64>> = (0..k)
         .map(|j| (0..n).map(|i| p[(i, j)]).collect())
@@ -416,7 +419,7 @@ fn householder(p: &Mat<f64>) -> (Vec<(Vec<f64>, f64)>, Vec<Vec<f64>>) {
 }
 
 /// x <- H x for each reflector in turn (H = I - tau v v^T), on every column of x.
-fn reflect(reflectors: &[(Vec<f64>, f64)], x: &mut Mat<f64>, reverse: bool) {
+fn reflect(reflectors: &[Reflector], x: &mut Mat<f64>, reverse: bool) {
     let order: Vec<usize> = if reverse {
         (0..reflectors.len()).rev().collect()
     } else {
