@@ -51,6 +51,10 @@ pub struct MorphArgs {
     /// Shepard's exponent.
     #[arg(long, default_value_t = 2.0)]
     pub power: f64,
+    /// IDW tree code: a cluster of sources smaller than THETA times its distance
+    /// counts as one (0: every source, exactly).
+    #[arg(long, default_value_t = 0.0, value_name = "THETA")]
+    pub tree_tolerance: f64,
     /// The motion spec (TOML); without it a Nastran deck's SPC/SPC1 nodes are the
     /// sources, moved by its SPCD cards (0 where none).
     #[arg(long, value_name = "SPEC.toml")]
@@ -131,11 +135,14 @@ fn method(args: &MorphArgs, dimension: usize) -> anyhow::Result<Method> {
                     }),
             })
         }
-        "idw" => Ok(Method::Idw(match args.weights.as_str() {
-            "shepard" => meshmorph_morph::idw::IdwWeights::Shepard { power: args.power },
-            "witteveen" => meshmorph_morph::idw::IdwWeights::WITTEVEEN,
-            w => bail!("--weights must be shepard or witteveen, not {w:?}"),
-        })),
+        "idw" => Ok(Method::Idw {
+            weights: match args.weights.as_str() {
+                "shepard" => meshmorph_morph::idw::IdwWeights::Shepard { power: args.power },
+                "witteveen" => meshmorph_morph::idw::IdwWeights::WITTEVEEN,
+                w => bail!("--weights must be shepard or witteveen, not {w:?}"),
+            },
+            tree_tolerance: args.tree_tolerance,
+        }),
         m => bail!("unknown --method {m:?} (rbf or idw)"),
     }
 }

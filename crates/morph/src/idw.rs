@@ -11,8 +11,14 @@
 //! sources' bounding box times `ldef_factor` (1). A node on a source takes its
 //! displacement exactly.
 //!
-//! Evaluation is direct (every source for every node), in parallel over nodes. Not
-//! yet here: the tree code (Luke et al.) and IDWarp's per-source rotations.
+//! Evaluation is direct (every source for every node) by default, in parallel over
+//! nodes. With a tolerance theta > 0 it is a tree code in the manner of Luke, Collins
+//! and Blades: an octree over the sources, each cell holding its sources' count,
+//! mean position and summed displacement; a cell whose size is below theta times its
+//! distance to the node counts as one weighted source at its mean, so a node costs
+//! O(log n) cells instead of n sources. Cells that hold the node itself are always
+//! opened, so a node on a source still takes its displacement exactly. Not yet here:
+//! IDWarp's per-source rotations.
 //!
 //! # References
 //! D. Shepard, "A two-dimensional interpolation function for irregularly-spaced data",
@@ -57,13 +63,106 @@ pub struct IdwInterpolant {
     ldef: f64,
     /// Below this distance a node sits on a source.
     coincident: f64,
+    tree: Option<Octree>,
+    theta: f64,
 }
 
+/// An octree cell: its sources' count, mean position, summed displacement, size;
+/// children (indices into `cells`) or, for a leaf, a range of `order`.
+#[derive(Debug, Clone)]
+struct Cell {
+    count: f64,
+    mean: [f64; 3],
+    sum: [f64; 3],
+    size: f64,
+    children: Vec<usize>,
+    leaf: std::ops::Range<usize>,
+}
+
+#[derive(Debug, Clone)]
+struct Octree {
+    cells: Vec<Cell>,
+    /// Source indices, grouped by leaf.
+    order: Vec<usize>,
+}
+
+const LEAF: usize = 16;
+
+fn build(
+    tree: &mut Octree,
+    sources: &[[f64; 3]],
+    d: &[[f64; 3]],
+    lo: usize,
+    hi: usize,
+    depth: usize,
+) -> usize {
+    let members = &tree.order[lo..hi];
+    let n = members.len() as f64;
+    let mut mean = [0.0; 3];
+    let mut sum = [0.0; 3];
+    let mut min = [f64::INFINITY; 3];
+    let mut max = [f64::NEG_INFINITY; 3];
+    for &i in members {
+        for k in 0..3 {
+            mean[k] += sources[i][k] / n;
+            sum[k] += d[i][k];
+            min[k] = min[k].min(sources[i][k]);
+            max[k] = max[k].max(sources[i][k]);
+        }
+    }
+    let size = (0..3).map(|k| max[k] - min[k]).fold(0.0, f64::max);
+    let id = tree.cells.len();
+    tree.cells.push(Cell {
+        count: n,
+        mean,
+        sum,
+        size,
+        children: Vec::new(),
+        leaf: lo..hi,
+    });
+    if hi - lo <= LEAF || size == 0.0 || depth > 40 {
+        return id;
+    }
+    // Split at the box's middle along each axis: eight octants.
+    let mid = [0, 1, 2].map(|k| 0.5 * (min[k] + max[k]));
+    let octant = |p: &[f64; 3]| (0..3).fold(0, |o, k| o | (((p[k] > mid[k]) as usize) << k));
+    tree.order[lo..hi].sort_by_key(|&i| octant(&sources[i]));
+    let mut children = Vec::new();
+    let mut start = lo;
+    while start < hi {
+        let o = octant(&sources[tree.order[start]]);
+        let mut end = start;
+        while end < hi && octant(&sources[tree.order[end]]) == o {
+            end += 1;
+        }
+        children.push(build(tree, sources, d, start, end, depth + 1));
+        start = end;
+    }
+    tree.cells[id].children = children;
+    id
+}
+
+/// Fit with direct evaluation.
 pub fn fit(
     weights: IdwWeights,
     sources: &[[f64; 3]],
     displacements: &[[f64; 3]],
 ) -> Result<IdwInterpolant, MorphError> {
+    fit_with_tree(weights, sources, displacements, 0.0)
+}
+
+/// Fit; with `theta > 0` evaluation goes through the tree code.
+pub fn fit_with_tree(
+    weights: IdwWeights,
+    sources: &[[f64; 3]],
+    displacements: &[[f64; 3]],
+    theta: f64,
+) -> Result<IdwInterpolant, MorphError> {
+    if !(theta.is_finite() && theta >= 0.0) {
+        return Err(MorphError::Input(format!(
+            "--tree-tolerance must be >= 0, not {theta}"
+        )));
+    }
     if sources.is_empty() {
         return Err(MorphError::Input(
             "IDW needs at least one source node".into(),
@@ -89,12 +188,22 @@ pub fn fit(
         IdwWeights::Witteveen { ldef_factor, .. } => ldef_factor * diagonal.max(f64::MIN_POSITIVE),
         IdwWeights::Shepard { .. } => 1.0,
     };
+    let tree = (theta > 0.0).then(|| {
+        let mut t = Octree {
+            cells: Vec::new(),
+            order: (0..sources.len()).collect(),
+        };
+        build(&mut t, sources, displacements, 0, sources.len(), 0);
+        t
+    });
     Ok(IdwInterpolant {
         sources: sources.to_vec(),
         displacements: displacements.to_vec(),
         weights,
         ldef,
         coincident: 1e-12 * diagonal.max(1e-300),
+        tree,
+        theta,
     })
 }
 
@@ -108,34 +217,83 @@ impl IdwInterpolant {
     }
 
     pub fn eval_one(&self, p: &[f64; 3]) -> [f64; 3] {
+        if let Some(tree) = &self.tree {
+            return self.eval_tree(tree, p);
+        }
         let mut num = [0.0; 3];
         let mut den = 0.0;
         for (s, d) in self.sources.iter().zip(&self.displacements) {
             let (x, y, z) = (p[0] - s[0], p[1] - s[1], p[2] - s[2]);
             let r2 = x * x + y * y + z * z;
-            let r = r2.sqrt();
-            if r <= self.coincident {
+            if r2.sqrt() <= self.coincident {
                 return *d;
             }
-            let w = match self.weights {
-                IdwWeights::Shepard { power: p } => {
-                    if p == 2.0 {
-                        1.0 / r2
-                    } else {
-                        1.0 / power(r, p)
-                    }
-                }
-                IdwWeights::Witteveen { a, b, alpha, .. } => {
-                    let q = self.ldef / r;
-                    power(q, a) + power(alpha * q, b)
-                }
-            };
+            let w = self.weight(r2);
             den += w;
             for k in 0..3 {
                 num[k] += w * d[k];
             }
         }
         [num[0] / den, num[1] / den, num[2] / den]
+    }
+
+    fn eval_tree(&self, tree: &Octree, p: &[f64; 3]) -> [f64; 3] {
+        let mut num = [0.0; 3];
+        let mut den = 0.0;
+        let mut stack = vec![0usize];
+        while let Some(c) = stack.pop() {
+            let cell = &tree.cells[c];
+            let (x, y, z) = (
+                p[0] - cell.mean[0],
+                p[1] - cell.mean[1],
+                p[2] - cell.mean[2],
+            );
+            let r2 = x * x + y * y + z * z;
+            let r = r2.sqrt();
+            // Far enough (and not holding the node): one source at the cell's mean.
+            if cell.size < self.theta * r && r > cell.size {
+                let w = self.weight(r2);
+                den += w * cell.count;
+                for (n, v) in num.iter_mut().zip(&cell.sum) {
+                    *n += w * v;
+                }
+            } else if cell.children.is_empty() {
+                for &i in &tree.order[cell.leaf.clone()] {
+                    let s = self.sources[i];
+                    let (x, y, z) = (p[0] - s[0], p[1] - s[1], p[2] - s[2]);
+                    let r2 = x * x + y * y + z * z;
+                    if r2.sqrt() <= self.coincident {
+                        return self.displacements[i];
+                    }
+                    let w = self.weight(r2);
+                    den += w;
+                    for (n, v) in num.iter_mut().zip(&self.displacements[i]) {
+                        *n += w * v;
+                    }
+                }
+            } else {
+                stack.extend(cell.children.iter().copied());
+            }
+        }
+        [num[0] / den, num[1] / den, num[2] / den]
+    }
+
+    /// The weight of a source at squared distance `r2`.
+    #[inline(always)]
+    fn weight(&self, r2: f64) -> f64 {
+        match self.weights {
+            IdwWeights::Shepard { power: p } => {
+                if p == 2.0 {
+                    1.0 / r2
+                } else {
+                    1.0 / power(r2.sqrt(), p)
+                }
+            }
+            IdwWeights::Witteveen { a, b, alpha, .. } => {
+                let q = self.ldef / r2.sqrt();
+                power(q, a) + power(alpha * q, b)
+            }
+        }
     }
 }
 
@@ -147,5 +305,49 @@ fn power(x: f64, e: f64) -> f64 {
         x.powi(e as i32)
     } else {
         x.powf(e)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn lcg(s: &mut u64) -> f64 {
+        *s = s
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        ((*s >> 11) as f64) / ((1u64 << 53) as f64)
+    }
+
+    #[test]
+    fn the_tree_code_is_close_to_direct_and_exact_at_sources() {
+        let mut s = 3;
+        let sources: Vec<[f64; 3]> = (0..3000).map(|_| [lcg(&mut s), lcg(&mut s), 0.0]).collect();
+        let d: Vec<[f64; 3]> = sources
+            .iter()
+            .map(|p| [0.1 * p[0], 0.05 * p[1] * p[1], 0.0])
+            .collect();
+        let targets: Vec<[f64; 3]> = (0..500)
+            .map(|_| [lcg(&mut s), lcg(&mut s), 0.3 * lcg(&mut s)])
+            .collect();
+        for weights in [IdwWeights::WITTEVEEN, IdwWeights::Shepard { power: 3.0 }] {
+            let direct = fit(weights, &sources, &d).expect("direct");
+            let tree = fit_with_tree(weights, &sources, &d, 0.3).expect("tree");
+            let (mut a, mut b) = (vec![[0.0; 3]; 500], vec![[0.0; 3]; 500]);
+            direct.eval(&targets, &mut a);
+            tree.eval(&targets, &mut b);
+            let worst = a
+                .iter()
+                .flatten()
+                .zip(b.iter().flatten())
+                .map(|(x, y)| (x - y).abs())
+                .fold(0.0, f64::max);
+            // Displacements are up to 0.1; the monopole error is a small part of that.
+            assert!(worst < 2e-3, "{weights:?}: tree code off by {worst}");
+            assert!(worst > 0.0, "the tree code must actually approximate");
+            let mut at = vec![[0.0; 3]; 10];
+            tree.eval(&sources[..10], &mut at);
+            assert_eq!(&at[..], &d[..10], "{weights:?}: exact at the sources");
+        }
     }
 }

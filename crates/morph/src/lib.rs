@@ -58,14 +58,18 @@ pub enum Method {
         settings: RbfSettings,
         greedy: Option<greedy::GreedySettings>,
     },
-    Idw(idw::IdwWeights),
+    Idw {
+        weights: idw::IdwWeights,
+        /// The tree code's opening tolerance (0: direct evaluation).
+        tree_tolerance: f64,
+    },
 }
 
 impl Method {
     pub fn name(&self) -> &'static str {
         match self {
             Method::Rbf { .. } => "rbf",
-            Method::Idw(_) => "idw",
+            Method::Idw { .. } => "idw",
         }
     }
 
@@ -95,8 +99,12 @@ impl Method {
                     p.insert("max_centres".into(), g.max_centres.to_string());
                 }
             }
-            Method::Idw(w) => match w {
+            Method::Idw {
+                weights: w,
+                tree_tolerance,
+            } => match w {
                 idw::IdwWeights::Shepard { power } => {
+                    p.insert("tree_tolerance".into(), tree_tolerance.to_string());
                     p.insert("weights".into(), "shepard".into());
                     p.insert("power".into(), power.to_string());
                 }
@@ -106,6 +114,7 @@ impl Method {
                     alpha,
                     ldef_factor,
                 } => {
+                    p.insert("tree_tolerance".into(), tree_tolerance.to_string());
                     p.insert("weights".into(), "witteveen".into());
                     p.insert("a".into(), a.to_string());
                     p.insert("b".into(), b.to_string());
@@ -164,7 +173,15 @@ pub fn fit(
             sources,
             displacements,
         )?)),
-        Method::Idw(w) => Ok(Interpolant::Idw(idw::fit(*w, sources, displacements)?)),
+        Method::Idw {
+            weights,
+            tree_tolerance,
+        } => Ok(Interpolant::Idw(idw::fit_with_tree(
+            *weights,
+            sources,
+            displacements,
+            *tree_tolerance,
+        )?)),
     }
 }
 
