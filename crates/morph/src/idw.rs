@@ -3,7 +3,8 @@
 //!
 //! # Formula
 //! ```text
-//! u(x) = sum_i w_i(x) d_i / sum_i w_i(x)
+//! u(x) = sum_i w_i(x) (d_i + S_i (x - x_i)) / sum_i w_i(x),   S_i = R_i - I (0 without
+//!                                                              a rotation)
 //! Shepard:             w(r) = r^-p
 //! Witteveen (IDWarp):  w(r) = (L_def / r)^a + (alpha L_def / r)^b
 //! ```
@@ -17,8 +18,14 @@
 //! mean position and summed displacement; a cell whose size is below theta times its
 //! distance to the node counts as one weighted source at its mean, so a node costs
 //! O(log n) cells instead of n sources. Cells that hold the node itself are always
-//! opened, so a node on a source still takes its displacement exactly. Not yet here:
-//! IDWarp's per-source rotations.
+//! opened, so a node on a source still takes its displacement exactly.
+//!
+//! Rotations (IDWarp's `useRotations`): a source may carry its rotation R_i, and then
+//! contributes d_i + (R_i - I)(x - x_i) instead of d_i, so that nodes near a turning
+//! boundary turn with it; a rigidly turning boundary is reproduced exactly. The morph
+//! driver passes the rotation of `rotate` motions (per increment); other sources have
+//! none. IDWarp estimates rotations of deforming surfaces from their normals; that is
+//! not done here.
 //!
 //! # References
 //! D. Shepard, "A two-dimensional interpolation function for irregularly-spaced data",
@@ -65,6 +72,16 @@ pub struct IdwInterpolant {
     coincident: f64,
     tree: Option<Octree>,
     theta: f64,
+    /// Per source, R - I: its rotation less the identity (IDWarp's useRotations),
+    /// so that a node near a turning source turns with it.
+    spins: Option<Vec<Spin>>,
+}
+
+/// R - I for a source's rotation R.
+pub type Spin = [[f64; 3]; 3];
+
+fn apply(s: &Spin, v: [f64; 3]) -> [f64; 3] {
+    [0, 1, 2].map(|r| s[r][0] * v[0] + s[r][1] * v[1] + s[r][2] * v[2])
 }
 
 /// An octree cell: its sources' count, mean position, summed displacement, size;
@@ -74,6 +91,9 @@ struct Cell {
     count: f64,
     mean: [f64; 3],
     sum: [f64; 3],
+    /// The sum of the members' spins S_i, and of S_i x_i.
+    spin: Spin,
+    spin_at: [f64; 3],
     size: f64,
     children: Vec<usize>,
     leaf: std::ops::Range<usize>,
@@ -92,6 +112,7 @@ fn build(
     tree: &mut Octree,
     sources: &[[f64; 3]],
     d: &[[f64; 3]],
+    spins: Option<&[Spin]>,
     lo: usize,
     hi: usize,
     depth: usize,
@@ -110,12 +131,27 @@ fn build(
             max[k] = max[k].max(sources[i][k]);
         }
     }
+    let mut spin = [[0.0; 3]; 3];
+    let mut spin_at = [0.0; 3];
+    if let Some(spins) = spins {
+        for &i in members {
+            let at = apply(&spins[i], sources[i]);
+            for r in 0..3 {
+                spin_at[r] += at[r];
+                for c in 0..3 {
+                    spin[r][c] += spins[i][r][c];
+                }
+            }
+        }
+    }
     let size = (0..3).map(|k| max[k] - min[k]).fold(0.0, f64::max);
     let id = tree.cells.len();
     tree.cells.push(Cell {
         count: n,
         mean,
         sum,
+        spin,
+        spin_at,
         size,
         children: Vec::new(),
         leaf: lo..hi,
@@ -135,7 +171,7 @@ fn build(
         while end < hi && octant(&sources[tree.order[end]]) == o {
             end += 1;
         }
-        children.push(build(tree, sources, d, start, end, depth + 1));
+        children.push(build(tree, sources, d, spins, start, end, depth + 1));
         start = end;
     }
     tree.cells[id].children = children;
@@ -158,6 +194,21 @@ pub fn fit_with_tree(
     displacements: &[[f64; 3]],
     theta: f64,
 ) -> Result<IdwInterpolant, MorphError> {
+    fit_with_rotations(weights, sources, displacements, None, theta)
+}
+
+/// Fit with a rotation per source (`spins[i]` = R_i - I): a node moves by
+/// sum_i w_i (d_i + S_i (x - x_i)) / sum_i w_i.
+pub fn fit_with_rotations(
+    weights: IdwWeights,
+    sources: &[[f64; 3]],
+    displacements: &[[f64; 3]],
+    spins: Option<&[Spin]>,
+    theta: f64,
+) -> Result<IdwInterpolant, MorphError> {
+    if spins.is_some_and(|s| s.len() != sources.len()) {
+        return Err(MorphError::Input("one rotation per source".into()));
+    }
     if !(theta.is_finite() && theta >= 0.0) {
         return Err(MorphError::Input(format!(
             "--tree-tolerance must be >= 0, not {theta}"
@@ -193,7 +244,7 @@ pub fn fit_with_tree(
             cells: Vec::new(),
             order: (0..sources.len()).collect(),
         };
-        build(&mut t, sources, displacements, 0, sources.len(), 0);
+        build(&mut t, sources, displacements, spins, 0, sources.len(), 0);
         t
     });
     Ok(IdwInterpolant {
@@ -204,6 +255,7 @@ pub fn fit_with_tree(
         coincident: 1e-12 * diagonal.max(1e-300),
         tree,
         theta,
+        spins: spins.map(<[Spin]>::to_vec),
     })
 }
 
@@ -222,7 +274,7 @@ impl IdwInterpolant {
         }
         let mut num = [0.0; 3];
         let mut den = 0.0;
-        for (s, d) in self.sources.iter().zip(&self.displacements) {
+        for (i, (s, d)) in self.sources.iter().zip(&self.displacements).enumerate() {
             let (x, y, z) = (p[0] - s[0], p[1] - s[1], p[2] - s[2]);
             let r2 = x * x + y * y + z * z;
             if r2.sqrt() <= self.coincident {
@@ -230,8 +282,12 @@ impl IdwInterpolant {
             }
             let w = self.weight(r2);
             den += w;
+            let turn = self
+                .spins
+                .as_ref()
+                .map_or([0.0; 3], |sp| apply(&sp[i], [x, y, z]));
             for k in 0..3 {
-                num[k] += w * d[k];
+                num[k] += w * (d[k] + turn[k]);
             }
         }
         [num[0] / den, num[1] / den, num[2] / den]
@@ -254,8 +310,9 @@ impl IdwInterpolant {
             if cell.size < self.theta * r && r > cell.size {
                 let w = self.weight(r2);
                 den += w * cell.count;
-                for (n, v) in num.iter_mut().zip(&cell.sum) {
-                    *n += w * v;
+                let turn = apply(&cell.spin, *p);
+                for k in 0..3 {
+                    num[k] += w * (cell.sum[k] + turn[k] - cell.spin_at[k]);
                 }
             } else if cell.children.is_empty() {
                 for &i in &tree.order[cell.leaf.clone()] {
@@ -267,8 +324,12 @@ impl IdwInterpolant {
                     }
                     let w = self.weight(r2);
                     den += w;
-                    for (n, v) in num.iter_mut().zip(&self.displacements[i]) {
-                        *n += w * v;
+                    let turn = self
+                        .spins
+                        .as_ref()
+                        .map_or([0.0; 3], |sp| apply(&sp[i], [x, y, z]));
+                    for k in 0..3 {
+                        num[k] += w * (self.displacements[i][k] + turn[k]);
                     }
                 }
             } else {
@@ -317,6 +378,56 @@ mod tests {
             .wrapping_mul(6364136223846793005)
             .wrapping_add(1442695040888963407);
         ((*s >> 11) as f64) / ((1u64 << 53) as f64)
+    }
+
+    #[test]
+    fn with_rotations_a_rigid_turn_is_reproduced_everywhere() {
+        let motion = crate::Motion::Rigid {
+            axis: [0.0, 0.0, 1.0],
+            origin: [0.5, 0.5, 0.0],
+            degrees: 30.0,
+            translate: [0.1, 0.0, 0.0],
+        };
+        let spin = motion.step_spin(1).expect("turns");
+        let mut s = 11;
+        let sources: Vec<[f64; 3]> = (0..200)
+            .map(|_| [lcg(&mut s), lcg(&mut s), lcg(&mut s)])
+            .collect();
+        let d: Vec<[f64; 3]> = sources
+            .iter()
+            .map(|p| crate::motion::sub(motion.at(*p, 1.0), *p))
+            .collect();
+        let spins = vec![spin; sources.len()];
+        let targets: Vec<[f64; 3]> = (0..100)
+            .map(|_| [lcg(&mut s), lcg(&mut s), lcg(&mut s)])
+            .collect();
+        for theta in [0.0, 0.5] {
+            let turning =
+                fit_with_rotations(IdwWeights::WITTEVEEN, &sources, &d, Some(&spins), theta)
+                    .expect("fit");
+            let plain =
+                fit_with_rotations(IdwWeights::WITTEVEEN, &sources, &d, None, theta).expect("fit");
+            let (mut a, mut b) = (vec![[0.0; 3]; 100], vec![[0.0; 3]; 100]);
+            turning.eval(&targets, &mut a);
+            plain.eval(&targets, &mut b);
+            let mut worst_turning: f64 = 0.0;
+            let mut worst_plain: f64 = 0.0;
+            for ((t, u), v) in targets.iter().zip(&a).zip(&b) {
+                let want = crate::motion::sub(motion.at(*t, 1.0), *t);
+                for k in 0..3 {
+                    worst_turning = worst_turning.max((u[k] - want[k]).abs());
+                    worst_plain = worst_plain.max((v[k] - want[k]).abs());
+                }
+            }
+            assert!(
+                worst_turning < 1e-12,
+                "theta {theta}: off by {worst_turning}"
+            );
+            assert!(
+                worst_plain > 1e-3,
+                "theta {theta}: without rotations IDW cannot turn"
+            );
+        }
     }
 
     #[test]

@@ -155,6 +155,16 @@ pub fn fit(
     sources: &[[f64; 3]],
     displacements: &[[f64; 3]],
 ) -> Result<Interpolant, MorphError> {
+    fit_turning(method, sources, displacements, None)
+}
+
+/// [`fit`], with each source's rotation (as R - I) for the methods that use it (IDW).
+pub fn fit_turning(
+    method: &Method,
+    sources: &[[f64; 3]],
+    displacements: &[[f64; 3]],
+    spins: Option<&[idw::Spin]>,
+) -> Result<Interpolant, MorphError> {
     match method {
         Method::Rbf {
             settings,
@@ -176,10 +186,11 @@ pub fn fit(
         Method::Idw {
             weights,
             tree_tolerance,
-        } => Ok(Interpolant::Idw(idw::fit_with_tree(
+        } => Ok(Interpolant::Idw(idw::fit_with_rotations(
             *weights,
             sources,
             displacements,
+            spins,
             *tree_tolerance,
         )?)),
     }
@@ -279,8 +290,20 @@ pub fn morph(
             .zip(&a_pos)
             .map(|(t, p)| motion::sub(*t, *p))
             .collect();
+        // Sources that turn carry their rotation (IDW uses it, as IDWarp does).
+        let spins: Option<Vec<idw::Spin>> = motion
+            .prescribed
+            .iter()
+            .any(|(_, m)| m.step_spin(steps).is_some())
+            .then(|| {
+                motion
+                    .prescribed
+                    .iter()
+                    .map(|(_, m)| m.step_spin(steps).unwrap_or([[0.0; 3]; 3]))
+                    .collect()
+            });
         let started = Instant::now();
-        let first = fit(method, &a_pos, &a_disp)?;
+        let first = fit_turning(method, &a_pos, &a_disp, spins.as_deref())?;
         add_time(&mut report, "fit", started);
         let (field, sources, wanted) = if b_nodes.is_empty() {
             (first, a_pos, a_disp)
@@ -306,7 +329,12 @@ pub fn morph(
             sources.extend_from_slice(&b_pos);
             let mut wanted = a_disp;
             wanted.extend_from_slice(&b_disp);
-            let both = fit(method, &sources, &wanted)?;
+            let both_spins = spins.as_ref().map(|s| {
+                let mut all = s.clone();
+                all.resize(sources.len(), [[0.0; 3]; 3]);
+                all
+            });
+            let both = fit_turning(method, &sources, &wanted, both_spins.as_deref())?;
             add_time(&mut report, "fit", started);
             (both, sources, wanted)
         };

@@ -39,6 +39,20 @@ impl Motion {
     }
 }
 
+impl Motion {
+    /// The rotation of one of `steps` increments, less the identity (`None` when
+    /// the motion does not turn).
+    pub fn step_spin(&self, steps: usize) -> Option<[[f64; 3]; 3]> {
+        let Motion::Rigid { axis, degrees, .. } = self else {
+            return None;
+        };
+        let angle = degrees.to_radians() / steps.max(1) as f64;
+        let columns =
+            [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]].map(|e| rotate(e, *axis, angle));
+        Some([0, 1, 2].map(|r| [0, 1, 2].map(|c| columns[c][r] - if r == c { 1.0 } else { 0.0 })))
+    }
+}
+
 pub(crate) fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
     [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
 }
