@@ -306,12 +306,15 @@ fn rhs(displacements: &[[f64; 3]], extra: usize) -> Mat<f64> {
     )
 }
 
-fn split(x: &Mat<f64>, n: usize, terms: usize) -> (Vec<[f64; 3]>, Vec<[f64; 3]>) {
-    let w = (0..n).map(|i| [x[(i, 0)], x[(i, 1)], x[(i, 2)]]).collect();
-    let p = (0..terms)
-        .map(|i| [x[(n + i, 0)], x[(n + i, 1)], x[(n + i, 2)]])
-        .collect();
-    (w, p)
+/// Rows `from..from + count` of a three-column matrix.
+fn rows(x: &Mat<f64>, from: usize, count: usize) -> Vec<[f64; 3]> {
+    (from..from + count)
+        .map(|i| [x[(i, 0)], x[(i, 1)], x[(i, 2)]])
+        .collect()
+}
+
+fn split(x: &Mat<f64>, n: usize, terms: usize) -> Solved {
+    (rows(x, 0, n), rows(x, n, terms))
 }
 
 pub(crate) type Solved = (Vec<[f64; 3]>, Vec<[f64; 3]>);
@@ -379,13 +382,7 @@ pub(crate) fn schur_solve(
     let mut lambda = &d - &p * &beta;
     solve(&mut lambda);
     check_finite(&lambda)?;
-    let w = (0..n)
-        .map(|i| [lambda[(i, 0)], lambda[(i, 1)], lambda[(i, 2)]])
-        .collect();
-    let c = (0..terms)
-        .map(|i| [beta[(i, 0)], beta[(i, 1)], beta[(i, 2)]])
-        .collect();
-    Ok((w, c))
+    Ok((rows(&lambda, 0, n), rows(&beta, 0, terms)))
 }
 
 /// A Householder reflector I - tau v v^T.
@@ -493,13 +490,7 @@ fn solve_null_space(
     reflect(&reflectors, &mut lambda, true);
     check_finite(&lambda)?;
     check_finite(&beta)?;
-    let w = (0..n)
-        .map(|i| [lambda[(i, 0)], lambda[(i, 1)], lambda[(i, 2)]])
-        .collect();
-    let c = (0..k)
-        .map(|i| [beta[(i, 0)], beta[(i, 1)], beta[(i, 2)]])
-        .collect();
-    Ok((w, c))
+    Ok((rows(&lambda, 0, n), rows(&beta, 0, k)))
 }
 
 /// The full saddle system by LBL^T (symmetric indefinite), checked by its residual.
