@@ -410,6 +410,18 @@ pub fn run(registry: &Registry, args: &MorphArgs) -> anyhow::Result<ExitCode> {
         .name;
     if in_format == "nastran" && out_format == "nastran" && args.output != Path::new("-") {
         write_deck(&args.input, &args.output, &mesh, &options)?;
+    } else if in_format == "fluent" && out_format == "fluent" && args.output != Path::new("-") {
+        // The case as read, with only its node coordinates changed.
+        let data = std::fs::read(&args.input).with_context(|| args.input.display().to_string())?;
+        let text = meshmorph_fluent::rewrite_coordinates(&data, mesh.points())
+            .map_err(|e| e.in_file(&args.input))?;
+        meshmorph_io::write_atomically(&args.output, |w| {
+            w.write_all(&text)
+                .map_err(|e| meshmorph_core::FormatError::Io {
+                    path: Some(args.output.clone()),
+                    source: e,
+                })
+        })?;
     } else {
         registry.write(&mesh, &args.output, args.to.as_deref(), &options)?;
     }

@@ -436,3 +436,92 @@ fn nodes_slide_on_a_triangulated_surface_and_past_its_edge() {
         "{outside} outside, {moved} moved"
     );
 }
+
+#[test]
+fn a_fluent_case_comes_back_with_only_its_coordinates_changed() {
+    let dir = tempfile::tempdir().expect("tmp");
+    let mesh = examples().join("hole3d/block_with_cavity.msh");
+    for format in ["ascii", "binary"] {
+        let case = dir.path().join(format!("case_{format}.cas"));
+        let r = run(&[
+            "convert".as_ref(),
+            mesh.as_os_str(),
+            case.as_os_str(),
+            "-O".as_ref(),
+            format!("format={format}").as_ref(),
+        ]);
+        assert!(r.status.success());
+        // A settings section this reader does not model must survive untouched.
+        let mut data = std::fs::read(&case).expect("case");
+        let settings = b"(37 (\n(relaxation-factor/pressure . 0.3)\n(\"quoted ) text\" #t)))\n";
+        data.extend_from_slice(settings);
+        std::fs::write(&case, &data).expect("case");
+        let out = dir.path().join(format!("morphed_{format}.cas"));
+        let r = run(&[
+            "morph".as_ref(),
+            case.as_os_str(),
+            "-o".as_ref(),
+            out.as_os_str(),
+            "--motion".as_ref(),
+            examples().join("hole3d/motion.toml").as_os_str(),
+        ]);
+        assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+        let after = std::fs::read(&out).expect("morphed");
+        assert!(
+            after.ends_with(settings),
+            "{format}: the settings section changed"
+        );
+        if format == "binary" {
+            assert_eq!(
+                after.len(),
+                data.len(),
+                "binary coordinates keep their size"
+            );
+        }
+        let a = meshmorph_fluent::read_fluent(&data).expect("before");
+        let b = meshmorph_fluent::read_fluent(&after).expect("after");
+        assert_eq!(a.faces, b.faces, "{format}: faces");
+        // Zones alike but for the line they start on (binary data holds '\n' bytes).
+        let cells = |m: &meshmorph_fluent::FluentMesh| {
+            m.cell_zones
+                .iter()
+                .map(|z| (z.id, z.first, z.last, z.element_type))
+                .collect::<Vec<_>>()
+        };
+        let faces = |m: &meshmorph_fluent::FluentMesh| {
+            m.face_zones
+                .iter()
+                .map(|z| (z.id, z.first, z.last, z.bc_type, z.table.clone()))
+                .collect::<Vec<_>>()
+        };
+        assert_eq!(cells(&a), cells(&b));
+        assert_eq!(faces(&a), faces(&b));
+        assert_eq!(a.zone_names, b.zone_names);
+        let (s, c) = 20f64.to_radians().sin_cos();
+        let mut cavity = 0;
+        for (p, q) in a.nodes.iter().zip(&b.nodes) {
+            if (dist(*p, [0.5; 3]) - 0.2).abs() < 1e-6 {
+                cavity += 1;
+                let (x, y) = (p[0] - 0.5, p[1] - 0.5);
+                let want = [0.5 + c * x - s * y + 0.05, 0.5 + s * x + c * y, p[2]];
+                assert!(dist(*q, want) < 1e-12, "{format}");
+            }
+        }
+        assert!(cavity > 50);
+        // Everything outside the node sections is byte for byte the same.
+        let outside = |d: &[u8], m: &meshmorph_fluent::FluentMesh| -> Vec<u8> {
+            let mut v = Vec::new();
+            let mut at = 0;
+            let mut bodies: Vec<(usize, usize)> =
+                m.node_zones.iter().filter_map(|z| z.body).collect();
+            bodies.sort();
+            for (s, e) in bodies {
+                v.extend_from_slice(&d[at..s]);
+                at = e;
+            }
+            v.extend_from_slice(&d[at..]);
+            v
+        };
+        assert_eq!(outside(&data, &a), outside(&after, &b), "{format}");
+    }
+}

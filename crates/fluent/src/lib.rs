@@ -38,7 +38,7 @@ use meshmorph_core::{FormatError, FormatInfo, Input, Mesh, MeshFormat, WriteOpti
 pub use cells::{fluent_to_mesh, ZONE, ZONE_TYPE};
 pub use model::FluentMesh;
 pub use read::read_fluent;
-pub use write::write_fluent;
+pub use write::{rewrite_coordinates, write_fluent};
 
 /// Read a Fluent file straight into a [`Mesh`].
 pub fn read_mesh(data: &[u8]) -> Result<Mesh, FormatError> {

@@ -32,6 +32,13 @@ pub struct NodeZone {
     pub last: u32,
     /// 0 virtual, 1 any, 2 boundary.
     pub kind: u32,
+    /// Coordinates per node (2 or 3).
+    pub dimension: u8,
+    /// 0 for ASCII, else the bytes of a binary coordinate (4 or 8).
+    pub binary_width: u8,
+    /// Where the coordinates sit in the file (after the body's `(`, up to the last
+    /// value), for rewriting them in place.
+    pub body: Option<(usize, usize)>,
 }
 
 /// Faces as node runs, with the cells on either side. The right-hand normal of a

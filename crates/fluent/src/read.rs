@@ -412,6 +412,13 @@ impl Reader<'_> {
             first,
             last,
             kind,
+            dimension: dim as u8,
+            binary_width: match index {
+                3000.. => 8,
+                2000.. => 4,
+                _ => 0,
+            },
+            body: None,
         });
         if !self.open_body() {
             return self.close(index);
@@ -436,6 +443,7 @@ impl Reader<'_> {
             self.mesh.nodes.resize(end, [f64::NAN; 3]);
         }
         let at = first as usize - 1;
+        let body_start = self.s.pos;
         if index >= 2000 {
             let width = if index >= 3000 { 8 } else { 4 };
             let start = self.s.pos;
@@ -468,6 +476,9 @@ impl Reader<'_> {
                 }
                 self.mesh.nodes[at + i] = xyz;
             }
+        }
+        if let Some(z) = self.mesh.node_zones.last_mut() {
+            z.body = Some((body_start, self.s.pos));
         }
         self.s.expect(b')', Some(index))?;
         self.close(index)

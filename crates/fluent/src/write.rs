@@ -528,3 +528,64 @@ fn real(v: f64) -> String {
         format!("{v:e}")
     }
 }
+
+/// The file `data` as it was, byte for byte, with only the coordinates of its node
+/// zones replaced by `nodes` (Fluent's order: node i is `nodes[i - 1]`). This is how a
+/// morphed mesh or case comes back with nothing else changed: its settings, zones,
+/// faces and unknown sections stay as they were. Binary coordinates keep their width
+/// (single precision stays single); ASCII ones are written in full precision.
+pub fn rewrite_coordinates(data: &[u8], nodes: &[[f64; 3]]) -> Result<Vec<u8>, FormatError> {
+    let mesh = crate::read_fluent(data)?;
+    if nodes.len() != mesh.nodes.len() {
+        return Err(FormatError::Unsupported(format!(
+            "the file has {} nodes, the new coordinates {}",
+            mesh.nodes.len(),
+            nodes.len()
+        )));
+    }
+    let mut zones: Vec<_> = mesh
+        .node_zones
+        .iter()
+        .filter_map(|z| z.body.map(|b| (b, z)))
+        .collect();
+    zones.sort_by_key(|(b, _)| b.0);
+    let mut out = Vec::with_capacity(data.len() + data.len() / 8);
+    let mut at = 0;
+    for ((start, end), z) in zones {
+        out.extend_from_slice(&data[at..start]);
+        let d = z.dimension as usize;
+        let range = z.first as usize - 1..z.last as usize;
+        match z.binary_width {
+            8 => {
+                for p in &nodes[range] {
+                    for c in &p[..d] {
+                        out.extend_from_slice(&c.to_le_bytes());
+                    }
+                }
+            }
+            4 => {
+                for p in &nodes[range] {
+                    for c in &p[..d] {
+                        out.extend_from_slice(&(*c as f32).to_le_bytes());
+                    }
+                }
+            }
+            _ => {
+                // Keep the file's line ends (ICEM writes CRLF).
+                let eol: &[u8] = if memchr::memmem::find(&data[start..end], b"\r\n").is_some() {
+                    b"\r\n"
+                } else {
+                    b"\n"
+                };
+                for p in &nodes[range] {
+                    let line: Vec<String> = p[..d].iter().map(|&c| real(c)).collect();
+                    out.extend_from_slice(eol);
+                    out.extend_from_slice(line.join(" ").as_bytes());
+                }
+            }
+        }
+        at = end;
+    }
+    out.extend_from_slice(&data[at..]);
+    Ok(out)
+}
