@@ -379,12 +379,19 @@ pub fn run(registry: &Registry, args: &MorphArgs) -> anyhow::Result<ExitCode> {
     };
     let before = meshmorph_quality::summary(&mesh);
     print_quality("before", &before);
-    let bar = if std::io::stderr().is_terminal() && motion.steps > 1 {
+    // On a terminal: a bar over the increments, or a spinner for one long increment.
+    let bar = if std::io::stderr().is_terminal() {
         let b = indicatif::ProgressBar::new(motion.steps as u64);
+        let template = if motion.steps > 1 {
+            "{bar:40} {pos}/{len} steps {elapsed}"
+        } else {
+            "{spinner} morphing {elapsed}"
+        };
         b.set_style(
-            indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} steps {elapsed}")
+            indicatif::ProgressStyle::with_template(template)
                 .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
         );
+        b.enable_steady_tick(std::time::Duration::from_millis(120));
         Some(b)
     } else {
         None
