@@ -169,44 +169,21 @@ pub fn write_fluent(mesh: &Mesh, out: &mut dyn Write, binary: bool) -> Result<()
     }
     let ncells = n;
 
-    // Faces.
-    let mut faces = Faces {
-        offsets: vec![0],
-        nodes: Vec::new(),
-        cells: Vec::new(),
-    };
-    // Faces are keyed by their sorted nodes; Fx hashing, since the keys are small
-    // integers from the file and a hostile file can only slow its own conversion.
-    let mut index: FxHashMap<FaceKey, u32> = FxHashMap::default();
-    index.reserve(cell_ref.len() * 3);
-    let mut face_nodes: Vec<u32> = Vec::new();
+    // Every cell's faces, outward (2D: counter-clockwise edges), in cell order.
     let points = mesh.points();
+    let mut rec_nodes: Vec<u32> = Vec::new();
+    let mut rec_offsets: Vec<usize> = vec![0];
+    let mut rec_cell: Vec<u32> = Vec::new();
     for z in &volume {
         for &gi in &z.cells {
             let (b, i) = cell_ref[gi];
             let block = &mesh.cells()[b];
             let cell = block.cell(i);
             let c = number[gi];
-            let mut add = |nodes: &[u32]| -> Result<(), FormatError> {
-                match index.entry(key_of(nodes)) {
-                    std::collections::hash_map::Entry::Vacant(e) => {
-                        e.insert(faces.cells.len() as u32);
-                        faces.nodes.extend_from_slice(nodes);
-                        faces.offsets.push(faces.nodes.len());
-                        faces.cells.push(if dim == 2 { [c, 0] } else { [0, c] });
-                    }
-                    std::collections::hash_map::Entry::Occupied(e) => {
-                        let f = &mut faces.cells[*e.get() as usize];
-                        let slot = if dim == 2 { 1 } else { 0 };
-                        if f[slot] != 0 {
-                            return Err(FormatError::Unsupported(format!(
-                                "a face of cell {gi} is shared by more than two cells"
-                            )));
-                        }
-                        f[slot] = c;
-                    }
-                }
-                Ok(())
+            let mut push = |nodes: &mut dyn Iterator<Item = u32>| {
+                rec_nodes.extend(nodes);
+                rec_offsets.push(rec_nodes.len());
+                rec_cell.push(c);
             };
             if dim == 2 {
                 let ccw = signed_area(points, cell) >= 0.0;
@@ -214,32 +191,95 @@ pub fn write_fluent(mesh: &Mesh, out: &mut dyn Write, binary: bool) -> Result<()
                 for j in 0..k {
                     let (p, q) = (cell[j], cell[(j + 1) % k]);
                     let (p, q) = if ccw { (p, q) } else { (q, p) };
-                    add(&[p as u32 + 1, q as u32 + 1])?;
+                    push(&mut [p as u32 + 1, q as u32 + 1].into_iter());
                 }
             } else if let Some(pf) = block.faces() {
                 for f in pf.cell_faces(i) {
-                    face_nodes.clear();
-                    face_nodes.extend(f.iter().map(|&p| p as u32 + 1));
-                    add(&face_nodes)?;
+                    push(&mut f.iter().map(|&p| p as u32 + 1));
                 }
             } else {
                 for f in outward_faces(block.cell_type()) {
-                    face_nodes.clear();
-                    face_nodes.extend(f.iter().map(|&k| cell[k] as u32 + 1));
-                    add(&face_nodes)?;
+                    push(&mut f.iter().map(|&k| cell[k] as u32 + 1));
                 }
             }
         }
     }
-    // Boundary faces: c0 is their cell, c1 = 0; in 3D flip them so the normal
-    // points into c0.
-    for f in 0..faces.cells.len() {
-        let c = faces.cells[f];
-        if dim == 3 && c[0] == 0 {
-            faces.cells[f] = [c[1], 0];
-            faces.nodes[faces.offsets[f]..faces.offsets[f + 1]].reverse();
+    // Match them by sorted corners: one sort of fixed keys for faces of up to four
+    // nodes, a map for larger polygons. Each group is one face: the first record
+    // (in cell order) owns it, the second (if any) is its neighbour.
+    let record = |r: usize| &rec_nodes[rec_offsets[r]..rec_offsets[r + 1]];
+    let mut small: Vec<([u32; 4], u32)> = Vec::with_capacity(rec_cell.len());
+    let mut large: FxHashMap<Vec<u32>, Vec<u32>> = FxHashMap::default();
+    for r in 0..rec_cell.len() {
+        match key_of(record(r)) {
+            FaceKey::Small(k) => small.push((k, r as u32)),
+            FaceKey::Large(k) => large.entry(k).or_default().push(r as u32),
         }
     }
+    small.sort_unstable();
+    let mut groups: Vec<(u32, Option<u32>)> = Vec::with_capacity(small.len() / 2 + 1);
+    let mut push_group = |members: &[u32]| -> Result<(), FormatError> {
+        match members {
+            [a] => groups.push((*a, None)),
+            [a, b] => groups.push((*a, Some(*b))),
+            _ => {
+                return Err(FormatError::Unsupported(format!(
+                    "a face of cell {} is shared by {} cells; Fluent faces join two",
+                    rec_cell[members[0] as usize],
+                    members.len()
+                )))
+            }
+        }
+        Ok(())
+    };
+    let mut i = 0;
+    let mut members: Vec<u32> = Vec::with_capacity(4);
+    while i < small.len() {
+        members.clear();
+        let mut j = i;
+        while j < small.len() && small[j].0 == small[i].0 {
+            members.push(small[j].1);
+            j += 1;
+        }
+        push_group(&members)?;
+        i = j;
+    }
+    for (_, mut m) in large {
+        m.sort_unstable();
+        push_group(&m)?;
+    }
+    groups.sort_unstable();
+    // Faces in their owners' order. The owner's outward nodes point away from it:
+    // in 3D that is into the neighbour, which is therefore c0; a boundary face is
+    // flipped so that its normal points into its only cell. In 2D the owner's
+    // counter-clockwise edge has it on the left: c0.
+    let mut faces = Faces {
+        offsets: Vec::with_capacity(groups.len() + 1),
+        nodes: Vec::with_capacity(rec_nodes.len() / 2 + 8),
+        cells: Vec::with_capacity(groups.len()),
+    };
+    faces.offsets.push(0);
+    for &(a, b) in &groups {
+        let nodes = record(a as usize);
+        let owner = rec_cell[a as usize];
+        let other = b.map(|b| rec_cell[b as usize]);
+        match (dim, other) {
+            (2, n) => {
+                faces.nodes.extend_from_slice(nodes);
+                faces.cells.push([owner, n.unwrap_or(0)]);
+            }
+            (_, Some(n)) => {
+                faces.nodes.extend_from_slice(nodes);
+                faces.cells.push([n, owner]);
+            }
+            (_, None) => {
+                faces.nodes.extend(nodes.iter().rev());
+                faces.cells.push([owner, 0]);
+            }
+        }
+        faces.offsets.push(faces.nodes.len());
+    }
+    drop(rec_nodes);
 
     // Faces grouped by zone: interior, the mesh's boundary zones, the rest.
     let mut boundary_zone_of: FxHashMap<FaceKey, usize> = FxHashMap::default();
