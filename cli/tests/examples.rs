@@ -525,3 +525,67 @@ fn a_fluent_case_comes_back_with_only_its_coordinates_changed() {
         assert_eq!(outside(&data, &a), outside(&after, &b), "{format}");
     }
 }
+
+#[test]
+fn the_corpus_fluent_24_case_keeps_every_section_but_its_nodes() {
+    let corpus = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../shared/corpus/fluent");
+    if !corpus.is_dir() {
+        eprintln!("skipped: ../shared/corpus is not present beside this checkout");
+        return;
+    }
+    let dir = tempfile::tempdir().expect("tmp");
+    let case = corpus.join("wedge_cylinder.cas");
+    // The inlet face (z = -0.03619) fixed, the outlet face (z = 0.00639) pushed 1 mm in x.
+    let spec = dir.path().join("motion.toml");
+    std::fs::write(
+        &spec,
+        "[[group]]\nselect = { plane = { point = [0, 0, -0.03619], normal = [0, 0, 1], tolerance = 1e-6 } }\nmotion = \"fixed\"\n\
+         [[group]]\nselect = { plane = { point = [0, 0, 0.00639], normal = [0, 0, 1], tolerance = 1e-6 } }\nmotion = { translate = [0.001, 0, 0] }\n",
+    )
+    .expect("spec");
+    let out = dir.path().join("morphed.cas");
+    let r = run(&[
+        "morph".as_ref(),
+        case.as_os_str(),
+        "-o".as_ref(),
+        out.as_os_str(),
+        "--motion".as_ref(),
+        spec.as_os_str(),
+        "--report".as_ref(),
+        dir.path().join("r.json").as_os_str(),
+    ]);
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    let before = std::fs::read(&case).expect("case");
+    let after = std::fs::read(&out).expect("morphed");
+    let a = meshmorph_fluent::read_fluent(&before).expect("before");
+    let b = meshmorph_fluent::read_fluent(&after).expect("after");
+    let strip = |d: &[u8], m: &meshmorph_fluent::FluentMesh| -> Vec<u8> {
+        let (s, e) = m.node_zones[0].body.expect("one node zone with a body");
+        [&d[..s], &d[e..]].concat()
+    };
+    assert_eq!(
+        strip(&before, &a),
+        strip(&after, &b),
+        "only the node section may change"
+    );
+    let moved = a
+        .nodes
+        .iter()
+        .zip(&b.nodes)
+        .filter(|(p, q)| dist(**p, **q) > 1e-9)
+        .count();
+    let pushed = a
+        .nodes
+        .iter()
+        .zip(&b.nodes)
+        .filter(|(p, q)| (p[2] - 0.00639).abs() < 1e-6 && (q[0] - p[0] - 0.001).abs() < 1e-12)
+        .count();
+    assert!(
+        pushed >= 12 && moved > pushed,
+        "{pushed} pushed, {moved} moved"
+    );
+    let report: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.path().join("r.json")).expect("report"))
+            .expect("json");
+    assert_eq!(report["quality_after"]["inverted"], 0);
+}
