@@ -184,7 +184,7 @@ fn every_kernel_matches_scipy_or_a_dense_solve() {
 
 #[test]
 fn greedy_with_zero_tolerance_uses_every_source_and_the_full_field() {
-    for kernel in ["gaussian", "tps"] {
+    for kernel in ["gaussian", "tps", "cubic", "mq", "linear"] {
         let c = case(kernel, 2.0, None, 1, 3, 99);
         let settings = settings(&c);
         let full = rbf::fit(&settings, &c.sources, &c.displacements).expect("full");
