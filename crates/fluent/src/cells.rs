@@ -55,8 +55,12 @@ fn cell_faces(mesh: &FluentMesh, ncells: usize) -> Result<CellFaces, FormatError
             ),
         ));
     }
+    let dropped = dropped_mask(mesh);
     let mut count = vec![0usize; ncells + 2];
     for (f, c) in mesh.faces.cells.iter().enumerate() {
+        if dropped[f] {
+            continue;
+        }
         for (side, &cell) in c.iter().enumerate() {
             if cell as usize > ncells {
                 let zone = mesh.face_zones.iter().find(|z| z.table.contains(&f));
@@ -77,6 +81,9 @@ fn cell_faces(mesh: &FluentMesh, ncells: usize) -> Result<CellFaces, FormatError
     let mut next = count.clone();
     let mut faces = vec![0u32; count[ncells + 1]];
     for (f, c) in mesh.faces.cells.iter().enumerate() {
+        if dropped[f] {
+            continue;
+        }
         for (side, &cell) in c.iter().enumerate() {
             if cell > 0 && !(side == 1 && c[0] == c[1]) {
                 let slot = &mut next[cell as usize];
@@ -89,6 +96,21 @@ fn cell_faces(mesh: &FluentMesh, ncells: usize) -> Result<CellFaces, FormatError
         offsets: count,
         faces,
     })
+}
+
+/// Per face of the table: whether the file says it is not part of the cells
+/// (face-tree kids, interface children).
+fn dropped_mask(mesh: &FluentMesh) -> Vec<bool> {
+    let mut dropped = vec![false; mesh.faces.len()];
+    if !mesh.dropped_faces.is_empty() {
+        let set: std::collections::HashSet<u32> = mesh.dropped_faces.iter().copied().collect();
+        for z in &mesh.face_zones {
+            for (k, f) in z.table.clone().enumerate() {
+                dropped[f] = set.contains(&(z.first + k as u32));
+            }
+        }
+    }
+    dropped
 }
 
 /// The Fluent index of the face at `table` position `f`.
@@ -294,13 +316,14 @@ pub fn fluent_to_mesh(fluent: &FluentMesh) -> Result<Mesh, FormatError> {
         }
     }
 
-    // Boundary face zones, as cells of one dimension less.
+    // Boundary face zones, as cells of one dimension less (dropped faces left out).
+    let dropped = dropped_mask(fluent);
     for zone in &fluent.face_zones {
         if zone.bc_type == 2 || zone.table.is_empty() {
             continue;
         }
         let mut groups: Vec<Group> = Vec::new();
-        for f in zone.table.clone() {
+        for f in zone.table.clone().filter(|&f| !dropped[f]) {
             let nodes: Vec<usize> = fluent
                 .faces
                 .face(f)

@@ -7,9 +7,11 @@
 //!   (nodes, in any order and any number of zones), 12 / 2012 / 3012 (cell zones,
 //!   mixed zones with their per-cell type list), 13 / 2013 / 3013 (face zones, mixed
 //!   and polygonal faces), 18 (periodic shadow pairs), 39 and 45 (zone names and
-//!   types). Indices are hexadecimal; declarations (zone 0) give the totals. Every
-//!   other section is skipped; face trees (59), interface parents (61) and
-//!   non-conformal pairs (62) are skipped with a note in [`FluentMesh::notes`].
+//!   types). Indices are hexadecimal; declarations (zone 0) give the totals. The
+//!   kids of face trees (59) and interface children (61) are dropped from the cells,
+//!   which keep their parents' shape as in vtkFLUENTReader; non-conformal pairs (62)
+//!   are skipped; each with a note in [`FluentMesh::notes`]. Every other section is
+//!   skipped.
 //! - Binary bodies are little-endian (Fluent writes the machine's order, and every
 //!   machine Fluent runs on today is little-endian): 32-bit integers, reals in 32
 //!   bits in 20xx sections and 64 bits in 30xx sections.

@@ -21,7 +21,11 @@ pub struct FluentMesh {
     pub zone_names: BTreeMap<u32, ZoneName>,
     /// Section 18: pairs of (periodic face, shadow face).
     pub periodic_shadows: Vec<PeriodicShadows>,
-    /// What the reader skipped and why (face trees, interfaces, non-conformal pairs).
+    /// Fluent face indices left out of the cells: the kids of a face tree (59) and
+    /// interface children (61).
+    pub dropped_faces: Vec<u32>,
+    /// What the reader dropped or skipped and why (face trees, interfaces,
+    /// non-conformal pairs).
     pub notes: Vec<String>,
 }
 

@@ -324,6 +324,8 @@ impl Reader<'_> {
             12 | 2012 | 3012 => self.cells(index),
             13 | 2013 | 3013 => self.faces(index),
             18 | 2018 | 3018 => self.shadows(index),
+            59 | 2059 | 3059 => self.face_tree(index),
+            61 | 2061 | 3061 => self.interface_parents(index),
             39 | 45 => self.zone(index),
             _ => {
                 *self.skipped.entry(index).or_default() += 1;
@@ -677,6 +679,70 @@ impl Reader<'_> {
         })
     }
 
+    /// `(59 (first last parent-zone child-zone) (n kid ... per parent))`: the kids
+    /// of adapted faces. They are dropped from the cells, which keep their parents'
+    /// shape, as vtkFLUENTReader does.
+    fn face_tree(&mut self, index: u32) -> Result<(), FormatError> {
+        let h = self.s.header(index, 16)?;
+        if h.len() < 2 {
+            return Err(self
+                .s
+                .error(Some(index), "a face-tree header needs (first last ...)"));
+        }
+        let count = self.range(index, h[0], h[1])?;
+        let before = self.mesh.dropped_faces.len();
+        if self.open_body() {
+            for _ in 0..count {
+                if index >= 2000 {
+                    let n = le_u32(self.s.binary_u32(index, 1)?, 0) as usize;
+                    let kids = self.s.binary_u32(index, n)?;
+                    self.mesh
+                        .dropped_faces
+                        .extend((0..n).map(|i| le_u32(kids, i)));
+                } else {
+                    let n = self.s.hex(index, "a child count")?;
+                    for _ in 0..n {
+                        let kid = self.s.hex(index, "a child face")?;
+                        self.mesh.dropped_faces.push(kid);
+                    }
+                }
+            }
+            self.s.expect(b')', Some(index))?;
+        }
+        let dropped = self.mesh.dropped_faces.len() - before;
+        self.mesh.notes.push(format!(
+            "section {index}: dropped {dropped} child face(s) of {count} adapted parent face(s)"
+        ));
+        self.close(index)
+    }
+
+    /// `(61 (first last) (parent0 parent1 ... per face))`: faces first..last are
+    /// interface children; they are dropped from the cells.
+    fn interface_parents(&mut self, index: u32) -> Result<(), FormatError> {
+        let h = self.s.header(index, 16)?;
+        if h.len() < 2 {
+            return Err(self
+                .s
+                .error(Some(index), "an interface header needs (first last)"));
+        }
+        let count = self.range(index, h[0], h[1])?;
+        self.mesh.dropped_faces.extend(h[0]..=h[1]);
+        if self.open_body() {
+            if index >= 2000 {
+                self.s.skip_binary(index)?;
+                self.mesh.notes.push(format!(
+                    "section {index}: dropped {count} interface face(s)"
+                ));
+                return Ok(());
+            }
+            self.s.skip_balanced(index)?;
+        }
+        self.mesh.notes.push(format!(
+            "section {index}: dropped {count} interface face(s)"
+        ));
+        self.close(index)
+    }
+
     fn shadows(&mut self, index: u32) -> Result<(), FormatError> {
         let h = self.s.header(index, 16)?;
         if h.len() < 4 {
@@ -770,8 +836,6 @@ impl Reader<'_> {
         }
         for (index, n) in &self.skipped {
             let what = match index % 1000 {
-                59 => Some("face-tree (parent and child faces)"),
-                61 => Some("interface face parents"),
                 62 => Some("non-conformal face pairs"),
                 _ => None,
             };

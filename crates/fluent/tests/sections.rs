@@ -138,8 +138,9 @@ fn binary_tet() -> Vec<u8> {
     }
     f.extend_from_slice(b")\nEnd of Binary Section 3010)\n");
     f.extend_from_slice(b"(2012 (3 1 1 1 2)\nEnd of Binary Section 2012)\n");
+    // A face tree whose one kid (face 0x28292829, not in this file) spells ")()(".
     f.extend_from_slice(b"(2059 (1 1 4 4)\n(");
-    f.extend_from_slice(b"((((");
+    push_u32(&mut f, &[1, 0x2829_2829]);
     f.extend_from_slice(b")\nEnd of Binary Section 2059)\n");
     // Faces outward-reversed so that their normals point into cell 1.
     f.extend_from_slice(b"(2013 (4 1 4 3 3)\n(");
@@ -179,6 +180,33 @@ fn binary_sections_with_awkward_bytes() {
     assert_eq!(
         mesh.cell_field(ZONE_TYPE).expect("type").values.get_f64(0),
         17.0
+    );
+}
+
+#[test]
+fn face_tree_kids_are_dropped_from_the_cells() {
+    // Split the triangle's edge 1-3 at a new node 9 (1, 0.5): kids b (1-9) and c
+    // (9-3) in zone f, declared the children of face 3 by a face tree.
+    let text = TWO_D
+        .replace("(10 (0 1 8 0 2))", "(10 (0 1 9 0 2))")
+        .replace("(13 (0 1 a 0))", "(13 (0 1 c 0))")
+        .replace("(45 (12 fluid air)())", "(10 (10 9 9 1 2)(\n1 0.5\n))\n(13 (f b c 3 2)(\n1 9 1 0\n9 3 1 0\n))\n(59 (3 3 e f)(\n2 b c\n))\n(45 (12 fluid air)())");
+    let fluent = read_fluent(text.as_bytes()).expect("read");
+    assert_eq!(fluent.dropped_faces, vec![0xb, 0xc]);
+    assert!(
+        fluent.notes.iter().any(|n| n.contains("dropped 2 child")),
+        "{:?}",
+        fluent.notes
+    );
+    let mesh = read_mesh(text.as_bytes()).expect("mesh");
+    let counts = mesh.cell_counts();
+    assert_eq!(counts[&CellType::Triangle], 1);
+    assert_eq!(counts[&CellType::Quad], 1);
+    assert_eq!(counts[&CellType::Polygon], 1);
+    assert_eq!(
+        counts[&CellType::Line],
+        8,
+        "the kids are not boundary cells either"
     );
 }
 
