@@ -179,7 +179,7 @@ pub(crate) fn run(registry: &Registry, job: &Job) -> anyhow::Result<ExitCode> {
     summary.converted.sort_by(|a, b| a.input.cmp(&b.input));
     summary.failed.sort_by(|a, b| a.input.cmp(&b.input));
     if job.json {
-        println!("{}", serde_json::to_string_pretty(&summary)?);
+        outln!("{}", serde_json::to_string_pretty(&summary)?);
     } else {
         for d in &summary.converted {
             eprintln!(

@@ -7,6 +7,20 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
+/// `println!` that treats a closed standard output (`meshmorph info x | head`) as
+/// the end of the job, not a panic.
+macro_rules! outln {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        if let Err(e) = writeln!(std::io::stdout(), $($arg)*) {
+            if e.kind() == std::io::ErrorKind::BrokenPipe {
+                std::process::exit(0);
+            }
+            return Err(e.into());
+        }
+    }};
+}
+
 mod batch;
 mod morph;
 
@@ -288,25 +302,30 @@ fn info(
         unsupported_cards: unsupported,
     };
     if json {
-        println!("{}", serde_json::to_string_pretty(&info)?);
+        outln!("{}", serde_json::to_string_pretty(&info)?);
     } else {
-        println!("{} ({})", info.path, info.format);
-        println!("  points     {}", info.points);
-        println!("  dimension  {}", info.dimension);
+        outln!("{} ({})", info.path, info.format);
+        outln!("  points     {}", info.points);
+        outln!("  dimension  {}", info.dimension);
         for (t, n) in &info.cells {
-            println!("  {t:<10} {n}");
+            outln!("  {t:<10} {n}");
         }
         if let Some(b) = info.bounds {
-            println!(
+            outln!(
                 "  bounds     [{}, {}, {}] .. [{}, {}, {}]",
-                b[0][0], b[0][1], b[0][2], b[1][0], b[1][1], b[1][2]
+                b[0][0],
+                b[0][1],
+                b[0][2],
+                b[1][0],
+                b[1][1],
+                b[1][2]
             );
         }
         for (k, n) in &info.sets.point {
-            println!("  point set  {k}: {n}");
+            outln!("  point set  {k}: {n}");
         }
         for (k, n) in &info.sets.cell {
-            println!("  cell set   {k}: {n}");
+            outln!("  cell set   {k}: {n}");
         }
         if !info.unsupported_cards.is_empty() {
             let list: Vec<String> = info
@@ -314,7 +333,7 @@ fn info(
                 .iter()
                 .map(|(k, n)| format!("{k} {n}"))
                 .collect();
-            println!("  kept, not modelled: {}", list.join(", "));
+            outln!("  kept, not modelled: {}", list.join(", "));
         }
     }
     Ok(ExitCode::SUCCESS)
@@ -347,14 +366,17 @@ fn formats(registry: &Registry, json: bool) -> anyhow::Result<ExitCode> {
         })
         .collect();
     if json {
-        println!("{}", serde_json::to_string_pretty(&rows)?);
+        outln!("{}", serde_json::to_string_pretty(&rows)?);
     } else {
-        println!(
+        outln!(
             "{:<8} {:<5} {:<5} {:<28} description",
-            "name", "read", "write", "extensions"
+            "name",
+            "read",
+            "write",
+            "extensions"
         );
         for r in &rows {
-            println!(
+            outln!(
                 "{:<8} {:<5} {:<5} {:<28} {}",
                 r.name,
                 if r.read { "yes" } else { "no" },
@@ -363,10 +385,10 @@ fn formats(registry: &Registry, json: bool) -> anyhow::Result<ExitCode> {
                 r.description
             );
             for (k, v) in &r.read_options {
-                println!("{:<8} -I {k}=  {v}", "");
+                outln!("{:<8} -I {k}=  {v}", "");
             }
             for (k, v) in &r.write_options {
-                println!("{:<8} -O {k}=  {v}", "");
+                outln!("{:<8} -O {k}=  {v}", "");
             }
         }
     }
