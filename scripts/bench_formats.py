@@ -148,6 +148,13 @@ def main():
     for task, path in [("gmsh 4.1 bin read", msh), ("stl bin read", stl), ("obj read", obj)]:
         ours(task, ["info", "--json", path], path)
         peer(task, "meshio", f"import time,meshio; t=time.perf_counter(); m=meshio.read({path!r}); print(time.perf_counter()-t)", path)
+    # glTF: meshio has no reader; VTK's vtkGLTFReader is the peer.
+    glb = os.path.join(args.data, f"hex{n}_surface.glb")
+    if not os.path.exists(glb):
+        subprocess.run([BIN, "convert", vturaw, glb], check=True, stderr=subprocess.DEVNULL)
+    ours("glb read", ["info", "--json", glb], glb)
+    peer("glb read", "VTK", "import time,vtk; r=vtk.vtkGLTFReader(); r.SetFileName(%r); "
+         "t=time.perf_counter(); r.Update(); print(time.perf_counter()-t)" % glb, glb)
     # Fluent: VTK's reader rebuilds the cells from the faces as meshmorph does;
     # meshio's "ansys" reader returns the faces only, so it is not the same work.
     for path, extra in [(flu_bin, ["-O", "format=binary"]), (flu_ascii, [])]:
