@@ -79,6 +79,42 @@ fn seeds(sources: &[[f64; 3]], displacements: &[[f64; 3]], count: usize) -> Vec<
     chosen
 }
 
+/// The positions and displacements of the sources in `order`.
+fn gather(
+    order: &[usize],
+    sources: &[[f64; 3]],
+    displacements: &[[f64; 3]],
+) -> (Vec<[f64; 3]>, Vec<[f64; 3]>) {
+    (
+        order.iter().map(|&i| sources[i]).collect(),
+        order.iter().map(|&i| displacements[i]).collect(),
+    )
+}
+
+/// One round's verdict on `field` (fitted to `used` centres): `None` when every
+/// source is within the tolerance or no centre may be added, else the next batch
+/// (an eighth of the set, at least one, within `max_centres`).
+#[allow(clippy::too_many_arguments)]
+fn next_round(
+    field: &RbfInterpolant,
+    sources: &[[f64; 3]],
+    displacements: &[[f64; 3]],
+    chosen: &[bool],
+    used: usize,
+    greedy: &GreedySettings,
+    dmax: f64,
+) -> Option<Vec<usize>> {
+    let room = greedy.max_centres.saturating_sub(used);
+    let (worst, add) = next_batch(
+        field,
+        sources,
+        displacements,
+        chosen,
+        (used / 8).max(1).min(room),
+    );
+    (worst > greedy.tolerance * dmax && !add.is_empty()).then_some(add)
+}
+
 /// Errors at every source, and the unchosen ones to add next (worst first).
 fn next_batch(
     field: &RbfInterpolant,
@@ -124,20 +160,19 @@ fn fit_refitting(
         chosen[i] = true;
     }
     loop {
-        let pos: Vec<[f64; 3]> = order.iter().map(|&i| sources[i]).collect();
-        let disp: Vec<[f64; 3]> = order.iter().map(|&i| displacements[i]).collect();
+        let (pos, disp) = gather(&order, sources, displacements);
         let field = rbf::fit(settings, &pos, &disp)?;
-        let room = greedy.max_centres.saturating_sub(order.len());
-        let (worst, add) = next_batch(
+        let Some(add) = next_round(
             &field,
             sources,
             displacements,
             &chosen,
-            (order.len() / 8).max(1).min(room),
-        );
-        if worst <= greedy.tolerance * dmax || add.is_empty() {
+            order.len(),
+            greedy,
+            dmax,
+        ) else {
             return Ok(field);
-        }
+        };
         for i in add {
             chosen[i] = true;
             order.push(i);
@@ -220,20 +255,19 @@ fn fit_incremental<K: RadialKernel>(
                 order.push(i);
             }
         }
-        let pos: Vec<[f64; 3]> = order.iter().map(|&i| sources[i]).collect();
-        let disp: Vec<[f64; 3]> = order.iter().map(|&i| displacements[i]).collect();
+        let (pos, disp) = gather(&order, sources, displacements);
         let field = rbf::from_solver(settings, &pos, &disp, &|x: &mut Mat<f64>| factor.solve(x))?;
-        let room = greedy.max_centres.saturating_sub(order.len());
-        let (worst, add) = next_batch(
+        let Some(add) = next_round(
             &field,
             sources,
             displacements,
             &chosen,
-            (order.len() / 8).max(1).min(room),
-        );
-        if worst <= greedy.tolerance * dmax || add.is_empty() {
+            order.len(),
+            greedy,
+            dmax,
+        ) else {
             return Ok(field);
-        }
+        };
         pending = add;
     }
 }
