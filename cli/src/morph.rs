@@ -234,8 +234,12 @@ fn read_displacements(path: &Path) -> anyhow::Result<Vec<(u64, [f64; 3])>> {
 }
 
 /// The seed's default: a deck's SPC/SPC1 nodes are the sources; SPCD moves them.
-fn motion_from_deck(path: &Path, mesh: &Mesh, args: &MorphArgs) -> anyhow::Result<BoundaryMotion> {
-    let deck = meshmorph_nastran::read_bulk_data_file(path)?;
+fn motion_from_deck(
+    path: &Path,
+    deck: &meshmorph_nastran::BulkData,
+    mesh: &Mesh,
+    args: &MorphArgs,
+) -> anyhow::Result<BoundaryMotion> {
     let mut sets: BTreeMap<u64, Vec<u64>> = BTreeMap::new();
     for s in &deck.spcs {
         sets.entry(s.sid)
@@ -304,12 +308,11 @@ fn motion_from_deck(path: &Path, mesh: &Mesh, args: &MorphArgs) -> anyhow::Resul
 /// Nastran in and out: the deck as read, with only its GRID positions changed
 /// (each in its own CP system); every other card is written back as it was.
 fn write_deck(
-    input: &Path,
+    mut deck: meshmorph_nastran::BulkData,
     output: &Path,
     mesh: &Mesh,
     options: &meshmorph_core::WriteOptions,
 ) -> anyhow::Result<()> {
-    let mut deck = meshmorph_nastran::read_bulk_data_file(input)?;
     let ids = mesh
         .point_ids()
         .ok_or_else(|| anyhow!("the morphed deck lost its GRID ids"))?;
@@ -365,17 +368,25 @@ pub fn run(registry: &Registry, args: &MorphArgs) -> anyhow::Result<ExitCode> {
             .info()
             .name
     };
-    let motion = match &args.motion {
-        Some(spec) => motion_from_spec(registry, spec, &mesh, args.steps)?,
-        None => {
-            if in_format != "nastran" {
-                bail!(
-                    "{}: without --motion, only a Nastran deck says what moves",
-                    args.input.display()
-                );
-            }
-            motion_from_deck(&args.input, &mesh, args)?
-        }
+    let out_format = registry
+        .detect_write(&args.output, args.to.as_deref())?
+        .info()
+        .name;
+    // The deck's own model, read once, for its SPC/SPCD cards and to be written back.
+    let deck_back =
+        in_format == "nastran" && out_format == "nastran" && args.output != Path::new("-");
+    let deck = if in_format == "nastran" && (args.motion.is_none() || deck_back) {
+        Some(meshmorph_nastran::read_bulk_data_file(&args.input)?)
+    } else {
+        None
+    };
+    let motion = match (&args.motion, &deck) {
+        (Some(spec), _) => motion_from_spec(registry, spec, &mesh, args.steps)?,
+        (None, Some(deck)) => motion_from_deck(&args.input, deck, &mesh, args)?,
+        (None, None) => bail!(
+            "{}: without --motion, only a Nastran deck says what moves",
+            args.input.display()
+        ),
     };
     let before = meshmorph_quality::summary(&mesh);
     print_quality("before", &before);
@@ -411,12 +422,8 @@ pub fn run(registry: &Registry, args: &MorphArgs) -> anyhow::Result<ExitCode> {
     print_quality("after", &after);
     report.seconds.insert("read".into(), read_seconds);
     let started = Instant::now();
-    let out_format = registry
-        .detect_write(&args.output, args.to.as_deref())?
-        .info()
-        .name;
-    if in_format == "nastran" && out_format == "nastran" && args.output != Path::new("-") {
-        write_deck(&args.input, &args.output, &mesh, &options)?;
+    if let (true, Some(deck)) = (deck_back, deck) {
+        write_deck(deck, &args.output, &mesh, &options)?;
     } else if in_format == "fluent" && out_format == "fluent" && args.output != Path::new("-") {
         // The case as read, with only its node coordinates changed.
         let data = std::fs::read(&args.input).with_context(|| args.input.display().to_string())?;
