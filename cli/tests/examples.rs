@@ -186,6 +186,20 @@ fn cylinder_keeps_its_shape_while_the_hole_moves() {
     );
 }
 
+/// `meshmorph morph INPUT -o OUT --motion SPEC EXTRA...`.
+fn morph_run(input: &Path, out: &Path, spec: &Path, extra: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_meshmorph"))
+        .arg("morph")
+        .arg(input)
+        .arg("-o")
+        .arg(out)
+        .arg("--motion")
+        .arg(spec)
+        .args(extra)
+        .output()
+        .expect("run")
+}
+
 fn run(args: &[&std::ffi::OsStr]) -> std::process::Output {
     Command::new(env!("CARGO_BIN_EXE_meshmorph"))
         .args(args)
@@ -258,14 +272,7 @@ fn spec_errors_name_their_line_and_inverted_results_exit_1() {
     )
     .expect("spec");
     let out = dir.path().join("out.vtu");
-    let r = run(&[
-        "morph".as_ref(),
-        mesh.as_os_str(),
-        "-o".as_ref(),
-        out.as_os_str(),
-        "--motion".as_ref(),
-        spec.as_os_str(),
-    ]);
+    let r = morph_run(&mesh, &out, &spec, &[]);
     let err = String::from_utf8_lossy(&r.stderr);
     assert_eq!(r.status.code(), Some(2), "{err}");
     assert!(
@@ -282,14 +289,7 @@ fn spec_errors_name_their_line_and_inverted_results_exit_1() {
          [[group]]\nselect = { sphere = { center = [0.5, 0.5, 0], radius = 0.15 } }\nmotion = { translate = [0.45, 0, 0] }\n",
     )
     .expect("spec");
-    let r = run(&[
-        "morph".as_ref(),
-        mesh.as_os_str(),
-        "-o".as_ref(),
-        out.as_os_str(),
-        "--motion".as_ref(),
-        spec.as_os_str(),
-    ]);
+    let r = morph_run(&mesh, &out, &spec, &[]);
     assert_eq!(
         r.status.code(),
         Some(1),
@@ -297,15 +297,7 @@ fn spec_errors_name_their_line_and_inverted_results_exit_1() {
         String::from_utf8_lossy(&r.stderr)
     );
     assert!(out.exists());
-    let r = run(&[
-        "morph".as_ref(),
-        mesh.as_os_str(),
-        "-o".as_ref(),
-        out.as_os_str(),
-        "--motion".as_ref(),
-        spec.as_os_str(),
-        "--allow-inverted".as_ref(),
-    ]);
+    let r = morph_run(&mesh, &out, &spec, &["--allow-inverted"]);
     assert_eq!(r.status.code(), Some(0));
 }
 
@@ -353,14 +345,7 @@ fn spec_sets_ids_ranges_and_a_displacement_file() {
     )
     .expect("csv");
     let out = dir.path().join("plate.vtu");
-    let r = run(&[
-        "morph".as_ref(),
-        input.as_os_str(),
-        "-o".as_ref(),
-        out.as_os_str(),
-        "--motion".as_ref(),
-        dir.path().join("motion.toml").as_os_str(),
-    ]);
+    let r = morph_run(&input, &out, &dir.path().join("motion.toml"), &[]);
     assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
     let registry = Registry::default();
     let before = registry.read(&input, None).expect("deck");
@@ -370,14 +355,7 @@ fn spec_sets_ids_ranges_and_a_displacement_file() {
     }
     // A CSV row that is not a number is located.
     std::fs::write(dir.path().join("right.csv"), "5, 0.1, zero, 0\n").expect("csv");
-    let r = run(&[
-        "morph".as_ref(),
-        input.as_os_str(),
-        "-o".as_ref(),
-        out.as_os_str(),
-        "--motion".as_ref(),
-        dir.path().join("motion.toml").as_os_str(),
-    ]);
+    let r = morph_run(&input, &out, &dir.path().join("motion.toml"), &[]);
     let err = String::from_utf8_lossy(&r.stderr);
     assert_eq!(r.status.code(), Some(2), "{err}");
     assert!(err.contains("right.csv:1") && err.contains("zero"), "{err}");
@@ -401,14 +379,7 @@ fn nodes_slide_on_a_triangulated_surface_and_past_its_edge() {
     .expect("spec");
     let input = examples().join("hole3d/block_with_cavity.msh");
     let out = dir.path().join("out.vtu");
-    let r = run(&[
-        "morph".as_ref(),
-        input.as_os_str(),
-        "-o".as_ref(),
-        out.as_os_str(),
-        "--motion".as_ref(),
-        dir.path().join("motion.toml").as_os_str(),
-    ]);
+    let r = morph_run(&input, &out, &dir.path().join("motion.toml"), &[]);
     assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
     let registry = Registry::default();
     let before = registry.read(&input, None).expect("in");
@@ -457,14 +428,7 @@ fn a_fluent_case_comes_back_with_only_its_coordinates_changed() {
         data.extend_from_slice(settings);
         std::fs::write(&case, &data).expect("case");
         let out = dir.path().join(format!("morphed_{format}.cas"));
-        let r = run(&[
-            "morph".as_ref(),
-            case.as_os_str(),
-            "-o".as_ref(),
-            out.as_os_str(),
-            "--motion".as_ref(),
-            examples().join("hole3d/motion.toml").as_os_str(),
-        ]);
+        let r = morph_run(&case, &out, &examples().join("hole3d/motion.toml"), &[]);
         assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
         let after = std::fs::read(&out).expect("morphed");
         assert!(
