@@ -26,6 +26,9 @@ importing VTK and pyNastran is the slow part.
                                degree; prints the values at the targets
   oracle.py quality FILE M...  VTK's vtkMeshQuality (through pyvista's cell_quality) for each
                                measure M, per cell
+  oracle.py quality-all FILE...  vtkMeshQuality itself, every measure it offers for each cell
+                               type in the file: per type, the cells' indices and each
+                               measure's values at them; NaN-free JSON (1e30 stays 1e30)
   oracle.py gmsh FILE...       what gmsh itself reads: node tags and coordinates, each
                                element's type, tag and node tags, physical group names
 """
@@ -340,6 +343,43 @@ def rbf_cases(path):
     return out
 
 
+VTK_SHAPES = {5: "Triangle", 9: "Quad", 10: "Tet", 14: "Pyramid", 13: "Wedge", 12: "Hex"}
+
+
+def quality_all(path):
+    """Every vtkMeshQuality measure for every cell type present in the file."""
+    import re
+    import numpy as np
+    import pyvista as pv
+    import vtk
+    mesh = pv.read(path)
+    if not isinstance(mesh, pv.UnstructuredGrid):
+        mesh = mesh.cast_to_unstructured_grid()
+    types = np.asarray(mesh.celltypes)
+    measures = {}
+    for attr in dir(vtk.vtkMeshQuality):
+        m = re.match(r"Set(Triangle|Quad|Tet|Pyramid|Wedge|Hex)QualityMeasureTo(\w+)$", attr)
+        if m:
+            name = re.sub(r"([a-z])([A-Z])", r"\1_\2", m.group(2)).lower()
+            measures.setdefault(m.group(1), []).append((name, attr))
+    out = {}
+    for code, shape in VTK_SHAPES.items():
+        cells = np.flatnonzero(types == code)
+        if len(cells) == 0:
+            continue
+        values = {}
+        for name, setter in measures[shape]:
+            q = vtk.vtkMeshQuality()
+            q.AddObserver(vtk.vtkCommand.WarningEvent, lambda *_: None)
+            q.SetInputData(mesh)
+            getattr(q, setter)()
+            q.Update()
+            arr = np.asarray(pv.wrap(q.GetOutput()).cell_data["Quality"], dtype=float)[cells]
+            values[name] = [None if not np.isfinite(v) else float(v) for v in arr]
+        out[shape] = {"cells": cells.tolist(), "values": values}
+    return out
+
+
 def read_trimesh(path):
     import pygltflib
     import trimesh
@@ -391,6 +431,9 @@ def main():
             q = mesh.cell_quality(m)
             out[m] = as_list(q.cell_data[m])
         print(json.dumps(out))
+        return
+    if cmd == "quality-all":
+        print(json.dumps({p: quality_all(p) for p in args}))
         return
     if cmd == "rbf":
         print(json.dumps(rbf_cases(args[0])))

@@ -1,65 +1,51 @@
 //! # meshmorph-quality
 //!
 //! Cell quality with Verdict's definitions (the library behind VTK's
-//! `vtkMeshQuality`). This first part has what morphing reports: the scaled
-//! Jacobian of every linear cell type and inverted-cell detection. The full metric
-//! set, the CFD checks and the audit reports are issue 4's.
+//! `vtkMeshQuality`): every measure VTK 9.7 offers for triangles, quads, tets,
+//! pyramids, wedges and hexahedra, under VTK's names and with VTK's conventions
+//! for degenerate and inverted cells (`1e30` for an infinite value, signed tet
+//! condition and so on), plus inverted-cell detection. Quadratic cells are measured
+//! on their corner nodes. `measures` holds the catalogue with each measure's
+//! acceptable and normal ranges; `cell_values` computes one measure over a mesh.
 //!
-//! # Formula
+//! The measures are written from Verdict's definitions rather than bound to the C++
+//! library because no maintained crate offers them and a binding would need a C++
+//! toolchain and VTK's build; the oracle tests hold every value to VTK's.
+//!
+//! # Formulas
+//! Each file states its shape's formulas. The common ground:
 //! ```text
 //! corner Jacobian at node i:  J_i = e1 . (e2 x e3), e_k the edges leaving node i in
 //!                             the cell's right-handed order
-//! scaled Jacobian:            min_i J_i / (|e1| |e2| |e3|)        (hexahedron: also
-//!                             the centre's principal axes)
-//! tetrahedron:                sqrt(2) J / max over corners of the edge-length product
-//! pyramid:                    the least tetrahedron value of 0124, 0234, 0134, 1234,
-//!                             times sqrt(2), folded above 1, 0 when one is inverted
-//! triangle:                   (2 / sqrt 3) |e1 x e2| / max over corners of |e1||e2|
-//! quadrilateral:              min over corners of (e1 x e2) . n / (|e1||e2|), n the
-//!                             unit normal at the centre
+//! scaled Jacobian:            min_i J_i / (|e1| |e2| |e3|)
+//! relative size squared:      min(s, 1/s)^2, s = size / mean size of the mesh's cells
+//!                             of that shape
 //! ```
 //! A cell is inverted when a corner Jacobian is not positive (3D cells), or when a
 //! 2D cell's orientation is opposite to the mesh's majority orientation.
 //!
 //! # References
 //! C. J. Stimpson, C. D. Ernst, P. Knupp, P. P. Pebay, D. Thompson, "The Verdict
-//! Geometric Quality Library", Sandia report SAND2007-1751 (2007).
+//! Geometric Quality Library", Sandia report SAND2007-1751 (2007); P. Knupp,
+//! "Achieving finite element mesh quality via optimization of the Jacobian matrix
+//! norm and associated quantities", IJNME 48 (2000) 1165-1185.
+
+mod geom;
+mod hex;
+pub mod measures;
+mod pyramid;
+mod quad;
+mod tet;
+mod tri;
+mod wedge;
+
+pub use geom::{VERDICT_DBL_MAX, VERDICT_DBL_MIN};
+pub use measures::{Measure, Shape};
 
 use meshmorph_core::{CellType, Mesh};
 use rayon::prelude::*;
 
-type V = [f64; 3];
-
-fn sub(a: V, b: V) -> V {
-    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
-}
-
-fn add(a: V, b: V) -> V {
-    [a[0] + b[0], a[1] + b[1], a[2] + b[2]]
-}
-
-fn dot(a: V, b: V) -> f64 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-}
-
-fn cross(a: V, b: V) -> V {
-    [
-        a[1] * b[2] - a[2] * b[1],
-        a[2] * b[0] - a[0] * b[2],
-        a[0] * b[1] - a[1] * b[0],
-    ]
-}
-
-fn len(a: V) -> f64 {
-    dot(a, a).sqrt()
-}
-
-fn det(a: V, b: V, c: V) -> f64 {
-    dot(a, cross(b, c))
-}
-
-/// Verdict's stand-in for infinity.
-pub const VERDICT_DBL_MAX: f64 = 1.0e30;
+use geom::*;
 
 /// For each corner of a 3D type: the corner and its three neighbours, right-handed.
 fn corners(t: CellType) -> &'static [[usize; 4]] {
@@ -67,16 +53,7 @@ fn corners(t: CellType) -> &'static [[usize; 4]] {
         CellType::Tetra | CellType::Tetra10 => {
             &[[0, 1, 2, 3], [1, 2, 0, 3], [2, 0, 1, 3], [3, 2, 1, 0]]
         }
-        CellType::Hexahedron | CellType::Hexahedron20 | CellType::Hexahedron27 => &[
-            [0, 1, 3, 4],
-            [1, 2, 0, 5],
-            [2, 3, 1, 6],
-            [3, 0, 2, 7],
-            [4, 7, 5, 0],
-            [5, 4, 6, 1],
-            [6, 5, 7, 2],
-            [7, 6, 4, 3],
-        ],
+        CellType::Hexahedron | CellType::Hexahedron20 | CellType::Hexahedron27 => &hex::CORNERS,
         CellType::Wedge | CellType::Wedge15 => &[
             [0, 1, 2, 3],
             [1, 2, 0, 4],
@@ -92,124 +69,100 @@ fn corners(t: CellType) -> &'static [[usize; 4]] {
     }
 }
 
+/// A cell's corner points, gathered on the stack.
+#[inline(always)]
+fn gather(points: &[V], nodes: &[usize], n: usize) -> [V; 8] {
+    let mut c = [[0.0; 3]; 8];
+    for (dst, &k) in c.iter_mut().zip(&nodes[..n]) {
+        *dst = points[k];
+    }
+    c
+}
+
 /// The scaled Jacobian of one cell (`nodes` in VTK order), as Verdict defines it for
 /// its type; `None` for types it does not cover (lines, polygons, polyhedra).
 pub fn scaled_jacobian(t: CellType, points: &[V], nodes: &[usize]) -> Option<f64> {
-    let p = |i: usize| points[nodes[i]];
-    match t {
-        CellType::Triangle | CellType::Triangle6 => {
-            let (a, b, c) = (p(0), p(1), p(2));
-            let (e0, e1, e2) = (sub(b, a), sub(c, b), sub(a, c));
-            let j = len(cross(e0, sub(c, a)));
-            let (l0, l1, l2) = (len(e0), len(e1), len(e2));
-            let m = (l0 * l2).max(l0 * l1).max(l1 * l2);
-            if m == 0.0 {
-                return Some(0.0);
-            }
-            Some((j * 2.0 / 3f64.sqrt() / m).clamp(-VERDICT_DBL_MAX, VERDICT_DBL_MAX))
-        }
-        CellType::Quad | CellType::Quad8 | CellType::Quad9 => {
-            let q = [p(0), p(1), p(2), p(3)];
-            let n = cross(
-                add(sub(q[1], q[0]), sub(q[2], q[3])),
-                add(sub(q[3], q[0]), sub(q[2], q[1])),
-            );
-            let nl = len(n);
-            if nl == 0.0 {
-                return Some(0.0);
-            }
-            let n = [n[0] / nl, n[1] / nl, n[2] / nl];
-            let mut best = f64::INFINITY;
-            for i in 0..4 {
-                let e1 = sub(q[(i + 1) % 4], q[i]);
-                let e2 = sub(q[(i + 3) % 4], q[i]);
-                let l = len(e1) * len(e2);
-                if l == 0.0 {
-                    return Some(0.0);
-                }
-                best = best.min(dot(cross(e1, e2), n) / l);
-            }
-            Some(best)
-        }
-        CellType::Tetra | CellType::Tetra10 => {
-            let (a, b, c, d) = (p(0), p(1), p(2), p(3));
-            let s0 = sub(b, a);
-            let s1 = sub(c, b);
-            let s2 = sub(a, c);
-            let s3 = sub(d, a);
-            let s4 = sub(d, b);
-            let s5 = sub(d, c);
-            let j = dot(s3, cross(s2, s0));
-            let l: Vec<f64> = [s0, s1, s2, s3, s4, s5]
-                .iter()
-                .map(|s| dot(*s, *s))
-                .collect();
-            let m = (l[0] * l[2] * l[3])
-                .max(l[0] * l[1] * l[4])
-                .max(l[1] * l[2] * l[5])
-                .max(l[3] * l[4] * l[5]);
-            if m == 0.0 {
-                return Some(0.0);
-            }
-            Some((j * 2f64.sqrt() / m.sqrt()).clamp(-1.0, 1.0))
-        }
-        CellType::Hexahedron | CellType::Hexahedron20 | CellType::Hexahedron27 => {
-            let mut best = normalized_corners(t, points, nodes)?;
-            let x = |i: usize| p(i);
-            let sum = |a: [usize; 4]| a.iter().fold([0.0; 3], |s, &i| add(s, x(i)));
-            let xi = sub(sum([1, 2, 6, 5]), sum([0, 3, 7, 4]));
-            let et = sub(sum([2, 3, 7, 6]), sum([0, 1, 5, 4]));
-            let ze = sub(sum([4, 5, 6, 7]), sum([0, 1, 2, 3]));
-            let l = len(xi) * len(et) * len(ze);
-            if l > 0.0 {
-                best = best.min(det(xi, et, ze) / l);
-            }
-            Some(best.min(VERDICT_DBL_MAX))
-        }
-        CellType::Wedge | CellType::Wedge15 => {
-            // Verdict scales the wedge's corners so that the ideal prism gives 1.
-            normalized_corners(t, points, nodes).map(|v| (v * 2.0 / 3f64.sqrt()).min(1.0))
-        }
-        CellType::Pyramid | CellType::Pyramid13 => {
-            // Verdict: the least scaled Jacobian of the four tets (0124, 0234, 0134,
-            // 1234), scaled so the ideal pyramid gives 1, folded above 1, and 0 when
-            // any tet is inverted.
-            let tets = [[0, 1, 2, 4], [0, 2, 3, 4], [0, 1, 3, 4], [1, 2, 3, 4]];
-            let mut least = f64::INFINITY;
-            for t in tets {
-                let n = t.map(|k| nodes[k]);
-                least = least.min(scaled_jacobian(CellType::Tetra, points, &n)?);
-            }
-            if least <= 0.0 {
-                return Some(0.0);
-            }
-            let v = least * 2.0 / 2f64.sqrt();
-            Some(if v < 1.0 { v } else { 1.0 - (v - 1.0) })
-        }
-        _ => None,
-    }
+    let m = measures::find(Shape::of(t)?, "scaled_jacobian")?;
+    let s = m.shape.corners();
+    Some(m.value(&gather(points, nodes, s)[..s], 0.0))
 }
 
-fn normalized_corners(t: CellType, points: &[V], nodes: &[usize]) -> Option<f64> {
-    let cs = corners(t);
-    if cs.is_empty() {
-        return None;
+/// An unknown measure name.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("unknown quality measure `{0}` (known: {known})", known = measures::names().join(", "))]
+pub struct UnknownMeasure(pub String);
+
+/// The mean size (area or volume) of the mesh's cells of each shape, as VTK
+/// computes it for the relative-size measures; 0 for shapes the mesh lacks.
+pub fn mean_sizes(mesh: &Mesh) -> [f64; 6] {
+    let points = mesh.points();
+    let mut sum = [0.0; 6];
+    let mut count = [0usize; 6];
+    for b in mesh.cells() {
+        let Some(shape) = Shape::of(b.cell_type()) else {
+            continue;
+        };
+        let n = shape.corners();
+        let k = shape as usize;
+        let s: f64 = (0..b.len())
+            .into_par_iter()
+            .map(|i| shape.size(&gather(points, b.cell(i), n)[..n]))
+            .sum();
+        sum[k] += s;
+        count[k] += b.len();
     }
-    let mut best = f64::INFINITY;
-    for c in cs {
-        let o = points[nodes[c[0]]];
-        let (a, b, d) = (
-            sub(points[nodes[c[1]]], o),
-            sub(points[nodes[c[2]]], o),
-            sub(points[nodes[c[3]]], o),
-        );
-        let l = len(a) * len(b) * len(d);
-        if l == 0.0 {
-            return Some(0.0);
+    std::array::from_fn(|k| {
+        if count[k] > 0 {
+            sum[k] / count[k] as f64
+        } else {
+            0.0
         }
-        best = best.min(det(a, b, d) / l);
+    })
+}
+
+/// One measure over every cell in block order: VTK's value for cells whose shape
+/// has a measure of that name, NaN for the others (lines, polygons, polyhedra, and
+/// shapes VTK does not define it for). `sizes` is `mean_sizes(mesh)`.
+pub fn cell_values_with(
+    mesh: &Mesh,
+    name: &str,
+    sizes: &[f64; 6],
+) -> Result<Vec<f64>, UnknownMeasure> {
+    if !measures::all().iter().any(|m| m.name == name) {
+        return Err(UnknownMeasure(name.to_string()));
     }
-    Some(best)
+    let points = mesh.points();
+    let mut out = Vec::with_capacity(mesh.cell_count());
+    for b in mesh.cells() {
+        let measure = Shape::of(b.cell_type()).and_then(|s| measures::find(s, name));
+        let Some(m) = measure else {
+            out.extend(std::iter::repeat_n(f64::NAN, b.len()));
+            continue;
+        };
+        let n = m.shape.corners();
+        let size = sizes[m.shape as usize];
+        let start = out.len();
+        out.resize(start + b.len(), 0.0);
+        out[start..]
+            .par_iter_mut()
+            .enumerate()
+            .with_min_len(1024)
+            .for_each(|(i, v)| *v = m.value(&gather(points, b.cell(i), n)[..n], size));
+    }
+    Ok(out)
+}
+
+/// One measure over every cell in block order (see `cell_values_with`).
+pub fn cell_values(mesh: &Mesh, name: &str) -> Result<Vec<f64>, UnknownMeasure> {
+    let sizes = if measures::all()
+        .iter()
+        .any(|m| m.name == name && m.needs_size())
+    {
+        mean_sizes(mesh)
+    } else {
+        [0.0; 6]
+    };
+    cell_values_with(mesh, name, &sizes)
 }
 
 /// Whether a 3D cell has a corner whose Jacobian is not positive.
