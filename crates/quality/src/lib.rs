@@ -30,6 +30,7 @@
 //! "Achieving finite element mesh quality via optimization of the Jacobian matrix
 //! norm and associated quantities", IJNME 48 (2000) 1165-1185.
 
+pub mod cfd;
 mod geom;
 mod hex;
 pub mod measures;
@@ -89,7 +90,7 @@ pub fn scaled_jacobian(t: CellType, points: &[V], nodes: &[usize]) -> Option<f64
 
 /// An unknown measure name.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
-#[error("unknown quality measure `{0}` (known: {known})", known = measures::names().join(", "))]
+#[error("unknown quality measure `{0}` (known: {known})", known = all_names().join(", "))]
 pub struct UnknownMeasure(pub String);
 
 /// The mean size (area or volume) of the mesh's cells of each shape, as VTK
@@ -120,9 +121,9 @@ pub fn mean_sizes(mesh: &Mesh) -> [f64; 6] {
     })
 }
 
-/// One measure over every cell in block order: VTK's value for cells whose shape
-/// has a measure of that name, NaN for the others (lines, polygons, polyhedra, and
-/// shapes VTK does not define it for). `sizes` is `mean_sizes(mesh)`.
+/// One Verdict measure over every cell in block order: VTK's value for cells whose
+/// shape has a measure of that name, NaN for the others (lines, polygons,
+/// polyhedra, and shapes VTK does not define it for). `sizes` is `mean_sizes(mesh)`.
 pub fn cell_values_with(
     mesh: &Mesh,
     name: &str,
@@ -152,17 +153,68 @@ pub fn cell_values_with(
     Ok(out)
 }
 
-/// One measure over every cell in block order (see `cell_values_with`).
-pub fn cell_values(mesh: &Mesh, name: &str) -> Result<Vec<f64>, UnknownMeasure> {
-    let sizes = if measures::all()
-        .iter()
-        .any(|m| m.name == name && m.needs_size())
-    {
+/// Every name `evaluate` knows: VTK's measures, then the CFD checks.
+pub fn all_names() -> Vec<&'static str> {
+    let mut n = measures::names();
+    n.extend(cfd::CHECKS.iter().map(|c| c.0));
+    n
+}
+
+fn is_cfd(name: &str) -> bool {
+    cfd::CHECKS.iter().any(|c| c.0 == name)
+}
+
+/// The range a good cell of type `t` has for `name`, in a mesh of dimension
+/// `mesh_dimension` (the CFD checks apply to cells of the mesh's dimension only).
+pub fn acceptable_range(name: &str, t: CellType, mesh_dimension: u8) -> Option<(f64, f64)> {
+    if let Some(c) = cfd::CHECKS.iter().find(|c| c.0 == name) {
+        return (t.dimension() == mesh_dimension).then_some((c.1, c.2));
+    }
+    measures::find(Shape::of(t)?, name)?.acceptable
+}
+
+/// Several measures over every cell in block order, sharing the mean cell sizes and
+/// the one pass the CFD checks need. `"all"` among the names means every one.
+pub fn evaluate(mesh: &Mesh, names: &[&str]) -> Result<Vec<(String, Vec<f64>)>, UnknownMeasure> {
+    let mut wanted: Vec<&str> = Vec::new();
+    for n in names {
+        if *n == "all" {
+            wanted.extend(all_names());
+        } else if all_names().contains(n) {
+            wanted.push(n);
+        } else {
+            return Err(UnknownMeasure(n.to_string()));
+        }
+    }
+    let mut seen = std::collections::HashSet::new();
+    wanted.retain(|n| seen.insert(*n));
+    let sizes = if wanted.iter().any(|n| {
+        measures::all()
+            .iter()
+            .any(|m| m.name == *n && m.needs_size())
+    }) {
         mean_sizes(mesh)
     } else {
         [0.0; 6]
     };
-    cell_values_with(mesh, name, &sizes)
+    let cfd = wanted.iter().any(|n| is_cfd(n)).then(|| cfd::compute(mesh));
+    let mut out = Vec::with_capacity(wanted.len());
+    for n in wanted {
+        let values = match (&cfd, is_cfd(n)) {
+            (Some(c), true) => c.get(n).cloned().unwrap_or_default(),
+            _ => cell_values_with(mesh, n, &sizes)?,
+        };
+        out.push((n.to_string(), values));
+    }
+    Ok(out)
+}
+
+/// One measure (a VTK measure or a CFD check) over every cell in block order.
+pub fn cell_values(mesh: &Mesh, name: &str) -> Result<Vec<f64>, UnknownMeasure> {
+    Ok(evaluate(mesh, &[name])?
+        .pop()
+        .map(|(_, v)| v)
+        .unwrap_or_default())
 }
 
 /// Whether a 3D cell has a corner whose Jacobian is not positive.
