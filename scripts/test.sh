@@ -20,4 +20,16 @@ if [ ! -x "$venv/bin/python" ] || [ "$(cat "$stamp" 2>/dev/null)" != "$want" ]; 
 fi
 export MESHMORPH_ORACLE_PYTHON="$venv/bin/python"
 
+# The audit's HTML report is checked in headless Chromium (Debian's package).
+if ! command -v chromium >/dev/null 2>&1 && [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null 2>&1; then
+  echo "scripts/test.sh: installing Debian's chromium for the HTML report test"
+  export DEBIAN_FRONTEND=noninteractive
+  apt-get install -y -q chromium >/dev/null 2>&1 ||
+    { apt-get update -q >/dev/null 2>&1 && apt-get install -y -q chromium >/dev/null 2>&1; } ||
+    echo "scripts/test.sh: could not install chromium; the HTML render test will be skipped"
+fi
+if command -v chromium >/dev/null 2>&1; then
+  export MESHMORPH_REQUIRE_CHROMIUM=1
+fi
+
 cargo test --workspace --locked "$@"

@@ -81,13 +81,19 @@ fn known_extension(registry: &Registry, p: &Path) -> bool {
 }
 
 /// Inputs as (file, the folder it was found under: outputs keep the path below it).
-fn expand(registry: &Registry, job: &Job) -> anyhow::Result<Vec<(PathBuf, PathBuf)>> {
+/// Files are taken as given; folders give their files of a known mesh extension
+/// (and their subfolders' when `recursive`); glob patterns their matches.
+pub(crate) fn expand(
+    registry: &Registry,
+    inputs: &[PathBuf],
+    recursive: bool,
+) -> anyhow::Result<Vec<(PathBuf, PathBuf)>> {
     let mut out = Vec::new();
-    for input in &job.inputs {
+    for input in inputs {
         let text = input.to_string_lossy();
         if input.is_dir() {
             let mut files = Vec::new();
-            mesh_files(registry, input, job.recursive, &mut files)?;
+            mesh_files(registry, input, recursive, &mut files)?;
             out.extend(files.into_iter().map(|f| (f, input.clone())));
         } else if input.exists() {
             out.push((
@@ -124,7 +130,7 @@ pub(crate) fn run(registry: &Registry, job: &Job) -> anyhow::Result<ExitCode> {
     let ext = format.info().extensions.first().copied().unwrap_or(to);
     let options = crate::parse_options(&job.options)?;
     let read_options = crate::parse_options(&job.read_options)?;
-    let files = expand(registry, job)?;
+    let files = expand(registry, &job.inputs, job.recursive)?;
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(job.jobs.unwrap_or(0))
         .build()?;

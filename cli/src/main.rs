@@ -23,6 +23,7 @@ macro_rules! outln {
 
 mod batch;
 mod morph;
+mod quality;
 
 use clap::{Parser, Subcommand};
 use meshmorph_core::{Mesh, WriteOptions};
@@ -105,6 +106,23 @@ enum Command {
         after_help = "Examples:\n  meshmorph morph plate.bdf -o plate-morphed.bdf                  # SPC nodes move by SPCD\n  meshmorph morph wing.vtu -o wing2.vtu --motion motion.toml --kernel wendland-c2 --radius 2\n  meshmorph morph duct.msh -o duct2.vtu --motion twist.toml --steps 4 --report report.json\n  meshmorph morph box.vtu -o box2.vtu --motion m.toml --greedy 1e-3 --kernel gaussian --shape 2\n  meshmorph morph box.vtu -o box2.vtu --motion m.toml --method idw --weights shepard --power 3"
     )]
     Morph(Box<morph::MorphArgs>),
+    /// Write a mesh with one cell array per quality measure (VTK's names), for
+    /// ParaView or pyvista.
+    #[command(
+        after_help = "Examples:\n  meshmorph quality wing.msh -o wing-quality.vtu\n  meshmorph quality part.bdf -o part.vtu --metrics scaled_jacobian,aspect_ratio,skew\n  meshmorph quality case.cas -o case.vtu --metrics all\n\nMeasures: see `meshmorph measures`. Cells a measure is not defined for get NaN."
+    )]
+    Quality(Box<quality::QualityArgs>),
+    /// Check meshes before a run: statistics per measure, inverted cells, worst
+    /// cells, thresholds; text, JSON, CSV and HTML reports.
+    #[command(
+        after_help = "Examples:\n  meshmorph audit meshes/ --recursive --html report.html\n  meshmorph audit *.msh --fail-if scaled_jacobian<0.2 --fail-if non_orthogonality>70\n  meshmorph audit deck.bdf --json - | jq '.files[0].metrics.aspect_ratio.p99'\n  meshmorph audit cases/ --metrics all --csv quality.csv\n\nExit codes: 0 every file readable, without inverted cells and within every --fail-if;\n1 a file failed a check; 2 a file could not be read."
+    )]
+    Audit(Box<quality::AuditArgs>),
+    /// List the quality measures: VTK's per cell shape, and the CFD checks.
+    Measures {
+        #[arg(long)]
+        json: bool,
+    },
     /// List the formats meshmorph reads and writes.
     Formats {
         #[arg(long)]
@@ -169,6 +187,9 @@ fn main() -> ExitCode {
         } => info(&registry, &input, from.as_deref(), &read_options, json),
         Command::Formats { json } => formats(&registry, json),
         Command::Morph(args) => morph::run(&registry, &args),
+        Command::Quality(args) => quality::quality(&registry, &args),
+        Command::Audit(args) => quality::audit(&registry, &args),
+        Command::Measures { json } => quality::list_measures(json),
     };
     match result {
         Ok(code) => code,

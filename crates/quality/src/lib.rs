@@ -30,6 +30,7 @@
 //! "Achieving finite element mesh quality via optimization of the Jacobian matrix
 //! norm and associated quantities", IJNME 48 (2000) 1165-1185.
 
+pub mod audit;
 pub mod cfd;
 mod geom;
 mod hex;

@@ -3,8 +3,10 @@
 //!
 //! Ranges are `(low, high)` with `f64::INFINITY` for Verdict's `DBL_MAX`. Where
 //! VTK (pyvista's `CellQualityInfo`) gives no acceptable range, the Verdict manual's
-//! is used, and where neither gives one the measure has none (`None`): audits then
-//! report no "outside acceptable" count for it rather than an invented one.
+//! is used; the skewness measures take ANSYS's spectrum (above 0.94 is "bad"), which
+//! is stated for this same definition. Where none of these gives a range the
+//! measure has none (`None`): audits then report no "outside acceptable" count for
+//! it rather than an invented one.
 
 use meshmorph_core::CellType;
 
@@ -175,7 +177,7 @@ pub fn all() -> &'static [Measure] {
             m!(Triangle, "condition", tri::condition, r(1.0, 1.3), r(1.0, INF)),
             m!(Triangle, "distortion", tri::distortion, r(0.5, 1.0), r(0.0, 1.0)),
             m!(Triangle, "edge_ratio", tri::edge_ratio, r(1.0, 1.3), r(1.0, INF)),
-            m!(Triangle, "equiangle_skew", tri::equiangle_skew, r(0.0, 0.5), r(0.0, 1.0)),
+            m!(Triangle, "equiangle_skew", tri::equiangle_skew, r(0.0, 0.94), r(0.0, 1.0)),
             m!(Triangle, "max_angle", tri::max_angle, r(60.0, 90.0), r(60.0, 180.0)),
             m!(Triangle, "min_angle", tri::min_angle, r(30.0, 60.0), r(0.0, 60.0)),
             m!(Triangle, "normalized_inradius", tri::normalized_inradius, r(0.5, 1.0), r(0.0, 1.0)),
@@ -189,7 +191,7 @@ pub fn all() -> &'static [Measure] {
             m!(Quad, "condition", quad::condition, r(1.0, 4.0), r(1.0, INF)),
             m!(Quad, "distortion", quad::distortion, r(0.5, 1.0), r(0.0, 1.0)),
             m!(Quad, "edge_ratio", quad::edge_ratio, r(1.0, 1.3), r(1.0, INF)),
-            m!(Quad, "equiangle_skew", quad::equiangle_skew, r(0.0, 0.5), r(0.0, 1.0)),
+            m!(Quad, "equiangle_skew", quad::equiangle_skew, r(0.0, 0.94), r(0.0, 1.0)),
             m!(Quad, "jacobian", quad::jacobian, r(0.0, INF), r(0.0, INF)),
             m!(Quad, "max_angle", quad::max_angle, r(90.0, 135.0), r(90.0, 360.0)),
             m!(Quad, "max_aspect_frobenius", quad::max_aspect_frobenius, r(1.0, 1.3), r(1.0, INF)),
@@ -215,8 +217,8 @@ pub fn all() -> &'static [Measure] {
             m!(Tetra, "condition", tet::condition, r(1.0, 3.0), r(1.0, INF)),
             m!(Tetra, "distortion", tet::distortion, r(0.5, 1.0), r(0.0, 1.0)),
             m!(Tetra, "edge_ratio", tet::edge_ratio, r(1.0, 3.0), r(1.0, INF)),
-            m!(Tetra, "equiangle_skew", tet::equiangle_skew, r(0.0, 0.5), r(0.0, 1.0)),
-            m!(Tetra, "equivolume_skew", tet::equivolume_skew, r(0.0, 0.5), r(0.0, 1.0)),
+            m!(Tetra, "equiangle_skew", tet::equiangle_skew, r(0.0, 0.94), r(0.0, 1.0)),
+            m!(Tetra, "equivolume_skew", tet::equivolume_skew, r(0.0, 0.94), r(0.0, 1.0)),
             m!(Tetra, "inradius", tet::inradius, r(0.0, INF), r(0.0, INF)),
             m!(Tetra, "jacobian", tet::jacobian, r(0.0, INF), r(0.0, INF)),
             m!(Tetra, "mean_ratio", tet::mean_ratio, r(0.3, 1.0), r(0.0, 1.0)),
@@ -229,7 +231,7 @@ pub fn all() -> &'static [Measure] {
             m!(Tetra, "shape_and_size", sized tet::shape_and_size, r(0.2, 1.0), r(0.0, 1.0)),
             m!(Tetra, "squish_index", tet::squish_index, None, r(0.0, 1.0)),
             m!(Tetra, "volume", tet::volume, r(0.0, INF), r(-INF, INF)),
-            m!(Pyramid, "equiangle_skew", pyramid::equiangle_skew, r(0.0, 0.5), r(0.0, 1.0)),
+            m!(Pyramid, "equiangle_skew", pyramid::equiangle_skew, r(0.0, 0.94), r(0.0, 1.0)),
             m!(Pyramid, "jacobian", pyramid::jacobian, r(0.0, INF), r(0.0, INF)),
             m!(Pyramid, "scaled_jacobian", pyramid::scaled_jacobian, r(0.5, 1.0), r(-1.0, 1.0)),
             m!(Pyramid, "shape", pyramid::shape, r(0.3, 1.0), r(0.0, 1.0)),
@@ -237,7 +239,7 @@ pub fn all() -> &'static [Measure] {
             m!(Wedge, "condition", wedge::condition, r(1.0, 3.0), r(1.0, INF)),
             m!(Wedge, "distortion", wedge::distortion, r(0.5, 1.0), r(0.0, 1.0)),
             m!(Wedge, "edge_ratio", wedge::edge_ratio, None, r(1.0, INF)),
-            m!(Wedge, "equiangle_skew", wedge::equiangle_skew, r(0.0, 0.5), r(0.0, 1.0)),
+            m!(Wedge, "equiangle_skew", wedge::equiangle_skew, r(0.0, 0.94), r(0.0, 1.0)),
             m!(Wedge, "jacobian", wedge::jacobian, r(0.0, INF), r(0.0, INF)),
             m!(Wedge, "max_aspect_frobenius", wedge::max_aspect_frobenius, None, r(1.0, INF)),
             m!(Wedge, "max_stretch", wedge::max_stretch, None, r(0.0, INF)),
@@ -250,7 +252,7 @@ pub fn all() -> &'static [Measure] {
             m!(Hexahedron, "dimension", hex::dimension, r(0.0, INF), r(0.0, INF)),
             m!(Hexahedron, "distortion", hex::distortion, r(0.5, 1.0), r(0.0, 1.0)),
             m!(Hexahedron, "edge_ratio", hex::edge_ratio, None, r(1.0, INF)),
-            m!(Hexahedron, "equiangle_skew", hex::equiangle_skew, r(0.0, 0.5), r(0.0, 1.0)),
+            m!(Hexahedron, "equiangle_skew", hex::equiangle_skew, r(0.0, 0.94), r(0.0, 1.0)),
             m!(Hexahedron, "jacobian", hex::jacobian, r(0.0, INF), r(0.0, INF)),
             m!(Hexahedron, "max_aspect_frobenius", hex::max_aspect_frobenius, r(1.0, 3.0), r(1.0, INF)),
             m!(Hexahedron, "max_edge_ratio", hex::max_edge_ratio, r(1.0, 1.3), r(1.0, INF)),

@@ -1,0 +1,438 @@
+//! `quality` (a mesh with one cell array per measure) and `audit` (statistics and
+//! checks over many files, as text, JSON, CSV and HTML). The measures and the
+//! statistics are meshmorph-quality's; this wires files to them.
+
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::sync::Mutex;
+
+use clap::Args;
+use indicatif::{ProgressBar, ProgressStyle};
+use meshmorph_core::{Field, Mesh};
+use meshmorph_io::Registry;
+use meshmorph_quality::audit::{self, FileReport, Report, Threshold};
+use rayon::prelude::*;
+
+/// The measures written or audited when `--metrics` is not given.
+pub(crate) const DEFAULT_METRICS: &str = "scaled_jacobian,jacobian,aspect_ratio,condition,shape,\
+skew,min_angle,max_angle,area,volume,orthogonal_quality,equiangle_skewness,non_orthogonality,\
+face_skewness,cell_aspect_ratio";
+
+#[derive(Args)]
+pub(crate) struct QualityArgs {
+    pub input: PathBuf,
+    /// Output mesh (a format that keeps cell data: .vtu, .vtk, .msh).
+    #[arg(short, long)]
+    pub output: PathBuf,
+    /// Comma-separated measures, or `all` (see `meshmorph measures`).
+    #[arg(long, default_value = DEFAULT_METRICS, value_name = "LIST")]
+    pub metrics: String,
+    #[arg(long)]
+    pub from: Option<String>,
+    #[arg(long)]
+    pub to: Option<String>,
+    #[arg(short = 'I', long = "read-option", value_name = "KEY=VALUE")]
+    pub read_options: Vec<String>,
+    #[arg(short = 'O', long = "option", value_name = "KEY=VALUE")]
+    pub options: Vec<String>,
+}
+
+#[derive(Args)]
+pub(crate) struct AuditArgs {
+    /// Mesh files, folders (their files of known mesh extensions) or glob patterns.
+    #[arg(required = true, value_name = "PATH")]
+    pub paths: Vec<PathBuf>,
+    /// Look into subfolders of folder inputs.
+    #[arg(long)]
+    pub recursive: bool,
+    /// Comma-separated measures, or `all`.
+    #[arg(long, default_value = DEFAULT_METRICS, value_name = "LIST")]
+    pub metrics: String,
+    /// Write the report as JSON (`-` for standard output).
+    #[arg(long, value_name = "FILE")]
+    pub json: Option<PathBuf>,
+    /// Write one CSV row per file and measure.
+    #[arg(long, value_name = "FILE")]
+    pub csv: Option<PathBuf>,
+    /// Write a self-contained HTML report.
+    #[arg(long, value_name = "FILE")]
+    pub html: Option<PathBuf>,
+    /// Fail a file with any cell breaking MEASURE<VALUE (also <=, >, >=); repeatable.
+    #[arg(long = "fail-if", value_name = "MEASURE<VALUE")]
+    pub fail_if: Vec<String>,
+    /// Files at once (default: one per core).
+    #[arg(long, value_name = "N")]
+    pub jobs: Option<usize>,
+    #[arg(long)]
+    pub from: Option<String>,
+    #[arg(short = 'I', long = "read-option", value_name = "KEY=VALUE")]
+    pub read_options: Vec<String>,
+}
+
+fn metric_list(list: &str) -> Vec<&str> {
+    list.split(',')
+        .map(str::trim)
+        .filter(|s| !s.is_empty())
+        .collect()
+}
+
+/// The mesh with its old arrays of these names replaced by the new ones.
+fn with_cell_arrays(mesh: Mesh, arrays: Vec<(String, Vec<f64>)>) -> anyhow::Result<Mesh> {
+    let mut parts = mesh.into_parts();
+    parts
+        .cell_data
+        .retain(|f| !arrays.iter().any(|(n, _)| *n == f.name));
+    for (name, values) in arrays {
+        parts.cell_data.push(Field::f64(name, 1, values));
+    }
+    Ok(Mesh::try_new(parts)?)
+}
+
+pub(crate) fn quality(registry: &Registry, args: &QualityArgs) -> anyhow::Result<ExitCode> {
+    let read_options = crate::parse_options(&args.read_options)?;
+    let options = crate::parse_options(&args.options)?;
+    let names = metric_list(&args.metrics);
+    let mesh = registry.read_with(&args.input, args.from.as_deref(), &read_options)?;
+    let evaluated = meshmorph_quality::evaluate(&mesh, &names)?;
+    // Measures no cell of this mesh has (a hexahedron measure on a tet mesh) would
+    // be arrays of NaN: leave them out, and say so.
+    let (kept, empty): (Vec<_>, Vec<_>) = evaluated
+        .into_iter()
+        .partition(|(_, v)| v.iter().any(|x| !x.is_nan()));
+    if !empty.is_empty() {
+        let list: Vec<&str> = empty.iter().map(|(n, _)| n.as_str()).collect();
+        eprintln!(
+            "meshmorph: no cell of {} has {}: not written",
+            args.input.display(),
+            list.join(", ")
+        );
+    }
+    let summary: Vec<String> = kept
+        .iter()
+        .map(|(n, v)| {
+            let finite = v.iter().filter(|x| !x.is_nan());
+            let lo = finite.clone().fold(f64::INFINITY, |m, x| m.min(*x));
+            let hi = finite.fold(f64::NEG_INFINITY, |m, x| m.max(*x));
+            format!("  {n:<24} {lo:>12.6} .. {hi:<12.6}")
+        })
+        .collect();
+    let mesh = with_cell_arrays(mesh, kept)?;
+    registry.write(&mesh, &args.output, args.to.as_deref(), &options)?;
+    if args.output != Path::new("-") {
+        eprintln!(
+            "{} -> {}: {} cells, {} measures (min .. max):",
+            args.input.display(),
+            args.output.display(),
+            mesh.cell_count(),
+            summary.len()
+        );
+        for line in summary {
+            eprintln!("{line}");
+        }
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+fn audit_file(
+    registry: &Registry,
+    path: &Path,
+    from: Option<&str>,
+    read_options: &meshmorph_core::WriteOptions,
+    names: &[&str],
+    thresholds: &[Threshold],
+) -> FileReport {
+    let display = path.display().to_string();
+    let mesh = match registry.read_with(path, from, read_options) {
+        Ok(m) => m,
+        Err(e) => {
+            return FileReport {
+                path: display,
+                status: "error",
+                error: Some(e.to_string()),
+                failed_checks: Vec::new(),
+                audit: None,
+            }
+        }
+    };
+    match audit::audit_mesh_against(&mesh, names, thresholds) {
+        Ok((a, broken)) => {
+            let mut failed = Vec::new();
+            if a.inverted > 0 {
+                failed.push(format!("inverted cells: {}", a.inverted));
+            }
+            for (t, n) in thresholds.iter().zip(broken) {
+                if n > 0 {
+                    failed.push(format!("{t}: {n} cells"));
+                }
+            }
+            FileReport {
+                path: display,
+                status: if failed.is_empty() { "ok" } else { "failed" },
+                error: None,
+                failed_checks: failed,
+                audit: Some(a),
+            }
+        }
+        Err(e) => FileReport {
+            path: display,
+            status: "error",
+            error: Some(e.to_string()),
+            failed_checks: Vec::new(),
+            audit: None,
+        },
+    }
+}
+
+fn write_text(path: &Path, text: &str) -> anyhow::Result<()> {
+    meshmorph_io::write_atomically(path, |w| {
+        w.write_all(text.as_bytes())?;
+        Ok(())
+    })?;
+    Ok(())
+}
+
+fn csv_text(report: &Report) -> anyhow::Result<String> {
+    let mut w = csv::Writer::from_writer(Vec::new());
+    w.write_record([
+        "path",
+        "status",
+        "cells",
+        "inverted",
+        "measure",
+        "measured_cells",
+        "min",
+        "p01",
+        "p50",
+        "mean",
+        "p99",
+        "max",
+        "outside_acceptable",
+    ])?;
+    let opt = |v: Option<f64>| v.map_or(String::new(), |x| x.to_string());
+    for f in &report.files {
+        let Some(a) = &f.audit else {
+            w.write_record([
+                f.path.as_str(),
+                f.status,
+                "",
+                "",
+                "",
+                "",
+                "",
+                "",
+                "",
+                "",
+                "",
+                "",
+                "",
+            ])?;
+            continue;
+        };
+        let cells = a.cells.values().sum::<usize>().to_string();
+        let inverted = a.inverted.to_string();
+        for (name, m) in a.metrics.iter().filter(|(_, m)| m.cells > 0) {
+            w.write_record([
+                f.path.clone(),
+                f.status.to_string(),
+                cells.clone(),
+                inverted.clone(),
+                name.clone(),
+                m.cells.to_string(),
+                opt(m.min),
+                opt(m.p01),
+                opt(m.p50),
+                opt(m.mean),
+                opt(m.p99),
+                opt(m.max),
+                m.outside_acceptable
+                    .map_or(String::new(), |n| n.to_string()),
+            ])?;
+        }
+    }
+    Ok(String::from_utf8(w.into_inner()?)?)
+}
+
+fn print_text(report: &Report) -> anyhow::Result<()> {
+    let num = |v: Option<f64>| v.map_or("-".to_string(), |x| format!("{x:.4}"));
+    for f in &report.files {
+        match (&f.audit, &f.error) {
+            (_, Some(e)) => outln!("{}: error: {e}", f.path),
+            (Some(a), None) => {
+                let cells: Vec<String> = a.cells.iter().map(|(t, n)| format!("{n} {t}")).collect();
+                outln!(
+                    "{}: {} ({}; {} inverted)",
+                    f.path,
+                    f.status,
+                    cells.join(", "),
+                    a.inverted
+                );
+                for c in &f.failed_checks {
+                    outln!("  failed: {c}");
+                }
+                for (name, m) in &a.metrics {
+                    if m.cells == 0 {
+                        continue;
+                    }
+                    outln!(
+                        "  {name:<22} min {:>10}  p50 {:>10}  mean {:>10}  max {:>10}  outside {}",
+                        num(m.min),
+                        num(m.p50),
+                        num(m.mean),
+                        num(m.max),
+                        m.outside_acceptable.map_or("-".into(), |n| n.to_string())
+                    );
+                }
+            }
+            (None, None) => {}
+        }
+    }
+    let s = &report.summary;
+    outln!(
+        "{} files: {} ok, {} failed, {} unreadable; {} cells, {} inverted",
+        s.files,
+        s.ok,
+        s.failed,
+        s.error,
+        s.cells,
+        s.inverted
+    );
+    Ok(())
+}
+
+pub(crate) fn audit(registry: &Registry, args: &AuditArgs) -> anyhow::Result<ExitCode> {
+    let names = metric_list(&args.metrics);
+    for n in &names {
+        if *n != "all" && !meshmorph_quality::all_names().contains(n) {
+            return Err(meshmorph_quality::UnknownMeasure(n.to_string()).into());
+        }
+    }
+    let thresholds: Vec<Threshold> = args
+        .fail_if
+        .iter()
+        .map(|s| s.parse::<Threshold>().map_err(anyhow::Error::msg))
+        .collect::<anyhow::Result<_>>()?;
+    let read_options = crate::parse_options(&args.read_options)?;
+    let files: Vec<PathBuf> = crate::batch::expand(registry, &args.paths, args.recursive)?
+        .into_iter()
+        .map(|(f, _)| f)
+        .collect();
+    if files.is_empty() {
+        anyhow::bail!("no mesh files found");
+    }
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(args.jobs.unwrap_or(0))
+        .build()?;
+    // indicatif draws nothing when standard error is not a terminal.
+    let bar = ProgressBar::new(files.len() as u64);
+    bar.set_style(
+        ProgressStyle::with_template("{bar:40} {pos}/{len} {wide_msg}")
+            .unwrap_or_else(|_| ProgressStyle::default_bar()),
+    );
+    let reports = Mutex::new(Vec::with_capacity(files.len()));
+    pool.install(|| {
+        files.par_iter().enumerate().for_each(|(k, file)| {
+            let r = audit_file(
+                registry,
+                file,
+                args.from.as_deref(),
+                &read_options,
+                &names,
+                &thresholds,
+            );
+            reports
+                .lock()
+                .unwrap_or_else(|e| e.into_inner())
+                .push((k, r));
+            bar.set_message(file.display().to_string());
+            bar.inc(1);
+        });
+    });
+    bar.finish_and_clear();
+    let mut reports = reports.into_inner().unwrap_or_else(|e| e.into_inner());
+    reports.sort_by_key(|(k, _)| *k);
+    let report = Report::new(reports.into_iter().map(|(_, r)| r).collect());
+    let json_to_stdout = args.json.as_deref() == Some(Path::new("-"));
+    if let Some(path) = &args.json {
+        let text = serde_json::to_string_pretty(&report)?;
+        if json_to_stdout {
+            outln!("{text}");
+        } else {
+            write_text(path, &(text + "\n"))?;
+        }
+    }
+    if let Some(path) = &args.csv {
+        write_text(path, &csv_text(&report)?)?;
+    }
+    if let Some(path) = &args.html {
+        write_text(path, &audit::render_html(&report))?;
+    }
+    if !json_to_stdout {
+        print_text(&report)?;
+    }
+    let s = &report.summary;
+    Ok(if s.error > 0 {
+        ExitCode::from(2)
+    } else if s.failed > 0 {
+        ExitCode::from(1)
+    } else {
+        ExitCode::SUCCESS
+    })
+}
+
+pub(crate) fn list_measures(json: bool) -> anyhow::Result<ExitCode> {
+    #[derive(serde::Serialize)]
+    struct Row {
+        name: &'static str,
+        shape: &'static str,
+        acceptable: Option<(f64, f64)>,
+        normal: Option<(f64, f64)>,
+        higher_is_worse: bool,
+    }
+    let mut rows: Vec<Row> = meshmorph_quality::measures::all()
+        .iter()
+        .map(|m| Row {
+            name: m.name,
+            shape: m.shape.name(),
+            acceptable: m.acceptable,
+            normal: m.normal,
+            higher_is_worse: audit::higher_is_worse(m.name),
+        })
+        .collect();
+    for (name, lo, hi) in meshmorph_quality::cfd::CHECKS {
+        rows.push(Row {
+            name,
+            shape: "cfd",
+            acceptable: Some((lo, hi)),
+            normal: None,
+            higher_is_worse: audit::higher_is_worse(name),
+        });
+    }
+    if json {
+        // An unbounded end (infinity) comes out as null.
+        let text = serde_json::to_string_pretty(&rows)?;
+        outln!("{text}");
+        return Ok(ExitCode::SUCCESS);
+    }
+    let range = |r: Option<(f64, f64)>| match r {
+        None => "-".to_string(),
+        Some((a, b)) => format!("[{a}, {b}]").replace("inf", "\u{221e}"),
+    };
+    outln!(
+        "{:<24} {:<11} {:<22} {:<22} worse",
+        "measure",
+        "shape",
+        "acceptable",
+        "normal"
+    );
+    for r in &rows {
+        outln!(
+            "{:<24} {:<11} {:<22} {:<22} {}",
+            r.name,
+            r.shape,
+            range(r.acceptable),
+            range(r.normal),
+            if r.higher_is_worse { "higher" } else { "lower" }
+        );
+    }
+    Ok(ExitCode::SUCCESS)
+}
