@@ -12,6 +12,11 @@ importing VTK and pyNastran is the slow part.
                                in free, small and large field; print their paths
   oracle.py gmsh-msh DIR       generate meshes with gmsh and write them as .msh 2.2 and
                                4.1, ASCII and binary; print their paths
+  oracle.py vtk-xml DIR         VTK's own XML and legacy writers: unstructured grids (hexes; a
+                               mixed tet/pyramid/wedge/hex grid with point and cell arrays)
+                               and a polydata in every data mode (inline binary, appended raw
+                               and base64, ascii), zlib or none, 32- or 64-bit headers, and
+                               legacy ASCII and binary; prints their paths
   oracle.py vtk-stl IN OUT B   VTK writes IN's surface, triangulated, as STL (B: 1 binary)
   oracle.py vtk-obj IN OUT     VTK writes IN's surface as OBJ
   oracle.py trimesh FILE...    trimesh's reading of a glTF (unprocessed) and pygltflib's counts
@@ -380,6 +385,57 @@ def quality_all(path):
     return out
 
 
+def vtk_xml(out):
+    """Files as VTK itself writes them, in each of its XML modes."""
+    import numpy as np
+    import pyvista as pv
+    import vtk
+    os.makedirs(out, exist_ok=True)
+    rng = np.random.default_rng(5)
+    x, y, z = np.meshgrid(np.arange(5.0), np.arange(4.0), np.arange(3.0), indexing="ij")
+    hexes = pv.StructuredGrid(x, y, z).cast_to_unstructured_grid()
+    hexes.points = hexes.points + rng.uniform(-0.1, 0.1, hexes.points.shape)
+    hexes.point_data["temperature"] = rng.uniform(size=hexes.n_points)
+    hexes.cell_data["zone"] = np.arange(hexes.n_cells, dtype=np.int32)
+    pts = np.array([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0], [0, 0, 1], [1, 0, 1], [1, 1, 1],
+                    [0, 1, 1], [0.5, 0.5, 2], [2, 0, 0], [2, 1, 0]], float)
+    mixed = pv.UnstructuredGrid({pv.CellType.HEXAHEDRON: np.array([[0, 1, 2, 3, 4, 5, 6, 7]]),
+                                 pv.CellType.PYRAMID: np.array([[4, 5, 6, 7, 8]]),
+                                 pv.CellType.WEDGE: np.array([[1, 9, 2, 5, 10, 6]]),
+                                 pv.CellType.TETRA: np.array([[9, 10, 2, 1]])}, pts)
+    mixed.point_data["velocity"] = rng.uniform(size=(mixed.n_points, 3))
+    surface = pv.Sphere(theta_resolution=8, phi_resolution=6)
+    paths = []
+    for name, grid in [("hexes", hexes), ("mixed", mixed)]:
+        for mode in ["binary", "appended-raw", "appended-base64", "ascii"]:
+            for zlib in ([True, False] if mode != "ascii" else [False]):
+                for header in (["UInt32", "UInt64"] if mode != "ascii" else ["UInt32"]):
+                    w = vtk.vtkXMLUnstructuredGridWriter()
+                    path = os.path.join(out, f"{name}_{mode}_{'zlib' if zlib else 'none'}_{header}.vtu")
+                    w.SetFileName(path)
+                    w.SetInputData(grid)
+                    {"binary": w.SetDataModeToBinary, "ascii": w.SetDataModeToAscii}.get(mode, w.SetDataModeToAppended)()
+                    w.SetEncodeAppendedData(1 if mode == "appended-base64" else 0)
+                    (w.SetCompressorTypeToZLib if zlib else w.SetCompressorTypeToNone)()
+                    getattr(w, "SetHeaderTypeTo" + header)()
+                    w.Write()
+                    paths.append(path)
+        for binary in [True, False]:
+            path = os.path.join(out, f"{name}_legacy_{'binary' if binary else 'ascii'}.vtk")
+            grid.save(path, binary=binary)
+            paths.append(path)
+    for mode in ["binary", "appended-raw", "ascii"]:
+        w = vtk.vtkXMLPolyDataWriter()
+        path = os.path.join(out, f"sphere_{mode}.vtp")
+        w.SetFileName(path)
+        w.SetInputData(surface)
+        {"binary": w.SetDataModeToBinary, "ascii": w.SetDataModeToAscii}.get(mode, w.SetDataModeToAppended)()
+        w.SetEncodeAppendedData(0)
+        w.Write()
+        paths.append(path)
+    return paths
+
+
 def read_trimesh(path):
     import pygltflib
     import trimesh
@@ -407,6 +463,9 @@ def main():
     cmd, args = sys.argv[1], sys.argv[2:]
     if cmd == "gmsh-decks":
         print(json.dumps(gmsh_decks(args[0])))
+        return
+    if cmd == "vtk-xml":
+        print(json.dumps(vtk_xml(args[0])))
         return
     if cmd == "vtk-stl":
         import pyvista as pv

@@ -285,3 +285,56 @@ fn vtk_files_we_write_load_in_pyvista_and_meshio() {
         meshio_paths.len()
     );
 }
+
+/// Files VTK itself writes, in each of its XML data modes, compression and header
+/// widths, and its legacy writer: we read the same points, cells and arrays as
+/// VTK's readers do. (VTK puts `<InformationKey>` elements inside the points'
+/// DataArray after the data; reading them as data was a bug.)
+#[test]
+fn vtk_files_vtk_writes_read_like_pyvista() {
+    let Some(python) = oracle_python() else {
+        return;
+    };
+    let dir = tempfile::tempdir().expect("tempdir");
+    let registry = Registry::default();
+    let written = oracle(&python, "vtk-xml", &[dir.path().to_path_buf()]);
+    let paths: Vec<PathBuf> = written
+        .as_array()
+        .expect("paths")
+        .iter()
+        .filter_map(serde_json::Value::as_str)
+        .map(PathBuf::from)
+        .collect();
+    assert_eq!(paths.len(), 33, "files written");
+    let pv = oracle(&python, "pyvista", &paths);
+    for path in &paths {
+        let name = path.display().to_string();
+        let mesh = registry
+            .read(path, None)
+            .unwrap_or_else(|e| panic!("{name}: {e}"));
+        let theirs = entry(&pv, path);
+        assert_matches_pyvista(&name, &mesh, theirs, 1e-12);
+        for (key, fields) in [
+            ("point_data", mesh.point_data()),
+            ("cell_data", mesh.cell_data()),
+        ] {
+            let Some(arrays) = theirs[key].as_object() else {
+                continue;
+            };
+            for (array, values) in arrays {
+                let f = fields
+                    .iter()
+                    .find(|f| f.name == *array)
+                    .unwrap_or_else(|| panic!("{name}: {key} {array} read"));
+                let want = floats(values);
+                assert_eq!(f.values.len(), want.len(), "{name}: {array}");
+                for (i, w) in want.iter().enumerate() {
+                    assert!(
+                        (f.values.get_f64(i) - w).abs() <= 1e-12 * w.abs().max(1.0),
+                        "{name}: {array}[{i}]"
+                    );
+                }
+            }
+        }
+    }
+}

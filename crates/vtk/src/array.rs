@@ -363,12 +363,13 @@ pub fn parse_ascii(text: &[u8], scalar: Scalar, count: usize) -> Result<Values, 
     if scalar.is_float() {
         // Every value needs at least two bytes of text: reserve no more than that.
         let mut v = Vec::with_capacity(count.min(text.len() / 2 + 1));
+        // A Float32 array holds the nearest f32 to its text, as VTK reads it.
+        let single = scalar == Scalar::F32;
         for _ in 0..count {
             let t = tokens.next().ok_or("fewer values than declared")?;
-            v.push(
-                parse_f64(t)
-                    .ok_or_else(|| format!("not a number: {:?}", String::from_utf8_lossy(t)))?,
-            );
+            let x = parse_f64(t)
+                .ok_or_else(|| format!("not a number: {:?}", String::from_utf8_lossy(t)))?;
+            v.push(if single { x as f32 as f64 } else { x });
         }
         Ok(Values::F64(v))
     } else {

@@ -175,6 +175,9 @@ fn read_xml_from(data: &[u8], file: Option<AppendedFile<'_>>) -> Result<VtkGrid,
     let mut pieces: Vec<PieceDesc> = Vec::new();
     let mut section = Section::Other;
     let mut current: Option<ArrayDesc> = None;
+    // VTK writes elements inside a DataArray after its data (`<InformationKey>` for
+    // the points' L2 norm range): the data is the text before the first of them.
+    let mut array_child = false;
     loop {
         let pos = reader.buffer_position() as usize;
         // The borrowing reader: events point into the file, text is never copied.
@@ -188,6 +191,10 @@ fn read_xml_from(data: &[u8], file: Option<AppendedFile<'_>>) -> Result<VtkGrid,
                     Event::Empty(e) => (e, true),
                     _ => continue,
                 };
+                if current.is_some() {
+                    array_child = true;
+                    continue;
+                }
                 match e.name().as_ref() {
                     "VTKFile" => {
                         file_type = attr(e, "type").unwrap_or_default();
@@ -258,13 +265,14 @@ fn read_xml_from(data: &[u8], file: Option<AppendedFile<'_>>) -> Result<VtkGrid,
                                 p.arrays.push(desc);
                             } else {
                                 current = Some(desc);
+                                array_child = false;
                             }
                         }
                     }
                     _ => {}
                 }
             }
-            Event::Text(_) | Event::CData(_) => {
+            Event::Text(_) | Event::CData(_) if !array_child => {
                 if let Some(c) = current.as_mut() {
                     let end = reader.buffer_position() as usize;
                     // CDATA's markers are not data.
