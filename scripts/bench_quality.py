@@ -2,8 +2,8 @@
 """Quality benchmark: meshmorph against VTK's vtkMeshQuality on the same meshes.
 
 Two meshes are generated once as VTU, jittered so that no two cells are alike:
-about 1 M tetrahedra (a 56^3 grid of voxels, 6 tets each... as VTK's triangulation
-splits them) and 1 M hexahedra (a 100^3 grid). Then, in the same run:
+1,053,696 tetrahedra (VTK's triangulation of a 56^3 grid of voxels, 6 tets each)
+and 1,000,000 hexahedra (a 100^3 structured grid). Then, in the same run:
 
 * per measure, in process: VTK's vtkMeshQuality on the mesh already in memory
   (pyvista's reader; the filter's Update timed) against meshmorph's
@@ -54,7 +54,11 @@ def make_meshes(folder):
     tets.points = tets.points + rng.uniform(-0.15, 0.15, tets.points.shape)
     out["tets"] = os.path.join(folder, "tets.vtu")
     pv.UnstructuredGrid(tets).save(out["tets"])
-    hexes = pv.ImageData(dimensions=(101, 101, 101)).cast_to_unstructured_grid()
+    # A structured grid, not ImageData: the latter casts to voxels, which
+    # vtkMeshQuality skips.
+    c = np.arange(101.0)
+    x, y, z = np.meshgrid(c, c, c, indexing="ij")
+    hexes = pv.StructuredGrid(x, y, z).cast_to_unstructured_grid()
     hexes.points = hexes.points + rng.uniform(-0.15, 0.15, hexes.points.shape)
     out["hexes"] = os.path.join(folder, "hexes.vtu")
     hexes.save(out["hexes"])

@@ -160,3 +160,14 @@ pub fn safe_ratio(n: f64, d: f64) -> f64 {
         VERDICT_DBL_MAX
     }
 }
+
+/// `a.map(f)`, which the compiler turns into a loop it inlines (array `map` itself
+/// was left as calls through closures in the hot loops).
+#[inline(always)]
+pub fn each<T: Copy, U: Copy + Default, const N: usize>(a: [T; N], f: impl Fn(T) -> U) -> [U; N] {
+    let mut out = [U::default(); N];
+    for (o, x) in out.iter_mut().zip(a) {
+        *o = f(x);
+    }
+    out
+}

@@ -20,15 +20,20 @@ pub(crate) const CORNERS: [[usize; 4]; 8] = [
     [7, 6, 4, 3],
 ];
 
+#[inline(always)]
 fn corner(p: &[V], c: [usize; 4]) -> (V, V, V) {
     let o = p[c[0]];
     (sub(p[c[1]], o), sub(p[c[2]], o), sub(p[c[3]], o))
 }
 
-fn corners(p: &[V]) -> [(V, V, V); 8] {
-    CORNERS.map(|c| corner(p, c))
+/// The corner frames, computed as they are used (a materialised array of 24
+/// vectors cost a round trip through the stack per cell).
+#[inline(always)]
+fn corners(p: &[V]) -> impl Iterator<Item = (V, V, V)> + Clone + '_ {
+    CORNERS.iter().map(move |c| corner(p, *c))
 }
 
+#[inline(always)]
 fn signed_sum(p: &[V], plus: [usize; 4], minus: [usize; 4]) -> V {
     let mut s = [0.0; 3];
     for k in plus {
@@ -41,6 +46,7 @@ fn signed_sum(p: &[V], plus: [usize; 4], minus: [usize; 4]) -> V {
 }
 
 /// The principal axes at the centre.
+#[inline(always)]
 fn axes(p: &[V]) -> [V; 3] {
     [
         signed_sum(p, [1, 2, 5, 6], [0, 3, 4, 7]),
@@ -50,6 +56,7 @@ fn axes(p: &[V]) -> [V; 3] {
 }
 
 /// The cross derivatives at the centre (12, 13, 23).
+#[inline(always)]
 fn cross_derivatives(p: &[V]) -> [V; 3] {
     [
         signed_sum(p, [0, 2, 4, 6], [1, 3, 5, 7]),
@@ -73,12 +80,14 @@ const EDGES: [(usize, usize); 12] = [
     (3, 7),
 ];
 
+#[inline(always)]
 fn edge_len2(p: &[V]) -> [f64; 12] {
-    EDGES.map(|(a, b)| len2(sub(p[b], p[a])))
+    each(EDGES, |(a, b)| len2(sub(p[b], p[a])))
 }
 
 /// As Verdict computes it: the shortest of all twelve edges against the longest of
 /// the first six (its `M2` is recomputed over edges 0-5 only).
+#[inline]
 pub fn edge_ratio(p: &[V]) -> f64 {
     let l = edge_len2(p);
     let m2 = l.iter().fold(l[0], |m, x| m.min(*x));
@@ -89,12 +98,14 @@ pub fn edge_ratio(p: &[V]) -> f64 {
     clamp((big / m2).sqrt())
 }
 
+#[inline]
 pub fn max_edge_ratio(p: &[V]) -> f64 {
-    let m = axes(p).map(len);
+    let m = each(axes(p), len);
     let r = |a: f64, b: f64| safe_ratio(a.max(b), a.min(b));
     clamp(r(m[0], m[1]).max(r(m[0], m[2]).max(r(m[1], m[2]))))
 }
 
+#[inline]
 pub fn skew(p: &[V]) -> f64 {
     let mut a = axes(p);
     for x in a.iter_mut() {
@@ -108,9 +119,10 @@ pub fn skew(p: &[V]) -> f64 {
     clamp(s1.max(s2.max(s3)))
 }
 
+#[inline]
 pub fn taper(p: &[V]) -> f64 {
-    let a = axes(p).map(len);
-    let c = cross_derivatives(p).map(len);
+    let a = each(axes(p), len);
+    let c = each(cross_derivatives(p), len);
     let t1 = safe_ratio(c[0], a[0].min(a[1])).abs();
     let t2 = safe_ratio(c[1], a[0].min(a[2])).abs();
     let t3 = safe_ratio(c[2], a[1].min(a[2])).abs();
@@ -118,6 +130,7 @@ pub fn taper(p: &[V]) -> f64 {
 }
 
 /// Twenty-four tets from the centre to each face's centre and edges.
+#[inline]
 pub fn volume(p: &[V]) -> f64 {
     const FACES: [[usize; 4]; 6] = [
         [0, 1, 5, 4],
@@ -136,7 +149,7 @@ pub fn volume(p: &[V]) -> f64 {
     for f in FACES {
         let fc = scale(0.25, add(add(p[f[0]], p[f[1]]), add(p[f[2]], p[f[3]])));
         let s4 = sub(hc, fc);
-        let s = f.map(|k| sub(hc, p[k]));
+        let s = each(f, |k| sub(hc, p[k]));
         for j in 0..3 {
             v += dot(s4, cross(s[j + 1], s[j])) / 6.0;
         }
@@ -147,18 +160,21 @@ pub fn volume(p: &[V]) -> f64 {
 
 const DIAGONALS: [(usize, usize); 4] = [(6, 0), (4, 2), (7, 1), (5, 3)];
 
+#[inline(always)]
 fn diagonal_lengths(p: &[V]) -> [f64; 4] {
-    DIAGONALS.map(|(a, b)| len(sub(p[a], p[b])))
+    each(DIAGONALS, |(a, b)| len(sub(p[a], p[b])))
 }
 
+#[inline]
 pub fn stretch(p: &[V]) -> f64 {
-    let l = edge_len2(p).map(f64::sqrt);
+    let l = each(edge_len2(p), f64::sqrt);
     let shortest = l[1..].iter().fold(l[0], |m, x| m.min(*x));
     let d = diagonal_lengths(p);
     let longest = d[1..].iter().fold(d[0], |m, x| m.max(*x));
     clamp(3f64.sqrt() * safe_ratio(shortest, longest))
 }
 
+#[inline]
 pub fn diagonal(p: &[V]) -> f64 {
     let d = diagonal_lengths(p);
     let lo = d[1..].iter().fold(d[0], |m, x| m.min(*x));
@@ -179,6 +195,7 @@ const NODES: [[f64; 3]; 8] = [
 ];
 
 /// The trilinear map's Jacobian determinant at `(r, s, t)` in the parent cube.
+#[inline(always)]
 fn trilinear_jacobian(x: &[V], r: f64, s: f64, t: f64) -> f64 {
     let mut d = [[0.0; 3]; 3];
     for (k, [ri, si, ti]) in NODES.iter().enumerate() {
@@ -192,12 +209,14 @@ fn trilinear_jacobian(x: &[V], r: f64, s: f64, t: f64) -> f64 {
     det(d[0], d[1], d[2])
 }
 
+#[inline(always)]
 fn gauss_points() -> [[f64; 3]; 8] {
     let g = 1.0 / 3f64.sqrt();
-    NODES.map(|n| n.map(|c| c * g))
+    each(NODES, |n| each(n, |c| c * g))
 }
 
 /// The trilinear hexahedron's exact volume (2x2x2 Gauss integrates it exactly).
+#[inline(always)]
 fn trilinear_volume(x: &[V]) -> f64 {
     gauss_points()
         .iter()
@@ -209,6 +228,7 @@ fn trilinear_volume(x: &[V]) -> f64 {
 /// over the 24 nodal coordinates. The trilinear volume is linear in each coordinate
 /// direction taken alone, so each partial derivative is the volume with that
 /// direction's coordinates replaced by a unit vector.
+#[inline]
 pub fn dimension(p: &[V]) -> f64 {
     let v = trilinear_volume(p);
     let mut gradient2 = 0.0;
@@ -225,6 +245,7 @@ pub fn dimension(p: &[V]) -> f64 {
     (0.5 * v * v / gradient2).sqrt()
 }
 
+#[inline(always)]
 fn oddy_comp(a: V, b: V, c: V) -> f64 {
     let (g11, g12, g13) = (dot(a, a), dot(a, b), dot(a, c));
     let (g22, g23, g33) = (dot(b, b), dot(b, c), dot(c, c));
@@ -239,6 +260,7 @@ fn oddy_comp(a: V, b: V, c: V) -> f64 {
     }
 }
 
+#[inline]
 pub fn oddy(p: &[V]) -> f64 {
     let [a, b, c] = axes(p);
     let mut worst = 0.0;
@@ -255,6 +277,7 @@ pub fn oddy(p: &[V]) -> f64 {
     clamp(worst)
 }
 
+#[inline(always)]
 fn condition_comp(a: V, b: V, c: V) -> f64 {
     let d = det(a, b, c);
     if d <= VERDICT_DBL_MIN {
@@ -265,23 +288,24 @@ fn condition_comp(a: V, b: V, c: V) -> f64 {
     (t1 * t2).sqrt() / d
 }
 
+#[inline]
 pub fn med_aspect_frobenius(p: &[V]) -> f64 {
-    let s: f64 = corners(p)
-        .iter()
-        .map(|(a, b, c)| condition_comp(*a, *b, *c))
-        .sum();
+    let s: f64 = corners(p).map(|(a, b, c)| condition_comp(a, b, c)).sum();
     if s >= VERDICT_DBL_MAX {
         return VERDICT_DBL_MAX;
     }
     s / 24.0
 }
 
+#[inline]
 pub fn max_aspect_frobenius(p: &[V]) -> f64 {
-    let c = corners(p).map(|(a, b, c)| condition_comp(a, b, c));
-    let mut m = c[0];
-    for x in &c[1..] {
-        if *x > m {
-            m = *x;
+    let (a, b, c) = corner(p, CORNERS[0]);
+    let mut m = condition_comp(a, b, c);
+    for k in CORNERS[1..].iter() {
+        let (a, b, c) = corner(p, *k);
+        let x = condition_comp(a, b, c);
+        if x > m {
+            m = x;
         }
     }
     if m >= VERDICT_DBL_MAX {
@@ -290,10 +314,12 @@ pub fn max_aspect_frobenius(p: &[V]) -> f64 {
     m / 3.0
 }
 
+#[inline]
 pub fn condition(p: &[V]) -> f64 {
     max_aspect_frobenius(p)
 }
 
+#[inline]
 pub fn jacobian(p: &[V]) -> f64 {
     let [a, b, c] = axes(p);
     let mut j = VERDICT_DBL_MAX;
@@ -310,6 +336,7 @@ pub fn jacobian(p: &[V]) -> f64 {
     clamp(j)
 }
 
+#[inline]
 pub fn scaled_jacobian(p: &[V]) -> f64 {
     let [a, b, c] = axes(p);
     let mut least = VERDICT_DBL_MAX;
@@ -328,10 +355,16 @@ pub fn scaled_jacobian(p: &[V]) -> f64 {
 }
 
 /// The eight corner Jacobians (Verdict's `hex_nodal_jacobians`).
+#[inline(always)]
 fn nodal_jacobians(p: &[V]) -> [f64; 8] {
-    corners(p).map(|(a, b, c)| det(a, b, c))
+    let mut j = [0.0; 8];
+    for (o, (a, b, c)) in j.iter_mut().zip(corners(p)) {
+        *o = det(a, b, c);
+    }
+    j
 }
 
+#[inline]
 pub fn nodal_jacobian_ratio(p: &[V]) -> f64 {
     let j = nodal_jacobians(p);
     let lo = j.iter().fold(VERDICT_DBL_MAX, |m, x| m.min(*x));
@@ -343,6 +376,7 @@ pub fn nodal_jacobian_ratio(p: &[V]) -> f64 {
     }
 }
 
+#[inline]
 pub fn shear(p: &[V]) -> f64 {
     let mut least = 1f64;
     for (x, y, z) in corners(p) {
@@ -362,6 +396,7 @@ pub fn shear(p: &[V]) -> f64 {
     clamp(least)
 }
 
+#[inline]
 pub fn shape(p: &[V]) -> f64 {
     let mut least = 1f64;
     for (x, y, z) in corners(p) {
@@ -380,6 +415,7 @@ pub fn shape(p: &[V]) -> f64 {
     clamp(least)
 }
 
+#[inline]
 pub fn relative_size_squared(p: &[V], average_volume: f64) -> f64 {
     if average_volume == 0.0 {
         return 0.0;
@@ -399,15 +435,18 @@ pub fn relative_size_squared(p: &[V], average_volume: f64) -> f64 {
     clamp(size)
 }
 
+#[inline]
 pub fn shape_and_size(p: &[V], average_volume: f64) -> f64 {
     clamp(relative_size_squared(p, average_volume) * shape(p))
 }
 
+#[inline]
 pub fn shear_and_size(p: &[V], average_volume: f64) -> f64 {
     clamp(relative_size_squared(p, average_volume) * shear(p))
 }
 
 /// `(min |J| / V) x parent volume` over the 2x2x2 Gauss points and the nodes.
+#[inline]
 pub fn distortion(p: &[V]) -> f64 {
     let mut least = VERDICT_DBL_MAX;
     let mut v = 0.0;
@@ -434,6 +473,7 @@ pub fn distortion(p: &[V]) -> f64 {
     d.clamp(-VERDICT_DBL_MAX, VERDICT_DBL_MAX)
 }
 
+#[inline]
 pub fn equiangle_skew(p: &[V]) -> f64 {
     const FACES: [[usize; 4]; 6] = [
         [0, 1, 5, 4],
@@ -446,7 +486,7 @@ pub fn equiangle_skew(p: &[V]) -> f64 {
     let mut lo = 360f64;
     let mut hi = 0f64;
     for f in FACES {
-        let (a, b) = quad::min_max_angles(&f.map(|k| p[k]));
+        let (a, b) = quad::min_max_angles(&each(f, |k| p[k]));
         if a < lo {
             lo = a;
         }

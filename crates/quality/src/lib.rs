@@ -141,15 +141,18 @@ pub fn cell_values_with(
             out.extend(std::iter::repeat_n(f64::NAN, b.len()));
             continue;
         };
-        let n = m.shape.corners();
+        let Some(stride) = b.cell_type().node_count() else {
+            out.extend(std::iter::repeat_n(f64::NAN, b.len()));
+            continue;
+        };
         let size = sizes[m.shape as usize];
         let start = out.len();
         out.resize(start + b.len(), 0.0);
+        const CHUNK: usize = 4096;
         out[start..]
-            .par_iter_mut()
-            .enumerate()
-            .with_min_len(1024)
-            .for_each(|(i, v)| *v = m.value(&gather(points, b.cell(i), n)[..n], size));
+            .par_chunks_mut(CHUNK)
+            .zip(b.connectivity().par_chunks(CHUNK * stride))
+            .for_each(|(values, conn)| m.fill(points, conn, stride, values, size));
     }
     Ok(out)
 }

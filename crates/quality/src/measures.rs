@@ -91,6 +91,29 @@ pub(crate) enum Eval {
     Sized(fn(&[V], f64) -> f64),
 }
 
+/// A measure over a run of cells: `(points, connectivity, nodes per cell, out,
+/// mean size)`, one value per cell into `out`. Each is the measure's own loop, so
+/// the measure is inlined into it rather than called per cell.
+pub(crate) type Fill = fn(&[V], &[usize], usize, &mut [f64], f64);
+
+/// The cells' corner points gathered on the stack, the measure applied to each.
+#[inline(always)]
+pub(crate) fn fill<const N: usize>(
+    points: &[V],
+    connectivity: &[usize],
+    stride: usize,
+    out: &mut [f64],
+    f: impl Fn(&[V; N]) -> f64,
+) {
+    for (o, nodes) in out.iter_mut().zip(connectivity.chunks_exact(stride)) {
+        let mut p = [[0.0; 3]; N];
+        for (q, &k) in p.iter_mut().zip(&nodes[..N]) {
+            *q = points[k];
+        }
+        *o = f(&p);
+    }
+}
+
 /// One measure of one shape.
 #[derive(Clone, Copy)]
 pub struct Measure {
@@ -101,6 +124,7 @@ pub struct Measure {
     /// Values a valid cell has.
     pub normal: Option<(f64, f64)>,
     pub(crate) eval: Eval,
+    pub(crate) fill: Fill,
 }
 
 impl std::fmt::Debug for Measure {
@@ -129,6 +153,19 @@ impl Measure {
         }
     }
 
+    /// The measure of a run of cells of one block: `connectivity` holds `stride`
+    /// node ids per cell (the corners first), `out` receives one value per cell.
+    pub fn fill(
+        &self,
+        points: &[V],
+        connectivity: &[usize],
+        stride: usize,
+        out: &mut [f64],
+        mean_size: f64,
+    ) {
+        (self.fill)(points, connectivity, stride, out, mean_size)
+    }
+
     /// Whether `v` lies in the acceptable range (`None` when there is none).
     pub fn is_acceptable(&self, v: f64) -> Option<bool> {
         self.acceptable.map(|(lo, hi)| v >= lo && v <= hi)
@@ -136,6 +173,27 @@ impl Measure {
 }
 
 const INF: f64 = f64::INFINITY;
+
+macro_rules! corners {
+    (Triangle) => {
+        3
+    };
+    (Quad) => {
+        4
+    };
+    (Tetra) => {
+        4
+    };
+    (Pyramid) => {
+        5
+    };
+    (Wedge) => {
+        6
+    };
+    (Hexahedron) => {
+        8
+    };
+}
 
 macro_rules! m {
     ($shape:ident, $name:literal, $f:expr, $acc:expr, $normal:expr) => {
@@ -145,6 +203,9 @@ macro_rules! m {
             acceptable: $acc,
             normal: $normal,
             eval: Eval::Plain($f),
+            fill: |points, conn, stride, out, _| {
+                fill::<{ corners!($shape) }>(points, conn, stride, out, |p| $f(p))
+            },
         }
     };
     ($shape:ident, $name:literal, sized $f:expr, $acc:expr, $normal:expr) => {
@@ -154,6 +215,9 @@ macro_rules! m {
             acceptable: $acc,
             normal: $normal,
             eval: Eval::Sized($f),
+            fill: |points, conn, stride, out, size| {
+                fill::<{ corners!($shape) }>(points, conn, stride, out, |p| $f(p, size))
+            },
         }
     };
 }

@@ -8,6 +8,7 @@
 use crate::geom::*;
 use crate::tri;
 
+#[inline(always)]
 fn edges(p: &[V]) -> [V; 4] {
     [
         sub(p[1], p[0]),
@@ -17,10 +18,12 @@ fn edges(p: &[V]) -> [V; 4] {
     ]
 }
 
+#[inline(always)]
 fn collapsed(p: &[V]) -> bool {
     p[3] == p[2]
 }
 
+#[inline]
 pub(crate) fn signed_corner_areas(p: &[V]) -> [f64; 4] {
     let e = edges(p);
     let normals = [
@@ -30,11 +33,12 @@ pub(crate) fn signed_corner_areas(p: &[V]) -> [f64; 4] {
         cross(e[2], e[3]),
     ];
     let n = normalized(cross(sub(e[0], e[2]), sub(e[1], e[3])));
-    normals.map(|c| dot(n, c))
+    each(normals, |c| dot(n, c))
 }
 
 /// The unit normal Verdict uses to sign distortion: the mean of two corner normals
 /// that agree in sense.
+#[inline(always)]
 fn face_normal(p: &[V]) -> V {
     let n0 = normalized(cross(sub(p[1], p[0]), sub(p[3], p[0])));
     let n2 = normalized(cross(sub(p[3], p[2]), sub(p[1], p[2])));
@@ -51,13 +55,14 @@ fn face_normal(p: &[V]) -> V {
 
 /// The four interior angles (radians) from the edge directions, `None` when an edge
 /// has no length.
+#[inline(always)]
 fn corner_angles(p: &[V]) -> Option<[f64; 4]> {
     let e = edges(p);
-    let l = e.map(len);
+    let l = each(e, len);
     if l.iter().any(|x| *x <= VERDICT_DBL_MIN) {
         return None;
     }
-    Some([0, 1, 2, 3].map(|i| {
+    Some(each([0, 1, 2, 3], |i| {
         let j = (i + 1) % 4;
         (-dot(e[i], e[j]) / (l[i] * l[j])).acos()
     }))
@@ -65,6 +70,7 @@ fn corner_angles(p: &[V]) -> Option<[f64; 4]> {
 
 /// The least and greatest interior angles in degrees; the greatest is taken as
 /// reflex when a corner area is negative.
+#[inline]
 pub(crate) fn min_max_angles(p: &[V]) -> (f64, f64) {
     if collapsed(p) {
         return (tri::min_angle(p), tri::max_angle(p));
@@ -86,6 +92,7 @@ pub(crate) fn min_max_angles(p: &[V]) -> (f64, f64) {
     (lo.max(-VERDICT_DBL_MAX), hi.max(-VERDICT_DBL_MAX))
 }
 
+#[inline]
 pub fn min_angle(p: &[V]) -> f64 {
     if collapsed(p) {
         return tri::min_angle(p);
@@ -97,6 +104,7 @@ pub fn min_angle(p: &[V]) -> f64 {
     clamp(lo.to_degrees())
 }
 
+#[inline]
 pub fn max_angle(p: &[V]) -> f64 {
     if collapsed(p) {
         return tri::max_angle(p);
@@ -111,13 +119,15 @@ pub fn max_angle(p: &[V]) -> f64 {
     clamp(hi)
 }
 
+#[inline]
 pub fn equiangle_skew(p: &[V]) -> f64 {
     let (lo, hi) = min_max_angles(p);
     ternary_max((hi - 90.0) / 90.0, (90.0 - lo) / 90.0)
 }
 
+#[inline]
 pub fn edge_ratio(p: &[V]) -> f64 {
-    let l = edges(p).map(len2);
+    let l = each(edges(p), len2);
     let m2 = l[0].min(l[1]).min(l[2].min(l[3]));
     let big = l[0].max(l[1]).max(l[2].max(l[3]));
     if m2 < VERDICT_DBL_MIN {
@@ -126,6 +136,7 @@ pub fn edge_ratio(p: &[V]) -> f64 {
     clamp((big / m2).sqrt())
 }
 
+#[inline(always)]
 fn principal_axes(p: &[V]) -> [V; 2] {
     [
         sub(add(p[1], p[2]), add(p[0], p[3])),
@@ -133,6 +144,7 @@ fn principal_axes(p: &[V]) -> [V; 2] {
     ]
 }
 
+#[inline]
 pub fn max_edge_ratio(p: &[V]) -> f64 {
     let [a, b] = principal_axes(p);
     let (l1, l2) = (len(a), len(b));
@@ -142,16 +154,18 @@ pub fn max_edge_ratio(p: &[V]) -> f64 {
     clamp((l1 / l2).max(l2 / l1))
 }
 
+#[inline]
 pub fn aspect_ratio(p: &[V]) -> f64 {
-    let l = edges(p).map(len);
+    let l = each(edges(p), len);
     let hm = l[0].max(l[1]).max(l[2].max(l[3]));
     let a = signed_corner_areas(p);
     clamp(hm * (l[0] + l[1] + l[2] + l[3]) / (a[0] + a[1] + a[2] + a[3]))
 }
 
+#[inline]
 pub fn radius_ratio(p: &[V]) -> f64 {
     let e = edges(p);
-    let l = e.map(len2);
+    let l = each(e, len2);
     let m2 = len2(sub(p[2], p[0]));
     let n2 = len2(sub(p[3], p[1]));
     let h2 = l[0].max(l[1]).max(l[2].max(l[3])).max(m2.max(n2));
@@ -170,9 +184,10 @@ pub fn radius_ratio(p: &[V]) -> f64 {
 
 /// The corner Frobenius aspects `(|e_i|^2 + |e_j|^2) / |e_i x e_j|` (right isosceles
 /// reference), `None` when a corner is degenerate.
+#[inline(always)]
 fn corner_frobenius(p: &[V]) -> Option<[f64; 4]> {
     let e = edges(p);
-    let l = e.map(len2);
+    let l = each(e, len2);
     let c = [
         len(cross(e[0], e[1])),
         len(cross(e[1], e[2])),
@@ -190,6 +205,7 @@ fn corner_frobenius(p: &[V]) -> Option<[f64; 4]> {
     ])
 }
 
+#[inline]
 pub fn med_aspect_frobenius(p: &[V]) -> f64 {
     match corner_frobenius(p) {
         Some(q) => clamp(0.125 * (q[0] + q[1] + q[2] + q[3])),
@@ -197,6 +213,7 @@ pub fn med_aspect_frobenius(p: &[V]) -> f64 {
     }
 }
 
+#[inline]
 pub fn max_aspect_frobenius(p: &[V]) -> f64 {
     match corner_frobenius(p) {
         Some(q) => clamp(0.5 * q.iter().fold(q[0], |m, x| ternary_max(m, *x))),
@@ -204,6 +221,7 @@ pub fn max_aspect_frobenius(p: &[V]) -> f64 {
     }
 }
 
+#[inline]
 pub fn skew(p: &[V]) -> f64 {
     let [mut a, mut b] = principal_axes(p);
     if normalize(&mut a) < VERDICT_DBL_MIN || normalize(&mut b) < VERDICT_DBL_MIN {
@@ -212,6 +230,7 @@ pub fn skew(p: &[V]) -> f64 {
     dot(a, b).abs().min(VERDICT_DBL_MAX)
 }
 
+#[inline]
 pub fn taper(p: &[V]) -> f64 {
     let [a, b] = principal_axes(p);
     let cross_derivative = sub(add(p[0], p[2]), add(p[1], p[3]));
@@ -222,6 +241,7 @@ pub fn taper(p: &[V]) -> f64 {
     (len(cross_derivative) / m).min(VERDICT_DBL_MAX)
 }
 
+#[inline]
 pub fn warpage(p: &[V]) -> f64 {
     let e = edges(p);
     let mut n = [
@@ -239,13 +259,15 @@ pub fn warpage(p: &[V]) -> f64 {
     clamp(w * w * w)
 }
 
+#[inline]
 pub fn area(p: &[V]) -> f64 {
     let a = signed_corner_areas(p);
     clamp(0.25 * (a[0] + a[1] + a[2] + a[3]))
 }
 
+#[inline]
 pub fn stretch(p: &[V]) -> f64 {
-    let l = edges(p).map(len2);
+    let l = each(edges(p), len2);
     let diag = len2(sub(p[2], p[0])).max(len2(sub(p[3], p[1])));
     if diag < VERDICT_DBL_MIN {
         return VERDICT_DBL_MAX;
@@ -254,6 +276,7 @@ pub fn stretch(p: &[V]) -> f64 {
     (2f64.sqrt() * (shortest / diag).sqrt()).min(VERDICT_DBL_MAX)
 }
 
+#[inline]
 pub fn oddy(p: &[V]) -> f64 {
     let mut worst = 0f64;
     for i in 0..4 {
@@ -271,6 +294,7 @@ pub fn oddy(p: &[V]) -> f64 {
     clamp(worst)
 }
 
+#[inline]
 pub fn condition(p: &[V]) -> f64 {
     if collapsed(p) {
         return tri::condition(p);
@@ -293,6 +317,7 @@ pub fn condition(p: &[V]) -> f64 {
     worst / 2.0
 }
 
+#[inline]
 pub fn jacobian(p: &[V]) -> f64 {
     if collapsed(p) {
         return tri::area(p) * 2.0;
@@ -301,12 +326,13 @@ pub fn jacobian(p: &[V]) -> f64 {
     clamp(a[0].min(a[1]).min(a[2].min(a[3])))
 }
 
+#[inline]
 pub fn scaled_jacobian(p: &[V]) -> f64 {
     if collapsed(p) {
         return tri::scaled_jacobian(p);
     }
     let a = signed_corner_areas(p);
-    let l = edges(p).map(len);
+    let l = each(edges(p), len);
     if l.iter().any(|x| *x < VERDICT_DBL_MIN) {
         return 0.0;
     }
@@ -318,6 +344,7 @@ pub fn scaled_jacobian(p: &[V]) -> f64 {
     clamp(s)
 }
 
+#[inline]
 pub fn shear(p: &[V]) -> f64 {
     let s = scaled_jacobian(p);
     if s <= VERDICT_DBL_MIN {
@@ -327,9 +354,10 @@ pub fn shear(p: &[V]) -> f64 {
     }
 }
 
+#[inline]
 pub fn shape(p: &[V]) -> f64 {
     let a = signed_corner_areas(p);
-    let l = edges(p).map(len2);
+    let l = each(edges(p), len2);
     if l.iter().any(|x| *x <= VERDICT_DBL_MIN) {
         return 0.0;
     }
@@ -345,6 +373,7 @@ pub fn shape(p: &[V]) -> f64 {
     clamp(s)
 }
 
+#[inline]
 pub fn relative_size_squared(p: &[V], average_area: f64) -> f64 {
     let a = area(p);
     let mut rel = 0.0;
@@ -358,10 +387,12 @@ pub fn relative_size_squared(p: &[V], average_area: f64) -> f64 {
     clamp(rel)
 }
 
+#[inline]
 pub fn shape_and_size(p: &[V], average_area: f64) -> f64 {
     clamp(shape(p) * relative_size_squared(p, average_area))
 }
 
+#[inline]
 pub fn shear_and_size(p: &[V], average_area: f64) -> f64 {
     clamp(shear(p) * relative_size_squared(p, average_area))
 }
@@ -369,6 +400,7 @@ pub fn shear_and_size(p: &[V], average_area: f64) -> f64 {
 const NODE_XI: [[f64; 2]; 4] = [[-1.0, -1.0], [1.0, -1.0], [1.0, 1.0], [-1.0, 1.0]];
 
 /// Bilinear shape functions and their derivatives at `(s, t)`.
+#[inline(always)]
 fn bilinear(s: f64, t: f64) -> ([f64; 4], [f64; 4], [f64; 4]) {
     let mut n = [0.0; 4];
     let mut ds = [0.0; 4];
@@ -384,6 +416,7 @@ fn bilinear(s: f64, t: f64) -> ([f64; 4], [f64; 4], [f64; 4]) {
 /// `(min |J| / area) x parent area` over the 2x2 Gauss points and the nodes, with
 /// Verdict's thin-shell treatment of warped quads (a thickness of 0.001 sqrt(area)
 /// along the nodal normals, sampled at +-1/sqrt(3) through it).
+#[inline]
 pub fn distortion(p: &[V]) -> f64 {
     let normal = face_normal(p);
     if collapsed(p) {
@@ -399,8 +432,10 @@ pub fn distortion(p: &[V]) -> f64 {
         return d / (len(c) / 2.0);
     }
     let g = 1.0 / 3f64.sqrt();
-    let gauss = [[-g, -g], [g, -g], [-g, g], [g, g]].map(|[s, t]| bilinear(s, t));
-    let nodal = NODE_XI.map(|[s, t]| bilinear(s, t));
+    let gauss = each([[-g, -g], [g, -g], [-g, g], [g, g]], |[s, t]| {
+        bilinear(s, t)
+    });
+    let nodal = each(NODE_XI, |[s, t]| bilinear(s, t));
     let derivatives = |ds: &[f64; 4], dt: &[f64; 4], shift: &dyn Fn(usize) -> V| {
         let mut a = [0.0; 3];
         let mut b = [0.0; 3];

@@ -7,6 +7,7 @@ use crate::geom::*;
 use crate::tri;
 
 /// The six edges: 01, 12, 20, 03, 13, 23.
+#[inline(always)]
 fn sides(p: &[V]) -> [V; 6] {
     [
         sub(p[1], p[0]),
@@ -18,17 +19,20 @@ fn sides(p: &[V]) -> [V; 6] {
     ]
 }
 
+#[inline]
 pub fn volume(p: &[V]) -> f64 {
     det(sub(p[3], p[0]), sub(p[1], p[0]), sub(p[2], p[0])) / 6.0
 }
 
+#[inline]
 pub fn jacobian(p: &[V]) -> f64 {
     let s = sides(p);
     dot(s[3], cross(s[2], s[0]))
 }
 
+#[inline]
 pub fn edge_ratio(p: &[V]) -> f64 {
-    let l = sides(p).map(len2);
+    let l = each(sides(p), len2);
     let m2 = l.iter().fold(l[0], |m, x| m.min(*x));
     if m2 < VERDICT_DBL_MIN {
         return VERDICT_DBL_MAX;
@@ -37,10 +41,11 @@ pub fn edge_ratio(p: &[V]) -> f64 {
     fix_range((big / m2).sqrt())
 }
 
+#[inline]
 pub fn scaled_jacobian(p: &[V]) -> f64 {
     let s = sides(p);
     let j = dot(s[3], cross(s[2], s[0]));
-    let l = s.map(len2);
+    let l = each(s, len2);
     let products = [
         l[0] * l[2] * l[3],
         l[0] * l[1] * l[4],
@@ -64,6 +69,7 @@ pub fn scaled_jacobian(p: &[V]) -> f64 {
 }
 
 /// Circumradius over three times the inradius.
+#[inline]
 pub fn radius_ratio(p: &[V]) -> f64 {
     let s = sides(p);
     let numerator = add(
@@ -85,6 +91,7 @@ pub fn radius_ratio(p: &[V]) -> f64 {
     fix_range(len(numerator) * area_sum / (108.0 * v * v))
 }
 
+#[inline]
 pub fn aspect_ratio(p: &[V]) -> f64 {
     let ab = sub(p[1], p[0]);
     let ac = sub(p[2], p[0]);
@@ -96,8 +103,7 @@ pub fn aspect_ratio(p: &[V]) -> f64 {
     let bc = sub(p[2], p[1]);
     let bd = sub(p[3], p[1]);
     let cd = sub(p[3], p[2]);
-    let hm = [ab, bc, ac, ad, bd, cd]
-        .map(len2)
+    let hm = each([ab, bc, ac, ad, bd, cd], len2)
         .iter()
         .fold(0f64, |m, x| m.max(*x))
         .sqrt();
@@ -105,16 +111,18 @@ pub fn aspect_ratio(p: &[V]) -> f64 {
     fix_range(6f64.sqrt() / 12.0 * hm * faces / d.abs())
 }
 
+#[inline]
 pub fn aspect_gamma(p: &[V]) -> f64 {
     let v = volume(p).abs();
     if v < VERDICT_DBL_MIN {
         return VERDICT_DBL_MAX;
     }
-    let srms = (sides(p).map(len2).iter().sum::<f64>() / 6.0).sqrt();
+    let srms = (each(sides(p), len2).iter().sum::<f64>() / 6.0).sqrt();
     srms * srms * srms / (8.485_281_374_238_57 * v)
 }
 
 /// The Frobenius condition number of the corner-0 Jacobian against the regular tet.
+#[inline]
 pub fn aspect_frobenius(p: &[V]) -> f64 {
     let u = sub(p[1], p[0]);
     let v = sub(p[2], p[0]);
@@ -129,13 +137,14 @@ pub fn aspect_frobenius(p: &[V]) -> f64 {
 }
 
 /// The least dihedral angle, in degrees.
+#[inline]
 pub fn min_angle(p: &[V]) -> f64 {
     let ab = sub(p[1], p[0]);
     let ad = sub(p[3], p[0]);
     let bc = sub(p[2], p[1]);
     let cd = sub(p[3], p[2]);
     let n = [cross(ab, bc), cross(ab, ad), cross(ad, cd), cross(bc, cd)];
-    let l = n.map(len);
+    let l = each(n, len);
     let angle = |i: usize, j: usize| (dot(n[i], n[j]) / (l[i] * l[j])).acos();
     let mut a = angle(0, 1);
     for (i, j) in [(0, 2), (0, 3), (1, 2), (1, 3), (2, 3)] {
@@ -144,6 +153,7 @@ pub fn min_angle(p: &[V]) -> f64 {
     fix_range(a.to_degrees())
 }
 
+#[inline]
 pub fn collapse_ratio(p: &[V]) -> f64 {
     let e01 = sub(p[1], p[0]);
     let e02 = sub(p[2], p[0]);
@@ -151,7 +161,7 @@ pub fn collapse_ratio(p: &[V]) -> f64 {
     let e12 = sub(p[2], p[1]);
     let e13 = sub(p[3], p[1]);
     let e23 = sub(p[3], p[2]);
-    let l = [e01, e02, e03, e12, e13, e23].map(len);
+    let l = each([e01, e02, e03, e12, e13, e23], len);
     let longest = |a: usize, b: usize, c: usize| ternary_max(l[c], ternary_max(l[a], l[b]));
     let l012 = longest(4, 0, 1);
     let l031 = longest(0, 2, 3);
@@ -174,6 +184,7 @@ pub fn collapse_ratio(p: &[V]) -> f64 {
     fix_range(least)
 }
 
+#[inline(always)]
 fn circumradius(p: &[V]) -> f64 {
     let ab = sub(p[1], p[0]);
     let ac = sub(p[2], p[0]);
@@ -190,6 +201,7 @@ fn circumradius(p: &[V]) -> f64 {
 
 /// `(V_regular - V) / V_regular`, `V_regular` the volume of the regular tet with the
 /// same circumradius (Fluent's equivolume skewness).
+#[inline]
 pub fn equivolume_skew(p: &[V]) -> f64 {
     let r = circumradius(p);
     let v = volume(p);
@@ -198,6 +210,7 @@ pub fn equivolume_skew(p: &[V]) -> f64 {
     fix_range((ideal - v) / ideal)
 }
 
+#[inline]
 pub fn squish_index(p: &[V]) -> f64 {
     let centre = scale(0.25, add(add(p[0], p[1]), add(p[2], p[3])));
     let s = sides(p);
@@ -219,6 +232,7 @@ pub fn squish_index(p: &[V]) -> f64 {
     worst
 }
 
+#[inline]
 pub fn condition(p: &[V]) -> f64 {
     let s0 = sub(p[1], p[0]);
     let s2 = sub(p[0], p[2]);
@@ -235,6 +249,7 @@ pub fn condition(p: &[V]) -> f64 {
     (t1 * t2).sqrt() / (3.0 * d)
 }
 
+#[inline]
 pub fn shape(p: &[V]) -> f64 {
     let e0 = sub(p[1], p[0]);
     let e2 = sub(p[0], p[2]);
@@ -252,6 +267,7 @@ pub fn shape(p: &[V]) -> f64 {
     fix_range((num / den).max(0.0))
 }
 
+#[inline]
 pub fn relative_size_squared(p: &[V], average_volume: f64) -> f64 {
     let w = [
         [1.0, 0.0, 0.0],
@@ -259,7 +275,7 @@ pub fn relative_size_squared(p: &[V], average_volume: f64) -> f64 {
         [0.5, 3f64.sqrt() / 6.0, 2f64.sqrt() / 3f64.sqrt()],
     ];
     let s = (6.0 * average_volume / det(w[0], w[1], w[2])).powf(1.0 / 3.0);
-    let w = w.map(|r| scale(s, r));
+    let w = each(w, |r| scale(s, r));
     let ideal = det(w[0], w[1], w[2]) / 6.0;
     if ideal < VERDICT_DBL_MIN {
         return 0.0;
@@ -274,16 +290,19 @@ pub fn relative_size_squared(p: &[V], average_volume: f64) -> f64 {
     size * size
 }
 
+#[inline]
 pub fn shape_and_size(p: &[V], average_volume: f64) -> f64 {
     shape(p) * relative_size_squared(p, average_volume)
 }
 
 /// Linear tets are their own parent element: distortion 1.
+#[inline]
 pub fn distortion(_p: &[V]) -> f64 {
     1.0
 }
 
 /// `3 V / (sum of face areas)`, signed with the volume.
+#[inline]
 pub fn inradius(p: &[V]) -> f64 {
     let faces = [
         [p[0], p[1], p[2]],
@@ -297,6 +316,7 @@ pub fn inradius(p: &[V]) -> f64 {
 
 /// The circumradius, from the edge products and |V| (VTK 9.7's Verdict takes the
 /// volume's magnitude, so an inverted tet's normalized inradius reads negative).
+#[inline(always)]
 fn outer_radius(p: &[V]) -> f64 {
     let a = len(sub(p[1], p[0]));
     let b = len(sub(p[2], p[0]));
@@ -333,6 +353,7 @@ const SUBTETS: [[usize; 4]; 12] = [
 /// Verdict's tet10 definition applied to the tet with straight mid-edge nodes: the
 /// least sub-tet inradius over the circumradius, normalised so the regular tet
 /// gives 1.
+#[inline]
 pub fn normalized_inradius(p: &[V]) -> f64 {
     let mid = |a: usize, b: usize| scale(0.5, add(p[a], p[b]));
     let mut q = [[0.0; 3]; 11];
@@ -351,7 +372,7 @@ pub fn normalized_inradius(p: &[V]) -> f64 {
     let least = |range: std::ops::Range<usize>| {
         let mut m = VERDICT_DBL_MAX;
         for t in &SUBTETS[range] {
-            let r = inradius(&t.map(|k| q[k]));
+            let r = inradius(&each(*t, |k| q[k]));
             if r < m {
                 m = r;
             }
@@ -367,17 +388,19 @@ pub fn normalized_inradius(p: &[V]) -> f64 {
 }
 
 /// The volume over that of the regular tet with the same root-mean-square edge.
+#[inline]
 pub fn mean_ratio(p: &[V]) -> f64 {
     let s = sides(p);
     let v = dot(s[3], cross(s[2], s[0])) / 6.0;
     if v.abs() < VERDICT_DBL_MIN {
         return 0.0;
     }
-    let mean = s.map(len2).iter().sum::<f64>() / 6.0;
+    let mean = each(s, len2).iter().sum::<f64>() / 6.0;
     6.0 * 2f64.sqrt() * v / mean.powf(1.5)
 }
 
 /// The larger of the dihedral and face-angle equiangle skews.
+#[inline]
 pub fn equiangle_skew(p: &[V]) -> f64 {
     let ab = normalized(sub(p[1], p[0]));
     let ac = normalized(sub(p[2], p[0]));

@@ -5,13 +5,15 @@
 
 use crate::geom::*;
 
+#[inline(always)]
 fn sides(p: &[V]) -> [V; 3] {
     [sub(p[1], p[0]), sub(p[2], p[1]), sub(p[0], p[2])]
 }
 
+#[inline]
 pub fn edge_ratio(p: &[V]) -> f64 {
     let s = sides(p);
-    let l = s.map(len2);
+    let l = each(s, len2);
     let m2 = l[0].min(l[1]).min(l[2]);
     let big = l[0].max(l[1]).max(l[2]);
     if m2 < VERDICT_DBL_MIN {
@@ -21,9 +23,10 @@ pub fn edge_ratio(p: &[V]) -> f64 {
 }
 
 /// `hmax (a + b + c) sqrt(3) / (6 * 2 * area)`: 1 for the equilateral triangle.
+#[inline]
 pub fn aspect_ratio(p: &[V]) -> f64 {
     let s = sides(p);
-    let l = s.map(len);
+    let l = each(s, len);
     let hm = l[0].max(l[1]).max(l[2]);
     let d = len(cross(s[0], s[1]));
     if d < VERDICT_DBL_MIN {
@@ -33,9 +36,10 @@ pub fn aspect_ratio(p: &[V]) -> f64 {
 }
 
 /// Circumradius over twice the inradius.
+#[inline]
 pub fn radius_ratio(p: &[V]) -> f64 {
     let s = sides(p);
-    let l = s.map(len);
+    let l = each(s, len);
     let d = len2(cross(s[0], s[1]));
     if d < VERDICT_DBL_MIN {
         return VERDICT_DBL_MAX;
@@ -43,6 +47,7 @@ pub fn radius_ratio(p: &[V]) -> f64 {
     clamp(0.25 * l[0] * l[1] * l[2] * (l[0] + l[1] + l[2]) / d)
 }
 
+#[inline]
 pub fn aspect_frobenius(p: &[V]) -> f64 {
     let s = sides(p);
     let srms = len2(s[0]) + len2(s[1]) + len2(s[2]);
@@ -53,11 +58,13 @@ pub fn aspect_frobenius(p: &[V]) -> f64 {
     clamp(srms / (2.0 * 3f64.sqrt() * area2))
 }
 
+#[inline]
 pub fn area(p: &[V]) -> f64 {
     clamp(0.5 * len(cross(sub(p[1], p[0]), sub(p[2], p[0]))))
 }
 
 /// The angle opposite the shortest (`longest == false`) or longest side, in degrees.
+#[inline(always)]
 fn extreme_angle(p: &[V], longest: bool) -> f64 {
     let s0 = sub(p[1], p[0]);
     let s1 = sub(p[2], p[1]);
@@ -82,20 +89,24 @@ fn extreme_angle(p: &[V], longest: bool) -> f64 {
     clamp(a)
 }
 
+#[inline]
 pub fn min_angle(p: &[V]) -> f64 {
     extreme_angle(p, false)
 }
 
+#[inline]
 pub fn max_angle(p: &[V]) -> f64 {
     extreme_angle(p, true)
 }
 
+#[inline]
 pub fn equiangle_skew(p: &[V]) -> f64 {
     let lo = min_angle(p);
     let hi = max_angle(p);
     ternary_max((hi - 60.0) / 120.0, (60.0 - lo) / 60.0)
 }
 
+#[inline]
 pub fn condition(p: &[V]) -> f64 {
     let v1 = sub(p[1], p[0]);
     let v2 = sub(p[2], p[0]);
@@ -106,6 +117,7 @@ pub fn condition(p: &[V]) -> f64 {
     ((dot(v1, v1) + dot(v2, v2) - dot(v1, v2)) / (area2 * 3f64.sqrt())).min(VERDICT_DBL_MAX)
 }
 
+#[inline]
 pub fn scaled_jacobian(p: &[V]) -> f64 {
     let e0 = sub(p[1], p[0]);
     let e1 = sub(p[2], p[0]);
@@ -119,6 +131,7 @@ pub fn scaled_jacobian(p: &[V]) -> f64 {
     clamp(j * (2.0 / 3f64.sqrt()) / m)
 }
 
+#[inline]
 pub fn shape(p: &[V]) -> f64 {
     let c = condition(p);
     clamp(if c <= VERDICT_DBL_MIN {
@@ -129,6 +142,7 @@ pub fn shape(p: &[V]) -> f64 {
 }
 
 /// `min(s, 1/s)` of `s = (area / average area)^2`.
+#[inline]
 pub fn relative_size_squared(p: &[V], average_area: f64) -> f64 {
     // The weight matrix is the equilateral triangle scaled to the average area; its
     // determinant is twice that area.
@@ -146,15 +160,18 @@ pub fn relative_size_squared(p: &[V], average_area: f64) -> f64 {
     clamp(s.min(1.0 / s))
 }
 
+#[inline]
 pub fn shape_and_size(p: &[V], average_area: f64) -> f64 {
     clamp(relative_size_squared(p, average_area) * shape(p))
 }
 
 /// Linear triangles are their own parent element: distortion 1.
+#[inline]
 pub fn distortion(_p: &[V]) -> f64 {
     1.0
 }
 
+#[inline(always)]
 fn inradius(a: V, b: V, c: V) -> f64 {
     let s = [sub(b, a), sub(c, b), sub(a, c)];
     let sp = (len(s[0]) + len(s[1]) + len(s[2])) / 2.0;
@@ -163,6 +180,7 @@ fn inradius(a: V, b: V, c: V) -> f64 {
 
 /// Verdict's tri6 definition applied to the triangle with straight mid-edge nodes:
 /// 4 x (least inradius of the four sub-triangles) / circumradius, 1 when equilateral.
+#[inline]
 pub fn normalized_inradius(p: &[V]) -> f64 {
     let m = [
         scale(0.5, add(p[0], p[1])),
@@ -183,7 +201,7 @@ pub fn normalized_inradius(p: &[V]) -> f64 {
         }
     }
     let s = sides(p);
-    let l = s.map(len);
+    let l = each(s, len);
     let sp = (l[0] + l[1] + l[2]) / 2.0;
     let ir = len(cross(s[1], s[0])) / 2.0 / sp;
     let outer = (l[0] * l[1] * l[2]) / (4.0 * ir * sp);

@@ -15,17 +15,20 @@ const CORNERS: [[usize; 4]; 6] = [
     [5, 3, 4, 2],
 ];
 
+#[inline(always)]
 fn corner(p: &[V], c: [usize; 4]) -> (V, V, V) {
     let o = p[c[0]];
     (sub(p[c[1]], o), sub(p[c[2]], o), sub(p[c[3]], o))
 }
 
+#[inline(always)]
 fn corner_jacobian(v1: V, v2: V, v3: V) -> f64 {
     dot(v2, cross(v1, v3))
 }
 
 /// The sum of eleven tets through the centres of the three quad faces, so that
 /// neighbouring wedges split a shared twisted face the same way.
+#[inline]
 pub fn volume(p: &[V]) -> f64 {
     let c0 = centroid([p[0], p[1], p[3], p[4]]);
     let c1 = centroid([p[1], p[2], p[4], p[5]]);
@@ -46,6 +49,7 @@ pub fn volume(p: &[V]) -> f64 {
     tets.iter().map(|t| tet::volume(t)).sum()
 }
 
+#[inline]
 pub fn edge_ratio(p: &[V]) -> f64 {
     let pairs = [
         (1, 0),
@@ -58,7 +62,7 @@ pub fn edge_ratio(p: &[V]) -> f64 {
         (4, 1),
         (5, 2),
     ];
-    let l = pairs.map(|(a, b)| len2(sub(p[a], p[b])));
+    let l = each(pairs, |(a, b)| len2(sub(p[a], p[b])));
     let (mut hi, mut lo) = (l[0], l[0]);
     for x in &l[1..] {
         if hi <= *x {
@@ -79,21 +83,23 @@ pub fn edge_ratio(p: &[V]) -> f64 {
 }
 
 /// The tet aspect Frobenius of the six corner tets.
+#[inline(always)]
 fn aspects(p: &[V]) -> [f64; 6] {
-    [
+    const TETS: [[usize; 4]; 6] = [
         [0, 1, 2, 3],
         [1, 2, 0, 4],
         [2, 0, 1, 5],
         [3, 5, 4, 0],
         [4, 3, 5, 1],
         [5, 4, 3, 2],
-    ]
-    .map(|t| tet::aspect_frobenius(&t.map(|k| p[k])))
+    ];
+    each(TETS, |t| tet::aspect_frobenius(&each(t, |k| p[k])))
 }
 
 /// Verdict's normalisation: the right unit wedge's corner-tet aspect.
 const UNIT_WEDGE_ASPECT: f64 = 1.16477;
 
+#[inline]
 pub fn max_aspect_frobenius(p: &[V]) -> f64 {
     let a = aspects(p);
     let m = a[0].max(a[1].max(a[2].max(a[3].max(a[4].max(a[5])))));
@@ -103,6 +109,7 @@ pub fn max_aspect_frobenius(p: &[V]) -> f64 {
     (m / UNIT_WEDGE_ASPECT).max(1.0)
 }
 
+#[inline]
 pub fn mean_aspect_frobenius(p: &[V]) -> f64 {
     let s: f64 = aspects(p).iter().sum();
     if s >= VERDICT_DBL_MAX {
@@ -111,10 +118,12 @@ pub fn mean_aspect_frobenius(p: &[V]) -> f64 {
     (s / (6.0 * UNIT_WEDGE_ASPECT)).max(1.0)
 }
 
+#[inline]
 pub fn condition(p: &[V]) -> f64 {
     max_aspect_frobenius(p)
 }
 
+#[inline]
 pub fn jacobian(p: &[V]) -> f64 {
     let mut m = f64::NAN;
     for (i, c) in CORNERS.iter().enumerate() {
@@ -126,6 +135,7 @@ pub fn jacobian(p: &[V]) -> f64 {
 }
 
 /// `min J * V_master / V / 0.866025`, Verdict's rounded constants kept.
+#[inline]
 pub fn distortion(p: &[V]) -> f64 {
     let j = jacobian(p);
     let v = volume(p);
@@ -139,12 +149,14 @@ pub fn distortion(p: &[V]) -> f64 {
     d.clamp(-VERDICT_DBL_MAX, VERDICT_DBL_MAX)
 }
 
+#[inline]
 pub fn max_stretch(p: &[V]) -> f64 {
     let faces = [[0, 1, 4, 3], [1, 2, 5, 4], [2, 0, 3, 5]];
-    let s = faces.map(|f| quad::stretch(&f.map(|k| p[k])));
+    let s = each(faces, |f| quad::stretch(&each(f, |k| p[k])));
     clamp(s[0].max(s[1].max(s[2])))
 }
 
+#[inline]
 pub fn scaled_jacobian(p: &[V]) -> f64 {
     let mut m = f64::NAN;
     for (i, c) in CORNERS.iter().enumerate() {
@@ -156,6 +168,7 @@ pub fn scaled_jacobian(p: &[V]) -> f64 {
     clamp(m * 2.0 / 3f64.sqrt())
 }
 
+#[inline]
 pub fn shape(p: &[V]) -> f64 {
     let mut least = 1f64;
     for c in CORNERS {
@@ -174,11 +187,12 @@ pub fn shape(p: &[V]) -> f64 {
     least
 }
 
+#[inline]
 pub fn equiangle_skew(p: &[V]) -> f64 {
     let mut s = tri::equiangle_skew(&[p[0], p[1], p[2]]);
     s = ternary_max(s, tri::equiangle_skew(&[p[3], p[4], p[5]]));
     for f in [[0, 1, 4, 3], [1, 2, 5, 4], [2, 0, 3, 5]] {
-        s = ternary_max(s, quad::equiangle_skew(&f.map(|k| p[k])));
+        s = ternary_max(s, quad::equiangle_skew(&each(f, |k| p[k])));
     }
     s
 }
