@@ -11,6 +11,7 @@
 use std::collections::BTreeMap;
 
 use meshmorph_core::Mesh;
+use rayon::prelude::*;
 use serde::Serialize;
 
 use crate::{acceptable_range, evaluate, inverted_cells, UnknownMeasure, VERDICT_DBL_MAX};
@@ -100,6 +101,7 @@ pub fn higher_is_worse(name: &str) -> bool {
 }
 
 /// The value at fraction `q` of the sorted values, interpolated linearly.
+#[cfg(test)]
 fn percentile(sorted: &[f64], q: f64) -> Option<f64> {
     if sorted.is_empty() {
         return None;
@@ -110,16 +112,27 @@ fn percentile(sorted: &[f64], q: f64) -> Option<f64> {
     Some(sorted[i] + (x - i as f64) * (sorted[j] - sorted[i]))
 }
 
-fn histogram(sorted: &[f64]) -> Histogram {
-    let finite: Vec<f64> = sorted
-        .iter()
-        .copied()
-        .filter(|v| v.abs() < VERDICT_DBL_MAX)
-        .collect();
-    let (lo, hi) = match (finite.first(), finite.last()) {
-        (Some(a), Some(b)) => (*a, *b),
-        _ => (0.0, 0.0),
-    };
+/// Percentiles of unsorted values by selection (no full sort): each is the order
+/// statistic at `q (n - 1)` interpolated with the next, as numpy's default does.
+fn percentiles(values: &mut [f64], qs: &[f64]) -> Vec<Option<f64>> {
+    let n = values.len();
+    qs.iter()
+        .map(|q| {
+            if n == 0 {
+                return None;
+            }
+            let x = q * (n - 1) as f64;
+            let i = x.floor() as usize;
+            let (_, at, right) = values.select_nth_unstable_by(i, f64::total_cmp);
+            let lo = *at;
+            let hi = right.iter().copied().fold(f64::INFINITY, f64::min);
+            let hi = if i + 1 < n { hi } else { lo };
+            Some(lo + (x - i as f64) * (hi - lo))
+        })
+        .collect()
+}
+
+fn histogram(values: &[f64], lo: f64, hi: f64) -> Histogram {
     let width = if hi > lo {
         (hi - lo) / HISTOGRAM_BINS as f64
     } else {
@@ -135,7 +148,7 @@ fn histogram(sorted: &[f64]) -> Histogram {
         })
         .collect();
     let mut counts = vec![0; HISTOGRAM_BINS];
-    for v in sorted {
+    for v in values {
         let k = if width == 0.0 {
             0
         } else {
@@ -146,60 +159,73 @@ fn histogram(sorted: &[f64]) -> Histogram {
     Histogram { edges, counts }
 }
 
-/// Statistics of one measure's per-cell values (NaN = not defined for that cell).
+/// Statistics of one measure's per-cell values (NaN = not defined for that cell),
+/// in a few linear passes: percentiles by selection, the worst cells by a running
+/// top ten.
 pub fn metric_stats(
     name: &str,
     values: &[f64],
     ids: &[u64],
     acceptable: impl Fn(usize) -> Option<(f64, f64)>,
 ) -> MetricStats {
-    let mut defined: Vec<(f64, u64)> = values
-        .iter()
-        .zip(ids)
-        .filter(|(v, _)| !v.is_nan())
-        .map(|(v, id)| (*v, *id))
-        .collect();
+    let higher = higher_is_worse(name);
+    let mut defined: Vec<f64> = Vec::with_capacity(values.len());
     let mut outside = None::<usize>;
-    for (i, v) in values.iter().enumerate() {
+    let (mut sum, mut finite) = (0.0, 0usize);
+    let (mut flo, mut fhi) = (f64::INFINITY, f64::NEG_INFINITY);
+    // The worst cells so far, worst first.
+    let mut worst: Vec<(f64, u64)> = Vec::with_capacity(WORST_CELLS + 1);
+    let worse = |a: f64, b: f64| if higher { a > b } else { a < b };
+    for (i, (&v, &id)) in values.iter().zip(ids).enumerate() {
         if v.is_nan() {
             continue;
         }
+        defined.push(v);
+        if v.abs() < VERDICT_DBL_MAX {
+            sum += v;
+            finite += 1;
+            flo = flo.min(v);
+            fhi = fhi.max(v);
+        }
         if let Some((lo, hi)) = acceptable(i) {
             let n = outside.get_or_insert(0);
-            if *v < lo || *v > hi {
+            if v < lo || v > hi {
                 *n += 1;
             }
         }
+        if worst.len() < WORST_CELLS || worse(v, worst[worst.len() - 1].0) {
+            let at = worst.partition_point(|w| !worse(v, w.0));
+            worst.insert(at, (v, id));
+            worst.truncate(WORST_CELLS);
+        }
     }
-    defined.sort_by(|a, b| a.0.total_cmp(&b.0));
-    let sorted: Vec<f64> = defined.iter().map(|d| d.0).collect();
-    let finite: Vec<f64> = sorted
+    let (min, max) = defined
         .iter()
-        .copied()
-        .filter(|v| v.abs() < VERDICT_DBL_MAX)
-        .collect();
-    let higher = higher_is_worse(name);
-    let worst: Vec<WorstCell> = if higher {
-        defined.iter().rev().take(WORST_CELLS).collect::<Vec<_>>()
-    } else {
-        defined.iter().take(WORST_CELLS).collect::<Vec<_>>()
-    }
-    .into_iter()
-    .map(|(v, id)| WorstCell { id: *id, value: *v })
-    .collect();
+        .fold((None::<f64>, None::<f64>), |(a, b), &v| {
+            (
+                Some(a.map_or(v, |a| a.min(v))),
+                Some(b.map_or(v, |b| b.max(v))),
+            )
+        });
+    let (lo, hi) = if finite > 0 { (flo, fhi) } else { (0.0, 0.0) };
+    let histogram = histogram(&defined, lo, hi);
+    let p = percentiles(&mut defined, &[0.01, 0.5, 0.99]);
     MetricStats {
-        cells: sorted.len(),
-        min: sorted.first().copied(),
-        max: sorted.last().copied(),
-        mean: (!finite.is_empty()).then(|| finite.iter().sum::<f64>() / finite.len() as f64),
-        p01: percentile(&sorted, 0.01),
-        p50: percentile(&sorted, 0.5),
-        p99: percentile(&sorted, 0.99),
-        infinite: sorted.len() - finite.len(),
+        cells: defined.len(),
+        min,
+        max,
+        mean: (finite > 0).then(|| sum / finite as f64),
+        p01: p[0],
+        p50: p[1],
+        p99: p[2],
+        infinite: defined.len() - finite,
         outside_acceptable: outside,
-        histogram: histogram(&sorted),
+        histogram,
         higher_is_worse: higher,
-        worst,
+        worst: worst
+            .into_iter()
+            .map(|(value, id)| WorstCell { id, value })
+            .collect(),
     }
 }
 
@@ -320,7 +346,7 @@ pub fn audit_mesh_against(
         .map(|(_, id)| *id)
         .collect();
     let metrics = evaluated
-        .iter()
+        .par_iter()
         .map(|(name, values)| {
             let stats = metric_stats(name, values, &ids, |i| {
                 acceptable_range(name, types[i], dim)
@@ -579,6 +605,17 @@ mod tests {
         assert_eq!(percentile(&v, 0.5), Some(5.0));
         assert!((percentile(&v, 0.01).unwrap_or(f64::NAN) - 0.1).abs() < 1e-12);
         assert!((percentile(&v, 0.99).unwrap_or(f64::NAN) - 9.9).abs() < 1e-12);
+        // Selection gives what sorting gives, on shuffled values.
+        let mut shuffled: Vec<f64> = (0..1000)
+            .map(|k| ((k * 7919) % 1000) as f64 * 0.5)
+            .collect();
+        let mut sorted = shuffled.clone();
+        sorted.sort_by(f64::total_cmp);
+        let qs = [0.0, 0.01, 0.5, 0.99, 1.0];
+        let by_selection = percentiles(&mut shuffled, &qs);
+        for (q, p) in qs.iter().zip(by_selection) {
+            assert_eq!(p, percentile(&sorted, *q), "q = {q}");
+        }
     }
 
     #[test]

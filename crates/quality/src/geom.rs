@@ -1,4 +1,8 @@
 //! Small vector helpers and Verdict's conventions for out-of-range values.
+//!
+//! Where Verdict raises a positive number to 1/3, 2/3 or 4/3 the measures use
+//! `cbrt` (a few ulps from `pow`, several times faster); the oracle tests hold
+//! them to VTK at 1e-9.
 
 pub type V = [f64; 3];
 

@@ -254,7 +254,7 @@ fn oddy_comp(a: V, b: V, c: V) -> f64 {
         let norm_g2 =
             g11 * g11 + 2.0 * g12 * g12 + 2.0 * g13 * g13 + g22 * g22 + 2.0 * g23 * g23 + g33 * g33;
         let norm_j2 = g11 + g22 + g33;
-        (norm_g2 - norm_j2 * norm_j2 / 3.0) / rt_g.powf(4.0 / 3.0)
+        (norm_g2 - norm_j2 * norm_j2 / 3.0) / (rt_g * rt_g.cbrt())
     } else {
         VERDICT_DBL_MAX
     }
@@ -404,7 +404,7 @@ pub fn shape(p: &[V]) -> f64 {
         if d <= VERDICT_DBL_MIN {
             return 0.0;
         }
-        let s = 3.0 * d.powf(2.0 / 3.0) / (dot(x, x) + dot(y, y) + dot(z, z));
+        let s = 3.0 * d.cbrt().powi(2) / (dot(x, x) + dot(y, y) + dot(z, z));
         if s < least {
             least = s;
         }
@@ -416,12 +416,17 @@ pub fn shape(p: &[V]) -> f64 {
 }
 
 #[inline]
-pub fn relative_size_squared(p: &[V], average_volume: f64) -> f64 {
+pub fn reference_size(average_volume: f64) -> f64 {
     if average_volume == 0.0 {
         return 0.0;
     }
     let s = average_volume.powf(1.0 / 3.0);
-    let detw = det([s, 0.0, 0.0], [0.0, s, 0.0], [0.0, 0.0, s]);
+    det([s, 0.0, 0.0], [0.0, s, 0.0], [0.0, 0.0, s])
+}
+
+/// `detw` is `reference_size(mean volume)`: the cube of that volume.
+#[inline]
+pub fn relative_size_squared(p: &[V], detw: f64) -> f64 {
     if detw < VERDICT_DBL_MIN {
         return 0.0;
     }
@@ -436,13 +441,13 @@ pub fn relative_size_squared(p: &[V], average_volume: f64) -> f64 {
 }
 
 #[inline]
-pub fn shape_and_size(p: &[V], average_volume: f64) -> f64 {
-    clamp(relative_size_squared(p, average_volume) * shape(p))
+pub fn shape_and_size(p: &[V], reference: f64) -> f64 {
+    clamp(relative_size_squared(p, reference) * shape(p))
 }
 
 #[inline]
-pub fn shear_and_size(p: &[V], average_volume: f64) -> f64 {
-    clamp(relative_size_squared(p, average_volume) * shear(p))
+pub fn shear_and_size(p: &[V], reference: f64) -> f64 {
+    clamp(relative_size_squared(p, reference) * shear(p))
 }
 
 /// `(min |J| / V) x parent volume` over the 2x2x2 Gauss points and the nodes.

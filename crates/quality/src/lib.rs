@@ -146,13 +146,14 @@ pub fn cell_values_with(
             continue;
         };
         let size = sizes[m.shape as usize];
+        let reference = m.shape.reference_size(size);
         let start = out.len();
         out.resize(start + b.len(), 0.0);
         const CHUNK: usize = 4096;
         out[start..]
             .par_chunks_mut(CHUNK)
             .zip(b.connectivity().par_chunks(CHUNK * stride))
-            .for_each(|(values, conn)| m.fill(points, conn, stride, values, size));
+            .for_each(|(values, conn)| (m.fill)(points, conn, stride, values, reference));
     }
     Ok(out)
 }

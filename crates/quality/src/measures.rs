@@ -70,6 +70,17 @@ impl Shape {
         }
     }
 
+    /// What the relative-size measures of this shape take for a mean size: the
+    /// determinant of Verdict's weight matrix scaled to it, computed once per mesh.
+    pub(crate) fn reference_size(self, mean: f64) -> f64 {
+        match self {
+            Shape::Triangle => tri::reference_size(mean),
+            Shape::Tetra => tet::reference_size(mean),
+            Shape::Hexahedron => hex::reference_size(mean),
+            Shape::Quad | Shape::Pyramid | Shape::Wedge => mean,
+        }
+    }
+
     /// The size every "relative size" measure compares against: area (2D) or
     /// volume (3D), as VTK averages it over the mesh's cells of this shape.
     pub fn size(self, p: &[V]) -> f64 {
@@ -149,7 +160,7 @@ impl Measure {
     pub fn value(&self, p: &[V], mean_size: f64) -> f64 {
         match self.eval {
             Eval::Plain(f) => f(p),
-            Eval::Sized(f) => f(p, mean_size),
+            Eval::Sized(f) => f(p, self.shape.reference_size(mean_size)),
         }
     }
 
@@ -163,7 +174,8 @@ impl Measure {
         out: &mut [f64],
         mean_size: f64,
     ) {
-        (self.fill)(points, connectivity, stride, out, mean_size)
+        let reference = self.shape.reference_size(mean_size);
+        (self.fill)(points, connectivity, stride, out, reference)
     }
 
     /// Whether `v` lies in the acceptable range (`None` when there is none).

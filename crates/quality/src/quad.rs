@@ -53,19 +53,32 @@ fn face_normal(p: &[V]) -> V {
     }
 }
 
-/// The four interior angles (radians) from the edge directions, `None` when an edge
-/// has no length.
+/// The least and greatest interior angles (radians) from the edge directions,
+/// `None` when an edge has no length. As Verdict's `fmin`/`fmax` over the four
+/// `acos` do, a cosine off [-1, 1] (NaN angle) is passed over; since `acos` is
+/// decreasing, the extremes are the `acos` of the extreme cosines (two calls, not four).
 #[inline(always)]
-fn corner_angles(p: &[V]) -> Option<[f64; 4]> {
+fn corner_angles(p: &[V]) -> Option<(f64, f64)> {
     let e = edges(p);
     let l = each(e, len);
     if l.iter().any(|x| *x <= VERDICT_DBL_MIN) {
         return None;
     }
-    Some(each([0, 1, 2, 3], |i| {
+    let (mut big, mut small, mut any) = (f64::NEG_INFINITY, f64::INFINITY, false);
+    for i in 0..4 {
         let j = (i + 1) % 4;
-        (-dot(e[i], e[j]) / (l[i] * l[j])).acos()
-    }))
+        let c = -dot(e[i], e[j]) / (l[i] * l[j]);
+        if (-1.0..=1.0).contains(&c) {
+            big = big.max(c);
+            small = small.min(c);
+            any = true;
+        }
+    }
+    Some(if any {
+        (big.acos(), small.acos())
+    } else {
+        (360.0, 0.0)
+    })
 }
 
 /// The least and greatest interior angles in degrees; the greatest is taken as
@@ -75,15 +88,9 @@ pub(crate) fn min_max_angles(p: &[V]) -> (f64, f64) {
     if collapsed(p) {
         return (tri::min_angle(p), tri::max_angle(p));
     }
-    let Some(a) = corner_angles(p) else {
+    let Some((lo, hi)) = corner_angles(p) else {
         return (360.0, 0.0);
     };
-    let mut lo = 360f64;
-    let mut hi = 0f64;
-    for x in a {
-        lo = x.min(lo);
-        hi = x.max(hi);
-    }
     let lo = lo.to_degrees();
     let mut hi = hi.to_degrees();
     if signed_corner_areas(p).iter().any(|x| *x < 0.0) {
@@ -97,10 +104,9 @@ pub fn min_angle(p: &[V]) -> f64 {
     if collapsed(p) {
         return tri::min_angle(p);
     }
-    let Some(a) = corner_angles(p) else {
+    let Some((lo, _)) = corner_angles(p) else {
         return 360.0;
     };
-    let lo = a.iter().fold(360f64, |m, x| x.min(m));
     clamp(lo.to_degrees())
 }
 
@@ -109,10 +115,10 @@ pub fn max_angle(p: &[V]) -> f64 {
     if collapsed(p) {
         return tri::max_angle(p);
     }
-    let Some(a) = corner_angles(p) else {
+    let Some((_, hi)) = corner_angles(p) else {
         return 0.0;
     };
-    let mut hi = a.iter().fold(0f64, |m, x| x.max(m)).to_degrees();
+    let mut hi = hi.to_degrees();
     if signed_corner_areas(p).iter().any(|x| *x < 0.0) {
         hi = 360.0 - hi;
     }

@@ -128,7 +128,7 @@ pub fn aspect_frobenius(p: &[V]) -> f64 {
     let v = sub(p[2], p[0]);
     let w = sub(p[3], p[0]);
     let d = det(u, v, w);
-    let denominator = 3.0 * (2.0 * d * d).powf(1.0 / 3.0);
+    let denominator = 3.0 * (2.0 * d * d).cbrt();
     if denominator < VERDICT_DBL_MIN {
         return VERDICT_DBL_MAX;
     }
@@ -145,7 +145,16 @@ pub fn min_angle(p: &[V]) -> f64 {
     let cd = sub(p[3], p[2]);
     let n = [cross(ab, bc), cross(ab, ad), cross(ad, cd), cross(bc, cd)];
     let l = each(n, len);
-    let angle = |i: usize, j: usize| (dot(n[i], n[j]) / (l[i] * l[j])).acos();
+    let cosine = |i: usize, j: usize| dot(n[i], n[j]) / (l[i] * l[j]);
+    const PAIRS: [(usize, usize); 6] = [(0, 1), (0, 2), (0, 3), (1, 2), (1, 3), (2, 3)];
+    // acos decreases: with every cosine in [-1, 1] the least angle is the acos of
+    // the greatest cosine, one call instead of six.
+    let c = each(PAIRS, |(i, j)| cosine(i, j));
+    if c.iter().all(|x| (-1.0..=1.0).contains(x)) {
+        let big = c.iter().fold(c[0], |m, x| m.max(*x));
+        return fix_range(big.acos().to_degrees());
+    }
+    let angle = |i: usize, j: usize| cosine(i, j).acos();
     let mut a = angle(0, 1);
     for (i, j) in [(0, 2), (0, 3), (1, 2), (1, 3), (2, 3)] {
         a = ternary_min(a, angle(i, j));
@@ -258,7 +267,7 @@ pub fn shape(p: &[V]) -> f64 {
     if j < VERDICT_DBL_MIN {
         return 0.0;
     }
-    let num = 3.0 * (2f64.sqrt() * j).powf(2.0 / 3.0);
+    let num = 3.0 * (2f64.sqrt() * j).cbrt().powi(2);
     let den = 1.5 * (dot(e0, e0) + dot(e2, e2) + dot(e3, e3))
         - (dot(e0, neg(e2)) + dot(neg(e2), e3) + dot(e3, e0));
     if den < VERDICT_DBL_MIN {
@@ -268,7 +277,7 @@ pub fn shape(p: &[V]) -> f64 {
 }
 
 #[inline]
-pub fn relative_size_squared(p: &[V], average_volume: f64) -> f64 {
+pub fn reference_size(average_volume: f64) -> f64 {
     let w = [
         [1.0, 0.0, 0.0],
         [0.5, 0.5 * 3f64.sqrt(), 0.0],
@@ -276,7 +285,12 @@ pub fn relative_size_squared(p: &[V], average_volume: f64) -> f64 {
     ];
     let s = (6.0 * average_volume / det(w[0], w[1], w[2])).powf(1.0 / 3.0);
     let w = each(w, |r| scale(s, r));
-    let ideal = det(w[0], w[1], w[2]) / 6.0;
+    det(w[0], w[1], w[2]) / 6.0
+}
+
+/// `ideal` is `reference_size(mean volume)`: the regular tet of that volume.
+#[inline]
+pub fn relative_size_squared(p: &[V], ideal: f64) -> f64 {
     if ideal < VERDICT_DBL_MIN {
         return 0.0;
     }
@@ -291,8 +305,8 @@ pub fn relative_size_squared(p: &[V], average_volume: f64) -> f64 {
 }
 
 #[inline]
-pub fn shape_and_size(p: &[V], average_volume: f64) -> f64 {
-    shape(p) * relative_size_squared(p, average_volume)
+pub fn shape_and_size(p: &[V], reference: f64) -> f64 {
+    shape(p) * relative_size_squared(p, reference)
 }
 
 /// Linear tets are their own parent element: distortion 1.
@@ -396,7 +410,7 @@ pub fn mean_ratio(p: &[V]) -> f64 {
         return 0.0;
     }
     let mean = each(s, len2).iter().sum::<f64>() / 6.0;
-    6.0 * 2f64.sqrt() * v / mean.powf(1.5)
+    6.0 * 2f64.sqrt() * v / (mean * mean.sqrt())
 }
 
 /// The larger of the dihedral and face-angle equiangle skews.
@@ -412,14 +426,50 @@ pub fn equiangle_skew(p: &[V]) -> f64 {
     let abd = normalized(cross(ab, ad));
     let acd = normalized(cross(cd, ad));
     let bcd = normalized(cross(bc, cd));
-    let dihedral = [
-        (-dot(abc, abd)).acos(),
-        (-dot(abc, acd)).acos(),
-        (-dot(abc, bcd)).acos(),
-        (-dot(abd, acd)).acos(),
-        (-dot(abd, bcd)).acos(),
-        (-dot(acd, bcd)).acos(),
+    let dihedral_cos = [
+        -dot(abc, abd),
+        -dot(abc, acd),
+        -dot(abc, bcd),
+        -dot(abd, acd),
+        -dot(abd, bcd),
+        -dot(acd, bcd),
     ];
+    let face_cos = [
+        -dot(ab, bc),
+        dot(bc, ac),
+        dot(ac, ab),
+        -dot(ab, bd),
+        dot(bd, ad),
+        dot(ad, ab),
+        -dot(bc, cd),
+        dot(cd, bd),
+        dot(bd, bc),
+        dot(ad, cd),
+        -dot(cd, ac),
+        dot(ac, ad),
+    ];
+    let valid = |c: &[f64]| c.iter().all(|x| (-1.0..=1.0).contains(x));
+    if valid(&dihedral_cos) && valid(&face_cos) {
+        // acos decreases: the extreme angles are the acos of the extreme cosines.
+        let extremes = |c: &[f64]| {
+            let big = c.iter().fold(c[0], |m, x| m.max(*x));
+            let small = c.iter().fold(c[0], |m, x| m.min(*x));
+            (big.acos().to_degrees(), small.acos().to_degrees())
+        };
+        let (lo, hi) = extremes(&dihedral_cos);
+        let theta = (1.0f64 / 3.0).acos().to_degrees();
+        let (flo, fhi) = extremes(&face_cos);
+        let mut s = (theta - lo) / theta;
+        for x in [
+            (hi - theta) / (180.0 - theta),
+            (60.0 - flo) / 60.0,
+            (fhi - 60.0) / 120.0,
+        ] {
+            s = ternary_max(s, x);
+        }
+        return s;
+    }
+    let dihedral = each(dihedral_cos, f64::acos);
     let lo = dihedral[1..]
         .iter()
         .fold(dihedral[0], |m, x| ternary_min(m, *x))
@@ -431,20 +481,7 @@ pub fn equiangle_skew(p: &[V]) -> f64 {
     let theta = (1.0f64 / 3.0).acos().to_degrees();
     let dihedral_max = (hi - theta) / (180.0 - theta);
     let dihedral_min = (theta - lo) / theta;
-    let faces = [
-        (-dot(ab, bc)).acos(),
-        dot(bc, ac).acos(),
-        dot(ac, ab).acos(),
-        (-dot(ab, bd)).acos(),
-        dot(bd, ad).acos(),
-        dot(ad, ab).acos(),
-        (-dot(bc, cd)).acos(),
-        dot(cd, bd).acos(),
-        dot(bd, bc).acos(),
-        dot(ad, cd).acos(),
-        (-dot(cd, ac)).acos(),
-        dot(ac, ad).acos(),
-    ];
+    let faces = each(face_cos, f64::acos);
     let mut flo = 360f64;
     let mut fhi = 0f64;
     for a in faces {

@@ -143,12 +143,17 @@ pub fn shape(p: &[V]) -> f64 {
 
 /// `min(s, 1/s)` of `s = (area / average area)^2`.
 #[inline]
-pub fn relative_size_squared(p: &[V], average_area: f64) -> f64 {
+pub fn reference_size(average_area: f64) -> f64 {
     // The weight matrix is the equilateral triangle scaled to the average area; its
     // determinant is twice that area.
     let m22 = 0.5 * 3f64.sqrt();
     let scale = (2.0 * average_area / m22).sqrt();
-    let detw = scale * scale * m22;
+    scale * scale * m22
+}
+
+/// `detw` is `reference_size(mean area)`.
+#[inline]
+pub fn relative_size_squared(p: &[V], detw: f64) -> f64 {
     if detw == 0.0 {
         return 0.0;
     }
@@ -161,8 +166,8 @@ pub fn relative_size_squared(p: &[V], average_area: f64) -> f64 {
 }
 
 #[inline]
-pub fn shape_and_size(p: &[V], average_area: f64) -> f64 {
-    clamp(relative_size_squared(p, average_area) * shape(p))
+pub fn shape_and_size(p: &[V], reference: f64) -> f64 {
+    clamp(relative_size_squared(p, reference) * shape(p))
 }
 
 /// Linear triangles are their own parent element: distortion 1.

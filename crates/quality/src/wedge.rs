@@ -178,7 +178,7 @@ pub fn shape(p: &[V]) -> f64 {
             return 0.0;
         }
         let norm = j * 2.0 / 3f64.sqrt();
-        let s = 3.0 * norm.powf(2.0 / 3.0) / (len2(a) + len2(b) + len2(d));
+        let s = 3.0 * norm.cbrt().powi(2) / (len2(a) + len2(b) + len2(d));
         least = s.min(least);
     }
     if least < VERDICT_DBL_MIN {
