@@ -139,6 +139,12 @@ fn face_geometry(p: &[V], face: &[usize]) -> FaceGeometry {
     }
 }
 
+/// A 3D face's centre and area vector, as OpenFOAM computes them.
+pub(crate) fn face_centre_and_area(p: &[V], face: &[usize]) -> (V, V) {
+    let g = face_geometry(p, face);
+    (g.centre, g.area)
+}
+
 /// An edge of a 2D cell as a face: the midpoint, and the edge rotated to point out
 /// of a cell of orientation `sign` (+1 counter-clockwise in xy).
 fn edge_geometry(p: &[V], a: usize, b: usize, sign: f64) -> FaceGeometry {
@@ -454,11 +460,39 @@ pub fn compute(mesh: &Mesh) -> CfdValues {
     out
 }
 
-/// The cell's corner points, in its own order, from its faces (2D: edge starts).
-fn polygon_points(points: &[V], cells: &Cells, range: std::ops::Range<usize>) -> Vec<V> {
-    range
-        .map(|f| points[cells.face_nodes[cells.face_offsets[f]]])
-        .collect()
+/// `f` of the points `ids` names, gathered on the stack (on the heap only for a
+/// polygon of more than 16 corners).
+fn with_points<R>(
+    points: &[V],
+    ids: impl ExactSizeIterator<Item = usize>,
+    f: impl FnOnce(&[V]) -> R,
+) -> R {
+    const STACK: usize = 16;
+    let n = ids.len();
+    if n <= STACK {
+        let mut buf = [[0.0; 3]; STACK];
+        for (b, k) in buf.iter_mut().zip(ids) {
+            *b = points[k];
+        }
+        f(&buf[..n])
+    } else {
+        let v: Vec<V> = ids.map(|k| points[k]).collect();
+        f(&v)
+    }
+}
+
+/// `f` of the cell's corner points, in its own order, from its faces (2D: edge starts).
+fn with_polygon<R>(
+    points: &[V],
+    cells: &Cells,
+    range: std::ops::Range<usize>,
+    f: impl FnOnce(&[V]) -> R,
+) -> R {
+    with_points(
+        points,
+        range.map(|e| cells.face_nodes[cells.face_offsets[e]]),
+        f,
+    )
 }
 
 /// Fluent's equiangle skewness of one polygon (a 2D cell or a 3D cell's face).
@@ -487,15 +521,12 @@ fn equiangle_skewness(
     planar: bool,
 ) -> f64 {
     if planar {
-        return polygon_skewness(&polygon_points(points, cells, range));
+        return with_polygon(points, cells, range, polygon_skewness);
     }
     let mut worst = 0f64;
     for f in range {
-        let face: Vec<V> = cells.face_nodes[cells.face_offsets[f]..cells.face_offsets[f + 1]]
-            .iter()
-            .map(|&k| points[k])
-            .collect();
-        worst = worst.max(polygon_skewness(&face));
+        let ids = &cells.face_nodes[cells.face_offsets[f]..cells.face_offsets[f + 1]];
+        worst = worst.max(with_points(points, ids.iter().copied(), polygon_skewness));
     }
     worst
 }
@@ -509,16 +540,17 @@ fn equivolume_skewness(
 ) -> f64 {
     match t {
         CellType::Triangle | CellType::Triangle6 if planar => {
-            let p = polygon_points(points, cells, range);
-            let l = [
-                len(sub(p[1], p[0])),
-                len(sub(p[2], p[1])),
-                len(sub(p[0], p[2])),
-            ];
-            let area = tri::area(&p);
-            let r = l[0] * l[1] * l[2] / (4.0 * area);
-            let ideal = 3.0 * 3f64.sqrt() / 4.0 * r * r;
-            fix_range((ideal - area) / ideal)
+            with_polygon(points, cells, range, |p| {
+                let l = [
+                    len(sub(p[1], p[0])),
+                    len(sub(p[2], p[1])),
+                    len(sub(p[0], p[2])),
+                ];
+                let area = tri::area(p);
+                let r = l[0] * l[1] * l[2] / (4.0 * area);
+                let ideal = 3.0 * 3f64.sqrt() / 4.0 * r * r;
+                fix_range((ideal - area) / ideal)
+            })
         }
         CellType::Tetra | CellType::Tetra10 => {
             // The first face is 0-2-1 and the second 0-1-3: recover 0, 1, 2, 3.

@@ -265,10 +265,30 @@ pub fn inverted_cells(mesh: &Mesh) -> Vec<bool> {
         }
     }
     if dim == 3 {
-        return flat
+        let mut flags: Vec<bool> = flat
             .par_iter()
             .map(|(t, c)| t.dimension() == 3 && is_inverted_3d(*t, points, c))
             .collect();
+        // Polyhedra: a face whose pyramid to the cell's point mean is not positive.
+        let mut at = 0;
+        for b in mesh.cells() {
+            if let (CellType::Polyhedron, Some(faces)) = (b.cell_type(), b.faces()) {
+                for (i, flag) in flags[at..at + b.len()].iter_mut().enumerate() {
+                    let nodes = b.cell(i);
+                    let mut mean = [0.0; 3];
+                    for &k in nodes {
+                        mean = add(mean, points[k]);
+                    }
+                    let mean = scale(1.0 / nodes.len().max(1) as f64, mean);
+                    *flag = faces.cell_faces(i).any(|f| {
+                        let g = cfd::face_centre_and_area(points, f);
+                        dot(g.1, sub(g.0, mean)) <= 0.0
+                    });
+                }
+            }
+            at += b.len();
+        }
+        return flags;
     }
     // 2D: against the majority orientation.
     let corners = |t: CellType| match t {
@@ -319,6 +339,71 @@ pub fn summary(mesh: &Mesh) -> Summary {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn polyhedra_and_flat_cells_inverted() {
+        use meshmorph_core::{CellBlock, MeshParts, PolyhedronFaces};
+        let cube: Vec<V> = (0..8)
+            .map(|i| {
+                [
+                    [0.0, 1.0, 1.0, 0.0][i % 4],
+                    [0.0, 0.0, 1.0, 1.0][i % 4],
+                    (i / 4) as f64,
+                ]
+            })
+            .collect();
+        let faces: Vec<[usize; 4]> = vec![
+            [0, 3, 2, 1],
+            [4, 5, 6, 7],
+            [0, 1, 5, 4],
+            [1, 2, 6, 5],
+            [2, 3, 7, 6],
+            [3, 0, 4, 7],
+        ];
+        // Cell 0 with outward faces, cell 1 with every face reversed.
+        let mut conn = Vec::new();
+        let mut offsets = vec![0];
+        for reversed in [false, true] {
+            for f in &faces {
+                let mut f = f.to_vec();
+                if reversed {
+                    f.reverse();
+                }
+                conn.extend(f);
+                offsets.push(conn.len());
+            }
+        }
+        let block = CellBlock::polyhedra(PolyhedronFaces {
+            face_connectivity: conn,
+            face_offsets: offsets,
+            cell_face_offsets: vec![0, 6, 12],
+        })
+        .expect("polyhedra");
+        let mesh = Mesh::try_new(MeshParts {
+            points: cube,
+            cells: vec![block],
+            ..MeshParts::default()
+        })
+        .expect("mesh");
+        assert_eq!(inverted_cells(&mesh), vec![false, true]);
+        // Flat: three counter-clockwise triangles and one clockwise.
+        let flat = Mesh::try_new(MeshParts {
+            points: vec![
+                [0.0, 0.0, 0.0],
+                [1.0, 0.0, 0.0],
+                [1.0, 1.0, 0.0],
+                [0.0, 1.0, 0.0],
+            ],
+            cells: vec![CellBlock::new(
+                CellType::Triangle,
+                vec![0, 1, 2, 0, 2, 3, 1, 2, 3, 0, 3, 1],
+            )
+            .expect("triangles")],
+            ..MeshParts::default()
+        })
+        .expect("flat");
+        assert_eq!(inverted_cells(&flat), vec![false, false, false, true]);
+    }
 
     #[test]
     fn ideal_cells_score_one() {
