@@ -20,8 +20,15 @@ pub struct MorphArgs {
     /// The mesh to morph (a Nastran deck drives itself through its SPC/SPCD cards).
     pub input: PathBuf,
     /// Where the morphed mesh goes (format from the extension).
-    #[arg(short = 'o', long = "output")]
-    pub output: PathBuf,
+    #[arg(short = 'o', long = "output", required_unless_present = "in_place")]
+    pub output: Option<PathBuf>,
+    /// Write beside the input as NAME.morphed.EXT (unless -o says where), in the
+    /// input's own format: a deck or a Fluent case with only its coordinates changed.
+    #[arg(long)]
+    pub in_place: bool,
+    /// Allow the output to be the input file itself.
+    #[arg(long)]
+    pub overwrite: bool,
     /// rbf or idw.
     #[arg(long, default_value = "rbf")]
     pub method: String,
@@ -305,8 +312,10 @@ fn motion_from_deck(
     })
 }
 
-/// Nastran in and out: the deck as read, with only its GRID positions changed
-/// (each in its own CP system); every other card is written back as it was.
+/// Nastran in and out: the deck's files as read, with only the moved GRIDs'
+/// coordinate fields changed (in each card's own field format and CP system), and
+/// included files that hold moved GRIDs copied beside the output. With `-O field=`
+/// the deck is written anew in that format instead, every card kept.
 fn write_deck(
     mut deck: meshmorph_nastran::BulkData,
     output: &Path,
@@ -321,6 +330,46 @@ fn write_deck(
         .copied()
         .zip(mesh.points().iter().copied())
         .collect();
+    let from_file = deck
+        .files
+        .0
+        .first()
+        .is_some_and(|p| !p.as_os_str().is_empty());
+    if from_file && options.get("field").is_none() {
+        let patch = meshmorph_nastran::patch_grid_positions(&deck, output, |id| {
+            position.get(&id).copied()
+        })?;
+        for f in &patch.files {
+            meshmorph_io::write_atomically(&f.output, |w| {
+                w.write_all(&f.text)
+                    .map_err(|e| meshmorph_core::FormatError::Io {
+                        path: Some(f.output.clone()),
+                        source: e,
+                    })
+            })?;
+            if f.output != output {
+                eprintln!(
+                    "{} -> {} (an included file with moved GRIDs)",
+                    f.source.display(),
+                    f.output.display()
+                );
+            }
+        }
+        if !patch.widened.is_empty() {
+            let list: Vec<String> = patch.widened.iter().take(20).map(u64::to_string).collect();
+            eprintln!(
+                "meshmorph: {} GRIDs widened to large field to hold their new position: {}{}",
+                patch.widened.len(),
+                list.join(", "),
+                if patch.widened.len() > 20 {
+                    ", ..."
+                } else {
+                    ""
+                }
+            );
+        }
+        return Ok(());
+    }
     meshmorph_nastran::set_basic_positions(&mut deck, |id| position.get(&id).copied())?;
     let format = match options.choice("field", &["small", "large", "free"], "small")? {
         "large" => meshmorph_nastran::FieldFormat::Large,
@@ -348,7 +397,43 @@ fn print_quality(label: &str, q: &meshmorph_quality::Summary) {
     );
 }
 
+/// `-o`, or with `--in-place` the input's name with `.morphed` before its
+/// extension; never the input itself unless `--overwrite`.
+fn output_path(args: &MorphArgs) -> anyhow::Result<PathBuf> {
+    let output = match (&args.output, args.in_place) {
+        (Some(o), _) => o.clone(),
+        (None, true) => {
+            if args.input == Path::new("-") {
+                bail!("--in-place needs an input file, not standard input");
+            }
+            let stem = args
+                .input
+                .file_stem()
+                .map(|s| s.to_string_lossy().into_owned())
+                .unwrap_or_default();
+            let name = match args.input.extension() {
+                Some(e) => format!("{stem}.morphed.{}", e.to_string_lossy()),
+                None => format!("{stem}.morphed"),
+            };
+            args.input.with_file_name(name)
+        }
+        (None, false) => bail!("give -o OUTPUT or --in-place"),
+    };
+    let same = match (output.canonicalize(), args.input.canonicalize()) {
+        (Ok(a), Ok(b)) => a == b,
+        _ => false,
+    };
+    if same && !args.overwrite {
+        bail!(
+            "{} is the input: refusing to write over it (use --overwrite, or -o elsewhere)",
+            output.display()
+        );
+    }
+    Ok(output)
+}
+
 pub fn run(registry: &Registry, args: &MorphArgs) -> anyhow::Result<ExitCode> {
+    let output = output_path(args)?;
     let read_options = crate::parse_options(&args.read_options)?;
     let options = crate::parse_options(&args.options)?;
     let started = Instant::now();
@@ -368,13 +453,15 @@ pub fn run(registry: &Registry, args: &MorphArgs) -> anyhow::Result<ExitCode> {
             .info()
             .name
     };
-    let out_format = registry
-        .detect_write(&args.output, args.to.as_deref())?
-        .info()
-        .name;
+    // --in-place keeps the input's format whatever the name says.
+    let to = if args.in_place && args.to.is_none() && !in_format.is_empty() {
+        Some(in_format)
+    } else {
+        args.to.as_deref()
+    };
+    let out_format = registry.detect_write(&output, to)?.info().name;
     // The deck's own model, read once, for its SPC/SPCD cards and to be written back.
-    let deck_back =
-        in_format == "nastran" && out_format == "nastran" && args.output != Path::new("-");
+    let deck_back = in_format == "nastran" && out_format == "nastran" && output != Path::new("-");
     let deck = if in_format == "nastran" && (args.motion.is_none() || deck_back) {
         Some(meshmorph_nastran::read_bulk_data_file(&args.input)?)
     } else {
@@ -423,21 +510,21 @@ pub fn run(registry: &Registry, args: &MorphArgs) -> anyhow::Result<ExitCode> {
     report.seconds.insert("read".into(), read_seconds);
     let started = Instant::now();
     if let (true, Some(deck)) = (deck_back, deck) {
-        write_deck(deck, &args.output, &mesh, &options)?;
-    } else if in_format == "fluent" && out_format == "fluent" && args.output != Path::new("-") {
+        write_deck(deck, &output, &mesh, &options)?;
+    } else if in_format == "fluent" && out_format == "fluent" && output != Path::new("-") {
         // The case as read, with only its node coordinates changed.
         let data = std::fs::read(&args.input).with_context(|| args.input.display().to_string())?;
         let text = meshmorph_fluent::rewrite_coordinates(&data, mesh.points())
             .map_err(|e| e.in_file(&args.input))?;
-        meshmorph_io::write_atomically(&args.output, |w| {
+        meshmorph_io::write_atomically(&output, |w| {
             w.write_all(&text)
                 .map_err(|e| meshmorph_core::FormatError::Io {
-                    path: Some(args.output.clone()),
+                    path: Some(output.clone()),
                     source: e,
                 })
         })?;
     } else {
-        registry.write(&mesh, &args.output, args.to.as_deref(), &options)?;
+        registry.write(&mesh, &output, to, &options)?;
     }
     report
         .seconds
@@ -476,7 +563,7 @@ pub fn run(registry: &Registry, args: &MorphArgs) -> anyhow::Result<ExitCode> {
     if let Some(path) = &args.report {
         let r = Report {
             input: args.input.display().to_string(),
-            output: args.output.display().to_string(),
+            output: output.display().to_string(),
             morph: report.clone(),
             max_displacement,
             quality_before: before.into(),
@@ -494,7 +581,7 @@ pub fn run(registry: &Registry, args: &MorphArgs) -> anyhow::Result<ExitCode> {
     eprintln!(
         "{} -> {}: {} method, {} sources ({} sliding), {} centres, max source error {:.2e}, max displacement {:.4e}",
         args.input.display(),
-        args.output.display(),
+        output.display(),
         report.method,
         report.sources,
         report.sliding,

@@ -25,6 +25,7 @@ pub mod error;
 pub mod f06;
 pub mod mesh_reader;
 pub mod model;
+pub mod patch;
 pub mod reader;
 pub mod value;
 pub mod writer;
@@ -38,6 +39,7 @@ pub use convert::{bulk_data_to_mesh, mesh_to_bulk_data, set_basic_positions};
 pub use error::{ErrorKind, NastranError};
 pub use mesh_reader::{read_mesh, read_mesh_file, MeshRead};
 pub use model::BulkData;
+pub use patch::{patch_grid_positions, DeckPatch};
 pub use reader::{read_bulk_data, read_bulk_data_file};
 pub use writer::{write_bulk_data, FieldFormat};
 
