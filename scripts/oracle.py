@@ -34,6 +34,11 @@ importing VTK and pyNastran is the slow part.
   oracle.py quality-all FILE...  vtkMeshQuality itself, every measure it offers for each cell
                                type in the file: per type, the cells' indices and each
                                measure's values at them; NaN-free JSON (1e30 stays 1e30)
+  oracle.py fem CASE.json       scikit-fem's solution of the same problem: a mesh (points,
+                               triangles, quads, tets or hexes), prescribed nodes and their
+                               displacements, and either linear elasticity (E, nu; plane stress
+                               in 2D) or the Laplacian per component; prints every node's
+                               displacement
   oracle.py gmsh FILE...       what gmsh itself reads: node tags and coordinates, each
                                element's type, tag and node tags, physical group names
 """
@@ -436,6 +441,51 @@ def vtk_xml(out):
     return paths
 
 
+def fem_case(path):
+    """scikit-fem: P1/Q1 elasticity or Laplacian with prescribed displacements."""
+    import numpy as np
+    import skfem
+    from skfem.models.elasticity import lame_parameters, linear_elasticity
+    from skfem.models.poisson import laplace
+    case = json.load(open(path))
+    p = np.asarray(case["points"], float)
+    dim = case["dim"]
+    cells = np.asarray(case["cells"], int)
+    kind = case["kind"]
+    mesh_cls, elem = {"tri": (skfem.MeshTri, skfem.ElementTriP1), "quad": (skfem.MeshQuad, skfem.ElementQuad1),
+                      "tet": (skfem.MeshTet, skfem.ElementTetP1), "hex": (skfem.MeshHex, skfem.ElementHex1)}[kind]
+    if kind == "hex":
+        # scikit-fem's hexahedron numbers its corners differently from VTK.
+        cells = cells[:, [0, 1, 3, 4, 2, 5, 7, 6]]
+    mesh = mesh_cls(p[:, :dim].T.copy(), cells.T.copy())
+    nodes = np.asarray(case["nodes"], int)
+    values = np.asarray(case["values"], float)[:, :dim]
+    out = np.zeros((len(p), dim))
+    if case["method"] == "elastic":
+        basis = skfem.Basis(mesh, skfem.ElementVector(elem()))
+        lam, mu = lame_parameters(case["E"], case["nu"])
+        if dim == 2:
+            lam = 2 * lam * mu / (lam + 2 * mu)
+        K = skfem.asm(linear_elasticity(lam, mu), basis)
+        x = np.zeros(K.shape[0])
+        dofs = basis.nodal_dofs
+        D = np.concatenate([dofs[c, nodes] for c in range(dim)])
+        for c in range(dim):
+            x[dofs[c, nodes]] = values[:, c]
+        x = skfem.solve(*skfem.condense(K, x=x, D=D))
+        for c in range(dim):
+            out[:, c] = x[dofs[c]]
+    else:
+        basis = skfem.Basis(mesh, elem())
+        K = skfem.asm(laplace, basis)
+        for c in range(dim):
+            x = np.zeros(K.shape[0])
+            x[basis.nodal_dofs[0, nodes]] = values[:, c]
+            x = skfem.solve(*skfem.condense(K, x=x, D=basis.nodal_dofs[0, nodes]))
+            out[:, c] = x[basis.nodal_dofs[0]]
+    return {"displacements": out.tolist()}
+
+
 def read_trimesh(path):
     import pygltflib
     import trimesh
@@ -493,6 +543,9 @@ def main():
         return
     if cmd == "quality-all":
         print(json.dumps({p: quality_all(p) for p in args}))
+        return
+    if cmd == "fem":
+        print(json.dumps(fem_case(args[0])))
         return
     if cmd == "rbf":
         print(json.dumps(rbf_cases(args[0])))

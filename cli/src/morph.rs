@@ -11,6 +11,7 @@ use std::time::Instant;
 use anyhow::{anyhow, bail, Context};
 use meshmorph_core::Mesh;
 use meshmorph_io::Registry;
+use meshmorph_morph::fem;
 use meshmorph_morph::spec::{MotionSpec, Resources, SpecFile};
 use meshmorph_morph::{BoundaryMotion, Kernel, Method, Motion, Polynomial, RbfSettings};
 use serde::Serialize;
@@ -29,9 +30,33 @@ pub struct MorphArgs {
     /// Allow the output to be the input file itself.
     #[arg(long)]
     pub overwrite: bool,
-    /// rbf or idw.
+    /// rbf, idw, elastic (pseudo-solid FEM), laplacian, or spring (Batina).
     #[arg(long, default_value = "rbf")]
     pub method: String,
+    /// Poisson's ratio of the pseudo-solid (elastic).
+    #[arg(long, default_value_t = 0.3)]
+    pub nu: f64,
+    /// Elastic stiffness: uniform, inverse-volume (E = (V_mean/V)^chi) or
+    /// inverse-distance (E = (L/d)^chi, d to the nearest prescribed node).
+    #[arg(long, default_value = "uniform")]
+    pub stiffness: String,
+    /// The exponent chi of --stiffness.
+    #[arg(long, default_value_t = 1.0, value_name = "CHI")]
+    pub stiffness_exponent: f64,
+    /// Laplacian diffusivity: uniform, distance, distance-quadratic,
+    /// distance-exponential or inverse-volume.
+    #[arg(long, default_value = "uniform")]
+    pub diffusivity: String,
+    /// The exponent q of --diffusivity.
+    #[arg(long, default_value_t = 1.0, value_name = "Q")]
+    pub diffusivity_exponent: f64,
+    /// Sparse solver for elastic, laplacian and spring: auto (Cholesky for 2D and
+    /// up to 100,000 unknowns, else CG), direct, cg, or jacobi.
+    #[arg(long, default_value = "auto")]
+    pub solver: String,
+    /// Relative tolerance of the cg and jacobi solvers.
+    #[arg(long, default_value_t = 1e-10)]
+    pub tolerance: f64,
     /// RBF kernel: linear, cubic, quintic, tps, mq, imq, iq, gaussian, wendland-c0,
     /// wendland-c2, wendland-c4, wendland-c6.
     #[arg(long, default_value = "tps")]
@@ -118,8 +143,71 @@ struct Report {
     #[serde(flatten)]
     morph: meshmorph_morph::MorphReport,
     max_displacement: f64,
+    /// The largest reaction at a prescribed node (elastic, laplacian, spring).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    max_reaction: Option<f64>,
     quality_before: QualityJson,
     quality_after: QualityJson,
+}
+
+/// A meshless method, or one that uses the mesh's connectivity.
+enum Chosen {
+    Meshless(Method),
+    Physical(fem::Physical, fem::Solver),
+}
+
+fn physical(args: &MorphArgs) -> anyhow::Result<Option<fem::Physical>> {
+    let chi = args.stiffness_exponent;
+    let q = args.diffusivity_exponent;
+    Ok(Some(match args.method.as_str() {
+        "elastic" => fem::Physical::Elastic {
+            poisson: args.nu,
+            stiffness: match args.stiffness.as_str() {
+                "uniform" => fem::Stiffness::Uniform,
+                "inverse-volume" => fem::Stiffness::InverseVolume { exponent: chi },
+                "inverse-distance" => fem::Stiffness::InverseDistance { exponent: chi },
+                s => bail!(
+                    "--stiffness must be uniform, inverse-volume or inverse-distance, not {s:?}"
+                ),
+            },
+        },
+        "laplacian" => fem::Physical::Laplacian {
+            diffusivity: match args.diffusivity.as_str() {
+                "uniform" => fem::Diffusivity::Uniform,
+                "distance" => fem::Diffusivity::Distance { exponent: q },
+                "distance-quadratic" => fem::Diffusivity::DistanceQuadratic { exponent: q },
+                "distance-exponential" => fem::Diffusivity::DistanceExponential { exponent: q },
+                "inverse-volume" => fem::Diffusivity::InverseVolume { exponent: q },
+                d => bail!("unknown --diffusivity {d:?}"),
+            },
+        },
+        "spring" => fem::Physical::Spring,
+        _ => return Ok(None),
+    }))
+}
+
+fn chosen(args: &MorphArgs, dimension: usize) -> anyhow::Result<Chosen> {
+    if let Some(p) = physical(args)? {
+        if !(args.nu > -1.0 && args.nu < 0.5) {
+            bail!("--nu must lie in (-1, 0.5), not {}", args.nu);
+        }
+        let iterations = 100_000;
+        let solver = match args.solver.as_str() {
+            "auto" => fem::Solver::Auto,
+            "direct" => fem::Solver::Direct,
+            "cg" => fem::Solver::Cg {
+                tolerance: args.tolerance,
+                max_iterations: iterations,
+            },
+            "jacobi" => fem::Solver::Jacobi {
+                tolerance: args.tolerance,
+                max_iterations: iterations,
+            },
+            s => bail!("--solver must be auto, direct, cg or jacobi, not {s:?}"),
+        };
+        return Ok(Chosen::Physical(p, solver));
+    }
+    Ok(Chosen::Meshless(method(args, dimension)?))
 }
 
 fn method(args: &MorphArgs, dimension: usize) -> anyhow::Result<Method> {
@@ -150,7 +238,7 @@ fn method(args: &MorphArgs, dimension: usize) -> anyhow::Result<Method> {
             },
             tree_tolerance: args.tree_tolerance,
         }),
-        m => bail!("unknown --method {m:?} (rbf or idw)"),
+        m => bail!("unknown --method {m:?} (rbf, idw, elastic, laplacian or spring)"),
     }
 }
 
@@ -440,7 +528,7 @@ pub fn run(registry: &Registry, args: &MorphArgs) -> anyhow::Result<ExitCode> {
     let mut mesh = registry.read_with(&args.input, args.from.as_deref(), &read_options)?;
     let read_seconds = started.elapsed().as_secs_f64();
     let dimension = mesh.dimension() as usize;
-    let method = method(args, dimension)?;
+    let method = chosen(args, dimension)?;
     let in_format = if args.input == Path::new("-") {
         ""
     } else {
@@ -500,7 +588,26 @@ pub fn run(registry: &Registry, args: &MorphArgs) -> anyhow::Result<ExitCode> {
         }
     };
     let original = mesh.points().to_vec();
-    let (points, mut report) = meshmorph_morph::morph(&original, &motion, &method, &progress)?;
+    let mut max_reaction = None;
+    let (points, mut report) = match &method {
+        Chosen::Meshless(m) => meshmorph_morph::morph(&original, &motion, m, &progress)?,
+        Chosen::Physical(p, solver) => {
+            let elements = fem::Elements::of(&mesh);
+            if elements.simplices.is_empty() && elements.boxes.is_empty() {
+                bail!(
+                    "{}: no {}D cells for --method {} to work on",
+                    args.input.display(),
+                    dimension,
+                    args.method
+                );
+            }
+            let (points, report, info) = meshmorph_morph::morph_connected(
+                &elements, &original, &motion, p, *solver, &progress,
+            )?;
+            max_reaction = Some(info.max_reaction);
+            (points, report)
+        }
+    };
     if let Some(b) = &bar {
         b.finish_and_clear();
     }
@@ -566,6 +673,7 @@ pub fn run(registry: &Registry, args: &MorphArgs) -> anyhow::Result<ExitCode> {
             output: output.display().to_string(),
             morph: report.clone(),
             max_displacement,
+            max_reaction,
             quality_before: before.into(),
             quality_after: after.into(),
         };

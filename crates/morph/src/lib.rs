@@ -8,6 +8,8 @@
 //!   polynomial term, dense (faer) or sparse (compact support) solvers, and greedy
 //!   centre selection ([`greedy`]).
 //! - [`idw`]: inverse distance weighting (Shepard; Witteveen / IDWarp weights).
+//! - [`fem`]: the methods that use the mesh's connectivity: pseudo-solid
+//!   elasticity, the Laplacian and linear springs ([`morph_connected`] drives them).
 //! - [`motion`]: what the boundary does ([`BoundaryMotion`]); [`spec`] reads it from
 //!   the TOML motion spec; [`surface`] projects onto triangulated surfaces.
 //! - [`morph`]: the driver. In each of `steps` increments the prescribed nodes (set A)
@@ -22,6 +24,7 @@
 //! T. C. S. Rendall, C. B. Allen, "Efficient mesh motion using radial basis functions
 //! with data reduction algorithms", J. Comput. Phys. 228 (2009) 6231-6249.
 
+pub mod fem;
 pub mod greedy;
 pub mod idw;
 pub mod kernel;
@@ -406,4 +409,113 @@ pub fn boundary_nodes(mesh: &meshmorph_core::Mesh) -> Vec<bool> {
         }
     }
     on
+}
+
+/// The driver for the connectivity-based methods ([`fem`]): the same increments and
+/// two-step sliding as [`morph`], each step one (or, with sliding nodes, two)
+/// sparse solves on the mesh as it stands after the step before.
+pub fn morph_connected(
+    elements: &fem::Elements,
+    points: &[[f64; 3]],
+    motion: &BoundaryMotion,
+    method: &fem::Physical,
+    solver: fem::Solver,
+    progress: &(dyn Fn(usize, usize) + Sync),
+) -> Result<(Vec<[f64; 3]>, MorphReport, fem::SolveInfo), MorphError> {
+    let steps = motion.steps.max(1);
+    if motion.prescribed.is_empty() {
+        return Err(MorphError::Input(
+            "no prescribed nodes: nothing drives the morph".into(),
+        ));
+    }
+    for n in motion
+        .prescribed
+        .iter()
+        .map(|(n, _)| *n)
+        .chain(motion.sliding.iter().map(|(n, _)| *n))
+    {
+        if n >= points.len() {
+            return Err(MorphError::Input(format!(
+                "node index {n} is past the mesh's {} points",
+                points.len()
+            )));
+        }
+    }
+    let name = match method {
+        fem::Physical::Elastic { .. } => "elastic",
+        fem::Physical::Laplacian { .. } => "laplacian",
+        fem::Physical::Spring => "spring",
+    };
+    let mut parameters = BTreeMap::new();
+    match method {
+        fem::Physical::Elastic { poisson, stiffness } => {
+            parameters.insert("nu".into(), poisson.to_string());
+            parameters.insert("stiffness".into(), format!("{stiffness:?}"));
+        }
+        fem::Physical::Laplacian { diffusivity } => {
+            parameters.insert("diffusivity".into(), format!("{diffusivity:?}"));
+        }
+        fem::Physical::Spring => {}
+    }
+    parameters.insert("solver".into(), format!("{solver:?}"));
+    let mut report = MorphReport {
+        method: name.into(),
+        parameters,
+        steps,
+        sources: motion.prescribed.len(),
+        sliding: motion.sliding.len(),
+        centres: 0,
+        ..MorphReport::default()
+    };
+    let original = points.to_vec();
+    let mut current = points.to_vec();
+    let mut info = fem::SolveInfo::default();
+    for step in 1..=steps {
+        let t = step as f64 / steps as f64;
+        let mut known: Vec<Option<[f64; 3]>> = vec![None; points.len()];
+        let targets: Vec<[f64; 3]> = motion
+            .prescribed
+            .iter()
+            .map(|(n, m)| m.at(original[*n], t))
+            .collect();
+        for ((n, _), target) in motion.prescribed.iter().zip(&targets) {
+            known[*n] = Some(motion::sub(*target, current[*n]));
+        }
+        let started = Instant::now();
+        let (mut d, mut i) = fem::solve(method, solver, &current, elements, &known)?;
+        if !motion.sliding.is_empty() {
+            // Two-step: B moved by the solve on A alone, put back on its surface, then
+            // A and B together.
+            for (n, s) in &motion.sliding {
+                let p = current[*n];
+                let moved = [p[0] + d[*n][0], p[1] + d[*n][1], p[2] + d[*n][2]];
+                known[*n] = Some(motion::sub(motion.surfaces[*s].project(moved), p));
+            }
+            (d, i) = fem::solve(method, solver, &current, elements, &known)?;
+        }
+        add_time(&mut report, "solve", started);
+        info.max_reaction = info.max_reaction.max(i.max_reaction);
+        info.unknowns = i.unknowns;
+        info.direct = i.direct;
+        let err = known
+            .iter()
+            .zip(&d)
+            .filter_map(|(k, x)| k.map(|k| motion::sub(k, *x)))
+            .map(|e| (e[0] * e[0] + e[1] * e[1] + e[2] * e[2]).sqrt())
+            .fold(0.0, f64::max);
+        report.max_source_error = report.max_source_error.max(err);
+        for (p, x) in current.iter_mut().zip(&d) {
+            for k in 0..3 {
+                p[k] += x[k];
+            }
+        }
+        for ((n, _), target) in motion.prescribed.iter().zip(&targets) {
+            current[*n] = *target;
+        }
+        for (n, s) in &motion.sliding {
+            current[*n] = motion.surfaces[*s].project(current[*n]);
+        }
+        progress(step, steps);
+    }
+    Ok((current, report, info))
 }

@@ -1,0 +1,960 @@
+//! Connectivity-based morphing: the mesh moves as a continuum or a network whose
+//! boundary is displaced, solved for the free nodes by finite elements.
+//!
+//! - Pseudo-solid linear elasticity (`Elastic`): each element is an isotropic
+//!   linear-elastic solid (plane stress in 2D, as in the seed's constant-strain
+//!   triangles); the prescribed displacements are the boundary conditions.
+//! - Laplacian (`Laplacian`): each displacement component solves
+//!   `div(gamma grad u) = 0`; with a distance or volume based `gamma` this is the
+//!   modified Laplacian of Jasak and Tukovic and of OpenFOAM's diffusivities.
+//! - Linear springs (`Spring`, Batina): a spring of stiffness 1/L along every edge;
+//!   equilibrium of the free nodes.
+//!
+//! Triangles and tetrahedra are linear (P1) elements; quadrilaterals and hexahedra
+//! bilinear and trilinear (Q1, 2x2 and 2x2x2 Gauss points); wedges are split into
+//! three tetrahedra and pyramids into two (a documented simplification); quadratic
+//! cells are taken by their corners.
+//!
+//! # Formula
+//! ```text
+//! partition of the nodes:  prescribed u (known du), free t
+//! solve:                   K_tt d_t = -K_tu d_u
+//! reactions:               R_u = K_ut d_t + K_uu d_u
+//! elasticity:              K_e = int B^T Q(E, nu) B dV,  Q the plane-stress (2D) or
+//!                          isotropic (3D) material matrix, B the strain-displacement
+//!                          matrix; E per element from the stiffness strategy:
+//!                          uniform, inverse volume  E = (V_mean / V)^chi,
+//!                          inverse distance  E = (L / d)^chi  (d: element centre to the
+//!                          nearest prescribed node, L the mesh size)
+//! Laplacian:               K_e = int gamma grad N_i . grad N_j dV,  gamma uniform,
+//!                          (L / d)^q, (L / d)^(2q), exp(-q d / L) or (V_mean / V)^q
+//! springs:                 sum_j (u_j - u_i) / |x_j - x_i| = 0 at every free node i
+//! ```
+//! The systems are symmetric positive definite once a node of each connected piece
+//! is prescribed: sparse Cholesky (faer) solves them, or for large 3D meshes
+//! conjugate gradients with a Jacobi preconditioner, chosen by size unless told.
+//!
+//! # References
+//! J. T. Batina, "Unsteady Euler airfoil solutions using unstructured dynamic
+//! meshes", AIAA J. 28 (1990); K. Stein, T. Tezduyar, R. Benney, "Mesh moving
+//! techniques for fluid-structure interactions with large displacements", J. Appl.
+//! Mech. 70 (2003); H. Jasak, Z. Tukovic, "Automatic mesh motion for the
+//! unstructured finite volume method", Trans. FAMENA 30 (2006).
+
+// Small dense element matrices: index loops read as the formulas do.
+#![allow(clippy::needless_range_loop)]
+
+use faer::linalg::solvers::Solve;
+use faer::sparse::{SparseColMat, Triplet};
+use faer::{Mat, Side};
+use meshmorph_core::{CellType, Mesh};
+use rayon::prelude::*;
+
+use crate::MorphError;
+
+type V = [f64; 3];
+
+/// How the elements' stiffness varies.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Stiffness {
+    Uniform,
+    /// `E = (V_mean / V)^exponent`: small cells stiffer (Jacobian-based stiffening).
+    InverseVolume {
+        exponent: f64,
+    },
+    /// `E = (L / d)^exponent`, `d` the distance to the nearest prescribed node.
+    InverseDistance {
+        exponent: f64,
+    },
+}
+
+/// The Laplacian's diffusivity.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Diffusivity {
+    Uniform,
+    /// `(L / d)^q`.
+    Distance {
+        exponent: f64,
+    },
+    /// `(L / d)^(2q)`.
+    DistanceQuadratic {
+        exponent: f64,
+    },
+    /// `exp(-q d / L)`.
+    DistanceExponential {
+        exponent: f64,
+    },
+    /// `(V_mean / V)^q`.
+    InverseVolume {
+        exponent: f64,
+    },
+}
+
+/// How the sparse systems are solved.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Solver {
+    /// Cholesky for 2D meshes and for up to 100,000 unknowns, else CG.
+    Auto,
+    Direct,
+    /// Preconditioned conjugate gradients to a relative residual.
+    Cg {
+        tolerance: f64,
+        max_iterations: usize,
+    },
+    /// Jacobi iteration (springs), to a relative change.
+    Jacobi {
+        tolerance: f64,
+        max_iterations: usize,
+    },
+}
+
+/// A connectivity-based method.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Physical {
+    Elastic { poisson: f64, stiffness: Stiffness },
+    Laplacian { diffusivity: Diffusivity },
+    Spring,
+}
+
+/// The elements the methods assemble: corner nodes, `dim + 1` (simplex) or `2^dim`
+/// (box) of them.
+#[derive(Debug, Clone)]
+pub struct Elements {
+    pub dim: usize,
+    pub simplices: Vec<[usize; 4]>,
+    pub boxes: Vec<[usize; 8]>,
+    /// Unique edges (springs).
+    pub edges: Vec<[usize; 2]>,
+}
+
+impl Elements {
+    /// The cells of the mesh's own dimension as elements.
+    pub fn of(mesh: &Mesh) -> Elements {
+        let dim = mesh.dimension() as usize;
+        let mut simplices = Vec::new();
+        let mut boxes = Vec::new();
+        let mut edges = Vec::new();
+        let mut edge = |a: usize, b: usize| edges.push([a.min(b), a.max(b)]);
+        for b in mesh.cells() {
+            let t = b.cell_type();
+            if t.dimension() as usize != dim {
+                continue;
+            }
+            for c in b.iter() {
+                match t {
+                    CellType::Triangle | CellType::Triangle6 => {
+                        simplices.push([c[0], c[1], c[2], 0]);
+                        for (i, j) in [(0, 1), (1, 2), (2, 0)] {
+                            edge(c[i], c[j]);
+                        }
+                    }
+                    CellType::Quad | CellType::Quad8 | CellType::Quad9 => {
+                        boxes.push([c[0], c[1], c[2], c[3], 0, 0, 0, 0]);
+                        for i in 0..4 {
+                            edge(c[i], c[(i + 1) % 4]);
+                        }
+                    }
+                    CellType::Tetra | CellType::Tetra10 => {
+                        simplices.push([c[0], c[1], c[2], c[3]]);
+                        for (i, j) in [(0, 1), (1, 2), (2, 0), (0, 3), (1, 3), (2, 3)] {
+                            edge(c[i], c[j]);
+                        }
+                    }
+                    CellType::Hexahedron | CellType::Hexahedron20 | CellType::Hexahedron27 => {
+                        boxes.push([c[0], c[1], c[2], c[3], c[4], c[5], c[6], c[7]]);
+                        for (i, j) in [
+                            (0, 1),
+                            (1, 2),
+                            (2, 3),
+                            (3, 0),
+                            (4, 5),
+                            (5, 6),
+                            (6, 7),
+                            (7, 4),
+                            (0, 4),
+                            (1, 5),
+                            (2, 6),
+                            (3, 7),
+                        ] {
+                            edge(c[i], c[j]);
+                        }
+                    }
+                    CellType::Wedge | CellType::Wedge15 => {
+                        for t in [[0, 1, 2, 3], [1, 2, 3, 4], [2, 3, 4, 5]] {
+                            simplices.push(t.map(|k| c[k]));
+                        }
+                        for (i, j) in [
+                            (0, 1),
+                            (1, 2),
+                            (2, 0),
+                            (3, 4),
+                            (4, 5),
+                            (5, 3),
+                            (0, 3),
+                            (1, 4),
+                            (2, 5),
+                        ] {
+                            edge(c[i], c[j]);
+                        }
+                    }
+                    CellType::Pyramid | CellType::Pyramid13 => {
+                        for t in [[0, 1, 2, 4], [0, 2, 3, 4]] {
+                            simplices.push(t.map(|k| c[k]));
+                        }
+                        for (i, j) in [
+                            (0, 1),
+                            (1, 2),
+                            (2, 3),
+                            (3, 0),
+                            (0, 4),
+                            (1, 4),
+                            (2, 4),
+                            (3, 4),
+                        ] {
+                            edge(c[i], c[j]);
+                        }
+                    }
+                    _ => {}
+                }
+            }
+        }
+        edges.par_sort_unstable();
+        edges.dedup();
+        Elements {
+            dim,
+            simplices,
+            boxes,
+            edges,
+        }
+    }
+
+    fn count(&self) -> usize {
+        self.simplices.len() + self.boxes.len()
+    }
+
+    fn nodes(&self, e: usize) -> &[usize] {
+        let k = self.dim + 1;
+        if e < self.simplices.len() {
+            &self.simplices[e][..k]
+        } else {
+            &self.boxes[e - self.simplices.len()][..1 << self.dim]
+        }
+    }
+}
+
+fn sub(a: V, b: V) -> V {
+    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+}
+
+fn dist(a: V, b: V) -> f64 {
+    let d = sub(a, b);
+    (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt()
+}
+
+/// Inverse and determinant of a 2x2 or 3x3 matrix (row-major, `d` rows).
+fn invert(m: &[[f64; 3]; 3], d: usize) -> Option<([[f64; 3]; 3], f64)> {
+    let mut inv = [[0.0; 3]; 3];
+    let det = if d == 2 {
+        let det = m[0][0] * m[1][1] - m[0][1] * m[1][0];
+        if det == 0.0 {
+            return None;
+        }
+        inv[0][0] = m[1][1] / det;
+        inv[0][1] = -m[0][1] / det;
+        inv[1][0] = -m[1][0] / det;
+        inv[1][1] = m[0][0] / det;
+        det
+    } else {
+        let c = |i: usize, j: usize| {
+            let (r0, r1) = ((i + 1) % 3, (i + 2) % 3);
+            let (c0, c1) = ((j + 1) % 3, (j + 2) % 3);
+            m[r0][c0] * m[r1][c1] - m[r0][c1] * m[r1][c0]
+        };
+        let det = m[0][0] * c(0, 0) + m[0][1] * c(0, 1) + m[0][2] * c(0, 2);
+        if det == 0.0 {
+            return None;
+        }
+        for i in 0..3 {
+            for j in 0..3 {
+                inv[j][i] = c(i, j) / det;
+            }
+        }
+        det
+    };
+    Some((inv, det))
+}
+
+/// Shape-function gradients (physical) and weights at the element's quadrature
+/// points: `(gradients per node, weight)` for each point.
+fn gradients(points: &[V], nodes: &[usize], dim: usize, simplex: bool) -> Vec<(Vec<V>, f64)> {
+    let n = nodes.len();
+    // Reference gradients per quadrature point.
+    let (reference, weights): (Vec<Vec<V>>, Vec<f64>) = if simplex {
+        let mut g = vec![[0.0; 3]; n];
+        for k in 0..dim {
+            g[0][k] = -1.0;
+            g[k + 1][k] = 1.0;
+        }
+        let fact = if dim == 2 { 0.5 } else { 1.0 / 6.0 };
+        (vec![g], vec![fact])
+    } else {
+        let a = 1.0 / 3f64.sqrt();
+        let corners: &[[f64; 3]] = if dim == 2 {
+            &[
+                [-1.0, -1.0, 0.0],
+                [1.0, -1.0, 0.0],
+                [1.0, 1.0, 0.0],
+                [-1.0, 1.0, 0.0],
+            ]
+        } else {
+            &[
+                [-1.0, -1.0, -1.0],
+                [1.0, -1.0, -1.0],
+                [1.0, 1.0, -1.0],
+                [-1.0, 1.0, -1.0],
+                [-1.0, -1.0, 1.0],
+                [1.0, -1.0, 1.0],
+                [1.0, 1.0, 1.0],
+                [-1.0, 1.0, 1.0],
+            ]
+        };
+        let scale = if dim == 2 { 0.25 } else { 0.125 };
+        let mut refs = Vec::new();
+        for q in corners {
+            let xi = q.map(|c| c * a);
+            let g: Vec<V> = corners
+                .iter()
+                .map(|c| {
+                    let f = |k: usize| 1.0 + c[k] * xi[k];
+                    if dim == 2 {
+                        [scale * c[0] * f(1), scale * c[1] * f(0), 0.0]
+                    } else {
+                        [
+                            scale * c[0] * f(1) * f(2),
+                            scale * c[1] * f(0) * f(2),
+                            scale * c[2] * f(0) * f(1),
+                        ]
+                    }
+                })
+                .collect();
+            refs.push(g);
+        }
+        let w = vec![1.0; refs.len()];
+        (refs, w)
+    };
+    reference
+        .into_iter()
+        .zip(weights)
+        .map(|(g, w)| {
+            // J[a][b] = d x_a / d xi_b.
+            let mut j = [[0.0; 3]; 3];
+            for (k, &node) in nodes.iter().enumerate() {
+                for a in 0..dim {
+                    for b in 0..dim {
+                        j[a][b] += points[node][a] * g[k][b];
+                    }
+                }
+            }
+            let (inv, det) = invert(&j, dim).unwrap_or(([[0.0; 3]; 3], 0.0));
+            // grad N = J^-T grad_xi N.
+            let phys: Vec<V> = g
+                .iter()
+                .map(|r| {
+                    let mut out = [0.0; 3];
+                    for a in 0..dim {
+                        for b in 0..dim {
+                            out[a] += inv[b][a] * r[b];
+                        }
+                    }
+                    out
+                })
+                .collect();
+            (phys, w * det.abs())
+        })
+        .collect()
+}
+
+/// Element size (area or volume).
+fn element_size(points: &[V], nodes: &[usize], dim: usize, simplex: bool) -> f64 {
+    gradients(points, nodes, dim, simplex)
+        .iter()
+        .map(|(_, w)| w)
+        .sum()
+}
+
+fn centroid(points: &[V], nodes: &[usize]) -> V {
+    let mut c = [0.0; 3];
+    for &n in nodes {
+        for k in 0..3 {
+            c[k] += points[n][k];
+        }
+    }
+    c.map(|x| x / nodes.len() as f64)
+}
+
+/// The distance from each element's centre to the nearest of `sources`, by a
+/// kd-tree.
+fn distances(points: &[V], elements: &Elements, sources: &[usize]) -> Vec<f64> {
+    let entries: Vec<[f64; 3]> = sources.iter().map(|&s| points[s]).collect();
+    let tree: kiddo::ImmutableKdTree<f64, 3> = kiddo::ImmutableKdTree::new_from_slice(&entries);
+    (0..elements.count())
+        .into_par_iter()
+        .map(|e| {
+            let c = centroid(points, elements.nodes(e));
+            tree.nearest_one::<kiddo::SquaredEuclidean>(&c)
+                .distance
+                .sqrt()
+        })
+        .collect()
+}
+
+/// The mesh's size: its bounding box diagonal.
+fn mesh_size(points: &[V]) -> f64 {
+    let mut lo = [f64::INFINITY; 3];
+    let mut hi = [f64::NEG_INFINITY; 3];
+    for p in points {
+        for k in 0..3 {
+            lo[k] = lo[k].min(p[k]);
+            hi[k] = hi[k].max(p[k]);
+        }
+    }
+    dist(lo, hi).max(f64::MIN_POSITIVE)
+}
+
+/// Per-element coefficient (E or gamma) for the strategy.
+fn coefficients(
+    method: &Physical,
+    points: &[V],
+    elements: &Elements,
+    sources: &[usize],
+) -> Vec<f64> {
+    let n = elements.count();
+    let sizes = || -> Vec<f64> {
+        (0..n)
+            .into_par_iter()
+            .map(|e| {
+                element_size(
+                    points,
+                    elements.nodes(e),
+                    elements.dim,
+                    e < elements.simplices.len(),
+                )
+            })
+            .collect()
+    };
+    let length = mesh_size(points);
+    let by_volume = |q: f64| {
+        let s = sizes();
+        let mean = s.iter().sum::<f64>() / s.len().max(1) as f64;
+        s.iter()
+            .map(|v| (mean / v.max(f64::MIN_POSITIVE)).powf(q))
+            .collect::<Vec<f64>>()
+    };
+    let by_distance = |f: &dyn Fn(f64) -> f64| {
+        distances(points, elements, sources)
+            .iter()
+            .map(|d| f(d.max(1e-9 * length)))
+            .collect::<Vec<f64>>()
+    };
+    match method {
+        Physical::Elastic { stiffness, .. } => match *stiffness {
+            Stiffness::Uniform => vec![1.0; n],
+            Stiffness::InverseVolume { exponent } => by_volume(exponent),
+            Stiffness::InverseDistance { exponent } => {
+                by_distance(&|d| (length / d).powf(exponent))
+            }
+        },
+        Physical::Laplacian { diffusivity } => match *diffusivity {
+            Diffusivity::Uniform => vec![1.0; n],
+            Diffusivity::Distance { exponent } => by_distance(&|d| (length / d).powf(exponent)),
+            Diffusivity::DistanceQuadratic { exponent } => {
+                by_distance(&|d| (length / d).powf(2.0 * exponent))
+            }
+            Diffusivity::DistanceExponential { exponent } => {
+                by_distance(&|d| (-exponent * d / length).exp())
+            }
+            Diffusivity::InverseVolume { exponent } => by_volume(exponent),
+        },
+        Physical::Spring => vec![1.0; n],
+    }
+}
+
+/// One element's matrix (row-major, `dofs x dofs`) and its dof ids.
+fn element_matrix(
+    method: &Physical,
+    points: &[V],
+    elements: &Elements,
+    e: usize,
+    coefficient: f64,
+) -> (Vec<usize>, Vec<f64>) {
+    let dim = elements.dim;
+    let nodes = elements.nodes(e);
+    let n = nodes.len();
+    let quadrature = gradients(points, nodes, dim, e < elements.simplices.len());
+    match method {
+        Physical::Laplacian { .. } | Physical::Spring => {
+            let mut k = vec![0.0; n * n];
+            for (g, w) in &quadrature {
+                for i in 0..n {
+                    for j in 0..n {
+                        let d: f64 = (0..dim).map(|a| g[i][a] * g[j][a]).sum();
+                        k[i * n + j] += coefficient * w * d;
+                    }
+                }
+            }
+            (nodes.to_vec(), k)
+        }
+        Physical::Elastic { poisson, .. } => {
+            let nu = *poisson;
+            let e_mod = coefficient;
+            let m = n * dim;
+            let mut k = vec![0.0; m * m];
+            // Material matrix in Voigt order: 2D (xx, yy, xy) plane stress, 3D
+            // (xx, yy, zz, yz, xz, xy).
+            let (q, s): (Vec<f64>, usize) = if dim == 2 {
+                let c = e_mod / (1.0 - nu * nu);
+                (
+                    vec![
+                        c,
+                        c * nu,
+                        0.0,
+                        c * nu,
+                        c,
+                        0.0,
+                        0.0,
+                        0.0,
+                        c * (1.0 - nu) / 2.0,
+                    ],
+                    3,
+                )
+            } else {
+                let c = e_mod / ((1.0 + nu) * (1.0 - 2.0 * nu));
+                let (a, b, g) = (c * (1.0 - nu), c * nu, c * (1.0 - 2.0 * nu) / 2.0);
+                let mut q = vec![0.0; 36];
+                for i in 0..3 {
+                    for j in 0..3 {
+                        q[i * 6 + j] = if i == j { a } else { b };
+                    }
+                    q[(i + 3) * 6 + i + 3] = g;
+                }
+                (q, 6)
+            };
+            for (g, w) in &quadrature {
+                // B: s x m.
+                let mut bm = vec![0.0; s * m];
+                for (i, gi) in g.iter().enumerate() {
+                    if dim == 2 {
+                        bm[i * 2] = gi[0];
+                        bm[m + i * 2 + 1] = gi[1];
+                        bm[2 * m + i * 2] = gi[1];
+                        bm[2 * m + i * 2 + 1] = gi[0];
+                    } else {
+                        let c = i * 3;
+                        bm[c] = gi[0];
+                        bm[m + c + 1] = gi[1];
+                        bm[2 * m + c + 2] = gi[2];
+                        bm[3 * m + c + 1] = gi[2];
+                        bm[3 * m + c + 2] = gi[1];
+                        bm[4 * m + c] = gi[2];
+                        bm[4 * m + c + 2] = gi[0];
+                        bm[5 * m + c] = gi[1];
+                        bm[5 * m + c + 1] = gi[0];
+                    }
+                }
+                // QB: s x m.
+                let mut qb = vec![0.0; s * m];
+                for r in 0..s {
+                    for c in 0..m {
+                        qb[r * m + c] = (0..s).map(|t| q[r * s + t] * bm[t * m + c]).sum();
+                    }
+                }
+                for a in 0..m {
+                    for b in 0..m {
+                        let v: f64 = (0..s).map(|r| bm[r * m + a] * qb[r * m + b]).sum();
+                        k[a * m + b] += w * v;
+                    }
+                }
+            }
+            let dofs = nodes
+                .iter()
+                .flat_map(|&nd| (0..dim).map(move |c| nd * dim + c))
+                .collect();
+            (dofs, k)
+        }
+    }
+}
+
+/// A symmetric matrix in compressed rows.
+struct Csr {
+    offsets: Vec<usize>,
+    columns: Vec<usize>,
+    values: Vec<f64>,
+}
+
+impl Csr {
+    fn from_triplets(n: usize, mut t: Vec<(usize, usize, f64)>) -> Csr {
+        t.par_sort_unstable_by_key(|x| (x.0, x.1));
+        let mut offsets = vec![0; n + 1];
+        let mut columns = Vec::with_capacity(t.len());
+        let mut values = Vec::with_capacity(t.len());
+        let mut last = (usize::MAX, usize::MAX);
+        for (r, c, v) in t {
+            if (r, c) == last {
+                if let Some(x) = values.last_mut() {
+                    *x += v;
+                }
+                continue;
+            }
+            last = (r, c);
+            columns.push(c);
+            values.push(v);
+            offsets[r + 1] = columns.len();
+        }
+        for r in 1..=n {
+            offsets[r] = offsets[r].max(offsets[r - 1]);
+        }
+        Csr {
+            offsets,
+            columns,
+            values,
+        }
+    }
+
+    fn n(&self) -> usize {
+        self.offsets.len() - 1
+    }
+
+    fn multiply(&self, x: &[f64], y: &mut [f64]) {
+        y.par_iter_mut()
+            .enumerate()
+            .with_min_len(4096)
+            .for_each(|(r, out)| {
+                let (a, b) = (self.offsets[r], self.offsets[r + 1]);
+                *out = self.columns[a..b]
+                    .iter()
+                    .zip(&self.values[a..b])
+                    .map(|(c, v)| v * x[*c])
+                    .sum();
+            });
+    }
+
+    fn diagonal(&self) -> Vec<f64> {
+        (0..self.n())
+            .map(|r| {
+                let (a, b) = (self.offsets[r], self.offsets[r + 1]);
+                self.columns[a..b]
+                    .iter()
+                    .zip(&self.values[a..b])
+                    .find(|(c, _)| **c == r)
+                    .map_or(0.0, |(_, v)| *v)
+            })
+            .collect()
+    }
+}
+
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    a.par_iter().zip(b).map(|(x, y)| x * y).sum()
+}
+
+/// Jacobi-preconditioned conjugate gradients from a zero guess, per right-hand side.
+fn cg(k: &Csr, rhs: &[f64], tolerance: f64, max_iterations: usize) -> Result<Vec<f64>, MorphError> {
+    let n = k.n();
+    let inv_diag: Vec<f64> = k
+        .diagonal()
+        .iter()
+        .map(|d| if *d > 0.0 { 1.0 / d } else { 1.0 })
+        .collect();
+    let mut x = vec![0.0; n];
+    let mut r = rhs.to_vec();
+    let norm_b = dot(rhs, rhs).sqrt();
+    if norm_b == 0.0 {
+        return Ok(x);
+    }
+    let mut z: Vec<f64> = r.iter().zip(&inv_diag).map(|(a, b)| a * b).collect();
+    let mut p = z.clone();
+    let mut rz = dot(&r, &z);
+    let mut kp = vec![0.0; n];
+    for _ in 0..max_iterations {
+        k.multiply(&p, &mut kp);
+        let alpha = rz / dot(&p, &kp);
+        x.par_iter_mut()
+            .zip(&p)
+            .for_each(|(xi, pi)| *xi += alpha * pi);
+        r.par_iter_mut()
+            .zip(&kp)
+            .for_each(|(ri, ki)| *ri -= alpha * ki);
+        if dot(&r, &r).sqrt() <= tolerance * norm_b {
+            return Ok(x);
+        }
+        z.par_iter_mut()
+            .zip(&r)
+            .zip(&inv_diag)
+            .for_each(|((zi, ri), d)| *zi = ri * d);
+        let rz_new = dot(&r, &z);
+        let beta = rz_new / rz;
+        rz = rz_new;
+        p.par_iter_mut()
+            .zip(&z)
+            .for_each(|(pi, zi)| *pi = zi + beta * *pi);
+    }
+    Err(MorphError::Singular(format!(
+        "conjugate gradients did not reach {tolerance:e} in {max_iterations} iterations"
+    )))
+}
+
+/// Jacobi iteration `x_i = (b_i - sum_j!=i K_ij x_j) / K_ii`.
+fn jacobi(
+    k: &Csr,
+    rhs: &[f64],
+    tolerance: f64,
+    max_iterations: usize,
+) -> Result<Vec<f64>, MorphError> {
+    let n = k.n();
+    let diag = k.diagonal();
+    let mut x = vec![0.0; n];
+    let mut next = vec![0.0; n];
+    for _ in 0..max_iterations {
+        next.par_iter_mut().enumerate().for_each(|(r, out)| {
+            let (a, b) = (k.offsets[r], k.offsets[r + 1]);
+            let off: f64 = k.columns[a..b]
+                .iter()
+                .zip(&k.values[a..b])
+                .filter(|(c, _)| **c != r)
+                .map(|(c, v)| v * x[*c])
+                .sum();
+            *out = (rhs[r] - off) / diag[r];
+        });
+        let change = next
+            .iter()
+            .zip(&x)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max);
+        let scale = next
+            .iter()
+            .map(|v| v.abs())
+            .fold(f64::MIN_POSITIVE, f64::max);
+        std::mem::swap(&mut x, &mut next);
+        if change <= tolerance * scale {
+            return Ok(x);
+        }
+    }
+    Err(MorphError::Singular(format!(
+        "Jacobi iteration did not settle to {tolerance:e} in {max_iterations} iterations"
+    )))
+}
+
+/// What a solve gives back besides the displacements.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct SolveInfo {
+    /// The largest reaction `|R_u|` at a prescribed node.
+    pub max_reaction: f64,
+    /// Unknowns solved for.
+    pub unknowns: usize,
+    /// Whether sparse Cholesky (else an iteration) solved it.
+    pub direct: bool,
+}
+
+/// The displacement of every node: `known[n]` for prescribed nodes, solved for the
+/// rest.
+pub fn solve(
+    method: &Physical,
+    solver: Solver,
+    points: &[V],
+    elements: &Elements,
+    known: &[Option<V>],
+) -> Result<(Vec<V>, SolveInfo), MorphError> {
+    let dim = elements.dim;
+    let sources: Vec<usize> = (0..points.len()).filter(|&n| known[n].is_some()).collect();
+    if sources.is_empty() {
+        return Err(MorphError::Input("no prescribed nodes".into()));
+    }
+    let coefficient = coefficients(method, points, elements, &sources);
+    // Unknowns: free nodes that some element touches.
+    let mut touched = vec![false; points.len()];
+    for e in 0..elements.count() {
+        for &n in elements.nodes(e) {
+            touched[n] = true;
+        }
+    }
+    let vector = matches!(method, Physical::Elastic { .. });
+    let per_node = if vector { dim } else { 1 };
+    let mut index = vec![usize::MAX; points.len() * per_node];
+    let mut unknowns = 0;
+    for n in 0..points.len() {
+        if touched[n] && known[n].is_none() {
+            for c in 0..per_node {
+                index[n * per_node + c] = unknowns;
+                unknowns += 1;
+            }
+        }
+    }
+    // The element matrices (springs: one 2x2 per edge).
+    let locals: Vec<(Vec<usize>, Vec<f64>)> = match method {
+        Physical::Spring => elements
+            .edges
+            .par_iter()
+            .map(|&[a, b]| {
+                let k = 1.0 / dist(points[a], points[b]).max(f64::MIN_POSITIVE);
+                (vec![a, b], vec![k, -k, -k, k])
+            })
+            .collect(),
+        _ => (0..elements.count())
+            .into_par_iter()
+            .map(|e| element_matrix(method, points, elements, e, coefficient[e]))
+            .collect(),
+    };
+    let value_of = |dof: usize| -> f64 {
+        let (node, c) = if vector {
+            (dof / dim, dof % dim)
+        } else {
+            (dof, 0)
+        };
+        known[node].map_or(0.0, |d| d[c])
+    };
+    let components = if vector { 1 } else { dim };
+    let mut triplets: Vec<(usize, usize, f64)> = Vec::new();
+    let mut rhs = vec![0.0; unknowns * components];
+    for (dofs, k) in &locals {
+        let m = dofs.len();
+        for a in 0..m {
+            let ia = index[dofs[a]];
+            if ia == usize::MAX {
+                continue;
+            }
+            for b in 0..m {
+                let v = k[a * m + b];
+                let ib = index[dofs[b]];
+                if ib != usize::MAX {
+                    triplets.push((ia, ib, v));
+                } else if vector {
+                    rhs[ia] -= v * value_of(dofs[b]);
+                } else {
+                    let node = dofs[b];
+                    if let Some(d) = known[node] {
+                        for c in 0..components {
+                            rhs[c * unknowns + ia] -= v * d[c];
+                        }
+                    }
+                }
+            }
+        }
+    }
+    let direct = match solver {
+        Solver::Direct => true,
+        Solver::Auto => dim == 2 || unknowns <= 100_000,
+        _ => false,
+    };
+    let solution: Vec<f64> = if unknowns == 0 {
+        Vec::new()
+    } else if direct {
+        let lower: Vec<Triplet<usize, usize, f64>> = triplets
+            .iter()
+            .filter(|t| t.0 >= t.1)
+            .map(|t| Triplet::new(t.0, t.1, t.2))
+            .collect();
+        let m = SparseColMat::<usize, f64>::try_new_from_triplets(unknowns, unknowns, &lower)
+            .map_err(|e| MorphError::Singular(format!("stiffness matrix: {e:?}")))?;
+        let llt = m.sp_cholesky(Side::Lower).map_err(|_| {
+            MorphError::Singular(
+                "the stiffness matrix is not positive definite: is every piece of the mesh \
+                 held by a prescribed node?"
+                    .into(),
+            )
+        })?;
+        let mut b = Mat::<f64>::zeros(unknowns, components);
+        for c in 0..components {
+            for i in 0..unknowns {
+                b[(i, c)] = rhs[c * unknowns + i];
+            }
+        }
+        llt.solve_in_place(b.as_mut());
+        let mut out = vec![0.0; unknowns * components];
+        for c in 0..components {
+            for i in 0..unknowns {
+                out[c * unknowns + i] = b[(i, c)];
+            }
+        }
+        out
+    } else {
+        let k = Csr::from_triplets(unknowns, triplets);
+        let mut out = Vec::with_capacity(unknowns * components);
+        for c in 0..components {
+            let b = &rhs[c * unknowns..(c + 1) * unknowns];
+            let x = match solver {
+                Solver::Jacobi {
+                    tolerance,
+                    max_iterations,
+                } => jacobi(&k, b, tolerance, max_iterations)?,
+                Solver::Cg {
+                    tolerance,
+                    max_iterations,
+                } => cg(&k, b, tolerance, max_iterations)?,
+                _ => cg(&k, b, 1e-10, 20 * unknowns.max(100))?,
+            };
+            out.extend(x);
+        }
+        out
+    };
+    let mut displacement: Vec<V> = (0..points.len())
+        .map(|n| known[n].unwrap_or([0.0; 3]))
+        .collect();
+    for n in 0..points.len() {
+        for c in 0..per_node {
+            let i = index[n * per_node + c];
+            if i == usize::MAX {
+                continue;
+            }
+            if vector {
+                displacement[n][c] = solution[i];
+            } else {
+                for comp in 0..components {
+                    displacement[n][comp] = solution[comp * unknowns + i];
+                }
+            }
+        }
+    }
+    // Reactions at the prescribed dofs: R = K_u. d over the elements.
+    let mut reaction = vec![[0.0; 3]; points.len()];
+    for (dofs, k) in &locals {
+        let m = dofs.len();
+        for a in 0..m {
+            if index[dofs[a]] != usize::MAX {
+                continue;
+            }
+            let (node, c) = if vector {
+                (dofs[a] / dim, dofs[a] % dim)
+            } else {
+                (dofs[a], 0)
+            };
+            if known[node].is_none() {
+                continue;
+            }
+            for b in 0..m {
+                let (nb, cb) = if vector {
+                    (dofs[b] / dim, dofs[b] % dim)
+                } else {
+                    (dofs[b], 0)
+                };
+                if vector {
+                    reaction[node][c] += k[a * m + b] * displacement[nb][cb];
+                } else {
+                    for comp in 0..components {
+                        reaction[node][comp] += k[a * m + b] * displacement[nb][comp];
+                    }
+                }
+            }
+        }
+    }
+    let max_reaction = reaction
+        .iter()
+        .map(|r| (r[0] * r[0] + r[1] * r[1] + r[2] * r[2]).sqrt())
+        .fold(0.0, f64::max);
+    Ok((
+        displacement,
+        SolveInfo {
+            max_reaction,
+            unknowns: unknowns * components,
+            direct,
+        },
+    ))
+}

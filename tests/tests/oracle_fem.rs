@@ -1,0 +1,267 @@
+//! scikit-fem as the oracle for the pseudo-solid elasticity and the Laplacian: the
+//! same mesh, the same prescribed displacements (the outer boundary fixed, the hole
+//! moved), P1 triangles (the seed's 2D moving hole), P1 tetrahedra (a block with a
+//! cavity) and bilinear quads: every node's displacement to 1e-8 of the largest.
+//! Linear springs against a dense solve of the same equations written out here.
+
+use meshmorph_core::{CellType, Mesh};
+use meshmorph_io::Registry;
+use meshmorph_morph::fem::{self, Elements, Physical, Solver};
+use meshmorph_tests::*;
+
+/// Boundary nodes on the outer box fixed, the others on the boundary (the hole)
+/// moved by `d`.
+fn hole_motion(mesh: &Mesh, d: [f64; 3]) -> Vec<Option<[f64; 3]>> {
+    let b = mesh.bounds().expect("bounds");
+    let dim = mesh.dimension() as usize;
+    let boundary = meshmorph_morph::boundary_nodes(mesh);
+    mesh.points()
+        .iter()
+        .zip(&boundary)
+        .map(|(p, on)| {
+            if !on {
+                return None;
+            }
+            let outer =
+                (0..dim).any(|k| (p[k] - b[0][k]).abs() < 1e-9 || (p[k] - b[1][k]).abs() < 1e-9);
+            Some(if outer { [0.0; 3] } else { d })
+        })
+        .collect()
+}
+
+/// A block: its top face (largest z) moved by `d`, the rest of its boundary fixed.
+fn top_motion(mesh: &Mesh, d: [f64; 3]) -> Vec<Option<[f64; 3]>> {
+    let b = mesh.bounds().expect("bounds");
+    let boundary = meshmorph_morph::boundary_nodes(mesh);
+    mesh.points()
+        .iter()
+        .zip(&boundary)
+        .map(|(p, on)| {
+            on.then(|| {
+                if (p[2] - b[1][2]).abs() < 1e-9 {
+                    d
+                } else {
+                    [0.0; 3]
+                }
+            })
+        })
+        .collect()
+}
+
+fn compare(
+    name: &str,
+    python: &std::path::Path,
+    mesh: &Mesh,
+    kind: &str,
+    method: &str,
+    physical: Physical,
+) {
+    let dim = mesh.dimension() as usize;
+    let d = if dim == 2 {
+        [0.05, 0.02, 0.0]
+    } else {
+        [0.05, 0.02, -0.03]
+    };
+    let known = if kind == "hex" {
+        top_motion(mesh, d)
+    } else {
+        hole_motion(mesh, d)
+    };
+    let elements = Elements::of(mesh);
+    let (ours, _) =
+        fem::solve(&physical, Solver::Direct, mesh.points(), &elements, &known).expect("solve");
+    let cells: Vec<Vec<usize>> = mesh
+        .cells()
+        .iter()
+        .filter(|b| b.cell_type().dimension() as usize == dim)
+        .flat_map(|b| b.iter().map(|c| c.to_vec()).collect::<Vec<_>>())
+        .collect();
+    let (nodes, values): (Vec<usize>, Vec<[f64; 3]>) = known
+        .iter()
+        .enumerate()
+        .filter_map(|(n, k)| k.map(|v| (n, v)))
+        .unzip();
+    let case = serde_json::json!({
+        "points": mesh.points(), "dim": dim, "cells": cells, "kind": kind, "method": method,
+        "E": 1.0, "nu": 0.3, "nodes": nodes, "values": values,
+    });
+    let dir = tempfile::tempdir().expect("tmp");
+    let path = dir.path().join("case.json");
+    std::fs::write(&path, case.to_string()).expect("case");
+    let theirs = oracle(python, "fem", &[path]);
+    let theirs = theirs["displacements"].as_array().expect("displacements");
+    let scale = ours
+        .iter()
+        .flat_map(|v| v.iter())
+        .fold(0f64, |m, x| m.max(x.abs()));
+    let mut moved_free = 0;
+    for (n, (a, b)) in ours.iter().zip(theirs).enumerate() {
+        let b = floats(b);
+        for k in 0..dim {
+            assert!(
+                (a[k] - b[k]).abs() <= 1e-8 * scale,
+                "{name} {method}: node {n} component {k}: ours {}, scikit-fem {}",
+                a[k],
+                b[k]
+            );
+        }
+        if known[n].is_none() && a[0].abs() > 1e-6 * scale {
+            moved_free += 1;
+        }
+    }
+    assert!(
+        moved_free > 10,
+        "{name}: the interior moves ({moved_free} nodes)"
+    );
+}
+
+fn quad_plate() -> Mesh {
+    use meshmorph_core::{CellBlock, MeshParts};
+    // A 12 x 12 plate of slightly skewed quads with a 4 x 4 hole in the middle.
+    let n = 12;
+    let m = n + 1;
+    let points: Vec<[f64; 3]> = (0..m * m)
+        .map(|k| {
+            let (i, j) = ((k % m) as f64, (k / m) as f64);
+            [i + 0.15 * (j * 0.7).sin(), j + 0.1 * (i * 0.9).cos(), 0.0]
+        })
+        .collect();
+    let mut conn = Vec::new();
+    for j in 0..n {
+        for i in 0..n {
+            if (4..8).contains(&i) && (4..8).contains(&j) {
+                continue;
+            }
+            let b = j * m + i;
+            conn.extend([b, b + 1, b + 1 + m, b + m]);
+        }
+    }
+    // Only the points the quads use (the hole's inner points go).
+    let mut new_id = vec![usize::MAX; points.len()];
+    let mut kept = Vec::new();
+    for c in conn.iter_mut() {
+        if new_id[*c] == usize::MAX {
+            new_id[*c] = kept.len();
+            kept.push(points[*c]);
+        }
+        *c = new_id[*c];
+    }
+    Mesh::try_new(MeshParts {
+        points: kept,
+        cells: vec![CellBlock::new(CellType::Quad, conn).expect("quads")],
+        ..MeshParts::default()
+    })
+    .expect("plate")
+}
+
+#[test]
+fn elasticity_and_laplacian_match_scikit_fem() {
+    let Some(python) = oracle_python() else {
+        return;
+    };
+    let registry = Registry::default();
+    let hole2d = registry
+        .read(&root().join("examples/hole2d/plate_with_hole.msh"), None)
+        .expect("2D hole");
+    let hole3d = registry
+        .read(&root().join("examples/hole3d/block_with_cavity.msh"), None)
+        .expect("3D cavity");
+    let elastic = Physical::Elastic {
+        poisson: 0.3,
+        stiffness: fem::Stiffness::Uniform,
+    };
+    let laplacian = Physical::Laplacian {
+        diffusivity: fem::Diffusivity::Uniform,
+    };
+    for (name, mesh, kind) in [
+        ("2D hole", &hole2d, "tri"),
+        ("3D cavity", &hole3d, "tet"),
+        ("quad plate", &quad_plate(), "quad"),
+        ("hex block", &hex_block(4), "hex"),
+    ] {
+        compare(name, &python, mesh, kind, "elastic", elastic);
+        compare(name, &python, mesh, kind, "laplacian", laplacian);
+    }
+}
+
+/// Batina's springs, written out: at every free node i, sum over its edges of
+/// (u_j - u_i) / L_ij = 0; the same system solved densely by Gaussian elimination.
+#[test]
+fn linear_springs_match_a_dense_solve() {
+    let mesh = quad_plate();
+    let known = hole_motion(&mesh, [0.3, -0.2, 0.0]);
+    let elements = Elements::of(&mesh);
+    let (ours, _) = fem::solve(
+        &Physical::Spring,
+        Solver::Direct,
+        mesh.points(),
+        &elements,
+        &known,
+    )
+    .expect("springs");
+    let (iterated, _) = fem::solve(
+        &Physical::Spring,
+        Solver::Jacobi {
+            tolerance: 1e-13,
+            max_iterations: 100_000,
+        },
+        mesh.points(),
+        &elements,
+        &known,
+    )
+    .expect("jacobi");
+    let free: Vec<usize> = (0..mesh.points().len())
+        .filter(|n| known[*n].is_none())
+        .collect();
+    let index: std::collections::HashMap<usize, usize> =
+        free.iter().enumerate().map(|(i, n)| (*n, i)).collect();
+    let n = free.len();
+    for c in 0..2 {
+        let mut a = vec![vec![0.0; n + 1]; n];
+        for &[p, q] in &elements.edges {
+            let k = 1.0
+                / (0..3)
+                    .map(|x| (mesh.points()[p][x] - mesh.points()[q][x]).powi(2))
+                    .sum::<f64>()
+                    .sqrt();
+            for (i, j) in [(p, q), (q, p)] {
+                let Some(&r) = index.get(&i) else { continue };
+                a[r][r] += k;
+                match index.get(&j) {
+                    Some(&s) => a[r][s] -= k,
+                    None => a[r][n] += k * known[j].expect("prescribed")[c],
+                }
+            }
+        }
+        // Gaussian elimination with partial pivoting.
+        for col in 0..n {
+            let piv = (col..n)
+                .max_by(|&x, &y| a[x][col].abs().total_cmp(&a[y][col].abs()))
+                .expect("pivot");
+            a.swap(col, piv);
+            for r in 0..n {
+                if r != col {
+                    let f = a[r][col] / a[col][col];
+                    if f != 0.0 {
+                        let pivot_row = a[col].clone();
+                        for (x, p) in a[r][col..].iter_mut().zip(&pivot_row[col..]) {
+                            *x -= f * p;
+                        }
+                    }
+                }
+            }
+        }
+        for (i, node) in free.iter().enumerate() {
+            let want = a[i][n] / a[i][i];
+            assert!(
+                (ours[*node][c] - want).abs() < 1e-10,
+                "node {node}: {} vs {want}",
+                ours[*node][c]
+            );
+            assert!(
+                (iterated[*node][c] - want).abs() < 1e-8,
+                "Jacobi, node {node}"
+            );
+        }
+    }
+}
