@@ -70,6 +70,12 @@ fn compare(
     let elements = Elements::of(mesh);
     let (ours, _) =
         fem::solve(&physical, Solver::Direct, mesh.points(), &elements, &known).expect("solve");
+    // The iterative path gives the same field.
+    let cg = Solver::Cg {
+        tolerance: 1e-13,
+        max_iterations: 100_000,
+    };
+    let (iterated, _) = fem::solve(&physical, cg, mesh.points(), &elements, &known).expect("cg");
     let cells: Vec<Vec<usize>> = mesh
         .cells()
         .iter()
@@ -103,6 +109,12 @@ fn compare(
                 "{name} {method}: node {n} component {k}: ours {}, scikit-fem {}",
                 a[k],
                 b[k]
+            );
+        }
+        for k in 0..dim {
+            assert!(
+                (iterated[n][k] - a[k]).abs() <= 1e-8 * scale,
+                "{name} {method}: CG, node {n}"
             );
         }
         if known[n].is_none() && a[0].abs() > 1e-6 * scale {

@@ -584,71 +584,156 @@ fn element_matrix(
     }
 }
 
-/// A symmetric matrix in compressed rows.
-struct Csr {
+/// A symmetric matrix in block-compressed rows: node-level rows and columns, each
+/// entry a `bs x bs` block (bs = 3 or 2 for elasticity, 1 for the scalar problems).
+/// Built from the elements' node pattern, so that assembly never sorts one triplet
+/// per matrix entry (150 M of them for a million tets).
+struct Bsr {
+    bs: usize,
     offsets: Vec<usize>,
-    columns: Vec<usize>,
+    columns: Vec<u32>,
     values: Vec<f64>,
 }
 
-impl Csr {
-    fn from_triplets(n: usize, mut t: Vec<(usize, usize, f64)>) -> Csr {
-        t.par_sort_unstable_by_key(|x| (x.0, x.1));
-        let mut offsets = vec![0; n + 1];
-        let mut columns = Vec::with_capacity(t.len());
-        let mut values = Vec::with_capacity(t.len());
-        let mut last = (usize::MAX, usize::MAX);
-        for (r, c, v) in t {
-            if (r, c) == last {
-                if let Some(x) = values.last_mut() {
-                    *x += v;
-                }
-                continue;
-            }
-            last = (r, c);
-            columns.push(c);
-            values.push(v);
-            offsets[r + 1] = columns.len();
+impl Bsr {
+    /// The pattern of `rows` unknown nodes from each item's unknown nodes.
+    fn pattern(rows: usize, bs: usize, items: &[Vec<u32>]) -> Bsr {
+        let mut pairs: Vec<(u32, u32)> = items
+            .par_iter()
+            .flat_map_iter(|nodes| {
+                nodes
+                    .iter()
+                    .flat_map(move |&a| nodes.iter().map(move |&b| (a, b)))
+            })
+            .collect();
+        pairs.par_sort_unstable();
+        pairs.dedup();
+        let mut offsets = vec![0usize; rows + 1];
+        for &(a, _) in &pairs {
+            offsets[a as usize + 1] += 1;
         }
-        for r in 1..=n {
-            offsets[r] = offsets[r].max(offsets[r - 1]);
+        for r in 0..rows {
+            offsets[r + 1] += offsets[r];
         }
-        Csr {
+        let columns: Vec<u32> = pairs.into_iter().map(|(_, b)| b).collect();
+        let values = vec![0.0; columns.len() * bs * bs];
+        Bsr {
+            bs,
             offsets,
             columns,
             values,
         }
     }
 
-    fn n(&self) -> usize {
+    fn rows(&self) -> usize {
         self.offsets.len() - 1
     }
 
+    /// The block (a, b), which the pattern holds.
+    fn block(&mut self, a: u32, b: u32) -> &mut [f64] {
+        let (lo, hi) = (self.offsets[a as usize], self.offsets[a as usize + 1]);
+        let k = lo + self.columns[lo..hi].partition_point(|c| *c < b);
+        let bb = self.bs * self.bs;
+        &mut self.values[k * bb..(k + 1) * bb]
+    }
+
     fn multiply(&self, x: &[f64], y: &mut [f64]) {
-        y.par_iter_mut()
+        match self.bs {
+            1 => self.multiply_blocks::<1>(x, y),
+            2 => self.multiply_blocks::<2>(x, y),
+            _ => self.multiply_blocks::<3>(x, y),
+        }
+    }
+
+    /// `y = K x` with the block size known at compile time, so the block loops
+    /// unroll.
+    fn multiply_blocks<const B: usize>(&self, x: &[f64], y: &mut [f64]) {
+        y.par_chunks_mut(B)
             .enumerate()
-            .with_min_len(4096)
+            .with_min_len(1024)
             .for_each(|(r, out)| {
-                let (a, b) = (self.offsets[r], self.offsets[r + 1]);
-                *out = self.columns[a..b]
-                    .iter()
-                    .zip(&self.values[a..b])
-                    .map(|(c, v)| v * x[*c])
-                    .sum();
+                let mut acc = [0.0; B];
+                let (lo, hi) = (self.offsets[r], self.offsets[r + 1]);
+                for (k, &c) in (lo..hi).zip(&self.columns[lo..hi]) {
+                    let c = c as usize;
+                    let blk = &self.values[k * B * B..(k + 1) * B * B];
+                    let xc = &x[c * B..c * B + B];
+                    for i in 0..B {
+                        for j in 0..B {
+                            acc[i] += blk[i * B + j] * xc[j];
+                        }
+                    }
+                }
+                out.copy_from_slice(&acc);
             });
     }
 
-    fn diagonal(&self) -> Vec<f64> {
-        (0..self.n())
-            .map(|r| {
-                let (a, b) = (self.offsets[r], self.offsets[r + 1]);
-                self.columns[a..b]
-                    .iter()
-                    .zip(&self.values[a..b])
-                    .find(|(c, _)| **c == r)
-                    .map_or(0.0, |(_, v)| *v)
-            })
-            .collect()
+    /// The inverses of the diagonal blocks (block Jacobi), row-major.
+    fn inverse_diagonal(&self) -> Vec<f64> {
+        let bs = self.bs;
+        let mut out = vec![0.0; self.rows() * bs * bs];
+        out.par_chunks_mut(bs * bs)
+            .enumerate()
+            .for_each(|(r, inv)| {
+                let (lo, hi) = (self.offsets[r], self.offsets[r + 1]);
+                let k = lo + self.columns[lo..hi].partition_point(|c| (*c as usize) < r);
+                let blk = &self.values[k * bs * bs..(k + 1) * bs * bs];
+                let mut m = [[0.0; 3]; 3];
+                for i in 0..bs {
+                    for j in 0..bs {
+                        m[i][j] = blk[i * bs + j];
+                    }
+                }
+                match if bs == 1 {
+                    (m[0][0] != 0.0)
+                        .then(|| ([[1.0 / m[0][0], 0.0, 0.0], [0.0; 3], [0.0; 3]], m[0][0]))
+                } else {
+                    invert(&m, bs)
+                } {
+                    Some((mi, _)) => {
+                        for i in 0..bs {
+                            for j in 0..bs {
+                                inv[i * bs + j] = mi[i][j];
+                            }
+                        }
+                    }
+                    None => {
+                        for i in 0..bs {
+                            inv[i * bs + i] = 1.0;
+                        }
+                    }
+                }
+            });
+        out
+    }
+
+    /// The lower triangle as a faer sparse matrix (scalar rows and columns).
+    fn lower(&self) -> Result<SparseColMat<usize, f64>, MorphError> {
+        let bs = self.bs;
+        let mut triplets = Vec::with_capacity(self.values.len() / 2 + self.rows() * bs);
+        for r in 0..self.rows() {
+            for k in self.offsets[r]..self.offsets[r + 1] {
+                let c = self.columns[k] as usize;
+                if c < r {
+                    continue;
+                }
+                for i in 0..bs {
+                    for j in 0..bs {
+                        let (row, col) = (c * bs + j, r * bs + i);
+                        if row >= col {
+                            triplets.push(Triplet::new(
+                                row,
+                                col,
+                                self.values[k * bs * bs + i * bs + j],
+                            ));
+                        }
+                    }
+                }
+            }
+        }
+        let n = self.rows() * bs;
+        SparseColMat::<usize, f64>::try_new_from_triplets(n, n, &triplets)
+            .map_err(|e| MorphError::Singular(format!("stiffness matrix: {e:?}")))
     }
 }
 
@@ -656,25 +741,42 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
     a.par_iter().zip(b).map(|(x, y)| x * y).sum()
 }
 
-/// Jacobi-preconditioned conjugate gradients from a zero guess, per right-hand side.
-fn cg(k: &Csr, rhs: &[f64], tolerance: f64, max_iterations: usize) -> Result<Vec<f64>, MorphError> {
-    let n = k.n();
-    let inv_diag: Vec<f64> = k
-        .diagonal()
-        .iter()
-        .map(|d| if *d > 0.0 { 1.0 / d } else { 1.0 })
-        .collect();
-    let mut x = vec![0.0; n];
-    let mut r = rhs.to_vec();
+fn precondition(inv: &[f64], bs: usize, r: &[f64], z: &mut [f64]) {
+    z.par_chunks_mut(bs).enumerate().for_each(|(k, zk)| {
+        let m = &inv[k * bs * bs..(k + 1) * bs * bs];
+        for i in 0..bs {
+            zk[i] = (0..bs).map(|j| m[i * bs + j] * r[k * bs + j]).sum();
+        }
+    });
+}
+
+/// Block-Jacobi-preconditioned conjugate gradients from `x`.
+fn cg(
+    k: &Bsr,
+    rhs: &[f64],
+    mut x: Vec<f64>,
+    tolerance: f64,
+    max_iterations: usize,
+) -> Result<Vec<f64>, MorphError> {
+    let n = rhs.len();
+    let bs = k.bs;
+    let inv = k.inverse_diagonal();
     let norm_b = dot(rhs, rhs).sqrt();
     if norm_b == 0.0 {
-        return Ok(x);
+        return Ok(vec![0.0; n]);
     }
-    let mut z: Vec<f64> = r.iter().zip(&inv_diag).map(|(a, b)| a * b).collect();
+    let mut kx = vec![0.0; n];
+    k.multiply(&x, &mut kx);
+    let mut r: Vec<f64> = rhs.iter().zip(&kx).map(|(b, a)| b - a).collect();
+    let mut z = vec![0.0; n];
+    precondition(&inv, bs, &r, &mut z);
     let mut p = z.clone();
     let mut rz = dot(&r, &z);
     let mut kp = vec![0.0; n];
     for _ in 0..max_iterations {
+        if dot(&r, &r).sqrt() <= tolerance * norm_b {
+            return Ok(x);
+        }
         k.multiply(&p, &mut kp);
         let alpha = rz / dot(&p, &kp);
         x.par_iter_mut()
@@ -683,13 +785,7 @@ fn cg(k: &Csr, rhs: &[f64], tolerance: f64, max_iterations: usize) -> Result<Vec
         r.par_iter_mut()
             .zip(&kp)
             .for_each(|(ri, ki)| *ri -= alpha * ki);
-        if dot(&r, &r).sqrt() <= tolerance * norm_b {
-            return Ok(x);
-        }
-        z.par_iter_mut()
-            .zip(&r)
-            .zip(&inv_diag)
-            .for_each(|((zi, ri), d)| *zi = ri * d);
+        precondition(&inv, bs, &r, &mut z);
         let rz_new = dot(&r, &z);
         let beta = rz_new / rz;
         rz = rz_new;
@@ -702,38 +798,30 @@ fn cg(k: &Csr, rhs: &[f64], tolerance: f64, max_iterations: usize) -> Result<Vec
     )))
 }
 
-/// Jacobi iteration `x_i = (b_i - sum_j!=i K_ij x_j) / K_ii`.
+/// (Block) Jacobi iteration `x <- x + D^-1 (b - K x)`, D the diagonal blocks.
 fn jacobi(
-    k: &Csr,
+    k: &Bsr,
     rhs: &[f64],
     tolerance: f64,
     max_iterations: usize,
 ) -> Result<Vec<f64>, MorphError> {
-    let n = k.n();
-    let diag = k.diagonal();
+    let n = rhs.len();
+    let inv = k.inverse_diagonal();
     let mut x = vec![0.0; n];
-    let mut next = vec![0.0; n];
+    let mut kx = vec![0.0; n];
+    let mut residual = vec![0.0; n];
+    let mut step = vec![0.0; n];
     for _ in 0..max_iterations {
-        next.par_iter_mut().enumerate().for_each(|(r, out)| {
-            let (a, b) = (k.offsets[r], k.offsets[r + 1]);
-            let off: f64 = k.columns[a..b]
-                .iter()
-                .zip(&k.values[a..b])
-                .filter(|(c, _)| **c != r)
-                .map(|(c, v)| v * x[*c])
-                .sum();
-            *out = (rhs[r] - off) / diag[r];
-        });
-        let change = next
-            .iter()
-            .zip(&x)
-            .map(|(a, b)| (a - b).abs())
-            .fold(0.0, f64::max);
-        let scale = next
-            .iter()
-            .map(|v| v.abs())
-            .fold(f64::MIN_POSITIVE, f64::max);
-        std::mem::swap(&mut x, &mut next);
+        k.multiply(&x, &mut kx);
+        residual
+            .par_iter_mut()
+            .zip(rhs)
+            .zip(&kx)
+            .for_each(|((r, b), a)| *r = b - a);
+        precondition(&inv, k.bs, &residual, &mut step);
+        let change = step.iter().fold(0f64, |m, v| m.max(v.abs()));
+        x.par_iter_mut().zip(&step).for_each(|(xi, s)| *xi += s);
+        let scale = x.iter().fold(f64::MIN_POSITIVE, |m, v| m.max(v.abs()));
         if change <= tolerance * scale {
             return Ok(x);
         }
@@ -754,6 +842,28 @@ pub struct SolveInfo {
     pub direct: bool,
 }
 
+/// The element matrix of assembly item `i` (an element, or a spring's edge): its
+/// nodes and its matrix over their dofs (node-major, `bs` per node).
+fn item_matrix(
+    method: &Physical,
+    points: &[V],
+    elements: &Elements,
+    coefficient: &[f64],
+    i: usize,
+) -> (Vec<usize>, Vec<f64>) {
+    match method {
+        Physical::Spring => {
+            let [a, b] = elements.edges[i];
+            let k = 1.0 / dist(points[a], points[b]).max(f64::MIN_POSITIVE);
+            (vec![a, b], vec![k, -k, -k, k])
+        }
+        _ => {
+            let (_, k) = element_matrix(method, points, elements, i, coefficient[i]);
+            (elements.nodes(i).to_vec(), k)
+        }
+    }
+}
+
 /// The displacement of every node: `known[n]` for prescribed nodes, solved for the
 /// rest.
 pub fn solve(
@@ -768,71 +878,88 @@ pub fn solve(
     if sources.is_empty() {
         return Err(MorphError::Input("no prescribed nodes".into()));
     }
-    let coefficient = coefficients(method, points, elements, &sources);
-    // Unknowns: free nodes that some element touches.
+    let coefficient = match method {
+        Physical::Spring => Vec::new(),
+        _ => coefficients(method, points, elements, &sources),
+    };
+    let items = match method {
+        Physical::Spring => elements.edges.len(),
+        _ => elements.count(),
+    };
+    let item_nodes = |i: usize| -> &[usize] {
+        match method {
+            Physical::Spring => &elements.edges[i],
+            _ => elements.nodes(i),
+        }
+    };
+    // Unknown nodes: free ones that some item touches.
     let mut touched = vec![false; points.len()];
-    for e in 0..elements.count() {
-        for &n in elements.nodes(e) {
+    for i in 0..items {
+        for &n in item_nodes(i) {
             touched[n] = true;
         }
     }
-    let vector = matches!(method, Physical::Elastic { .. });
-    let per_node = if vector { dim } else { 1 };
-    let mut index = vec![usize::MAX; points.len() * per_node];
-    let mut unknowns = 0;
+    let mut index = vec![u32::MAX; points.len()];
+    let mut unknown_nodes = 0usize;
     for n in 0..points.len() {
         if touched[n] && known[n].is_none() {
-            for c in 0..per_node {
-                index[n * per_node + c] = unknowns;
-                unknowns += 1;
-            }
+            index[n] = unknown_nodes as u32;
+            unknown_nodes += 1;
         }
     }
-    // The element matrices (springs: one 2x2 per edge).
-    let locals: Vec<(Vec<usize>, Vec<f64>)> = match method {
-        Physical::Spring => elements
-            .edges
-            .par_iter()
-            .map(|&[a, b]| {
-                let k = 1.0 / dist(points[a], points[b]).max(f64::MIN_POSITIVE);
-                (vec![a, b], vec![k, -k, -k, k])
-            })
-            .collect(),
-        _ => (0..elements.count())
-            .into_par_iter()
-            .map(|e| element_matrix(method, points, elements, e, coefficient[e]))
-            .collect(),
-    };
-    let value_of = |dof: usize| -> f64 {
-        let (node, c) = if vector {
-            (dof / dim, dof % dim)
-        } else {
-            (dof, 0)
-        };
-        known[node].map_or(0.0, |d| d[c])
-    };
+    let vector = matches!(method, Physical::Elastic { .. });
+    let bs = if vector { dim } else { 1 };
     let components = if vector { 1 } else { dim };
-    let mut triplets: Vec<(usize, usize, f64)> = Vec::new();
+    let free_lists: Vec<Vec<u32>> = (0..items)
+        .into_par_iter()
+        .map(|i| {
+            item_nodes(i)
+                .iter()
+                .map(|&n| index[n])
+                .filter(|&k| k != u32::MAX)
+                .collect()
+        })
+        .collect();
+    let mut k = Bsr::pattern(unknown_nodes, bs, &free_lists);
+    drop(free_lists);
+    let unknowns = unknown_nodes * bs;
     let mut rhs = vec![0.0; unknowns * components];
-    for (dofs, k) in &locals {
-        let m = dofs.len();
-        for a in 0..m {
-            let ia = index[dofs[a]];
-            if ia == usize::MAX {
-                continue;
-            }
-            for b in 0..m {
-                let v = k[a * m + b];
-                let ib = index[dofs[b]];
-                if ib != usize::MAX {
-                    triplets.push((ia, ib, v));
-                } else if vector {
-                    rhs[ia] -= v * value_of(dofs[b]);
-                } else {
-                    let node = dofs[b];
-                    if let Some(d) = known[node] {
-                        for c in 0..components {
-                            rhs[c * unknowns + ia] -= v * d[c];
+    // Element matrices in parallel chunks, scattered in order.
+    const CHUNK: usize = 1 << 15;
+    for start in (0..items).step_by(CHUNK) {
+        let end = (start + CHUNK).min(items);
+        let chunk: Vec<(Vec<usize>, Vec<f64>)> = (start..end)
+            .into_par_iter()
+            .map(|i| item_matrix(method, points, elements, &coefficient, i))
+            .collect();
+        for (nodes, m) in &chunk {
+            let w = nodes.len() * bs;
+            for (a, &na) in nodes.iter().enumerate() {
+                let ia = index[na];
+                if ia == u32::MAX {
+                    continue;
+                }
+                for (b, &nb) in nodes.iter().enumerate() {
+                    let ib = index[nb];
+                    if ib != u32::MAX {
+                        let blk = k.block(ia, ib);
+                        for i in 0..bs {
+                            for j in 0..bs {
+                                blk[i * bs + j] += m[(a * bs + i) * w + b * bs + j];
+                            }
+                        }
+                    } else if let Some(d) = known[nb] {
+                        for i in 0..bs {
+                            for j in 0..bs {
+                                let v = m[(a * bs + i) * w + b * bs + j];
+                                if vector {
+                                    rhs[ia as usize * bs + i] -= v * d[j];
+                                } else {
+                                    for c in 0..components {
+                                        rhs[c * unknowns + ia as usize] -= v * d[c];
+                                    }
+                                }
+                            }
                         }
                     }
                 }
@@ -847,13 +974,7 @@ pub fn solve(
     let solution: Vec<f64> = if unknowns == 0 {
         Vec::new()
     } else if direct {
-        let lower: Vec<Triplet<usize, usize, f64>> = triplets
-            .iter()
-            .filter(|t| t.0 >= t.1)
-            .map(|t| Triplet::new(t.0, t.1, t.2))
-            .collect();
-        let m = SparseColMat::<usize, f64>::try_new_from_triplets(unknowns, unknowns, &lower)
-            .map_err(|e| MorphError::Singular(format!("stiffness matrix: {e:?}")))?;
+        let m = k.lower()?;
         let llt = m.sp_cholesky(Side::Lower).map_err(|_| {
             MorphError::Singular(
                 "the stiffness matrix is not positive definite: is every piece of the mesh \
@@ -876,7 +997,6 @@ pub fn solve(
         }
         out
     } else {
-        let k = Csr::from_triplets(unknowns, triplets);
         let mut out = Vec::with_capacity(unknowns * components);
         for c in 0..components {
             let b = &rhs[c * unknowns..(c + 1) * unknowns];
@@ -888,8 +1008,8 @@ pub fn solve(
                 Solver::Cg {
                     tolerance,
                     max_iterations,
-                } => cg(&k, b, tolerance, max_iterations)?,
-                _ => cg(&k, b, 1e-10, 20 * unknowns.max(100))?,
+                } => cg(&k, b, vec![0.0; unknowns], tolerance, max_iterations)?,
+                _ => cg(&k, b, vec![0.0; unknowns], 1e-10, 20 * unknowns.max(100))?,
             };
             out.extend(x);
         }
@@ -899,13 +1019,14 @@ pub fn solve(
         .map(|n| known[n].unwrap_or([0.0; 3]))
         .collect();
     for n in 0..points.len() {
-        for c in 0..per_node {
-            let i = index[n * per_node + c];
-            if i == usize::MAX {
-                continue;
-            }
+        let i = index[n];
+        if i == u32::MAX {
+            continue;
+        }
+        let i = i as usize;
+        for c in 0..bs {
             if vector {
-                displacement[n][c] = solution[i];
+                displacement[n][c] = solution[i * bs + c];
             } else {
                 for comp in 0..components {
                     displacement[n][comp] = solution[comp * unknowns + i];
@@ -913,33 +1034,35 @@ pub fn solve(
             }
         }
     }
-    // Reactions at the prescribed dofs: R = K_u. d over the elements.
+    // Reactions at the prescribed nodes, R_u = K_u. d, from the items that hold one.
+    let holds: Vec<usize> = (0..items)
+        .into_par_iter()
+        .filter(|&i| item_nodes(i).iter().any(|n| known[*n].is_some()))
+        .collect();
     let mut reaction = vec![[0.0; 3]; points.len()];
-    for (dofs, k) in &locals {
-        let m = dofs.len();
-        for a in 0..m {
-            if index[dofs[a]] != usize::MAX {
-                continue;
-            }
-            let (node, c) = if vector {
-                (dofs[a] / dim, dofs[a] % dim)
-            } else {
-                (dofs[a], 0)
-            };
-            if known[node].is_none() {
-                continue;
-            }
-            for b in 0..m {
-                let (nb, cb) = if vector {
-                    (dofs[b] / dim, dofs[b] % dim)
-                } else {
-                    (dofs[b], 0)
-                };
-                if vector {
-                    reaction[node][c] += k[a * m + b] * displacement[nb][cb];
-                } else {
-                    for comp in 0..components {
-                        reaction[node][comp] += k[a * m + b] * displacement[nb][comp];
+    for chunk in holds.chunks(CHUNK) {
+        let mats: Vec<(Vec<usize>, Vec<f64>)> = chunk
+            .par_iter()
+            .map(|&i| item_matrix(method, points, elements, &coefficient, i))
+            .collect();
+        for (nodes, m) in &mats {
+            let w = nodes.len() * bs;
+            for (a, &na) in nodes.iter().enumerate() {
+                if known[na].is_none() {
+                    continue;
+                }
+                for (b, &nb) in nodes.iter().enumerate() {
+                    for i in 0..bs {
+                        for j in 0..bs {
+                            let v = m[(a * bs + i) * w + b * bs + j];
+                            if vector {
+                                reaction[na][i] += v * displacement[nb][j];
+                            } else {
+                                for c in 0..components {
+                                    reaction[na][c] += v * displacement[nb][c];
+                                }
+                            }
+                        }
                     }
                 }
             }
