@@ -51,7 +51,7 @@ pub struct MorphArgs {
     #[arg(long, default_value_t = 1.0, value_name = "Q")]
     pub diffusivity_exponent: f64,
     /// Sparse solver for elastic, laplacian and spring: auto (Cholesky for 2D and
-    /// up to 100,000 unknowns, else CG), direct, cg, or jacobi.
+    /// up to 20,000 unknowns, else CG), direct, cg, or jacobi.
     #[arg(long, default_value = "auto")]
     pub solver: String,
     /// Relative tolerance of the cg and jacobi solvers.

@@ -31,8 +31,8 @@
 //! springs:                 sum_j (u_j - u_i) / |x_j - x_i| = 0 at every free node i
 //! ```
 //! The systems are symmetric positive definite once a node of each connected piece
-//! is prescribed: sparse Cholesky (faer) solves them, or for large 3D meshes
-//! conjugate gradients with a Jacobi preconditioner, chosen by size unless told.
+//! is prescribed: sparse Cholesky (faer) solves 2D and small 3D ones, conjugate
+//! gradients with a block-Jacobi preconditioner the larger 3D ones, unless told.
 //!
 //! # References
 //! J. T. Batina, "Unsteady Euler airfoil solutions using unstructured dynamic
@@ -93,7 +93,7 @@ pub enum Diffusivity {
 /// How the sparse systems are solved.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Solver {
-    /// Cholesky for 2D meshes and for up to 100,000 unknowns, else CG.
+    /// Cholesky for 2D meshes and for up to 20,000 unknowns, else CG.
     Auto,
     Direct,
     /// Preconditioned conjugate gradients to a relative residual.
@@ -968,7 +968,9 @@ pub fn solve(
     }
     let direct = match solver {
         Solver::Direct => true,
-        Solver::Auto => dim == 2 || unknowns <= 100_000,
+        // Measured here: 3D elasticity with 85 k unknowns took 9.6 s by Cholesky and
+        // 1.7 s by CG; 2D systems factor quickly at any size we have met.
+        Solver::Auto => dim == 2 || unknowns <= 20_000,
         _ => false,
     };
     let solution: Vec<f64> = if unknowns == 0 {
