@@ -30,7 +30,8 @@ pub struct MorphArgs {
     /// Allow the output to be the input file itself.
     #[arg(long)]
     pub overwrite: bool,
-    /// rbf, idw, elastic (pseudo-solid FEM), laplacian, or spring (Batina).
+    /// rbf, idw, elastic (pseudo-solid FEM), laplacian, spring (Batina), or
+    /// torsional-spring (Farhat; 2D).
     #[arg(long, default_value = "rbf")]
     pub method: String,
     /// Poisson's ratio of the pseudo-solid (elastic).
@@ -182,6 +183,7 @@ fn physical(args: &MorphArgs) -> anyhow::Result<Option<fem::Physical>> {
             },
         },
         "spring" => fem::Physical::Spring,
+        "torsional-spring" => fem::Physical::TorsionalSpring,
         _ => return Ok(None),
     }))
 }

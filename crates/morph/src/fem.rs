@@ -111,9 +111,17 @@ pub enum Solver {
 /// A connectivity-based method.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Physical {
-    Elastic { poisson: f64, stiffness: Stiffness },
-    Laplacian { diffusivity: Diffusivity },
+    Elastic {
+        poisson: f64,
+        stiffness: Stiffness,
+    },
+    Laplacian {
+        diffusivity: Diffusivity,
+    },
     Spring,
+    /// Linear springs plus Farhat's torsional springs at every corner of the 2D
+    /// cells, stiffness 1/sin^2 of the corner's angle, so that no angle closes.
+    TorsionalSpring,
 }
 
 /// The elements the methods assemble: corner nodes, `dim + 1` (simplex) or `2^dim`
@@ -125,6 +133,8 @@ pub struct Elements {
     pub boxes: Vec<[usize; 8]>,
     /// Unique edges (springs).
     pub edges: Vec<[usize; 2]>,
+    /// Corners of the 2D cells: (vertex, next, previous) (torsional springs).
+    pub corners: Vec<[usize; 3]>,
 }
 
 impl Elements {
@@ -134,6 +144,7 @@ impl Elements {
         let mut simplices = Vec::new();
         let mut boxes = Vec::new();
         let mut edges = Vec::new();
+        let mut corners = Vec::new();
         let mut edge = |a: usize, b: usize| edges.push([a.min(b), a.max(b)]);
         for b in mesh.cells() {
             let t = b.cell_type();
@@ -144,12 +155,18 @@ impl Elements {
                 match t {
                     CellType::Triangle | CellType::Triangle6 => {
                         simplices.push([c[0], c[1], c[2], 0]);
+                        for i in 0..3 {
+                            corners.push([c[i], c[(i + 1) % 3], c[(i + 2) % 3]]);
+                        }
                         for (i, j) in [(0, 1), (1, 2), (2, 0)] {
                             edge(c[i], c[j]);
                         }
                     }
                     CellType::Quad | CellType::Quad8 | CellType::Quad9 => {
                         boxes.push([c[0], c[1], c[2], c[3], 0, 0, 0, 0]);
+                        for i in 0..4 {
+                            corners.push([c[i], c[(i + 1) % 4], c[(i + 3) % 4]]);
+                        }
                         for i in 0..4 {
                             edge(c[i], c[(i + 1) % 4]);
                         }
@@ -225,6 +242,7 @@ impl Elements {
             simplices,
             boxes,
             edges,
+            corners,
         }
     }
 
@@ -475,7 +493,7 @@ fn coefficients(
             }
             Diffusivity::InverseVolume { exponent } => by_volume(exponent),
         },
-        Physical::Spring => vec![1.0; n],
+        Physical::Spring | Physical::TorsionalSpring => vec![1.0; n],
     }
 }
 
@@ -492,7 +510,7 @@ fn element_matrix(
     let n = nodes.len();
     let quadrature = gradients(points, nodes, dim, e < elements.simplices.len());
     match method {
-        Physical::Laplacian { .. } | Physical::Spring => {
+        Physical::Laplacian { .. } | Physical::Spring | Physical::TorsionalSpring => {
             let mut k = vec![0.0; n * n];
             for (g, w) in &quadrature {
                 for i in 0..n {
@@ -857,6 +875,43 @@ fn item_matrix(
             let k = 1.0 / dist(points[a], points[b]).max(f64::MIN_POSITIVE);
             (vec![a, b], vec![k, -k, -k, k])
         }
+        Physical::TorsionalSpring if i < elements.edges.len() => {
+            // The linear spring, x and y apart.
+            let [a, b] = elements.edges[i];
+            let k = 1.0 / dist(points[a], points[b]).max(f64::MIN_POSITIVE);
+            let m = vec![
+                k, 0.0, -k, 0.0, 0.0, k, 0.0, -k, -k, 0.0, k, 0.0, 0.0, -k, 0.0, k,
+            ];
+            (vec![a, b], m)
+        }
+        Physical::TorsionalSpring => {
+            // Farhat et al. (1998): C = 1 / sin^2(theta), K = C R^T R with R the
+            // gradient of the corner's angle in the three nodes' coordinates.
+            let [v, j, k] = elements.corners[i - elements.edges.len()];
+            let a = sub(points[j], points[v]);
+            let b = sub(points[k], points[v]);
+            let (aa, bb) = (a[0] * a[0] + a[1] * a[1], b[0] * b[0] + b[1] * b[1]);
+            let cross = a[0] * b[1] - a[1] * b[0];
+            let sin2 = (cross * cross / (aa * bb)).max(1e-12);
+            let c = 1.0 / sin2;
+            let rj = [a[1] / aa, -a[0] / aa];
+            let rk = [-b[1] / bb, b[0] / bb];
+            let r = [
+                -(rj[0] + rk[0]),
+                -(rj[1] + rk[1]),
+                rj[0],
+                rj[1],
+                rk[0],
+                rk[1],
+            ];
+            let mut m = vec![0.0; 36];
+            for p in 0..6 {
+                for q in 0..6 {
+                    m[p * 6 + q] = c * r[p] * r[q];
+                }
+            }
+            (vec![v, j, k], m)
+        }
         _ => {
             let (_, k) = element_matrix(method, points, elements, i, coefficient[i]);
             (elements.nodes(i).to_vec(), k)
@@ -878,17 +933,25 @@ pub fn solve(
     if sources.is_empty() {
         return Err(MorphError::Input("no prescribed nodes".into()));
     }
+    if *method == Physical::TorsionalSpring && dim != 2 {
+        return Err(MorphError::Input(
+            "torsional springs are implemented for 2D meshes only".into(),
+        ));
+    }
     let coefficient = match method {
-        Physical::Spring => Vec::new(),
+        Physical::Spring | Physical::TorsionalSpring => Vec::new(),
         _ => coefficients(method, points, elements, &sources),
     };
     let items = match method {
         Physical::Spring => elements.edges.len(),
+        Physical::TorsionalSpring => elements.edges.len() + elements.corners.len(),
         _ => elements.count(),
     };
     let item_nodes = |i: usize| -> &[usize] {
         match method {
             Physical::Spring => &elements.edges[i],
+            Physical::TorsionalSpring if i < elements.edges.len() => &elements.edges[i],
+            Physical::TorsionalSpring => &elements.corners[i - elements.edges.len()],
             _ => elements.nodes(i),
         }
     };
@@ -907,7 +970,7 @@ pub fn solve(
             unknown_nodes += 1;
         }
     }
-    let vector = matches!(method, Physical::Elastic { .. });
+    let vector = matches!(method, Physical::Elastic { .. } | Physical::TorsionalSpring);
     let bs = if vector { dim } else { 1 };
     let components = if vector { 1 } else { dim };
     let free_lists: Vec<Vec<u32>> = (0..items)
@@ -1082,4 +1145,121 @@ pub fn solve(
             direct,
         },
     ))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::motion::{BoundaryMotion, Motion};
+    use meshmorph_core::{CellBlock, MeshParts};
+
+    /// The survey's rotating block: a 4 x 1 block in a 20 x 20 box, meshed with
+    /// 0.5-wide quads, the block's cells removed.
+    fn block_in_box() -> (Mesh, Vec<usize>, Vec<usize>) {
+        let n = 40;
+        let m = n + 1;
+        let at = |i: usize, j: usize| j * m + i;
+        let mut conn = Vec::new();
+        for j in 0..n {
+            for i in 0..n {
+                if (16..24).contains(&i) && (19..21).contains(&j) {
+                    continue;
+                }
+                conn.extend([at(i, j), at(i + 1, j), at(i + 1, j + 1), at(i, j + 1)]);
+            }
+        }
+        let mut id = vec![usize::MAX; m * m];
+        let mut points = Vec::new();
+        for c in conn.iter_mut() {
+            if id[*c] == usize::MAX {
+                id[*c] = points.len();
+                let (i, j) = ((*c % m) as f64, (*c / m) as f64);
+                points.push([-10.0 + 0.5 * i, -10.0 + 0.5 * j, 0.0]);
+            }
+            *c = id[*c];
+        }
+        let outer: Vec<usize> = (0..points.len())
+            .filter(|&k| points[k][0].abs() > 9.99 || points[k][1].abs() > 9.99)
+            .collect();
+        let block: Vec<usize> = (0..points.len())
+            .filter(|&k| points[k][0].abs() <= 2.0 + 1e-9 && points[k][1].abs() <= 0.5 + 1e-9)
+            .collect();
+        let mesh = Mesh::try_new(MeshParts {
+            points,
+            cells: vec![CellBlock::new(CellType::Quad, conn).expect("quads")],
+            ..MeshParts::default()
+        })
+        .expect("mesh");
+        (mesh, outer, block)
+    }
+
+    fn inverted_quads(mesh: &Mesh, points: &[V]) -> usize {
+        mesh.cells()[0]
+            .iter()
+            .filter(|c| {
+                (0..4).any(|i| {
+                    let (o, a, b) = (points[c[i]], points[c[(i + 1) % 4]], points[c[(i + 3) % 4]]);
+                    let (u, v) = (sub(a, o), sub(b, o));
+                    u[0] * v[1] - u[1] * v[0] <= 0.0
+                })
+            })
+            .count()
+    }
+
+    /// Linear springs fold cells around a block turned 60 degrees (8 cells, in 30
+    /// increments or 60); torsional springs keep every cell valid (from 20 increments
+    /// on; with 12, 4 cells fold at the block's corners).
+    #[test]
+    fn torsional_springs_keep_a_rotated_block_valid() {
+        let (mesh, outer, block) = block_in_box();
+        assert_eq!(block.len(), 20, "the block's boundary nodes");
+        let turn = Motion::Rigid {
+            axis: [0.0, 0.0, 1.0],
+            origin: [0.0; 3],
+            degrees: 60.0,
+            translate: [0.0; 3],
+        };
+        let mut prescribed: Vec<(usize, Motion)> =
+            outer.iter().map(|&n| (n, Motion::Fixed)).collect();
+        prescribed.extend(block.iter().map(|&n| (n, turn.clone())));
+        let motion = BoundaryMotion {
+            prescribed,
+            steps: 30,
+            ..BoundaryMotion::default()
+        };
+        let elements = Elements::of(&mesh);
+        let run = |m: Physical| {
+            let (p, _, _) = crate::morph_connected(
+                &elements,
+                mesh.points(),
+                &motion,
+                &m,
+                Solver::Direct,
+                &|_, _| {},
+            )
+            .expect("morph");
+            p
+        };
+        let linear = run(Physical::Spring);
+        let torsional = run(Physical::TorsionalSpring);
+        assert!(
+            inverted_quads(&mesh, &linear) > 0,
+            "linear springs should fold some cells"
+        );
+        assert_eq!(
+            inverted_quads(&mesh, &torsional),
+            0,
+            "torsional springs keep cells valid"
+        );
+        // The block's nodes end exactly turned.
+        let (s, c) = 60f64.to_radians().sin_cos();
+        for &n in &block {
+            let p = mesh.points()[n];
+            let want = [c * p[0] - s * p[1], s * p[0] + c * p[1]];
+            assert!(
+                (torsional[n][0] - want[0]).abs() < 1e-12
+                    && (torsional[n][1] - want[1]).abs() < 1e-12
+            );
+        }
+    }
 }

@@ -445,6 +445,7 @@ pub fn morph_connected(
         fem::Physical::Elastic { .. } => "elastic",
         fem::Physical::Laplacian { .. } => "laplacian",
         fem::Physical::Spring => "spring",
+        fem::Physical::TorsionalSpring => "torsional-spring",
     };
     let mut parameters = BTreeMap::new();
     match method {
@@ -455,7 +456,7 @@ pub fn morph_connected(
         fem::Physical::Laplacian { diffusivity } => {
             parameters.insert("diffusivity".into(), format!("{diffusivity:?}"));
         }
-        fem::Physical::Spring => {}
+        fem::Physical::Spring | fem::Physical::TorsionalSpring => {}
     }
     parameters.insert("solver".into(), format!("{solver:?}"));
     let mut report = MorphReport {
