@@ -56,14 +56,7 @@ fn corners(t: CellType) -> &'static [[usize; 4]] {
             &[[0, 1, 2, 3], [1, 2, 0, 3], [2, 0, 1, 3], [3, 2, 1, 0]]
         }
         CellType::Hexahedron | CellType::Hexahedron20 | CellType::Hexahedron27 => &hex::CORNERS,
-        CellType::Wedge | CellType::Wedge15 => &[
-            [0, 1, 2, 3],
-            [1, 2, 0, 4],
-            [2, 0, 1, 5],
-            [3, 5, 4, 0],
-            [4, 3, 5, 1],
-            [5, 4, 3, 2],
-        ],
+        CellType::Wedge | CellType::Wedge15 => &wedge::CORNER_TETS,
         CellType::Pyramid | CellType::Pyramid13 => {
             &[[0, 1, 3, 4], [1, 2, 0, 4], [2, 3, 1, 4], [3, 0, 2, 4]]
         }

@@ -82,18 +82,20 @@ pub fn edge_ratio(p: &[V]) -> f64 {
     r.min(VERDICT_DBL_MAX)
 }
 
+/// Each corner and its three neighbours in right-handed order: the corner tets.
+pub(crate) const CORNER_TETS: [[usize; 4]; 6] = [
+    [0, 1, 2, 3],
+    [1, 2, 0, 4],
+    [2, 0, 1, 5],
+    [3, 5, 4, 0],
+    [4, 3, 5, 1],
+    [5, 4, 3, 2],
+];
+
 /// The tet aspect Frobenius of the six corner tets.
 #[inline(always)]
 fn aspects(p: &[V]) -> [f64; 6] {
-    const TETS: [[usize; 4]; 6] = [
-        [0, 1, 2, 3],
-        [1, 2, 0, 4],
-        [2, 0, 1, 5],
-        [3, 5, 4, 0],
-        [4, 3, 5, 1],
-        [5, 4, 3, 2],
-    ];
-    each(TETS, |t| tet::aspect_frobenius(&each(t, |k| p[k])))
+    each(CORNER_TETS, |t| tet::aspect_frobenius(&each(t, |k| p[k])))
 }
 
 /// Verdict's normalisation: the right unit wedge's corner-tet aspect.
