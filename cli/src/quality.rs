@@ -142,17 +142,16 @@ fn audit_file(
     thresholds: &[Threshold],
 ) -> FileReport {
     let display = path.display().to_string();
+    let unreadable = |path: String, error: String| FileReport {
+        path,
+        status: "error",
+        error: Some(error),
+        failed_checks: Vec::new(),
+        audit: None,
+    };
     let mesh = match registry.read_with(path, from, read_options) {
         Ok(m) => m,
-        Err(e) => {
-            return FileReport {
-                path: display,
-                status: "error",
-                error: Some(e.to_string()),
-                failed_checks: Vec::new(),
-                audit: None,
-            }
-        }
+        Err(e) => return unreadable(display, e.to_string()),
     };
     match audit::audit_mesh_against(&mesh, names, thresholds) {
         Ok((a, broken)) => {
@@ -173,13 +172,7 @@ fn audit_file(
                 audit: Some(a),
             }
         }
-        Err(e) => FileReport {
-            path: display,
-            status: "error",
-            error: Some(e.to_string()),
-            failed_checks: Vec::new(),
-            audit: None,
-        },
+        Err(e) => unreadable(display, e.to_string()),
     }
 }
 

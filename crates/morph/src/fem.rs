@@ -497,14 +497,15 @@ fn coefficients(
     }
 }
 
-/// One element's matrix (row-major, `dofs x dofs`) and its dof ids.
+/// One element's matrix, row-major over its nodes' dofs (node-major, `dim` per
+/// node for elasticity, one for the scalar problems).
 fn element_matrix(
     method: &Physical,
     points: &[V],
     elements: &Elements,
     e: usize,
     coefficient: f64,
-) -> (Vec<usize>, Vec<f64>) {
+) -> Vec<f64> {
     let dim = elements.dim;
     let nodes = elements.nodes(e);
     let n = nodes.len();
@@ -520,7 +521,7 @@ fn element_matrix(
                     }
                 }
             }
-            (nodes.to_vec(), k)
+            k
         }
         Physical::Elastic { poisson, .. } => {
             let nu = *poisson;
@@ -593,11 +594,7 @@ fn element_matrix(
                     }
                 }
             }
-            let dofs = nodes
-                .iter()
-                .flat_map(|&nd| (0..dim).map(move |c| nd * dim + c))
-                .collect();
-            (dofs, k)
+            k
         }
     }
 }
@@ -913,7 +910,7 @@ fn item_matrix(
             (vec![v, j, k], m)
         }
         _ => {
-            let (_, k) = element_matrix(method, points, elements, i, coefficient[i]);
+            let k = element_matrix(method, points, elements, i, coefficient[i]);
             (elements.nodes(i).to_vec(), k)
         }
     }
