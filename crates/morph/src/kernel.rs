@@ -39,6 +39,22 @@ pub trait RadialKernel: Copy + Send + Sync + std::fmt::Debug {
     fn phi_squared(&self, r2: f64) -> f64 {
         self.phi(r2.sqrt())
     }
+    /// The evaluation loops' split of phi: phi(r) = factor() * term((shape() r)^2),
+    /// so that a loop scales the coordinates by shape() and the weights by factor()
+    /// once instead of once per pair (the thin-plate spline's 1/2 and every kernel's
+    /// shape parameter).
+    #[inline(always)]
+    fn shape(&self) -> f64 {
+        1.0
+    }
+    #[inline(always)]
+    fn factor(&self) -> f64 {
+        1.0
+    }
+    #[inline(always)]
+    fn term(&self, s2: f64) -> f64 {
+        self.phi_squared(s2)
+    }
     /// The support radius of a compact kernel.
     fn support(&self) -> Option<f64> {
         None
@@ -49,8 +65,24 @@ pub trait RadialKernel: Copy + Send + Sync + std::fmt::Debug {
 }
 
 macro_rules! global_kernel {
+    (@term) => {
+        #[inline(always)]
+        fn term(&self, s2: f64) -> f64 {
+            Self { shape: 1.0 }.phi_squared(s2)
+        }
+    };
+    (@term |$t:ident| $term:expr, $factor:expr) => {
+        #[inline(always)]
+        fn term(&self, $t: f64) -> f64 {
+            $term
+        }
+        #[inline(always)]
+        fn factor(&self) -> f64 {
+            $factor
+        }
+    };
     ($name:ident, $doc:literal, $degree:expr, |$r:ident| $body:expr
-        $(, |$s:ident| $squared:expr)?) => {
+        $(, |$s:ident| $squared:expr)? $(; term |$t:ident| $term:expr, factor $factor:expr)?) => {
         #[doc = $doc]
         #[derive(Debug, Clone, Copy, PartialEq)]
         pub struct $name {
@@ -69,6 +101,11 @@ macro_rules! global_kernel {
                     $squared
                 }
             )?
+            #[inline(always)]
+            fn shape(&self) -> f64 {
+                self.shape
+            }
+            global_kernel!(@term $(|$t| $term, $factor)?);
             fn min_degree(&self) -> Option<u8> {
                 $degree
             }
@@ -93,13 +130,8 @@ global_kernel!(
             0.0
         }
     },
-    |r2| {
-        if r2 > 0.0 {
-            0.5 * r2 * ln(r2)
-        } else {
-            0.0
-        }
-    }
+    |r2| 0.5 * r2 * ln_kernel(r2);
+    term |s2| s2 * ln_kernel(s2), factor 0.5
 );
 global_kernel!(
     Multiquadric,
@@ -164,6 +196,43 @@ pub fn ln(x: f64) -> f64 {
     let r = t2 + t1;
     let dk = k as f64;
     dk.mul_add(LN2_HI, s.mul_add(hfsq + r, dk.mul_add(LN2_LO, -hfsq)) + f)
+}
+
+/// The natural logarithm for the evaluation loops, within 3 machine epsilons relative: fdlibm's
+/// reduction and polynomial as in [`ln`], but summed as ln(1 + f) = 2 s + s R(s^2)
+/// (the identity fdlibm's polynomial approximates), without its compensation of the
+/// rounding of s, and with the exponent taken from the whole 64-bit word. About two
+/// thirds of [`ln`]'s vector operations. Finite at 0 (about -745), so that a kernel
+/// r^2 log r needs no branch at r = 0.
+#[inline(always)]
+#[allow(clippy::excessive_precision)]
+pub fn ln_kernel(x: f64) -> f64 {
+    const LN2: f64 = std::f64::consts::LN_2;
+    const LG1: f64 = 6.666_666_666_666_735_130e-1;
+    const LG2: f64 = 3.999_999_999_940_941_908e-1;
+    const LG3: f64 = 2.857_142_874_366_239_149e-1;
+    const LG4: f64 = 2.222_219_843_214_978_396e-1;
+    const LG5: f64 = 1.818_357_216_161_805_012e-1;
+    const LG6: f64 = 1.531_383_769_920_937_332e-1;
+    const LG7: f64 = 1.479_819_860_511_658_591e-1;
+    // x = 2^k m with sqrt(2)/2 <= m < sqrt(2): offset the word so that mantissas
+    // from sqrt(2) up carry into the exponent, and take the exponent's bias off in the
+    // same addition (the mask below drops the exponent field either way).
+    const OFFSET: u64 = ((0x3ff0_0000_u64 - 0x3fe6_a09e) << 32).wrapping_sub(0x3ff << 52);
+    let bits = x.to_bits().wrapping_add(OFFSET);
+    let k = (bits as i64) >> 52;
+    let m = f64::from_bits((bits & 0x000f_ffff_ffff_ffff) + (0x3fe6_a09e << 32));
+    let s = (m - 1.0) / (m + 1.0);
+    let z = s * s;
+    // One Horner chain in z: fewer operations than fdlibm's even/odd split, whose
+    // shorter dependency chains the loops do not need (their pairs are independent).
+    let r = z
+        .mul_add(LG7, LG6)
+        .mul_add(z, LG5)
+        .mul_add(z, LG4)
+        .mul_add(z, LG3);
+    let r = r.mul_add(z, LG2).mul_add(z, LG1).mul_add(z, 2.0);
+    s.mul_add(r, k as f64 * LN2)
 }
 
 macro_rules! wendland {
@@ -355,6 +424,37 @@ mod tests {
             x *= 3.7;
         }
         assert_eq!(ln(1.0), 0.0);
+    }
+
+    #[test]
+    fn kernel_ln_is_within_a_few_ulps_of_libm() {
+        let mut worst: f64 = 0.0;
+        let mut x = 1e-300;
+        while x < 1e300 {
+            for j in 0..64 {
+                let y = x * (1.0 + j as f64 / 64.0);
+                let (a, b) = (ln_kernel(y), y.ln());
+                let ulp = f64::EPSILON * b.abs().max(f64::MIN_POSITIVE);
+                worst = worst.max((a - b).abs() / ulp);
+            }
+            x *= 3.7;
+        }
+        for j in 1..200_000 {
+            // Densely near 1, where ln is small and only relative accuracy counts.
+            for y in [
+                1.0 + j as f64 * 1e-5,
+                1.0 - j as f64 * 4e-6,
+                j as f64 * 2e-5,
+            ] {
+                let (a, b) = (ln_kernel(y), y.ln());
+                let ulp = f64::EPSILON * b.abs().max(f64::MIN_POSITIVE);
+                worst = worst.max((a - b).abs() / ulp);
+            }
+        }
+        // 2.4 here: relative errors of at most 3 machine epsilons.
+        assert!(worst <= 3.0, "{worst} epsilons");
+        assert_eq!(ln_kernel(1.0), 0.0);
+        assert!(ln_kernel(0.0).is_finite());
     }
 
     #[test]

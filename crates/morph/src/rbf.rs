@@ -602,36 +602,63 @@ fn check_finite(x: &Mat<f64>) -> Result<(), MorphError> {
 /// not reorder).
 const LANES: usize = 8;
 
-/// sum_i w_i phi(|p - c_i|) over every centre, with the centres as arrays.
-#[allow(clippy::too_many_arguments)]
+/// The centres and weights as the dense sum streams them: structure of arrays, the
+/// coordinates scaled by the kernel's shape and the weights by its factor
+/// ([`RadialKernel::term`]), so that the loop spends nothing per pair on either.
+pub(crate) struct DenseCentres {
+    shape: f64,
+    x: Vec<f64>,
+    y: Vec<f64>,
+    z: Vec<f64>,
+    w: [Vec<f64>; 3],
+}
+
+impl DenseCentres {
+    pub(crate) fn new<K: RadialKernel>(
+        kernel: K,
+        centres: &[[f64; 3]],
+        weights: &[[f64; 3]],
+    ) -> Self {
+        let (shape, factor) = (kernel.shape(), kernel.factor());
+        let column = |k: usize| centres.iter().map(|c| c[k] * shape).collect();
+        let weight = |k: usize| weights.iter().map(|w| w[k] * factor).collect();
+        DenseCentres {
+            shape,
+            x: column(0),
+            y: column(1),
+            z: column(2),
+            w: [weight(0), weight(1), weight(2)],
+        }
+    }
+}
+
+/// sum_i w_i phi(|p - c_i|) over every centre.
 #[inline(always)]
-fn dense_sum<K: RadialKernel>(
-    kernel: K,
-    p: &[f64; 3],
-    cx: &[f64],
-    cy: &[f64],
-    cz: &[f64],
-    w0: &[f64],
-    w1: &[f64],
-    w2: &[f64],
-) -> [f64; 3] {
+fn dense_sum<K: RadialKernel>(kernel: K, p: &[f64; 3], c: &DenseCentres) -> [f64; 3] {
+    let p = [p[0] * c.shape, p[1] * c.shape, p[2] * c.shape];
+    let (cx, cy, cz) = (&c.x[..], &c.y[..], &c.z[..]);
+    let [w0, w1, w2] = [&c.w[0][..], &c.w[1][..], &c.w[2][..]];
     let n = cx.len();
     let full = n - n % LANES;
     let mut a0 = [0.0; LANES];
     let mut a1 = [0.0; LANES];
     let mut a2 = [0.0; LANES];
-    let mut i = 0;
-    while i < full {
-        let (x, y, z) = (&cx[i..i + LANES], &cy[i..i + LANES], &cz[i..i + LANES]);
-        let (u, v, w) = (&w0[i..i + LANES], &w1[i..i + LANES], &w2[i..i + LANES]);
+    // Exact chunks, zipped: no bounds checks in the loop.
+    fn chunks(v: &[f64], full: usize) -> std::slice::ChunksExact<'_, f64> {
+        v[..full].chunks_exact(LANES)
+    }
+    for (((x, y), z), ((u, v), w)) in chunks(cx, full)
+        .zip(chunks(cy, full))
+        .zip(chunks(cz, full))
+        .zip(chunks(w0, full).zip(chunks(w1, full)).zip(chunks(w2, full)))
+    {
         for l in 0..LANES {
             let (dx, dy, dz) = (p[0] - x[l], p[1] - y[l], p[2] - z[l]);
-            let phi = kernel.phi_squared(dx.mul_add(dx, dy.mul_add(dy, dz * dz)));
+            let phi = kernel.term(dx.mul_add(dx, dy.mul_add(dy, dz * dz)));
             a0[l] = u[l].mul_add(phi, a0[l]);
             a1[l] = v[l].mul_add(phi, a1[l]);
             a2[l] = w[l].mul_add(phi, a2[l]);
         }
-        i += LANES;
     }
     let mut s = [
         a0.iter().sum::<f64>(),
@@ -640,7 +667,7 @@ fn dense_sum<K: RadialKernel>(
     ];
     for j in full..n {
         let (dx, dy, dz) = (p[0] - cx[j], p[1] - cy[j], p[2] - cz[j]);
-        let phi = kernel.phi_squared(dx * dx + dy * dy + dz * dz);
+        let phi = kernel.term(dx * dx + dy * dy + dz * dz);
         s[0] += w0[j] * phi;
         s[1] += w1[j] * phi;
         s[2] += w2[j] * phi;
@@ -653,18 +680,8 @@ fn dense_sum<K: RadialKernel>(
 /// those that do not (1.5x on the thin-plate-spline evaluation here, BENCHMARKS.md).
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f,avx512dq,avx512vl")]
-#[allow(clippy::too_many_arguments)]
-fn dense_sum_avx512<K: RadialKernel>(
-    kernel: K,
-    p: &[f64; 3],
-    cx: &[f64],
-    cy: &[f64],
-    cz: &[f64],
-    w0: &[f64],
-    w1: &[f64],
-    w2: &[f64],
-) -> [f64; 3] {
-    dense_sum(kernel, p, cx, cy, cz, w0, w1, w2)
+fn dense_sum_avx512<K: RadialKernel>(kernel: K, p: &[f64; 3], c: &DenseCentres) -> [f64; 3] {
+    dense_sum(kernel, p, c)
 }
 
 /// Whether this CPU runs [`dense_sum_avx512`].
@@ -703,13 +720,7 @@ impl RbfInterpolant {
 
     fn eval_with<K: RadialKernel>(&self, kernel: K, points: &[[f64; 3]], out: &mut [[f64; 3]]) {
         let terms = self.poly.len();
-        // Structure of arrays, so that the inner loop streams through the centres.
-        let cx: Vec<f64> = self.centres.iter().map(|c| c[0]).collect();
-        let cy: Vec<f64> = self.centres.iter().map(|c| c[1]).collect();
-        let cz: Vec<f64> = self.centres.iter().map(|c| c[2]).collect();
-        let w0: Vec<f64> = self.weights.iter().map(|w| w[0]).collect();
-        let w1: Vec<f64> = self.weights.iter().map(|w| w[1]).collect();
-        let w2: Vec<f64> = self.weights.iter().map(|w| w[2]).collect();
+        let centres = DenseCentres::new(kernel, &self.centres, &self.weights);
         let radius = kernel.support();
         let wide = has_avx512();
         let dense = |p: &[f64; 3]| {
@@ -718,10 +729,10 @@ impl RbfInterpolant {
                 // SAFETY: has_avx512 found every feature dense_sum_avx512 is compiled
                 // for on this CPU. The only unsafe code in meshmorph.
                 #[allow(unsafe_code)]
-                return unsafe { dense_sum_avx512(kernel, p, &cx, &cy, &cz, &w0, &w1, &w2) };
+                return unsafe { dense_sum_avx512(kernel, p, &centres) };
             }
             let _ = wide;
-            dense_sum(kernel, p, &cx, &cy, &cz, &w0, &w1, &w2)
+            dense_sum(kernel, p, &centres)
         };
         out.par_chunks_mut(256)
             .zip(points.par_chunks(256))
@@ -772,37 +783,49 @@ mod tests {
     fn dense_sums_agree_with_a_plain_sum() {
         let n = 1001;
         let at = |i: usize, k: usize| ((i * 7919 + k * 104_729) % 1000) as f64 / 997.0;
-        let (cx, cy, cz): (Vec<f64>, Vec<f64>, Vec<f64>) = (
-            (0..n).map(|i| at(i, 0)).collect(),
-            (0..n).map(|i| at(i, 1)).collect(),
-            (0..n).map(|i| at(i, 2)).collect(),
-        );
-        let w: Vec<f64> = (0..n).map(|i| at(i, 3) - 0.5).collect();
+        let centres: Vec<[f64; 3]> = (0..n).map(|i| [at(i, 0), at(i, 1), at(i, 2)]).collect();
+        let weights: Vec<[f64; 3]> = (0..n)
+            .map(|i| [at(i, 3) - 0.5, at(i, 4) - 0.5, at(i, 5) - 0.5])
+            .collect();
         let kernel = ThinPlateSpline { shape: 1.3 };
-        let p = [0.31, 0.77, 0.05];
-        let plain: f64 = (0..n)
-            .map(|i| {
-                let r = 1.3 * distance(&p, &[cx[i], cy[i], cz[i]]);
-                w[i] * if r > 0.0 { r * r * r.ln() } else { 0.0 }
-            })
-            .sum();
-        let scale: f64 = w.iter().map(|v| v.abs()).sum();
-        let base = dense_sum(kernel, &p, &cx, &cy, &cz, &w, &w, &w);
-        assert!(
-            (base[0] - plain).abs() < 1e-13 * scale,
-            "{} vs {plain}",
-            base[0]
-        );
-        #[cfg(target_arch = "x86_64")]
-        if has_avx512() {
-            #[allow(unsafe_code)]
-            // SAFETY: has_avx512 found the features the function is compiled for.
-            let wide = unsafe { dense_sum_avx512(kernel, &p, &cx, &cy, &cz, &w, &w, &w) };
-            assert!(
-                (wide[0] - plain).abs() < 1e-13 * scale,
-                "{} vs {plain}",
-                wide[0]
-            );
+        let dense = DenseCentres::new(kernel, &centres, &weights);
+        // Points at a centre (r = 0), near one and away from all.
+        let near = [centres[17][0] + 1e-9, centres[17][1], centres[17][2]];
+        for p in [[0.31, 0.77, 0.05], centres[17], near, [3.0, -2.0, 7.5]] {
+            for k in 0..3 {
+                let plain: f64 = (0..n)
+                    .map(|i| {
+                        let r = 1.3 * distance(&p, &centres[i]);
+                        weights[i][k] * if r > 0.0 { r * r * r.ln() } else { 0.0 }
+                    })
+                    .sum();
+                let scale: f64 = (0..n)
+                    .map(|i| {
+                        let r = 1.3 * distance(&p, &centres[i]);
+                        (weights[i][k] * r * r * r.ln()).abs()
+                    })
+                    .filter(|v| v.is_finite())
+                    .sum();
+                let base = dense_sum(kernel, &p, &dense);
+                assert!(
+                    (base[k] - plain).abs() < 1e-14 * scale,
+                    "{:?} {k}: {} vs {plain}",
+                    p,
+                    base[k]
+                );
+                #[cfg(target_arch = "x86_64")]
+                if has_avx512() {
+                    #[allow(unsafe_code)]
+                    // SAFETY: has_avx512 found the features the function is compiled for.
+                    let wide = unsafe { dense_sum_avx512(kernel, &p, &dense) };
+                    assert!(
+                        (wide[k] - plain).abs() < 1e-14 * scale,
+                        "{:?} {k}: {} vs {plain}",
+                        p,
+                        wide[k]
+                    );
+                }
+            }
         }
     }
 }
