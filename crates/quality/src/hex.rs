@@ -343,6 +343,37 @@ pub fn scaled_jacobian(p: &[V]) -> f64 {
     clamp(least)
 }
 
+/// [`scaled_jacobian`] and whether a corner Jacobian is not positive (the inverted
+/// test), from one pass over the corner frames: what the morph's quality summary
+/// needs, twice per morph.
+#[inline]
+pub(crate) fn scaled_jacobian_and_inverted(p: &[V]) -> (f64, bool) {
+    let [a, b, c] = axes(p);
+    let mut least = VERDICT_DBL_MAX;
+    let mut degenerate = false;
+    let mut inverted = false;
+    let mut frame = |(x, y, z): (V, V, V), corner: bool| {
+        let d = det(x, y, z);
+        inverted |= corner && d <= 0.0;
+        let (l1, l2, l3) = (len2(x), len2(y), len2(z));
+        if l1 <= VERDICT_DBL_MIN || l2 <= VERDICT_DBL_MIN || l3 <= VERDICT_DBL_MIN {
+            degenerate = true;
+        } else {
+            least = least.min(d / (l1 * l2 * l3).sqrt());
+        }
+    };
+    frame((a, b, c), false);
+    for f in corners(p) {
+        frame(f, true);
+    }
+    let sj = if degenerate {
+        VERDICT_DBL_MAX
+    } else {
+        clamp(least)
+    };
+    (sj, inverted)
+}
+
 /// The eight corner Jacobians (Verdict's `hex_nodal_jacobians`).
 #[inline(always)]
 fn nodal_jacobians(p: &[V]) -> [f64; 8] {

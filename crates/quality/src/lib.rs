@@ -319,25 +319,50 @@ pub fn summary(mesh: &Mesh) -> Summary {
             .iter()
             .all(|b| b.cell_type() != CellType::Polyhedron)
     {
-        let mut values = Vec::new();
+        let mut least: Option<f64> = None;
         let mut inverted = 0;
+        let mut cells = 0;
         for b in mesh.cells() {
             let t = b.cell_type();
             if t.dimension() != 3 {
                 continue;
             }
-            let cells: Vec<&[usize]> = b.iter().collect();
-            let pairs: Vec<(Option<f64>, bool)> = cells
-                .par_iter()
-                .map(|c| (scaled_jacobian(t, points, c), is_inverted_3d(t, points, c)))
-                .collect();
-            inverted += pairs.iter().filter(|p| p.1).count();
-            values.extend(pairs.iter().filter_map(|p| p.0));
+            // The measure looked up once per block, each cell gathered once for both
+            // tests, and the block reduced without a per-cell vector: this summary
+            // ran at a third of the evaluation's time on the 100 k morph.
+            let measure = Shape::of(t).and_then(|s| measures::find(s, "scaled_jacobian"));
+            let n = measure.map_or(0, |m| m.shape.corners());
+            let corner_table = corners(t);
+            let hexahedron = measure.is_some_and(|m| m.shape == Shape::Hexahedron);
+            let wanted = n.max(corner_table.iter().flatten().max().map_or(0, |k| k + 1));
+            let (block_least, block_inverted) = (0..b.len())
+                .into_par_iter()
+                .with_min_len(1024)
+                .map(|i| {
+                    let nodes = b.cell(i);
+                    let p = gather(points, nodes, wanted.min(nodes.len()));
+                    if hexahedron {
+                        let (sj, bad) = hex::scaled_jacobian_and_inverted(&p);
+                        return (sj, bad as usize);
+                    }
+                    let sj = measure.map_or(f64::INFINITY, |m| m.value(&p[..n], 0.0));
+                    let bad = corner_table.iter().any(|c| {
+                        let o = p[c[0]];
+                        det(sub(p[c[1]], o), sub(p[c[2]], o), sub(p[c[3]], o)) <= 0.0
+                    });
+                    (sj, bad as usize)
+                })
+                .reduce(|| (f64::INFINITY, 0), |a, b| (a.0.min(b.0), a.1 + b.1));
+            inverted += block_inverted;
+            if measure.is_some() && !b.is_empty() {
+                cells += b.len();
+                least = Some(least.map_or(block_least, |l| l.min(block_least)));
+            }
         }
         return Summary {
-            min_scaled_jacobian: values.iter().copied().reduce(f64::min),
+            min_scaled_jacobian: least,
             inverted,
-            cells: values.len(),
+            cells,
         };
     }
     let mut values = Vec::new();
@@ -427,6 +452,95 @@ mod tests {
         })
         .expect("flat");
         assert_eq!(inverted_cells(&flat), vec![false, false, false, true]);
+    }
+
+    /// The summary's fused pass gives what the per-cell definitions give, on every
+    /// 3D type, with good, sheared, inverted and collapsed cells.
+    #[test]
+    fn summary_agrees_with_the_cell_by_cell_measures() {
+        use meshmorph_core::{CellBlock, MeshParts};
+        let mut points: Vec<V> = Vec::new();
+        let mut blocks = Vec::new();
+        let cube = |i: usize| {
+            [
+                [0.0, 1.0, 1.0, 0.0][i % 4],
+                [0.0, 0.0, 1.0, 1.0][i % 4],
+                (i / 4) as f64,
+            ]
+        };
+        for (t, corners) in [
+            (CellType::Hexahedron, 8),
+            (CellType::Tetra, 4),
+            (CellType::Wedge, 6),
+            (CellType::Pyramid, 5),
+        ] {
+            let reference: Vec<V> = match t {
+                CellType::Hexahedron => (0..8).map(cube).collect(),
+                CellType::Tetra => {
+                    vec![[0.0; 3], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]
+                }
+                CellType::Wedge => vec![
+                    [0.0; 3],
+                    [1.0, 0.0, 0.0],
+                    [0.0, 1.0, 0.0],
+                    [0.0, 0.0, 1.0],
+                    [1.0, 0.0, 1.0],
+                    [0.0, 1.0, 1.0],
+                ],
+                _ => vec![
+                    [0.0; 3],
+                    [1.0, 0.0, 0.0],
+                    [1.0, 1.0, 0.0],
+                    [0.0, 1.0, 0.0],
+                    [0.5, 0.5, 1.0],
+                ],
+            };
+            let mut conn = Vec::new();
+            for variant in 0..4 {
+                let base = points.len();
+                for (k, q) in reference.iter().enumerate() {
+                    let mut q = *q;
+                    match variant {
+                        1 => q[0] += 0.4 * q[2] + 0.1 * k as f64, // sheared
+                        2 if k == 0 => q = [0.8, 0.8, 0.9],       // a corner pushed through
+                        3 if k == 1 => q = reference[0],          // collapsed edge
+                        _ => {}
+                    }
+                    points.push(q);
+                }
+                conn.extend(base..base + corners);
+            }
+            blocks.push(CellBlock::new(t, conn).expect("block"));
+        }
+        let mesh = Mesh::try_new(MeshParts {
+            points,
+            cells: blocks,
+            ..MeshParts::default()
+        })
+        .expect("mesh");
+        let mut values = Vec::new();
+        let mut inverted = 0;
+        for b in mesh.cells() {
+            for c in b.iter() {
+                values.extend(scaled_jacobian(b.cell_type(), mesh.points(), c));
+                inverted += is_inverted_3d(b.cell_type(), mesh.points(), c) as usize;
+            }
+        }
+        for c in mesh.cells()[0].iter() {
+            let p = gather(mesh.points(), c, 8);
+            let (sj, bad) = hex::scaled_jacobian_and_inverted(&p);
+            assert_eq!(sj, hex::scaled_jacobian(&p));
+            assert_eq!(bad, is_inverted_3d(CellType::Hexahedron, mesh.points(), c));
+        }
+        let s = summary(&mesh);
+        assert_eq!(s.cells, 16);
+        assert_eq!(s.inverted, inverted);
+        assert!(inverted >= 4, "{inverted}");
+        assert_eq!(
+            s.min_scaled_jacobian,
+            values.iter().copied().reduce(f64::min)
+        );
+        assert!(s.min_scaled_jacobian.is_some_and(|v| v < 0.0));
     }
 
     #[test]
