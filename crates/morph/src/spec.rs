@@ -299,8 +299,7 @@ impl MotionSpec {
             Some(ids) => ids.to_vec(),
             None => (1..=points.len() as u64).collect(),
         };
-        let index_of: HashMap<u64, usize> =
-            ids.iter().enumerate().map(|(i, &id)| (id, i)).collect();
+        let index_of = NodeIndex::new(&ids);
         // Per node: the group that selected it last.
         let mut owner: Vec<Option<usize>> = vec![None; points.len()];
         for (g, group) in self.groups.iter().enumerate() {
@@ -376,11 +375,58 @@ impl MotionSpec {
     }
 }
 
+/// Node id -> node index: arithmetic when the ids are consecutive (always so for
+/// meshes without ids, numbered 1..=n), a hash map otherwise; building the map for
+/// 100 k nodes was 3 ms of a 0.18 s morph.
+enum NodeIndex {
+    Consecutive { first: u64, count: usize },
+    Map(HashMap<u64, usize>),
+}
+
+impl NodeIndex {
+    fn new(ids: &[u64]) -> Self {
+        let first = ids.first().copied().unwrap_or(1);
+        if ids
+            .iter()
+            .enumerate()
+            .all(|(i, &id)| id == first + i as u64)
+        {
+            return NodeIndex::Consecutive {
+                first,
+                count: ids.len(),
+            };
+        }
+        NodeIndex::Map(ids.iter().enumerate().map(|(i, &id)| (id, i)).collect())
+    }
+
+    /// The nodes with ids in lo..=hi, in id order.
+    fn extend_range(&self, lo: u64, hi: u64, out: &mut Vec<usize>) {
+        match self {
+            NodeIndex::Consecutive { first, count } => {
+                let last = first + (*count as u64).max(1) - 1;
+                if *count > 0 && hi >= *first && lo <= last {
+                    let (a, b) = (lo.max(*first) - first, hi.min(last) - first);
+                    out.extend(a as usize..=b as usize);
+                }
+            }
+            NodeIndex::Map(map) => {
+                // A range is walked id by id, so it is capped (a typo like 1-1e12
+                // would otherwise never end).
+                for id in lo..=hi.min(lo.saturating_add(100_000_000)) {
+                    if let Some(&n) = map.get(&id) {
+                        out.push(n);
+                    }
+                }
+            }
+        }
+    }
+}
+
 fn select(
     mesh: &Mesh,
     s: &Select,
     boundary: &[bool],
-    index_of: &HashMap<u64, usize>,
+    index_of: &NodeIndex,
     g: usize,
 ) -> Result<Vec<usize>, MorphError> {
     let points = mesh.points();
@@ -430,13 +476,9 @@ fn select(
                     })?
                 }
             };
-            let mut found = false;
-            for id in lo..=hi.min(lo.saturating_add(100_000_000)) {
-                if let Some(&n) = index_of.get(&id) {
-                    out.push(n);
-                    found = true;
-                }
-            }
+            let before = out.len();
+            index_of.extend_range(lo, hi, &mut out);
+            let found = out.len() > before;
             if !found {
                 return Err(MorphError::Spec(format!(
                     "group {}: no node has an id in {lo}..={hi}",
@@ -534,4 +576,34 @@ fn slide_surface(sl: &Slide, resources: &Resources, g: usize) -> Result<SlideSur
         .ok_or_else(|| {
             MorphError::Spec(format!("group {}: surface {path:?} was not loaded", g + 1))
         })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::NodeIndex;
+
+    fn range(index: &NodeIndex, lo: u64, hi: u64) -> Vec<usize> {
+        let mut out = Vec::new();
+        index.extend_range(lo, hi, &mut out);
+        out
+    }
+
+    #[test]
+    fn node_ranges_resolve_alike_with_and_without_a_map() {
+        let consecutive = NodeIndex::new(&[101, 102, 103, 104, 105]);
+        assert!(matches!(consecutive, NodeIndex::Consecutive { .. }));
+        let mapped = NodeIndex::Map((101..=105).zip(0..).collect());
+        for index in [&consecutive, &mapped] {
+            assert_eq!(range(index, 103, 103), vec![2]);
+            assert_eq!(range(index, 90, 102), vec![0, 1]);
+            assert_eq!(range(index, 104, 100_000), vec![3, 4]);
+            assert_eq!(range(index, 1, 100), Vec::<usize>::new());
+            assert_eq!(range(index, 106, 200), Vec::<usize>::new());
+        }
+        assert_eq!(range(&consecutive, 104, u64::MAX), vec![3, 4]);
+        let gappy = NodeIndex::new(&[7, 3, 11]);
+        assert!(matches!(gappy, NodeIndex::Map(_)));
+        assert_eq!(range(&gappy, 3, 8), vec![1, 0]);
+        assert_eq!(range(&NodeIndex::new(&[]), 1, 10), Vec::<usize>::new());
+    }
 }
