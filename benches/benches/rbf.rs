@@ -21,31 +21,7 @@ fn bench(c: &mut Criterion) {
     let sources = env("MESHMORPH_BENCH_SOURCES", 1000);
     let mesh = meshmorph_benches::hex_block(n);
     let points = mesh.points().to_vec();
-    // Boundary nodes, every k-th, so that the sources spread over the six faces.
-    let m = n + 1;
-    let boundary: Vec<usize> = (0..points.len())
-        .filter(|&i| {
-            let (a, b, c) = (i % m, (i / m) % m, i / (m * m));
-            [a, b, c].iter().any(|&x| x == 0 || x == n)
-        })
-        .collect();
-    let step = (boundary.len() / sources).max(1);
-    let centres: Vec<[f64; 3]> = boundary
-        .iter()
-        .step_by(step)
-        .take(sources)
-        .map(|&i| points[i])
-        .collect();
-    let displacements: Vec<[f64; 3]> = centres
-        .iter()
-        .map(|p| {
-            [
-                0.05 * (3.0 * p[1]).sin(),
-                0.04 * (2.0 * p[0]).cos() * p[2],
-                0.03 * p[0] * p[1],
-            ]
-        })
-        .collect();
+    let (centres, displacements) = meshmorph_benches::boundary_sources(n, &points, sources);
     let settings = RbfSettings {
         kernel: Kernel::ThinPlateSpline(ThinPlateSpline { shape: 1.0 }),
         polynomial: Polynomial::Linear,
