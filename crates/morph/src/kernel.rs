@@ -158,8 +158,8 @@ global_kernel!(
     Gaussian,
     "phi = exp(-r^2).",
     None,
-    |r| (-(r * r)).exp(),
-    |r2| (-r2).exp()
+    |r| exp_kernel(-(r * r)),
+    |r2| exp_kernel(-r2)
 );
 
 /// The natural logarithm of a positive, finite, normal `x`, within one ulp: musl's
@@ -233,6 +233,49 @@ pub fn ln_kernel(x: f64) -> f64 {
         .mul_add(z, LG3);
     let r = r.mul_add(z, LG2).mul_add(z, LG1).mul_add(z, 2.0);
     s.mul_add(r, k as f64 * LN2)
+}
+
+/// e^x for the evaluation loops, within 2 machine epsilons relative, for x up to 709;
+/// below -708 it returns e^-708 (about 3e-308) instead of underflowing, which a
+/// kernel value cannot tell from 0. Written without calls or branches so that the
+/// loops vectorise it (libm's `exp` is a call per kernel value): x = k ln 2 + r with
+/// |r| <= ln(2)/2 (k rounded by adding 1.5 2^52, whose low mantissa bits then hold
+/// k), e^r by its Taylor series to r^13 (the remainder is below 1e-17 there), and
+/// 2^k put straight into the exponent bits (Cody and Waite's reduction).
+#[inline(always)]
+#[allow(clippy::excessive_precision)]
+pub fn exp_kernel(x: f64) -> f64 {
+    const LN2_HI: f64 = 6.931_471_803_691_238_164_90e-1;
+    const LN2_LO: f64 = 1.908_214_929_270_587_700_02e-10;
+    const SHIFT: f64 = 6_755_399_441_055_744.0; // 1.5 * 2^52
+    let x = if x < -708.0 { -708.0 } else { x };
+    let x = if x > 709.0 { 709.0 } else { x };
+    let t = x.mul_add(std::f64::consts::LOG2_E, SHIFT);
+    let k = t - SHIFT;
+    let r = k.mul_add(-LN2_LO, k.mul_add(-LN2_HI, x));
+    // 1/n! for n = 13 down to 2.
+    const C: [f64; 12] = [
+        1.0 / 6_227_020_800.0,
+        1.0 / 479_001_600.0,
+        1.0 / 39_916_800.0,
+        1.0 / 3_628_800.0,
+        1.0 / 362_880.0,
+        1.0 / 40_320.0,
+        1.0 / 5_040.0,
+        1.0 / 720.0,
+        1.0 / 120.0,
+        1.0 / 24.0,
+        1.0 / 6.0,
+        0.5,
+    ];
+    let mut p = C[0];
+    for c in &C[1..] {
+        p = p.mul_add(r, *c);
+    }
+    let p = p.mul_add(r, 1.0).mul_add(r, 1.0);
+    // k + 1023 into the exponent field: t's bits are SHIFT's plus k.
+    let scale = f64::from_bits(t.to_bits().wrapping_sub(SHIFT.to_bits()).wrapping_add(1023) << 52);
+    p * scale
 }
 
 macro_rules! wendland {
@@ -455,6 +498,20 @@ mod tests {
         assert!(worst <= 3.0, "{worst} epsilons");
         assert_eq!(ln_kernel(1.0), 0.0);
         assert!(ln_kernel(0.0).is_finite());
+    }
+
+    #[test]
+    fn kernel_exp_is_within_two_epsilons_of_libm() {
+        let mut worst: f64 = 0.0;
+        for j in 0..=1_400_000 {
+            let x = -708.0 + j as f64 * 1e-3 + 3.7e-7 * (j % 7) as f64;
+            let (a, b) = (exp_kernel(x), x.exp());
+            worst = worst.max((a - b).abs() / (f64::EPSILON * b));
+        }
+        assert!(worst <= 2.0, "{worst} epsilons");
+        assert_eq!(exp_kernel(0.0), 1.0);
+        assert!(exp_kernel(-1e6) > 0.0 && exp_kernel(-1e6) < 1e-300);
+        assert!(exp_kernel(-f64::INFINITY) < 1e-300);
     }
 
     #[test]
