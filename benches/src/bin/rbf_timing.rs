@@ -1,5 +1,5 @@
-//! Times the thin-plate-spline fit and evaluation in process, for A/B runs of two
-//! builds on a noisy machine: `rbf_timing N SOURCES REPEAT` fits SOURCES boundary
+//! Times an RBF fit and evaluation (thin-plate spline unless KERNEL is given) in process, for A/B runs of two
+//! builds on a noisy machine: `rbf_timing N SOURCES REPEAT [KERNEL]` fits SOURCES boundary
 //! nodes of an N^3-cell block and evaluates at every node REPEAT times, and prints
 //! the minimum and median seconds of each as JSON. RAYON_NUM_THREADS=1 for one core.
 
@@ -15,14 +15,18 @@ fn summary(mut v: Vec<f64>) -> serde_json::Value {
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut args = std::env::args().skip(1);
-    let usage = "usage: rbf_timing N SOURCES REPEAT";
+    let usage = "usage: rbf_timing N SOURCES REPEAT [KERNEL]";
     let n: usize = args.next().ok_or(usage)?.parse()?;
     let sources: usize = args.next().ok_or(usage)?.parse()?;
     let repeat: usize = args.next().ok_or(usage)?.parse::<usize>()?.max(1);
+    let kernel = match args.next() {
+        Some(name) => Kernel::from_name(&name, 1.0, None)?,
+        None => Kernel::ThinPlateSpline(ThinPlateSpline { shape: 1.0 }),
+    };
     let points = meshmorph_benches::hex_block(n).points().to_vec();
     let (centres, displacements) = meshmorph_benches::boundary_sources(n, &points, sources);
     let settings = RbfSettings {
-        kernel: Kernel::ThinPlateSpline(ThinPlateSpline { shape: 1.0 }),
+        kernel,
         polynomial: Polynomial::Linear,
         dimension: 3,
     };
