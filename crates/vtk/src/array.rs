@@ -334,6 +334,16 @@ pub fn decode_indices(bytes: &[u8], scalar: Scalar, big_endian: bool) -> Option<
             }
             Some(v.into_iter().map(|x| x as usize).collect())
         }
+        (Scalar::I32, false) => {
+            let v: Vec<i32> = bytes
+                .chunks_exact(4)
+                .map(|c| i32::from_le_bytes(c.try_into().unwrap_or_default()))
+                .collect();
+            if v.iter().any(|&x| x < 0) {
+                return None;
+            }
+            Some(v.into_iter().map(|x| x as usize).collect())
+        }
         _ => decode_raw(bytes, scalar, big_endian, bytes.len() / scalar.size())?
             .into_i64()?
             .into_iter()

@@ -2,8 +2,10 @@
 //!
 //! Uncompressed binary data needs no intermediate buffer: its sizes are known up
 //! front (so are appended offsets), raw bytes are the mesh's own slices (on 64-bit
-//! little-endian hosts `usize` indices and `f64` coordinates are already VTK's
-//! Int64 and Float64), and base64 goes through a streaming encoder. Compressed
+//! little-endian hosts `f64` coordinates are already VTK's Float64), and base64 goes
+//! through a streaming encoder. Connectivity and offsets are written as Int32 when
+//! every value fits, as VTK's readers and meshio take either: a third fewer bytes for
+//! a hexahedral mesh, and writing is mostly the operating system copying bytes. Compressed
 //! arrays are packed first, since their block sizes lead the data. Polydata goes
 //! through the general writer in `xml`, which has to reorder cells.
 
@@ -23,6 +25,9 @@ enum Source<'a> {
     I64(&'a [i64]),
     /// Non-negative indices or ids, written as Int64.
     Usize(Vec<&'a [usize]>),
+    /// Non-negative indices below 2^31, written as Int32.
+    UsizeAsI32(Vec<&'a [usize]>),
+    OwnedI32(Vec<i32>),
     U64(Vec<&'a [u64]>),
     U8(Vec<u8>),
     OwnedI64(Vec<i64>),
@@ -39,6 +44,7 @@ impl Source<'_> {
         match self {
             Source::F64(_) | Source::Points(_) => Scalar::F64,
             Source::U8(_) => Scalar::U8,
+            Source::UsizeAsI32(_) | Source::OwnedI32(_) => Scalar::I32,
             _ => Scalar::I64,
         }
     }
@@ -48,7 +54,8 @@ impl Source<'_> {
             Source::F64(v) => v.len(),
             Source::Points(v) => v.len() * 3,
             Source::I64(v) => v.len(),
-            Source::Usize(parts) => parts.iter().map(|p| p.len()).sum(),
+            Source::Usize(parts) | Source::UsizeAsI32(parts) => parts.iter().map(|p| p.len()).sum(),
+            Source::OwnedI32(v) => v.len(),
             Source::U64(parts) => parts.iter().map(|p| p.len()).sum(),
             Source::U8(v) => v.len(),
             Source::OwnedI64(v) => v.len(),
@@ -74,6 +81,8 @@ impl Source<'_> {
             Source::Usize(parts) => parts
                 .iter()
                 .try_for_each(|p| out.write_all(bytemuck::cast_slice(p))),
+            Source::UsizeAsI32(parts) => write_i32(parts, out),
+            Source::OwnedI32(v) => out.write_all(bytemuck::cast_slice(v)),
             Source::U8(v) => out.write_all(v),
         }
     }
@@ -107,6 +116,11 @@ impl Source<'_> {
                     .map(|&x| (x as u64).to_le_bytes()),
                 out,
             ),
+            Source::UsizeAsI32(parts) => write_i32(parts, out),
+            Source::OwnedI32(v) => {
+                let le: Vec<i32> = v.iter().map(|x| x.to_le()).collect();
+                out.write_all(bytemuck::cast_slice(&le))
+            }
             Source::U8(v) => out.write_all(v),
         }
     }
@@ -146,7 +160,7 @@ impl Source<'_> {
                     flush(&mut line, out)?;
                 }
             }
-            Source::Usize(parts) => {
+            Source::Usize(parts) | Source::UsizeAsI32(parts) => {
                 for x in parts.iter().flat_map(|p| p.iter()) {
                     let _ = write!(line, "{x} ");
                     flush(&mut line, out)?;
@@ -154,6 +168,12 @@ impl Source<'_> {
             }
             Source::U64(parts) => {
                 for x in parts.iter().flat_map(|p| p.iter()) {
+                    let _ = write!(line, "{x} ");
+                    flush(&mut line, out)?;
+                }
+            }
+            Source::OwnedI32(v) => {
+                for x in v {
                     let _ = write!(line, "{x} ");
                     flush(&mut line, out)?;
                 }
@@ -174,6 +194,20 @@ impl Source<'_> {
         self.write_bytes(&mut data)?;
         Ok(pack_binary(&data, zlib))
     }
+}
+
+/// Indices as little-endian Int32, converted in 64 KiB pieces (a loop the compiler
+/// vectorises; a byte at a time was slower than writing Int64 straight from memory).
+fn write_i32(parts: &[&[usize]], out: &mut dyn Write) -> std::io::Result<()> {
+    let mut buf: Vec<i32> = Vec::with_capacity(1 << 14);
+    for part in parts {
+        for chunk in part.chunks(1 << 14) {
+            buf.clear();
+            buf.extend(chunk.iter().map(|&x| (x as i32).to_le()));
+            out.write_all(bytemuck::cast_slice(&buf))?;
+        }
+    }
+    Ok(())
 }
 
 /// The arrays of a mesh, as VTK lays them out.
@@ -237,16 +271,27 @@ fn arrays(mesh: &Mesh) -> (Vec<Array<'_>>, Vec<Array<'_>>, Array<'_>, Vec<Array<
             }
         }
     }
+    // Connectivity holds point indices, offsets run to its length.
+    let narrow = mesh.points().len() <= i32::MAX as usize && end <= i32::MAX as i64;
+    let connectivity: Vec<&[usize]> = mesh.cells().iter().map(|b| b.connectivity()).collect();
     let mut cells = vec![
         Array {
             name: "connectivity".into(),
             components: 1,
-            source: Source::Usize(mesh.cells().iter().map(|b| b.connectivity()).collect()),
+            source: if narrow {
+                Source::UsizeAsI32(connectivity)
+            } else {
+                Source::Usize(connectivity)
+            },
         },
         Array {
             name: "offsets".into(),
             components: 1,
-            source: Source::OwnedI64(offsets),
+            source: if narrow {
+                Source::OwnedI32(offsets.iter().map(|&o| o as i32).collect())
+            } else {
+                Source::OwnedI64(offsets)
+            },
         },
         Array {
             name: "types".into(),
@@ -429,4 +474,54 @@ fn encode_packed(p: &[u8], out: &mut dyn Write) -> std::io::Result<()> {
         e.finish()?;
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use meshmorph_core::{CellBlock, MeshParts};
+
+    /// Indices that fit are written as Int32 in every encoding, and read back as
+    /// they were.
+    #[test]
+    fn connectivity_and_offsets_are_int32_and_read_back() {
+        let points: Vec<[f64; 3]> = (0..12)
+            .map(|i| [(i % 2) as f64, ((i / 2) % 2) as f64, (i / 4) as f64])
+            .collect();
+        let hexes = vec![0, 1, 3, 2, 4, 5, 7, 6, 4, 5, 7, 6, 8, 9, 11, 10];
+        let mesh = Mesh::try_new(MeshParts {
+            points,
+            cells: vec![
+                CellBlock::new(CellType::Hexahedron, hexes.clone()).expect("hexes"),
+                CellBlock::new(CellType::Tetra, vec![8, 9, 10, 11]).expect("tet"),
+            ],
+            ..MeshParts::default()
+        })
+        .expect("mesh");
+        for (enc, zlib) in [
+            (XmlEncoding::Ascii, false),
+            (XmlEncoding::Base64, false),
+            (XmlEncoding::Base64, true),
+            (XmlEncoding::Raw, false),
+            (XmlEncoding::Raw, true),
+            (XmlEncoding::AppendedBase64, false),
+        ] {
+            let mut out = Vec::new();
+            write_vtu(&mesh, &mut out, enc, zlib).expect("write");
+            let text = String::from_utf8_lossy(&out);
+            for name in ["connectivity", "offsets"] {
+                assert!(
+                    text.contains(&format!("type=\"Int32\" Name=\"{name}\"")),
+                    "{enc:?} {zlib}: {name}"
+                );
+            }
+            let back = crate::read_xml(&out)
+                .and_then(|g| g.into_mesh().map_err(|m| FormatError::at_byte(0, None, m)))
+                .expect("read");
+            assert_eq!(back.cells().len(), 2, "{enc:?} {zlib}");
+            assert_eq!(back.cells()[0].connectivity(), &hexes[..]);
+            assert_eq!(back.cells()[1].connectivity(), &[8, 9, 10, 11]);
+            assert_eq!(back.points(), mesh.points());
+        }
+    }
 }
