@@ -226,6 +226,26 @@ pub fn unpack_binary(
             .ok_or_else(short)?;
         return Ok((std::borrow::Cow::Borrowed(data), h + n));
     }
+    let layout = zlib_layout(bytes, header, big_endian)?;
+    let mut out = vec![0u8; layout.total];
+    inflate_blocks(bytes, &layout, &mut out)?;
+    Ok((std::borrow::Cow::Owned(out), layout.end))
+}
+
+/// Where a compressed array's blocks lie (VTK's zlib layout: block count, block size,
+/// last block's size, then each block's compressed size).
+struct ZlibLayout {
+    total: usize,
+    block_size: usize,
+    starts: Vec<usize>,
+    sizes: Vec<usize>,
+    /// Where the array's bytes end.
+    end: usize,
+}
+
+fn zlib_layout(bytes: &[u8], header: Scalar, big_endian: bool) -> Result<ZlibLayout, String> {
+    let h = header.size();
+    let short = || "the binary array ends before its header says".to_string();
     let blocks = read_header_int(bytes, 0, header, big_endian).ok_or_else(short)?;
     let block_size = read_header_int(bytes, h, header, big_endian).ok_or_else(short)?;
     let last_size = read_header_int(bytes, 2 * h, header, big_endian).ok_or_else(short)?;
@@ -269,12 +289,28 @@ pub fn unpack_binary(
             "the compressed array's header claims {total} bytes from {compressed} compressed"
         ));
     }
-    // Blocks are independent streams: inflate them in parallel, each into its own
-    // slice of the output.
-    let mut out = vec![0u8; total];
     let chunk = block_size.max(1);
-    out.par_chunks_mut(chunk)
-        .zip(starts.par_iter().zip(sizes.par_iter()))
+    if total.div_ceil(chunk) != blocks && total > 0 {
+        return Err(format!(
+            "the compressed array has {blocks} blocks, its sizes make {}",
+            total.div_ceil(chunk)
+        ));
+    }
+    Ok(ZlibLayout {
+        total,
+        block_size,
+        starts,
+        sizes,
+        end,
+    })
+}
+
+/// Blocks are independent streams: inflate them in parallel, each into its own slice
+/// of `out` (`layout.total` bytes).
+fn inflate_blocks(bytes: &[u8], layout: &ZlibLayout, out: &mut [u8]) -> Result<(), String> {
+    debug_assert_eq!(out.len(), layout.total);
+    out.par_chunks_mut(layout.block_size.max(1))
+        .zip(layout.starts.par_iter().zip(layout.sizes.par_iter()))
         .try_for_each(|(dst, (&start, &size))| -> Result<(), String> {
             let src = &bytes[start..start + size];
             let mut inflate = flate2::Decompress::new(true);
@@ -288,15 +324,28 @@ pub fn unpack_binary(
                 ));
             }
             Ok(())
-        })?;
-    if out.len().div_ceil(chunk) != blocks && total > 0 {
+        })
+}
+
+/// A compressed array's values inflated straight into a vector of `T` (native byte
+/// order assumed by the caller), saving the byte buffer and its copy that
+/// [`unpack_binary`] then needs: for a 100 k-cell mesh, 8.7 MB written twice.
+pub fn unpack_zlib_as<T: bytemuck::Pod>(
+    bytes: &[u8],
+    header: Scalar,
+    big_endian: bool,
+) -> Result<Vec<T>, String> {
+    let layout = zlib_layout(bytes, header, big_endian)?;
+    let size = std::mem::size_of::<T>();
+    if layout.total % size != 0 {
         return Err(format!(
-            "the compressed array has {blocks} blocks, its sizes make {}",
-            out.len().div_ceil(chunk)
+            "{} bytes are not a whole number of {size}-byte values",
+            layout.total
         ));
     }
-    let at = end;
-    Ok((std::borrow::Cow::Owned(out), at))
+    let mut out = vec![T::zeroed(); layout.total / size];
+    inflate_blocks(bytes, &layout, bytemuck::cast_slice_mut(&mut out))?;
+    Ok(out)
 }
 
 /// Points (three floats each) straight from binary data.

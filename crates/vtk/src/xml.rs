@@ -622,8 +622,45 @@ impl Ctx<'_> {
         .ok_or_else(|| self.fail(a, "bad binary data"))
     }
 
+    /// An inline compressed array inflated straight into native values, when the
+    /// file's byte order is this host's (`None` otherwise: the general path).
+    fn native<T: bytemuck::Pod>(&self, a: &ArrayDesc) -> Result<Option<Vec<T>>, FormatError> {
+        if a.format != "binary" || !self.zlib || self.big_endian || cfg!(target_endian = "big") {
+            return Ok(None);
+        }
+        let fail = |m: String| err_at(self.data, a.byte_pos, &format!("DataArray {:?}", a.name), m);
+        let raw = decode_base64(&self.data[a.text.clone()]).map_err(fail)?;
+        crate::array::unpack_zlib_as::<T>(&raw, self.header, false)
+            .map(Some)
+            .map_err(fail)
+    }
+
     fn indices(&self, a: &ArrayDesc, count: Option<usize>) -> Result<Vec<usize>, FormatError> {
         let bad = || self.fail(a, "indices must be non-negative integers");
+        let wrong = |n: usize| {
+            self.fail(
+                a,
+                format!("{} values expected, {n} found", count.unwrap_or(0)),
+            )
+        };
+        // Compressed Int64 and Int32 (what VTK, meshio and meshmorph write): no byte
+        // buffer between zlib and the indices.
+        let native = match a.scalar {
+            Scalar::I64 => self.native::<i64>(a)?,
+            Scalar::I32 => self
+                .native::<i32>(a)?
+                .map(|v| v.into_iter().map(i64::from).collect()),
+            _ => None,
+        };
+        if let Some(v) = native {
+            if count.is_some_and(|c| c != v.len()) {
+                return Err(wrong(v.len()));
+            }
+            if v.iter().any(|&x| x < 0) {
+                return Err(bad());
+            }
+            return Ok(v.into_iter().map(|x| x as usize).collect());
+        }
         if let Some(v) = self.file_direct::<i64>(a, Scalar::I64)? {
             if count.is_some_and(|c| c != v.len()) || v.iter().any(|&x| x < 0) {
                 return Err(if v.iter().any(|&x| x < 0) {
@@ -657,6 +694,14 @@ impl Ctx<'_> {
                 return Err(self.fail(a, format!("{count} points expected, {} found", v.len())));
             }
             return Ok(v);
+        }
+        if a.scalar == Scalar::F64 && a.components == 3 {
+            if let Some(v) = self.native::<[f64; 3]>(a)? {
+                if v.len() != count {
+                    return Err(self.fail(a, format!("{count} points expected, {} found", v.len())));
+                }
+                return Ok(v);
+            }
         }
         let Some(bytes) = self.binary(a)? else {
             let v = self.values(a, Some(count * 3))?.into_f64();
