@@ -162,6 +162,23 @@ global_kernel!(
     |r2| exp_kernel(-r2)
 );
 
+// fdlibm's minimax coefficients for log(1 + f) = 2s + s R(s^2), s = f / (2 + f),
+// as musl and fdlibm publish them; used by `ln` and `ln_kernel`.
+#[allow(clippy::excessive_precision)]
+const LG1: f64 = 6.666_666_666_666_735_130e-1;
+#[allow(clippy::excessive_precision)]
+const LG2: f64 = 3.999_999_999_940_941_908e-1;
+#[allow(clippy::excessive_precision)]
+const LG3: f64 = 2.857_142_874_366_239_149e-1;
+#[allow(clippy::excessive_precision)]
+const LG4: f64 = 2.222_219_843_214_978_396e-1;
+#[allow(clippy::excessive_precision)]
+const LG5: f64 = 1.818_357_216_161_805_012e-1;
+#[allow(clippy::excessive_precision)]
+const LG6: f64 = 1.531_383_769_920_937_332e-1;
+#[allow(clippy::excessive_precision)]
+const LG7: f64 = 1.479_819_860_511_658_591e-1;
+
 /// The natural logarithm of a positive, finite, normal `x`, within one ulp: musl's
 /// `log` (after fdlibm), written without calls or branches so that the evaluation
 /// loops inline and vectorise it (libm's `log` is a call per kernel value and was
@@ -172,13 +189,6 @@ global_kernel!(
 pub fn ln(x: f64) -> f64 {
     const LN2_HI: f64 = 6.931_471_803_691_238_164_90e-1;
     const LN2_LO: f64 = 1.908_214_929_270_587_700_02e-10;
-    const LG1: f64 = 6.666_666_666_666_735_130e-1;
-    const LG2: f64 = 3.999_999_999_940_941_908e-1;
-    const LG3: f64 = 2.857_142_874_366_239_149e-1;
-    const LG4: f64 = 2.222_219_843_214_978_396e-1;
-    const LG5: f64 = 1.818_357_216_161_805_012e-1;
-    const LG6: f64 = 1.531_383_769_920_937_332e-1;
-    const LG7: f64 = 1.479_819_860_511_658_591e-1;
     let bits = x.to_bits();
     // Reduce x to 2^k (1 + f) with sqrt(2)/2 < 1 + f < sqrt(2).
     let mut hx = (bits >> 32) as u32;
@@ -208,13 +218,6 @@ pub fn ln(x: f64) -> f64 {
 #[allow(clippy::excessive_precision)]
 pub fn ln_kernel(x: f64) -> f64 {
     const LN2: f64 = std::f64::consts::LN_2;
-    const LG1: f64 = 6.666_666_666_666_735_130e-1;
-    const LG2: f64 = 3.999_999_999_940_941_908e-1;
-    const LG3: f64 = 2.857_142_874_366_239_149e-1;
-    const LG4: f64 = 2.222_219_843_214_978_396e-1;
-    const LG5: f64 = 1.818_357_216_161_805_012e-1;
-    const LG6: f64 = 1.531_383_769_920_937_332e-1;
-    const LG7: f64 = 1.479_819_860_511_658_591e-1;
     // x = 2^k m with sqrt(2)/2 <= m < sqrt(2): offset the word so that mantissas
     // from sqrt(2) up carry into the exponent, and take the exponent's bias off in the
     // same addition (the mask below drops the exponent field either way).

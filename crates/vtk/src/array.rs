@@ -371,28 +371,22 @@ pub fn decode_points(bytes: &[u8], scalar: Scalar, big_endian: bool) -> Option<V
 
 /// Non-negative integers straight from binary data (`None` if one is negative).
 pub fn decode_indices(bytes: &[u8], scalar: Scalar, big_endian: bool) -> Option<Vec<usize>> {
+    // Little-endian Int64 and Int32: one vectorised pass for the sign, then a cast.
+    macro_rules! little_endian {
+        ($t:ty) => {{
+            let v: Vec<$t> = bytes
+                .chunks_exact(std::mem::size_of::<$t>())
+                .map(|c| <$t>::from_le_bytes(c.try_into().unwrap_or_default()))
+                .collect();
+            if v.iter().any(|&x| x < 0) {
+                return None;
+            }
+            Some(v.into_iter().map(|x| x as usize).collect())
+        }};
+    }
     match (scalar, big_endian) {
-        (Scalar::I64, false) => {
-            let v: Vec<i64> = bytes
-                .chunks_exact(8)
-                .map(|c| i64::from_le_bytes(c.try_into().unwrap_or_default()))
-                .collect();
-            // One vectorised pass for the sign, then a free reinterpretation.
-            if v.iter().any(|&x| x < 0) {
-                return None;
-            }
-            Some(v.into_iter().map(|x| x as usize).collect())
-        }
-        (Scalar::I32, false) => {
-            let v: Vec<i32> = bytes
-                .chunks_exact(4)
-                .map(|c| i32::from_le_bytes(c.try_into().unwrap_or_default()))
-                .collect();
-            if v.iter().any(|&x| x < 0) {
-                return None;
-            }
-            Some(v.into_iter().map(|x| x as usize).collect())
-        }
+        (Scalar::I64, false) => little_endian!(i64),
+        (Scalar::I32, false) => little_endian!(i32),
         _ => decode_raw(bytes, scalar, big_endian, bytes.len() / scalar.size())?
             .into_i64()?
             .into_iter()
