@@ -386,10 +386,11 @@ enum NodeIndex {
 impl NodeIndex {
     fn new(ids: &[u64]) -> Self {
         let first = ids.first().copied().unwrap_or(1);
+        // checked: ids are data, and one near u64::MAX must not overflow.
         if ids
             .iter()
             .enumerate()
-            .all(|(i, &id)| id == first + i as u64)
+            .all(|(i, &id)| first.checked_add(i as u64) == Some(id))
         {
             return NodeIndex::Consecutive {
                 first,
@@ -605,5 +606,8 @@ mod tests {
         assert!(matches!(gappy, NodeIndex::Map(_)));
         assert_eq!(range(&gappy, 3, 8), vec![1, 0]);
         assert_eq!(range(&NodeIndex::new(&[]), 1, 10), Vec::<usize>::new());
+        let top = NodeIndex::new(&[u64::MAX, 1]);
+        assert!(matches!(top, NodeIndex::Map(_)));
+        assert_eq!(range(&top, u64::MAX - 1, u64::MAX), vec![0]);
     }
 }
