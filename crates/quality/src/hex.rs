@@ -325,22 +325,11 @@ pub fn jacobian(p: &[V]) -> f64 {
     clamp(j)
 }
 
+/// The least of det / (|x| |y| |z|) over the centre's frame and the eight corners';
+/// VERDICT_DBL_MAX when a frame has a zero-length edge.
 #[inline]
 pub fn scaled_jacobian(p: &[V]) -> f64 {
-    let [a, b, c] = axes(p);
-    let mut least = VERDICT_DBL_MAX;
-    let frames = std::iter::once((a, b, c)).chain(corners(p));
-    for (x, y, z) in frames {
-        let (l1, l2, l3) = (len2(x), len2(y), len2(z));
-        if l1 <= VERDICT_DBL_MIN || l2 <= VERDICT_DBL_MIN || l3 <= VERDICT_DBL_MIN {
-            return VERDICT_DBL_MAX;
-        }
-        let v = det(x, y, z) / (l1 * l2 * l3).sqrt();
-        if v < least {
-            least = v;
-        }
-    }
-    clamp(least)
+    scaled_jacobian_and_inverted(p).0
 }
 
 /// [`scaled_jacobian`] and whether a corner Jacobian is not positive (the inverted
