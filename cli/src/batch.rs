@@ -170,7 +170,7 @@ pub(crate) fn run(registry: &Registry, job: &Job) -> anyhow::Result<ExitCode> {
                     .unwrap_or_else(|e| e.into_inner())
                     .push(Failed {
                         input: file.display().to_string(),
-                        error: format!("{e:#}"),
+                        error: crate::error_text(&e),
                     }),
             }
             bar.set_message(file.display().to_string());

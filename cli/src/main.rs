@@ -141,6 +141,9 @@ enum Command {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
+    if let Err(e) = meshmorph_io::remove_temporaries_on_signals() {
+        eprintln!("meshmorph: warning: temporaries will not be removed on signals: {e}");
+    }
     let registry = Registry::default();
     let result = match cli.command {
         Command::Convert {
@@ -204,10 +207,28 @@ fn main() -> ExitCode {
     match result {
         Ok(code) => code,
         Err(e) => {
-            eprintln!("meshmorph: {e:#}");
+            eprintln!("meshmorph: {}", error_text(&e));
             ExitCode::from(2)
         }
     }
+}
+
+/// An error and its causes on one line, each said once: library errors often show
+/// their source in their own message already (`path: No such file`), and anyhow's
+/// `{:#}` would repeat it.
+pub(crate) fn error_text(e: &anyhow::Error) -> String {
+    let mut text = String::new();
+    for cause in e.chain() {
+        let part = cause.to_string();
+        if text.contains(&part) {
+            continue;
+        }
+        if !text.is_empty() {
+            text.push_str(": ");
+        }
+        text.push_str(&part);
+    }
+    text
 }
 
 /// Say so when a volume mesh goes to a surface format (its boundary is written).
@@ -245,9 +266,13 @@ fn convert(
 ) -> anyhow::Result<ExitCode> {
     let options = parse_options(options)?;
     let read_options = parse_options(read_options)?;
-    let mesh = registry.read_with(input, from, &read_options)?;
+    let mut run = meshmorph_io::Outputs::new();
+    run.input(input)?;
+    let out = run.output(output)?;
+    let mesh = registry.read_into_run(&mut run, input, from, &read_options)?;
     note_surface(registry, &mesh, output, to);
-    registry.write(&mesh, output, to, &options)?;
+    registry.stage(&mesh, &mut run, out, to, &options)?;
+    run.commit()?;
     if output != Path::new("-") {
         eprintln!(
             "{} -> {}: {} points, {} cells",

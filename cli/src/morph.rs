@@ -10,7 +10,7 @@ use std::time::Instant;
 
 use anyhow::{anyhow, bail, Context};
 use meshmorph_core::Mesh;
-use meshmorph_io::Registry;
+use meshmorph_io::{OutputId, Outputs, Registry};
 use meshmorph_morph::fem;
 use meshmorph_morph::spec::{MotionSpec, Resources, SpecFile};
 use meshmorph_morph::{BoundaryMotion, Kernel, Method, Motion, Polynomial, RbfSettings};
@@ -415,12 +415,13 @@ pub(crate) fn morph_mesh(
 /// RBF-MSA's background nodes, when `--background` names a mesh.
 pub(crate) fn background_points(
     registry: &Registry,
+    run: &mut Outputs,
     args: &MethodArgs,
 ) -> anyhow::Result<Option<Vec<[f64; 3]>>> {
     let Some(path) = &args.background else {
         return Ok(None);
     };
-    let mesh = registry.read_with(path, None, &Default::default())?;
+    let mesh = registry.read_into_run(run, path, None, &Default::default())?;
     if mesh.points().is_empty() {
         bail!("{}: the background has no points", path.display());
     }
@@ -430,11 +431,14 @@ pub(crate) fn background_points(
 /// The motion from a spec file, with the files it names loaded (relative to it).
 pub(crate) fn motion_from_spec(
     registry: &Registry,
+    run: &mut Outputs,
     path: &Path,
     mesh: &Mesh,
     steps: Option<usize>,
 ) -> anyhow::Result<BoundaryMotion> {
-    let text = std::fs::read_to_string(path).with_context(|| format!("{}", path.display()))?;
+    run.input(path)?;
+    let text = meshmorph_core::files::read_input_text(path)
+        .with_context(|| format!("{}", path.display()))?;
     let spec = MotionSpec::from_toml(&text).map_err(|e| anyhow!("{}: {e}", path.display()))?;
     let base = path.parent().unwrap_or(Path::new("."));
     let mut resources = Resources::default();
@@ -442,13 +446,14 @@ pub(crate) fn motion_from_spec(
         match file {
             SpecFile::Displacements(f) => {
                 let full = base.join(&f);
+                run.input(&full)?;
                 resources
                     .displacements
                     .insert(f, read_displacements(&full)?);
             }
             SpecFile::Surface(f) => {
                 let full = base.join(&f);
-                let surface = registry.read(&full, None)?;
+                let surface = registry.read_into_run(run, &full, None, &Default::default())?;
                 let surface = meshmorph_core::surface::as_surface(&surface)?;
                 let triangles = meshmorph_core::surface::triangles(&surface);
                 let t = meshmorph_morph::surface::TriangleSurface::new(
@@ -470,8 +475,10 @@ fn read_displacements(path: &Path) -> anyhow::Result<Vec<(u64, [f64; 3])>> {
         .has_headers(false)
         .trim(csv::Trim::All)
         .comment(Some(b'#'))
-        .from_path(path)
-        .with_context(|| format!("{}", path.display()))?;
+        .from_reader(
+            meshmorph_core::files::open_input(path)
+                .with_context(|| format!("{}", path.display()))?,
+        );
     let mut rows = Vec::new();
     for (i, record) in reader.records().enumerate() {
         let record = record.with_context(|| format!("{}", path.display()))?;
@@ -632,6 +639,9 @@ fn write_deck(
     output: &Path,
     mesh: &Mesh,
     options: &meshmorph_core::WriteOptions,
+    run: &mut Outputs,
+    out: OutputId,
+    replace_copies: bool,
 ) -> anyhow::Result<()> {
     let ids = mesh
         .point_ids()
@@ -647,18 +657,17 @@ fn write_deck(
         .first()
         .is_some_and(|p| !p.as_os_str().is_empty());
     if from_file && options.get("field").is_none() {
-        let patch = meshmorph_nastran::patch_grid_positions(&deck, output, |id| {
-            position.get(&id).copied()
-        })?;
-        for f in &patch.files {
-            meshmorph_io::write_atomically(&f.output, |w| {
-                w.write_all(&f.text)
-                    .map_err(|e| meshmorph_core::FormatError::Io {
-                        path: Some(f.output.clone()),
-                        source: e,
-                    })
-            })?;
-            if f.output != output {
+        let patch = meshmorph_nastran::patch_grid_positions(
+            &deck,
+            output,
+            |id| position.get(&id).copied(),
+            |p| run.is_free(p, replace_copies),
+        )?;
+        for (k, f) in patch.files.iter().enumerate() {
+            // The output first, then the copies of included files.
+            let id = if k == 0 { out } else { run.output(&f.output)? };
+            run.stage_bytes(id, &f.text)?;
+            if k > 0 {
                 eprintln!(
                     "{} -> {} (an included file with moved GRIDs)",
                     f.source.display(),
@@ -687,7 +696,7 @@ fn write_deck(
         "free" => meshmorph_nastran::FieldFormat::Free,
         _ => meshmorph_nastran::FieldFormat::Small,
     };
-    meshmorph_io::write_atomically(output, |w| {
+    run.stage(out, |w| {
         meshmorph_nastran::write_bulk_data(&deck, w, format).map_err(|e| {
             meshmorph_core::FormatError::Io {
                 path: Some(output.to_path_buf()),
@@ -730,7 +739,7 @@ fn print_quality(label: &str, q: &meshmorph_quality::Summary) {
 }
 
 /// `-o`, or with `--in-place` the input's name with `.morphed` before its
-/// extension; never the input itself unless `--overwrite`.
+/// extension (the run's [`Outputs`] refuses the input itself unless `--overwrite`).
 fn output_path(args: &MorphArgs) -> anyhow::Result<PathBuf> {
     let output = match (&args.output, args.in_place) {
         (Some(o), _) => o.clone(),
@@ -751,28 +760,50 @@ fn output_path(args: &MorphArgs) -> anyhow::Result<PathBuf> {
         }
         (None, false) => bail!("give -o OUTPUT or --in-place"),
     };
-    let same = match (output.canonicalize(), args.input.canonicalize()) {
-        (Ok(a), Ok(b)) => a == b,
-        _ => false,
-    };
-    if same && !args.overwrite {
-        bail!(
-            "{} is the input: refusing to write over it (use --overwrite, or -o elsewhere)",
-            output.display()
-        );
-    }
     Ok(output)
+}
+
+/// Declare the output `path` of `run`, with the hint a morph's user needs when it is
+/// the input.
+fn declare_output(run: &mut Outputs, path: &Path) -> anyhow::Result<OutputId> {
+    run.output(path).map_err(|e| match e.kind {
+        meshmorph_io::FileErrorKind::IsInput(_) => {
+            anyhow!("{e} (--overwrite allows it; or write elsewhere with -o)")
+        }
+        _ => e.into(),
+    })
 }
 
 pub fn run(registry: &Registry, args: &MorphArgs) -> anyhow::Result<ExitCode> {
     let output = output_path(args)?;
     let read_options = crate::parse_options(&args.read_options)?;
     let options = crate::parse_options(&args.options)?;
+    // Every file the run reads and writes, checked before any work.
+    let mut run = Outputs::new();
+    run.input(&args.input)?;
+    for path in [&args.motion, &args.how.background].into_iter().flatten() {
+        run.input(path)?;
+    }
+    if args.overwrite {
+        run.allow_replacing(&args.input);
+    }
+    let out_id = declare_output(&mut run, &output)?;
+    let report_id = args
+        .report
+        .as_ref()
+        .map(|p| declare_output(&mut run, p))
+        .transpose()?;
+    let f06_id = args
+        .f06
+        .as_ref()
+        .map(|p| declare_output(&mut run, p))
+        .transpose()?;
     let started = Instant::now();
-    let mut mesh = registry.read_with(&args.input, args.from.as_deref(), &read_options)?;
+    let mut mesh =
+        registry.read_into_run(&mut run, &args.input, args.from.as_deref(), &read_options)?;
     let read_seconds = started.elapsed().as_secs_f64();
     let dimension = mesh.dimension() as usize;
-    let background = background_points(registry, &args.how)?;
+    let background = background_points(registry, &mut run, &args.how)?;
     let method = chosen(&args.method, &args.how, dimension, background)?;
     let in_format = if args.input == Path::new("-") {
         ""
@@ -806,7 +837,7 @@ pub fn run(registry: &Registry, args: &MorphArgs) -> anyhow::Result<ExitCode> {
     };
     let motion_started = Instant::now();
     let mut motion = match (&args.motion, &deck) {
-        (Some(spec), _) => motion_from_spec(registry, spec, &mesh, args.steps)?,
+        (Some(spec), _) => motion_from_spec(registry, &mut run, spec, &mesh, args.steps)?,
         (None, Some(deck)) => motion_from_deck(&args.input, deck, &mesh, args)?,
         (None, None) => bail!(
             "{}: without --motion, only a Nastran deck says what moves",
@@ -890,22 +921,24 @@ pub fn run(registry: &Registry, args: &MorphArgs) -> anyhow::Result<ExitCode> {
     let write = || -> anyhow::Result<f64> {
         let started = Instant::now();
         if let (true, Some(deck)) = (deck_back, deck) {
-            write_deck(deck, &output, &mesh, &options)?;
+            write_deck(
+                deck,
+                &output,
+                &mesh,
+                &options,
+                &mut run,
+                out_id,
+                args.overwrite,
+            )?;
         } else if in_format == "fluent" && out_format == "fluent" && output != Path::new("-") {
             // The case as read, with only its node coordinates changed.
-            let data =
-                std::fs::read(&args.input).with_context(|| args.input.display().to_string())?;
+            let data = meshmorph_core::files::read_input(&args.input)
+                .with_context(|| args.input.display().to_string())?;
             let text = meshmorph_fluent::rewrite_coordinates(&data, mesh.points())
                 .map_err(|e| e.in_file(&args.input))?;
-            meshmorph_io::write_atomically(&output, |w| {
-                w.write_all(&text)
-                    .map_err(|e| meshmorph_core::FormatError::Io {
-                        path: Some(output.clone()),
-                        source: e,
-                    })
-            })?;
+            run.stage_bytes(out_id, &text)?;
         } else {
-            registry.write(&mesh, &output, to, &options)?;
+            registry.stage(&mesh, &mut run, out_id, to, &options)?;
         }
         Ok(started.elapsed().as_secs_f64())
     };
@@ -926,7 +959,7 @@ pub fn run(registry: &Registry, args: &MorphArgs) -> anyhow::Result<ExitCode> {
         .iter()
         .map(|d| (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt())
         .fold(0.0, f64::max);
-    if let Some(f06) = &args.f06 {
+    if let (Some(f06), Some(f06_id)) = (&args.f06, f06_id) {
         let ids: Vec<u64> = match mesh.point_ids() {
             Some(ids) => ids.to_vec(),
             None => (1..=mesh.points().len() as u64).collect(),
@@ -939,7 +972,7 @@ pub fn run(registry: &Registry, args: &MorphArgs) -> anyhow::Result<ExitCode> {
                 values: [d[0], d[1], d[2], 0.0, 0.0, 0.0],
             })
             .collect();
-        meshmorph_io::write_atomically(f06, |w| {
+        run.stage(f06_id, |w| {
             meshmorph_nastran::f06::write_displacement_vector(w, "MESHMORPH MORPH", 1, &rows)
                 .map_err(|e| meshmorph_core::FormatError::Io {
                     path: Some(f06.clone()),
@@ -947,7 +980,7 @@ pub fn run(registry: &Registry, args: &MorphArgs) -> anyhow::Result<ExitCode> {
                 })
         })?;
     }
-    if let Some(path) = &args.report {
+    if let Some(report_id) = report_id {
         let r = Report {
             input: args.input.display().to_string(),
             output: output.display().to_string(),
@@ -959,15 +992,11 @@ pub fn run(registry: &Registry, args: &MorphArgs) -> anyhow::Result<ExitCode> {
             quality_after: after.into(),
             distortion,
         };
-        let text = serde_json::to_string_pretty(&r)?;
-        meshmorph_io::write_atomically(path, |w| {
-            w.write_all(text.as_bytes())
-                .map_err(|e| meshmorph_core::FormatError::Io {
-                    path: Some(path.clone()),
-                    source: e,
-                })
-        })?;
+        let text = serde_json::to_string_pretty(&r)? + "\n";
+        run.stage_bytes(report_id, text.as_bytes())?;
     }
+    // Every file of the run at once, or none.
+    run.commit()?;
     eprintln!(
         "{} -> {}: {} method, {} sources ({} sliding), {} centres, max source error {:.2e}, max displacement {:.4e}",
         args.input.display(),

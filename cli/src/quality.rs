@@ -92,7 +92,11 @@ pub(crate) fn quality(registry: &Registry, args: &QualityArgs) -> anyhow::Result
     let read_options = crate::parse_options(&args.read_options)?;
     let options = crate::parse_options(&args.options)?;
     let names = metric_list(&args.metrics);
-    let mesh = registry.read_with(&args.input, args.from.as_deref(), &read_options)?;
+    let mut run = meshmorph_io::Outputs::new();
+    run.input(&args.input)?;
+    let out = run.output(&args.output)?;
+    let mesh =
+        registry.read_into_run(&mut run, &args.input, args.from.as_deref(), &read_options)?;
     let evaluated = meshmorph_quality::evaluate(&mesh, &names)?;
     // Measures no cell of this mesh has (a hexahedron measure on a tet mesh) would
     // be arrays of NaN: leave them out, and say so.
@@ -117,7 +121,8 @@ pub(crate) fn quality(registry: &Registry, args: &QualityArgs) -> anyhow::Result
         })
         .collect();
     let mesh = with_cell_arrays(mesh, kept)?;
-    registry.write(&mesh, &args.output, args.to.as_deref(), &options)?;
+    registry.stage(&mesh, &mut run, out, args.to.as_deref(), &options)?;
+    run.commit()?;
     if args.output != Path::new("-") {
         eprintln!(
             "{} -> {}: {} cells, {} measures (min .. max):",
@@ -140,7 +145,7 @@ fn audit_file(
     read_options: &meshmorph_core::WriteOptions,
     names: &[&str],
     thresholds: &[Threshold],
-) -> FileReport {
+) -> (FileReport, Vec<PathBuf>) {
     let display = path.display().to_string();
     let unreadable = |path: String, error: String| FileReport {
         path,
@@ -149,11 +154,14 @@ fn audit_file(
         failed_checks: Vec::new(),
         audit: None,
     };
-    let mesh = match registry.read_with(path, from, read_options) {
+    // The files this one read (a deck's INCLUDEs), which no output may replace.
+    let mut run = meshmorph_io::Outputs::new();
+    let mesh = match registry.read_into_run(&mut run, path, from, read_options) {
         Ok(m) => m,
-        Err(e) => return unreadable(display, e.to_string()),
+        Err(e) => return (unreadable(display, e.to_string()), Vec::new()),
     };
-    match audit::audit_mesh_against(&mesh, names, thresholds) {
+    let read = run.inputs();
+    let report = match audit::audit_mesh_against(&mesh, names, thresholds) {
         Ok((a, broken)) => {
             let mut failed = Vec::new();
             if a.inverted > 0 {
@@ -173,15 +181,22 @@ fn audit_file(
             }
         }
         Err(e) => unreadable(display, e.to_string()),
-    }
+    };
+    (report, read)
 }
 
-pub(crate) fn write_text(path: &Path, text: &str) -> anyhow::Result<()> {
-    meshmorph_io::write_atomically(path, |w| {
-        w.write_all(text.as_bytes())?;
-        Ok(())
-    })?;
-    Ok(())
+/// The outputs `paths` of `run`, declared (`-` is left to the caller, who prints it).
+pub(crate) fn declare_outputs(
+    run: &mut meshmorph_io::Outputs,
+    paths: &[Option<&PathBuf>],
+) -> anyhow::Result<Vec<Option<meshmorph_io::OutputId>>> {
+    paths
+        .iter()
+        .map(|p| match p {
+            Some(p) if p.as_os_str() != "-" => Ok(Some(run.output(p)?)),
+            _ => Ok(None),
+        })
+        .collect()
 }
 
 fn csv_text(report: &Report) -> anyhow::Result<String> {
@@ -312,6 +327,15 @@ pub(crate) fn audit(registry: &Registry, args: &AuditArgs) -> anyhow::Result<Exi
     if files.is_empty() {
         anyhow::bail!("no mesh files found");
     }
+    let mut run = meshmorph_io::Outputs::new();
+    for f in &files {
+        // A file that is no file (a FIFO) is reported with the audit's results.
+        let _ = run.input(f);
+    }
+    let outputs = declare_outputs(
+        &mut run,
+        &[args.json.as_ref(), args.csv.as_ref(), args.html.as_ref()],
+    )?;
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(args.jobs.unwrap_or(0))
         .build()?;
@@ -324,7 +348,7 @@ pub(crate) fn audit(registry: &Registry, args: &AuditArgs) -> anyhow::Result<Exi
     let reports = Mutex::new(Vec::with_capacity(files.len()));
     pool.install(|| {
         files.par_iter().enumerate().for_each(|(k, file)| {
-            let r = audit_file(
+            let (r, read) = audit_file(
                 registry,
                 file,
                 args.from.as_deref(),
@@ -335,29 +359,34 @@ pub(crate) fn audit(registry: &Registry, args: &AuditArgs) -> anyhow::Result<Exi
             reports
                 .lock()
                 .unwrap_or_else(|e| e.into_inner())
-                .push((k, r));
+                .push((k, r, read));
             bar.set_message(file.display().to_string());
             bar.inc(1);
         });
     });
     bar.finish_and_clear();
     let mut reports = reports.into_inner().unwrap_or_else(|e| e.into_inner());
-    reports.sort_by_key(|(k, _)| *k);
-    let report = Report::new(reports.into_iter().map(|(_, r)| r).collect());
-    let json_to_stdout = args.json.as_deref() == Some(Path::new("-"));
-    if let Some(path) = &args.json {
-        let text = serde_json::to_string_pretty(&report)?;
-        if json_to_stdout {
-            outln!("{text}");
-        } else {
-            write_text(path, &(text + "\n"))?;
+    reports.sort_by_key(|(k, _, _)| *k);
+    for (_, _, read) in &reports {
+        for f in read {
+            run.input(f)?;
         }
     }
-    if let Some(path) = &args.csv {
-        write_text(path, &csv_text(&report)?)?;
+    let report = Report::new(reports.into_iter().map(|(_, r, _)| r).collect());
+    let json_to_stdout = args.json.as_deref() == Some(Path::new("-"));
+    let json = serde_json::to_string_pretty(&report)?;
+    if let Some(id) = outputs[0] {
+        run.stage_bytes(id, (json.clone() + "\n").as_bytes())?;
     }
-    if let Some(path) = &args.html {
-        write_text(path, &audit::render_html(&report))?;
+    if let Some(id) = outputs[1] {
+        run.stage_bytes(id, csv_text(&report)?.as_bytes())?;
+    }
+    if let Some(id) = outputs[2] {
+        run.stage_bytes(id, audit::render_html(&report).as_bytes())?;
+    }
+    run.commit()?;
+    if json_to_stdout {
+        outln!("{json}");
     }
     if !json_to_stdout {
         print_text(&report)?;

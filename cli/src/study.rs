@@ -106,11 +106,17 @@ fn mean_scaled_jacobian(mesh: &meshmorph_core::Mesh) -> Option<f64> {
 
 pub fn run(registry: &Registry, args: &StudyArgs) -> anyhow::Result<ExitCode> {
     let read_options = crate::parse_options(&args.read_options)?;
-    let mesh = registry.read_with(&args.input, args.from.as_deref(), &read_options)?;
+    let mut run = meshmorph_io::Outputs::new();
+    run.input(&args.input)?;
+    run.input(&args.motion)?;
+    let outputs =
+        crate::quality::declare_outputs(&mut run, &[args.html.as_ref(), args.json.as_ref()])?;
+    let mesh =
+        registry.read_into_run(&mut run, &args.input, args.from.as_deref(), &read_options)?;
     let dimension = mesh.dimension() as usize;
-    let motion = motion_from_spec(registry, &args.motion, &mesh, args.steps)?;
+    let motion = motion_from_spec(registry, &mut run, &args.motion, &mesh, args.steps)?;
     let extents = extents(&args.scale)?;
-    let background = background_points(registry, &args.how)?;
+    let background = background_points(registry, &mut run, &args.how)?;
     let original = mesh.points().to_vec();
     let mut rows = Vec::new();
     let mut failed = false;
@@ -153,7 +159,7 @@ pub fn run(registry: &Registry, args: &StudyArgs) -> anyhow::Result<ExitCode> {
                         inverted: 0,
                         cells: 0,
                         seconds,
-                        error: Some(format!("{e:#}")),
+                        error: Some(crate::error_text(&e)),
                     }
                 }
             };
@@ -186,16 +192,16 @@ pub fn run(registry: &Registry, args: &StudyArgs) -> anyhow::Result<ExitCode> {
         methods: args.methods.clone(),
         rows,
     };
-    if let Some(path) = &args.html {
-        crate::quality::write_text(path, &render_study_html(&study))?;
+    if let Some(id) = outputs[0] {
+        run.stage_bytes(id, render_study_html(&study).as_bytes())?;
     }
-    if let Some(path) = &args.json {
-        let text = serde_json::to_string_pretty(&study)? + "\n";
-        if path.as_os_str() == "-" {
-            print!("{text}");
-        } else {
-            crate::quality::write_text(path, &text)?;
-        }
+    let json = serde_json::to_string_pretty(&study)? + "\n";
+    if let Some(id) = outputs[1] {
+        run.stage_bytes(id, json.as_bytes())?;
+    }
+    run.commit()?;
+    if json_to_stdout {
+        print!("{json}");
     }
     // 1 when a morph failed or folded a cell, as `morph` does.
     let folded = study.rows.iter().any(|r| r.inverted > 0);

@@ -162,7 +162,7 @@ pub trait MeshFormat: Send + Sync {
             return self.read_path(path);
         }
         options.check_known_read(self.info())?;
-        let data = std::fs::read(path).map_err(|e| FormatError::Io {
+        let data = crate::files::read_input(path).map_err(|e| FormatError::Io {
             path: Some(path.to_path_buf()),
             source: e,
         })?;
@@ -175,10 +175,21 @@ pub trait MeshFormat: Send + Sync {
         )
     }
 
+    /// [`MeshFormat::read_path_with`], and every other file the read opened (a
+    /// deck's INCLUDEs, a glTF's external buffers), so that a run can refuse to
+    /// write over any of them. The default opens no other file.
+    fn read_path_listing(
+        &self,
+        path: &std::path::Path,
+        options: &ReadOptions,
+    ) -> Result<(Mesh, Vec<std::path::PathBuf>), FormatError> {
+        Ok((self.read_path_with(path, options)?, Vec::new()))
+    }
+
     /// Read a file. The default reads it whole and calls [`MeshFormat::read`];
     /// formats that can stream (text formats, large files) override it.
     fn read_path(&self, path: &std::path::Path) -> Result<Mesh, FormatError> {
-        let data = std::fs::read(path).map_err(|e| FormatError::Io {
+        let data = crate::files::read_input(path).map_err(|e| FormatError::Io {
             path: Some(path.to_path_buf()),
             source: e,
         })?;

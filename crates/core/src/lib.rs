@@ -17,6 +17,7 @@
 mod cell;
 mod error;
 mod field;
+pub mod files;
 mod format;
 mod mesh;
 pub mod surface;

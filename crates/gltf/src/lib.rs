@@ -205,7 +205,7 @@ pub fn read_gltf(data: &[u8], base: Option<&Path>) -> Result<Mesh, FormatError> 
                 }
                 None => {
                     let path = base.unwrap_or(Path::new(".")).join(uri);
-                    std::fs::read(&path).map_err(|e| FormatError::Io {
+                    meshmorph_core::files::read_input(&path).map_err(|e| FormatError::Io {
                         path: Some(path),
                         source: e,
                     })?

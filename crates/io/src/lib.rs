@@ -6,14 +6,21 @@
 //! best content score of its first bytes (`.msh` is both Gmsh and Fluent; a file
 //! named `.dat` may be anything).
 //!
-//! Writes go to a temporary file in the target's folder, renamed over the target
-//! only when the whole mesh was written, so a failure never leaves a half-written
-//! mesh behind. `-` means standard input or output.
+//! Every write goes through [`Outputs`] (the module [`outputs`]): outputs are
+//! checked against the run's inputs and each other before any work, written to
+//! temporaries and renamed over their targets all together, so a failure never
+//! leaves a half-written file or a half-written set of files behind. `-` means
+//! standard input or output.
 
 use std::io::{Read, Write};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use meshmorph_core::{FormatError, Input, Mesh, MeshFormat, ReadOptions, WriteOptions};
+
+pub mod outputs;
+
+pub use outputs::signals::remove_temporaries_on_signals;
+pub use outputs::{check_input, FileError, FileErrorKind, OutputId, Outputs};
 
 /// Every format meshmorph knows.
 pub struct Registry {
@@ -32,6 +39,8 @@ pub enum IoError {
     Undetected { path: String },
     #[error(transparent)]
     Format(#[from] FormatError),
+    #[error(transparent)]
+    File(#[from] FileError),
 }
 
 impl Default for Registry {
@@ -61,7 +70,7 @@ pub fn read_head(path: &Path) -> Result<Vec<u8>, IoError> {
         source: e,
     };
     let mut head = Vec::with_capacity(HEAD);
-    std::fs::File::open(path)
+    meshmorph_core::files::open_input(path)
         .map_err(io)?
         .take(HEAD as u64)
         .read_to_end(&mut head)
@@ -188,7 +197,32 @@ impl Registry {
             .map_err(|e| IoError::Format(e.in_file(path)))
     }
 
-    /// Write `mesh` to `path` (`-` for standard output) atomically.
+    /// [`Registry::read_with`], declaring to `run` the file and every other file the
+    /// read opened (a deck's INCLUDEs): each is checked against the run's outputs.
+    pub fn read_into_run(
+        &self,
+        run: &mut Outputs,
+        path: &Path,
+        format: Option<&str>,
+        options: &ReadOptions,
+    ) -> Result<Mesh, IoError> {
+        run.input(path)?;
+        if path == Path::new("-") {
+            return self.read_with(path, format, options);
+        }
+        let head = read_head(path)?;
+        let f = self.detect_read(path, &head, format)?;
+        let (mesh, others) = f
+            .read_path_listing(path, options)
+            .map_err(|e| IoError::Format(e.in_file(path)))?;
+        for other in others {
+            run.input(&other)?;
+        }
+        Ok(mesh)
+    }
+
+    /// Write `mesh` to `path` (`-` for standard output) atomically, as a run of its
+    /// own: `path` is checked as [`Outputs::output`] checks it.
     pub fn write(
         &self,
         mesh: &Mesh,
@@ -197,65 +231,40 @@ impl Registry {
         options: &WriteOptions,
     ) -> Result<(), IoError> {
         let f = self.detect_write(path, format)?;
-        if path == Path::new("-") {
-            let mut buf = Vec::new();
-            f.write(mesh, &mut buf, options)?;
-            let mut out = std::io::stdout().lock();
-            out.write_all(&buf)
-                .and_then(|_| out.flush())
-                .map_err(|e| FormatError::Io {
-                    path: None,
-                    source: e,
-                })?;
-            return Ok(());
-        }
-        write_atomically(path, |w| f.write(mesh, w, options))
-            .map_err(|e| IoError::Format(e.in_file(path)))
+        let mut run = Outputs::new();
+        let id = run.output(path)?;
+        run.stage(id, |w| f.write(mesh, w, options))
+            .map_err(|e| e.in_file(path))?;
+        run.commit()?;
+        Ok(())
+    }
+
+    /// Stage `mesh` as the output `id` of `run` (written when the run commits).
+    pub fn stage(
+        &self,
+        mesh: &Mesh,
+        run: &mut Outputs,
+        id: OutputId,
+        format: Option<&str>,
+        options: &WriteOptions,
+    ) -> Result<(), IoError> {
+        let path = run.path(id).to_path_buf();
+        let f = self.detect_write(&path, format)?;
+        run.stage(id, |w| f.write(mesh, w, options))
+            .map_err(|e| IoError::Format(e.in_file(&path)))
     }
 }
 
-#[cfg(unix)]
-fn default_permissions(_file: &std::fs::File) -> std::io::Result<std::fs::Permissions> {
-    use std::os::unix::fs::PermissionsExt;
-    Ok(std::fs::Permissions::from_mode(0o644))
-}
-
-#[cfg(not(unix))]
-fn default_permissions(file: &std::fs::File) -> std::io::Result<std::fs::Permissions> {
-    Ok(file.metadata()?.permissions())
-}
-
-/// Write through `body` into a temporary file beside `path`, then rename it over
-/// `path`. On any error the temporary file is removed and `path` is untouched.
+/// Write one file through `body`, as a run of its own (see [`Outputs`]): checked,
+/// written to a temporary, renamed over `path`. On any error the temporary is
+/// removed and `path` is untouched.
 pub fn write_atomically(
     path: &Path,
     body: impl FnOnce(&mut dyn Write) -> Result<(), FormatError>,
-) -> Result<(), FormatError> {
-    let dir: PathBuf = match path.parent() {
-        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
-        _ => PathBuf::from("."),
-    };
-    let io = |e: std::io::Error| FormatError::Io {
-        path: Some(path.to_path_buf()),
-        source: e,
-    };
-    let tmp = tempfile::Builder::new()
-        .prefix(".meshmorph-")
-        .suffix(".tmp")
-        .tempfile_in(&dir)
-        .map_err(io)?;
-    let mut writer = std::io::BufWriter::with_capacity(1 << 20, tmp);
-    body(&mut writer)?;
-    let tmp = writer.into_inner().map_err(|e| io(e.into_error()))?;
-    // Temporary files are created private (0600); the output should not be. Keep
-    // the mode of a file being replaced, else give the usual 0644.
-    let permissions = match std::fs::metadata(path) {
-        Ok(m) => m.permissions(),
-        Err(_) => default_permissions(tmp.as_file()).map_err(io)?,
-    };
-    tmp.as_file().set_permissions(permissions).map_err(io)?;
-    // No fsync: the rename already guarantees that a failed write leaves no
-    // half-written mesh; durability across a power cut would cost seconds per file.
-    tmp.persist(path).map_err(|e| io(e.error))?;
+) -> Result<(), IoError> {
+    let mut run = Outputs::new();
+    let id = run.output(path)?;
+    run.stage(id, body).map_err(|e| e.in_file(path))?;
+    run.commit()?;
     Ok(())
 }

@@ -50,8 +50,12 @@ pub enum ErrorKind {
     UnterminatedInclude,
     #[error("cannot read {path:?}: {message}")]
     Include { path: String, message: String },
-    #[error("INCLUDE files nest more than {0} deep (a cycle?)")]
+    #[error("INCLUDE files nest more than {0} deep")]
     IncludeDepth(usize),
+    #[error("INCLUDE cycle: {0}")]
+    IncludeCycle(String),
+    #[error("{0} is included twice: its cards would be defined twice")]
+    IncludedTwice(String),
     #[error("a free-field line has {0} fields; at most 10 fit on one line")]
     FreeFieldTooLong(usize),
     #[error("THRU range {0} to {1} is empty or too long")]

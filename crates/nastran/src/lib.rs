@@ -116,6 +116,20 @@ impl MeshFormat for NastranFormat {
         mesh_of(read_mesh_file(path)?, Some(path))
     }
 
+    fn read_path_listing(
+        &self,
+        path: &Path,
+        options: &meshmorph_core::ReadOptions,
+    ) -> Result<(Mesh, Vec<std::path::PathBuf>), FormatError> {
+        options.check_known_read(&INFO)?;
+        let mut read = read_mesh_file(path)?;
+        let files = std::mem::take(&mut read.files)
+            .into_iter()
+            .skip(1)
+            .collect();
+        Ok((mesh_of(read, Some(path))?, files))
+    }
+
     fn write(
         &self,
         mesh: &Mesh,

@@ -34,6 +34,9 @@ pub struct MeshRead {
     pub mesh: Mesh,
     /// Cards kept by the card model but not part of a mesh, by name.
     pub unsupported: BTreeMap<String, usize>,
+    /// Every file read: the deck first, then its INCLUDEs (empty for a deck read
+    /// from memory without a path).
+    pub files: Vec<std::path::PathBuf>,
 }
 
 /// Read a deck file as a mesh. Large files are read in parallel: the bulk data is
@@ -46,12 +49,13 @@ pub fn read_mesh_file(path: &Path) -> Result<MeshRead, NastranError> {
         Ok(MeshRead {
             mesh,
             unsupported: model.unsupported_counts(),
+            files: model.files.0.clone(),
         })
     })
 }
 
 /// One range of a deck read: its sink and whether it met ENDDATA.
-type PieceResult = Result<(MeshSink, bool), NastranError>;
+type PieceResult = Result<(MeshSink, bool, Vec<std::path::PathBuf>), NastranError>;
 
 /// Files smaller than this are read on one thread.
 const PARALLEL_MIN_BYTES: u64 = 8 << 20;
@@ -69,10 +73,12 @@ fn read_mesh_file_fast(path: &Path) -> Result<MeshRead, NastranError> {
         .min(8) as u64;
     if size < PARALLEL_MIN_BYTES || threads < 2 {
         let mut sink = MeshSink::default();
-        read_deck_file(path, &mut sink)?;
-        return sink.finish();
+        let info = read_deck_file(path, &mut sink)?;
+        let mut read = sink.finish()?;
+        read.files = info.files;
+        return Ok(read);
     }
-    let open = || std::fs::File::open(path).map_err(io);
+    let open = || meshmorph_core::files::open_input(path).map_err(io);
     let bulk_start = find_begin_bulk(BufReader::new(open()?)).map_err(io)?;
     let has_header = bulk_start.is_some();
     let bulk_start = bulk_start.unwrap_or(0);
@@ -93,13 +99,15 @@ fn read_mesh_file_fast(path: &Path) -> Result<MeshRead, NastranError> {
     let pieces: Vec<PieceResult> = in_parallel(ranges, threads as usize, |k, (start, end)| {
         let mut sink = MeshSink::default();
         read_deck_range(path, &mut sink, start, end - start, k == 0 && has_header)
-            .map(|info| (sink, info.ended))
+            .map(|info| (sink, info.ended, info.files))
     })?;
     let mut whole = MeshSink::default();
     let mut ended = false;
+    let mut files = vec![path.to_path_buf()];
     for piece in pieces {
-        let (sink, piece_ended) = piece?;
+        let (sink, piece_ended, piece_files) = piece?;
         whole.append(sink);
+        files.extend(piece_files.into_iter().skip(1));
         // Everything after ENDDATA is ignored, as the serial reader does.
         if piece_ended {
             ended = true;
@@ -109,7 +117,9 @@ fn read_mesh_file_fast(path: &Path) -> Result<MeshRead, NastranError> {
     if has_header && !ended {
         return Err(unlocated(ErrorKind::NoEnddata));
     }
-    whole.finish()
+    let mut read = whole.finish()?;
+    read.files = files;
+    Ok(read)
 }
 
 /// The offset of the first line after `pos` that starts a card (its first byte is a
@@ -139,13 +149,18 @@ fn card_start_after(mut file: std::fs::File, pos: u64) -> std::io::Result<Option
 /// Read a deck held in memory as a mesh (`path` for errors and INCLUDEs).
 pub fn read_mesh(data: &[u8], path: Option<&Path>) -> Result<MeshRead, NastranError> {
     let mut sink = MeshSink::default();
-    let fast = read_deck_bytes(data, path, &mut sink).and_then(|_| sink.finish());
+    let fast = read_deck_bytes(data, path, &mut sink).and_then(|info| {
+        let mut read = sink.finish()?;
+        read.files = info.files;
+        Ok(read)
+    });
     fast.or_else(|_| {
         let model = crate::read_bulk_data(data, path)?;
         let mesh = crate::bulk_data_to_mesh(&model)?;
         Ok(MeshRead {
             mesh,
             unsupported: model.unsupported_counts(),
+            files: model.files.0.clone(),
         })
     })
 }
@@ -494,6 +509,10 @@ impl MeshSink {
             structure: None,
         })
         .map_err(|e| unlocated(ErrorKind::InvalidMesh(e.to_string())))?;
-        Ok(MeshRead { mesh, unsupported })
+        Ok(MeshRead {
+            mesh,
+            unsupported,
+            files: Vec::new(),
+        })
     }
 }

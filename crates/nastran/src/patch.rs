@@ -385,11 +385,15 @@ fn folder(p: &Path) -> PathBuf {
 }
 
 /// The deck's files with the GRIDs that `position_of` gives (in the basic system,
-/// by GRID id) moved, the output's text going to `output`.
+/// by GRID id) moved, the output's text going to `output`. A copy of an included
+/// file takes the first of `NAME.morphed.EXT`, `NAME.morphed1.EXT`, ... for which
+/// `is_free` holds (the caller's say: not an input of the run, not a file it did
+/// not create), so no copy ever replaces a file of the deck or of the user.
 pub fn patch_grid_positions(
     model: &BulkData,
     output: &Path,
     position_of: impl Fn(u64) -> Option<[f64; 3]>,
+    is_free: impl Fn(&Path) -> bool,
 ) -> Result<DeckPatch, NastranError> {
     let frames = coordinate_frames(model)?;
     let files = &model.files.0;
@@ -420,7 +424,7 @@ pub fn patch_grid_positions(
     let tolerance = 1e-5 * size.max(f64::MIN_POSITIVE);
     let read = |f: usize| -> Result<Vec<Line>, NastranError> {
         let path = &files[f];
-        std::fs::read(path)
+        meshmorph_core::files::read_input(path)
             .map(|d| split_lines(&d))
             .map_err(|e| NastranError {
                 file: Some(path.clone()),
@@ -515,7 +519,7 @@ pub fn patch_grid_positions(
                 Some(e) => format!("{base}.{e}"),
                 None => base,
             });
-            if !taken.contains(&p) {
+            if !taken.contains(&p) && is_free(&p) {
                 break p;
             }
             n += 1;

@@ -82,7 +82,7 @@ pub(crate) fn read_deck_file<S: CardSink>(
     path: &Path,
     sink: &mut S,
 ) -> Result<DeckInfo, NastranError> {
-    let open = || std::fs::File::open(path).map_err(|e| open_error(path, e));
+    let open = || meshmorph_core::files::open_input(path).map_err(|e| open_error(path, e));
     let has_header = find_begin_bulk(BufReader::with_capacity(READ_BUFFER, open()?))
         .map_err(|e| open_error(path, e))?
         .is_some();
@@ -120,7 +120,7 @@ pub(crate) fn read_deck_range<S: CardSink>(
     header: bool,
 ) -> Result<DeckInfo, NastranError> {
     use std::io::{Read, Seek, SeekFrom};
-    let mut file = std::fs::File::open(path).map_err(|e| open_error(path, e))?;
+    let mut file = meshmorph_core::files::open_input(path).map_err(|e| open_error(path, e))?;
     file.seek(SeekFrom::Start(start))
         .map_err(|e| open_error(path, e))?;
     let mut lexer = Lexer::new(sink, Some(path));
@@ -154,11 +154,23 @@ pub(crate) fn find_begin_bulk<R: BufRead>(mut r: R) -> std::io::Result<Option<u6
     }
 }
 
+/// The longest line a deck may have. Card lines are 80 columns, free-field ones a
+/// few hundred bytes; a longer line means the file is not a deck, and reading it
+/// whole (a 2 GB file without a newline) would only exhaust memory.
+pub(crate) const MAX_LINE: usize = 1 << 20;
+
 /// Append the next line (with its newline) to `out`; the bytes read, 0 at the end.
-/// `BufRead::read_until` scans byte by byte; this uses the SIMD `memchr`.
+/// `BufRead::read_until` scans byte by byte; this uses the SIMD `memchr`. A line
+/// longer than [`MAX_LINE`] is an error of kind `InvalidData`.
 pub(crate) fn read_line<R: BufRead>(reader: &mut R, out: &mut Vec<u8>) -> std::io::Result<usize> {
     let mut total = 0;
     loop {
+        if total > MAX_LINE {
+            return Err(std::io::Error::new(
+                std::io::ErrorKind::InvalidData,
+                format!("a line longer than {MAX_LINE} bytes: is this a Nastran deck?"),
+            ));
+        }
         let buf = reader.fill_buf()?;
         if buf.is_empty() {
             return Ok(total);
@@ -209,6 +221,11 @@ struct Lexer<'s, S: CardSink> {
     sink: &'s mut S,
     card: CardBuf,
     files: Vec<PathBuf>,
+    /// Each file's canonical path (when it has one), to find INCLUDE cycles and
+    /// files included twice.
+    canonical: Vec<Option<PathBuf>>,
+    /// The files being read, outermost first: the chain of INCLUDEs.
+    chain: Vec<u32>,
     begin_bulk: bool,
     keep_text: bool,
     check_enddata: bool,
@@ -229,6 +246,8 @@ impl<'s, S: CardSink> Lexer<'s, S> {
             sink,
             card: CardBuf::default(),
             files: vec![path.map(Path::to_path_buf).unwrap_or_default()],
+            canonical: vec![path.and_then(|p| p.canonicalize().ok())],
+            chain: vec![0],
             begin_bulk: false,
             keep_text,
             check_enddata: true,
@@ -409,7 +428,7 @@ impl<'s, S: CardSink> Lexer<'s, S> {
             .and_then(|p| p.parent().map(Path::to_path_buf))
             .unwrap_or_default();
         let target = base.join(spec);
-        let reader = std::fs::File::open(&target).map_err(|e| {
+        let reader = meshmorph_core::files::open_input(&target).map_err(|e| {
             let mut err = self.error(
                 file,
                 line,
@@ -421,14 +440,39 @@ impl<'s, S: CardSink> Lexer<'s, S> {
             err.card = Some("INCLUDE".into());
             err
         })?;
+        let canonical = target.canonicalize().ok();
+        if let Some(c) = &canonical {
+            if let Some(k) = self.canonical.iter().position(|p| p.as_ref() == Some(c)) {
+                let name = |f: u32| {
+                    self.file_path(f)
+                        .map_or("<input>".to_string(), |p| p.display().to_string())
+                };
+                let kind = match self.chain.iter().position(|&f| f as usize == k) {
+                    Some(at) => {
+                        let mut names: Vec<String> =
+                            self.chain[at..].iter().map(|&f| name(f)).collect();
+                        names.push(target.display().to_string());
+                        ErrorKind::IncludeCycle(names.join(" -> "))
+                    }
+                    None => ErrorKind::IncludedTwice(target.display().to_string()),
+                };
+                let mut err = self.error(file, line, kind);
+                err.card = Some("INCLUDE".into());
+                return Err(err);
+            }
+        }
         let index = self.files.len() as u32;
         self.files.push(target);
-        self.read(
+        self.canonical.push(canonical);
+        self.chain.push(index);
+        let read = self.read(
             BufReader::with_capacity(READ_BUFFER, reader),
             index,
             false,
             depth + 1,
-        )
+        );
+        self.chain.pop();
+        read
     }
 
     /// One card line: `line` is its content (comment cut, tabs expanded), `raw` the

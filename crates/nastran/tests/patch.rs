@@ -16,9 +16,12 @@ fn patch(
     let model = read_bulk_data_file(&path).expect("read");
     let out = dir.join("out").join(name);
     std::fs::create_dir_all(out.parent().expect("dir")).expect("dir");
-    patch_grid_positions(&model, &out, |id| {
-        moves.iter().find(|(g, _)| *g == id).map(|(_, p)| *p)
-    })
+    patch_grid_positions(
+        &model,
+        &out,
+        |id| moves.iter().find(|(g, _)| *g == id).map(|(_, p)| *p),
+        |_| true,
+    )
     .expect("patch")
 }
 

@@ -117,7 +117,7 @@ pub fn read_xml_file(path: &Path) -> Result<VtkGrid, FormatError> {
         path: Some(path.to_path_buf()),
         source: e,
     };
-    let mut file = std::fs::File::open(path).map_err(io)?;
+    let mut file = meshmorph_core::files::open_input(path).map_err(io)?;
     let size = file.metadata().map_err(io)?.len();
     let mut last = Vec::new();
     file.seek(SeekFrom::Start(size.saturating_sub(256)))
@@ -479,7 +479,7 @@ impl Ctx<'_> {
             path: Some(f.path.to_path_buf()),
             source: e,
         };
-        let mut file = std::fs::File::open(f.path).map_err(io)?;
+        let mut file = meshmorph_core::files::open_input(f.path).map_err(io)?;
         file.seek(SeekFrom::Start(at)).map_err(io)?;
         let h = self.header.size();
         let mut head = [0u8; 8];
@@ -523,7 +523,7 @@ impl Ctx<'_> {
         let off = a
             .offset
             .ok_or_else(|| self.fail(a, "appended array without offset"))? as u64;
-        let mut file = std::fs::File::open(f.path).map_err(io)?;
+        let mut file = meshmorph_core::files::open_input(f.path).map_err(io)?;
         file.seek(SeekFrom::Start(f.start + off)).map_err(io)?;
         let h = self.header.size();
         let mut first = vec![0u8; 3 * h];

@@ -1,0 +1,439 @@
+//! Issue 16's promises, end to end: no output replaces an input (by any name), include
+//! copies never replace a file the run did not create, non-regular outputs are
+//! written in place, inputs that are not files are refused without blocking, and a
+//! signal leaves no temporary. Every test checks the inputs byte for byte after the
+//! run.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output, Stdio};
+use std::time::{Duration, Instant};
+
+fn bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_meshmorph"))
+}
+
+fn fixtures() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../fixtures")
+}
+
+fn run_in(dir: &Path, args: &[&str]) -> Output {
+    bin()
+        .current_dir(dir)
+        .args(args)
+        .stdin(Stdio::null())
+        .output()
+        .expect("run meshmorph")
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+fn bytes(p: &Path) -> Vec<u8> {
+    std::fs::read(p).unwrap_or_else(|e| panic!("{}: {e}", p.display()))
+}
+
+/// Names in `dir` left by the write path.
+fn leftovers(dir: &Path) -> Vec<String> {
+    std::fs::read_dir(dir)
+        .expect("list")
+        .filter_map(|e| e.ok())
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .filter(|n| n.contains(".meshmorph-"))
+        .collect()
+}
+
+/// A folder holding the plate deck as `p.bdf`.
+fn plate() -> (tempfile::TempDir, PathBuf, Vec<u8>) {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let deck = dir.path().join("p.bdf");
+    std::fs::copy(fixtures().join("plate_spcd.bdf"), &deck).expect("copy");
+    let original = bytes(&deck);
+    (dir, deck, original)
+}
+
+fn assert_refused(o: &Output, names: &[&str]) {
+    let e = stderr(o);
+    assert_eq!(o.status.code(), Some(2), "exit code; stderr: {e}");
+    for n in names {
+        assert!(e.contains(n), "the message names {n}: {e}");
+    }
+}
+
+#[test]
+fn no_command_writes_over_its_input() {
+    let (dir, deck, original) = plate();
+    let d = dir.path();
+    std::fs::hard_link(&deck, d.join("hard.bdf")).expect("hard link");
+    let cases: Vec<Vec<&str>> = vec![
+        vec!["convert", "p.bdf", "p.bdf"],
+        vec!["convert", "p.bdf", "./p.bdf"],
+        vec!["convert", "p.bdf", "hard.bdf"],
+        vec!["quality", "p.bdf", "-o", "p.bdf"],
+        vec!["audit", "p.bdf", "--json", "p.bdf"],
+        vec!["audit", "p.bdf", "--html", "./p.bdf"],
+        vec!["morph", "p.bdf", "-o", "p.bdf"],
+        vec!["morph", "p.bdf", "-o", "out.bdf", "--f06", "p.bdf"],
+        vec!["morph", "p.bdf", "-o", "out.bdf", "--report", "hard.bdf"],
+    ];
+    for args in cases {
+        let o = run_in(d, &args);
+        assert_refused(&o, &["p.bdf", "refusing to write over it"]);
+        assert_eq!(bytes(&deck), original, "{args:?} changed the input");
+        assert!(!d.join("out.bdf").exists(), "{args:?}: no partial output");
+        assert!(leftovers(d).is_empty(), "{args:?}: {:?}", leftovers(d));
+    }
+}
+
+#[test]
+fn two_outputs_of_one_run_may_not_be_one_file() {
+    let (dir, deck, original) = plate();
+    let o = run_in(
+        dir.path(),
+        &["morph", "p.bdf", "-o", "out.vtu", "--report", "./out.vtu"],
+    );
+    assert_refused(&o, &["out.vtu", "one run cannot write a file twice"]);
+    assert_eq!(bytes(&deck), original);
+    assert!(!dir.path().join("out.vtu").exists());
+}
+
+#[test]
+fn overwrite_lets_a_morph_replace_its_input() {
+    let (dir, deck, original) = plate();
+    let o = run_in(
+        dir.path(),
+        &["morph", "p.bdf", "-o", "p.bdf", "--overwrite"],
+    );
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert_ne!(bytes(&deck), original, "the deck was morphed in place");
+    assert!(leftovers(dir.path()).is_empty());
+}
+
+#[test]
+fn a_missing_output_folder_is_found_before_any_work() {
+    let (dir, deck, original) = plate();
+    let o = run_in(dir.path(), &["morph", "p.bdf", "-o", "nowhere/out.vtu"]);
+    assert_refused(&o, &["nowhere", "does not exist"]);
+    let e = stderr(&o);
+    assert!(!e.contains("quality"), "no work was done first: {e}");
+    assert!(
+        !e.contains(".tmp"),
+        "the message names the user's path: {e}"
+    );
+    assert_eq!(e.matches("does not exist").count(), 1, "said once: {e}");
+    assert_eq!(bytes(&deck), original);
+}
+
+#[test]
+fn a_read_only_output_is_refused() {
+    let (dir, _, _) = plate();
+    let locked = dir.path().join("locked.vtu");
+    std::fs::write(&locked, "keep").expect("write");
+    let mut p = std::fs::metadata(&locked).expect("meta").permissions();
+    p.set_readonly(true);
+    std::fs::set_permissions(&locked, p).expect("chmod");
+    let o = run_in(dir.path(), &["convert", "p.bdf", "locked.vtu"]);
+    assert_refused(&o, &["locked.vtu", "read-only"]);
+    assert_eq!(bytes(&locked), b"keep");
+}
+
+#[cfg(unix)]
+#[test]
+fn a_symlinked_output_writes_its_target_and_stays_a_link() {
+    let (dir, _, _) = plate();
+    let d = dir.path();
+    std::fs::create_dir(d.join("real")).expect("dir");
+    std::fs::write(d.join("real/mesh.vtu"), "old").expect("write");
+    std::os::unix::fs::symlink("real/mesh.vtu", d.join("link.vtu")).expect("symlink");
+    let o = run_in(d, &["convert", "p.bdf", "link.vtu"]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let link = std::fs::symlink_metadata(d.join("link.vtu")).expect("meta");
+    assert!(link.file_type().is_symlink(), "still a symlink");
+    let text = String::from_utf8(bytes(&d.join("real/mesh.vtu"))).expect("utf-8");
+    assert!(text.contains("<VTKFile"), "the target holds the mesh");
+    assert!(leftovers(&d.join("real")).is_empty() && leftovers(d).is_empty());
+}
+
+#[cfg(unix)]
+#[test]
+fn a_device_output_is_written_in_place_not_replaced() {
+    use std::os::unix::fs::FileTypeExt;
+    let (dir, _, _) = plate();
+    let d = dir.path();
+    // A private null device (char 1:3); only root may make one.
+    let made = Command::new("mknod")
+        .arg(d.join("null"))
+        .args(["c", "1", "3"])
+        .status();
+    if !made.is_ok_and(|s| s.success()) {
+        eprintln!("skipped: mknod needs root");
+        return;
+    }
+    let o = run_in(d, &["convert", "p.bdf", "null", "--to", "vtu"]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let meta = std::fs::symlink_metadata(d.join("null")).expect("meta");
+    assert!(meta.file_type().is_char_device(), "still a device");
+    // A full device (char 1:7) fails the write, exit 2, and leaves nothing.
+    Command::new("mknod")
+        .arg(d.join("full"))
+        .args(["c", "1", "7"])
+        .status()
+        .expect("mknod");
+    let o = run_in(d, &["convert", "p.bdf", "full", "--to", "vtu"]);
+    assert_refused(&o, &["full"]);
+    assert!(std::fs::symlink_metadata(d.join("full"))
+        .expect("meta")
+        .file_type()
+        .is_char_device());
+    assert!(leftovers(d).is_empty());
+}
+
+#[cfg(unix)]
+fn mkfifo(path: &Path) {
+    let ok = Command::new("mkfifo").arg(path).status().expect("mkfifo");
+    assert!(ok.success());
+}
+
+/// Run with a deadline: a command that blocks is a failure, not a hung test.
+fn run_with_deadline(dir: &Path, args: &[&str], limit: Duration) -> Output {
+    let mut child = bin()
+        .current_dir(dir)
+        .args(args)
+        .stdin(Stdio::null())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("spawn");
+    let started = Instant::now();
+    while child.try_wait().expect("wait").is_none() {
+        if started.elapsed() > limit {
+            let _ = child.kill();
+            panic!("meshmorph {args:?} blocked for {limit:?}");
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    child.wait_with_output().expect("output")
+}
+
+#[cfg(unix)]
+#[test]
+fn inputs_that_are_not_files_are_refused_without_blocking() {
+    let (dir, _, _) = plate();
+    let d = dir.path();
+    mkfifo(&d.join("pipe.bdf"));
+    std::fs::create_dir(d.join("folder.bdf")).expect("dir");
+    let limit = Duration::from_secs(20);
+    for (args, what) in [
+        (vec!["convert", "pipe.bdf", "out.vtu"], "FIFO"),
+        (vec!["info", "pipe.bdf"], "FIFO"),
+        (vec!["convert", "folder.bdf", "out.vtu"], "folder"),
+        (
+            vec!["convert", "/dev/zero", "out.vtu", "--from", "nastran"],
+            "device",
+        ),
+    ] {
+        let o = run_with_deadline(d, &args, limit);
+        assert_refused(&o, &[what]);
+        assert!(!d.join("out.vtu").exists());
+    }
+    // As an INCLUDE, and as a motion spec's displacement file.
+    std::fs::write(
+        d.join("inc_pipe.bdf"),
+        "GRID,1,,0.,0.,0.\nINCLUDE 'pipe.bdf'\n",
+    )
+    .expect("deck");
+    std::fs::write(
+        d.join("inc_zero.bdf"),
+        "GRID,1,,0.,0.,0.\nINCLUDE '/dev/zero'\n",
+    )
+    .expect("deck");
+    for deck in ["inc_pipe.bdf", "inc_zero.bdf"] {
+        let o = run_with_deadline(d, &["convert", deck, "out.vtu"], limit);
+        assert_refused(&o, &[deck, "INCLUDE"]);
+    }
+    std::fs::write(
+        d.join("motion.toml"),
+        "[[group]]\nselect = { ids = [\"1-5\"] }\nmotion = { displacement_file = \"pipe.bdf\" }\n",
+    )
+    .expect("spec");
+    let o = run_with_deadline(
+        d,
+        &["morph", "p.bdf", "-o", "out.vtu", "--motion", "motion.toml"],
+        limit,
+    );
+    assert_refused(&o, &["pipe.bdf", "FIFO"]);
+}
+
+#[test]
+fn an_include_cycle_is_named_as_a_cycle() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let d = dir.path();
+    std::fs::write(d.join("a.bdf"), "GRID,1,,0.,0.,0.\nINCLUDE 'b.bdf'\n").expect("a");
+    std::fs::write(d.join("b.bdf"), "GRID,2,,1.,0.,0.\nINCLUDE 'a.bdf'\n").expect("b");
+    let o = run_in(d, &["info", "a.bdf"]);
+    assert_refused(&o, &["INCLUDE cycle", "a.bdf -> ", "b.bdf -> ", "a.bdf"]);
+    assert!(!stderr(&o).contains("defined twice"), "{}", stderr(&o));
+    // The same file twice in one deck is an error too.
+    std::fs::write(d.join("geom.inc"), "GRID,3,,0.,1.,0.\n").expect("inc");
+    std::fs::write(
+        d.join("twice.bdf"),
+        "GRID,1,,0.,0.,0.\nINCLUDE 'geom.inc'\nINCLUDE 'geom.inc'\n",
+    )
+    .expect("twice");
+    let o = run_in(d, &["info", "twice.bdf"]);
+    assert_refused(&o, &["geom.inc", "included twice"]);
+}
+
+/// A deck `main.bdf` whose GRIDs are in `geom.inc`, fixed at 1 and moved at 4.
+fn include_deck(d: &Path, include: &str) {
+    std::fs::write(
+        d.join(include),
+        "GRID    1               0.0     0.0     0.0\n\
+         GRID    2               1.0     0.0     0.0\n\
+         GRID    3               1.0     1.0     0.0\n\
+         GRID    4               0.0     1.0     0.0\n",
+    )
+    .expect("include");
+    std::fs::write(
+        d.join("main.bdf"),
+        format!(
+            "SOL 101\nCEND\nBEGIN BULK\nINCLUDE '{include}'\n\
+             CQUAD4  1       1       1       2       3       4\n\
+             SPC1    1       123     1       2\n\
+             SPC1    1       123     3       4\n\
+             SPCD    1       3       1       0.1\n\
+             ENDDATA\n"
+        ),
+    )
+    .expect("main");
+}
+
+#[test]
+fn include_copies_never_replace_a_file_the_run_did_not_create() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let d = dir.path();
+    include_deck(d, "geom.inc");
+    // A user's file with the copy's default name.
+    std::fs::write(d.join("geom.morphed.inc"), "a user's notes\n").expect("user file");
+    let inputs = [bytes(&d.join("main.bdf")), bytes(&d.join("geom.inc"))];
+    let o = run_in(d, &["morph", "main.bdf", "-o", "out.bdf"]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert_eq!(bytes(&d.join("geom.morphed.inc")), b"a user's notes\n");
+    let copy = d.join("geom.morphed1.inc");
+    assert!(copy.exists(), "the copy took a free name: {}", stderr(&o));
+    assert!(stderr(&o).contains("geom.morphed1.inc"), "and said so");
+    let out = String::from_utf8(bytes(&d.join("out.bdf"))).expect("utf-8");
+    assert!(out.contains("INCLUDE 'geom.morphed1.inc'"), "{out}");
+    assert_eq!(
+        [bytes(&d.join("main.bdf")), bytes(&d.join("geom.inc"))],
+        inputs
+    );
+    // The copy's GRID 3 moved by 0.1 along x.
+    let copy_text = String::from_utf8(bytes(&copy)).expect("utf-8");
+    assert!(copy_text.contains("1.1"), "{copy_text}");
+
+    // `-o` naming the included file itself is refused before anything is written.
+    let o = run_in(d, &["morph", "main.bdf", "-o", "geom.inc"]);
+    assert_refused(&o, &["geom.inc"]);
+    assert_eq!(bytes(&d.join("geom.inc")), inputs[1]);
+}
+
+#[test]
+fn an_include_copy_never_lands_on_the_deck_that_includes_it() {
+    // The deck is named m.morphed.bdf and includes m.bdf: the copy of m.bdf would
+    // be m.morphed.bdf, the deck itself.
+    let dir = tempfile::tempdir().expect("tempdir");
+    let d = dir.path();
+    include_deck(d, "m.bdf");
+    std::fs::rename(d.join("main.bdf"), d.join("m.morphed.bdf")).expect("rename");
+    let deck = bytes(&d.join("m.morphed.bdf"));
+    let include = bytes(&d.join("m.bdf"));
+    let o = run_in(d, &["morph", "m.morphed.bdf", "--in-place"]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert_eq!(
+        bytes(&d.join("m.morphed.bdf")),
+        deck,
+        "the input deck is kept"
+    );
+    assert_eq!(bytes(&d.join("m.bdf")), include);
+    let out = String::from_utf8(bytes(&d.join("m.morphed.morphed.bdf"))).expect("output");
+    assert!(out.contains("INCLUDE 'm.morphed1.bdf'"), "{out}");
+}
+
+#[test]
+fn an_existing_copy_that_the_deck_includes_is_kept() {
+    // The deck includes geom.inc and an existing geom.morphed.inc (inputs both).
+    let dir = tempfile::tempdir().expect("tempdir");
+    let d = dir.path();
+    include_deck(d, "geom.inc");
+    std::fs::write(
+        d.join("geom.morphed.inc"),
+        "GRID    9               5.0     5.0     0.0\n",
+    )
+    .expect("second include");
+    let main = std::fs::read_to_string(d.join("main.bdf")).expect("main");
+    std::fs::write(
+        d.join("main.bdf"),
+        main.replace(
+            "INCLUDE 'geom.inc'\n",
+            "INCLUDE 'geom.inc'\nINCLUDE 'geom.morphed.inc'\n",
+        ),
+    )
+    .expect("main");
+    let kept = bytes(&d.join("geom.morphed.inc"));
+    let o = run_in(d, &["morph", "main.bdf", "-o", "out.bdf", "--overwrite"]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert_eq!(
+        bytes(&d.join("geom.morphed.inc")),
+        kept,
+        "an input is never a copy"
+    );
+}
+
+#[cfg(unix)]
+#[test]
+fn sigterm_while_writing_leaves_no_temporary() {
+    let (dir, deck, original) = plate();
+    let d = dir.path();
+    // The report goes to a FIFO nobody reads: the run blocks in its commit with the
+    // mesh staged as a temporary, which SIGTERM must remove.
+    mkfifo(&d.join("report.fifo"));
+    let mut child = bin()
+        .current_dir(d)
+        .args(["morph", "p.bdf", "-o", "out.vtu", "--report", "report.fifo"])
+        .stdin(Stdio::null())
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("spawn");
+    let started = Instant::now();
+    while leftovers(d).is_empty() {
+        assert!(
+            started.elapsed() < Duration::from_secs(30),
+            "no temporary appeared"
+        );
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    // Give the run time to reach the blocking open.
+    std::thread::sleep(Duration::from_millis(200));
+    let killed = Command::new("kill")
+        .args(["-TERM", &child.id().to_string()])
+        .status()
+        .expect("kill");
+    assert!(killed.success());
+    let status = child.wait().expect("wait");
+    assert_eq!(status.code(), Some(128 + 15), "exit 143 after SIGTERM");
+    assert!(leftovers(d).is_empty(), "{:?}", leftovers(d));
+    assert!(!d.join("out.vtu").exists());
+    assert_eq!(bytes(&deck), original);
+}
+
+#[test]
+fn each_error_is_said_once_with_its_path() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let o = run_in(dir.path(), &["info", "missing.bdf"]);
+    let e = stderr(&o);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(e.contains("missing.bdf"), "{e}");
+    assert_eq!(e.matches("No such file").count(), 1, "{e}");
+}

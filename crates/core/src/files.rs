@@ -1,0 +1,111 @@
+//! Opening the files a read is given, safely: only regular files are read, and
+//! nothing blocks. A FIFO, device, folder or socket named as a mesh, an INCLUDE, a
+//! displacement file or a glTF buffer is refused with a message instead of hanging
+//! on an open with no writer (a FIFO) or reading forever (`/dev/zero`).
+//!
+//! The file is opened with `O_NONBLOCK` (an open of a FIFO then returns at once) and
+//! its kind is taken from the open descriptor, so there is no window between the
+//! check and the read. `O_NONBLOCK` has no effect on regular files.
+
+use std::fs::File;
+use std::io::{self, Read};
+use std::path::Path;
+
+/// What a path is when it is not a regular file, for messages.
+fn not_a_file(meta: &std::fs::Metadata) -> Option<&'static str> {
+    let t = meta.file_type();
+    if t.is_file() {
+        return None;
+    }
+    if t.is_dir() {
+        return Some("a folder");
+    }
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::FileTypeExt;
+        if t.is_fifo() {
+            return Some("a FIFO (named pipe)");
+        }
+        if t.is_socket() {
+            return Some("a socket");
+        }
+        if t.is_char_device() || t.is_block_device() {
+            return Some("a device");
+        }
+    }
+    Some("not a regular file")
+}
+
+/// Open `path` for reading if it is a regular file (symlinks followed); an error of
+/// kind `InvalidInput` ("is a FIFO (named pipe), not a file") otherwise.
+pub fn open_input(path: &Path) -> io::Result<File> {
+    let mut options = std::fs::OpenOptions::new();
+    options.read(true);
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::OpenOptionsExt;
+        options.custom_flags(libc::O_NONBLOCK);
+    }
+    let file = options.open(path)?;
+    match not_a_file(&file.metadata()?) {
+        None => Ok(file),
+        Some(what) => Err(io::Error::new(
+            io::ErrorKind::InvalidInput,
+            format!("is {what}, not a file"),
+        )),
+    }
+}
+
+/// The whole of a regular file (see [`open_input`]). The buffer is reserved from the
+/// file's size with `try_reserve`, so a size the machine cannot hold is an error, not
+/// an abort.
+pub fn read_input(path: &Path) -> io::Result<Vec<u8>> {
+    let mut file = open_input(path)?;
+    let size = file.metadata()?.len();
+    let mut data = Vec::new();
+    data.try_reserve_exact(usize::try_from(size).unwrap_or(usize::MAX))
+        .map_err(|_| {
+            io::Error::new(
+                io::ErrorKind::OutOfMemory,
+                format!("{size} bytes do not fit in memory"),
+            )
+        })?;
+    file.read_to_end(&mut data)?;
+    Ok(data)
+}
+
+/// [`read_input`] as UTF-8 text.
+pub fn read_input_text(path: &Path) -> io::Result<String> {
+    String::from_utf8(read_input(path)?)
+        .map_err(|_| io::Error::new(io::ErrorKind::InvalidData, "is not UTF-8 text"))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn folders_and_fifos_are_refused_without_blocking() {
+        let dir = std::env::temp_dir().join(format!("meshmorph-files-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).expect("dir");
+        let e = open_input(&dir).expect_err("a folder");
+        assert_eq!(e.kind(), io::ErrorKind::InvalidInput);
+        assert!(e.to_string().contains("a folder"), "{e}");
+        #[cfg(unix)]
+        {
+            let fifo = dir.join("pipe");
+            let _ = std::fs::remove_file(&fifo);
+            let made = std::process::Command::new("mkfifo").arg(&fifo).status();
+            if made.is_ok_and(|s| s.success()) {
+                let e = read_input(&fifo).expect_err("a FIFO");
+                assert!(e.to_string().contains("FIFO"), "{e}");
+            }
+            let e = read_input(Path::new("/dev/zero")).expect_err("a device");
+            assert!(e.to_string().contains("device"), "{e}");
+        }
+        let file = dir.join("a.txt");
+        std::fs::write(&file, "text").expect("write");
+        assert_eq!(read_input_text(&file).expect("file"), "text");
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+}

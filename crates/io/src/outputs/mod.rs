@@ -1,0 +1,520 @@
+//! The one write path: every file a command writes goes through an [`Outputs`].
+//!
+//! A run first declares what it reads ([`Outputs::input`]) and what it will write
+//! ([`Outputs::output`]), before any work. Each output is checked then:
+//!
+//! - against every input, by device and inode with symlinks followed, so `x`,
+//!   `./x`, a hard link to `x` and a symlink to `x` are one file: an output that is
+//!   an input is refused unless the caller allowed that input to be replaced
+//!   ([`Outputs::allow_replacing`]); inputs found while reading (a deck's INCLUDEs)
+//!   are checked the same way when they are declared;
+//! - against the run's other outputs (two outputs may not be one file);
+//! - for its folder (it must exist) and its kind: a regular file is replaced by a
+//!   temporary renamed over it; a device or FIFO (`/dev/null`) is opened and
+//!   written in place, never replaced; a symlink writes its target and stays a
+//!   symlink; a read-only file (no write bit) is refused, even for root, since a
+//!   rename would silently replace what its owner marked as not to be changed; a
+//!   folder or socket is refused.
+//!
+//! Writing is all or nothing. [`Outputs::stage`] writes an output's whole content
+//! to a temporary beside its target (`.NAME.meshmorph-XXXXXX.tmp`), or to memory for
+//! standard output and devices. [`Outputs::commit`] writes standard output and
+//! devices first, then renames every temporary over its target, having hard-linked
+//! each file it replaces to a backup (`.NAME.meshmorph-XXXXXX.bak`): if any rename
+//! fails, the files renamed so far are put back from their backups and the new
+//! ones removed. An `Outputs` dropped without a commit removes its temporaries, and
+//! so does a SIGINT, SIGTERM or SIGHUP (see [`signals`]). Only a kill -9 (or a
+//! power cut) can leave a `.NAME.meshmorph-*.tmp` or `.bak` file behind; the target
+//! itself is never torn.
+//!
+//! No fsync: the renames already guarantee that no target is ever half written;
+//! durability across a power cut would cost seconds per file.
+
+mod identity;
+pub mod signals;
+
+use std::fs::Permissions;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+use identity::{folder_of, normalized, FileId, Kind};
+use meshmorph_core::FormatError;
+
+/// A file that cannot be read or written as asked.
+#[derive(Debug, thiserror::Error)]
+#[error("{}: {kind}", path.display())]
+pub struct FileError {
+    pub path: PathBuf,
+    pub kind: FileErrorKind,
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum FileErrorKind {
+    #[error("is the input {}: refusing to write over it", .0.display())]
+    IsInput(PathBuf),
+    #[error("is also the output {}: one run cannot write a file twice", .0.display())]
+    SameOutput(PathBuf),
+    #[error("is also written to {}: refusing to write over an input", .0.display())]
+    InputIsOutput(PathBuf),
+    #[error("the folder {} does not exist", .0.display())]
+    NoFolder(PathBuf),
+    #[error("is {}, not a file", .0.noun())]
+    NotAFile(KindName),
+    #[error("is read-only: not replaced")]
+    ReadOnly,
+    #[error("is a symlink to {}, which does not exist", .0.display())]
+    DanglingLink(PathBuf),
+    #[error("standard output is already an output of this run")]
+    StdoutTwice,
+    #[error("{0}")]
+    Io(#[source] std::io::Error),
+}
+
+/// The kind of a file that is not a regular file, for messages.
+#[derive(Debug, Clone, Copy)]
+pub struct KindName(Kind);
+
+impl KindName {
+    fn noun(self) -> &'static str {
+        self.0.noun()
+    }
+}
+
+impl FileError {
+    fn new(path: &Path, kind: FileErrorKind) -> FileError {
+        FileError {
+            path: path.to_path_buf(),
+            kind,
+        }
+    }
+}
+
+/// Where an output's bytes go.
+#[derive(Debug)]
+enum Target {
+    Stdout,
+    /// Written in place at commit (a device or FIFO).
+    InPlace(PathBuf),
+    /// Replaced by a temporary renamed over it; `path` is the symlink's target
+    /// when the output named a symlink.
+    File {
+        path: PathBuf,
+        permissions: Option<Permissions>,
+    },
+}
+
+#[derive(Debug)]
+enum Content {
+    Bytes(Vec<u8>),
+    Temporary(tempfile::TempPath),
+}
+
+#[derive(Debug)]
+struct Planned {
+    /// As the caller named it, for messages.
+    named: PathBuf,
+    target: Target,
+    /// The file it will be: the existing file's identity, else its normalized path.
+    key: Key,
+    content: Option<Content>,
+}
+
+#[derive(Debug, Clone, PartialEq, Eq)]
+enum Key {
+    Stdout,
+    Existing(FileId),
+    New(PathBuf),
+}
+
+/// An output declared with [`Outputs::output`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct OutputId(usize);
+
+/// The files one run reads and writes (see the module doc).
+#[derive(Debug, Default)]
+pub struct Outputs {
+    inputs: Vec<(PathBuf, FileId)>,
+    replaceable: Vec<FileId>,
+    planned: Vec<Planned>,
+}
+
+/// Check that `path` names a regular file (symlinks followed) that can be read
+/// without blocking: FIFOs, devices, folders and sockets are refused. `-` is
+/// standard input and always passes.
+pub fn check_input(path: &Path) -> Result<(), FileError> {
+    if path == Path::new("-") {
+        return Ok(());
+    }
+    let meta = std::fs::metadata(path).map_err(|e| FileError::new(path, FileErrorKind::Io(e)))?;
+    match Kind::of(&meta) {
+        Kind::Regular => Ok(()),
+        kind => Err(FileError::new(
+            path,
+            FileErrorKind::NotAFile(KindName(kind)),
+        )),
+    }
+}
+
+impl Outputs {
+    pub fn new() -> Outputs {
+        Outputs::default()
+    }
+
+    /// Declare a file the run reads (`-`, standard input, is skipped). It must be a
+    /// regular file, and no output declared so far may be it.
+    pub fn input(&mut self, path: &Path) -> Result<(), FileError> {
+        if path == Path::new("-") {
+            return Ok(());
+        }
+        check_input(path)?;
+        let meta =
+            std::fs::metadata(path).map_err(|e| FileError::new(path, FileErrorKind::Io(e)))?;
+        let id = FileId::of(path, &meta);
+        if !self.replaceable.contains(&id) {
+            if let Some(p) = self
+                .planned
+                .iter()
+                .find(|p| p.key == Key::Existing(id.clone()))
+            {
+                return Err(FileError::new(
+                    path,
+                    FileErrorKind::InputIsOutput(p.named.clone()),
+                ));
+            }
+        }
+        if !self.inputs.iter().any(|(_, i)| *i == id) {
+            self.inputs.push((path.to_path_buf(), id));
+        }
+        Ok(())
+    }
+
+    /// The inputs declared so far, as they were named.
+    pub fn inputs(&self) -> Vec<PathBuf> {
+        self.inputs.iter().map(|(p, _)| p.clone()).collect()
+    }
+
+    /// Let the run replace this input (a morph with `--overwrite`). Declare it as an
+    /// input first.
+    pub fn allow_replacing(&mut self, input: &Path) {
+        if let Ok(meta) = std::fs::metadata(input) {
+            self.replaceable.push(FileId::of(input, &meta));
+        }
+    }
+
+    /// Whether `path` is free for a new output: not an input, not a declared
+    /// output, and (unless `existing_ok`) not an existing file.
+    pub fn is_free(&self, path: &Path, existing_ok: bool) -> bool {
+        match std::fs::metadata(path) {
+            Ok(meta) => {
+                let id = FileId::of(path, &meta);
+                existing_ok
+                    && !self.inputs.iter().any(|(_, i)| *i == id)
+                    && !self
+                        .planned
+                        .iter()
+                        .any(|p| p.key == Key::Existing(id.clone()))
+            }
+            Err(_) => {
+                let key = Key::New(normalized(path));
+                !self.planned.iter().any(|p| p.key == key)
+            }
+        }
+    }
+
+    /// Declare a file the run will write (`-` for standard output). Every check of
+    /// the module doc is made now, before any work.
+    pub fn output(&mut self, path: &Path) -> Result<OutputId, FileError> {
+        let err = |kind| FileError::new(path, kind);
+        let (target, key) = if path == Path::new("-") {
+            if self.planned.iter().any(|p| p.key == Key::Stdout) {
+                return Err(err(FileErrorKind::StdoutTwice));
+            }
+            (Target::Stdout, Key::Stdout)
+        } else {
+            let folder = folder_of(path);
+            if !folder.is_dir() {
+                return Err(err(FileErrorKind::NoFolder(folder)));
+            }
+            let link = std::fs::symlink_metadata(path)
+                .ok()
+                .filter(|m| m.file_type().is_symlink());
+            match std::fs::metadata(path) {
+                Ok(meta) => {
+                    let id = FileId::of(path, &meta);
+                    if let Some((input, _)) = self
+                        .inputs
+                        .iter()
+                        .find(|(_, i)| *i == id && !self.replaceable.contains(i))
+                    {
+                        return Err(err(FileErrorKind::IsInput(input.clone())));
+                    }
+                    let resolved = if link.is_some() {
+                        path.canonicalize().map_err(|e| err(FileErrorKind::Io(e)))?
+                    } else {
+                        path.to_path_buf()
+                    };
+                    let target = match Kind::of(&meta) {
+                        Kind::Regular if meta.permissions().readonly() => {
+                            return Err(err(FileErrorKind::ReadOnly))
+                        }
+                        Kind::Regular => Target::File {
+                            path: resolved,
+                            permissions: Some(meta.permissions()),
+                        },
+                        Kind::CharDevice | Kind::Fifo => Target::InPlace(resolved),
+                        kind => return Err(err(FileErrorKind::NotAFile(KindName(kind)))),
+                    };
+                    (target, Key::Existing(id))
+                }
+                Err(_) if link.is_some() => {
+                    let to = std::fs::read_link(path).unwrap_or_default();
+                    return Err(err(FileErrorKind::DanglingLink(to)));
+                }
+                Err(_) => (
+                    Target::File {
+                        path: path.to_path_buf(),
+                        permissions: None,
+                    },
+                    Key::New(normalized(path)),
+                ),
+            }
+        };
+        if let Some(p) = self.planned.iter().find(|p| p.key == key) {
+            return Err(err(FileErrorKind::SameOutput(p.named.clone())));
+        }
+        self.planned.push(Planned {
+            named: path.to_path_buf(),
+            target,
+            key,
+            content: None,
+        });
+        Ok(OutputId(self.planned.len() - 1))
+    }
+
+    /// The path an output was declared with.
+    pub fn path(&self, id: OutputId) -> &Path {
+        &self.planned[id.0].named
+    }
+
+    /// Write an output's whole content through `body`, to its temporary (or memory).
+    /// Nothing reaches the target before [`Outputs::commit`]. Staging an output
+    /// again replaces what was staged.
+    pub fn stage(
+        &mut self,
+        id: OutputId,
+        body: impl FnOnce(&mut dyn Write) -> Result<(), FormatError>,
+    ) -> Result<(), FormatError> {
+        let planned = &mut self.planned[id.0];
+        let named = planned.named.clone();
+        let io = |e: std::io::Error| FormatError::Io {
+            path: Some(named.clone()),
+            source: e,
+        };
+        // Drop (and so remove) an earlier temporary first.
+        if let Some(Content::Temporary(t)) = planned.content.take() {
+            signals::untrack(&t);
+        }
+        let content = match &planned.target {
+            Target::Stdout | Target::InPlace(_) => {
+                let mut bytes = Vec::new();
+                body(&mut bytes)?;
+                Content::Bytes(bytes)
+            }
+            Target::File { path, permissions } => {
+                let name = path
+                    .file_name()
+                    .map_or("output".into(), |n| n.to_string_lossy().into_owned());
+                let file = tempfile::Builder::new()
+                    .prefix(&format!(".{name}.meshmorph-"))
+                    .suffix(".tmp")
+                    .tempfile_in(folder_of(path))
+                    .map_err(io)?;
+                let temp = file.into_temp_path();
+                signals::track(&temp);
+                let written = (|| {
+                    let file = std::fs::OpenOptions::new()
+                        .write(true)
+                        .open(&temp)
+                        .map_err(io)?;
+                    let mut writer = std::io::BufWriter::with_capacity(1 << 20, file);
+                    body(&mut writer)?;
+                    let file = writer.into_inner().map_err(|e| io(e.into_error()))?;
+                    // Temporaries are created private (0600); the output should not
+                    // be: keep the mode of a file being replaced, else the usual 0644.
+                    let mode = match permissions {
+                        Some(p) => p.clone(),
+                        None => default_permissions(&file).map_err(io)?,
+                    };
+                    file.set_permissions(mode).map_err(io)
+                })();
+                if let Err(e) = written {
+                    signals::untrack(&temp);
+                    return Err(e);
+                }
+                Content::Temporary(temp)
+            }
+        };
+        planned.content = Some(content);
+        Ok(())
+    }
+
+    /// Stage the bytes of a text or report.
+    pub fn stage_bytes(&mut self, id: OutputId, bytes: &[u8]) -> Result<(), FormatError> {
+        let named = self.planned[id.0].named.clone();
+        self.stage(id, |w| {
+            w.write_all(bytes).map_err(|e| FormatError::Io {
+                path: Some(named),
+                source: e,
+            })
+        })
+    }
+
+    /// Write every staged output to its target: all of them, or (on any failure)
+    /// none of the files, which are left as they were. Outputs declared but never
+    /// staged are not written.
+    pub fn commit(mut self) -> Result<(), FormatError> {
+        // Standard output and devices first: they cannot be undone, and are the
+        // likelier to fail (a full device, a closed pipe). The signal list is not
+        // locked yet: an open of a FIFO without a reader may block here, and a
+        // SIGTERM must still remove the temporaries.
+        for p in &mut self.planned {
+            let Some(Content::Bytes(bytes)) = &p.content else {
+                continue;
+            };
+            let named = p.named.clone();
+            let io = |e: std::io::Error| FormatError::Io {
+                path: (named != Path::new("-")).then(|| named.clone()),
+                source: e,
+            };
+            match &p.target {
+                Target::Stdout => {
+                    let mut out = std::io::stdout().lock();
+                    out.write_all(bytes).and_then(|_| out.flush()).map_err(io)?;
+                }
+                Target::InPlace(path) => {
+                    let mut f = std::fs::OpenOptions::new()
+                        .write(true)
+                        .open(path)
+                        .map_err(io)?;
+                    f.write_all(bytes).and_then(|_| f.flush()).map_err(io)?;
+                }
+                Target::File { .. } => {}
+            }
+            p.content = None;
+        }
+        // Then the files: back up, rename, and undo on the first failure, with the
+        // signal list locked so that a signal waits for the renames to end.
+        let mut live = signals::live();
+        let mut done: Vec<(PathBuf, Option<PathBuf>)> = Vec::new();
+        let mut failure = None;
+        for p in &mut self.planned {
+            let (Target::File { path, .. }, Some(Content::Temporary(_))) = (&p.target, &p.content)
+            else {
+                continue;
+            };
+            let Some(Content::Temporary(temp)) = p.content.take() else {
+                continue;
+            };
+            // Without a backup (a file system without hard links) the rename still
+            // happens; only its undo is lost.
+            let backup = path.exists().then(|| backup_of(path).ok()).flatten();
+            if let Some(b) = &backup {
+                live.push(b.clone());
+            }
+            match std::fs::rename(&temp, path) {
+                Ok(()) => {
+                    signals::untrack_in(&mut live, &temp);
+                    let _ = temp.keep();
+                    done.push((path.clone(), backup));
+                }
+                Err(e) => {
+                    signals::untrack_in(&mut live, &temp);
+                    if let Some(b) = &backup {
+                        let _ = std::fs::remove_file(b);
+                        signals::untrack_in(&mut live, b);
+                    }
+                    failure = Some((p.named.clone(), e));
+                    break;
+                }
+            }
+        }
+        if let Some((named, e)) = failure {
+            for (path, backup) in done.into_iter().rev() {
+                match backup {
+                    Some(b) => {
+                        let _ = std::fs::rename(&b, &path);
+                        signals::untrack_in(&mut live, &b);
+                    }
+                    None => {
+                        let _ = std::fs::remove_file(&path);
+                    }
+                }
+            }
+            for p in &mut self.planned {
+                if let Some(Content::Temporary(t)) = p.content.take() {
+                    signals::untrack_in(&mut live, &t);
+                }
+            }
+            return Err(FormatError::Io {
+                path: Some(named),
+                source: e,
+            });
+        }
+        for (_, backup) in done {
+            if let Some(b) = backup {
+                let _ = std::fs::remove_file(&b);
+                signals::untrack_in(&mut live, &b);
+            }
+        }
+        Ok(())
+    }
+}
+
+impl Drop for Outputs {
+    fn drop(&mut self) {
+        for p in &mut self.planned {
+            if let Some(Content::Temporary(t)) = p.content.take() {
+                signals::untrack(&t);
+            }
+        }
+    }
+}
+
+/// A hard link to `path` under a fresh backup name beside it.
+fn backup_of(path: &Path) -> std::io::Result<PathBuf> {
+    let name = path
+        .file_name()
+        .map_or("output".into(), |n| n.to_string_lossy().into_owned());
+    let folder = folder_of(path);
+    for _ in 0..16 {
+        let reserved = tempfile::Builder::new()
+            .prefix(&format!(".{name}.meshmorph-"))
+            .suffix(".bak")
+            .tempfile_in(&folder)?
+            .into_temp_path();
+        let backup = reserved.to_path_buf();
+        // The reserved name is freed, then taken by the link; a clash in between
+        // (another process) makes the link fail, and another name is tried.
+        reserved.close()?;
+        match std::fs::hard_link(path, &backup) {
+            Ok(()) => return Ok(backup),
+            Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => continue,
+            Err(e) => return Err(e),
+        }
+    }
+    Err(std::io::Error::other("no free backup name"))
+}
+
+#[cfg(unix)]
+fn default_permissions(_file: &std::fs::File) -> std::io::Result<Permissions> {
+    use std::os::unix::fs::PermissionsExt;
+    Ok(Permissions::from_mode(0o644))
+}
+
+#[cfg(not(unix))]
+fn default_permissions(file: &std::fs::File) -> std::io::Result<Permissions> {
+    Ok(file.metadata()?.permissions())
+}
+
+#[cfg(test)]
+mod tests;
