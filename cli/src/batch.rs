@@ -153,9 +153,16 @@ pub(crate) fn run(registry: &Registry, job: &Job) -> anyhow::Result<ExitCode> {
                 if let Some(parent) = output.parent() {
                     std::fs::create_dir_all(parent)?;
                 }
-                let mesh = registry.read_with(file, job.from.as_deref(), &read_options)?;
+                // Each conversion is a run of its own: its output may not be its
+                // input (an --out-dir over the inputs with the same extension).
+                let mut run = meshmorph_io::Outputs::new();
+                run.input(file)?;
+                let id = run.output(&output)?;
+                let mesh =
+                    registry.read_into_run(&mut run, file, job.from.as_deref(), &read_options)?;
                 crate::note_surface(registry, &mesh, &output, Some(to));
-                registry.write(&mesh, &output, Some(to), &options)?;
+                registry.stage(&mesh, &mut run, id, Some(to), &options)?;
+                run.commit()?;
                 Ok(Done {
                     input: file.display().to_string(),
                     output: output.display().to_string(),

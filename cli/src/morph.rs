@@ -199,6 +199,10 @@ struct Report {
     /// CG or Jacobi iterations over every increment and component (0: direct).
     #[serde(skip_serializing_if = "Option::is_none")]
     solver_iterations: Option<usize>,
+    /// Per group of the motion spec: its selector, the nodes it selected and those
+    /// whose motion it decides.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    groups: Vec<meshmorph_morph::motion::GroupCount>,
     quality_before: QualityJson,
     quality_after: QualityJson,
     /// Stein, Tezduyar and Benney's element distortion: area (volume) and shape
@@ -587,7 +591,7 @@ fn motion_from_deck(
     }
     Ok(BoundaryMotion {
         prescribed,
-        steps: args.steps.unwrap_or(1).max(1),
+        steps: meshmorph_morph::motion::checked_steps(args.steps.unwrap_or(1))?,
         ..BoundaryMotion::default()
     })
 }
@@ -728,6 +732,24 @@ fn warn_dropped_z(dimension: usize, out_format: &str, mesh: &Mesh, original: &[[
     }
 }
 
+/// Each group's count on stderr, and a warning for a group that later groups took
+/// every node of (its motion is never used).
+pub(crate) fn print_groups(groups: &[meshmorph_morph::motion::GroupCount]) {
+    for c in groups {
+        eprintln!(
+            "group {} ({}): {} nodes, {} moved by it",
+            c.group, c.selector, c.selected, c.owned
+        );
+        if c.owned == 0 {
+            eprintln!(
+                "warning: group {} ({}) is wholly overridden: later groups select all {} of \
+                 its nodes, so its motion is never used",
+                c.group, c.selector, c.selected
+            );
+        }
+    }
+}
+
 fn print_quality(label: &str, q: &meshmorph_quality::Summary) {
     let sj = q
         .min_scaled_jacobian
@@ -845,6 +867,7 @@ pub fn run(registry: &Registry, args: &MorphArgs) -> anyhow::Result<ExitCode> {
         ),
     };
     add_facets(&method, &mesh, &mut motion);
+    print_groups(&motion.groups);
     let motion_seconds = motion_started.elapsed().as_secs_f64();
     // On a terminal: a bar over the increments, or a spinner for one long increment.
     let bar = if std::io::stderr().is_terminal() {
@@ -902,6 +925,22 @@ pub fn run(registry: &Registry, args: &MorphArgs) -> anyhow::Result<ExitCode> {
     let solver_iterations = info.map(|i| i.iterations);
     if let Some(b) = &bar {
         b.finish_and_clear();
+    }
+    for note in &report.notes {
+        eprintln!("note: {note}");
+    }
+    // A result that cannot be right is not written: the run's outputs are dropped
+    // with their temporaries, and the old files stay as they were.
+    let problems = meshmorph_morph::checks::check_result(&original, &points, &motion);
+    if !problems.is_empty() {
+        for p in &problems {
+            eprintln!("meshmorph: {}: {p}", args.input.display());
+        }
+        eprintln!(
+            "meshmorph: nothing written; try another --kernel or --poly constant, --steps, \
+             or --method idw"
+        );
+        return Ok(ExitCode::from(1));
     }
     mesh.set_points(points)?;
     warn_dropped_z(dimension, out_format, &mesh, &original);
@@ -988,6 +1027,7 @@ pub fn run(registry: &Registry, args: &MorphArgs) -> anyhow::Result<ExitCode> {
             max_displacement,
             max_reaction,
             solver_iterations,
+            groups: motion.groups.clone(),
             quality_before: before.into(),
             quality_after: after.into(),
             distortion,

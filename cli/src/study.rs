@@ -133,6 +133,14 @@ pub fn run(registry: &Registry, args: &StudyArgs) -> anyhow::Result<ExitCode> {
             let started = Instant::now();
             let outcome = morph_mesh(&mesh, &original, &method, &scaled, None, &|_, _| {});
             let seconds = started.elapsed().as_secs_f64();
+            // A result that cannot be right is a failed morph, as in `morph`.
+            let outcome = outcome.and_then(|(points, report, info)| {
+                let problems = meshmorph_morph::checks::check_result(&original, &points, &scaled);
+                match problems.first() {
+                    Some(p) => Err(anyhow::anyhow!("{p}")),
+                    None => Ok((points, report, info)),
+                }
+            });
             let row = match outcome {
                 Ok((points, _, _)) => {
                     let mut moved = mesh.clone();

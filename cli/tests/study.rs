@@ -155,7 +155,8 @@ fn a_bad_scale_or_method_is_a_usage_error() {
 /// (9 increments each): RBF, RBF-MSA and quaternions keep every quad convex (minimum
 /// scaled Jacobian above 0) all the way; the Delaunay graph does up to 60 degrees
 /// and at 90 folds the quads at the block's corners (the shortfall the morph crate's
-/// survey tests explain).
+/// survey tests explain): those 4 folded quads count as inverted (issue 16: one
+/// definition of an inverted cell), so the study exits 1.
 #[test]
 fn the_survey_block_turns_90_degrees() {
     let (out, json) = study(&[
@@ -167,8 +168,9 @@ fn the_survey_block_turns_90_degrees() {
         "--scale",
         "0:1:3",
     ]);
-    assert!(
-        out.status.success(),
+    assert_eq!(
+        out.status.code(),
+        Some(1),
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
@@ -177,11 +179,12 @@ fn the_survey_block_turns_90_degrees() {
     for r in rows {
         let extent = r["extent"].as_f64().expect("extent");
         let min = r["min_scaled_jacobian"].as_f64().expect("min");
-        assert_eq!(r["inverted"], 0, "{r}");
         if r["method"] == "delaunay-graph" && extent == 1.0 {
             assert!(min < 0.0, "{r}");
+            assert_eq!(r["inverted"], 4, "{r}");
         } else {
             assert!(min > 0.2, "{r}");
+            assert_eq!(r["inverted"], 0, "{r}");
         }
     }
 }

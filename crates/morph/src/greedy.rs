@@ -63,7 +63,7 @@ pub fn fit(
     if n == 0 || displacements.len() != n {
         return Err(MorphError::Input("greedy selection needs sources".into()));
     }
-    let terms = rbf::terms(settings.polynomial, settings.dimension);
+    let terms = rbf::PolyFrame::of(sources, settings.dimension).terms(settings.polynomial);
     let (definite, projectable) = with_kernel!(settings.kernel, k => (
         k.min_degree().is_none() && k.support().is_none(),
         k.min_degree().is_some_and(|d| (d as usize) < terms.min(2)),
@@ -263,7 +263,7 @@ fn fit_incremental<K: RadialKernel>(
 ) -> Result<RbfInterpolant, MorphError> {
     let n = sources.len();
     let dmax = displacements.iter().map(|d| norm(*d)).fold(0.0, f64::max);
-    let terms = rbf::terms(settings.polynomial, settings.dimension);
+    let terms = rbf::PolyFrame::of(sources, settings.dimension).terms(settings.polynomial);
     let mut factor = GrowingCholesky { rows: Vec::new() };
     let mut order: Vec<usize> = Vec::new();
     let mut chosen = vec![false; n];
@@ -341,18 +341,18 @@ fn fit_projected<K: RadialKernel>(
     displacements: &[[f64; 3]],
 ) -> Result<Option<RbfInterpolant>, MorphError> {
     let n = sources.len();
-    let q = rbf::terms(settings.polynomial, settings.dimension);
+    let frame = rbf::PolyFrame::of(sources, settings.dimension);
+    let q = frame.terms(settings.polynomial);
     if n < q {
         return Err(MorphError::IllPosed(format!(
             "{n} source node(s) cannot fix a polynomial of {q} terms: add sources or lower --poly"
         )));
     }
     let dmax = displacements.iter().map(|d| norm(*d)).fold(0.0, f64::max);
-    let (shift, scale) = rbf::frame(sources);
     let unisolvent = seeds(sources, displacements, q);
     let poly = |p: &[f64; 3]| {
         let mut row = [0.0; 4];
-        rbf::poly_row(p, &shift, scale, q, &mut row);
+        rbf::poly_row(p, &frame, q, &mut row);
         row
     };
     // P_U (rows: the seeds' polynomial values) and its inverse: l(x) = p(x) P_U^-1.
@@ -477,7 +477,7 @@ fn fit_projected<K: RadialKernel>(
         {
             return Ok(None);
         }
-        let field = rbf::assemble(settings, &centres, (weights, beta), shift, scale);
+        let field = rbf::assemble(settings, &centres, (weights, beta), frame);
         let Some(add) = next_round(
             &field,
             sources,

@@ -25,6 +25,7 @@
 //! T. C. S. Rendall, C. B. Allen, "Efficient mesh motion using radial basis functions
 //! with data reduction algorithms", J. Comput. Phys. 228 (2009) 6231-6249.
 
+pub mod checks;
 mod damping;
 mod delaunay;
 pub mod fem;
@@ -227,6 +228,15 @@ impl Interpolant {
         }
     }
 
+    /// What the fit had to adapt to (an RBF whose sources span less than the
+    /// mesh's dimension fits the polynomial of the subspace they span).
+    pub fn note(&self) -> Option<String> {
+        match self {
+            Interpolant::Rbf(r) => r.note(),
+            _ => None,
+        }
+    }
+
     /// Pieces the last evaluation split the motion into (graph methods; 0, not
     /// counted, for the others).
     pub fn pieces(&self) -> usize {
@@ -315,6 +325,10 @@ pub struct MorphReport {
     /// element inverted (one per increment when none would).
     #[serde(skip_serializing_if = "is_zero")]
     pub graph_pieces: usize,
+    /// What the user should know about how the fit was made (sources that span
+    /// less than the mesh's dimension, ...).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub notes: Vec<String>,
     /// Seconds per phase, summed over steps.
     pub seconds: BTreeMap<String, f64>,
 }
@@ -344,35 +358,7 @@ pub fn morph(
     progress: &(dyn Fn(usize, usize) + Sync),
 ) -> Result<(Vec<[f64; 3]>, MorphReport), MorphError> {
     let steps = motion.steps.max(1);
-    if motion.prescribed.is_empty() {
-        return Err(MorphError::Input(
-            "no prescribed nodes: nothing drives the morph (select some in the motion spec, \
-             or give a deck with SPC nodes)"
-                .into(),
-        ));
-    }
-    let nodes = motion
-        .prescribed
-        .iter()
-        .map(|(n, _)| *n)
-        .chain(motion.sliding.iter().map(|(n, _)| *n));
-    for n in nodes {
-        if n >= points.len() {
-            return Err(MorphError::Input(format!(
-                "node index {n} is past the mesh's {} points",
-                points.len()
-            )));
-        }
-    }
-    if let Some((_, s)) = motion
-        .sliding
-        .iter()
-        .find(|(_, s)| *s >= motion.surfaces.len())
-    {
-        return Err(MorphError::Input(format!(
-            "sliding surface {s} is not defined"
-        )));
-    }
+    checks::validate(points, motion)?;
     let mut report = MorphReport {
         method: method.name().into(),
         parameters: method.parameters(),
@@ -437,6 +423,11 @@ pub fn morph(
             (both, sources, wanted)
         };
         report.centres = field.centres();
+        if let Some(note) = field.note() {
+            if !report.notes.contains(&note) {
+                report.notes.push(note);
+            }
+        }
         let started = Instant::now();
         field.eval(&current, &mut increments);
         add_time(&mut report, "evaluate", started);
@@ -568,24 +559,7 @@ pub fn morph_connected(
     progress: &(dyn Fn(usize, usize) + Sync),
 ) -> Result<(Vec<[f64; 3]>, MorphReport, fem::SolveInfo), MorphError> {
     let steps = motion.steps.max(1);
-    if motion.prescribed.is_empty() {
-        return Err(MorphError::Input(
-            "no prescribed nodes: nothing drives the morph".into(),
-        ));
-    }
-    for n in motion
-        .prescribed
-        .iter()
-        .map(|(n, _)| *n)
-        .chain(motion.sliding.iter().map(|(n, _)| *n))
-    {
-        if n >= points.len() {
-            return Err(MorphError::Input(format!(
-                "node index {n} is past the mesh's {} points",
-                points.len()
-            )));
-        }
-    }
+    checks::validate(points, motion)?;
     let name = match method {
         fem::Physical::Elastic { .. } => "elastic",
         fem::Physical::Laplacian { .. } => "laplacian",

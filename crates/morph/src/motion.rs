@@ -186,6 +186,33 @@ impl SlideSurface {
     }
 }
 
+/// The most increments a morph may be split into: each is a whole solve, and a
+/// count beyond this is a typo (or `u64::MAX`), not a plan.
+pub const MAX_STEPS: usize = 10_000;
+
+/// `steps` (0 read as 1) if at most [`MAX_STEPS`].
+pub fn checked_steps(steps: usize) -> Result<usize, crate::MorphError> {
+    if steps > MAX_STEPS {
+        return Err(crate::MorphError::Input(format!(
+            "steps = {steps}: at most {MAX_STEPS} increments"
+        )));
+    }
+    Ok(steps.max(1))
+}
+
+/// What one group of a motion spec selected.
+#[derive(Debug, Clone, PartialEq, Eq, serde::Serialize)]
+pub struct GroupCount {
+    /// 1-based, as in messages.
+    pub group: usize,
+    /// The selector's kind (`box`, `sphere`, `ids`, ...).
+    pub selector: &'static str,
+    /// Nodes the selector matched (after `boundary_only`).
+    pub selected: usize,
+    /// Of those, the nodes whose motion this group decides (no later group took them).
+    pub owned: usize,
+}
+
 /// The boundary's motion for one morph.
 #[derive(Debug, Clone, Default)]
 pub struct BoundaryMotion {
@@ -199,6 +226,8 @@ pub struct BoundaryMotion {
     /// The mesh's boundary facets, oriented (faces in 3D, edges in 2D), for methods
     /// that turn sources with their surface's normal (IDW); empty when not needed.
     pub facets: Vec<Vec<usize>>,
+    /// Per group of the motion spec, what it selected (empty without a spec).
+    pub groups: Vec<GroupCount>,
 }
 
 /// Area-weighted normals (not normalised) at every point from oriented boundary

@@ -97,31 +97,146 @@ pub struct RbfInterpolant {
     weights: Vec<[f64; 3]>,
     /// Coefficients of the polynomial terms (shifted, scaled variables).
     poly: Vec<[f64; 3]>,
-    shift: [f64; 3],
-    scale: f64,
+    frame: PolyFrame,
     /// A kd-tree of the centres, for compact kernels.
     tree: Option<kiddo::ImmutableKdTree<f64, 3>>,
 }
 
-/// The shift and scale of the polynomial variables.
-pub(crate) fn frame(points: &[[f64; 3]]) -> ([f64; 3], f64) {
-    let n = points.len().max(1) as f64;
-    let mut shift = [0.0; 3];
-    for p in points {
-        for k in 0..3 {
-            shift[k] += p[k] / n;
-        }
-    }
-    let mut scale: f64 = 0.0;
-    for p in points {
-        for k in 0..3 {
-            scale = scale.max((p[k] - shift[k]).abs());
-        }
-    }
-    (shift, if scale > 0.0 { scale } else { 1.0 })
+/// The polynomial's variables: the centres' coordinates shifted to their mean and
+/// scaled by their spread, restricted to the coordinates the centres determine.
+///
+/// Centres that do not span the mesh's dimension (all on a plane in 3D, on a line
+/// in 2D or 3D, or a single point) cannot fix every linear term: the block P of
+/// the formula loses rank and the system has no unique answer (13 coplanar sources
+/// gave displacements of 1e15). The centres' spread is measured by the
+/// eigenvalues of their covariance; a direction with less than 1e-9 of the
+/// largest spread is no direction. The linear terms then use only coordinates
+/// whose restriction to the centres' flat is one-to-one: for a plane, every
+/// coordinate but the one along which its normal points most; for a line, the
+/// one along which it runs most. On the flat these span every linear function,
+/// so the fit is the linear polynomial of the subspace the sources determine.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct PolyFrame {
+    pub(crate) shift: [f64; 3],
+    pub(crate) scale: f64,
+    /// The coordinates of the linear terms, `linear` of them.
+    vars: [usize; 3],
+    linear: usize,
+    /// The mesh's dimension (2: x and y only).
+    dimension: usize,
 }
 
-/// The number of polynomial terms.
+impl PolyFrame {
+    pub(crate) fn of(points: &[[f64; 3]], dimension: usize) -> PolyFrame {
+        let dimension = dimension.clamp(1, 3);
+        let n = points.len().max(1) as f64;
+        let mut shift = [0.0; 3];
+        for p in points {
+            for k in 0..3 {
+                shift[k] += p[k] / n;
+            }
+        }
+        let mut scale: f64 = 0.0;
+        for p in points {
+            for k in 0..3 {
+                scale = scale.max((p[k] - shift[k]).abs());
+            }
+        }
+        let scale = if scale > 0.0 { scale } else { 1.0 };
+        let (vars, linear) = spanned_coordinates(points, shift, scale, dimension);
+        PolyFrame {
+            shift,
+            scale,
+            vars,
+            linear,
+            dimension,
+        }
+    }
+
+    /// The number of polynomial terms for `polynomial` on these centres.
+    pub(crate) fn terms(&self, polynomial: Polynomial) -> usize {
+        match polynomial {
+            Polynomial::None => 0,
+            Polynomial::Constant => 1,
+            Polynomial::Linear => 1 + self.linear,
+        }
+    }
+
+    /// What the centres fail to span, when they do (for reports).
+    pub(crate) fn degenerate(&self) -> Option<String> {
+        (self.linear < self.dimension).then(|| {
+            let what = match (self.dimension, self.linear) {
+                (_, 0) => "all at one point",
+                (3, 1) | (2, 1) => "all on one line",
+                _ => "all on one plane",
+            };
+            let names = ["x", "y", "z"];
+            let kept: Vec<&str> = self.vars[..self.linear].iter().map(|&k| names[k]).collect();
+            format!(
+                "the sources are {what}: the linear polynomial uses {} only (the \
+                 subspace they determine)",
+                if kept.is_empty() {
+                    "its constant".to_string()
+                } else {
+                    format!("1, {}", kept.join(", "))
+                }
+            )
+        })
+    }
+}
+
+/// The coordinates (and their count) that the centred points span, per
+/// [`PolyFrame`]'s rule.
+fn spanned_coordinates(
+    points: &[[f64; 3]],
+    shift: [f64; 3],
+    scale: f64,
+    dimension: usize,
+) -> ([usize; 3], usize) {
+    let all = [0, 1, 2];
+    let mut cov = Mat::<f64>::zeros(dimension, dimension);
+    for p in points {
+        for a in 0..dimension {
+            for b in 0..dimension {
+                cov[(a, b)] += (p[a] - shift[a]) / scale * ((p[b] - shift[b]) / scale);
+            }
+        }
+    }
+    let Ok(eigen) = cov.self_adjoint_eigen(Side::Lower) else {
+        return (all, dimension);
+    };
+    // Eigenvalues in nondecreasing order.
+    let values: Vec<f64> = (0..dimension).map(|i| eigen.S()[i]).collect();
+    let largest = values.last().copied().unwrap_or(0.0);
+    let rank = if largest <= 0.0 {
+        0
+    } else {
+        values.iter().filter(|v| **v > 1e-18 * largest).count()
+    };
+    let u = eigen.U();
+    let direction = |i: usize| -> Vec<f64> { (0..dimension).map(|k| u[(k, i)].abs()).collect() };
+    let largest_of = |v: &[f64]| (0..v.len()).fold(0, |m, k| if v[k] > v[m] { k } else { m });
+    match (dimension, rank) {
+        (_, r) if r == dimension => (all, dimension),
+        (_, 0) => (all, 0),
+        (3, 2) | (2, 1) if rank == dimension - 1 => {
+            // A plane (3D) or a line (2D): drop the coordinate its normal points along.
+            let drop = largest_of(&direction(0));
+            let mut vars = [0; 3];
+            let kept: Vec<usize> = (0..dimension).filter(|&k| k != drop).collect();
+            vars[..kept.len()].copy_from_slice(&kept);
+            (vars, kept.len())
+        }
+        _ => {
+            // A line in 3D: keep the coordinate it runs along most.
+            let keep = largest_of(&direction(dimension - 1));
+            ([keep, 0, 0], 1)
+        }
+    }
+}
+
+/// The number of polynomial terms the polynomial has on centres that span the
+/// dimension.
 pub fn terms(polynomial: Polynomial, dimension: usize) -> usize {
     match polynomial {
         Polynomial::None => 0,
@@ -131,16 +246,10 @@ pub fn terms(polynomial: Polynomial, dimension: usize) -> usize {
 }
 
 #[inline(always)]
-pub(crate) fn poly_row(
-    p: &[f64; 3],
-    shift: &[f64; 3],
-    scale: f64,
-    terms: usize,
-    out: &mut [f64; 4],
-) {
+pub(crate) fn poly_row(p: &[f64; 3], frame: &PolyFrame, terms: usize, out: &mut [f64; 4]) {
     out[0] = 1.0;
-    for k in 1..terms {
-        out[k] = (p[k - 1] - shift[k - 1]) / scale;
+    for (o, &k) in out[1..terms.max(1)].iter_mut().zip(&frame.vars) {
+        *o = (p[k] - frame.shift[k]) / frame.scale;
     }
 }
 
@@ -185,14 +294,15 @@ pub fn fit(
             displacements.len()
         )));
     }
-    let terms = terms(settings.polynomial, settings.dimension);
+    let frame = PolyFrame::of(centres, settings.dimension);
+    let terms = frame.terms(settings.polynomial);
     if centres.len() < terms.max(1) {
         return Err(MorphError::IllPosed(format!(
             "{} source node(s) cannot fix a polynomial of {terms} terms: add sources or lower --poly",
             centres.len()
         )));
     }
-    with_kernel!(settings.kernel, k => fit_with(k, settings, centres, displacements, terms))
+    with_kernel!(settings.kernel, k => fit_with(k, settings, centres, displacements, frame, terms))
 }
 
 fn fit_with<K: RadialKernel>(
@@ -200,9 +310,9 @@ fn fit_with<K: RadialKernel>(
     settings: &RbfSettings,
     centres: &[[f64; 3]],
     displacements: &[[f64; 3]],
+    frame: PolyFrame,
     terms: usize,
 ) -> Result<RbfInterpolant, MorphError> {
-    let (shift, scale) = frame(centres);
     let positive_definite = kernel.min_degree().is_none();
     let (weights, poly, tree) = if let Some(radius) = kernel.support() {
         let tree = kiddo::ImmutableKdTree::new_from_slice(centres);
@@ -212,8 +322,7 @@ fn fit_with<K: RadialKernel>(
             &tree,
             centres,
             displacements,
-            shift,
-            scale,
+            frame,
             terms,
         )?;
         (w, p, Some(tree))
@@ -223,9 +332,9 @@ fn fit_with<K: RadialKernel>(
         // matrix (a flat gaussian); then the indefinite solver, checked by its
         // residual, decides.
         let (w, p) = match positive_definite {
-            true => match solve_spd_schur(m.clone(), centres, displacements, shift, scale, terms) {
+            true => match solve_spd_schur(m.clone(), centres, displacements, frame, terms) {
                 Ok(x) => x,
-                Err(_) => solve_saddle(m, centres, displacements, shift, scale, terms)?,
+                Err(_) => solve_saddle(m, centres, displacements, frame, terms)?,
             },
             // Conditionally positive definite, with the polynomial it needs: the
             // kernel matrix is positive definite on the polynomials' null space.
@@ -234,21 +343,21 @@ fn fit_with<K: RadialKernel>(
                     .min_degree()
                     .is_some_and(|d| (d as usize) < terms.min(2)) =>
             {
-                match solve_null_space(m, centres, displacements, shift, scale, terms) {
+                match solve_null_space(m, centres, displacements, frame, terms) {
                     Ok(x) => x,
                     Err(_) => {
                         let m = kernel_matrix(kernel, centres);
-                        solve_saddle(m, centres, displacements, shift, scale, terms)?
+                        solve_saddle(m, centres, displacements, frame, terms)?
                     }
                 }
             }
-            false => solve_saddle(m, centres, displacements, shift, scale, terms)?,
+            false => solve_saddle(m, centres, displacements, frame, terms)?,
         };
         (w, p, None)
     };
     Ok(RbfInterpolant {
         tree,
-        ..assemble(settings, centres, (weights, poly), shift, scale)
+        ..assemble(settings, centres, (weights, poly), frame)
     })
 }
 
@@ -270,8 +379,7 @@ pub(crate) fn assemble(
     settings: &RbfSettings,
     centres: &[[f64; 3]],
     (weights, poly): Solved,
-    shift: [f64; 3],
-    scale: f64,
+    frame: PolyFrame,
 ) -> RbfInterpolant {
     RbfInterpolant {
         kernel: settings.kernel,
@@ -280,8 +388,7 @@ pub(crate) fn assemble(
         centres: centres.to_vec(),
         weights,
         poly,
-        shift,
-        scale,
+        frame,
         tree: None,
     }
 }
@@ -294,22 +401,17 @@ pub(crate) fn from_solver(
     displacements: &[[f64; 3]],
     solve: &dyn Fn(&mut Mat<f64>),
 ) -> Result<RbfInterpolant, MorphError> {
-    let (shift, scale) = frame(centres);
-    let terms = terms(settings.polynomial, settings.dimension);
-    let solved = schur_solve(solve, centres, displacements, shift, scale, terms)?;
-    Ok(assemble(settings, centres, solved, shift, scale))
+    let frame = PolyFrame::of(centres, settings.dimension);
+    let terms = frame.terms(settings.polynomial);
+    let solved = schur_solve(solve, centres, displacements, frame, terms)?;
+    Ok(assemble(settings, centres, solved, frame))
 }
 
 /// The polynomial block P (n x terms).
-pub(crate) fn p_matrix(
-    centres: &[[f64; 3]],
-    shift: [f64; 3],
-    scale: f64,
-    terms: usize,
-) -> Mat<f64> {
+pub(crate) fn p_matrix(centres: &[[f64; 3]], frame: PolyFrame, terms: usize) -> Mat<f64> {
     let mut row = [0.0; 4];
     Mat::from_fn(centres.len(), terms, |i, j| {
-        poly_row(&centres[i], &shift, scale, terms, &mut row);
+        poly_row(&centres[i], &frame, terms, &mut row);
         row[j]
     })
 }
@@ -341,8 +443,7 @@ fn solve_spd_schur(
     m: Mat<f64>,
     centres: &[[f64; 3]],
     displacements: &[[f64; 3]],
-    shift: [f64; 3],
-    scale: f64,
+    frame: PolyFrame,
     terms: usize,
 ) -> Result<Solved, MorphError> {
     let llt = m.llt(Side::Lower).map_err(|_| {
@@ -356,8 +457,7 @@ fn solve_spd_schur(
         &|x: &mut Mat<f64>| llt.solve_in_place(x.as_mut()),
         centres,
         displacements,
-        shift,
-        scale,
+        frame,
         terms,
     )
 }
@@ -368,8 +468,7 @@ pub(crate) fn schur_solve(
     solve: &dyn Fn(&mut Mat<f64>),
     centres: &[[f64; 3]],
     displacements: &[[f64; 3]],
-    shift: [f64; 3],
-    scale: f64,
+    frame: PolyFrame,
     terms: usize,
 ) -> Result<Solved, MorphError> {
     let n = centres.len();
@@ -380,7 +479,7 @@ pub(crate) fn schur_solve(
         check_finite(&x)?;
         return Ok(split(&x, n, 0));
     }
-    let p = p_matrix(centres, shift, scale, terms);
+    let p = p_matrix(centres, frame, terms);
     let mut mp = p.clone();
     solve(&mut mp);
     let mut md = d.clone();
@@ -458,13 +557,12 @@ fn solve_null_space(
     mut m: Mat<f64>,
     centres: &[[f64; 3]],
     displacements: &[[f64; 3]],
-    shift: [f64; 3],
-    scale: f64,
+    frame: PolyFrame,
     terms: usize,
 ) -> Result<Solved, MorphError> {
     let n = centres.len();
     let k = terms;
-    let p = p_matrix(centres, shift, scale, terms);
+    let p = p_matrix(centres, frame, terms);
     let (reflectors, r) = householder(&p);
     // M <- Q^T M Q with Q = H_1 .. H_k = I - V T V^T (compact WY): Y = M V in one
     // pass, then the symmetric rank-2k update M - V Z^T - Z V^T, Z = Y T - V T^T S T / 2,
@@ -557,13 +655,12 @@ fn solve_saddle(
     m: Mat<f64>,
     centres: &[[f64; 3]],
     displacements: &[[f64; 3]],
-    shift: [f64; 3],
-    scale: f64,
+    frame: PolyFrame,
     terms: usize,
 ) -> Result<Solved, MorphError> {
     let n = centres.len();
     let size = n + terms;
-    let p = p_matrix(centres, shift, scale, terms);
+    let p = p_matrix(centres, frame, terms);
     let a = Mat::<f64>::from_fn(size, size, |i, j| match (i < n, j < n) {
         (true, true) => m[(i, j)],
         (true, false) => p[(i, j - n)],
@@ -699,6 +796,14 @@ fn has_avx512() -> bool {
 }
 
 impl RbfInterpolant {
+    /// Why the linear polynomial has fewer terms than the dimension asks, when so.
+    pub fn note(&self) -> Option<String> {
+        match self.polynomial {
+            Polynomial::Linear => self.frame.degenerate(),
+            _ => None,
+        }
+    }
+
     pub fn centres(&self) -> &[[f64; 3]] {
         &self.centres
     }
@@ -758,7 +863,7 @@ impl RbfInterpolant {
                         s = dense(p);
                     }
                     if terms > 0 {
-                        poly_row(p, &self.shift, self.scale, terms, &mut row);
+                        poly_row(p, &self.frame, terms, &mut row);
                         for (t, c) in self.poly.iter().enumerate() {
                             for k in 0..3 {
                                 s[k] += c[k] * row[t];
@@ -776,6 +881,76 @@ impl RbfInterpolant {
 mod tests {
     use super::*;
     use crate::kernel::ThinPlateSpline;
+
+    /// Issue 16's case: 13 sources on one plane of a 3D mesh, translated by 0.1.
+    /// The full linear polynomial has no unique answer there (it gave 1.5e15); the
+    /// fit on the plane's own terms reproduces the translation everywhere, and a
+    /// field linear along the plane, whatever the plane's tilt, for every kernel
+    /// that needs the linear term and for greedy selection.
+    #[test]
+    fn sources_on_a_plane_or_a_line_fit_the_subspace_they_span() {
+        let planar = |tilt: f64| -> Vec<[f64; 3]> {
+            (0..13)
+                .map(|i| {
+                    let (u, v) = (
+                        (i % 4) as f64 / 3.0,
+                        (i / 4) as f64 / 3.0 + 0.1 * (i % 3) as f64,
+                    );
+                    [u, v, 0.3 + tilt * (u - 0.5 * v)]
+                })
+                .collect()
+        };
+        let probes = [[0.2, 0.7, 0.9], [0.5, 0.5, -0.4], [1.3, -0.2, 0.3]];
+        for kernel in ["tps", "cubic", "linear", "mq"] {
+            for tilt in [0.0, 0.7] {
+                let settings = RbfSettings {
+                    kernel: Kernel::from_name(kernel, 1.0, None).expect("kernel"),
+                    polynomial: Polynomial::Linear,
+                    dimension: 3,
+                };
+                let centres = planar(tilt);
+                let shift = vec![[0.1, 0.0, 0.0]; centres.len()];
+                let f = fit(&settings, &centres, &shift).expect("fits");
+                assert!(
+                    f.note().is_some_and(|n| n.contains("one plane")),
+                    "{kernel}"
+                );
+                for p in probes {
+                    let d = f.eval_one(&p);
+                    for k in 0..3 {
+                        assert!(
+                            (d[k] - shift[0][k]).abs() < 1e-9,
+                            "{kernel} tilt {tilt}: {d:?}"
+                        );
+                    }
+                }
+                // A field linear along the plane: 0.1 x in x.
+                let along: Vec<[f64; 3]> = centres.iter().map(|c| [0.1 * c[0], 0.0, 0.0]).collect();
+                let f = fit(&settings, &centres, &along).expect("fits");
+                let on_plane = [0.4, 0.6, 0.3 + tilt * (0.4 - 0.3)];
+                let d = f.eval_one(&on_plane);
+                assert!((d[0] - 0.04).abs() < 1e-9, "{kernel} tilt {tilt}: {d:?}");
+            }
+        }
+        // On a line: the constant and the line's own coordinate.
+        let line: Vec<[f64; 3]> = (0..6)
+            .map(|i| [0.2 * i as f64, 0.1 * i as f64, 0.5])
+            .collect();
+        let settings = RbfSettings {
+            kernel: Kernel::from_name("tps", 1.0, None).expect("tps"),
+            polynomial: Polynomial::Linear,
+            dimension: 3,
+        };
+        let f = fit(&settings, &line, &[[0.0, 0.0, 0.2]; 6]).expect("fits");
+        assert!(f.note().is_some_and(|n| n.contains("one line")));
+        let d = f.eval_one(&[3.0, -1.0, 2.0]);
+        assert!((d[2] - 0.2).abs() < 1e-9 && d[0].abs() < 1e-9, "{d:?}");
+        // Sources that span the space keep every term, and say nothing.
+        let mut spread = planar(0.0);
+        spread.push([0.5, 0.5, 1.0]);
+        let f = fit(&settings, &spread, &vec![[0.1, 0.0, 0.0]; spread.len()]).expect("fits");
+        assert!(f.note().is_none());
+    }
 
     /// The AVX-512 build of the dense sum (when this CPU has it) and the baseline
     /// agree with a plain serial sum of libm's logarithms.

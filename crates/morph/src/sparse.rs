@@ -19,8 +19,7 @@ pub(crate) fn solve_compact<K: RadialKernel>(
     tree: &kiddo::ImmutableKdTree<f64, 3>,
     centres: &[[f64; 3]],
     displacements: &[[f64; 3]],
-    shift: [f64; 3],
-    scale: f64,
+    frame: crate::rbf::PolyFrame,
     terms: usize,
 ) -> Result<Solved, MorphError> {
     let n = centres.len();
@@ -56,8 +55,7 @@ pub(crate) fn solve_compact<K: RadialKernel>(
         &|x: &mut Mat<f64>| llt.solve_in_place(x.as_mut()),
         centres,
         displacements,
-        shift,
-        scale,
+        frame,
         terms,
     )
 }

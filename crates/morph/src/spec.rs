@@ -24,7 +24,9 @@ use serde::Deserialize;
 
 use meshmorph_core::Mesh;
 
-use crate::motion::{dot, norm, sub, unit, BoundaryMotion, Motion, SlideSurface};
+use crate::motion::{
+    checked_steps, dot, norm, sub, unit, BoundaryMotion, GroupCount, Motion, SlideSurface,
+};
 use crate::surface::TriangleSurface;
 use crate::MorphError;
 
@@ -176,6 +178,11 @@ pub enum SpecFile {
 impl MotionSpec {
     /// Parse a spec; errors name the line (TOML's own messages).
     pub fn from_toml(text: &str) -> Result<MotionSpec, MorphError> {
+        if let Some((line, word)) = non_finite_literal(text) {
+            return Err(MorphError::Spec(format!(
+                "line {line}: {word} is not a number a motion can use"
+            )));
+        }
         let spec: MotionSpec = toml::from_str(text)
             .map_err(|e| MorphError::Spec(e.to_string().trim_end().to_string()))?;
         for (g, group) in spec.groups.iter().enumerate() {
@@ -302,16 +309,31 @@ impl MotionSpec {
         let index_of = NodeIndex::new(&ids);
         // Per node: the group that selected it last.
         let mut owner: Vec<Option<usize>> = vec![None; points.len()];
+        let mut counts = Vec::with_capacity(self.groups.len());
         for (g, group) in self.groups.iter().enumerate() {
-            let selected = select(mesh, &group.select, &boundary, &index_of, g)?;
-            for n in selected {
-                if !group.boundary_only || boundary[n] {
-                    owner[n] = Some(g);
-                }
+            let mut selected = select(mesh, &group.select, &boundary, &index_of, g)?;
+            if group.boundary_only {
+                selected.retain(|&n| boundary[n]);
             }
+            if selected.is_empty() {
+                return Err(MorphError::Spec(empty_group(mesh, group, g)));
+            }
+            for &n in &selected {
+                owner[n] = Some(g);
+            }
+            counts.push(GroupCount {
+                group: g + 1,
+                selector: group.select.kind(),
+                selected: selected.len(),
+                owned: 0,
+            });
+        }
+        for g in owner.iter().flatten() {
+            counts[*g].owned += 1;
         }
         let mut motion = BoundaryMotion {
-            steps: steps.or(self.steps).unwrap_or(1).max(1),
+            steps: checked_steps(steps.or(self.steps).unwrap_or(1))?,
+            groups: counts,
             ..BoundaryMotion::default()
         };
         // One surface per sliding group.
@@ -411,16 +433,107 @@ impl NodeIndex {
                 }
             }
             NodeIndex::Map(map) => {
-                // A range is walked id by id, so it is capped (a typo like 1-1e12
-                // would otherwise never end).
-                for id in lo..=hi.min(lo.saturating_add(100_000_000)) {
-                    if let Some(&n) = map.get(&id) {
-                        out.push(n);
+                // A short range is walked id by id; a long one (1-400000000) by a
+                // scan of every node, sorted by id: either way every node in the
+                // range is selected, whatever the ids' size.
+                if hi - lo < map.len() as u64 {
+                    for id in lo..=hi {
+                        if let Some(&n) = map.get(&id) {
+                            out.push(n);
+                        }
                     }
+                } else {
+                    let mut hits: Vec<(u64, usize)> = map
+                        .iter()
+                        .filter(|(id, _)| (lo..=hi).contains(*id))
+                        .map(|(&id, &n)| (id, n))
+                        .collect();
+                    hits.sort_unstable();
+                    out.extend(hits.into_iter().map(|(_, n)| n));
                 }
             }
         }
     }
+}
+
+impl Select {
+    /// The selector's kind, as the spec names it.
+    pub fn kind(&self) -> &'static str {
+        if self.bbox.is_some() {
+            "box"
+        } else if self.sphere.is_some() {
+            "sphere"
+        } else if self.cylinder.is_some() {
+            "cylinder"
+        } else if self.plane.is_some() {
+            "plane"
+        } else if self.ids.is_some() {
+            "ids"
+        } else if self.set.is_some() {
+            "set"
+        } else {
+            "all_boundary"
+        }
+    }
+}
+
+/// Why a group selected nothing, with what to check.
+fn empty_group(mesh: &Mesh, group: &Group, g: usize) -> String {
+    let kind = group.select.kind();
+    let only = if group.boundary_only {
+        " on the boundary (boundary_only)"
+    } else {
+        ""
+    };
+    let hint = match kind {
+        "box" | "sphere" | "cylinder" | "plane" => match mesh.bounds() {
+            Some([lo, hi]) => format!(
+                "; the mesh spans [{}, {}, {}] .. [{}, {}, {}]: check the coordinates, their \
+                 units and the tolerance (sphere, cylinder and plane select nodes on their \
+                 surface, within it)",
+                lo[0], lo[1], lo[2], hi[0], hi[1], hi[2]
+            ),
+            None => "; the mesh has no points".to_string(),
+        },
+        "all_boundary" => "; the mesh has no boundary nodes".to_string(),
+        _ => String::new(),
+    };
+    format!("group {}: its {kind} selects no node{only}{hint}", g + 1)
+}
+
+/// The first `nan` or `inf` value in TOML text, with its line: TOML reads them as
+/// floats, and a motion made of them would morph every node to NaN.
+fn non_finite_literal(text: &str) -> Option<(usize, String)> {
+    for (i, line) in text.lines().enumerate() {
+        // Strings and comments out: a file name may say "nan".
+        let mut code = String::with_capacity(line.len());
+        let mut quote: Option<char> = None;
+        for c in line.chars() {
+            match quote {
+                Some(q) if c == q => quote = None,
+                Some(_) => {}
+                None if c == '"' || c == '\'' => {
+                    quote = Some(c);
+                    code.push(' ');
+                }
+                None if c == '#' => break,
+                None => code.push(c),
+            }
+        }
+        for word in
+            code.split(|c: char| !(c.is_ascii_alphanumeric() || c == '+' || c == '-' || c == '_'))
+        {
+            let bare = word.trim_start_matches(['+', '-']);
+            if bare == "nan" || bare == "inf" {
+                // A key named `nan` is followed by `=`; a value is not.
+                let after = code.split(word).nth(1).unwrap_or("").trim_start();
+                if !after.starts_with('=') {
+                    return Some((i + 1, word.to_string()));
+                }
+            }
+        }
+    }
+    None
 }
 
 fn select(
@@ -609,5 +722,96 @@ mod tests {
         let top = NodeIndex::new(&[u64::MAX, 1]);
         assert!(matches!(top, NodeIndex::Map(_)));
         assert_eq!(range(&top, u64::MAX - 1, u64::MAX), vec![0]);
+        // A range far longer than 10^8 ids still reaches its last node.
+        let wide = NodeIndex::new(&[1, 400_000_000, 7]);
+        assert_eq!(range(&wide, 1, 400_000_000), vec![0, 2, 1]);
+        assert_eq!(range(&wide, 2, u64::MAX), vec![2, 1]);
+    }
+
+    /// Four nodes on a unit square's corners and one in its middle, one triangle fan.
+    fn square() -> meshmorph_core::Mesh {
+        use meshmorph_core::{CellBlock, CellType, Mesh, MeshParts};
+        Mesh::try_new(MeshParts {
+            points: vec![
+                [0.0, 0.0, 0.0],
+                [1.0, 0.0, 0.0],
+                [1.0, 1.0, 0.0],
+                [0.0, 1.0, 0.0],
+                [0.5, 0.5, 0.0],
+            ],
+            cells: vec![CellBlock::new(
+                CellType::Triangle,
+                vec![0, 1, 4, 1, 2, 4, 2, 3, 4, 3, 0, 4],
+            )
+            .expect("triangles")],
+            ..MeshParts::default()
+        })
+        .expect("mesh")
+    }
+
+    fn resolve(text: &str) -> Result<crate::BoundaryMotion, crate::MorphError> {
+        let spec = super::MotionSpec::from_toml(text)?;
+        spec.resolve(&square(), &super::Resources::default(), None)
+    }
+
+    #[test]
+    fn a_group_that_selects_nothing_is_an_error_naming_it() {
+        let e = resolve(
+            "[[group]]\nselect = { all_boundary = true }\nmotion = \"fixed\"\n\
+             [[group]]\nselect = { sphere = { center = [5, 5, 0], radius = 0.1 } }\n\
+             motion = { translate = [0.1, 0, 0] }\n",
+        )
+        .expect_err("the sphere is far from the mesh");
+        let text = e.to_string();
+        assert!(
+            text.contains("group 2: its sphere selects no node"),
+            "{text}"
+        );
+        assert!(
+            text.contains("[0, 0, 0] .. [1, 1, 0]"),
+            "the mesh's bounds: {text}"
+        );
+    }
+
+    #[test]
+    fn every_group_is_counted_and_overridden_ones_show() {
+        let m = resolve(
+            "[[group]]\nselect = { ids = [1, 2] }\nmotion = \"fixed\"\n\
+             [[group]]\nselect = { all_boundary = true }\nmotion = { translate = [0.1, 0, 0] }\n",
+        )
+        .expect("resolves");
+        let counts: Vec<(usize, &str, usize, usize)> = m
+            .groups
+            .iter()
+            .map(|c| (c.group, c.selector, c.selected, c.owned))
+            .collect();
+        // The boundary (4 corners) takes both of group 1's nodes.
+        assert_eq!(counts, vec![(1, "ids", 2, 0), (2, "all_boundary", 4, 4)]);
+    }
+
+    #[test]
+    fn nan_and_inf_are_refused_with_their_line() {
+        for (text, line, word) in [
+            ("[[group]]\nselect = { all_boundary = true }\nmotion = { translate = [nan, 0, 0] }\n", 3, "nan"),
+            ("steps = 1\n[[group]]\nselect = { box = [0, 0, 0, 1, 1, -inf] }\nmotion = \"fixed\"\n", 3, "-inf"),
+        ] {
+            let e = super::MotionSpec::from_toml(text).expect_err("non-finite");
+            let msg = e.to_string();
+            assert!(msg.contains(&format!("line {line}: {word}")), "{msg}");
+        }
+        // A file name or comment may say nan.
+        assert_eq!(
+            super::non_finite_literal("motion = { displacement_file = \"nan.csv\" } # inf\n"),
+            None
+        );
+    }
+
+    #[test]
+    fn steps_are_bounded() {
+        let e = resolve(
+            "steps = 18446744073709551615\n[[group]]\nselect = { all_boundary = true }\nmotion = \"fixed\"\n",
+        )
+        .expect_err("too many steps");
+        assert!(e.to_string().contains("at most 10000 increments"), "{e}");
     }
 }

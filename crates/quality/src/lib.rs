@@ -21,8 +21,11 @@
 //! relative size squared:      min(s, 1/s)^2, s = size / mean size of the mesh's cells
 //!                             of that shape
 //! ```
-//! A cell is inverted when a corner Jacobian is not positive (3D cells), or when a
-//! 2D cell's orientation is opposite to the mesh's majority orientation.
+//! A cell is inverted when a corner Jacobian is not positive (3D cells), or, in 2D,
+//! when its orientation or one of its corners' (a quad's four) is opposite to the
+//! mesh's majority orientation or zero: one definition for `morph`, `audit`,
+//! `study` and `quality`, all of which count through [`inverted_cells`] or
+//! [`summary`].
 //!
 //! # References
 //! C. J. Stimpson, C. D. Ernst, P. Knupp, P. P. Pebay, D. Thompson, "The Verdict
@@ -292,19 +295,50 @@ pub fn inverted_cells(mesh: &Mesh) -> Vec<bool> {
         CellType::Polygon => usize::MAX,
         _ => 0,
     };
-    let areas: Vec<f64> = flat
+    // Per cell: its signed area, and for quads the least and greatest corner
+    // Jacobian (the z of the cross product of the edges leaving each corner). A quad
+    // folded at one corner keeps a positive area; its corner says it is inverted,
+    // as its negative scaled Jacobian does.
+    let signed: Vec<(f64, f64, f64)> = flat
         .par_iter()
         .map(|(t, c)| match corners(*t) {
-            0 => f64::NAN,
-            k => signed_area_z(points, c, k),
+            0 => (f64::NAN, 0.0, 0.0),
+            4 => {
+                let area = signed_area_z(points, c, 4);
+                let (lo, hi) = (0..4)
+                    .map(|j| {
+                        let o = points[c[j]];
+                        let a = sub(points[c[(j + 1) % 4]], o);
+                        let b = sub(points[c[(j + 3) % 4]], o);
+                        a[0] * b[1] - a[1] * b[0]
+                    })
+                    .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), j| {
+                        (l.min(j), h.max(j))
+                    });
+                (area, lo, hi)
+            }
+            k => {
+                let area = signed_area_z(points, c, k);
+                (area, area, area)
+            }
         })
         .collect();
-    let positive = areas.iter().filter(|a| **a > 0.0).count();
-    let negative = areas.iter().filter(|a| **a < 0.0).count();
+    let positive = signed.iter().filter(|a| a.0 > 0.0).count();
+    let negative = signed.iter().filter(|a| a.0 < 0.0).count();
     let majority_positive = positive >= negative;
-    areas
+    signed
         .iter()
-        .map(|a| !a.is_nan() && (*a == 0.0 || (*a > 0.0) != majority_positive))
+        .map(|&(area, lo, hi)| {
+            if area.is_nan() {
+                return false;
+            }
+            let wrong_way = if majority_positive {
+                lo <= 0.0
+            } else {
+                hi >= 0.0
+            };
+            area == 0.0 || (area > 0.0) != majority_positive || wrong_way
+        })
         .collect()
 }
 
@@ -452,6 +486,38 @@ mod tests {
         })
         .expect("flat");
         assert_eq!(inverted_cells(&flat), vec![false, false, false, true]);
+    }
+
+    /// Issue 16's folded quad: node 2 pushed past the diagonal 0-... keeps the quad's
+    /// area positive, but its corner Jacobian (and scaled Jacobian) is negative: it
+    /// is inverted, in `inverted_cells`, in `summary` and so in the audit.
+    #[test]
+    fn a_quad_folded_at_one_corner_is_inverted() {
+        use meshmorph_core::{CellBlock, MeshParts};
+        let mesh = Mesh::try_new(MeshParts {
+            points: vec![
+                [0.0, 0.0, 0.0],
+                [1.0, 0.0, 0.0],
+                [0.3, 0.3, 0.0],
+                [0.0, 1.0, 0.0],
+                [2.0, 0.0, 0.0],
+                [2.0, 1.0, 0.0],
+                [1.0, 1.0, 0.0],
+            ],
+            cells: vec![
+                CellBlock::new(CellType::Quad, vec![0, 1, 2, 3, 1, 4, 5, 6]).expect("quads")
+            ],
+            ..MeshParts::default()
+        })
+        .expect("mesh");
+        let sj = scaled_jacobian(CellType::Quad, mesh.points(), &[0, 1, 2, 3]).expect("quad");
+        assert!(sj < 0.0, "{sj}");
+        assert_eq!(inverted_cells(&mesh), vec![true, false]);
+        let s = summary(&mesh);
+        assert_eq!(s.inverted, 1);
+        assert!(s.min_scaled_jacobian.is_some_and(|v| v < 0.0));
+        let audit = crate::audit::audit_mesh(&mesh, &["scaled_jacobian"]).expect("audit");
+        assert_eq!(audit.inverted, 1);
     }
 
     /// The summary's fused pass gives what the per-cell definitions give, on every
