@@ -437,3 +437,205 @@ fn each_error_is_said_once_with_its_path() {
     assert!(e.contains("missing.bdf"), "{e}");
     assert_eq!(e.matches("No such file").count(), 1, "{e}");
 }
+
+/// A unit cube of n^3 hexahedra as legacy VTK text.
+fn cube_vtk(n: usize) -> String {
+    let m = n + 1;
+    let mut text = format!(
+        "# vtk DataFile Version 4.2\ncube\nASCII\nDATASET UNSTRUCTURED_GRID\nPOINTS {} double\n",
+        m * m * m
+    );
+    for k in 0..m {
+        for j in 0..m {
+            for i in 0..m {
+                let f = |v: usize| v as f64 / n as f64;
+                text.push_str(&format!("{} {} {}\n", f(i), f(j), f(k)));
+            }
+        }
+    }
+    let at = |i: usize, j: usize, k: usize| (k * m + j) * m + i;
+    text.push_str(&format!("CELLS {} {}\n", n * n * n, 9 * n * n * n));
+    for k in 0..n {
+        for j in 0..n {
+            for i in 0..n {
+                text.push_str(&format!(
+                    "8 {} {} {} {} {} {} {} {}\n",
+                    at(i, j, k),
+                    at(i + 1, j, k),
+                    at(i + 1, j + 1, k),
+                    at(i, j + 1, k),
+                    at(i, j, k + 1),
+                    at(i + 1, j, k + 1),
+                    at(i + 1, j + 1, k + 1),
+                    at(i, j + 1, k + 1)
+                ));
+            }
+        }
+    }
+    text.push_str(&format!("CELL_TYPES {}\n", n * n * n));
+    for _ in 0..n * n * n {
+        text.push_str("12\n");
+    }
+    text
+}
+
+fn read_points(path: &Path) -> Vec<[f64; 3]> {
+    meshmorph_io::Registry::default()
+        .read(path, None)
+        .expect("read back")
+        .points()
+        .to_vec()
+}
+
+#[test]
+fn coplanar_sources_translate_the_mesh_instead_of_exploding() {
+    // Every source on the plane z = 0 (16 nodes), moved 0.1 along x: the full
+    // linear polynomial is not fixed by them (it gave displacements of 1.5e15);
+    // the fit on the plane's terms moves every node by exactly 0.1 along x.
+    let dir = tempfile::tempdir().expect("tempdir");
+    let d = dir.path();
+    std::fs::write(d.join("cube.vtk"), cube_vtk(3)).expect("mesh");
+    std::fs::write(
+        d.join("slide.toml"),
+        "[[group]]\nselect = { plane = { point = [0, 0, 0], normal = [0, 0, 1] } }\n\
+         motion = { translate = [0.1, 0, 0] }\n",
+    )
+    .expect("spec");
+    let o = run_in(
+        d,
+        &[
+            "morph",
+            "cube.vtk",
+            "-o",
+            "out.vtu",
+            "--motion",
+            "slide.toml",
+            "--report",
+            "r.json",
+        ],
+    );
+    let e = stderr(&o);
+    assert_eq!(o.status.code(), Some(0), "{e}");
+    assert!(
+        e.contains("group 1 (plane): 16 nodes, 16 moved by it"),
+        "{e}"
+    );
+    assert!(e.contains("note: the sources are all on one plane"), "{e}");
+    let before = read_points(&d.join("cube.vtk"));
+    let after = read_points(&d.join("out.vtu"));
+    for (p, q) in before.iter().zip(&after) {
+        let want = [p[0] + 0.1, p[1], p[2]];
+        let off = (0..3).map(|k| (q[k] - want[k]).abs()).fold(0.0, f64::max);
+        assert!(off < 1e-9, "{p:?} -> {q:?}");
+    }
+    let report: serde_json::Value =
+        serde_json::from_slice(&bytes(&d.join("r.json"))).expect("report");
+    assert_eq!(report["groups"][0]["selected"], 16);
+    assert!(report["notes"][0]
+        .as_str()
+        .is_some_and(|n| n.contains("one plane")));
+}
+
+#[test]
+fn a_motion_spec_that_cannot_be_right_is_refused_before_any_morph() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let d = dir.path();
+    std::fs::write(d.join("cube.vtk"), cube_vtk(2)).expect("mesh");
+    let cases: [(&str, &[&str], &[&str]); 4] = [
+        (
+            // A sphere far from the mesh selects nothing.
+            "[[group]]\nselect = { all_boundary = true }\nmotion = \"fixed\"\n\
+             [[group]]\nselect = { sphere = { center = [9, 9, 9], radius = 0.1 } }\n\
+             motion = { translate = [0.1, 0, 0] }\n",
+            &[],
+            &["group 2: its sphere selects no node", "the mesh spans"],
+        ),
+        (
+            "[[group]]\nselect = { all_boundary = true }\nmotion = { translate = [nan, 0, 0] }\n",
+            &[],
+            &["line 3: nan"],
+        ),
+        (
+            "steps = 18446744073709551615\n[[group]]\nselect = { all_boundary = true }\nmotion = \"fixed\"\n",
+            &[],
+            &["at most 10000 increments"],
+        ),
+        (
+            "[[group]]\nselect = { all_boundary = true }\nmotion = \"fixed\"\n",
+            &["--steps", "20000"],
+            &["at most 10000 increments"],
+        ),
+    ];
+    for (spec, extra, said) in cases {
+        std::fs::write(d.join("m.toml"), spec).expect("spec");
+        let mut args = vec!["morph", "cube.vtk", "-o", "out.vtu", "--motion", "m.toml"];
+        args.extend(extra);
+        let o = run_with_deadline(d, &args, Duration::from_secs(30));
+        assert_refused(&o, said);
+        assert!(!d.join("out.vtu").exists());
+    }
+}
+
+#[test]
+fn coincident_sources_that_move_apart_are_refused_by_every_method() {
+    // Two nodes at one point: one fixed, one moved.
+    let dir = tempfile::tempdir().expect("tempdir");
+    let d = dir.path();
+    std::fs::write(
+        d.join("twin.vtk"),
+        "# vtk DataFile Version 4.2\ntwin\nASCII\nDATASET UNSTRUCTURED_GRID\nPOINTS 5 double\n\
+         0 0 0\n1 0 0\n1 1 0\n0 1 0\n1 0 0\nCELLS 2 8\n3 0 1 2\n3 0 2 3\nCELL_TYPES 2\n5\n5\n",
+    )
+    .expect("mesh");
+    std::fs::write(
+        d.join("m.toml"),
+        "[[group]]\nselect = { ids = [\"1-4\"] }\nmotion = \"fixed\"\n\
+         [[group]]\nselect = { ids = [5] }\nmotion = { translate = [0.2, 0, 0] }\n",
+    )
+    .expect("spec");
+    for method in ["rbf", "idw", "delaunay-graph", "rbf-msa"] {
+        let o = run_in(
+            d,
+            &[
+                "morph", "twin.vtk", "-o", "out.vtu", "--motion", "m.toml", "--method", method,
+            ],
+        );
+        assert_refused(&o, &["are both at (1, 0, 0)", "move differently"]);
+    }
+}
+
+#[test]
+fn folded_cells_fail_the_audit_and_the_morph() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let d = dir.path();
+    // A quad folded at one corner: positive area, negative scaled Jacobian.
+    std::fs::write(
+        d.join("folded.vtk"),
+        "# vtk DataFile Version 4.2\nfolded\nASCII\nDATASET UNSTRUCTURED_GRID\nPOINTS 4 double\n\
+         0 0 0\n1 0 0\n0.3 0.3 0\n0 1 0\nCELLS 1 5\n4 0 1 2 3\nCELL_TYPES 1\n9\n",
+    )
+    .expect("mesh");
+    let o = run_in(d, &["audit", "folded.vtk", "--json", "-"]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    let report: serde_json::Value = serde_json::from_slice(&o.stdout).expect("json");
+    assert_eq!(report["files"][0]["inverted"], 1);
+    assert_eq!(report["files"][0]["status"], "failed");
+    // The survey's block turned 90 degrees by the Delaunay graph folds 4 quads.
+    let examples = Path::new(env!("CARGO_MANIFEST_DIR")).join("../examples/rotating_block");
+    let o = run_in(
+        d,
+        &[
+            "morph",
+            examples.join("block2d.vtk").to_str().expect("path"),
+            "-o",
+            "turned.vtu",
+            "--motion",
+            examples.join("motion.toml").to_str().expect("path"),
+            "--method",
+            "delaunay-graph",
+        ],
+    );
+    let e = stderr(&o);
+    assert_eq!(o.status.code(), Some(1), "{e}");
+    assert!(e.contains("inverted cells 4 of"), "{e}");
+}
