@@ -3,5 +3,5 @@
 use libfuzzer_sys::fuzz_target;
 
 fuzz_target!(|data: &[u8]| {
-    let _ = meshmorph_gltf::read_gltf(data, None);
+    let _ = meshmorph_gltf::read_gltf(data, None, false);
 });
