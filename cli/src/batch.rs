@@ -155,11 +155,12 @@ pub(crate) fn run(registry: &Registry, job: &Job) -> anyhow::Result<ExitCode> {
                 }
                 // Each conversion is a run of its own: its output may not be its
                 // input (an --out-dir over the inputs with the same extension).
-                let mut run = meshmorph_io::Outputs::new();
+                let mut run = crate::new_run();
                 run.input(file)?;
                 let id = run.output(&output)?;
                 let mesh =
                     registry.read_into_run(&mut run, file, job.from.as_deref(), &read_options)?;
+                crate::print_warnings(&mut run);
                 crate::note_surface(registry, &mesh, &output, Some(to));
                 registry.stage(&mesh, &mut run, id, Some(to), &options)?;
                 run.commit()?;

@@ -41,6 +41,27 @@ use serde::Serialize;
 struct Cli {
     #[command(subcommand)]
     command: Command,
+    /// Take what a reader lets pass with a warning (a deck without ENDDATA) as an
+    /// error.
+    #[arg(long, global = true)]
+    strict: bool,
+}
+
+/// `--strict`, for every run of the process.
+static STRICT: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+
+/// A run's file ledger (see meshmorph_io::Outputs), strict when `--strict` is given.
+pub(crate) fn new_run() -> meshmorph_io::Outputs {
+    let mut run = meshmorph_io::Outputs::new();
+    run.set_strict(STRICT.load(std::sync::atomic::Ordering::Relaxed));
+    run
+}
+
+/// The warnings of the run's reads so far, on stderr.
+pub(crate) fn print_warnings(run: &mut meshmorph_io::Outputs) {
+    for w in run.take_warnings() {
+        eprintln!("warning: {w}");
+    }
 }
 
 #[derive(Subcommand)]
@@ -141,6 +162,7 @@ enum Command {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
+    STRICT.store(cli.strict, std::sync::atomic::Ordering::Relaxed);
     if let Err(e) = meshmorph_io::remove_temporaries_on_signals() {
         eprintln!("meshmorph: warning: temporaries will not be removed on signals: {e}");
     }
@@ -266,10 +288,11 @@ fn convert(
 ) -> anyhow::Result<ExitCode> {
     let options = parse_options(options)?;
     let read_options = parse_options(read_options)?;
-    let mut run = meshmorph_io::Outputs::new();
+    let mut run = new_run();
     run.input(input)?;
     let out = run.output(output)?;
     let mesh = registry.read_into_run(&mut run, input, from, &read_options)?;
+    print_warnings(&mut run);
     note_surface(registry, &mesh, output, to);
     registry.stage(&mesh, &mut run, out, to, &options)?;
     run.commit()?;
@@ -326,12 +349,18 @@ fn info(
     let (mesh, unsupported): (Mesh, BTreeMap<String, usize>) =
         if format == "nastran" && input != Path::new("-") && read_options.is_empty() {
             let read = meshmorph_nastran::read_mesh_file(input)?;
+            for w in &read.warnings {
+                if STRICT.load(std::sync::atomic::Ordering::Relaxed) {
+                    anyhow::bail!("{}: {w} (an error in a strict reading)", input.display());
+                }
+                eprintln!("warning: {}: {w}", input.display());
+            }
             (read.mesh, read.unsupported)
         } else {
-            (
-                registry.read_with(input, Some(format), &read_options)?,
-                BTreeMap::new(),
-            )
+            let mut run = new_run();
+            let mesh = registry.read_into_run(&mut run, input, Some(format), &read_options)?;
+            print_warnings(&mut run);
+            (mesh, BTreeMap::new())
         };
     let info = Info {
         path: input.display().to_string(),

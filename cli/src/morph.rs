@@ -801,7 +801,7 @@ pub fn run(registry: &Registry, args: &MorphArgs) -> anyhow::Result<ExitCode> {
     let read_options = crate::parse_options(&args.read_options)?;
     let options = crate::parse_options(&args.options)?;
     // Every file the run reads and writes, checked before any work.
-    let mut run = Outputs::new();
+    let mut run = crate::new_run();
     run.input(&args.input)?;
     for path in [&args.motion, &args.how.background].into_iter().flatten() {
         run.input(path)?;
@@ -823,6 +823,7 @@ pub fn run(registry: &Registry, args: &MorphArgs) -> anyhow::Result<ExitCode> {
     let started = Instant::now();
     let mut mesh =
         registry.read_into_run(&mut run, &args.input, args.from.as_deref(), &read_options)?;
+    crate::print_warnings(&mut run);
     let read_seconds = started.elapsed().as_secs_f64();
     let dimension = mesh.dimension() as usize;
     let background = background_points(registry, &mut run, &args.how)?;

@@ -92,7 +92,7 @@ pub(crate) fn quality(registry: &Registry, args: &QualityArgs) -> anyhow::Result
     let read_options = crate::parse_options(&args.read_options)?;
     let options = crate::parse_options(&args.options)?;
     let names = metric_list(&args.metrics);
-    let mut run = meshmorph_io::Outputs::new();
+    let mut run = crate::new_run();
     run.input(&args.input)?;
     let out = run.output(&args.output)?;
     let mesh =
@@ -152,15 +152,17 @@ fn audit_file(
         status: "error",
         error: Some(error),
         failed_checks: Vec::new(),
+        warnings: Vec::new(),
         audit: None,
     };
     // The files this one read (a deck's INCLUDEs), which no output may replace.
-    let mut run = meshmorph_io::Outputs::new();
+    let mut run = crate::new_run();
     let mesh = match registry.read_into_run(&mut run, path, from, read_options) {
         Ok(m) => m,
         Err(e) => return (unreadable(display, e.to_string()), Vec::new()),
     };
     let read = run.inputs();
+    let warnings = run.take_warnings();
     let report = match audit::audit_mesh_against(&mesh, names, thresholds) {
         Ok((a, broken)) => {
             let mut failed = Vec::new();
@@ -177,6 +179,7 @@ fn audit_file(
                 status: if failed.is_empty() { "ok" } else { "failed" },
                 error: None,
                 failed_checks: failed,
+                warnings,
                 audit: Some(a),
             }
         }
@@ -277,6 +280,9 @@ fn print_text(report: &Report) -> anyhow::Result<()> {
                 for c in &f.failed_checks {
                     outln!("  failed: {c}");
                 }
+                for w in &f.warnings {
+                    outln!("  warning: {w}");
+                }
                 for (name, m) in &a.metrics {
                     if m.cells == 0 {
                         continue;
@@ -327,7 +333,7 @@ pub(crate) fn audit(registry: &Registry, args: &AuditArgs) -> anyhow::Result<Exi
     if files.is_empty() {
         anyhow::bail!("no mesh files found");
     }
-    let mut run = meshmorph_io::Outputs::new();
+    let mut run = crate::new_run();
     for f in &files {
         // A file that is no file (a FIFO) is reported with the audit's results.
         let _ = run.input(f);

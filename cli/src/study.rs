@@ -106,7 +106,7 @@ fn mean_scaled_jacobian(mesh: &meshmorph_core::Mesh) -> Option<f64> {
 
 pub fn run(registry: &Registry, args: &StudyArgs) -> anyhow::Result<ExitCode> {
     let read_options = crate::parse_options(&args.read_options)?;
-    let mut run = meshmorph_io::Outputs::new();
+    let mut run = crate::new_run();
     run.input(&args.input)?;
     run.input(&args.motion)?;
     let outputs =

@@ -639,3 +639,28 @@ fn folded_cells_fail_the_audit_and_the_morph() {
     assert_eq!(o.status.code(), Some(1), "{e}");
     assert!(e.contains("inverted cells 4 of"), "{e}");
 }
+
+#[test]
+fn a_deck_without_enddata_is_read_with_a_warning_unless_strict() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let d = dir.path();
+    let deck = "SOL 101\nCEND\nBEGIN BULK\nGRID,1,,0.,0.,0.\nGRID,2,,1.,0.,0.\nGRID,3,,0.,1.,0.\nCTRIA3,1,1,1,2,3\n";
+    std::fs::write(d.join("open.bdf"), deck).expect("deck");
+    let o = run_in(d, &["convert", "open.bdf", "open.vtu"]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert!(stderr(&o).contains("warning: open.bdf: the deck has BEGIN BULK but no ENDDATA"));
+    assert_eq!(read_points(&d.join("open.vtu")).len(), 3);
+    let o = run_in(d, &["convert", "open.bdf", "strict.vtu", "--strict"]);
+    assert_refused(&o, &["open.bdf", "no ENDDATA", "strict"]);
+    assert!(!d.join("strict.vtu").exists());
+    let o = run_in(d, &["audit", "open.bdf", "--json", "-"]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let report: serde_json::Value = serde_json::from_slice(&o.stdout).expect("json");
+    assert!(report["files"][0]["warnings"][0]
+        .as_str()
+        .is_some_and(|w| w.contains("no ENDDATA")));
+    // Cut in the middle of a line: truncated, an error.
+    std::fs::write(d.join("cut.bdf"), &deck[..deck.len() - 1]).expect("cut");
+    let o = run_in(d, &["convert", "cut.bdf", "cut.vtu"]);
+    assert_refused(&o, &["cut.bdf", "cut short"]);
+}

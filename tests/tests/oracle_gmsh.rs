@@ -155,9 +155,17 @@ fn gmsh_detection_tells_msh_by_content() {
     let p = dir.path().join("x.msh");
     std::fs::write(
         &p,
-        "$MeshFormat\n4.1 0 8\n$EndMeshFormat\n$Nodes\n1 1 1 1\n0 1 0 1\n1\n0 0 0\n$EndNodes\n",
+        "$MeshFormat\n4.1 0 8\n$EndMeshFormat\n$Nodes\n1 1 1 1\n0 1 0 1\n1\n0 0 0\n$EndNodes\n\
+         $Elements\n0 0 0 0\n$EndElements\n",
     )
     .expect("write");
     let m = Registry::default().read(Path::new(&p), None).expect("read");
     assert_eq!(m.points(), &[[0.0, 0.0, 0.0]]);
+    // Without its $Elements section the file was cut short (issue 16).
+    let text = std::fs::read_to_string(&p).expect("read back");
+    std::fs::write(&p, &text[..text.find("$Elements").expect("elements")]).expect("cut");
+    let e = Registry::default()
+        .read(Path::new(&p), None)
+        .expect_err("cut short");
+    assert!(e.to_string().contains("no $Elements section"), "{e}");
 }

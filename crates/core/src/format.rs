@@ -32,6 +32,16 @@ pub struct Input<'a> {
     pub data: &'a [u8],
 }
 
+/// What a read learnt besides the mesh (see [`MeshFormat::read_path_noted`]).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct ReadNotes {
+    /// Files read besides the one named (a deck's INCLUDEs).
+    pub files: Vec<std::path::PathBuf>,
+    /// What the reader let pass but a user should hear of: a structure real files
+    /// omit legitimately (a deck's ENDDATA). A strict reading takes each as an error.
+    pub warnings: Vec<String>,
+}
+
 /// Format-specific options, `key=value` pairs from the command line (`-O field=large`
 /// for writing, `-I triangulate=yes` for reading). Each format lists the keys it takes
 /// in [`FormatInfo::write_options`] / [`FormatInfo::read_options`] and rejects the rest.
@@ -175,15 +185,16 @@ pub trait MeshFormat: Send + Sync {
         )
     }
 
-    /// [`MeshFormat::read_path_with`], and every other file the read opened (a
-    /// deck's INCLUDEs, a glTF's external buffers), so that a run can refuse to
-    /// write over any of them. The default opens no other file.
-    fn read_path_listing(
+    /// [`MeshFormat::read_path_with`], with what the read learnt besides the mesh:
+    /// every other file it opened (a deck's INCLUDEs), so that a run can refuse to
+    /// write over any of them, and what it let pass with a warning (a deck without
+    /// ENDDATA). The default opens no other file and warns of nothing.
+    fn read_path_noted(
         &self,
         path: &std::path::Path,
         options: &ReadOptions,
-    ) -> Result<(Mesh, Vec<std::path::PathBuf>), FormatError> {
-        Ok((self.read_path_with(path, options)?, Vec::new()))
+    ) -> Result<(Mesh, ReadNotes), FormatError> {
+        Ok((self.read_path_with(path, options)?, ReadNotes::default()))
     }
 
     /// Read a file. The default reads it whole and calls [`MeshFormat::read`];

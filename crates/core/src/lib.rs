@@ -25,5 +25,7 @@ pub mod surface;
 pub use cell::{unique_in_order, CellBlock, CellType, PolyhedronFaces};
 pub use error::{FormatError, Location, MeshError};
 pub use field::{names, Field, FieldValues};
-pub use format::{FormatInfo, FormatOptions, Input, MeshFormat, ReadOptions, WriteOptions};
+pub use format::{
+    FormatInfo, FormatOptions, Input, MeshFormat, ReadNotes, ReadOptions, WriteOptions,
+};
 pub use mesh::{Mesh, MeshParts};

@@ -8,7 +8,13 @@ use meshmorph_gltf::{read_gltf, GltfFormat};
 
 /// One triangle: the buffer `uri` (or a data URI of `bin`), positions of component
 /// type `component` (normalized or not), u8 indices 0 1 2 after the positions.
-fn triangle(uri: Option<&str>, bin: &[u8], component: u32, normalized: bool, extra: &str) -> String {
+fn triangle(
+    uri: Option<&str>,
+    bin: &[u8],
+    component: u32,
+    normalized: bool,
+    extra: &str,
+) -> String {
     let size = match component {
         5120 | 5121 => 1,
         5122 | 5123 => 2,
@@ -82,7 +88,11 @@ fn buffers_outside_the_gltfs_folder_are_refused_unless_allowed() {
     assert_eq!(mesh.points()[1], [0.5, 0.0, 0.0]);
     // With external=yes, outside too.
     let path = inside.join("escape.gltf");
-    std::fs::write(&path, triangle(Some("../secret.bin"), &float_bin(), 5126, false, "")).expect("gltf");
+    std::fs::write(
+        &path,
+        triangle(Some("../secret.bin"), &float_bin(), 5126, false, ""),
+    )
+    .expect("gltf");
     let options = ReadOptions::new().with("external", "yes");
     let mesh = GltfFormat::GLTF
         .read_path_with(&path, &options)
@@ -97,15 +107,23 @@ fn views_and_accessors_out_of_range_are_named() {
     let text = triangle(None, &float_bin(), 5126, false, "")
         .replace(r#""byteLength":40}]"#, r#""byteLength":20}]"#);
     let e = error(&text, dir.path());
-    assert!(e.contains("bufferView 0: bytes 0..36 run past the 20 bytes of buffer 0"), "{e}");
+    assert!(
+        e.contains("bufferView 0: bytes 0..36 run past the 20 bytes of buffer 0"),
+        "{e}"
+    );
     // An accessor whose count runs past its view.
-    let text = triangle(None, &float_bin(), 5126, false, "").replacen(r#""count":3"#, r#""count":4"#, 1);
+    let text =
+        triangle(None, &float_bin(), 5126, false, "").replacen(r#""count":3"#, r#""count":4"#, 1);
     let e = error(&text, dir.path());
     assert!(e.contains("accessor 0: 4 elements of 12 bytes"), "{e}");
     // POSITION naming an accessor that does not exist.
-    let text = triangle(None, &float_bin(), 5126, false, "").replace(r#""POSITION":0"#, r#""POSITION":7"#);
+    let text =
+        triangle(None, &float_bin(), 5126, false, "").replace(r#""POSITION":0"#, r#""POSITION":7"#);
     let e = error(&text, dir.path());
-    assert!(e.contains("mesh 0 primitive 0: POSITION names accessor 7, but the file has 2"), "{e}");
+    assert!(
+        e.contains("mesh 0 primitive 0: POSITION names accessor 7, but the file has 2"),
+        "{e}"
+    );
 }
 
 #[test]
@@ -140,7 +158,10 @@ fn quantized_positions_are_decoded() {
     let text = triangle(None, &bin, 5123, true, quantized);
     let mesh = read_gltf(text.as_bytes(), Some(dir.path()), false).expect("quantized u16");
     // The node scales by 0.5.
-    assert_eq!(mesh.points(), &[[0.0, 0.0, 0.0], [0.5, 0.0, 0.0], [0.0, 0.5, 0.0]]);
+    assert_eq!(
+        mesh.points(),
+        &[[0.0, 0.0, 0.0], [0.5, 0.0, 0.0], [0.0, 0.5, 0.0]]
+    );
     // Signed bytes, not normalized: -4 is -4 (then scaled).
     let mut bin = Vec::new();
     for v in [[0i8, 0, 0], [-4, 0, 0], [0, 6, 2]] {
@@ -150,9 +171,15 @@ fn quantized_positions_are_decoded() {
     bin.extend_from_slice(&[0, 1, 2, 0]);
     let text = triangle(None, &bin, 5120, false, quantized);
     let mesh = read_gltf(text.as_bytes(), Some(dir.path()), false).expect("quantized i8");
-    assert_eq!(mesh.points(), &[[0.0, 0.0, 0.0], [-2.0, 0.0, 0.0], [0.0, 3.0, 1.0]]);
+    assert_eq!(
+        mesh.points(),
+        &[[0.0, 0.0, 0.0], [-2.0, 0.0, 0.0], [0.0, 3.0, 1.0]]
+    );
     // Without the extension, integer positions are refused.
     let text = triangle(None, &bin, 5120, false, "");
     let e = error(&text, dir.path());
-    assert!(e.contains("POSITION accessor 0") && e.contains("floats"), "{e}");
+    assert!(
+        e.contains("POSITION accessor 0") && e.contains("floats"),
+        "{e}"
+    );
 }

@@ -199,6 +199,7 @@ pub fn read_msh(data: &[u8]) -> Result<Mesh, FormatError> {
     let mut node_tags: Vec<u64> = Vec::new();
     let mut points: Vec<[f64; 3]> = Vec::new();
     let mut elements = Elements::default();
+    let mut saw_elements = false;
     while let Some(l) = c.line() {
         match l {
             "$PhysicalNames" => {
@@ -240,6 +241,7 @@ pub fn read_msh(data: &[u8]) -> Result<Mesh, FormatError> {
                 c.end_section("Nodes")?;
             }
             "$Elements" => {
+                saw_elements = true;
                 c.section = "Elements";
                 if v41 {
                     read_elements41(&mut c, binary, &mut elements)?;
@@ -254,6 +256,10 @@ pub fn read_msh(data: &[u8]) -> Result<Mesh, FormatError> {
             }
             _ => {}
         }
+    }
+    if !saw_elements {
+        c.section = "Elements";
+        return Err(c.err("no $Elements section: was the file cut short?"));
     }
     build(
         c,

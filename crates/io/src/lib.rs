@@ -41,6 +41,8 @@ pub enum IoError {
     Format(#[from] FormatError),
     #[error(transparent)]
     File(#[from] FileError),
+    #[error("{path}: {warning} (an error in a strict reading)")]
+    Strict { path: String, warning: String },
 }
 
 impl Default for Registry {
@@ -199,6 +201,8 @@ impl Registry {
 
     /// [`Registry::read_with`], declaring to `run` the file and every other file the
     /// read opened (a deck's INCLUDEs): each is checked against the run's outputs.
+    /// The read's warnings go to the run ([`Outputs::take_warnings`]); in a strict
+    /// run ([`Outputs::set_strict`]) the first is an error.
     pub fn read_into_run(
         &self,
         run: &mut Outputs,
@@ -212,11 +216,20 @@ impl Registry {
         }
         let head = read_head(path)?;
         let f = self.detect_read(path, &head, format)?;
-        let (mesh, others) = f
-            .read_path_listing(path, options)
+        let (mesh, notes) = f
+            .read_path_noted(path, options)
             .map_err(|e| IoError::Format(e.in_file(path)))?;
-        for other in others {
-            run.input(&other)?;
+        for other in &notes.files {
+            run.input(other)?;
+        }
+        for warning in notes.warnings {
+            if run.strict() {
+                return Err(IoError::Strict {
+                    path: path.display().to_string(),
+                    warning,
+                });
+            }
+            run.warn(path, warning);
         }
         Ok(mesh)
     }

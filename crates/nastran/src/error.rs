@@ -42,7 +42,7 @@ pub enum ErrorKind {
     Binary(u64),
     #[error("no GRID or element cards: is this a Nastran deck?")]
     NoMesh,
-    #[error("the deck has BEGIN BULK but ends without ENDDATA: was it cut short?")]
+    #[error("the deck has BEGIN BULK and ends in the middle of a line, without ENDDATA: it was cut short")]
     NoEnddata,
     #[error("the continuation has no card to continue")]
     OrphanContinuation,

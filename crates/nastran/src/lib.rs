@@ -116,18 +116,21 @@ impl MeshFormat for NastranFormat {
         mesh_of(read_mesh_file(path)?, Some(path))
     }
 
-    fn read_path_listing(
+    fn read_path_noted(
         &self,
         path: &Path,
         options: &meshmorph_core::ReadOptions,
-    ) -> Result<(Mesh, Vec<std::path::PathBuf>), FormatError> {
+    ) -> Result<(Mesh, meshmorph_core::ReadNotes), FormatError> {
         options.check_known_read(&INFO)?;
         let mut read = read_mesh_file(path)?;
-        let files = std::mem::take(&mut read.files)
-            .into_iter()
-            .skip(1)
-            .collect();
-        Ok((mesh_of(read, Some(path))?, files))
+        let notes = meshmorph_core::ReadNotes {
+            files: std::mem::take(&mut read.files)
+                .into_iter()
+                .skip(1)
+                .collect(),
+            warnings: std::mem::take(&mut read.warnings),
+        };
+        Ok((mesh_of(read, Some(path))?, notes))
     }
 
     fn write(

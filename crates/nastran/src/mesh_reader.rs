@@ -37,6 +37,8 @@ pub struct MeshRead {
     /// Every file read: the deck first, then its INCLUDEs (empty for a deck read
     /// from memory without a path).
     pub files: Vec<std::path::PathBuf>,
+    /// What the reader let pass but a user should hear of (no ENDDATA).
+    pub warnings: Vec<String>,
 }
 
 /// Read a deck file as a mesh. Large files are read in parallel: the bulk data is
@@ -50,6 +52,7 @@ pub fn read_mesh_file(path: &Path) -> Result<MeshRead, NastranError> {
             mesh,
             unsupported: model.unsupported_counts(),
             files: model.files.0.clone(),
+            warnings: model.warnings.0.clone(),
         })
     })
 }
@@ -76,6 +79,7 @@ fn read_mesh_file_fast(path: &Path) -> Result<MeshRead, NastranError> {
         let info = read_deck_file(path, &mut sink)?;
         let mut read = sink.finish()?;
         read.files = info.files;
+        read.warnings = info.warnings;
         return Ok(read);
     }
     let open = || meshmorph_core::files::open_input(path).map_err(io);
@@ -114,12 +118,30 @@ fn read_mesh_file_fast(path: &Path) -> Result<MeshRead, NastranError> {
             break;
         }
     }
+    let mut warnings = Vec::new();
     if has_header && !ended {
-        return Err(unlocated(ErrorKind::NoEnddata));
+        if !ends_with_newline(path).map_err(io)? {
+            return Err(unlocated(ErrorKind::NoEnddata));
+        }
+        warnings.push(crate::reader::NO_ENDDATA.to_string());
     }
     let mut read = whole.finish()?;
     read.files = files;
+    read.warnings = warnings;
     Ok(read)
+}
+
+/// Whether the file's last byte is a newline.
+fn ends_with_newline(path: &Path) -> std::io::Result<bool> {
+    use std::io::{Read, Seek, SeekFrom};
+    let mut file = meshmorph_core::files::open_input(path)?;
+    if file.seek(SeekFrom::End(0))? == 0 {
+        return Ok(true);
+    }
+    file.seek(SeekFrom::End(-1))?;
+    let mut last = [0u8];
+    file.read_exact(&mut last)?;
+    Ok(last[0] == b'\n')
 }
 
 /// The offset of the first line after `pos` that starts a card (its first byte is a
@@ -152,6 +174,7 @@ pub fn read_mesh(data: &[u8], path: Option<&Path>) -> Result<MeshRead, NastranEr
     let fast = read_deck_bytes(data, path, &mut sink).and_then(|info| {
         let mut read = sink.finish()?;
         read.files = info.files;
+        read.warnings = info.warnings;
         Ok(read)
     });
     fast.or_else(|_| {
@@ -161,6 +184,7 @@ pub fn read_mesh(data: &[u8], path: Option<&Path>) -> Result<MeshRead, NastranEr
             mesh,
             unsupported: model.unsupported_counts(),
             files: model.files.0.clone(),
+            warnings: model.warnings.0.clone(),
         })
     })
 }
@@ -513,6 +537,7 @@ impl MeshSink {
             mesh,
             unsupported,
             files: Vec::new(),
+            warnings: Vec::new(),
         })
     }
 }

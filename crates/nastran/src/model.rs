@@ -326,6 +326,19 @@ pub struct BulkData {
     /// The files the deck was read from: the main file first, then INCLUDEs in the
     /// order met. Not part of the model's value.
     pub files: SourceFiles,
+    /// What the reader let pass but a user should hear of (a deck without
+    /// ENDDATA). Not part of the model's value.
+    pub warnings: Warnings,
+}
+
+/// A reader's warnings; compares equal to any other.
+#[derive(Debug, Clone, Default)]
+pub struct Warnings(pub Vec<String>);
+
+impl PartialEq for Warnings {
+    fn eq(&self, _: &Self) -> bool {
+        true
+    }
 }
 
 /// Paths of the files a deck was read from; compares equal to any other.

@@ -42,6 +42,7 @@ pub fn read_bulk_data_file(path: &Path) -> Result<BulkData, NastranError> {
     let deck = read_deck_file(path, &mut sink)?;
     sink.model.files.0 = deck.files;
     sink.model.begin_bulk = deck.begin_bulk;
+    sink.model.warnings.0 = deck.warnings;
     Ok(sink.model)
 }
 
@@ -52,6 +53,7 @@ pub fn read_bulk_data(data: &[u8], path: Option<&Path>) -> Result<BulkData, Nast
     let deck = read_deck_bytes(data, path, &mut sink)?;
     sink.model.files.0 = deck.files;
     sink.model.begin_bulk = deck.begin_bulk;
+    sink.model.warnings.0 = deck.warnings;
     Ok(sink.model)
 }
 
@@ -75,7 +77,13 @@ pub(crate) struct DeckInfo {
     pub(crate) begin_bulk: bool,
     /// Whether the main file's ENDDATA was met.
     pub(crate) ended: bool,
+    pub(crate) warnings: Vec<String>,
 }
+
+/// The warning for a deck whose bulk data runs to the end of the file without
+/// ENDDATA (pyNastran and real decks allow it).
+pub(crate) const NO_ENDDATA: &str =
+    "the deck has BEGIN BULK but no ENDDATA: read to the end of the file";
 
 /// Stream a deck file into `sink`.
 pub(crate) fn read_deck_file<S: CardSink>(
@@ -230,6 +238,7 @@ struct Lexer<'s, S: CardSink> {
     keep_text: bool,
     check_enddata: bool,
     ended: bool,
+    warnings: Vec<String>,
 }
 
 /// A view of one complete card for the card parsers.
@@ -252,6 +261,7 @@ impl<'s, S: CardSink> Lexer<'s, S> {
             keep_text,
             check_enddata: true,
             ended: false,
+            warnings: Vec::new(),
         }
     }
 
@@ -260,6 +270,7 @@ impl<'s, S: CardSink> Lexer<'s, S> {
             files: self.files,
             begin_bulk: self.begin_bulk,
             ended: self.ended,
+            warnings: self.warnings,
         }
     }
 
@@ -295,6 +306,8 @@ impl<'s, S: CardSink> Lexer<'s, S> {
         let mut bytes = Vec::with_capacity(256);
         let mut expanded = String::new();
         let mut ended = false;
+        // Whether the last line read ended with its newline.
+        let mut whole_line = true;
         let io = |s: &Self, e: std::io::Error, line: u64| {
             s.error(
                 file,
@@ -314,6 +327,7 @@ impl<'s, S: CardSink> Lexer<'s, S> {
             if n == 0 {
                 break;
             }
+            whole_line = bytes.last() == Some(&b'\n');
             line_no += 1;
             if let Some(at) = memchr::memchr(0, &bytes) {
                 return Err(self.error(file, line_no, ErrorKind::Binary(offset + at as u64)));
@@ -402,12 +416,16 @@ impl<'s, S: CardSink> Lexer<'s, S> {
             self.add_line(content, line, comma, file, line_no)?;
         }
         self.finish_card()?;
-        // A deck with executive and case control must close its bulk data; one that
-        // does not was cut short.
+        // A deck with executive and case control closes its bulk data with ENDDATA.
+        // Real decks omit it: one that ends with a whole line is read, with a
+        // warning; one that ends mid-line was cut short.
         if file == 0 {
             self.ended = ended;
             if self.check_enddata && self.begin_bulk && !ended {
-                return Err(self.error(file, line_no, ErrorKind::NoEnddata));
+                if !whole_line {
+                    return Err(self.error(file, line_no, ErrorKind::NoEnddata));
+                }
+                self.warnings.push(NO_ENDDATA.to_string());
             }
         }
         Ok(())

@@ -33,6 +33,7 @@ pub fn read_obj(data: &[u8]) -> Result<Mesh, FormatError> {
 /// triangles (tobj's fan from each face's first corner, which suits the convex
 /// faces OBJ exporters write).
 pub fn read_obj_with(data: &[u8], triangulate: bool) -> Result<Mesh, FormatError> {
+    check_element_sizes(data)?;
     let options = tobj::LoadOptions {
         triangulate,
         single_index: false,
@@ -150,6 +151,35 @@ pub fn read_obj_with(data: &[u8], triangulate: bool) -> Result<Mesh, FormatError
         cell_sets,
         ..MeshParts::default()
     })?)
+}
+
+/// Every `f` has three corners or more, every `l` two, every `p` one: tobj takes an
+/// empty `f` as a polygon of no corner.
+fn check_element_sizes(data: &[u8]) -> Result<(), FormatError> {
+    for (n, line) in data.split(|b| *b == b'\n').enumerate() {
+        let (least, what) = match line.first() {
+            Some(b'f') => (3, "a face"),
+            Some(b'l') => (2, "a line"),
+            Some(b'p') => (1, "a point element"),
+            _ => continue,
+        };
+        if line.get(1).is_some_and(|b| !b.is_ascii_whitespace()) {
+            continue; // another keyword (`fo`, `lod`)
+        }
+        let corners = line[1..]
+            .split(|b| b.is_ascii_whitespace())
+            .take_while(|w| !w.starts_with(b"#"))
+            .filter(|w| !w.is_empty())
+            .count();
+        if corners < least {
+            return Err(FormatError::at_line(
+                n as u64 + 1,
+                Some(String::from_utf8_lossy(&line[..1]).into_owned()),
+                format!("{what} with {corners} vertices (it needs {least} or more)"),
+            ));
+        }
+    }
+    Ok(())
 }
 
 /// The first `v` or `f` line that does not parse, named with tobj's message.

@@ -379,6 +379,9 @@ pub struct FileReport {
     pub error: Option<String>,
     /// The checks this file failed, as text (`inverted cells: 3`, `scaled_jacobian < 0.2: 12 cells`).
     pub failed_checks: Vec<String>,
+    /// What its reader let pass (a deck without ENDDATA).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub warnings: Vec<String>,
     #[serde(flatten)]
     pub audit: Option<MeshAudit>,
 }

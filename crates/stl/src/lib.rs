@@ -149,6 +149,8 @@ pub fn read_stl(data: &[u8], tolerance: f64) -> Result<Mesh, FormatError> {
     } else {
         let text = String::from_utf8_lossy(data);
         let mut solid: Option<String> = None;
+        // Whether the last `solid` was closed by its `endsolid`.
+        let mut closed = false;
         let mut pos = 0usize;
         let mut corners: Vec<usize> = Vec::with_capacity(3);
         for line in text.split_inclusive('\n') {
@@ -159,7 +161,9 @@ pub fn read_stl(data: &[u8], tolerance: f64) -> Result<Mesh, FormatError> {
             match key.to_ascii_lowercase().as_str() {
                 "solid" => {
                     solid = Some(words.collect::<Vec<_>>().join(" "));
+                    closed = false;
                 }
+                "endsolid" => closed = true,
                 "vertex" => {
                     let mut p = [0.0; 3];
                     for slot in p.iter_mut() {
@@ -188,7 +192,7 @@ pub fn read_stl(data: &[u8], tolerance: f64) -> Result<Mesh, FormatError> {
                     }
                     conn.append(&mut corners);
                 }
-                "facet" | "outer" | "endfacet" | "endsolid" => {}
+                "facet" | "outer" | "endfacet" => {}
                 other => return Err(err_line(data, start, format!("unexpected {other:?}"))),
             }
         }
@@ -197,6 +201,13 @@ pub fn read_stl(data: &[u8], tolerance: f64) -> Result<Mesh, FormatError> {
         }
         if solid.is_none() {
             return Err(err_line(data, 0, "no 'solid' line"));
+        }
+        if !closed {
+            return Err(err_line(
+                data,
+                data.len(),
+                "the file ends without 'endsolid': was it cut short?",
+            ));
         }
     }
     let cells = if conn.is_empty() {

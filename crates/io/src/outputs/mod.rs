@@ -130,12 +130,15 @@ enum Key {
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct OutputId(usize);
 
-/// The files one run reads and writes (see the module doc).
+/// The files one run reads and writes (see the module doc), and the warnings its
+/// reads gave.
 #[derive(Debug, Default)]
 pub struct Outputs {
     inputs: Vec<(PathBuf, FileId)>,
     replaceable: Vec<FileId>,
     planned: Vec<Planned>,
+    strict: bool,
+    warnings: Vec<String>,
 }
 
 /// Check that `path` names a regular file (symlinks followed) that can be read
@@ -186,6 +189,25 @@ impl Outputs {
             self.inputs.push((path.to_path_buf(), id));
         }
         Ok(())
+    }
+
+    /// Take what a reader lets pass with a warning as an error instead.
+    pub fn set_strict(&mut self, strict: bool) {
+        self.strict = strict;
+    }
+
+    pub fn strict(&self) -> bool {
+        self.strict
+    }
+
+    /// Note a read's warning, as `path: warning`.
+    pub fn warn(&mut self, path: &Path, warning: String) {
+        self.warnings.push(format!("{}: {warning}", path.display()));
+    }
+
+    /// The warnings noted since the last call.
+    pub fn take_warnings(&mut self) -> Vec<String> {
+        std::mem::take(&mut self.warnings)
     }
 
     /// The inputs declared so far, as they were named.
