@@ -3,7 +3,7 @@
 //! structure below each folder input is kept under `--out-dir`; outputs that exist
 //! are left alone unless `--force`. Exit code 1 when any file failed.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::process::ExitCode;
 use std::sync::Mutex;
 
@@ -20,6 +20,7 @@ pub(crate) struct Job {
     pub read_options: Vec<String>,
     pub out_dir: Option<PathBuf>,
     pub recursive: bool,
+    pub follow: bool,
     pub jobs: Option<usize>,
     pub force: bool,
     pub json: bool,
@@ -45,78 +46,6 @@ struct Summary {
     failed: Vec<Failed>,
 }
 
-/// Files of a known mesh extension in `dir` (and below, when `recursive`), sorted.
-fn mesh_files(
-    registry: &Registry,
-    dir: &Path,
-    recursive: bool,
-    out: &mut Vec<PathBuf>,
-) -> std::io::Result<()> {
-    let mut entries: Vec<PathBuf> = std::fs::read_dir(dir)?
-        .filter_map(|e| e.ok().map(|e| e.path()))
-        .collect();
-    entries.sort();
-    for p in entries {
-        if p.is_dir() {
-            if recursive {
-                mesh_files(registry, &p, true, out)?;
-            }
-        } else if known_extension(registry, &p) {
-            out.push(p);
-        }
-    }
-    Ok(())
-}
-
-fn known_extension(registry: &Registry, p: &Path) -> bool {
-    let Some(ext) = p
-        .extension()
-        .map(|e| e.to_string_lossy().to_ascii_lowercase())
-    else {
-        return false;
-    };
-    registry
-        .formats()
-        .any(|f| f.info().can_read && f.info().extensions.contains(&ext.as_str()))
-}
-
-/// Inputs as (file, the folder it was found under: outputs keep the path below it).
-/// Files are taken as given; folders give their files of a known mesh extension
-/// (and their subfolders' when `recursive`); glob patterns their matches.
-pub(crate) fn expand(
-    registry: &Registry,
-    inputs: &[PathBuf],
-    recursive: bool,
-) -> anyhow::Result<Vec<(PathBuf, PathBuf)>> {
-    let mut out = Vec::new();
-    for input in inputs {
-        let text = input.to_string_lossy();
-        if input.is_dir() {
-            let mut files = Vec::new();
-            mesh_files(registry, input, recursive, &mut files)?;
-            out.extend(files.into_iter().map(|f| (f, input.clone())));
-        } else if input.exists() {
-            out.push((
-                input.clone(),
-                input.parent().map(Path::to_path_buf).unwrap_or_default(),
-            ));
-        } else if text.contains(['*', '?', '[']) {
-            let mut matched: Vec<PathBuf> = glob::glob(&text)?
-                .filter_map(Result::ok)
-                .filter(|p| p.is_file())
-                .collect();
-            matched.sort();
-            out.extend(matched.into_iter().map(|f| {
-                let base = f.parent().map(Path::to_path_buf).unwrap_or_default();
-                (f, base)
-            }));
-        } else {
-            anyhow::bail!("{}: no such file or folder", input.display());
-        }
-    }
-    Ok(out)
-}
-
 pub(crate) fn run(registry: &Registry, job: &Job) -> anyhow::Result<ExitCode> {
     let to = job
         .to
@@ -130,7 +59,17 @@ pub(crate) fn run(registry: &Registry, job: &Job) -> anyhow::Result<ExitCode> {
     let ext = format.info().extensions.first().copied().unwrap_or(to);
     let options = crate::parse_options(&job.options)?;
     let read_options = crate::parse_options(&job.read_options)?;
-    let files = expand(registry, &job.inputs, job.recursive)?;
+    let found = crate::walk::expand(registry, &job.inputs, job.recursive, job.follow)?;
+    for link in &found.skipped_links {
+        eprintln!(
+            "meshmorph: {}: a symlinked folder, not entered (--follow enters it)",
+            link.display()
+        );
+    }
+    if found.files.is_empty() && found.unreadable.is_empty() {
+        anyhow::bail!("no mesh files found");
+    }
+    let files = found.files;
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(job.jobs.unwrap_or(0))
         .build()?;
@@ -190,6 +129,12 @@ pub(crate) fn run(registry: &Registry, job: &Job) -> anyhow::Result<ExitCode> {
         converted: done.into_inner().unwrap_or_else(|e| e.into_inner()),
         failed: failed.into_inner().unwrap_or_else(|e| e.into_inner()),
     };
+    summary
+        .failed
+        .extend(found.unreadable.iter().map(|(p, e)| Failed {
+            input: p.display().to_string(),
+            error: format!("{}: cannot read the folder: {e}", p.display()),
+        }));
     summary.converted.sort_by(|a, b| a.input.cmp(&b.input));
     summary.failed.sort_by(|a, b| a.input.cmp(&b.input));
     if job.json {

@@ -25,6 +25,7 @@ mod batch;
 mod morph;
 mod quality;
 mod study;
+mod walk;
 
 use clap::{Parser, Subcommand};
 use meshmorph_core::{Mesh, WriteOptions};
@@ -97,6 +98,9 @@ enum Command {
         /// Look into subfolders of folder inputs.
         #[arg(long, requires = "batch")]
         recursive: bool,
+        /// Enter symlinked folders (each folder once).
+        #[arg(long, requires = "batch")]
+        follow: bool,
         /// Conversions at once (default: one per core).
         #[arg(long, value_name = "N", requires = "batch")]
         jobs: Option<usize>,
@@ -177,6 +181,7 @@ fn main() -> ExitCode {
             batch,
             out_dir,
             recursive,
+            follow,
             jobs,
             force,
             json,
@@ -192,6 +197,7 @@ fn main() -> ExitCode {
                         read_options,
                         out_dir,
                         recursive,
+                        follow,
                         jobs,
                         force,
                         json,

@@ -45,6 +45,9 @@ pub(crate) struct AuditArgs {
     /// Look into subfolders of folder inputs.
     #[arg(long)]
     pub recursive: bool,
+    /// Enter symlinked folders (each folder once).
+    #[arg(long)]
+    pub follow: bool,
     /// Comma-separated measures, or `all`.
     #[arg(long, default_value = DEFAULT_METRICS, value_name = "LIST")]
     pub metrics: String,
@@ -326,13 +329,17 @@ pub(crate) fn audit(registry: &Registry, args: &AuditArgs) -> anyhow::Result<Exi
         .map(|s| s.parse::<Threshold>().map_err(anyhow::Error::msg))
         .collect::<anyhow::Result<_>>()?;
     let read_options = crate::parse_options(&args.read_options)?;
-    let files: Vec<PathBuf> = crate::batch::expand(registry, &args.paths, args.recursive)?
-        .into_iter()
-        .map(|(f, _)| f)
-        .collect();
-    if files.is_empty() {
+    let found = crate::walk::expand(registry, &args.paths, args.recursive, args.follow)?;
+    for link in &found.skipped_links {
+        eprintln!(
+            "meshmorph: {}: a symlinked folder, not entered (--follow enters it)",
+            link.display()
+        );
+    }
+    if found.files.is_empty() && found.unreadable.is_empty() {
         anyhow::bail!("no mesh files found");
     }
+    let files: Vec<PathBuf> = found.files.into_iter().map(|(f, _)| f).collect();
     let mut run = crate::new_run();
     for f in &files {
         // A file that is no file (a FIFO) is reported with the audit's results.
@@ -378,7 +385,17 @@ pub(crate) fn audit(registry: &Registry, args: &AuditArgs) -> anyhow::Result<Exi
             run.input(f)?;
         }
     }
-    let report = Report::new(reports.into_iter().map(|(_, r, _)| r).collect());
+    let mut files_reported: Vec<FileReport> = reports.into_iter().map(|(_, r, _)| r).collect();
+    // Folders the walk could not read are reported as unreadable files.
+    files_reported.extend(found.unreadable.iter().map(|(p, e)| FileReport {
+        path: p.display().to_string(),
+        status: "error",
+        error: Some(format!("cannot read the folder: {e}")),
+        failed_checks: Vec::new(),
+        warnings: Vec::new(),
+        audit: None,
+    }));
+    let report = Report::new(files_reported);
     let json_to_stdout = args.json.as_deref() == Some(Path::new("-"));
     let json = serde_json::to_string_pretty(&report)?;
     if let Some(id) = outputs[0] {

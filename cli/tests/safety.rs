@@ -664,3 +664,76 @@ fn a_deck_without_enddata_is_read_with_a_warning_unless_strict() {
     let o = run_in(d, &["convert", "cut.bdf", "cut.vtu"]);
     assert_refused(&o, &["cut.bdf", "cut short"]);
 }
+
+#[cfg(unix)]
+#[test]
+fn audit_enters_symlinked_folders_only_when_asked_and_lists_each_file_once() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let d = dir.path();
+    std::fs::create_dir(d.join("meshes")).expect("dir");
+    std::fs::copy(fixtures().join("bracket.bdf"), d.join("meshes/a.bdf")).expect("copy");
+    std::os::unix::fs::symlink(d.join("meshes"), d.join("meshes/loop")).expect("cycle");
+    std::os::unix::fs::symlink(d.join("meshes/a.bdf"), d.join("meshes/same.bdf")).expect("twin");
+    for follow in [false, true] {
+        let mut args = vec!["audit", "meshes", "--recursive", "--json", "-"];
+        if follow {
+            args.push("--follow");
+        }
+        let o = run_with_deadline(d, &args, Duration::from_secs(30));
+        assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+        let report: serde_json::Value = serde_json::from_slice(&o.stdout).expect("json");
+        assert_eq!(
+            report["files"].as_array().map(Vec::len),
+            Some(1),
+            "{report}"
+        );
+        assert_eq!(
+            stderr(&o).contains("a symlinked folder, not entered"),
+            !follow,
+            "{}",
+            stderr(&o)
+        );
+    }
+    // A batch over a folder without meshes is a usage error, as in audit.
+    std::fs::create_dir(d.join("empty")).expect("dir");
+    let o = run_in(
+        d,
+        &[
+            "convert",
+            "--batch",
+            "empty",
+            "--to",
+            "vtu",
+            "--out-dir",
+            "out",
+        ],
+    );
+    assert_refused(&o, &["no mesh files found"]);
+    let o = run_in(d, &["audit", "empty"]);
+    assert_refused(&o, &["no mesh files found"]);
+}
+
+#[test]
+fn a_batch_never_writes_over_its_inputs() {
+    let (dir, deck, original) = plate();
+    let o = run_in(
+        dir.path(),
+        &[
+            "convert",
+            "--batch",
+            ".",
+            "--to",
+            "nastran",
+            "--out-dir",
+            ".",
+            "--force",
+        ],
+    );
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("refusing to write over it"),
+        "{}",
+        stderr(&o)
+    );
+    assert_eq!(bytes(&deck), original);
+}
