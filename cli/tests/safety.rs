@@ -737,3 +737,32 @@ fn a_batch_never_writes_over_its_inputs() {
     );
     assert_eq!(bytes(&deck), original);
 }
+
+#[test]
+fn sizes_from_flags_are_bounded_before_allocating() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let d = dir.path();
+    std::fs::write(d.join("cube.vtk"), cube_vtk(2)).expect("mesh");
+    std::fs::write(
+        d.join("m.toml"),
+        "[[group]]\nselect = { all_boundary = true }\nmotion = { translate = [0.01, 0, 0] }\n",
+    )
+    .expect("spec");
+    let o = run_with_deadline(
+        d,
+        &[
+            "morph",
+            "cube.vtk",
+            "-o",
+            "out.vtu",
+            "--motion",
+            "m.toml",
+            "--method",
+            "rbf-msa",
+            "--background-cells",
+            "100000000",
+        ],
+        Duration::from_secs(30),
+    );
+    assert_refused(&o, &["background lattice", "more than 4000000"]);
+}

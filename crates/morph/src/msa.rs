@@ -108,7 +108,7 @@ pub fn fit(
     let field = rbf::fit(&settings.rbf, &centres, &wanted)?;
     let interior: Vec<V> = match &settings.background {
         Some(points) => points.clone(),
-        None => lattice(low, high, &centres, dim, h),
+        None => lattice(low, high, &centres, dim, h)?,
     };
     let mut moved = vec![[0.0; 3]; interior.len()];
     field.eval(&interior, &mut moved);
@@ -125,17 +125,30 @@ pub fn fit(
     Ok((g, size))
 }
 
+/// The most lattice points a background may have: the background is meant to be
+/// coarse (its Delaunay graph is rebuilt per piece), and a count read from a flag
+/// (`--background-cells 100000000`) must not allocate without bound.
+pub const MAX_LATTICE_POINTS: usize = 4_000_000;
+
 /// Lattice points of spacing `h` over the sources' box `low`..`high` (and half a
 /// spacing beyond), none nearer than h/2 to a background boundary node.
-fn lattice(low: V, high: V, centres: &[V], dim: usize, h: f64) -> Vec<V> {
-    let count = |k: usize| {
+fn lattice(low: V, high: V, centres: &[V], dim: usize, h: f64) -> Result<Vec<V>, MorphError> {
+    let count = |k: usize| -> f64 {
         if k < dim {
-            ((high[k] - low[k]) / h).ceil().max(1.0) as usize + 1
+            ((high[k] - low[k]) / h).ceil().max(1.0) + 1.0
         } else {
-            1
+            1.0
         }
     };
-    let n = [count(0), count(1), count(2)];
+    let total = count(0) * count(1) * count(2);
+    if total.is_nan() || total > MAX_LATTICE_POINTS as f64 {
+        return Err(MorphError::Input(format!(
+            "a background lattice of spacing {h:.3e} over the sources would have {total:.3e} \
+             points, more than {MAX_LATTICE_POINTS}: use fewer background cells or a larger \
+             spacing"
+        )));
+    }
+    let n = [count(0) as usize, count(1) as usize, count(2) as usize];
     let origin = [0, 1, 2].map(|k| {
         if k < dim {
             0.5 * (low[k] + high[k]) - 0.5 * (n[k] - 1) as f64 * h
@@ -166,7 +179,7 @@ fn lattice(low: V, high: V, centres: &[V], dim: usize, h: f64) -> Vec<V> {
             }
         }
     }
-    out
+    Ok(out)
 }
 
 #[cfg(test)]

@@ -227,9 +227,23 @@ pub fn unpack_binary(
         return Ok((std::borrow::Cow::Borrowed(data), h + n));
     }
     let layout = zlib_layout(bytes, header, big_endian)?;
-    let mut out = vec![0u8; layout.total];
+    let mut out = zeroed::<u8>(layout.total)?;
     inflate_blocks(bytes, &layout, &mut out)?;
     Ok((std::borrow::Cow::Owned(out), layout.end))
+}
+
+/// `n` zeroed values, or an error when the machine cannot hold them: a size from a
+/// file's header must not abort the process.
+fn zeroed<T: bytemuck::Pod>(n: usize) -> Result<Vec<T>, String> {
+    let mut out = Vec::new();
+    out.try_reserve_exact(n).map_err(|_| {
+        format!(
+            "the array's {} bytes do not fit in memory",
+            n.saturating_mul(std::mem::size_of::<T>())
+        )
+    })?;
+    out.resize(n, T::zeroed());
+    Ok(out)
 }
 
 /// Where a compressed array's blocks lie (VTK's zlib layout: block count, block size,
@@ -343,7 +357,7 @@ pub fn unpack_zlib_as<T: bytemuck::Pod>(
             layout.total
         ));
     }
-    let mut out = vec![T::zeroed(); layout.total / size];
+    let mut out = zeroed::<T>(layout.total / size)?;
     inflate_blocks(bytes, &layout, bytemuck::cast_slice_mut(&mut out))?;
     Ok(out)
 }
