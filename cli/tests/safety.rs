@@ -766,3 +766,31 @@ fn sizes_from_flags_are_bounded_before_allocating() {
     );
     assert_refused(&o, &["background lattice", "more than 4000000"]);
 }
+
+#[test]
+fn ids_nastran_cannot_hold_are_refused_by_its_writer() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let d = dir.path();
+    let vtk = |ids: &str| {
+        format!(
+            "# vtk DataFile Version 4.2\nids\nASCII\nDATASET UNSTRUCTURED_GRID\nPOINTS 3 double\n\
+             0 0 0\n1 0 0\n0 1 0\nCELLS 1 4\n3 0 1 2\nCELL_TYPES 1\n5\n\
+             POINT_DATA 3\nSCALARS node_id long 1\nLOOKUP_TABLE default\n{ids}\n"
+        )
+    };
+    std::fs::write(d.join("negative.vtk"), vtk("1 -1 3")).expect("mesh");
+    let o = run_in(d, &["convert", "negative.vtk", "out.bdf"]);
+    assert_refused(&o, &["point 1's node_id is -1", "no Nastran id"]);
+    std::fs::write(d.join("big.vtk"), vtk("1 2 123456789")).expect("mesh");
+    let o = run_in(d, &["convert", "big.vtk", "out.bdf"]);
+    assert_refused(&o, &["GRID 123456789", "above 99999999", "small field"]);
+    assert!(!d.join("out.bdf").exists());
+    // Large field holds it, and keeps it.
+    let o = run_in(d, &["convert", "big.vtk", "out.bdf", "-O", "field=large"]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let text = String::from_utf8(bytes(&d.join("out.bdf"))).expect("utf-8");
+    assert!(text.contains("123456789"), "{text}");
+    std::fs::write(d.join("huge.vtk"), vtk("1 2 3000000000")).expect("mesh");
+    let o = run_in(d, &["convert", "huge.vtk", "out2.bdf", "-O", "field=large"]);
+    assert_refused(&o, &["GRID 3000000000", "above 2147483647"]);
+}

@@ -310,6 +310,37 @@ pub enum ToBulkError {
     DuplicateId { what: &'static str, id: u64 },
     #[error("{what} id 0 is not allowed in Nastran")]
     ZeroId { what: &'static str },
+    #[error("{what} {index}'s {array} is {value}, which is no Nastran id (a whole number from 1 to 99999999)")]
+    NotAnId {
+        what: &'static str,
+        index: usize,
+        array: &'static str,
+        value: f64,
+    },
+}
+
+/// The ids in an id array that the reader could not take as ids (negative or
+/// fractional), named by its first bad value.
+fn check_id_array(
+    field: Option<&meshmorph_core::Field>,
+    what: &'static str,
+    array: &'static str,
+) -> Result<(), ToBulkError> {
+    let Some(f) = field.filter(|f| f.components == 1) else {
+        return Ok(());
+    };
+    for index in 0..f.values.len() {
+        let value = f.values.get_f64(index);
+        if !(value >= 1.0 && value.fract() == 0.0) {
+            return Err(ToBulkError::NotAnId {
+                what,
+                index,
+                array,
+                value,
+            });
+        }
+    }
+    Ok(())
 }
 
 fn element_kind_for(cell_type: CellType) -> Option<ElementKind> {
@@ -335,12 +366,22 @@ fn element_kind_for(cell_type: CellType) -> Option<ElementKind> {
 pub fn mesh_to_bulk_data(mesh: &Mesh) -> Result<BulkData, ToBulkError> {
     let point_ids: Vec<u64> = match mesh.point_ids() {
         Some(ids) => ids.to_vec(),
-        None => (1..=mesh.points().len() as u64).collect(),
+        None => {
+            check_id_array(mesh.point_field(names::NODE_ID), "point", names::NODE_ID)?;
+            (1..=mesh.points().len() as u64).collect()
+        }
     };
     check_unique("GRID", &point_ids)?;
     let element_ids: Vec<u64> = match mesh.element_ids() {
         Some(ids) => ids,
-        None => (1..=mesh.cell_count() as u64).collect(),
+        None => {
+            check_id_array(
+                mesh.cell_field(names::ELEMENT_ID),
+                "cell",
+                names::ELEMENT_ID,
+            )?;
+            (1..=mesh.cell_count() as u64).collect()
+        }
     };
     check_unique("element", &element_ids)?;
     let pid_field = mesh.cell_field(names::PROPERTY_ID);

@@ -21,12 +21,53 @@ pub enum FieldFormat {
     Free,
 }
 
-/// Write the whole deck: header, `BEGIN BULK`, cards, `ENDDATA`.
+/// The largest id small and free field take (8 digits, Nastran's own limit).
+pub const MAX_SMALL_ID: u64 = 99_999_999;
+/// The largest id large field takes (a 32-bit integer, as Nastran reads it).
+pub const MAX_LARGE_ID: u64 = i32::MAX as u64;
+
+/// Every GRID and element id fits the field format: an id that does not would be
+/// written into its neighbour's columns.
+fn check_ids(model: &BulkData, format: FieldFormat) -> io::Result<()> {
+    let max = match format {
+        FieldFormat::Large => MAX_LARGE_ID,
+        _ => MAX_SMALL_ID,
+    };
+    let too_big = |what: &str, id: u64| {
+        io::Error::new(
+            io::ErrorKind::InvalidInput,
+            format!(
+                "{what} {id}: its id is above {max}, which {} field cannot hold{}",
+                match format {
+                    FieldFormat::Large => "large",
+                    FieldFormat::Small => "small",
+                    FieldFormat::Free => "free",
+                },
+                if format == FieldFormat::Large {
+                    ""
+                } else {
+                    " (large field holds ids up to 2147483647)"
+                }
+            ),
+        )
+    };
+    if let Some(g) = model.grids.iter().find(|g| g.id > max) {
+        return Err(too_big("GRID", g.id));
+    }
+    if let Some(e) = model.elements.iter().find(|e| e.id > max) {
+        return Err(too_big("element", e.id));
+    }
+    Ok(())
+}
+
+/// Write the whole deck: header, `BEGIN BULK`, cards, `ENDDATA`. An id the field
+/// format cannot hold is an error of kind `InvalidInput`.
 pub fn write_bulk_data(
     model: &BulkData,
     out: &mut dyn Write,
     format: FieldFormat,
 ) -> io::Result<()> {
+    check_ids(model, format)?;
     let mut w = CardWriter {
         out,
         format,

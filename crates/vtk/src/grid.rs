@@ -210,12 +210,21 @@ impl VtkGrid {
     /// one fixed-size type become blocks by moving (one run: the whole array) or
     /// slicing the connectivity, not cell by cell.
     pub fn into_mesh(mut self) -> Result<Mesh, String> {
-        let point_ids = take_field(&mut self.point_data, names::NODE_ID)
-            .as_ref()
-            .and_then(as_ids);
-        let element_ids = take_field(&mut self.cell_data, names::ELEMENT_ID)
-            .as_ref()
-            .and_then(as_ids);
+        // Ids that are no ids (negative, fractional) stay an ordinary array, so that
+        // a writer that needs ids (Nastran) can say which value it cannot use
+        // instead of numbering the points anew.
+        let ids_of = |fields: &mut Vec<Field>, name: &str| match take_field(fields, name) {
+            Some(f) => match as_ids(&f) {
+                Some(ids) => Some(ids),
+                None => {
+                    fields.push(f);
+                    None
+                }
+            },
+            None => None,
+        };
+        let point_ids = ids_of(&mut self.point_data, names::NODE_ID);
+        let element_ids = ids_of(&mut self.cell_data, names::ELEMENT_ID);
         if !self.checked {
             self.cells.check(self.points.len())?;
         }
