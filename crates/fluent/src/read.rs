@@ -152,9 +152,16 @@ impl<'a> Scanner<'a> {
     fn real(&mut self, section: u32) -> Result<f64, FormatError> {
         self.skip_ws();
         match lexical_core::parse_partial::<f64>(&self.data[self.pos..]) {
-            Ok((v, n)) if n > 0 => {
+            Ok((v, n)) if n > 0 && v.is_finite() => {
                 self.pos += n;
                 Ok(v)
+            }
+            Ok((_, n)) if n > 0 => {
+                let t = lossy(&self.data[self.pos..self.pos + n]);
+                Err(self.error(
+                    Some(section),
+                    format!("a coordinate is {t}, not a finite number"),
+                ))
             }
             _ => {
                 let t = self.token();
@@ -183,7 +190,15 @@ impl<'a> Scanner<'a> {
                     let v = parse_int(t, radix).ok_or_else(|| {
                         self.error(
                             Some(section),
-                            format!("expected an integer in the header, found {:?}", lossy(t)),
+                            if too_large(t, radix) {
+                                format!(
+                                    "count too large: {} is beyond 4294967295, the most a \
+                                     Fluent index or count holds",
+                                    lossy(t)
+                                )
+                            } else {
+                                format!("expected an integer in the header, found {:?}", lossy(t))
+                            },
                         )
                     })?;
                     values.push(v);
@@ -270,6 +285,14 @@ impl<'a> Scanner<'a> {
 
 fn lossy(t: &[u8]) -> String {
     String::from_utf8_lossy(&t[..t.len().min(40)]).into_owned()
+}
+
+/// Whether `t` is a well-formed integer that only its size keeps from a u32.
+fn too_large(t: &[u8], radix: u32) -> bool {
+    !t.is_empty()
+        && t.iter().all(|b| (*b as char).is_digit(radix))
+        && u128::from_str_radix(std::str::from_utf8(t).unwrap_or(""), radix)
+            .map_or(true, |v| v > u32::MAX as u128)
 }
 
 fn parse_int(t: &[u8], radix: u32) -> Option<u32> {
