@@ -33,3 +33,7 @@ if command -v chromium >/dev/null 2>&1; then
 fi
 
 cargo test --workspace --locked "$@"
+
+# Issue 16's fault probes against the binary the tests built: devices, symlinks,
+# FIFOs, read-only files, a full tmpfs, SIGTERM mid-write; inputs checksummed.
+bash scripts/probe_faults.sh target/debug/meshmorph
