@@ -27,7 +27,8 @@ pub struct MorphArgs {
     /// input's own format: a deck or a Fluent case with only its coordinates changed.
     #[arg(long)]
     pub in_place: bool,
-    /// Allow the output to be the input file itself.
+    /// Allow the output to be the input file itself (with --in-place and no -o:
+    /// write over the input).
     #[arg(long)]
     pub overwrite: bool,
     /// rbf, idw, delaunay-graph (Liu et al.), rbf-msa (RBF on a background mesh),
@@ -761,13 +762,18 @@ fn print_quality(label: &str, q: &meshmorph_quality::Summary) {
 }
 
 /// `-o`, or with `--in-place` the input's name with `.morphed` before its
-/// extension (the run's [`Outputs`] refuses the input itself unless `--overwrite`).
+/// extension, or the input itself with `--in-place --overwrite` (the run's
+/// [`Outputs`] refuses the input unless `--overwrite`).
 fn output_path(args: &MorphArgs) -> anyhow::Result<PathBuf> {
     let output = match (&args.output, args.in_place) {
         (Some(o), _) => o.clone(),
         (None, true) => {
             if args.input == Path::new("-") {
                 bail!("--in-place needs an input file, not standard input");
+            }
+            // --in-place --overwrite: the input itself.
+            if args.overwrite {
+                return Ok(args.input.clone());
             }
             let stem = args
                 .input

@@ -110,6 +110,16 @@ fn overwrite_lets_a_morph_replace_its_input() {
 }
 
 #[test]
+fn in_place_overwrite_writes_over_the_input() {
+    let (dir, deck, original) = plate();
+    let o = run_in(dir.path(), &["morph", "p.bdf", "--in-place", "--overwrite"]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert_ne!(bytes(&deck), original, "the deck itself was morphed");
+    assert!(!dir.path().join("p.morphed.bdf").exists());
+    assert!(leftovers(dir.path()).is_empty());
+}
+
+#[test]
 fn a_missing_output_folder_is_found_before_any_work() {
     let (dir, deck, original) = plate();
     let o = run_in(dir.path(), &["morph", "p.bdf", "-o", "nowhere/out.vtu"]);
