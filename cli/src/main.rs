@@ -149,7 +149,7 @@ enum Command {
     /// Check meshes before a run: statistics per measure, inverted cells, worst
     /// cells, thresholds; text, JSON, CSV and HTML reports.
     #[command(
-        after_help = "Examples:\n  meshmorph audit meshes/ --recursive --html report.html\n  meshmorph audit *.msh --fail-if scaled_jacobian<0.2 --fail-if non_orthogonality>70\n  meshmorph audit deck.bdf --json - | jq '.files[0].metrics.aspect_ratio.p99'\n  meshmorph audit cases/ --metrics all --csv quality.csv\n\nExit codes: 0 every file readable, without inverted cells and within every --fail-if;\n1 a file failed a check; 2 a file could not be read."
+        after_help = "Examples:\n  meshmorph audit meshes/ --recursive --html report.html\n  meshmorph audit *.msh --fail-if 'scaled_jacobian<0.2' --fail-if 'non_orthogonality>70'\n  meshmorph audit deck.bdf --json - | jq '.files[0].metrics.aspect_ratio.p99'\n  meshmorph audit cases/ --metrics all --csv quality.csv\n\nExit codes: 0 every file readable, without inverted cells and within every --fail-if;\n1 a file failed a check; 2 a file could not be read."
     )]
     Audit(Box<quality::AuditArgs>),
     /// List the quality measures: VTK's per cell shape, and the CFD checks.
