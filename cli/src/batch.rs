@@ -59,16 +59,7 @@ pub(crate) fn run(registry: &Registry, job: &Job) -> anyhow::Result<ExitCode> {
     let ext = format.info().extensions.first().copied().unwrap_or(to);
     let options = crate::parse_options(&job.options)?;
     let read_options = crate::parse_options(&job.read_options)?;
-    let found = crate::walk::expand(registry, &job.inputs, job.recursive, job.follow)?;
-    for link in &found.skipped_links {
-        eprintln!(
-            "meshmorph: {}: a symlinked folder, not entered (--follow enters it)",
-            link.display()
-        );
-    }
-    if found.files.is_empty() && found.unreadable.is_empty() {
-        anyhow::bail!("no mesh files found");
-    }
+    let found = crate::walk::expand_said(registry, &job.inputs, job.recursive, job.follow)?;
     let files = found.files;
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(job.jobs.unwrap_or(0))

@@ -329,16 +329,7 @@ pub(crate) fn audit(registry: &Registry, args: &AuditArgs) -> anyhow::Result<Exi
         .map(|s| s.parse::<Threshold>().map_err(anyhow::Error::msg))
         .collect::<anyhow::Result<_>>()?;
     let read_options = crate::parse_options(&args.read_options)?;
-    let found = crate::walk::expand(registry, &args.paths, args.recursive, args.follow)?;
-    for link in &found.skipped_links {
-        eprintln!(
-            "meshmorph: {}: a symlinked folder, not entered (--follow enters it)",
-            link.display()
-        );
-    }
-    if found.files.is_empty() && found.unreadable.is_empty() {
-        anyhow::bail!("no mesh files found");
-    }
+    let found = crate::walk::expand_said(registry, &args.paths, args.recursive, args.follow)?;
     let files: Vec<PathBuf> = found.files.into_iter().map(|(f, _)| f).collect();
     let mut run = crate::new_run();
     for f in &files {

@@ -165,6 +165,27 @@ pub(crate) fn expand(
     Ok(walk.found)
 }
 
+/// [`expand`], saying on stderr which symlinked folders it left alone; finding no
+/// file at all (and no unreadable folder) is an error.
+pub(crate) fn expand_said(
+    registry: &Registry,
+    inputs: &[PathBuf],
+    recursive: bool,
+    follow: bool,
+) -> anyhow::Result<Found> {
+    let found = expand(registry, inputs, recursive, follow)?;
+    for link in &found.skipped_links {
+        eprintln!(
+            "meshmorph: {}: a symlinked folder, not entered (--follow enters it)",
+            link.display()
+        );
+    }
+    if found.files.is_empty() && found.unreadable.is_empty() {
+        anyhow::bail!("no mesh files found");
+    }
+    Ok(found)
+}
+
 #[cfg(all(test, unix))]
 mod tests {
     use super::*;
