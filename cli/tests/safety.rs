@@ -804,3 +804,27 @@ fn ids_nastran_cannot_hold_are_refused_by_its_writer() {
     let o = run_in(d, &["convert", "huge.vtk", "out2.bdf", "-O", "field=large"]);
     assert_refused(&o, &["GRID 3000000000", "above 2147483647"]);
 }
+
+#[test]
+fn a_gltf_buffer_file_is_an_input_no_output_may_replace() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let d = dir.path();
+    let mut bin = Vec::new();
+    for v in [0f32, 0., 0., 1., 0., 0., 0., 1., 0.] {
+        bin.extend_from_slice(&v.to_le_bytes());
+    }
+    std::fs::write(d.join("tri.bin"), &bin).expect("buffer");
+    std::fs::write(
+        d.join("tri.gltf"),
+        r#"{"asset":{"version":"2.0"},"buffers":[{"uri":"tri.bin","byteLength":36}],
+        "bufferViews":[{"buffer":0,"byteLength":36}],
+        "accessors":[{"bufferView":0,"componentType":5126,"count":3,"type":"VEC3","min":[0,0,0],"max":[1,1,0]}],
+        "meshes":[{"primitives":[{"attributes":{"POSITION":0}}]}],"nodes":[{"mesh":0}]}"#,
+    )
+    .expect("gltf");
+    let o = run_in(d, &["convert", "tri.gltf", "tri.bin", "--to", "vtu"]);
+    assert_refused(&o, &["tri.bin", "refusing to write over"]);
+    assert_eq!(bytes(&d.join("tri.bin")), bin);
+    let o = run_in(d, &["convert", "tri.gltf", "tri.vtu"]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+}

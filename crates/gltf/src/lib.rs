@@ -96,6 +96,28 @@ impl MeshFormat for GltfFormat {
         let external = options.choice("external", &["yes", "no"], "no")? == "yes";
         read_gltf(input.data, input.path.and_then(Path::parent), external)
     }
+
+    /// The buffer files are inputs of the run too: no output may replace them.
+    fn read_path_noted(
+        &self,
+        path: &Path,
+        options: &ReadOptions,
+    ) -> Result<(Mesh, meshmorph_core::ReadNotes), FormatError> {
+        options.check_known_read(self.info())?;
+        let external = options.choice("external", &["yes", "no"], "no")? == "yes";
+        let data = meshmorph_core::files::read_input(path).map_err(|e| FormatError::Io {
+            path: Some(path.to_path_buf()),
+            source: e,
+        })?;
+        let (mesh, files) = read::read_gltf_listing(&data, path.parent(), external)?;
+        Ok((
+            mesh,
+            meshmorph_core::ReadNotes {
+                files,
+                warnings: Vec::new(),
+            },
+        ))
+    }
     fn write(
         &self,
         mesh: &Mesh,

@@ -176,6 +176,16 @@ fn multiply(a: &Matrix, b: &Matrix) -> Matrix {
 /// Read a `.gltf` or `.glb` (`base`, the glTF's folder, resolves buffer files; with
 /// `external`, URIs may name files outside it).
 pub fn read_gltf(data: &[u8], base: Option<&Path>, external: bool) -> Result<Mesh, FormatError> {
+    Ok(read_gltf_listing(data, base, external)?.0)
+}
+
+/// [`read_gltf`], and the buffer files it read.
+pub fn read_gltf_listing(
+    data: &[u8],
+    base: Option<&Path>,
+    external: bool,
+) -> Result<(Mesh, Vec<PathBuf>), FormatError> {
+    let mut files = Vec::new();
     let checked = check_references(data)?;
     // The crate's validation refuses KHR_mesh_quantization, which it does not know;
     // check_references has made the checks its readers need.
@@ -203,6 +213,7 @@ pub fn read_gltf(data: &[u8], base: Option<&Path>, external: bool) -> Result<Mes
                 }
                 None => {
                     let path = buffer_path(base, uri, b.index(), external)?;
+                    files.push(path.clone());
                     meshmorph_core::files::read_input(&path).map_err(|e| FormatError::Io {
                         path: Some(path),
                         source: e,
@@ -332,10 +343,11 @@ pub fn read_gltf(data: &[u8], base: Option<&Path>, external: bool) -> Result<Mes
     for v in sets.values_mut() {
         v.sort_unstable();
     }
-    Ok(Mesh::try_new(MeshParts {
+    let mesh = Mesh::try_new(MeshParts {
         points,
         cells,
         cell_sets: sets,
         ..MeshParts::default()
-    })?)
+    })?;
+    Ok((mesh, files))
 }
