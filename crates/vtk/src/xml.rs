@@ -962,12 +962,18 @@ fn decode_appended_base64(text: &[u8], header: Scalar, zlib: bool) -> Result<Vec
                 )
                 .and_then(|v| v.into_i64())
                 .and_then(|v| v.first().copied())
-                .unwrap_or(0) as usize
+                .and_then(|v| usize::try_from(v).ok())
+                .unwrap_or(0)
             })
-            .sum();
-        // Separate encodings: header chars then data chars.
-        let sep = hchars + sum.div_ceil(3) * 4;
-        let joint = ((3 + blocks) * h + sum).div_ceil(3) * 4;
+            .fold(0usize, usize::saturating_add);
+        // Separate encodings: header chars then data chars. The sizes are data
+        // (found by cargo fuzz: a claimed size near 2^63 overflowed): saturate, and
+        // the slice below is cut to the text there is.
+        let sep = hchars.saturating_add(sum.div_ceil(3).saturating_mul(4));
+        let joint = ((3 + blocks) * h)
+            .saturating_add(sum)
+            .div_ceil(3)
+            .saturating_mul(4);
         let take = if clean.get(hchars - 1) == Some(&b'=') {
             sep
         } else {
@@ -1456,5 +1462,23 @@ mod tests {
         let start = std::time::Instant::now();
         assert!(super::read_xml(text.as_bytes()).is_err());
         assert!(start.elapsed().as_secs() < 5);
+    }
+
+    /// Found by cargo fuzz: a compressed block's size near 2^64 in appended base64
+    /// overflowed the count of characters to decode (the fuzzer's file, kept as a
+    /// seed).
+    #[test]
+    fn regression_fuzz_huge_block_size_is_an_error_not_an_overflow() {
+        let data = include_bytes!(
+            "../../../fuzz/seeds/vtk_xml_read/regression-appended-base64-size-overflow"
+        );
+        let read = <crate::XmlVtkFormat as meshmorph_core::MeshFormat>::read(
+            &crate::XmlVtkFormat::UNSTRUCTURED,
+            meshmorph_core::Input { path: None, data },
+        );
+        // The decoders run on threads whose panics become errors: the error must be
+        // the reader's own, not a caught panic.
+        let message = read.expect_err("a bad header").to_string();
+        assert!(!message.contains("panicked"), "{message}");
     }
 }
