@@ -113,6 +113,12 @@ pub fn structured_cells(dims: [usize; 3]) -> VtkCells {
         offsets: vec![0],
         ..VtkCells::default()
     };
+    // A direction of no points is a lattice of no points, and so of no cells
+    // (found by cargo fuzz: DIMENSIONS 0 3 400000000000 with no points passed the
+    // point count and built 10^12 quads).
+    if dims.contains(&0) {
+        return cells;
+    }
     let mut push = |t: u8, nodes: &[usize]| {
         cells.types.push(t);
         cells.connectivity.extend_from_slice(nodes);

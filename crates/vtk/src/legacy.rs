@@ -687,4 +687,14 @@ mod tests {
         let text = b"# vtk DataFile Version 4.2\nt\nASCII\nDATASET UNSTRUCTURED_GRID\nPOINTS 900000000000 double\n0 0 0\n";
         assert!(super::read_legacy(text).is_err());
     }
+
+    /// Found by cargo fuzz: a structured grid of DIMENSIONS 0 3 400000000000 and no
+    /// points passed the point count and built 10^12 quads (the fuzzer's file is a
+    /// seed).
+    #[test]
+    fn regression_fuzz_zero_dimension_has_no_cells() {
+        let text = b"# vtk DataFile Version 4.2\nt\nASCII\nDATASET STRUCTURED_GRID\nDIMENSIONS 0 3 400000000000\nPOINTS 0 double\n";
+        let grid = super::read_legacy(text).expect("an empty lattice");
+        assert!(grid.cells.types.is_empty());
+    }
 }
