@@ -157,6 +157,35 @@ else
 fi
 rm -f big.vtk big.vtu
 
+# 8. As an unprivileged user (root reads everything): an unreadable subfolder is
+# reported by path and the audit goes on, exit 2; permission denied names the path.
+if [ "$(id -u)" = 0 ] && command -v setpriv >/dev/null 2>&1; then
+  chmod 755 "$work"
+  mkdir -p tree/locked && cp deck.bdf tree/ok.bdf && cp deck.bdf tree/locked/hidden.bdf
+  chmod 000 tree/locked && chmod 755 tree
+  as_nobody() { setpriv --reuid=65534 --regid=65534 --clear-groups "$@"; }
+  as_nobody "$bin" audit tree --recursive --json - > audit.json 2>/dev/null
+  code=$?
+  if [ "$code" = 2 ] && grep -q '"status": "ok"' audit.json && grep -q 'tree/locked' audit.json; then
+    ok "an unreadable subfolder is reported and the audit goes on (exit 2)"
+  else
+    bad "unreadable subfolder" "exit $code: $(head -c 300 audit.json)"
+  fi
+  mkdir -p closed && chmod 755 closed
+  as_nobody "$bin" morph tree/ok.bdf -o closed/out.vtu 2> denied.err
+  if grep -q "closed/out.vtu" denied.err && grep -qi "permission denied" denied.err &&
+    ! grep -q "quality before" denied.err; then
+    ok "permission denied names the path, before any work"
+  else
+    bad "permission denied" "$(cat denied.err)"
+  fi
+  chmod 755 tree/locked
+  rm -rf tree closed audit.json denied.err
+  chmod 700 "$work"
+else
+  echo "skip unprivileged probes (setpriv needs root)"
+fi
+
 # Every input as it was, and nothing left behind.
 if [ "$(sums .)" = "$before" ] && [ -z "$(leftovers .)" ]; then
   ok "inputs unchanged (sha256), no temporaries"

@@ -301,6 +301,14 @@ impl Outputs {
                 ),
             }
         };
+        // A folder the run cannot write in (permissions, a read-only file system)
+        // is found now, before any work, by making and removing a temporary there.
+        if let Target::File { path: target, .. } = &target {
+            tempfile::Builder::new()
+                .prefix(".meshmorph-probe-")
+                .tempfile_in(folder_of(target))
+                .map_err(|e| err(FileErrorKind::Io(std::io::Error::from(e.kind()))))?;
+        }
         if let Some(p) = self.planned.iter().find(|p| p.key == key) {
             return Err(err(FileErrorKind::SameOutput(p.named.clone())));
         }
@@ -346,11 +354,13 @@ impl Outputs {
                 let name = path
                     .file_name()
                     .map_or("output".into(), |n| n.to_string_lossy().into_owned());
+                // tempfile's error names the temporary; the user named the output,
+                // which `io` adds.
                 let file = tempfile::Builder::new()
                     .prefix(&format!(".{name}.meshmorph-"))
                     .suffix(".tmp")
                     .tempfile_in(folder_of(path))
-                    .map_err(io)?;
+                    .map_err(|e| io(std::io::Error::from(e.kind())))?;
                 let temp = file.into_temp_path();
                 signals::track(&temp);
                 let written = (|| {
