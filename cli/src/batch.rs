@@ -1,7 +1,8 @@
 //! `convert --batch`: every mesh under the given files, folders and globs, converted
 //! in parallel (rayon), each failure reported and the rest carried on. The folder
 //! structure below each folder input is kept under `--out-dir`; outputs that exist
-//! are left alone unless `--force`. Exit code 1 when any file failed.
+//! are left alone (and counted as skipped) unless `--force`, so a re-run converts what
+//! is new. Exit code 2 when any file could not be read or written, as in `audit`.
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -43,6 +44,9 @@ struct Failed {
 #[derive(Serialize)]
 struct Summary {
     converted: Vec<Done>,
+    /// Outputs that existed and were left alone (no `--force`): a re-run of a batch
+    /// converts what is new.
+    skipped: Vec<String>,
     failed: Vec<Failed>,
 }
 
@@ -71,15 +75,21 @@ pub(crate) fn run(registry: &Registry, job: &Job) -> anyhow::Result<ExitCode> {
             .unwrap_or_else(|_| ProgressStyle::default_bar()),
     );
     let done = Mutex::new(Vec::new());
+    let skipped = Mutex::new(Vec::new());
     let failed = Mutex::new(Vec::new());
     pool.install(|| {
         files.par_iter().for_each(|(file, base)| {
             let relative = file.strip_prefix(base).unwrap_or(file);
             let output = out_dir.join(relative).with_extension(ext);
+            if output.exists() && !job.force {
+                skipped
+                    .lock()
+                    .unwrap_or_else(|e| e.into_inner())
+                    .push(output.display().to_string());
+                bar.inc(1);
+                return;
+            }
             let result = (|| -> anyhow::Result<Done> {
-                if output.exists() && !job.force {
-                    anyhow::bail!("{} exists (use --force to replace it)", output.display());
-                }
                 if let Some(parent) = output.parent() {
                     std::fs::create_dir_all(parent)?;
                 }
@@ -118,8 +128,10 @@ pub(crate) fn run(registry: &Registry, job: &Job) -> anyhow::Result<ExitCode> {
     bar.finish_and_clear();
     let mut summary = Summary {
         converted: done.into_inner().unwrap_or_else(|e| e.into_inner()),
+        skipped: skipped.into_inner().unwrap_or_else(|e| e.into_inner()),
         failed: failed.into_inner().unwrap_or_else(|e| e.into_inner()),
     };
+    summary.skipped.sort();
     summary
         .failed
         .extend(found.unreadable.iter().map(|(p, e)| Failed {
@@ -138,17 +150,19 @@ pub(crate) fn run(registry: &Registry, job: &Job) -> anyhow::Result<ExitCode> {
             );
         }
         eprintln!(
-            "{} converted, {} failed",
+            "{} converted, {} skipped (their outputs exist; --force replaces them), {} failed",
             summary.converted.len(),
+            summary.skipped.len(),
             summary.failed.len()
         );
         for f in &summary.failed {
             eprintln!("failed: {}", f.error);
         }
     }
+    // Exit codes as everywhere: a file that could not be read or written is 2.
     Ok(if summary.failed.is_empty() {
         ExitCode::SUCCESS
     } else {
-        ExitCode::from(1)
+        ExitCode::from(2)
     })
 }

@@ -32,7 +32,7 @@ pub struct MorphArgs {
     #[arg(long)]
     pub overwrite: bool,
     /// rbf, idw, delaunay-graph (Liu et al.), rbf-msa (RBF on a background mesh),
-    /// quaternion (Maruyama's quaternion propagation), elastic (pseudo-solid FEM),
+    /// quaternion (Samareh's quaternion propagation), elastic (pseudo-solid FEM),
     /// laplacian, spring (Batina),
     /// torsional-spring (Farhat; Degand and Farhat in 3D), semi-torsional-spring (Zeng and Ethier),
     /// ball-vertex-spring (Bottasso), ortho-semi-torsional-spring (Markou),
@@ -59,6 +59,9 @@ pub struct MorphArgs {
     /// time per phase.
     #[arg(long, value_name = "FILE.json")]
     pub report: Option<PathBuf>,
+    /// Print the JSON report (as --report writes it) on standard output.
+    #[arg(long)]
+    pub json: bool,
     /// Exit 0 even when the result has inverted cells.
     #[arg(long)]
     pub allow_inverted: bool,
@@ -826,6 +829,10 @@ pub fn run(registry: &Registry, args: &MorphArgs) -> anyhow::Result<ExitCode> {
         .as_ref()
         .map(|p| declare_output(&mut run, p))
         .transpose()?;
+    let json_id = args
+        .json
+        .then(|| declare_output(&mut run, Path::new("-")))
+        .transpose()?;
     let started = Instant::now();
     let mut mesh =
         registry.read_into_run(&mut run, &args.input, args.from.as_deref(), &read_options)?;
@@ -957,11 +964,11 @@ pub fn run(registry: &Registry, args: &MorphArgs) -> anyhow::Result<ExitCode> {
         let started = Instant::now();
         let after = meshmorph_quality::summary(&mesh);
         // Only the report shows the distortion (a pass over every cell).
-        let distortion = args
-            .report
-            .as_ref()
-            .map(|_| meshmorph_quality::distortion::distortion(&mesh, &original))
-            .unwrap_or_default();
+        let distortion = if args.report.is_some() || args.json {
+            meshmorph_quality::distortion::distortion(&mesh, &original)
+        } else {
+            Default::default()
+        };
         (after, distortion, started.elapsed().as_secs_f64())
     };
     let write = || -> anyhow::Result<f64> {
@@ -1026,7 +1033,7 @@ pub fn run(registry: &Registry, args: &MorphArgs) -> anyhow::Result<ExitCode> {
                 })
         })?;
     }
-    if let Some(report_id) = report_id {
+    if report_id.is_some() || json_id.is_some() {
         let r = Report {
             input: args.input.display().to_string(),
             output: output.display().to_string(),
@@ -1040,7 +1047,9 @@ pub fn run(registry: &Registry, args: &MorphArgs) -> anyhow::Result<ExitCode> {
             distortion,
         };
         let text = serde_json::to_string_pretty(&r)? + "\n";
-        run.stage_bytes(report_id, text.as_bytes())?;
+        for id in [report_id, json_id].into_iter().flatten() {
+            run.stage_bytes(id, text.as_bytes())?;
+        }
     }
     // Every file of the run at once, or none.
     run.commit()?;

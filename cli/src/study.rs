@@ -121,8 +121,14 @@ pub fn run(registry: &Registry, args: &StudyArgs) -> anyhow::Result<ExitCode> {
     let mut rows = Vec::new();
     let mut failed = false;
     let json_to_stdout = args.json.as_ref().is_some_and(|p| p.as_os_str() == "-");
-    for name in &args.methods {
-        let method = chosen(name, &args.how, dimension, background.clone())?;
+    // Every method and its options checked before the first morph: a typo in the
+    // last one must not cost the time of the others.
+    let methods: Vec<_> = args
+        .methods
+        .iter()
+        .map(|name| chosen(name, &args.how, dimension, background.clone()))
+        .collect::<anyhow::Result<_>>()?;
+    for (name, method) in args.methods.iter().zip(methods) {
         let mut base = motion.clone();
         add_facets(&method, &mesh, &mut base);
         for &extent in &extents {

@@ -251,8 +251,8 @@ fn batch_converts_a_folder_past_a_broken_file() {
     let first = run(&[]);
     assert_eq!(
         first.status.code(),
-        Some(1),
-        "a failed file makes exit code 1"
+        Some(2),
+        "a file that cannot be read makes exit code 2, as in audit"
     );
     let summary: serde_json::Value = serde_json::from_slice(&first.stdout).expect("json");
     assert_eq!(summary["converted"].as_array().map(Vec::len), Some(2));
@@ -275,6 +275,8 @@ fn batch_converts_a_folder_past_a_broken_file() {
     assert_eq!(v["points"], 10);
     assert_eq!(v["cells"]["tetra"], 2);
 
+    // A re-run skips the outputs that exist (and says how many); only the broken
+    // file fails again.
     let again = run(&[]);
     let summary: serde_json::Value = serde_json::from_slice(&again.stdout).expect("json");
     assert_eq!(
@@ -282,13 +284,19 @@ fn batch_converts_a_folder_past_a_broken_file() {
         Some(0),
         "existing outputs are kept"
     );
-    assert!(summary["failed"][0]["error"]
-        .as_str()
-        .is_some_and(|e| e.contains("--force")));
+    assert_eq!(summary["skipped"].as_array().map(Vec::len), Some(2));
+    assert_eq!(summary["failed"].as_array().map(Vec::len), Some(1));
+    assert_eq!(again.status.code(), Some(2));
     let forced = run(&["--force"]);
     let summary: serde_json::Value = serde_json::from_slice(&forced.stdout).expect("json");
     assert_eq!(summary["converted"].as_array().map(Vec::len), Some(2));
-    assert_eq!(forced.status.code(), Some(1), "the broken file still fails");
+    assert_eq!(forced.status.code(), Some(2), "the broken file still fails");
+    // Without the broken file, a re-run is all skipped and exit 0.
+    std::fs::remove_file(input.join("sub/broken.bdf")).expect("remove");
+    let clean = run(&[]);
+    assert_eq!(clean.status.code(), Some(0));
+    let summary: serde_json::Value = serde_json::from_slice(&clean.stdout).expect("json");
+    assert_eq!(summary["skipped"].as_array().map(Vec::len), Some(2));
 }
 
 fn info_json(args: &[&str], input: &Path) -> serde_json::Value {

@@ -739,7 +739,7 @@ fn a_batch_never_writes_over_its_inputs() {
             "--force",
         ],
     );
-    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
     assert!(
         stderr(&o).contains("refusing to write over it"),
         "{}",
@@ -827,4 +827,26 @@ fn a_gltf_buffer_file_is_an_input_no_output_may_replace() {
     assert_eq!(bytes(&d.join("tri.bin")), bin);
     let o = run_in(d, &["convert", "tri.gltf", "tri.vtu"]);
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+}
+
+#[test]
+fn morph_json_and_report_dash_print_the_report_on_stdout() {
+    let (dir, _, _) = plate();
+    for args in [
+        vec!["morph", "p.bdf", "-o", "out.vtu", "--json"],
+        vec!["morph", "p.bdf", "-o", "out2.vtu", "--report", "-"],
+    ] {
+        let o = run_in(dir.path(), &args);
+        assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+        let report: serde_json::Value = serde_json::from_slice(&o.stdout).expect("json");
+        assert_eq!(report["method"], "rbf");
+        assert!(report["quality_after"]["cells"].as_u64() > Some(0));
+    }
+    assert!(!dir.path().join("-").exists(), "no file named -");
+    // Mesh and report cannot both go to standard output.
+    let o = run_in(
+        dir.path(),
+        &["morph", "p.bdf", "-o", "-", "--to", "vtu", "--json"],
+    );
+    assert_refused(&o, &["standard output"]);
 }
