@@ -130,7 +130,7 @@ enum Command {
     /// says, the interior follows (RBF, IDW, Delaunay graph, RBF-MSA, quaternions,
     /// elasticity, Laplacian, springs, TFI).
     #[command(
-        after_help = "Examples:\n  meshmorph morph plate.bdf -o plate-morphed.bdf                  # SPC nodes move by SPCD\n  meshmorph morph wing.vtu -o wing2.vtu --motion motion.toml --kernel wendland-c2 --radius 2\n  meshmorph morph duct.msh -o duct2.vtu --motion twist.toml --steps 4 --report report.json\n  meshmorph morph box.vtu -o box2.vtu --motion m.toml --greedy 1e-3 --kernel gaussian --shape 2\n  meshmorph morph box.vtu -o box2.vtu --motion m.toml --method idw --weights shepard --power 3\n  meshmorph morph block.vtu -o b2.vtu --motion turn.toml --steps 9 --method rbf-msa --background-cells 12\n  meshmorph morph wing.msh -o wing2.msh --motion bend.toml --method quaternion"
+        after_help = "Examples:\n  meshmorph morph plate.bdf -o plate-morphed.bdf                  # SPC nodes move by SPCD\n  meshmorph morph wing.vtu -o wing2.vtu --motion motion.toml --kernel wendland-c2 --radius 2\n  meshmorph morph duct.msh -o duct2.vtu --motion twist.toml --steps 4 --report report.json\n  meshmorph morph box.vtu -o box2.vtu --motion m.toml --greedy 1e-3 --kernel gaussian --shape 2\n  meshmorph morph box.vtu -o box2.vtu --motion m.toml --method idw --weights shepard --power 3\n  meshmorph morph block.vtu -o b2.vtu --motion turn.toml --steps 9 --method rbf-msa --background-cells 12\n  meshmorph morph wing.msh -o wing2.msh --motion bend.toml --method quaternion\n\nMotion specs (selectors, motions, slides, examples): docs/motion-spec.md"
     )]
     Morph(Box<morph::MorphArgs>),
     /// Compare morphing methods: each at increasing fractions of one motion, with

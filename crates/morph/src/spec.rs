@@ -15,6 +15,8 @@
 //! ```
 //! Groups apply in order; a node takes the motion of the last group that selects
 //! it; unselected nodes are free. Unknown keys are errors that name their line.
+//! Every selector, motion and slide is described, with worked examples, in
+//! `docs/motion-spec.md`.
 //! Files the spec names (`displacement_file`, `slide.surface`) are read by the
 //! caller and handed over in [`Resources`]; this crate reads no files.
 
@@ -57,6 +59,9 @@ pub struct Select {
     #[serde(rename = "box")]
     pub bbox: Option<[f64; 6]>,
     pub sphere: Option<SphereSelect>,
+    /// The solid ball: nodes within `radius` of `center` (a `sphere` selects its
+    /// surface only).
+    pub ball: Option<BallSelect>,
     pub cylinder: Option<CylinderSelect>,
     pub plane: Option<PlaneSelect>,
     pub ids: Option<Vec<IdItem>>,
@@ -79,6 +84,13 @@ pub struct SphereSelect {
 
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
+pub struct BallSelect {
+    pub center: [f64; 3],
+    pub radius: f64,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct CylinderSelect {
     pub origin: [f64; 3],
     pub axis: [f64; 3],
@@ -97,19 +109,71 @@ pub struct PlaneSelect {
 }
 
 /// A node id, or a range `"first-last"`.
-#[derive(Debug, Deserialize)]
-#[serde(untagged)]
+#[derive(Debug)]
 pub enum IdItem {
     One(u64),
     Range(String),
 }
 
-#[derive(Debug, Deserialize)]
-#[serde(untagged)]
+/// `"fixed"` or a table of `translate`, `rotate`, `displacement_file`.
+#[derive(Debug)]
 pub enum MotionValue {
     /// `"fixed"`.
     Word(String),
     Table(MotionTable),
+}
+
+// By hand rather than `#[serde(untagged)]`: an untagged enum's only error is "data
+// did not match any variant", where a user needs the table's own ("unknown field
+// `tranlsate`", "missing field `origin`", "invalid length 2"), at its line.
+impl<'de> Deserialize<'de> for MotionValue {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct Motion;
+        impl<'de> serde::de::Visitor<'de> for Motion {
+            type Value = MotionValue;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str(
+                    "\"fixed\" or a table of translate, rotate (axis, origin, degrees) or \
+                     displacement_file",
+                )
+            }
+            fn visit_str<E: serde::de::Error>(self, v: &str) -> Result<MotionValue, E> {
+                Ok(MotionValue::Word(v.to_string()))
+            }
+            fn visit_map<A: serde::de::MapAccess<'de>>(
+                self,
+                map: A,
+            ) -> Result<MotionValue, A::Error> {
+                MotionTable::deserialize(serde::de::value::MapAccessDeserializer::new(map))
+                    .map(MotionValue::Table)
+            }
+        }
+        d.deserialize_any(Motion)
+    }
+}
+
+impl<'de> Deserialize<'de> for IdItem {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct Id;
+        impl serde::de::Visitor<'_> for Id {
+            type Value = IdItem;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("a node id (a whole number from 0) or a range like \"10-20\"")
+            }
+            fn visit_u64<E: serde::de::Error>(self, v: u64) -> Result<IdItem, E> {
+                Ok(IdItem::One(v))
+            }
+            fn visit_i64<E: serde::de::Error>(self, v: i64) -> Result<IdItem, E> {
+                u64::try_from(v)
+                    .map(IdItem::One)
+                    .map_err(|_| E::custom(format!("{v} is no node id")))
+            }
+            fn visit_str<E: serde::de::Error>(self, v: &str) -> Result<IdItem, E> {
+                Ok(IdItem::Range(v.to_string()))
+            }
+        }
+        d.deserialize_any(Id)
+    }
 }
 
 #[derive(Debug, Deserialize)]
@@ -190,6 +254,7 @@ impl MotionSpec {
             let chosen = [
                 s.bbox.is_some(),
                 s.sphere.is_some(),
+                s.ball.is_some(),
                 s.cylinder.is_some(),
                 s.plane.is_some(),
                 s.ids.is_some(),
@@ -201,7 +266,7 @@ impl MotionSpec {
             .count();
             if chosen != 1 {
                 return Err(MorphError::Spec(format!(
-                    "group {}: select takes exactly one of box, sphere, cylinder, plane, ids, set, all_boundary",
+                    "group {}: select takes exactly one of box, sphere, ball, cylinder, plane, ids, set, all_boundary",
                     g + 1
                 )));
             }
@@ -463,6 +528,8 @@ impl Select {
             "box"
         } else if self.sphere.is_some() {
             "sphere"
+        } else if self.ball.is_some() {
+            "ball"
         } else if self.cylinder.is_some() {
             "cylinder"
         } else if self.plane.is_some() {
@@ -486,7 +553,7 @@ fn empty_group(mesh: &Mesh, group: &Group, g: usize) -> String {
         ""
     };
     let hint = match kind {
-        "box" | "sphere" | "cylinder" | "plane" => match mesh.bounds() {
+        "box" | "sphere" | "ball" | "cylinder" | "plane" => match mesh.bounds() {
             Some([lo, hi]) => format!(
                 "; the mesh spans [{}, {}, {}] .. [{}, {}, {}]: check the coordinates, their \
                  units and the tolerance (sphere, cylinder and plane select nodes on their \
@@ -559,6 +626,9 @@ fn select(
         return Ok(pick(&|p| {
             (norm(sub(*p, sp.center)) - sp.radius).abs() <= sp.tolerance
         }));
+    }
+    if let Some(b) = &s.ball {
+        return Ok(pick(&|p| norm(sub(*p, b.center)) <= b.radius));
     }
     if let Some(c) = &s.cylinder {
         let a = unit(c.axis);
@@ -804,6 +874,39 @@ mod tests {
             super::non_finite_literal("motion = { displacement_file = \"nan.csv\" } # inf\n"),
             None
         );
+    }
+
+    #[test]
+    fn spec_errors_name_the_field_and_the_line() {
+        for (text, said) in [
+            (
+                "[[group]]\nselect = { all_boundary = true }\nmotion = { tranlsate = [0.1, 0, 0] }\n",
+                ["line 3", "unknown field `tranlsate`"],
+            ),
+            (
+                "[[group]]\nselect = { all_boundary = true }\nmotion = { rotate = { axis = [0, 0, 1], degrees = 10 } }\n",
+                ["line 3", "missing field `origin`"],
+            ),
+            (
+                "[[group]]\nselect = { all_boundary = true }\nmotion = { rotate = { axis = [0, 0, 1], origin = [0, 0, 0], angle = 10 } }\n",
+                ["line 3", "unknown field `angle`"],
+            ),
+            (
+                "[[group]]\nselect = { all_boundary = true }\nmotion = { translate = [0.1, 0] }\n",
+                ["line 3", "invalid length 2"],
+            ),
+            (
+                "[[group]]\nselect = { ids = [1, -4] }\nmotion = \"fixed\"\n",
+                ["line 2", "-4 is no node id"],
+            ),
+        ] {
+            let e = super::MotionSpec::from_toml(text).expect_err("a bad spec");
+            let msg = e.to_string();
+            for s in said {
+                assert!(msg.contains(s), "{s:?} not in {msg}");
+            }
+            assert!(!msg.contains("did not match any variant"), "{msg}");
+        }
     }
 
     #[test]
