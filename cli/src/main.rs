@@ -354,7 +354,8 @@ fn info(
     // Nastran decks also report the cards meshmorph keeps but does not model.
     let (mesh, unsupported): (Mesh, BTreeMap<String, usize>) =
         if format == "nastran" && input != Path::new("-") && read_options.is_empty() {
-            let read = meshmorph_nastran::read_mesh_file(input)?;
+            let mut read = meshmorph_nastran::read_mesh_file(input)?;
+            read.mesh = meshmorph_io::non_empty(read.mesh, input, registry.by_name(format)?)?;
             for w in &read.warnings {
                 if STRICT.load(std::sync::atomic::Ordering::Relaxed) {
                     anyhow::bail!("{}: {w} (an error in a strict reading)", input.display());

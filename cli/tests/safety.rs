@@ -850,3 +850,24 @@ fn morph_json_and_report_dash_print_the_report_on_stdout() {
     );
     assert_refused(&o, &["standard output"]);
 }
+
+#[test]
+fn a_file_that_holds_no_mesh_is_no_mesh() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let d = dir.path();
+    std::fs::write(d.join("notes.obj"), "this is a note, not a mesh\n").expect("obj");
+    std::fs::write(d.join("empty.cas"), "").expect("cas");
+    std::fs::write(d.join("board.bdf"), "PCB board outline\nLAYER top\n").expect("bdf");
+    for f in ["notes.obj", "empty.cas", "board.bdf"] {
+        for args in [vec!["info", f], vec!["convert", f, "out.vtu"]] {
+            let o = run_in(d, &args);
+            assert_refused(&o, &[f]);
+            assert!(
+                stderr(&o).contains("no mesh found") || stderr(&o).contains("Nastran deck"),
+                "{}",
+                stderr(&o)
+            );
+        }
+    }
+    assert!(!d.join("out.vtu").exists());
+}

@@ -43,6 +43,25 @@ pub enum IoError {
     File(#[from] FileError),
     #[error("{path}: {warning} (an error in a strict reading)")]
     Strict { path: String, warning: String },
+    #[error("{path}: no mesh found: read as {format}, the file holds no points and no cells")]
+    NoMesh { path: String, format: String },
+}
+
+/// A file that parses but holds nothing (a board file named `.bdf`, an empty
+/// `.cas`, text that OBJ's lenient grammar skips) is no mesh: an error, never an
+/// empty result with exit 0.
+pub fn non_empty(mesh: Mesh, path: &Path, format: &dyn MeshFormat) -> Result<Mesh, IoError> {
+    if mesh.points().is_empty() && mesh.cells().is_empty() {
+        return Err(IoError::NoMesh {
+            path: if path == Path::new("-") {
+                "standard input".into()
+            } else {
+                path.display().to_string()
+            },
+            format: format.info().name.to_string(),
+        });
+    }
+    Ok(mesh)
 }
 
 impl Default for Registry {
@@ -185,18 +204,21 @@ impl Registry {
                     source: e,
                 })?;
             let f = self.detect_read(path, &data[..data.len().min(HEAD)], format)?;
-            return Ok(f.read_with(
+            let mesh = f.read_with(
                 Input {
                     path: None,
                     data: &data,
                 },
                 options,
-            )?);
+            )?;
+            return non_empty(mesh, path, f);
         }
         let head = read_head(path)?;
         let f = self.detect_read(path, &head, format)?;
-        f.read_path_with(path, options)
-            .map_err(|e| IoError::Format(e.in_file(path)))
+        let mesh = f
+            .read_path_with(path, options)
+            .map_err(|e| IoError::Format(e.in_file(path)))?;
+        non_empty(mesh, path, f)
     }
 
     /// [`Registry::read_with`], declaring to `run` the file and every other file the
@@ -219,6 +241,7 @@ impl Registry {
         let (mesh, notes) = f
             .read_path_noted(path, options)
             .map_err(|e| IoError::Format(e.in_file(path)))?;
+        let mesh = non_empty(mesh, path, f)?;
         for other in &notes.files {
             run.input(other)?;
         }

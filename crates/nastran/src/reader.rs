@@ -323,7 +323,7 @@ impl<'s, S: CardSink> Lexer<'s, S> {
         };
         loop {
             bytes.clear();
-            let n = read_line(&mut reader, &mut bytes).map_err(|e| io(self, e, line_no))?;
+            let n = read_line(&mut reader, &mut bytes).map_err(|e| io(self, e, line_no + 1))?;
             if n == 0 {
                 break;
             }
