@@ -8,7 +8,7 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 use std::sync::Mutex;
 
-use indicatif::{ProgressBar, ProgressStyle};
+use indicatif::ProgressStyle;
 use meshmorph_io::Registry;
 use rayon::prelude::*;
 use serde::Serialize;
@@ -69,7 +69,7 @@ pub(crate) fn run(registry: &Registry, job: &Job) -> anyhow::Result<ExitCode> {
         .num_threads(job.jobs.unwrap_or(0))
         .build()?;
     // indicatif draws nothing when standard error is not a terminal.
-    let bar = ProgressBar::new(files.len() as u64);
+    let bar = crate::progress_bar(files.len() as u64);
     bar.set_style(
         ProgressStyle::with_template("{bar:40} {pos}/{len} {wide_msg}")
             .unwrap_or_else(|_| ProgressStyle::default_bar()),
@@ -144,12 +144,15 @@ pub(crate) fn run(registry: &Registry, job: &Job) -> anyhow::Result<ExitCode> {
         outln!("{}", serde_json::to_string_pretty(&summary)?);
     } else {
         for d in &summary.converted {
-            eprintln!(
+            say!(
                 "{} -> {}: {} points, {} cells",
-                d.input, d.output, d.points, d.cells
+                d.input,
+                d.output,
+                d.points,
+                d.cells
             );
         }
-        eprintln!(
+        say!(
             "{} converted, {} skipped (their outputs exist; --force replaces them), {} failed",
             summary.converted.len(),
             summary.skipped.len(),

@@ -21,6 +21,16 @@ macro_rules! outln {
     }};
 }
 
+/// `eprintln!` for what a run says of itself (progress lines, counts, notes), which
+/// `--quiet` silences; errors and warnings are always said.
+macro_rules! say {
+    ($($arg:tt)*) => {{
+        if !crate::quiet() {
+            eprintln!($($arg)*);
+        }
+    }};
+}
+
 mod batch;
 mod morph;
 mod quality;
@@ -46,6 +56,25 @@ struct Cli {
     /// error.
     #[arg(long, global = true)]
     strict: bool,
+    /// Say nothing but errors and warnings on stderr (no counts, notes or progress).
+    #[arg(long, short = 'q', global = true)]
+    quiet: bool,
+}
+
+static QUIET: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+
+pub(crate) fn quiet() -> bool {
+    QUIET.load(std::sync::atomic::Ordering::Relaxed)
+}
+
+/// A progress bar for `len` steps, hidden with `--quiet` (and, as indicatif does,
+/// when stderr is not a terminal).
+pub(crate) fn progress_bar(len: u64) -> indicatif::ProgressBar {
+    if quiet() {
+        indicatif::ProgressBar::hidden()
+    } else {
+        indicatif::ProgressBar::new(len)
+    }
 }
 
 /// `--strict`, for every run of the process.
@@ -159,14 +188,27 @@ enum Command {
     },
     /// List the formats meshmorph reads and writes.
     Formats {
+        /// Print JSON for scripts.
         #[arg(long)]
         json: bool,
     },
+    /// Print a shell completion script.
+    #[command(
+        after_help = "Examples:\n  meshmorph completions bash > ~/.local/share/bash-completion/completions/meshmorph\n  meshmorph completions zsh > ~/.zfunc/_meshmorph\n  meshmorph completions fish > ~/.config/fish/completions/meshmorph.fish"
+    )]
+    Completions {
+        /// bash, zsh, fish, powershell or elvish.
+        shell: clap_complete::Shell,
+    },
+    /// Print the manual page (roff), for `man`.
+    #[command(after_help = "Examples:\n  meshmorph man > meshmorph.1 && man ./meshmorph.1")]
+    Man,
 }
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
     STRICT.store(cli.strict, std::sync::atomic::Ordering::Relaxed);
+    QUIET.store(cli.quiet, std::sync::atomic::Ordering::Relaxed);
     if let Err(e) = meshmorph_io::remove_temporaries_on_signals() {
         eprintln!("meshmorph: warning: temporaries will not be removed on signals: {e}");
     }
@@ -231,6 +273,12 @@ fn main() -> ExitCode {
         Command::Quality(args) => quality::quality(&registry, &args),
         Command::Audit(args) => quality::audit(&registry, &args),
         Command::Measures { json } => quality::list_measures(json),
+        Command::Completions { shell } => {
+            let mut command = <Cli as clap::CommandFactory>::command();
+            clap_complete::generate(shell, &mut command, "meshmorph", &mut std::io::stdout());
+            Ok(ExitCode::SUCCESS)
+        }
+        Command::Man => man(),
     };
     match result {
         Ok(code) => code,
@@ -239,6 +287,28 @@ fn main() -> ExitCode {
             ExitCode::from(2)
         }
     }
+}
+
+/// The manual page: clap_mangen's roff for the command, then each subcommand's.
+fn man() -> anyhow::Result<ExitCode> {
+    let command = <Cli as clap::CommandFactory>::command();
+    let mut page = Vec::new();
+    clap_mangen::Man::new(command.clone()).render(&mut page)?;
+    // Each subcommand as a page of its own after the main one (meshmorph-morph...).
+    for sub in command.get_subcommands() {
+        // clap's names are 'static without its `string` feature; the few bytes leaked
+        // live as long as this one-shot command does.
+        let name: &'static str = format!("meshmorph-{}", sub.get_name()).leak();
+        clap_mangen::Man::new(sub.clone().name(name)).render(&mut page)?;
+    }
+    use std::io::Write as _;
+    let mut out = std::io::stdout().lock();
+    if let Err(e) = out.write_all(&page).and_then(|_| out.flush()) {
+        if e.kind() != std::io::ErrorKind::BrokenPipe {
+            return Err(e.into());
+        }
+    }
+    Ok(ExitCode::SUCCESS)
 }
 
 /// An error and its causes on one line, each said once: library errors often show
@@ -265,7 +335,7 @@ pub(crate) fn note_surface(registry: &Registry, mesh: &Mesh, output: &Path, to: 
         .detect_write(output, to)
         .is_ok_and(|f| f.info().surface_only);
     if surface && mesh.cells().iter().any(|b| b.cell_type().dimension() == 3) {
-        eprintln!(
+        say!(
             "meshmorph: {} holds surfaces: writing the boundary surface of the volume mesh",
             output.display()
         );
@@ -303,7 +373,7 @@ fn convert(
     registry.stage(&mesh, &mut run, out, to, &options)?;
     run.commit()?;
     if output != Path::new("-") {
-        eprintln!(
+        say!(
             "{} -> {}: {} points, {} cells",
             input.display(),
             output.display(),

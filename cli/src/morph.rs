@@ -676,7 +676,7 @@ fn write_deck(
             let id = if k == 0 { out } else { run.output(&f.output)? };
             run.stage_bytes(id, &f.text)?;
             if k > 0 {
-                eprintln!(
+                say!(
                     "{} -> {} (an included file with moved GRIDs)",
                     f.source.display(),
                     f.output.display()
@@ -685,7 +685,7 @@ fn write_deck(
         }
         if !patch.widened.is_empty() {
             let list: Vec<String> = patch.widened.iter().take(20).map(u64::to_string).collect();
-            eprintln!(
+            say!(
                 "meshmorph: {} GRIDs widened to large field to hold their new position: {}{}",
                 patch.widened.len(),
                 list.join(", "),
@@ -729,7 +729,7 @@ fn warn_dropped_z(dimension: usize, out_format: &str, mesh: &Mesh, original: &[[
         .filter(|dz| *dz > 0.0)
         .fold((0usize, 0f64), |(n, m), dz| (n + 1, m.max(dz)));
     if moved > 0 {
-        eprintln!(
+        say!(
             "warning: the 2D Fluent case keeps x and y only: the out-of-plane motion of \
              {moved} nodes (up to {largest:.4e}) is not written"
         );
@@ -758,9 +758,10 @@ fn print_quality(label: &str, q: &meshmorph_quality::Summary) {
     let sj = q
         .min_scaled_jacobian
         .map_or("n/a".to_string(), |v| format!("{v:.4}"));
-    eprintln!(
+    say!(
         "quality {label:<6} min scaled Jacobian {sj}, inverted cells {} of {}",
-        q.inverted, q.cells
+        q.inverted,
+        q.cells
     );
 }
 
@@ -884,7 +885,7 @@ pub fn run(registry: &Registry, args: &MorphArgs) -> anyhow::Result<ExitCode> {
     print_groups(&motion.groups);
     let motion_seconds = motion_started.elapsed().as_secs_f64();
     // On a terminal: a bar over the increments, or a spinner for one long increment.
-    let bar = if std::io::stderr().is_terminal() {
+    let bar = if std::io::stderr().is_terminal() && !crate::quiet() {
         let b = indicatif::ProgressBar::new(motion.steps as u64);
         let template = if motion.steps > 1 {
             "{bar:40} {pos}/{len} steps {elapsed}"
@@ -941,7 +942,7 @@ pub fn run(registry: &Registry, args: &MorphArgs) -> anyhow::Result<ExitCode> {
         b.finish_and_clear();
     }
     for note in &report.notes {
-        eprintln!("note: {note}");
+        say!("note: {note}");
     }
     // A result that cannot be right is not written: the run's outputs are dropped
     // with their temporaries, and the old files stay as they were.
@@ -1053,7 +1054,7 @@ pub fn run(registry: &Registry, args: &MorphArgs) -> anyhow::Result<ExitCode> {
     }
     // Every file of the run at once, or none.
     run.commit()?;
-    eprintln!(
+    say!(
         "{} -> {}: {} method, {} sources ({} sliding), {} centres, max source error {:.2e}, max displacement {:.4e}",
         args.input.display(),
         output.display(),

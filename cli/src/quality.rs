@@ -7,7 +7,7 @@ use std::process::ExitCode;
 use std::sync::Mutex;
 
 use clap::Args;
-use indicatif::{ProgressBar, ProgressStyle};
+use indicatif::ProgressStyle;
 use meshmorph_core::{Field, Mesh};
 use meshmorph_io::Registry;
 use meshmorph_quality::audit::{self, FileReport, Report, Threshold};
@@ -54,10 +54,10 @@ pub(crate) struct AuditArgs {
     /// Write the report as JSON (`-` for standard output).
     #[arg(long, value_name = "FILE")]
     pub json: Option<PathBuf>,
-    /// Write one CSV row per file and measure.
+    /// Write one CSV row per file and measure (`-` for standard output).
     #[arg(long, value_name = "FILE")]
     pub csv: Option<PathBuf>,
-    /// Write a self-contained HTML report.
+    /// Write a self-contained HTML report (`-` for standard output).
     #[arg(long, value_name = "FILE")]
     pub html: Option<PathBuf>,
     /// Fail a file with any cell breaking MEASURE<VALUE (also <=, >, >=); repeatable.
@@ -108,7 +108,7 @@ pub(crate) fn quality(registry: &Registry, args: &QualityArgs) -> anyhow::Result
         .partition(|(_, v)| v.iter().any(|x| !x.is_nan()));
     if !empty.is_empty() {
         let list: Vec<&str> = empty.iter().map(|(n, _)| n.as_str()).collect();
-        eprintln!(
+        say!(
             "meshmorph: no cell of {} has {}: not written",
             args.input.display(),
             list.join(", ")
@@ -127,7 +127,7 @@ pub(crate) fn quality(registry: &Registry, args: &QualityArgs) -> anyhow::Result
     registry.stage(&mesh, &mut run, out, args.to.as_deref(), &options)?;
     run.commit()?;
     if args.output != Path::new("-") {
-        eprintln!(
+        say!(
             "{} -> {}: {} cells, {} measures (min .. max):",
             args.input.display(),
             args.output.display(),
@@ -135,7 +135,7 @@ pub(crate) fn quality(registry: &Registry, args: &QualityArgs) -> anyhow::Result
             summary.len()
         );
         for line in summary {
-            eprintln!("{line}");
+            say!("{line}");
         }
     }
     Ok(ExitCode::SUCCESS)
@@ -191,18 +191,22 @@ fn audit_file(
     (report, read)
 }
 
-/// The outputs `paths` of `run`, declared (`-` is left to the caller, who prints it).
+/// The outputs `paths` of `run`, declared; `-` is standard output (one of them at
+/// most).
 pub(crate) fn declare_outputs(
     run: &mut meshmorph_io::Outputs,
     paths: &[Option<&PathBuf>],
 ) -> anyhow::Result<Vec<Option<meshmorph_io::OutputId>>> {
     paths
         .iter()
-        .map(|p| match p {
-            Some(p) if p.as_os_str() != "-" => Ok(Some(run.output(p)?)),
-            _ => Ok(None),
-        })
+        .map(|p| p.map(|p| run.output(p)).transpose().map_err(Into::into))
         .collect()
+}
+
+/// Whether any of `paths` is `-`: then that report is the command's output, and its
+/// text summary goes to stderr or nowhere.
+pub(crate) fn any_to_stdout(paths: &[Option<&PathBuf>]) -> bool {
+    paths.iter().flatten().any(|p| p.as_os_str() == "-")
 }
 
 fn csv_text(report: &Report) -> anyhow::Result<String> {
@@ -344,7 +348,7 @@ pub(crate) fn audit(registry: &Registry, args: &AuditArgs) -> anyhow::Result<Exi
         .num_threads(args.jobs.unwrap_or(0))
         .build()?;
     // indicatif draws nothing when standard error is not a terminal.
-    let bar = ProgressBar::new(files.len() as u64);
+    let bar = crate::progress_bar(files.len() as u64);
     bar.set_style(
         ProgressStyle::with_template("{bar:40} {pos}/{len} {wide_msg}")
             .unwrap_or_else(|_| ProgressStyle::default_bar()),
@@ -387,10 +391,10 @@ pub(crate) fn audit(registry: &Registry, args: &AuditArgs) -> anyhow::Result<Exi
         audit: None,
     }));
     let report = Report::new(files_reported);
-    let json_to_stdout = args.json.as_deref() == Some(Path::new("-"));
-    let json = serde_json::to_string_pretty(&report)?;
+    let to_stdout = any_to_stdout(&[args.json.as_ref(), args.csv.as_ref(), args.html.as_ref()]);
     if let Some(id) = outputs[0] {
-        run.stage_bytes(id, (json.clone() + "\n").as_bytes())?;
+        let json = serde_json::to_string_pretty(&report)?;
+        run.stage_bytes(id, (json + "\n").as_bytes())?;
     }
     if let Some(id) = outputs[1] {
         run.stage_bytes(id, csv_text(&report)?.as_bytes())?;
@@ -399,10 +403,7 @@ pub(crate) fn audit(registry: &Registry, args: &AuditArgs) -> anyhow::Result<Exi
         run.stage_bytes(id, audit::render_html(&report).as_bytes())?;
     }
     run.commit()?;
-    if json_to_stdout {
-        outln!("{json}");
-    }
-    if !json_to_stdout {
+    if !to_stdout {
         print_text(&report)?;
     }
     let s = &report.summary;

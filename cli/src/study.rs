@@ -36,7 +36,8 @@ pub struct StudyArgs {
     /// Increments per morph (overrides the spec's `steps`).
     #[arg(long)]
     pub steps: Option<usize>,
-    /// Write the study as a self-contained HTML page with plots.
+    /// Write the study as a self-contained HTML page with plots (- for standard
+    /// output).
     #[arg(long, value_name = "FILE")]
     pub html: Option<PathBuf>,
     /// Write the study as JSON (- for standard output).
@@ -120,7 +121,7 @@ pub fn run(registry: &Registry, args: &StudyArgs) -> anyhow::Result<ExitCode> {
     let original = mesh.points().to_vec();
     let mut rows = Vec::new();
     let mut failed = false;
-    let json_to_stdout = args.json.as_ref().is_some_and(|p| p.as_os_str() == "-");
+    let json_to_stdout = crate::quality::any_to_stdout(&[args.html.as_ref(), args.json.as_ref()]);
     // Every method and its options checked before the first morph: a typo in the
     // last one must not cost the time of the others.
     let methods: Vec<_> = args
@@ -193,7 +194,7 @@ pub fn run(registry: &Registry, args: &StudyArgs) -> anyhow::Result<ExitCode> {
             );
             // The table is the output, unless JSON goes to standard output.
             if json_to_stdout {
-                eprintln!("{line}");
+                say!("{line}");
             } else {
                 println!("{line}");
             }
@@ -214,9 +215,6 @@ pub fn run(registry: &Registry, args: &StudyArgs) -> anyhow::Result<ExitCode> {
         run.stage_bytes(id, json.as_bytes())?;
     }
     run.commit()?;
-    if json_to_stdout {
-        print!("{json}");
-    }
     // 1 when a morph failed or folded a cell, as `morph` does.
     let folded = study.rows.iter().any(|r| r.inverted > 0);
     Ok(if failed || folded {

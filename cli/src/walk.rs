@@ -175,7 +175,7 @@ pub(crate) fn expand_said(
 ) -> anyhow::Result<Found> {
     let found = expand(registry, inputs, recursive, follow)?;
     for link in &found.skipped_links {
-        eprintln!(
+        say!(
             "meshmorph: {}: a symlinked folder, not entered (--follow enters it)",
             link.display()
         );

@@ -1,0 +1,111 @@
+//! Issue 18's command line for scripts: `--quiet`, `-` for every report option,
+//! shell completions and the manual page.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
+}
+
+fn run(dir: &Path, args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_meshmorph"))
+        .current_dir(dir)
+        .args(args)
+        .output()
+        .expect("run")
+}
+
+fn plate() -> tempfile::TempDir {
+    let dir = tempfile::tempdir().expect("tempdir");
+    std::fs::copy(
+        root().join("fixtures/plate_spcd.bdf"),
+        dir.path().join("p.bdf"),
+    )
+    .expect("copy");
+    dir
+}
+
+#[test]
+fn quiet_says_only_errors_and_warnings() {
+    let dir = plate();
+    let loud = run(dir.path(), &["morph", "p.bdf", "-o", "a.vtu"]);
+    assert!(String::from_utf8_lossy(&loud.stderr).contains("quality before"));
+    for flag in ["--quiet", "-q"] {
+        let o = run(dir.path(), &["morph", "p.bdf", "-o", "b.vtu", flag]);
+        assert_eq!(o.status.code(), Some(0));
+        assert!(
+            o.stderr.is_empty(),
+            "{}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        assert!(dir.path().join("b.vtu").exists());
+        let o = run(dir.path(), &[flag, "convert", "p.bdf", "c.vtu"]);
+        assert!(
+            o.stderr.is_empty(),
+            "{}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+    }
+    // Errors are still said.
+    let o = run(dir.path(), &["convert", "missing.bdf", "d.vtu", "--quiet"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("missing.bdf"));
+}
+
+#[test]
+fn every_report_option_takes_a_dash_for_standard_output() {
+    let dir = plate();
+    let o = run(dir.path(), &["audit", "p.bdf", "--csv", "-"]);
+    assert_eq!(o.status.code(), Some(0));
+    let csv = String::from_utf8(o.stdout).expect("utf-8");
+    assert!(
+        csv.starts_with("path,status,cells,inverted,measure"),
+        "{csv}"
+    );
+    assert!(csv.lines().count() > 3, "one row per measure");
+    let o = run(dir.path(), &["audit", "p.bdf", "--html", "-"]);
+    assert!(String::from_utf8_lossy(&o.stdout).starts_with("<!DOCTYPE html>"));
+    // Two reports cannot share standard output.
+    let o = run(dir.path(), &["audit", "p.bdf", "--csv", "-", "--json", "-"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("standard output"));
+    assert!(!dir.path().join("-").exists());
+}
+
+#[test]
+fn completions_and_the_manual_page() {
+    let dir = plate();
+    for (shell, marker) in [
+        ("bash", "_meshmorph()"),
+        ("zsh", "#compdef meshmorph"),
+        ("fish", "complete -c meshmorph"),
+        ("powershell", "Register-ArgumentCompleter"),
+    ] {
+        let o = run(dir.path(), &["completions", shell]);
+        assert_eq!(o.status.code(), Some(0), "{shell}");
+        let text = String::from_utf8_lossy(&o.stdout);
+        assert!(
+            text.contains(marker),
+            "{shell}: {}",
+            &text[..text.len().min(200)]
+        );
+        assert!(text.contains("morph") && text.contains("audit"), "{shell}");
+    }
+    let o = run(dir.path(), &["man"]);
+    let page = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        page.starts_with(".ie") || page.contains(".TH meshmorph 1"),
+        "{}",
+        &page[..200]
+    );
+    assert!(
+        page.contains(".TH meshmorph-morph"),
+        "a page per subcommand"
+    );
+    // roff writes '-' as '\-'.
+    assert!(
+        page.contains("motion\\-spec.md"),
+        "morph's help is in its page"
+    );
+}
