@@ -59,6 +59,11 @@ pub struct MorphArgs {
     /// time per phase.
     #[arg(long, value_name = "FILE.json")]
     pub report: Option<PathBuf>,
+    /// Resolve the motion, print each group's node count and write the mesh with a
+    /// point array `group` (the 1-based group that moves each node, 0 for free
+    /// nodes) for ParaView; solve nothing.
+    #[arg(long)]
+    pub dry_run: bool,
     /// Print the JSON report (as --report writes it) on standard output.
     #[arg(long)]
     pub json: bool,
@@ -197,6 +202,9 @@ struct Report {
     #[serde(flatten)]
     morph: meshmorph_morph::MorphReport,
     max_displacement: f64,
+    /// The largest distance of a prescribed node from its target after the morph
+    /// (`max_source_error` is the fit's own, before the sources are set).
+    final_source_error: f64,
     /// The largest reaction at a prescribed node (elastic, laplacian, spring).
     #[serde(skip_serializing_if = "Option::is_none")]
     max_reaction: Option<f64>,
@@ -736,6 +744,71 @@ fn warn_dropped_z(dimension: usize, out_format: &str, mesh: &Mesh, original: &[[
     }
 }
 
+/// `--dry-run`: the mesh with a point array `group`, written, and nothing solved.
+fn dry_run(
+    registry: &Registry,
+    mut run: Outputs,
+    out: OutputId,
+    mesh: Mesh,
+    motion: &BoundaryMotion,
+    to: Option<&str>,
+    options: &meshmorph_core::WriteOptions,
+) -> anyhow::Result<ExitCode> {
+    let groups: Vec<i64> = if motion.node_groups.is_empty() {
+        // A deck's SPC nodes: one group.
+        let mut g = vec![0i64; mesh.points().len()];
+        for (n, _) in &motion.prescribed {
+            g[*n] = 1;
+        }
+        g
+    } else {
+        motion.node_groups.iter().map(|&g| i64::from(g)).collect()
+    };
+    let free = groups.iter().filter(|g| **g == 0).count();
+    let mut parts = mesh.into_parts();
+    parts.point_data.retain(|f| f.name != "group");
+    parts
+        .point_data
+        .push(meshmorph_core::Field::i64("group", 1, groups));
+    let mesh = Mesh::try_new(parts)?;
+    let path = run.path(out).display().to_string();
+    registry.stage(&mesh, &mut run, out, to, options)?;
+    run.commit()?;
+    say!(
+        "dry run: {} prescribed, {} sliding, {free} free nodes; {path} written with the point \
+         array `group` (nothing solved)",
+        motion.prescribed.len(),
+        motion.sliding.len(),
+    );
+    Ok(ExitCode::SUCCESS)
+}
+
+/// A dense RBF fit is O(N^3): with thousands of sources say how long it will take
+/// and what is faster, before it starts.
+fn warn_dense_fit(method: &Chosen, motion: &BoundaryMotion) {
+    let Chosen::Meshless(Method::Rbf {
+        settings,
+        greedy: None,
+    }) = method
+    else {
+        return;
+    };
+    if settings.kernel.is_compact() {
+        return;
+    }
+    let n = motion.prescribed.len() + motion.sliding.len();
+    if n < 4000 {
+        return;
+    }
+    // 10,000 sources took 7.8 s of Cholesky on this machine's two cores (BENCHMARKS.md).
+    let seconds = 7.8 * (n as f64 / 10_000.0).powi(3);
+    say!(
+        "note: a dense RBF fit of {n} sources (O(N^3)) takes about {seconds:.0} s per step on \
+         two cores; --method rbf-msa was 31x faster at 10,370 sources and --greedy 1e-3 fits \
+         10,000 sources on 1,879 centres in 1.2 s (BENCHMARKS.md)"
+    );
+}
+
 /// Each group's count on stderr, and a warning for a group that later groups took
 /// every node of (its motion is never used).
 pub(crate) fn print_groups(groups: &[meshmorph_morph::motion::GroupCount]) {
@@ -884,6 +957,18 @@ pub fn run(registry: &Registry, args: &MorphArgs) -> anyhow::Result<ExitCode> {
     add_facets(&method, &mesh, &mut motion);
     print_groups(&motion.groups);
     let motion_seconds = motion_started.elapsed().as_secs_f64();
+    if args.dry_run {
+        return dry_run(registry, run, out_id, mesh, &motion, to, &options);
+    }
+    say!(
+        "morphing {} by {}: {} prescribed nodes, {} sliding, {} step(s)",
+        args.input.display(),
+        args.method,
+        motion.prescribed.len(),
+        motion.sliding.len(),
+        motion.steps
+    );
+    warn_dense_fit(&method, &motion);
     // On a terminal: a bar over the increments, or a spinner for one long increment.
     let bar = if std::io::stderr().is_terminal() && !crate::quiet() {
         let b = indicatif::ProgressBar::new(motion.steps as u64);
@@ -925,15 +1010,16 @@ pub fn run(registry: &Registry, args: &MorphArgs) -> anyhow::Result<ExitCode> {
         )
         .with_context(|| format!("{} (--method {})", args.input.display(), args.method))
     };
+    // The quality before is said as soon as it is known, while the fit runs.
     let ((before, before_seconds), outcome) = rayon::join(
         || {
             let started = Instant::now();
             let q = meshmorph_quality::summary(&mesh);
+            print_quality("before", &q);
             (q, started.elapsed().as_secs_f64())
         },
         morph,
     );
-    print_quality("before", &before);
     let mut quality_seconds = before_seconds;
     let (points, mut report, info) = outcome?;
     let max_reaction = info.map(|i| i.max_reaction);
@@ -1013,6 +1099,8 @@ pub fn run(registry: &Registry, args: &MorphArgs) -> anyhow::Result<ExitCode> {
         .iter()
         .map(|d| (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt())
         .fold(0.0, f64::max);
+    let final_source_error =
+        meshmorph_morph::checks::final_source_error(&original, mesh.points(), &motion);
     if let (Some(f06), Some(f06_id)) = (&args.f06, f06_id) {
         let ids: Vec<u64> = match mesh.point_ids() {
             Some(ids) => ids.to_vec(),
@@ -1040,6 +1128,7 @@ pub fn run(registry: &Registry, args: &MorphArgs) -> anyhow::Result<ExitCode> {
             output: output.display().to_string(),
             morph: report.clone(),
             max_displacement,
+            final_source_error,
             max_reaction,
             solver_iterations,
             groups: motion.groups.clone(),
@@ -1055,7 +1144,7 @@ pub fn run(registry: &Registry, args: &MorphArgs) -> anyhow::Result<ExitCode> {
     // Every file of the run at once, or none.
     run.commit()?;
     say!(
-        "{} -> {}: {} method, {} sources ({} sliding), {} centres, max source error {:.2e}, max displacement {:.4e}",
+        "{} -> {}: {} method, {} sources ({} sliding), {} centres, source error {:.2e} in the fit and {:.2e} after, max displacement {:.4e}",
         args.input.display(),
         output.display(),
         report.method,
@@ -1063,6 +1152,7 @@ pub fn run(registry: &Registry, args: &MorphArgs) -> anyhow::Result<ExitCode> {
         report.sliding,
         report.centres,
         report.max_source_error,
+        final_source_error,
         max_displacement
     );
     if after.inverted > 0 && !args.allow_inverted {

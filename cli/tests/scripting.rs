@@ -109,3 +109,53 @@ fn completions_and_the_manual_page() {
         "morph's help is in its page"
     );
 }
+
+#[test]
+fn dry_run_writes_the_groups_and_solves_nothing() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let o = run(
+        dir.path(),
+        &[
+            "morph",
+            root()
+                .join("examples/hole2d/plate_with_hole.msh")
+                .to_str()
+                .expect("path"),
+            "-o",
+            "dry.vtu",
+            "--motion",
+            root()
+                .join("examples/hole2d/motion.toml")
+                .to_str()
+                .expect("path"),
+            "--dry-run",
+        ],
+    );
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(0), "{stderr}");
+    assert!(
+        stderr.contains("group 2 (sphere): 12 nodes, 12 moved by it"),
+        "{stderr}"
+    );
+    assert!(
+        !stderr.contains("quality after"),
+        "nothing solved: {stderr}"
+    );
+    let mesh = meshmorph_io::Registry::default()
+        .read(&dir.path().join("dry.vtu"), None)
+        .expect("read");
+    let groups = mesh.point_field("group").expect("the group array");
+    let count = |g: f64| {
+        (0..groups.values.len())
+            .filter(|&i| groups.values.get_f64(i) == g)
+            .count()
+    };
+    assert_eq!(count(2.0), 12, "the hole's nodes");
+    assert_eq!(count(1.0), 58, "the outer edge's");
+    assert_eq!(count(0.0), mesh.points().len() - 70, "free nodes");
+    // The points did not move.
+    let before = meshmorph_io::Registry::default()
+        .read(&root().join("examples/hole2d/plate_with_hole.msh"), None)
+        .expect("read");
+    assert_eq!(before.points(), mesh.points());
+}

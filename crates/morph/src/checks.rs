@@ -163,6 +163,21 @@ impl std::fmt::Display for Problem {
     }
 }
 
+/// The largest distance of a prescribed node from its target after the morph (the
+/// fit's own error at the sources is the report's `max_source_error`; for methods
+/// that fit a subset, as RBF-MSA does, the two differ).
+pub fn final_source_error(
+    original: &[[f64; 3]],
+    moved: &[[f64; 3]],
+    motion: &BoundaryMotion,
+) -> f64 {
+    motion
+        .prescribed
+        .iter()
+        .map(|(n, m)| norm(sub(moved[*n], m.at(original[*n], 1.0))))
+        .fold(0.0, f64::max)
+}
+
 /// The problems of `moved` (the morph of `original` by `motion`), worst first;
 /// empty when the result is sound.
 pub fn check_result(

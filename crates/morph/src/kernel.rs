@@ -408,6 +408,11 @@ impl Kernel {
         })
     }
 
+    /// Whether the kernel has compact support (Wendland's): its matrix is sparse.
+    pub fn is_compact(&self) -> bool {
+        self.name().starts_with("wendland")
+    }
+
     pub fn name(&self) -> &'static str {
         match self {
             Kernel::Linear(_) => "linear",

@@ -399,6 +399,10 @@ impl MotionSpec {
         let mut motion = BoundaryMotion {
             steps: checked_steps(steps.or(self.steps).unwrap_or(1))?,
             groups: counts,
+            node_groups: owner
+                .iter()
+                .map(|g| g.map_or(0, |g| g as u32 + 1))
+                .collect(),
             ..BoundaryMotion::default()
         };
         // One surface per sliding group.
