@@ -206,7 +206,31 @@ enum Command {
 }
 
 fn main() -> ExitCode {
-    let cli = Cli::parse();
+    let matches = <Cli as clap::CommandFactory>::command().get_matches();
+    let cli = match <Cli as clap::FromArgMatches>::from_arg_matches(&matches) {
+        Ok(cli) => cli,
+        Err(e) => e.exit(),
+    };
+    // Method options given on the command line that the chosen methods do not use.
+    for (sub, methods) in [("morph", "method"), ("study", "methods")] {
+        if let Some(m) = matches.subcommand_matches(sub) {
+            let chosen: Vec<String> = m
+                .get_many::<String>(methods)
+                .map(|v| v.cloned().collect())
+                .unwrap_or_default();
+            for id in m.ids() {
+                let given =
+                    m.value_source(id.as_str()) == Some(clap::parser::ValueSource::CommandLine);
+                if given && !morph::option_applies(id.as_str(), &chosen) {
+                    eprintln!(
+                        "warning: --{} does not apply to --{methods} {}: ignored",
+                        id.as_str().replace('_', "-"),
+                        chosen.join(",")
+                    );
+                }
+            }
+        }
+    }
     STRICT.store(cli.strict, std::sync::atomic::Ordering::Relaxed);
     QUIET.store(cli.quiet, std::sync::atomic::Ordering::Relaxed);
     if let Err(e) = meshmorph_io::remove_temporaries_on_signals() {

@@ -82,6 +82,71 @@ pub struct MorphArgs {
     pub read_options: Vec<String>,
 }
 
+/// The method options (by their clap id, the field name of [`MethodArgs`]) that each
+/// method uses; an option none of the chosen methods uses is warned about.
+const METHOD_OPTIONS: &[(&str, &[&str])] = &[
+    (
+        "rbf",
+        &["kernel", "shape", "radius", "poly", "greedy", "max_centres"],
+    ),
+    (
+        "rbf-msa",
+        &[
+            "kernel",
+            "shape",
+            "radius",
+            "poly",
+            "max_substeps",
+            "background_cells",
+            "background_spacing",
+            "background",
+        ],
+    ),
+    ("idw", &["weights", "power", "tree_tolerance", "rotations"]),
+    ("delaunay-graph", &["max_substeps"]),
+    (
+        "elastic",
+        &[
+            "nu",
+            "stiffness",
+            "stiffness_exponent",
+            "solver",
+            "tolerance",
+        ],
+    ),
+    (
+        "laplacian",
+        &["diffusivity", "diffusivity_exponent", "solver", "tolerance"],
+    ),
+    ("spring", &["solver", "tolerance"]),
+    ("torsional-spring", &["solver", "tolerance"]),
+    ("ball-vertex-spring", &["solver", "tolerance"]),
+    (
+        "semi-torsional-spring",
+        &["torsion_coefficient", "solver", "tolerance"],
+    ),
+    (
+        "ortho-semi-torsional-spring",
+        &["k1", "k2", "solver", "tolerance"],
+    ),
+    ("algebraic-damping", &["decay_exponent", "smoothing_passes"]),
+    ("quaternion", &["solver", "tolerance"]),
+    ("tfi", &[]),
+];
+
+/// Whether the option `id` is no method option, or one that some method of
+/// `methods` uses (an unknown method is reported by its own check).
+pub(crate) fn option_applies(id: &str, methods: &[String]) -> bool {
+    let is_method_option = METHOD_OPTIONS.iter().any(|(_, ids)| ids.contains(&id));
+    !is_method_option
+        || methods.iter().any(|m| {
+            METHOD_OPTIONS
+                .iter()
+                .find(|(name, _)| name == m)
+                .is_none_or(|(_, ids)| ids.contains(&id))
+        })
+}
+
 /// The options of the methods, shared by `morph` and `study`.
 #[derive(clap::Args, Debug, Clone)]
 pub struct MethodArgs {

@@ -159,3 +159,32 @@ fn dry_run_writes_the_groups_and_solves_nothing() {
         .expect("read");
     assert_eq!(before.points(), mesh.points());
 }
+
+#[test]
+fn options_the_method_does_not_use_are_warned_about() {
+    let dir = plate();
+    let o = run(
+        dir.path(),
+        &[
+            "morph", "p.bdf", "-o", "x.vtu", "--method", "elastic", "--kernel", "cubic", "-q",
+        ],
+    );
+    assert_eq!(o.status.code(), Some(0));
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        stderr.contains("warning: --kernel does not apply to --method elastic"),
+        "{stderr}"
+    );
+    let o = run(
+        dir.path(),
+        &[
+            "morph", "p.bdf", "-o", "y.vtu", "--kernel", "cubic", "--nu", "0.2", "-q",
+        ],
+    );
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(!stderr.contains("--kernel"), "rbf uses --kernel: {stderr}");
+    assert!(
+        stderr.contains("--nu does not apply to --method rbf"),
+        "{stderr}"
+    );
+}
