@@ -380,7 +380,25 @@ pub(crate) fn audit(registry: &Registry, args: &AuditArgs) -> anyhow::Result<Exi
             run.input(f)?;
         }
     }
-    let mut files_reported: Vec<FileReport> = reports.into_iter().map(|(_, r, _)| r).collect();
+    // A file that another file of the audit INCLUDEs is audited as part of that deck,
+    // not again as a mesh of its own.
+    let canonical = |p: &Path| p.canonicalize().unwrap_or_else(|_| p.to_path_buf());
+    let mut included: std::collections::HashMap<PathBuf, String> = Default::default();
+    for (k, _, read) in &reports {
+        let own = canonical(&files[*k]);
+        for f in read.iter().map(|f| canonical(f)).filter(|f| *f != own) {
+            included
+                .entry(f)
+                .or_insert_with(|| files[*k].display().to_string());
+        }
+    }
+    let mut files_reported: Vec<FileReport> = Vec::with_capacity(reports.len());
+    for (k, r, _) in reports {
+        match included.get(&canonical(&files[k])) {
+            Some(deck) => say!("{}: audited as part of {deck}", files[k].display()),
+            None => files_reported.push(r),
+        }
+    }
     // Folders the walk could not read are reported as unreadable files.
     files_reported.extend(found.unreadable.iter().map(|(p, e)| FileReport {
         path: p.display().to_string(),

@@ -188,3 +188,34 @@ fn options_the_method_does_not_use_are_warned_about() {
         "{stderr}"
     );
 }
+
+#[test]
+fn an_included_file_is_audited_once_as_part_of_its_deck() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let d = dir.path();
+    std::fs::create_dir(d.join("decks")).expect("dir");
+    std::fs::write(
+        d.join("decks/geom.bdf"),
+        "GRID,1,,0.,0.,0.\nGRID,2,,1.,0.,0.\nGRID,3,,0.,1.,0.\n",
+    )
+    .expect("include");
+    std::fs::write(
+        d.join("decks/main.bdf"),
+        "BEGIN BULK\nINCLUDE 'geom.bdf'\nCTRIA3,1,1,1,2,3\nENDDATA\n",
+    )
+    .expect("main");
+    let o = run(d, &["audit", "decks", "--json", "-"]);
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let report: serde_json::Value = serde_json::from_slice(&o.stdout).expect("json");
+    let files = report["files"].as_array().expect("files");
+    assert_eq!(files.len(), 1, "{report}");
+    assert!(files[0]["path"]
+        .as_str()
+        .is_some_and(|p| p.ends_with("main.bdf")));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("geom.bdf: audited as part of"));
+}
