@@ -66,6 +66,11 @@ pub(crate) struct AuditArgs {
     /// Files at once (default: one per core).
     #[arg(long, value_name = "N")]
     pub jobs: Option<usize>,
+    /// volume: measure only the cells of the mesh's highest dimension (a volume
+    /// mesh's boundary faces are left out); all: those, and the lower-dimension cells
+    /// apart, as MEASURE:boundary.
+    #[arg(long, default_value = "volume", value_parser = ["volume", "all"])]
+    pub cells: String,
     #[arg(long)]
     pub from: Option<String>,
     #[arg(short = 'I', long = "read-option", value_name = "KEY=VALUE")]
@@ -148,6 +153,7 @@ fn audit_file(
     read_options: &meshmorph_core::WriteOptions,
     names: &[&str],
     thresholds: &[Threshold],
+    scope: audit::CellScope,
 ) -> (FileReport, Vec<PathBuf>) {
     let display = path.display().to_string();
     let unreadable = |path: String, error: String| FileReport {
@@ -166,7 +172,7 @@ fn audit_file(
     };
     let read = run.inputs();
     let warnings = run.take_warnings();
-    let report = match audit::audit_mesh_against(&mesh, names, thresholds) {
+    let report = match audit::audit_mesh_scoped(&mesh, names, thresholds, scope) {
         Ok((a, broken)) => {
             let mut failed = Vec::new();
             if a.inverted > 0 {
@@ -363,6 +369,11 @@ pub(crate) fn audit(registry: &Registry, args: &AuditArgs) -> anyhow::Result<Exi
                 &read_options,
                 &names,
                 &thresholds,
+                if args.cells == "all" {
+                    audit::CellScope::All
+                } else {
+                    audit::CellScope::Volume
+                },
             );
             reports
                 .lock()

@@ -219,3 +219,54 @@ fn an_included_file_is_audited_once_as_part_of_its_deck() {
         .is_some_and(|p| p.ends_with("main.bdf")));
     assert!(String::from_utf8_lossy(&o.stderr).contains("geom.bdf: audited as part of"));
 }
+
+#[test]
+fn audits_keep_volume_cells_and_boundary_faces_apart() {
+    // One unit hexahedron and one of its faces as a (stretched-looking) boundary
+    // quad: the hexahedron has no aspect_ratio in VTK, the quad does.
+    let dir = tempfile::tempdir().expect("tempdir");
+    let d = dir.path();
+    std::fs::write(
+        d.join("hex.vtk"),
+        "# vtk DataFile Version 4.2\nhex\nASCII\nDATASET UNSTRUCTURED_GRID\nPOINTS 8 double\n\
+         0 0 0\n2 0 0\n2 1 0\n0 1 0\n0 0 1\n2 0 1\n2 1 1\n0 1 1\n\
+         CELLS 2 14\n8 0 1 2 3 4 5 6 7\n4 0 1 2 3\nCELL_TYPES 2\n12\n9\n",
+    )
+    .expect("mesh");
+    let audit = |extra: &[&str]| -> serde_json::Value {
+        let mut args = vec![
+            "audit",
+            "hex.vtk",
+            "--metrics",
+            "aspect_ratio,scaled_jacobian",
+            "--json",
+            "-",
+        ];
+        args.extend(extra);
+        let o = run(d, &args);
+        assert_eq!(
+            o.status.code(),
+            Some(0),
+            "{}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        serde_json::from_slice(&o.stdout).expect("json")
+    };
+    let volume = audit(&[]);
+    let m = &volume["files"][0]["metrics"];
+    assert_eq!(m["scaled_jacobian"]["cells"], 1, "the hexahedron only: {m}");
+    assert_eq!(
+        m["aspect_ratio"]["cells"], 0,
+        "no boundary quad's aspect ratio: {m}"
+    );
+    assert!(m.get("aspect_ratio:boundary").is_none());
+    let all = audit(&["--cells", "all"]);
+    let m = &all["files"][0]["metrics"];
+    assert_eq!(m["scaled_jacobian"]["cells"], 1);
+    assert_eq!(m["aspect_ratio:boundary"]["cells"], 1, "{m}");
+    // VTK's quad aspect ratio of a 2 x 1 rectangle: max edge * perimeter / (4 area).
+    assert!(
+        (m["aspect_ratio:boundary"]["max"].as_f64().expect("max") - 1.5).abs() < 1e-9,
+        "{m}"
+    );
+}

@@ -309,16 +309,73 @@ pub fn audit_mesh(mesh: &Mesh, measures: &[&str]) -> Result<MeshAudit, UnknownMe
     Ok(audit_mesh_against(mesh, measures, &[])?.0)
 }
 
+/// Which cells an audit measures. A volume mesh often carries its boundary faces
+/// too (Gmsh's surface elements, a deck's shells): their statistics must not mix
+/// with the cells', or a hexahedral mesh's `aspect_ratio` (a measure hexahedra do
+/// not have) would be its boundary quads'.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum CellScope {
+    /// Only the cells of the mesh's highest dimension.
+    #[default]
+    Volume,
+    /// Those, and the lower-dimension cells reported apart, each measure as
+    /// `NAME:boundary`.
+    All,
+}
+
+/// The suffix of a measure's statistics over the lower-dimension cells.
+pub const BOUNDARY_SUFFIX: &str = ":boundary";
+
 /// Audits a mesh and counts, for each threshold, the cells that break it (the
-/// thresholds' measures are computed whether or not `measures` lists them).
+/// thresholds' measures are computed whether or not `measures` lists them). Only the
+/// cells of the mesh's highest dimension are measured (see [`CellScope`]).
 pub fn audit_mesh_against(
     mesh: &Mesh,
     measures: &[&str],
     thresholds: &[Threshold],
 ) -> Result<(MeshAudit, Vec<usize>), UnknownMeasure> {
+    audit_mesh_scoped(mesh, measures, thresholds, CellScope::Volume)
+}
+
+/// [`audit_mesh_against`] over the cells `scope` names.
+pub fn audit_mesh_scoped(
+    mesh: &Mesh,
+    measures: &[&str],
+    thresholds: &[Threshold],
+    scope: CellScope,
+) -> Result<(MeshAudit, Vec<usize>), UnknownMeasure> {
     let mut names: Vec<&str> = measures.to_vec();
     names.extend(thresholds.iter().map(|t| t.measure.as_str()));
-    let evaluated = evaluate(mesh, &names)?;
+    let all = evaluate(mesh, &names)?;
+    let dims: Vec<u8> = mesh
+        .cells()
+        .iter()
+        .flat_map(|b| std::iter::repeat_n(b.cell_type().dimension(), b.len()))
+        .collect();
+    let top = dims.iter().copied().max().unwrap_or(0);
+    // The cells of the top dimension keep their values; the others are NaN (not
+    // measured) there, and measured apart with `scope = All`.
+    let split = |values: &[f64], keep_top: bool| -> Vec<f64> {
+        values
+            .iter()
+            .zip(&dims)
+            .map(|(v, d)| {
+                if (*d == top) == keep_top {
+                    *v
+                } else {
+                    f64::NAN
+                }
+            })
+            .collect()
+    };
+    let mut evaluated: Vec<(String, Vec<f64>)> = Vec::with_capacity(all.len());
+    for (name, values) in &all {
+        evaluated.push((name.clone(), split(values, true)));
+        let lower = split(values, false);
+        if scope == CellScope::All && lower.iter().any(|v| !v.is_nan()) {
+            evaluated.push((format!("{name}{BOUNDARY_SUFFIX}"), lower));
+        }
+    }
     let broken: Vec<usize> = thresholds
         .iter()
         .map(|t| {
@@ -348,8 +405,9 @@ pub fn audit_mesh_against(
     let metrics = evaluated
         .par_iter()
         .map(|(name, values)| {
-            let stats = metric_stats(name, values, &ids, |i| {
-                acceptable_range(name, types[i], dim)
+            let measure = name.strip_suffix(BOUNDARY_SUFFIX).unwrap_or(name);
+            let stats = metric_stats(measure, values, &ids, |i| {
+                acceptable_range(measure, types[i], dim)
             });
             (name.clone(), stats)
         })
