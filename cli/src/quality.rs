@@ -277,7 +277,7 @@ fn csv_text(report: &Report) -> anyhow::Result<String> {
 }
 
 fn print_text(report: &Report) -> anyhow::Result<()> {
-    let num = |v: Option<f64>| v.map_or("-".to_string(), |x| format!("{x:.4}"));
+    let num = audit::number;
     for f in &report.files {
         match (&f.audit, &f.error) {
             (_, Some(e)) => outln!("{}: error: {e}", f.path),

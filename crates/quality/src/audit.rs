@@ -490,12 +490,19 @@ pub(crate) fn escape(s: &str) -> String {
         .replace('"', "&quot;")
 }
 
-fn number(v: Option<f64>) -> String {
+/// A statistic with four significant digits, in the text and the HTML alike
+/// (`0.0016` stays `0.001600`, not `0.0016` in one and `1.6e-3` in the other, and a
+/// volume of 6.5e-9 is not `0.0000`).
+pub fn number(v: Option<f64>) -> String {
     match v {
         None => "-".into(),
         Some(v) if v.abs() >= VERDICT_DBL_MAX => if v > 0.0 { "inf" } else { "-inf" }.into(),
-        Some(v) if v != 0.0 && (v.abs() < 1e-3 || v.abs() >= 1e5) => format!("{v:.3e}"),
-        Some(v) => format!("{v:.4}"),
+        Some(0.0) => "0".into(),
+        Some(v) if v.abs() < 1e-3 || v.abs() >= 1e5 => format!("{v:.3e}"),
+        Some(v) => {
+            let decimals = (3 - v.abs().log10().floor() as i32).clamp(0, 6) as usize;
+            format!("{v:.decimals$}")
+        }
     }
 }
 
@@ -642,6 +649,21 @@ pub fn render_html(report: &Report) -> String {
     h.push_str(SCRIPT);
     h.push_str("</script></body></html>\n");
     h
+}
+
+#[cfg(test)]
+mod number_tests {
+    #[test]
+    fn statistics_keep_four_significant_digits() {
+        let n = |v: f64| super::number(Some(v));
+        assert_eq!(n(1.50094), "1.501");
+        assert_eq!(n(51.4969), "51.50");
+        assert_eq!(n(0.0016), "0.001600");
+        assert_eq!(n(6.5e-9), "6.500e-9");
+        assert_eq!(n(0.0), "0");
+        assert_eq!(n(-0.2345), "-0.2345");
+        assert_eq!(n(123456.0), "1.235e5");
+    }
 }
 
 #[cfg(test)]
