@@ -145,7 +145,9 @@ enum Command {
         after_help = "Examples:\n  meshmorph info plate.bdf\n  meshmorph info mesh.vtu --json | jq .cells"
     )]
     Info {
+        /// The mesh (- for standard input, with --from).
         input: PathBuf,
+        /// Input format (overrides the extension): see `meshmorph formats`.
         #[arg(long)]
         from: Option<String>,
         /// Read option KEY=VALUE, repeatable (see `meshmorph formats`).
@@ -183,6 +185,7 @@ enum Command {
     Audit(Box<quality::AuditArgs>),
     /// List the quality measures: VTK's per cell shape, and the CFD checks.
     Measures {
+        /// Print JSON for scripts.
         #[arg(long)]
         json: bool,
     },
@@ -586,4 +589,24 @@ fn formats(registry: &Registry, json: bool) -> anyhow::Result<ExitCode> {
         }
     }
     Ok(ExitCode::SUCCESS)
+}
+
+#[cfg(test)]
+mod tests {
+    /// Issue 18: every option and positional of every command says what it is in
+    /// `--help` (and so in the manual page).
+    #[test]
+    fn every_argument_has_help_text() {
+        let command = <super::Cli as clap::CommandFactory>::command();
+        let mut missing = Vec::new();
+        for sub in command.get_subcommands() {
+            for arg in sub.get_arguments() {
+                let id = arg.get_id().as_str();
+                if id != "help" && id != "version" && arg.get_help().is_none() {
+                    missing.push(format!("{} {id}", sub.get_name()));
+                }
+            }
+        }
+        assert!(missing.is_empty(), "no help text: {missing:?}");
+    }
 }

@@ -70,8 +70,10 @@ pub struct MorphArgs {
     /// Exit 0 even when the result has inverted cells.
     #[arg(long)]
     pub allow_inverted: bool,
+    /// Input format (overrides the extension): see `meshmorph formats`.
     #[arg(long)]
     pub from: Option<String>,
+    /// Output format (overrides the extension): see `meshmorph formats`.
     #[arg(long)]
     pub to: Option<String>,
     /// Write option KEY=VALUE (see `meshmorph formats`).

@@ -20,6 +20,7 @@ face_skewness,cell_aspect_ratio";
 
 #[derive(Args)]
 pub(crate) struct QualityArgs {
+    /// The mesh to measure.
     pub input: PathBuf,
     /// Output mesh (a format that keeps cell data: .vtu, .vtk, .msh).
     #[arg(short, long)]
@@ -27,12 +28,16 @@ pub(crate) struct QualityArgs {
     /// Comma-separated measures, or `all` (see `meshmorph measures`).
     #[arg(long, default_value = DEFAULT_METRICS, value_name = "LIST")]
     pub metrics: String,
+    /// Input format (overrides the extension): see `meshmorph formats`.
     #[arg(long)]
     pub from: Option<String>,
+    /// Output format (overrides the extension): see `meshmorph formats`.
     #[arg(long)]
     pub to: Option<String>,
+    /// Read option KEY=VALUE, repeatable (see `meshmorph formats`).
     #[arg(short = 'I', long = "read-option", value_name = "KEY=VALUE")]
     pub read_options: Vec<String>,
+    /// Write option KEY=VALUE, repeatable (see `meshmorph formats`).
     #[arg(short = 'O', long = "option", value_name = "KEY=VALUE")]
     pub options: Vec<String>,
 }
@@ -71,8 +76,10 @@ pub(crate) struct AuditArgs {
     /// apart, as MEASURE:boundary.
     #[arg(long, default_value = "volume", value_parser = ["volume", "all"])]
     pub cells: String,
+    /// Input format (overrides the extension): see `meshmorph formats`.
     #[arg(long)]
     pub from: Option<String>,
+    /// Read option KEY=VALUE, repeatable (see `meshmorph formats`).
     #[arg(short = 'I', long = "read-option", value_name = "KEY=VALUE")]
     pub read_options: Vec<String>,
 }

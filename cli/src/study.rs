@@ -43,6 +43,7 @@ pub struct StudyArgs {
     /// Write the study as JSON (- for standard output).
     #[arg(long, value_name = "FILE")]
     pub json: Option<PathBuf>,
+    /// Input format (overrides the extension): see `meshmorph formats`.
     #[arg(long)]
     pub from: Option<String>,
     /// Read option KEY=VALUE.
