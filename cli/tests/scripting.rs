@@ -270,3 +270,48 @@ fn audits_keep_volume_cells_and_boundary_faces_apart() {
         "{m}"
     );
 }
+
+#[test]
+fn the_html_report_marks_ranges_and_failing_rows() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let d = dir.path();
+    // A unit square and a sheared quad.
+    std::fs::write(
+        d.join("quads.vtk"),
+        "# vtk DataFile Version 4.2\nq\nASCII\nDATASET UNSTRUCTURED_GRID\nPOINTS 8 double\n\
+         0 0 0\n1 0 0\n1 1 0\n0 1 0\n2 0 0\n3 0 0\n5 1 0\n4 1 0\n\
+         CELLS 2 10\n4 0 1 2 3\n4 4 5 6 7\nCELL_TYPES 2\n9\n9\n",
+    )
+    .expect("mesh");
+    let page = |extra: &[&str]| -> String {
+        let mut args = vec![
+            "audit",
+            "quads.vtk",
+            "--metrics",
+            "scaled_jacobian",
+            "--html",
+            "-",
+        ];
+        args.extend(extra);
+        String::from_utf8(run(d, &args).stdout).expect("utf-8")
+    };
+    let plain = page(&[]);
+    assert!(
+        plain.contains("<td class=\"l\">[0.3000, 1.000]</td>"),
+        "the acceptable range"
+    );
+    assert!(
+        plain.contains("lowest: "),
+        "within the range the extremes are not 'worst'"
+    );
+    assert!(!plain.contains("<tr class=\"failed\">"));
+    let failing = page(&["--fail-if", "scaled_jacobian<0.9"]);
+    assert!(
+        failing.contains("<tr class=\"failed\"><td class=\"l\">scaled_jacobian</td>"),
+        "the failing measure's row is marked"
+    );
+    assert!(
+        failing.contains("worst: 1: "),
+        "the sheared quad is the worst"
+    );
+}

@@ -49,6 +49,10 @@ pub struct MetricStats {
     /// Cells outside the acceptable range of their shape; `None` when no cell's
     /// shape has one for this measure.
     pub outside_acceptable: Option<usize>,
+    /// The acceptable range `[lo, hi]` when every measured cell's shape has the same
+    /// one (`None` when they differ or none has one).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub acceptable: Option<[f64; 2]>,
     pub histogram: Histogram,
     /// Whether a higher value is a worse cell (so `worst` lists the highest).
     pub higher_is_worse: bool,
@@ -171,6 +175,8 @@ pub fn metric_stats(
     let higher = higher_is_worse(name);
     let mut defined: Vec<f64> = Vec::with_capacity(values.len());
     let mut outside = None::<usize>;
+    // The one acceptable range of the measured cells, if they share one.
+    let mut range: Option<Option<(f64, f64)>> = None;
     let (mut sum, mut finite) = (0.0, 0usize);
     let (mut flo, mut fhi) = (f64::INFINITY, f64::NEG_INFINITY);
     // The worst cells so far, worst first.
@@ -187,7 +193,13 @@ pub fn metric_stats(
             flo = flo.min(v);
             fhi = fhi.max(v);
         }
-        if let Some((lo, hi)) = acceptable(i) {
+        let r = acceptable(i);
+        range = match range {
+            None => Some(r),
+            Some(old) if old == r => Some(old),
+            Some(_) => Some(None),
+        };
+        if let Some((lo, hi)) = r {
             let n = outside.get_or_insert(0);
             if v < lo || v > hi {
                 *n += 1;
@@ -220,6 +232,7 @@ pub fn metric_stats(
         p99: p[2],
         infinite: defined.len() - finite,
         outside_acceptable: outside,
+        acceptable: range.flatten().map(|(lo, hi)| [lo, hi]),
         histogram,
         higher_is_worse: higher,
         worst: worst
@@ -541,7 +554,8 @@ fn svg_histogram(h: &Histogram) -> String {
 const STYLE: &str = "body{font-family:system-ui,sans-serif;margin:2em;color:#222}\
 table{border-collapse:collapse;margin:1em 0}th,td{border:1px solid #ccc;padding:3px 8px;text-align:right}\
 th{background:#eee;cursor:pointer}td.l,th.l{text-align:left}.ok{color:#176b1c}.failed{color:#b35c00}\
-.error{color:#b00020}svg.hist rect{fill:#4a78b5}svg.hist text{font-size:9px;fill:#555}\
+.error{color:#b00020}tr.outside td{background:#fff4e0}tr.failed td{background:#fde3e3}\
+svg.hist rect{fill:#4a78b5}svg.hist text{font-size:9px;fill:#555}\
 section{border-top:2px solid #ddd;margin-top:2em}";
 
 const SCRIPT: &str = "document.querySelectorAll('table.sortable').forEach(function(t){\
@@ -611,7 +625,7 @@ pub fn render_html(report: &Report) -> String {
                 if a.inverted > 50 { ", ..." } else { "" }
             ));
         }
-        h.push_str("<table class=\"sortable metrics\"><thead><tr><th class=\"l\">measure</th><th>cells</th><th>min</th><th>p01</th><th>p50</th><th>mean</th><th>p99</th><th>max</th><th>outside acceptable</th><th class=\"l\">histogram</th><th class=\"l\">worst cells (id: value)</th></tr></thead><tbody>");
+        h.push_str("<table class=\"sortable metrics\"><thead><tr><th class=\"l\">measure</th><th>cells</th><th>min</th><th>p01</th><th>p50</th><th>mean</th><th>p99</th><th>max</th><th class=\"l\">acceptable</th><th>outside acceptable</th><th class=\"l\">histogram</th><th class=\"l\">extreme cells (id: value)</th></tr></thead><tbody>");
         for (name, m) in &a.metrics {
             if m.cells == 0 {
                 continue;
@@ -621,6 +635,28 @@ pub fn render_html(report: &Report) -> String {
                 .iter()
                 .map(|w| format!("{}: {}", w.id, number(Some(w.value))))
                 .collect();
+            // "worst" only for cells outside the acceptable range; within it they
+            // are merely the lowest (or highest) of an acceptable mesh.
+            let outside = m.outside_acceptable.is_some_and(|n| n > 0);
+            let failing = f
+                .failed_checks
+                .iter()
+                .any(|c| c.split([' ', '<', '>', '=']).next() == Some(name.as_str()));
+            let label = match (outside || failing, m.higher_is_worse) {
+                (true, _) => "worst",
+                (false, true) => "highest",
+                (false, false) => "lowest",
+            };
+            let class = if failing {
+                " class=\"failed\""
+            } else if outside {
+                " class=\"outside\""
+            } else {
+                ""
+            };
+            let range = m.acceptable.map_or("-".to_string(), |[lo, hi]| {
+                format!("[{}, {}]", number(Some(lo)), number(Some(hi))).replace("inf", "\u{221e}")
+            });
             let num = |v: Option<f64>| {
                 format!(
                     "<td data-v=\"{}\">{}</td>",
@@ -629,7 +665,7 @@ pub fn render_html(report: &Report) -> String {
                 )
             };
             h.push_str(&format!(
-                "<tr><td class=\"l\">{}</td><td>{}</td>{}{}{}{}{}{}<td>{}</td><td class=\"l\">{}</td><td class=\"l\">{}</td></tr>",
+                "<tr{class}><td class=\"l\">{}</td><td>{}</td>{}{}{}{}{}{}<td class=\"l\">{}</td><td>{}</td><td class=\"l\">{}</td><td class=\"l\">{label}: {}</td></tr>",
                 escape(name),
                 m.cells,
                 num(m.min),
@@ -638,6 +674,7 @@ pub fn render_html(report: &Report) -> String {
                 num(m.mean),
                 num(m.p99),
                 num(m.max),
+                escape(&range),
                 m.outside_acceptable.map_or("-".into(), |n| n.to_string()),
                 svg_histogram(&m.histogram),
                 escape(&worst.join(", "))
