@@ -1040,7 +1040,7 @@ pub fn run(registry: &Registry, args: &MorphArgs) -> anyhow::Result<ExitCode> {
     let bar = if std::io::stderr().is_terminal() && !crate::quiet() {
         let b = indicatif::ProgressBar::new(motion.steps as u64);
         let template = if motion.steps > 1 {
-            "{bar:40} {pos}/{len} steps {elapsed}"
+            "{bar:40} {pos}/{len} steps {elapsed} (eta {eta})"
         } else {
             "{spinner} morphing {elapsed}"
         };
@@ -1053,10 +1053,16 @@ pub fn run(registry: &Registry, args: &MorphArgs) -> anyhow::Result<ExitCode> {
     } else {
         None
     };
-    let progress = |step: usize, _steps: usize| {
-        if let Some(b) = &bar {
-            b.set_position(step as u64);
-        }
+    // Not on a terminal (a log, a batch script): a line per increment of a morph in
+    // several, so long work shows itself there too.
+    let morph_started = Instant::now();
+    let progress = |step: usize, steps: usize| match &bar {
+        Some(b) => b.set_position(step as u64),
+        None if steps > 1 => say!(
+            "step {step}/{steps} done ({:.2} s)",
+            morph_started.elapsed().as_secs_f64()
+        ),
+        None => {}
     };
     let original = mesh.points().to_vec();
     // The quality before is measured while the morph runs (it only reads the mesh).
