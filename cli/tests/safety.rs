@@ -871,3 +871,22 @@ fn a_file_that_holds_no_mesh_is_no_mesh() {
     }
     assert!(!d.join("out.vtu").exists());
 }
+
+#[test]
+fn a_huge_single_line_is_refused_not_swallowed() {
+    // 2 MiB without a newline stands in for the 2 GB case (measured by hand: no
+    // format aborts on it; see the session's note).
+    let dir = tempfile::tempdir().expect("tempdir");
+    let d = dir.path();
+    std::fs::write(d.join("line.dat"), vec![b'a'; 2 << 20]).expect("file");
+    let o = run_in(d, &["info", "line.dat", "--from", "nastran"]);
+    assert_refused(&o, &["line.dat:1", "a line longer than 1048576 bytes"]);
+    for format in ["obj", "stl", "vtk", "gmsh", "fluent", "gltf", "vtu"] {
+        let o = run_with_deadline(
+            d,
+            &["info", "line.dat", "--from", format],
+            Duration::from_secs(30),
+        );
+        assert_refused(&o, &["line.dat"]);
+    }
+}

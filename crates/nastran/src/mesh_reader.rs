@@ -83,7 +83,12 @@ fn read_mesh_file_fast(path: &Path) -> Result<MeshRead, NastranError> {
         return Ok(read);
     }
     let open = || meshmorph_core::files::open_input(path).map_err(io);
-    let bulk_start = find_begin_bulk(BufReader::new(open()?)).map_err(io)?;
+    let bulk_start =
+        find_begin_bulk(BufReader::new(open()?)).map_err(|(line, e)| NastranError {
+            file: Some(path.to_path_buf()),
+            line,
+            ..io(e)
+        })?;
     let has_header = bulk_start.is_some();
     let bulk_start = bulk_start.unwrap_or(0);
     // Four ranges a thread, taken in turn: GRID and element lines cost differently

@@ -92,7 +92,10 @@ pub(crate) fn read_deck_file<S: CardSink>(
 ) -> Result<DeckInfo, NastranError> {
     let open = || meshmorph_core::files::open_input(path).map_err(|e| open_error(path, e));
     let has_header = find_begin_bulk(BufReader::with_capacity(READ_BUFFER, open()?))
-        .map_err(|e| open_error(path, e))?
+        .map_err(|(line, e)| NastranError {
+            line,
+            ..open_error(path, e)
+        })?
         .is_some();
     let mut lexer = Lexer::new(sink, Some(path));
     lexer.read(
@@ -144,12 +147,15 @@ pub(crate) fn read_deck_range<S: CardSink>(
 
 /// Where bulk data starts: just past a line `BEGIN BULK` (or `BEGIN SUPER`), when
 /// there is one; everything before it is executive and case control.
-pub(crate) fn find_begin_bulk<R: BufRead>(mut r: R) -> std::io::Result<Option<u64>> {
+/// A read error carries the 1-based line it happened on.
+pub(crate) fn find_begin_bulk<R: BufRead>(mut r: R) -> Result<Option<u64>, (u64, std::io::Error)> {
     let mut line = Vec::with_capacity(256);
     let mut offset = 0u64;
+    let mut number = 0u64;
     loop {
         line.clear();
-        let n = read_line(&mut r, &mut line)?;
+        number += 1;
+        let n = read_line(&mut r, &mut line).map_err(|e| (number, e))?;
         if n == 0 {
             return Ok(None);
         }
