@@ -47,7 +47,7 @@ use serde::Serialize;
     name = "meshmorph",
     version,
     about = "Convert, audit and morph computational meshes",
-    after_help = "Examples:\n  meshmorph convert plate.bdf plate.vtu\n  meshmorph convert model.vtu model.bdf -O field=large\n  meshmorph info plate.bdf --json\n  cat mesh.vtk | meshmorph convert - out.vtu --from vtk\n\nExit codes: 0 success, 1 the job ran but found problems, 2 bad input or usage."
+    after_help = "Examples (from the repository's root; every one runs in a test):\n  meshmorph convert fixtures/plate_spcd.bdf plate.vtu\n  meshmorph convert fixtures/bracket.bdf bracket-large.bdf -O field=large\n  meshmorph info fixtures/plate_spcd.bdf --json\n  cat examples/rotating_block/block2d.vtk | meshmorph convert - block.vtu --from vtk\n\nExit codes: 0 success, 1 the job ran but found problems, 2 bad input or usage."
 )]
 struct Cli {
     #[command(subcommand)]
@@ -98,7 +98,7 @@ pub(crate) fn print_warnings(run: &mut meshmorph_io::Outputs) {
 enum Command {
     /// Convert a mesh from one format to another (formats from the extensions).
     #[command(
-        after_help = "Examples:\n  meshmorph convert plate.bdf plate.vtu\n  meshmorph convert --batch decks/ --recursive --to vtu --out-dir vtu/\n  meshmorph convert plate.bdf plate-large.bdf -O field=large\n  meshmorph convert mesh.vtu mesh.vtk -O format=ascii -O version=4.2\n  meshmorph convert part.stl part.vtu -I tolerance=1e-6\n  meshmorph convert case.msh case.cas -O format=binary\n  meshmorph convert - out.vtu --from nastran < deck.bdf"
+        after_help = "Examples:\n  meshmorph convert fixtures/plate_spcd.bdf plate.vtu\n  meshmorph convert --batch examples/ --recursive --to vtu --out-dir vtu/\n  meshmorph convert fixtures/bracket.bdf bracket-large.bdf -O field=large\n  meshmorph convert examples/rotating_block/block2d.vtk block.vtk -O format=ascii -O version=4.2\n  meshmorph convert examples/hole2d/plate_with_hole.msh plate.stl && meshmorph convert plate.stl plate.vtu -I tolerance=1e-6\n  meshmorph convert examples/hole3d/block_with_cavity.msh block.cas -O format=binary\n  meshmorph convert - bracket.vtu --from nastran < fixtures/bracket.bdf"
     )]
     Convert {
         /// INPUT OUTPUT (- for standard input or output); with --batch, every path is an
@@ -142,7 +142,7 @@ enum Command {
     },
     /// Describe a mesh: points, dimension, cells by type, bounds, sets.
     #[command(
-        after_help = "Examples:\n  meshmorph info plate.bdf\n  meshmorph info mesh.vtu --json | jq .cells"
+        after_help = "Examples:\n  meshmorph info fixtures/bracket.bdf\n  meshmorph info examples/hole3d/block_with_cavity.msh --json | jq .cells"
     )]
     Info {
         /// The mesh (- for standard input, with --from).
@@ -161,26 +161,26 @@ enum Command {
     /// says, the interior follows (RBF, IDW, Delaunay graph, RBF-MSA, quaternions,
     /// elasticity, Laplacian, springs, TFI).
     #[command(
-        after_help = "Examples:\n  meshmorph morph plate.bdf -o plate-morphed.bdf                  # SPC nodes move by SPCD\n  meshmorph morph wing.vtu -o wing2.vtu --motion motion.toml --kernel wendland-c2 --radius 2\n  meshmorph morph duct.msh -o duct2.vtu --motion twist.toml --steps 4 --report report.json\n  meshmorph morph box.vtu -o box2.vtu --motion m.toml --greedy 1e-3 --kernel gaussian --shape 2\n  meshmorph morph box.vtu -o box2.vtu --motion m.toml --method idw --weights shepard --power 3\n  meshmorph morph block.vtu -o b2.vtu --motion turn.toml --steps 9 --method rbf-msa --background-cells 12\n  meshmorph morph wing.msh -o wing2.msh --motion bend.toml --method quaternion\n\nMotion specs (selectors, motions, slides, examples): docs/motion-spec.md"
+        after_help = "Examples:\n  meshmorph morph fixtures/plate_spcd.bdf -o plate-morphed.bdf   # SPC nodes move by SPCD\n  meshmorph morph examples/cylinder_slide/cylinder_with_hole.msh -o cylinder.vtu --motion examples/cylinder_slide/motion.toml --kernel wendland-c2 --radius 1.5 --poly none\n  meshmorph morph examples/hole3d/block_with_cavity.msh -o block.vtu --motion examples/hole3d/motion.toml --steps 4 --report report.json\n  meshmorph morph examples/hole3d/block_with_cavity.msh -o block-greedy.vtu --motion examples/hole3d/motion.toml --greedy 1e-3\n  meshmorph morph examples/hole2d/plate_with_hole.msh -o plate.vtu --motion examples/hole2d/motion.toml --method idw --weights shepard --power 3\n  meshmorph morph examples/rotating_block/block2d.vtk -o turned.vtu --motion examples/rotating_block/motion.toml --method rbf-msa --background-cells 12\n  meshmorph morph examples/bent_wing/wing.vtk -o wing.vtu --motion examples/bent_wing/motion.toml --method quaternion\n  meshmorph morph examples/hole2d/plate_with_hole.msh -o groups.vtu --motion examples/hole2d/motion.toml --dry-run\n\nMotion specs (selectors, motions, slides, examples): docs/motion-spec.md"
     )]
     Morph(Box<morph::MorphArgs>),
     /// Compare morphing methods: each at increasing fractions of one motion, with
     /// minimum and mean scaled Jacobian, inverted cells and time (table, JSON, HTML
     /// with plots).
     #[command(
-        after_help = "Examples:\n  meshmorph study block.vtu --motion turn.toml --methods rbf,rbf-msa,quaternion --scale 0:1:10 --html study.html\n  meshmorph study wing.msh --motion flap.toml --methods idw,delaunay-graph --scale 0:2:8 --steps 4 --json -\n\nExit codes: 0 every morph valid; 1 a morph failed or inverted a cell; 2 bad input."
+        after_help = "Examples:\n  meshmorph study examples/rotating_block/block2d.vtk --motion examples/rotating_block/motion.toml --methods rbf,rbf-msa,quaternion --scale 0:1:3 --html study.html\n  meshmorph study examples/hole2d/plate_with_hole.msh --motion examples/hole2d/motion.toml --methods idw,delaunay-graph --scale 0:2:4 --steps 4 --json -\n\nExit codes: 0 every morph valid; 1 a morph failed or inverted a cell; 2 bad input."
     )]
     Study(Box<study::StudyArgs>),
     /// Write a mesh with one cell array per quality measure (VTK's names), for
     /// ParaView or pyvista.
     #[command(
-        after_help = "Examples:\n  meshmorph quality wing.msh -o wing-quality.vtu\n  meshmorph quality part.bdf -o part.vtu --metrics scaled_jacobian,aspect_ratio,skew\n  meshmorph quality case.cas -o case.vtu --metrics all\n\nMeasures: see `meshmorph measures`. Cells a measure is not defined for get NaN."
+        after_help = "Examples:\n  meshmorph quality examples/hole3d/block_with_cavity.msh -o block-quality.vtu\n  meshmorph quality fixtures/bracket.bdf -o bracket.vtu --metrics scaled_jacobian,aspect_ratio,skew\n  meshmorph quality examples/hole2d/plate_with_hole.msh -o plate.vtu --metrics all\n\nMeasures: see `meshmorph measures`. Cells a measure is not defined for get NaN."
     )]
     Quality(Box<quality::QualityArgs>),
     /// Check meshes before a run: statistics per measure, inverted cells, worst
     /// cells, thresholds; text, JSON, CSV and HTML reports.
     #[command(
-        after_help = "Examples:\n  meshmorph audit meshes/ --recursive --html report.html\n  meshmorph audit *.msh --fail-if 'scaled_jacobian<0.2' --fail-if 'non_orthogonality>70'\n  meshmorph audit deck.bdf --json - | jq '.files[0].metrics.aspect_ratio.p99'\n  meshmorph audit cases/ --metrics all --csv quality.csv\n\nExit codes: 0 every file readable, without inverted cells and within every --fail-if;\n1 a file failed a check; 2 a file could not be read."
+        after_help = "Examples:\n  meshmorph audit examples/ --recursive --html report.html\n  meshmorph audit examples/*/*.msh --fail-if 'scaled_jacobian<0.2' --fail-if 'non_orthogonality>70'\n  meshmorph audit fixtures/bracket.bdf --json - | jq '.files[0].metrics.scaled_jacobian.p50'\n  meshmorph audit examples/ --recursive --metrics all --csv quality.csv\n\nExit codes: 0 every file readable, without inverted cells and within every --fail-if;\n1 a file failed a check; 2 a file could not be read."
     )]
     Audit(Box<quality::AuditArgs>),
     /// List the quality measures: VTK's per cell shape, and the CFD checks.
@@ -197,7 +197,7 @@ enum Command {
     },
     /// Print a shell completion script.
     #[command(
-        after_help = "Examples:\n  meshmorph completions bash > ~/.local/share/bash-completion/completions/meshmorph\n  meshmorph completions zsh > ~/.zfunc/_meshmorph\n  meshmorph completions fish > ~/.config/fish/completions/meshmorph.fish"
+        after_help = "Examples:\n  meshmorph completions bash > meshmorph.bash && . ./meshmorph.bash\n  meshmorph completions bash > ~/.local/share/bash-completion/completions/meshmorph\n  meshmorph completions zsh > ~/.zfunc/_meshmorph\n  meshmorph completions fish > ~/.config/fish/completions/meshmorph.fish"
     )]
     Completions {
         /// bash, zsh, fish, powershell or elvish.
