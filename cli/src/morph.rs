@@ -466,7 +466,7 @@ pub(crate) fn morph_mesh(
     method: &Chosen,
     motion: &BoundaryMotion,
     materials: Option<&[Option<fem::Material>]>,
-    progress: &(dyn Fn(usize, usize) + Sync),
+    progress: &(dyn Fn(meshmorph_morph::Progress) + Sync),
 ) -> anyhow::Result<(
     Vec<[f64; 3]>,
     meshmorph_morph::MorphReport,
@@ -1040,9 +1040,9 @@ pub fn run(registry: &Registry, args: &MorphArgs) -> anyhow::Result<ExitCode> {
     let bar = if std::io::stderr().is_terminal() && !crate::quiet() {
         let b = indicatif::ProgressBar::new(motion.steps as u64);
         let template = if motion.steps > 1 {
-            "{bar:40} {pos}/{len} steps {elapsed} (eta {eta})"
+            "{bar:40} {pos}/{len} steps, {msg} {elapsed} (eta {eta})"
         } else {
-            "{spinner} morphing {elapsed}"
+            "{spinner} morphing: {msg} {elapsed}"
         };
         b.set_style(
             indicatif::ProgressStyle::with_template(template)
@@ -1056,13 +1056,20 @@ pub fn run(registry: &Registry, args: &MorphArgs) -> anyhow::Result<ExitCode> {
     // Not on a terminal (a log, a batch script): a line per increment of a morph in
     // several, so long work shows itself there too.
     let morph_started = Instant::now();
-    let progress = |step: usize, steps: usize| match &bar {
-        Some(b) => b.set_position(step as u64),
-        None if steps > 1 => say!(
-            "step {step}/{steps} done ({:.2} s)",
+    let progress = |p: meshmorph_morph::Progress| match &bar {
+        Some(b) => {
+            b.set_message(p.phase.name());
+            if p.phase == meshmorph_morph::Phase::Done {
+                b.set_position(p.step as u64);
+            }
+        }
+        None => say!(
+            "step {}/{}: {} ({:.2} s)",
+            p.step,
+            p.steps,
+            p.phase.name(),
             morph_started.elapsed().as_secs_f64()
         ),
-        None => {}
     };
     let original = mesh.points().to_vec();
     // The quality before is measured while the morph runs (it only reads the mesh).
@@ -1088,7 +1095,11 @@ pub fn run(registry: &Registry, args: &MorphArgs) -> anyhow::Result<ExitCode> {
         || {
             let started = Instant::now();
             let q = meshmorph_quality::summary(&mesh);
-            print_quality("before", &q);
+            // Above the bar, not through it.
+            match &bar {
+                Some(b) => b.suspend(|| print_quality("before", &q)),
+                None => print_quality("before", &q),
+            }
             (q, started.elapsed().as_secs_f64())
         },
         morph,
@@ -1155,6 +1166,7 @@ pub fn run(registry: &Registry, args: &MorphArgs) -> anyhow::Result<ExitCode> {
         }
         Ok(started.elapsed().as_secs_f64())
     };
+    say!("writing {}", output.display());
     let ((after, distortion, after_seconds), written) = rayon::join(measure, write);
     print_quality("after", &after);
     quality_seconds += after_seconds;

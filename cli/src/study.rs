@@ -139,7 +139,7 @@ pub fn run(registry: &Registry, args: &StudyArgs) -> anyhow::Result<ExitCode> {
                 *m = m.scaled(extent);
             }
             let started = Instant::now();
-            let outcome = morph_mesh(&mesh, &original, &method, &scaled, None, &|_, _| {});
+            let outcome = morph_mesh(&mesh, &original, &method, &scaled, None, &|_| {});
             let seconds = started.elapsed().as_secs_f64();
             // A result that cannot be right is a failed morph, as in `morph`.
             let outcome = outcome.and_then(|(points, report, info)| {

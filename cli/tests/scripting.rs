@@ -315,3 +315,45 @@ fn the_html_report_marks_ranges_and_failing_rows() {
         "the sheared quad is the worst"
     );
 }
+
+#[test]
+fn a_morph_off_a_terminal_says_each_phase() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let o = run(
+        dir.path(),
+        &[
+            "morph",
+            root()
+                .join("examples/hole3d/block_with_cavity.msh")
+                .to_str()
+                .expect("path"),
+            "-o",
+            "out.vtu",
+            "--motion",
+            root()
+                .join("examples/hole3d/motion.toml")
+                .to_str()
+                .expect("path"),
+        ],
+    );
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(0), "{stderr}");
+    let phases: Vec<&str> = stderr
+        .lines()
+        .filter(|l| l.starts_with("step ") || l.starts_with("writing "))
+        .map(|l| l.split(" (").next().unwrap_or(l))
+        .collect();
+    assert_eq!(
+        phases,
+        [
+            "step 1/2: fit",
+            "step 1/2: evaluate",
+            "step 1/2: done",
+            "step 2/2: fit",
+            "step 2/2: evaluate",
+            "step 2/2: done",
+            "writing out.vtu"
+        ],
+        "{stderr}"
+    );
+}

@@ -1644,7 +1644,7 @@ pub(crate) mod tests {
                 &motion,
                 &m,
                 Solver::Direct,
-                &|_, _| {},
+                &|_| {},
             )
             .expect("morph");
             p
@@ -1743,7 +1743,7 @@ mod stiffness_tests {
                 &motion,
                 &method,
                 Solver::Direct,
-                &|_, _| {},
+                &|_| {},
             )
             .expect("morph");
             super::tests::inverted_quads_for(&mesh, &p)
@@ -1813,7 +1813,7 @@ pub(crate) mod torsion_3d_tests {
                 &motion,
                 &m,
                 Solver::Auto,
-                &|_, _| {},
+                &|_| {},
             )
             .expect("morph");
             inverted_hexes(&mesh, &p)

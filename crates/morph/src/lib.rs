@@ -349,13 +349,43 @@ fn max_error(field: &[[f64; 3]], want: &[[f64; 3]]) -> f64 {
         .fold(0.0, f64::max)
 }
 
-/// Morph `points` by `motion` with `method`; `progress(step, steps)` is called after
-/// each increment. Returns the new points (same order) and a report.
+/// What a morph is doing: the phase of an increment, 1-based, of `steps`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Progress {
+    pub step: usize,
+    pub steps: usize,
+    pub phase: Phase,
+}
+
+/// The phases of one increment, in order.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Phase {
+    /// Fitting the interpolant, or assembling and solving the connectivity system.
+    Fit,
+    /// Evaluating it at every node (meshless methods).
+    Evaluate,
+    /// The increment is done.
+    Done,
+}
+
+impl Phase {
+    pub fn name(self) -> &'static str {
+        match self {
+            Phase::Fit => "fit",
+            Phase::Evaluate => "evaluate",
+            Phase::Done => "done",
+        }
+    }
+}
+
+/// Morph `points` by `motion` with `method`; `progress` is called as each
+/// increment's phases begin, and when it is done. Returns the new points (same
+/// order) and a report.
 pub fn morph(
     points: &[[f64; 3]],
     motion: &BoundaryMotion,
     method: &Method,
-    progress: &(dyn Fn(usize, usize) + Sync),
+    progress: &(dyn Fn(Progress) + Sync),
 ) -> Result<(Vec<[f64; 3]>, MorphReport), MorphError> {
     let steps = motion.steps.max(1);
     checks::validate(points, motion)?;
@@ -387,6 +417,8 @@ pub fn morph(
             .collect();
         let spins = source_spins(method, motion, &current, &a_nodes, &targets);
         let started = Instant::now();
+        let phase = |phase| progress(Progress { step, steps, phase });
+        phase(Phase::Fit);
         let first = fit_turning(method, &a_pos, &a_disp, spins.as_deref())?;
         add_time(&mut report, "fit", started);
         let (field, sources, wanted) = if b_nodes.is_empty() {
@@ -429,6 +461,7 @@ pub fn morph(
             }
         }
         let started = Instant::now();
+        phase(Phase::Evaluate);
         field.eval(&current, &mut increments);
         add_time(&mut report, "evaluate", started);
         report.graph_pieces += field.pieces();
@@ -453,7 +486,11 @@ pub fn morph(
         for (n, s) in &motion.sliding {
             current[*n] = motion.surfaces[*s].project(current[*n]);
         }
-        progress(step, steps);
+        progress(Progress {
+            step,
+            steps,
+            phase: Phase::Done,
+        });
     }
     Ok((current, report))
 }
@@ -556,7 +593,7 @@ pub fn morph_connected(
     motion: &BoundaryMotion,
     method: &fem::Physical,
     solver: fem::Solver,
-    progress: &(dyn Fn(usize, usize) + Sync),
+    progress: &(dyn Fn(Progress) + Sync),
 ) -> Result<(Vec<[f64; 3]>, MorphReport, fem::SolveInfo), MorphError> {
     let steps = motion.steps.max(1);
     checks::validate(points, motion)?;
@@ -615,6 +652,11 @@ pub fn morph_connected(
     let mut current = points.to_vec();
     let mut info = fem::SolveInfo::default();
     for step in 1..=steps {
+        progress(Progress {
+            step,
+            steps,
+            phase: Phase::Fit,
+        });
         let t = step as f64 / steps as f64;
         let mut known: Vec<Option<[f64; 3]>> = vec![None; points.len()];
         let targets: Vec<[f64; 3]> = motion
@@ -666,7 +708,11 @@ pub fn morph_connected(
         for (n, s) in &motion.sliding {
             current[*n] = motion.surfaces[*s].project(current[*n]);
         }
-        progress(step, steps);
+        progress(Progress {
+            step,
+            steps,
+            phase: Phase::Done,
+        });
     }
     Ok((current, report, info))
 }
@@ -748,7 +794,7 @@ mod tests {
                 tree_tolerance: 0.0,
                 rotations,
             };
-            let (moved, _) = morph(points, &motion, &method, &|_, _| {}).expect("morph");
+            let (moved, _) = morph(points, &motion, &method, &|_| {}).expect("morph");
             moved
                 .iter()
                 .zip(points)

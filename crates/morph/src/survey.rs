@@ -70,7 +70,7 @@ fn methods(dimension: usize) -> Vec<(&'static str, Way)> {
 fn run(way: &Way, mesh: &Mesh, motion: &BoundaryMotion) -> Vec<V> {
     match way {
         Way::Meshless(m) => {
-            crate::morph(mesh.points(), motion, m, &|_, _| {})
+            crate::morph(mesh.points(), motion, m, &|_| {})
                 .expect("morph")
                 .0
         }
@@ -84,7 +84,7 @@ fn run(way: &Way, mesh: &Mesh, motion: &BoundaryMotion) -> Vec<V> {
                 &motion,
                 &fem::Physical::Quaternion,
                 fem::Solver::Auto,
-                &|_, _| {},
+                &|_| {},
             )
             .expect("morph")
             .0
