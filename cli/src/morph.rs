@@ -1024,6 +1024,8 @@ pub fn run(registry: &Registry, args: &MorphArgs) -> anyhow::Result<ExitCode> {
     add_facets(&method, &mesh, &mut motion);
     print_groups(&motion.groups);
     let motion_seconds = motion_started.elapsed().as_secs_f64();
+    // Said in a dry run too: how long the fit would take is what a dry run is for.
+    warn_dense_fit(&method, &motion);
     if args.dry_run {
         return dry_run(registry, run, out_id, mesh, &motion, to, &options);
     }
@@ -1035,7 +1037,6 @@ pub fn run(registry: &Registry, args: &MorphArgs) -> anyhow::Result<ExitCode> {
         motion.sliding.len(),
         motion.steps
     );
-    warn_dense_fit(&method, &motion);
     // On a terminal: a bar over the increments, or a spinner for one long increment.
     let bar = if std::io::stderr().is_terminal() && !crate::quiet() {
         let b = indicatif::ProgressBar::new(motion.steps as u64);

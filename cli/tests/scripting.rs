@@ -357,3 +357,75 @@ fn a_morph_off_a_terminal_says_each_phase() {
         "{stderr}"
     );
 }
+
+#[test]
+fn a_long_dense_fit_is_announced_with_the_faster_choices() {
+    // A 26^3 hexahedral cube: 4,058 boundary nodes, all prescribed.
+    let m = 27;
+    let mut text = format!(
+        "# vtk DataFile Version 4.2\ncube\nASCII\nDATASET UNSTRUCTURED_GRID\nPOINTS {} double\n",
+        m * m * m
+    );
+    for k in 0..m {
+        for j in 0..m {
+            for i in 0..m {
+                text.push_str(&format!("{i} {j} {k}\n"));
+            }
+        }
+    }
+    let n = m - 1;
+    let at = |i: usize, j: usize, k: usize| (k * m + j) * m + i;
+    text.push_str(&format!("CELLS {} {}\n", n * n * n, 9 * n * n * n));
+    for k in 0..n {
+        for j in 0..n {
+            for i in 0..n {
+                let c = [
+                    at(i, j, k),
+                    at(i + 1, j, k),
+                    at(i + 1, j + 1, k),
+                    at(i, j + 1, k),
+                    at(i, j, k + 1),
+                    at(i + 1, j, k + 1),
+                    at(i + 1, j + 1, k + 1),
+                    at(i, j + 1, k + 1),
+                ];
+                text.push_str(&format!("8 {}\n", c.map(|x| x.to_string()).join(" ")));
+            }
+        }
+    }
+    text.push_str(&format!(
+        "CELL_TYPES {}\n{}",
+        n * n * n,
+        "12\n".repeat(n * n * n)
+    ));
+    let dir = tempfile::tempdir().expect("tempdir");
+    std::fs::write(dir.path().join("cube.vtk"), text).expect("mesh");
+    std::fs::write(
+        dir.path().join("m.toml"),
+        "[[group]]\nselect = { all_boundary = true }\nmotion = \"fixed\"\n",
+    )
+    .expect("spec");
+    let args = [
+        "morph",
+        "cube.vtk",
+        "-o",
+        "dry.vtu",
+        "--motion",
+        "m.toml",
+        "--dry-run",
+    ];
+    let o = run(dir.path(), &args);
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(0), "{stderr}");
+    assert!(
+        stderr.contains("a dense RBF fit of 4058 sources"),
+        "{stderr}"
+    );
+    assert!(
+        stderr.contains("--method rbf-msa") && stderr.contains("--greedy"),
+        "{stderr}"
+    );
+    // Greedy selection or RBF-MSA: no such note.
+    let o = run(dir.path(), &[&args[..], &["--greedy", "1e-3"]].concat());
+    assert!(!String::from_utf8_lossy(&o.stderr).contains("dense RBF fit"));
+}
