@@ -247,8 +247,20 @@ impl MotionSpec {
                 "line {line}: {word} is not a number a motion can use"
             )));
         }
-        let spec: MotionSpec = toml::from_str(text)
-            .map_err(|e| MorphError::Spec(e.to_string().trim_end().to_string()))?;
+        let spec: MotionSpec = toml::from_str(text).map_err(|e| {
+            // The group the error is in: the `[[group]]` headers before it.
+            let group = e.span().map(|at| {
+                text[..at.start.min(text.len())]
+                    .lines()
+                    .filter(|l| l.trim_start().starts_with("[[group]]"))
+                    .count()
+            });
+            let message = e.to_string().trim_end().to_string();
+            MorphError::Spec(match group {
+                Some(g) if g > 0 => format!("group {g}: {message}"),
+                _ => message,
+            })
+        })?;
         for (g, group) in spec.groups.iter().enumerate() {
             let s = &group.select;
             let chosen = [
@@ -892,8 +904,8 @@ mod tests {
                 ["line 3", "missing field `origin`"],
             ),
             (
-                "[[group]]\nselect = { all_boundary = true }\nmotion = { rotate = { axis = [0, 0, 1], origin = [0, 0, 0], angle = 10 } }\n",
-                ["line 3", "unknown field `angle`"],
+                "[[group]]\nselect = { all_boundary = true }\nmotion = \"fixed\"\n[[group]]\nselect = { all_boundary = true }\nmotion = { rotate = { axis = [0, 0, 1], origin = [0, 0, 0], angle = 10 } }\n",
+                ["group 2: TOML parse error at line 6", "unknown field `angle`"],
             ),
             (
                 "[[group]]\nselect = { all_boundary = true }\nmotion = { translate = [0.1, 0] }\n",
