@@ -329,3 +329,48 @@ fn vtk_reads_what_we_write() {
         assert_vtk_agrees(what, back, v);
     }
 }
+
+/// Issue 17: real Fluent versions end binary sections as `End of Binary Section
+/// 3012)` with several blanks before the number; such a file reads as the one with one
+/// blank does.
+#[test]
+fn binary_section_ends_with_any_blanks_read_alike() {
+    let registry = Registry::default();
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+    let mesh = registry
+        .read(&root.join("examples/hole3d/block_with_cavity.msh"), None)
+        .expect("gmsh");
+    let dir = tempfile::tempdir().expect("tempdir");
+    let one = dir.path().join("one.cas");
+    registry
+        .write(
+            &mesh,
+            &one,
+            Some("fluent"),
+            &WriteOptions::new().with("format", "binary"),
+        )
+        .expect("write");
+    let bytes = std::fs::read(&one).expect("read back");
+    let marker = b"End of Binary Section ";
+    let mut wide = Vec::with_capacity(bytes.len() + 64);
+    let mut i = 0;
+    let mut replaced = 0;
+    while i < bytes.len() {
+        if bytes[i..].starts_with(marker) {
+            wide.extend_from_slice(b"End of Binary Section   ");
+            i += marker.len();
+            replaced += 1;
+        } else {
+            wide.push(bytes[i]);
+            i += 1;
+        }
+    }
+    assert!(replaced >= 3, "{replaced} binary sections");
+    let three = dir.path().join("three.cas");
+    std::fs::write(&three, &wide).expect("write");
+    let a = registry.read(&one, None).expect("one blank");
+    let b = registry.read(&three, None).expect("three blanks");
+    assert_eq!(a.points(), b.points());
+    assert_eq!(a.cell_counts(), b.cell_counts());
+    assert_eq!(a.points().len(), mesh.points().len());
+}

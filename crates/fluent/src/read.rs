@@ -242,19 +242,32 @@ impl<'a> Scanner<'a> {
     }
 
     /// Skip a binary section's remains up to and past `End of Binary Section N)`.
+    /// Fluent writes any run of blanks before the number (`End of Binary Section
+    /// 3012)` and `End of Binary Section   3012)` are both real), so the marker is the
+    /// phrase, blanks, then the section's own number.
     fn skip_binary(&mut self, section: u32) -> Result<(), FormatError> {
-        let marker = format!("End of Binary Section {section}");
-        let rest = &self.data[self.pos..];
-        match memchr::memmem::find(rest, marker.as_bytes()) {
-            Some(at) => {
-                self.pos += at + marker.len();
-                self.expect(b')', Some(section))
+        const PHRASE: &[u8] = b"End of Binary Section";
+        let wanted = section.to_string();
+        let mut from = self.pos;
+        while let Some(at) = memchr::memmem::find(&self.data[from..], PHRASE) {
+            let mut p = from + at + PHRASE.len();
+            while self.data.get(p).is_some_and(|b| *b == b' ' || *b == b'\t') {
+                p += 1;
             }
-            None => Err(self.error(
-                Some(section),
-                format!("binary section without its end marker {marker:?}"),
-            )),
+            let digits = self.data[p..]
+                .iter()
+                .take_while(|b| b.is_ascii_digit())
+                .count();
+            if &self.data[p..p + digits] == wanted.as_bytes() {
+                self.pos = p + digits;
+                return self.expect(b')', Some(section));
+            }
+            from = p;
         }
+        Err(self.error(
+            Some(section),
+            format!("binary section without its end marker \"End of Binary Section {section})\""),
+        ))
     }
 
     fn binary_u32(&mut self, section: u32, count: usize) -> Result<&'a [u8], FormatError> {
