@@ -148,9 +148,15 @@ pub fn check_input(path: &Path) -> Result<(), FileError> {
     if path == Path::new("-") {
         return Ok(());
     }
+    regular_metadata(path).map(|_| ())
+}
+
+/// The metadata of the regular file `path` names (symlinks followed); a FIFO,
+/// device, folder or socket is an error.
+fn regular_metadata(path: &Path) -> Result<std::fs::Metadata, FileError> {
     let meta = std::fs::metadata(path).map_err(|e| FileError::new(path, FileErrorKind::Io(e)))?;
     match Kind::of(&meta) {
-        Kind::Regular => Ok(()),
+        Kind::Regular => Ok(meta),
         kind => Err(FileError::new(
             path,
             FileErrorKind::NotAFile(KindName(kind)),
@@ -169,9 +175,7 @@ impl Outputs {
         if path == Path::new("-") {
             return Ok(());
         }
-        check_input(path)?;
-        let meta =
-            std::fs::metadata(path).map_err(|e| FileError::new(path, FileErrorKind::Io(e)))?;
+        let meta = regular_metadata(path)?;
         let id = FileId::of(path, &meta);
         if !self.replaceable.contains(&id) {
             if let Some(p) = self
