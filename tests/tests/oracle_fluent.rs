@@ -374,3 +374,59 @@ fn binary_section_ends_with_any_blanks_read_alike() {
     assert_eq!(a.cell_counts(), b.cell_counts());
     assert_eq!(a.points().len(), mesh.points().len());
 }
+
+/// Issue 17: GAMBIT writes boundary faces with `c0 = 0` and their cell as `c1`
+/// (nodes ordered so the normal points out of the domain). Such a file reads as the
+/// same mesh as the usual orientation, with VTK's cells and positive volumes.
+#[test]
+fn gambit_boundary_faces_with_c0_zero_orient_from_c1() {
+    let registry = Registry::default();
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+    let mesh = registry
+        .read(&root.join("examples/hole3d/block_with_cavity.msh"), None)
+        .expect("gmsh");
+    let dir = tempfile::tempdir().expect("tempdir");
+    let usual = dir.path().join("usual.cas");
+    registry
+        .write(
+            &mesh,
+            &usual,
+            Some("fluent"),
+            &WriteOptions::new().with("format", "ascii"),
+        )
+        .expect("write");
+    // Turn every boundary face (a face line ending in c1 = 0) around.
+    let text = std::fs::read_to_string(&usual).expect("read back");
+    let mut turned = 0;
+    let gambit: String = text
+        .lines()
+        .map(|line| {
+            let words: Vec<&str> = line.split_whitespace().collect();
+            let is_face = words.len() >= 5
+                && words.iter().all(|w| u32::from_str_radix(w, 16).is_ok())
+                && words.last() == Some(&"0");
+            if !is_face {
+                return format!("{line}\n");
+            }
+            turned += 1;
+            // Triangle faces (the writer's face type 3): n0 n1 n2 c0 c1.
+            let (nodes, cells) = words.split_at(words.len() - 2);
+            let mut nodes = nodes.to_vec();
+            nodes.reverse();
+            format!("{} 0 {}\n", nodes.join(" "), cells[0])
+        })
+        .collect();
+    assert!(turned > 500, "{turned} boundary faces turned");
+    let gambit_path = dir.path().join("gambit.cas");
+    std::fs::write(&gambit_path, &gambit).expect("write");
+    let a = registry.read(&usual, None).expect("usual");
+    let b = registry.read(&gambit_path, None).expect("c0 = 0 faces");
+    assert_eq!(a.points(), b.points());
+    assert_eq!(cell_counts(&a), cell_counts(&b));
+    assert_eq!(zone_cells(&a), zone_cells(&b));
+    let Some(python) = oracle_python() else {
+        return;
+    };
+    let vtk = oracle(&python, "fluent", std::slice::from_ref(&gambit_path));
+    assert_vtk_agrees("c0 = 0 faces", &b, entry(&vtk, &gambit_path));
+}

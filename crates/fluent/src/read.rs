@@ -659,7 +659,7 @@ impl Reader<'_> {
                 nodes.clear();
                 nodes.extend((0..n).map(|i| le_u32(b, i)));
                 let (c0, c1) = (le_u32(b, n), le_u32(b, n + 1));
-                self.check_face(index, &nodes, c0, Some(at))?;
+                let (c0, c1) = self.check_face(index, &mut nodes, c0, c1, Some(at))?;
                 self.mesh.faces.push(&nodes, c0, c1);
             }
         } else {
@@ -678,7 +678,7 @@ impl Reader<'_> {
                 }
                 let c0 = self.s.hex(index, "a cell index")?;
                 let c1 = self.s.hex(index, "a cell index")?;
-                self.check_face(index, &nodes, c0, None)?;
+                let (c0, c1) = self.check_face(index, &mut nodes, c0, c1, None)?;
                 self.mesh.faces.push(&nodes, c0, c1);
             }
         }
@@ -695,19 +695,27 @@ impl Reader<'_> {
         self.close(index)
     }
 
+    /// Checks a face and returns its `(c0, c1)` in Fluent's usual orientation.
+    /// GAMBIT writes boundary faces with `c0 = 0` and the cell as `c1`; such a face
+    /// is turned around (nodes reversed, cells swapped), which keeps its normal
+    /// pointing into `c0` by the right-hand rule, as vtkFLUENTReader reads it.
     fn check_face(
         &self,
         index: u32,
-        nodes: &[u32],
+        nodes: &mut [u32],
         c0: u32,
+        c1: u32,
         at: Option<usize>,
-    ) -> Result<(), FormatError> {
+    ) -> Result<(u32, u32), FormatError> {
         let message = if nodes.contains(&0) {
             "a face refers to node 0 (indices start at 1)"
+        } else if c0 == 0 && c1 == 0 {
+            "a face with no cell on either side"
         } else if c0 == 0 {
-            "a face without its c0 cell"
+            nodes.reverse();
+            return Ok((c1, 0));
         } else {
-            return Ok(());
+            return Ok((c0, c1));
         };
         Err(match at {
             Some(p) => self.s.byte_error(index, p, message),
