@@ -98,12 +98,20 @@ pub(crate) fn run(registry: &Registry, job: &Job) -> anyhow::Result<ExitCode> {
                 let mut run = crate::new_run();
                 run.input(file)?;
                 let id = run.output(&output)?;
-                let mesh =
-                    registry.read_into_run(&mut run, file, job.from.as_deref(), &read_options)?;
+                let converted = registry.convert_into_run(
+                    &mut run,
+                    file,
+                    job.from.as_deref(),
+                    &read_options,
+                    id,
+                    Some(to),
+                    &options,
+                )?;
+                let mesh = converted.mesh;
                 crate::print_warnings(&mut run);
                 crate::note_surface(registry, &mesh, &output, Some(to));
-                registry.stage(&mesh, &mut run, id, Some(to), &options)?;
                 run.commit()?;
+                crate::note_left_out(file, &output, &converted.left_out);
                 Ok(Done {
                     input: file.display().to_string(),
                     output: output.display().to_string(),

@@ -394,11 +394,13 @@ fn convert(
     let mut run = new_run();
     run.input(input)?;
     let out = run.output(output)?;
-    let mesh = registry.read_into_run(&mut run, input, from, &read_options)?;
+    let converted =
+        registry.convert_into_run(&mut run, input, from, &read_options, out, to, &options)?;
+    let mesh = converted.mesh;
     print_warnings(&mut run);
     note_surface(registry, &mesh, output, to);
-    registry.stage(&mesh, &mut run, out, to, &options)?;
     run.commit()?;
+    note_left_out(input, output, &converted.left_out);
     if output != Path::new("-") {
         say!(
             "{} -> {}: {} points, {} cells",
@@ -409,6 +411,19 @@ fn convert(
         );
     }
     Ok(ExitCode::SUCCESS)
+}
+
+/// Say what a conversion left out of its output (a deck's cards a mesh does not
+/// hold), so that nothing is dropped without a word.
+pub(crate) fn note_left_out(input: &Path, output: &Path, left_out: &[String]) {
+    if !left_out.is_empty() {
+        say!(
+            "note: {}: not in {} (records a mesh does not hold): {}",
+            input.display(),
+            output.display(),
+            left_out.join(", ")
+        );
+    }
 }
 
 #[derive(Serialize)]

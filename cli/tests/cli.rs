@@ -424,3 +424,42 @@ fn the_readmes_first_command_works_as_written() {
     assert!(described.contains("points     14"), "{described}");
     assert!(described.contains("hexahedron 1"), "{described}");
 }
+
+/// Issue 17: a deck converted to a mesh format says which of its cards the mesh
+/// cannot hold; converted to a deck, it keeps them and says nothing of the kind.
+#[test]
+fn conversion_says_what_the_output_leaves_out() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let deck = fixtures().join("cards.bdf");
+    let vtu = dir.path().join("cards.vtu");
+    let out = bin()
+        .arg("convert")
+        .arg(&deck)
+        .arg(&vtu)
+        .output()
+        .expect("run");
+    assert_eq!(out.status.code(), Some(0));
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        stderr.contains("not in")
+            && stderr.contains("CELAS2 1")
+            && stderr.contains("FORCE 2")
+            && stderr.contains("MAT1 1")
+            && stderr.contains("PBAR 1"),
+        "{stderr}"
+    );
+    let bdf = dir.path().join("cards.bdf");
+    let out = bin()
+        .args(["convert", "-O", "field=free"])
+        .arg(&deck)
+        .arg(&bdf)
+        .output()
+        .expect("run");
+    assert_eq!(out.status.code(), Some(0));
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(!stderr.contains("not in"), "{stderr}");
+    let text = std::fs::read_to_string(&bdf).expect("written");
+    assert!(text.starts_with("$ A small SOL 101 deck") || text.contains("SOL 101"));
+    assert!(text.contains("CQUADR,11,1,2,5,6,3"), "{text}");
+    assert!(text.contains("CELAS2  13      1000."), "{text}");
+}

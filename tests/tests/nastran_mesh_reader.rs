@@ -131,3 +131,45 @@ fn parallel_reader_on_a_large_deck_and_its_errors() {
         .is_some_and(|r| r.starts_with(|c: char| c.is_ascii_digit()));
     assert!(located, "{err}");
 }
+
+/// Issue 17: a CROD, CTUBE or CVISC card holds a second element in fields 6-9
+/// (COSMIC NASTRAN's format), and a CONM2 may share its id with an element. Both
+/// readers give every element, with its own nodes.
+#[test]
+fn two_elements_on_one_card_and_mass_ids_apart() {
+    let deck = meshmorph_tests::root().join("fixtures/two_per_card.bdf");
+    let model = read_bulk_data_file(&deck).expect("card model");
+    let elements: Vec<(&str, u64, Option<u64>, Vec<u64>)> = model
+        .elements
+        .iter()
+        .map(|e| (e.kind.name(), e.id, e.pid, e.nodes.clone()))
+        .collect();
+    assert_eq!(
+        elements,
+        vec![
+            ("CROD", 60, Some(5), vec![1, 11]),
+            ("CROD", 61, Some(6), vec![2, 12]),
+            ("CTUBE", 70, Some(7), vec![1, 2]),
+            ("CTUBE", 71, Some(7), vec![11, 12]),
+            ("CVISC", 80, Some(8), vec![1, 12]),
+            ("CTRIA3", 20, Some(1), vec![1, 2, 12]),
+            ("CONM2", 20, None, vec![1]),
+        ]
+    );
+    let fast = read_mesh_file(&deck).expect("mesh").mesh;
+    assert_same(
+        "two per card",
+        &fast,
+        &bulk_data_to_mesh(&model).expect("mesh"),
+    );
+    let counts = fast.cell_counts();
+    assert_eq!(counts[&CellType::Line], 5);
+    assert_eq!(counts[&CellType::Vertex], 1);
+    // Written back, each element is a card of its own, and reads as the same.
+    let mut text = Vec::new();
+    write_bulk_data(&model, &mut text, FieldFormat::Small).expect("write");
+    let back = meshmorph_nastran::read_bulk_data(&text, None).expect("read back");
+    assert_eq!(back.elements, model.elements);
+    let text = String::from_utf8(text).expect("utf-8");
+    assert_eq!(text.lines().filter(|l| l.starts_with("CROD")).count(), 2);
+}

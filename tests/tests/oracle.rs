@@ -372,3 +372,102 @@ fn vtk_files_vtk_writes_read_like_pyvista() {
         }
     }
 }
+
+/// The names of a deck's bulk data cards, in file order (continuations and
+/// comments skipped).
+fn card_names(text: &str) -> Vec<String> {
+    let upper = text.to_ascii_uppercase();
+    let bulk = upper
+        .find("BEGIN BULK")
+        .map_or(upper.as_str(), |at| &upper[at..]);
+    bulk.lines()
+        .skip_while(|l| l.starts_with("BEGIN"))
+        .filter(|l| !l.is_empty() && !l.starts_with(['$', '+', '*', ' ', '\t', ',']))
+        .map(|l| {
+            let end = l.find([',', ' ', '\t']).unwrap_or(l.len()).min(8);
+            l[..end].trim_end_matches('*').to_string()
+        })
+        .filter(|n| n != "ENDDATA" && n != "BEGIN")
+        .collect()
+}
+
+/// Issue 17: `convert deck.bdf out.bdf [-O field=...]` keeps every card of the deck,
+/// in its order, with its executive and case control: pyNastran counts the same
+/// cards in both, and finds the same nodes.
+#[test]
+fn deck_to_deck_keeps_every_card_in_order() {
+    let Some(python) = oracle_python() else {
+        return;
+    };
+    let registry = Registry::default();
+    let dir = tempfile::tempdir().expect("tempdir");
+    let mut decks = vec![
+        root().join("fixtures/cards.bdf"),
+        root().join("fixtures/bracket.bdf"),
+        root().join("fixtures/coords.bdf"),
+        root().join("fixtures/plate_spcd.bdf"),
+    ];
+    decks.extend(corpus_decks());
+    let mut written = Vec::new();
+    for (i, deck) in decks.iter().enumerate() {
+        for field in ["small", "large", "free"] {
+            let out = dir.path().join(format!("deck{i}_{field}.bdf"));
+            let mut run = meshmorph_io::Outputs::new();
+            let id = run.output(&out).expect("output");
+            let converted = registry
+                .convert_into_run(
+                    &mut run,
+                    deck,
+                    None,
+                    &Default::default(),
+                    id,
+                    None,
+                    &WriteOptions::new().with("field", field),
+                )
+                .unwrap_or_else(|e| panic!("{}: {e}", deck.display()));
+            run.commit().expect("commit");
+            assert!(converted.left_out.is_empty(), "{:?}", converted.left_out);
+            let before = std::fs::read_to_string(deck).expect("deck");
+            let after = std::fs::read_to_string(&out).expect("written");
+            // Cards split over INCLUDEs are inlined: compare the main file's own
+            // cards only when it has no INCLUDE.
+            if !before.to_ascii_uppercase().contains("INCLUDE") {
+                assert_eq!(
+                    card_names(&after),
+                    card_names(&before),
+                    "{} ({field}): cards in order",
+                    deck.display()
+                );
+            }
+            if before.contains("CEND") {
+                assert!(after.contains("CEND"), "{}: case control", deck.display());
+            }
+            written.push((deck.clone(), out));
+        }
+    }
+    let paths: Vec<PathBuf> = decks
+        .iter()
+        .cloned()
+        .chain(written.iter().map(|(_, o)| o.clone()))
+        .collect();
+    let answers = oracle(&python, "nastran", &paths);
+    for (deck, out) in &written {
+        let a = entry(&answers, deck);
+        let b = entry(&answers, out);
+        // A deck without ENDDATA (bulk data to INCLUDE) is written with one.
+        let cards = |v: &serde_json::Value| {
+            let mut c = v["card_count"].as_object().expect("card counts").clone();
+            c.remove("ENDDATA");
+            c
+        };
+        assert_eq!(
+            cards(a),
+            cards(b),
+            "{} -> {}: pyNastran's card counts",
+            deck.display(),
+            out.display()
+        );
+        assert_eq!(a["nodes"], b["nodes"], "{}: nodes", out.display());
+    }
+    eprintln!("{} decks rewritten in 3 field formats", decks.len());
+}

@@ -46,9 +46,16 @@ fn assert_same(what: &str, a: &Mesh, b: &Mesh, rel: f64, fields: bool) {
     ) {
         assert_eq!(x, y, "{what}: polyhedron faces");
     }
+    // A CONM2 (a vertex cell in a deck) has no property: compare the others'.
     let pid = |m: &Mesh| {
+        let vertex: Vec<bool> = m
+            .cells()
+            .iter()
+            .flat_map(|b| std::iter::repeat_n(b.cell_type() == CellType::Vertex, b.len()))
+            .collect();
         m.cell_field("property_id").map(|f| {
             (0..f.entities())
+                .filter(|&i| !vertex[i])
                 .map(|i| f.values.get_f64(i))
                 .collect::<Vec<_>>()
         })
@@ -144,6 +151,7 @@ fn vtp_surface_meshes() {
 #[test]
 fn nastran_all_three_field_formats() {
     let nastran_types = [
+        CellType::Vertex,
         CellType::Line,
         CellType::Triangle,
         CellType::Triangle6,

@@ -40,6 +40,10 @@ pub struct ReadNotes {
     /// What the reader let pass but a user should hear of: a structure real files
     /// omit legitimately (a deck's ENDDATA). A strict reading takes each as an error.
     pub warnings: Vec<String>,
+    /// What the file holds that the mesh does not (a deck's loads, properties and
+    /// other cards, as `NAME count`): a conversion to another format leaves them
+    /// out, and says so.
+    pub left_out: Vec<String>,
 }
 
 /// Format-specific options, `key=value` pairs from the command line (`-O field=large`
@@ -208,6 +212,20 @@ pub trait MeshFormat: Send + Sync {
             path: Some(path),
             data: &data,
         })
+    }
+
+    /// Write the file at `path`, of this format, again in this format with
+    /// `options`, keeping what a mesh cannot hold (a deck's loads, properties and
+    /// case control). `None`: the format has no such path, and the mesh read from
+    /// the file is written instead.
+    fn rewrite(
+        &self,
+        path: &std::path::Path,
+        out: &mut dyn Write,
+        options: &WriteOptions,
+    ) -> Option<Result<(), FormatError>> {
+        let _ = (path, out, options);
+        None
     }
 
     fn write(

@@ -114,7 +114,7 @@ impl MeshFormat for GltfFormat {
             mesh,
             meshmorph_core::ReadNotes {
                 files,
-                warnings: Vec::new(),
+                ..Default::default()
             },
         ))
     }

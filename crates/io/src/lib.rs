@@ -232,9 +232,62 @@ impl Registry {
         format: Option<&str>,
         options: &ReadOptions,
     ) -> Result<Mesh, IoError> {
+        Ok(self.read_noted_into_run(run, path, format, options)?.0)
+    }
+
+    /// Convert `path` to the output `id` of `run`: read as [`Registry::read_into_run`]
+    /// does, then written in the output's format. A file converted to its own format
+    /// is rewritten by the format when it can ([`MeshFormat::rewrite`]: a deck keeps
+    /// every card); else the mesh is written, and what the file held besides it
+    /// (`NAME count`) is returned, for the caller to say.
+    #[allow(clippy::too_many_arguments)]
+    pub fn convert_into_run(
+        &self,
+        run: &mut Outputs,
+        path: &Path,
+        from: Option<&str>,
+        read_options: &ReadOptions,
+        id: OutputId,
+        to: Option<&str>,
+        options: &WriteOptions,
+    ) -> Result<Converted, IoError> {
+        let (mesh, source, left_out) = self.read_noted_into_run(run, path, from, read_options)?;
+        let out_path = run.path(id).to_path_buf();
+        let target = self.detect_write(&out_path, to)?;
+        if source == Some(target.info().name) && read_options.is_empty() {
+            let mut rewrote = None;
+            run.stage(id, |w| match target.rewrite(path, w, options) {
+                Some(done) => {
+                    rewrote = Some(());
+                    done
+                }
+                None => target.write(&mesh, w, options),
+            })
+            .map_err(|e| IoError::Format(e.in_file(&out_path)))?;
+            if rewrote.is_some() {
+                return Ok(Converted {
+                    mesh,
+                    left_out: Vec::new(),
+                });
+            }
+        } else {
+            self.stage(&mesh, run, id, to, options)?;
+        }
+        Ok(Converted { mesh, left_out })
+    }
+
+    /// [`Registry::read_into_run`], with the format read and the file's
+    /// [`ReadNotes::left_out`](meshmorph_core::ReadNotes).
+    fn read_noted_into_run(
+        &self,
+        run: &mut Outputs,
+        path: &Path,
+        format: Option<&str>,
+        options: &ReadOptions,
+    ) -> Result<(Mesh, Option<&'static str>, Vec<String>), IoError> {
         run.input(path)?;
         if path == Path::new("-") {
-            return self.read_with(path, format, options);
+            return Ok((self.read_with(path, format, options)?, None, Vec::new()));
         }
         let head = read_head(path)?;
         let f = self.detect_read(path, &head, format)?;
@@ -254,7 +307,7 @@ impl Registry {
             }
             run.warn(path, warning);
         }
-        Ok(mesh)
+        Ok((mesh, Some(f.info().name), notes.left_out))
     }
 
     /// Write `mesh` to `path` (`-` for standard output) atomically, as a run of its
@@ -289,6 +342,15 @@ impl Registry {
         run.stage(id, |w| f.write(mesh, w, options))
             .map_err(|e| IoError::Format(e.in_file(&path)))
     }
+}
+
+/// A conversion's mesh, and what its file held that the output leaves out.
+#[derive(Debug)]
+pub struct Converted {
+    pub mesh: Mesh,
+    /// `NAME count` per kind of record the output lacks (a deck's loads and
+    /// properties in a VTU file); empty when the file was rewritten whole.
+    pub left_out: Vec<String>,
 }
 
 /// Write one file through `body`, as a run of its own (see [`Outputs`]): checked,

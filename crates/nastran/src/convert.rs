@@ -37,7 +37,7 @@ pub fn cell_type_of(kind: ElementKind, nodes: usize) -> CellType {
         Cpenta => CellType::Wedge,
         Chexa if quadratic => CellType::Hexahedron20,
         Chexa => CellType::Hexahedron,
-        Cbar | Cbeam | Crod | Conrod => CellType::Line,
+        Cbar | Cbeam | Crod | Ctube | Cvisc | Conrod => CellType::Line,
         Conm2 => CellType::Vertex,
     }
 }
@@ -355,6 +355,7 @@ fn element_kind_for(cell_type: CellType) -> Option<ElementKind> {
         Pyramid | Pyramid13 => ElementKind::Cpyram,
         Wedge | Wedge15 => ElementKind::Cpenta,
         Hexahedron | Hexahedron20 => ElementKind::Chexa,
+        Vertex => ElementKind::Conm2,
         _ => return None,
     })
 }
@@ -383,7 +384,22 @@ pub fn mesh_to_bulk_data(mesh: &Mesh) -> Result<BulkData, ToBulkError> {
             (1..=mesh.cell_count() as u64).collect()
         }
     };
-    check_unique("element", &element_ids)?;
+    // Vertex cells become CONM2s, whose ids are apart from the elements'.
+    let mut mass_ids = Vec::new();
+    let mut other_ids = Vec::with_capacity(element_ids.len());
+    let mut cell = 0;
+    for block in mesh.cells() {
+        let ids = &element_ids[cell..cell + block.len()];
+        if block.cell_type() == CellType::Vertex {
+            mass_ids.extend_from_slice(ids);
+        } else {
+            other_ids.extend_from_slice(ids);
+        }
+        cell += block.len();
+    }
+    check_unique("element", &other_ids)?;
+    check_unique("CONM2", &mass_ids)?;
+    drop((mass_ids, other_ids));
     let pid_field = mesh.cell_field(names::PROPERTY_ID);
     // Pure bulk data (no BEGIN BULK): a file to INCLUDE from a deck's case control.
     let grids = mesh

@@ -8,10 +8,14 @@
 //!   continuations; columns past 72 ignored; `$` comments; `BEGIN BULK` optional
 //!   (the text before it is kept verbatim as the header); `ENDDATA`; `INCLUDE`
 //!   relative to the including file, quoted, split over lines.
-//! - Cards modelled: GRID, CORD1R/C/S, CORD2R/C/S, CBAR, CBEAM, CROD, CONROD,
-//!   CTRIA3, CTRIA6, CTRIAR, CQUAD4, CQUAD8, CQUADR, CSHEAR, CTETRA, CPYRAM, CPENTA,
-//!   CHEXA, CONM2, PSHELL, PSOLID, MAT1, SPC, SPC1, SPCD. Every other card is kept
-//!   verbatim in [`BulkData::unsupported`] and written back as it was.
+//! - Cards modelled: GRID, CORD1R/C/S, CORD2R/C/S, CBAR, CBEAM, CROD, CTUBE, CVISC,
+//!   CONROD, CTRIA3, CTRIA6, CTRIAR, CQUAD4, CQUAD8, CQUADR, CSHEAR, CTETRA, CPYRAM,
+//!   CPENTA, CHEXA, CONM2, PSHELL, PSOLID, MAT1, SPC, SPC1, SPCD. Every other card
+//!   (scalar elements CELAS/CDAMP/CMASS among them) is kept verbatim in
+//!   [`BulkData::unsupported`] and written back as it was, in the deck's order
+//!   ([`BulkData::order`]); a conversion to a mesh format names what it leaves out.
+//! - CROD, CTUBE and CVISC may hold a second element in fields 6-9 (COSMIC
+//!   NASTRAN's format); CONM2 ids are apart from element ids, as in Nastran.
 //! - Reading gives located errors (`deck.bdf:812: CHEXA 1034: field 5: expected an
 //!   integer, found "1.5"`), never a panic.
 //! - The f06 displacement table writer is in [`f06`].
@@ -58,6 +62,16 @@ fn mesh_of(read: MeshRead, path: Option<&Path>) -> Result<Mesh, FormatError> {
         .into());
     }
     Ok(read.mesh)
+}
+
+fn field_format(options: &WriteOptions) -> Result<FieldFormat, FormatError> {
+    Ok(
+        match options.choice("field", &["small", "large", "free"], "small")? {
+            "large" => FieldFormat::Large,
+            "free" => FieldFormat::Free,
+            _ => FieldFormat::Small,
+        },
+    )
 }
 
 /// The registry entry for Nastran bulk data.
@@ -124,6 +138,7 @@ impl MeshFormat for NastranFormat {
         options.check_known_read(&INFO)?;
         let mut read = read_mesh_file(path)?;
         let notes = meshmorph_core::ReadNotes {
+            left_out: read.left_out(),
             files: std::mem::take(&mut read.files)
                 .into_iter()
                 .skip(1)
@@ -133,6 +148,32 @@ impl MeshFormat for NastranFormat {
         Ok((mesh_of(read, Some(path))?, notes))
     }
 
+    /// Deck to deck: every card in the deck's order, INCLUDEs inlined; modelled
+    /// cards in the asked field format, the others as they were written.
+    fn rewrite(
+        &self,
+        path: &Path,
+        out: &mut dyn Write,
+        options: &WriteOptions,
+    ) -> Option<Result<(), FormatError>> {
+        Some((|| {
+            options.check_known(&INFO)?;
+            let format = field_format(options)?;
+            let mut model = read_bulk_data_file(path)?;
+            if options.choice("deck", &["full", "bulk"], "full")? == "full" {
+                if model.header.is_empty() {
+                    model.header = vec!["CEND".to_string()];
+                }
+                model.begin_bulk = true;
+            } else {
+                model.header.clear();
+                model.begin_bulk = false;
+            }
+            write_bulk_data(&model, out, format)?;
+            Ok(())
+        })())
+    }
+
     fn write(
         &self,
         mesh: &Mesh,
@@ -140,11 +181,7 @@ impl MeshFormat for NastranFormat {
         options: &WriteOptions,
     ) -> Result<(), FormatError> {
         options.check_known(&INFO)?;
-        let format = match options.choice("field", &["small", "large", "free"], "small")? {
-            "large" => FieldFormat::Large,
-            "free" => FieldFormat::Free,
-            _ => FieldFormat::Small,
-        };
+        let format = field_format(options)?;
         let mut model =
             mesh_to_bulk_data(mesh).map_err(|e| FormatError::Unsupported(e.to_string()))?;
         if options.choice("deck", &["full", "bulk"], "full")? == "full" {

@@ -24,8 +24,9 @@ use crate::model::{Coord, CoordDefinition, ElementKind};
 use std::io::BufReader;
 
 use crate::reader::{
-    find_begin_bulk, parse_cord1, parse_cord2, parse_element_nodes, parse_grid, parse_spc1,
-    read_deck_bytes, read_deck_file, read_deck_range, read_line, Card, CardSink, READ_BUFFER,
+    element_starts, find_begin_bulk, parse_cord1, parse_cord2, parse_element_nodes, parse_grid,
+    parse_spc1, read_deck_bytes, read_deck_file, read_deck_range, read_line, Card, CardSink,
+    READ_BUFFER,
 };
 
 /// A mesh and the counts of the cards it did not use.
@@ -34,6 +35,9 @@ pub struct MeshRead {
     pub mesh: Mesh,
     /// Cards kept by the card model but not part of a mesh, by name.
     pub unsupported: BTreeMap<String, usize>,
+    /// Cards the card model holds as types but a mesh does not (PSHELL, PSOLID,
+    /// MAT1, SPCD), by name.
+    pub modelled_apart: BTreeMap<String, usize>,
     /// Every file read: the deck first, then its INCLUDEs (empty for a deck read
     /// from memory without a path).
     pub files: Vec<std::path::PathBuf>,
@@ -41,20 +45,42 @@ pub struct MeshRead {
     pub warnings: Vec<String>,
 }
 
+impl MeshRead {
+    /// The mesh of a card model, with the model's counts and notes.
+    fn of_model(model: crate::BulkData) -> Result<MeshRead, NastranError> {
+        let mesh = crate::bulk_data_to_mesh(&model)?;
+        let modelled_apart = [
+            ("MAT1", model.mat1s.len()),
+            ("PSHELL", model.pshells.len()),
+            ("PSOLID", model.psolids.len()),
+            ("SPCD", model.spcds.len()),
+        ]
+        .into_iter()
+        .filter(|&(_, n)| n > 0)
+        .map(|(k, n)| (k.to_string(), n))
+        .collect();
+        Ok(MeshRead {
+            mesh,
+            unsupported: model.unsupported_counts(),
+            modelled_apart,
+            files: model.files.0,
+            warnings: model.warnings.0,
+        })
+    }
+
+    /// What the deck holds that the mesh does not, as `NAME count`, by name.
+    pub fn left_out(&self) -> Vec<String> {
+        let mut all = self.unsupported.clone();
+        all.extend(self.modelled_apart.iter().map(|(k, &n)| (k.clone(), n)));
+        all.iter().map(|(k, n)| format!("{k} {n}")).collect()
+    }
+}
+
 /// Read a deck file as a mesh. Large files are read in parallel: the bulk data is
 /// cut into byte ranges that each begin at a card, each range is lexed on its own
 /// thread, and the pieces are joined in file order.
 pub fn read_mesh_file(path: &Path) -> Result<MeshRead, NastranError> {
-    read_mesh_file_fast(path).or_else(|_| {
-        let model = crate::read_bulk_data_file(path)?;
-        let mesh = crate::bulk_data_to_mesh(&model)?;
-        Ok(MeshRead {
-            mesh,
-            unsupported: model.unsupported_counts(),
-            files: model.files.0.clone(),
-            warnings: model.warnings.0.clone(),
-        })
-    })
+    read_mesh_file_fast(path).or_else(|_| MeshRead::of_model(crate::read_bulk_data_file(path)?))
 }
 
 /// One range of a deck read: its sink and whether it met ENDDATA.
@@ -182,16 +208,7 @@ pub fn read_mesh(data: &[u8], path: Option<&Path>) -> Result<MeshRead, NastranEr
         read.warnings = info.warnings;
         Ok(read)
     });
-    fast.or_else(|_| {
-        let model = crate::read_bulk_data(data, path)?;
-        let mesh = crate::bulk_data_to_mesh(&model)?;
-        Ok(MeshRead {
-            mesh,
-            unsupported: model.unsupported_counts(),
-            files: model.files.0.clone(),
-            warnings: model.warnings.0.clone(),
-        })
-    })
+    fast.or_else(|_| MeshRead::of_model(crate::read_bulk_data(data, path)?))
 }
 
 /// Ids to indices: a table while ids are dense, a hash map once they are not.
@@ -268,6 +285,7 @@ struct MeshSink {
     by_pid: BTreeMap<u64, Vec<usize>>,
     spc: BTreeMap<u64, Vec<u64>>,
     unsupported: BTreeMap<String, usize>,
+    modelled_apart: BTreeMap<String, usize>,
 }
 
 /// Append `more` to `to`, growing `to` by exactly what is needed (a large buffer
@@ -353,44 +371,18 @@ impl CardSink for MeshSink {
             }
             name => match ElementKind::from_name(name) {
                 Some(kind) => {
-                    let (id, pid, nodes) = parse_element_nodes(card, kind)?;
-                    let cell = self.element_count;
-                    self.element_count += 1;
-                    let all = &nodes[..kind.max_nodes()];
-                    let used = if all.iter().all(|&n| n != 0) {
-                        all
-                    } else {
-                        &all[..kind.allowed_nodes()[0]]
-                    };
-                    let cell_type = cell_type_of(kind, used.len());
-                    if self.blocks.last().is_none_or(|b| b.cell_type != cell_type) {
-                        self.blocks.push(Block {
-                            cell_type,
-                            connectivity: Vec::new(),
-                            ids: Vec::new(),
-                        });
-                    }
-                    let block = self
-                        .blocks
-                        .last_mut()
-                        .ok_or_else(|| unlocated(ErrorKind::InvalidMesh("no block".into())))?;
-                    match vtk_order(cell_type) {
-                        Some(order) => block
-                            .connectivity
-                            .extend(order.iter().map(|&k| used[k] as usize)),
-                        None => block.connectivity.extend(used.iter().map(|&n| n as usize)),
-                    }
-                    block.ids.push(id);
-                    self.pids.push(pid.map_or(0, |p| p as i64));
-                    if let Some(p) = pid {
-                        self.by_pid.entry(p).or_default().push(cell);
+                    for &shift in element_starts(card, kind)? {
+                        self.element(card, kind, shift)?;
                     }
                 }
                 None => {
                     // PSHELL, PSOLID, MAT1 and SPCD are modelled but not part of a mesh.
-                    if !matches!(name, "PSHELL" | "PSOLID" | "MAT1" | "SPCD") {
-                        *self.unsupported.entry(name.to_string()).or_default() += 1;
-                    }
+                    let counts = if matches!(name, "PSHELL" | "PSOLID" | "MAT1" | "SPCD") {
+                        &mut self.modelled_apart
+                    } else {
+                        &mut self.unsupported
+                    };
+                    *counts.entry(name.to_string()).or_default() += 1;
                 }
             },
         }
@@ -399,6 +391,47 @@ impl CardSink for MeshSink {
 }
 
 impl MeshSink {
+    fn element(
+        &mut self,
+        card: &Card<'_>,
+        kind: ElementKind,
+        shift: usize,
+    ) -> Result<(), NastranError> {
+        let (id, pid, nodes) = parse_element_nodes(card, kind, shift)?;
+        let cell = self.element_count;
+        self.element_count += 1;
+        let all = &nodes[..kind.max_nodes()];
+        let used = if all.iter().all(|&n| n != 0) {
+            all
+        } else {
+            &all[..kind.allowed_nodes()[0]]
+        };
+        let cell_type = cell_type_of(kind, used.len());
+        if self.blocks.last().is_none_or(|b| b.cell_type != cell_type) {
+            self.blocks.push(Block {
+                cell_type,
+                connectivity: Vec::new(),
+                ids: Vec::new(),
+            });
+        }
+        let block = self
+            .blocks
+            .last_mut()
+            .ok_or_else(|| unlocated(ErrorKind::InvalidMesh("no block".into())))?;
+        match vtk_order(cell_type) {
+            Some(order) => block
+                .connectivity
+                .extend(order.iter().map(|&k| used[k] as usize)),
+            None => block.connectivity.extend(used.iter().map(|&n| n as usize)),
+        }
+        block.ids.push(id);
+        self.pids.push(pid.map_or(0, |p| p as i64));
+        if let Some(p) = pid {
+            self.by_pid.entry(p).or_default().push(cell);
+        }
+        Ok(())
+    }
+
     /// Join the next piece of the same deck. Its cell blocks are kept as they are
     /// (a run of one type may then be two blocks): copying connectivity would hold
     /// it twice at the peak. The other arrays are joined one at a time, each source
@@ -415,6 +448,7 @@ impl MeshSink {
             by_pid,
             spc,
             unsupported,
+            modelled_apart,
         } = other;
         let point_shift = self.points.len();
         let cell_shift = self.element_count;
@@ -437,6 +471,9 @@ impl MeshSink {
         for (name, n) in unsupported {
             *self.unsupported.entry(name).or_default() += n;
         }
+        for (name, n) in modelled_apart {
+            *self.modelled_apart.entry(name).or_default() += n;
+        }
     }
 
     fn finish(&mut self) -> Result<MeshRead, NastranError> {
@@ -451,6 +488,7 @@ impl MeshSink {
             by_pid,
             spc,
             unsupported,
+            modelled_apart,
             ..
         } = sink;
         let mut index = IdMap::default();
@@ -459,17 +497,23 @@ impl MeshSink {
                 return Err(unlocated(ErrorKind::DuplicateGrid { id, first_line: 0 }));
             }
         }
-        let mut elements = IdMap::default();
+        // Vertex cells are CONM2s, whose ids are apart from the elements'.
+        let (mut elements, mut masses) = (IdMap::default(), IdMap::default());
         let mut count = 0;
         for b in &blocks {
+            let ids = if b.cell_type == CellType::Vertex {
+                &mut masses
+            } else {
+                &mut elements
+            };
             for &id in &b.ids {
-                if !elements.insert(id, count, count + 1) {
+                if !ids.insert(id, count, count + 1) {
                     return Err(unlocated(ErrorKind::DuplicateElement { id, first_line: 0 }));
                 }
                 count += 1;
             }
         }
-        drop(elements);
+        drop((elements, masses));
         if !coords.is_empty() || !local.is_empty() {
             let defs: Vec<(u64, crate::model::CoordKind, &CoordDefinition)> = coords
                 .iter()
@@ -541,6 +585,7 @@ impl MeshSink {
         Ok(MeshRead {
             mesh,
             unsupported,
+            modelled_apart,
             files: Vec::new(),
             warnings: Vec::new(),
         })

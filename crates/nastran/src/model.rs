@@ -92,12 +92,14 @@ pub enum ElementKind {
     Cbar,
     Cbeam,
     Crod,
+    Ctube,
+    Cvisc,
     Conrod,
     Conm2,
 }
 
 impl ElementKind {
-    pub const ALL: [ElementKind; 16] = [
+    pub const ALL: [ElementKind; 18] = [
         ElementKind::Ctria3,
         ElementKind::Ctria6,
         ElementKind::Ctriar,
@@ -112,6 +114,8 @@ impl ElementKind {
         ElementKind::Cbar,
         ElementKind::Cbeam,
         ElementKind::Crod,
+        ElementKind::Ctube,
+        ElementKind::Cvisc,
         ElementKind::Conrod,
         ElementKind::Conm2,
     ];
@@ -133,6 +137,8 @@ impl ElementKind {
             Cbar => "CBAR",
             Cbeam => "CBEAM",
             Crod => "CROD",
+            Ctube => "CTUBE",
+            Cvisc => "CVISC",
             Conrod => "CONROD",
             Conm2 => "CONM2",
         }
@@ -156,10 +162,28 @@ impl ElementKind {
             "CBAR" => Cbar,
             "CBEAM" => Cbeam,
             "CROD" => Crod,
+            "CTUBE" => Ctube,
+            "CVISC" => Cvisc,
             "CONROD" => Conrod,
             "CONM2" => Conm2,
             _ => return None,
         })
+    }
+
+    /// Whether a card may hold a second element in fields 6-9 (`CROD 60 5 1 11 61
+    /// 6 2 12` is CRODs 60 and 61), as COSMIC NASTRAN defined these cards.
+    pub fn two_per_card(self) -> bool {
+        matches!(
+            self,
+            ElementKind::Crod | ElementKind::Ctube | ElementKind::Cvisc
+        )
+    }
+
+    /// Whether the card's id is in the mass elements' id space rather than the
+    /// elements': a CONM2 may share its id with an element, as in Nastran and
+    /// pyNastran.
+    pub fn is_mass(self) -> bool {
+        matches!(self, ElementKind::Conm2)
     }
 
     /// Whether field 2 is a property id (CONROD has G1 there, CONM2 G).
@@ -179,7 +203,7 @@ impl ElementKind {
             Cpyram => 13,
             Cpenta => 15,
             Chexa => 20,
-            Cbar | Cbeam | Crod | Conrod => 2,
+            Cbar | Cbeam | Crod | Ctube | Cvisc | Conrod => 2,
             Conm2 => 1,
         }
     }
@@ -197,7 +221,7 @@ impl ElementKind {
             Chexa => &[8, 20],
             Ctria3 | Ctriar => &[3],
             Cquad4 | Cquadr | Cshear => &[4],
-            Cbar | Cbeam | Crod | Conrod => &[2],
+            Cbar | Cbeam | Crod | Ctube | Cvisc | Conrod => &[2],
             Conm2 => &[1],
         }
     }
@@ -323,12 +347,42 @@ pub struct BulkData {
     pub spc1s: Vec<Spc1>,
     pub spcds: Vec<Spcd>,
     pub unsupported: Vec<RawCard>,
+    /// The cards in the order the deck gave them (INCLUDEs in place), as indices
+    /// into the lists above; empty for a model not read from a deck, which is
+    /// written list by list. Not part of the model's value.
+    pub order: CardOrder,
     /// The files the deck was read from: the main file first, then INCLUDEs in the
     /// order met. Not part of the model's value.
     pub files: SourceFiles,
     /// What the reader let pass but a user should hear of (a deck without
     /// ENDDATA). Not part of the model's value.
     pub warnings: Warnings,
+}
+
+/// Which list of [`BulkData`] a card is in.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum CardList {
+    Grid,
+    Coord,
+    Element,
+    Pshell,
+    Psolid,
+    Mat1,
+    Spc,
+    Spcd,
+    Spc1,
+    Unsupported,
+}
+
+/// The order of a deck's cards: (list, index in it) per card. Compares equal to
+/// any other.
+#[derive(Debug, Clone, Default)]
+pub struct CardOrder(pub Vec<(CardList, u32)>);
+
+impl PartialEq for CardOrder {
+    fn eq(&self, _: &Self) -> bool {
+        true
+    }
 }
 
 /// A reader's warnings; compares equal to any other.
@@ -352,6 +406,21 @@ impl PartialEq for SourceFiles {
 }
 
 impl BulkData {
+    /// How many cards the lists hold (a CORD1 card of two systems counts twice,
+    /// as in [`BulkData::order`]).
+    pub fn card_count(&self) -> usize {
+        self.grids.len()
+            + self.coords.len()
+            + self.elements.len()
+            + self.pshells.len()
+            + self.psolids.len()
+            + self.mat1s.len()
+            + self.spcs.len()
+            + self.spcds.len()
+            + self.spc1s.len()
+            + self.unsupported.len()
+    }
+
     /// Counts of unmodelled cards by name, sorted by name.
     pub fn unsupported_counts(&self) -> std::collections::BTreeMap<String, usize> {
         let mut counts = std::collections::BTreeMap::new();

@@ -654,6 +654,10 @@ pub(crate) struct ModelSink {
     pub(crate) model: BulkData,
     grid_lines: HashMap<u64, u64>,
     element_lines: HashMap<u64, u64>,
+    /// CONM2 ids: their own id space.
+    mass_lines: HashMap<u64, u64>,
+    /// How many cards of each list `model.order` holds.
+    ordered: [usize; 10],
 }
 
 impl CardSink for ModelSink {
@@ -666,6 +670,31 @@ impl CardSink for ModelSink {
     }
 
     fn card(&mut self, card: &Card<'_>) -> Result<(), NastranError> {
+        self.model_card(card)?;
+        // The lists that grew hold this card (a CORD1 card may add two systems).
+        let m = &mut self.model;
+        let lengths = [
+            (CardList::Grid, m.grids.len()),
+            (CardList::Coord, m.coords.len()),
+            (CardList::Element, m.elements.len()),
+            (CardList::Pshell, m.pshells.len()),
+            (CardList::Psolid, m.psolids.len()),
+            (CardList::Mat1, m.mat1s.len()),
+            (CardList::Spc, m.spcs.len()),
+            (CardList::Spcd, m.spcds.len()),
+            (CardList::Spc1, m.spc1s.len()),
+            (CardList::Unsupported, m.unsupported.len()),
+        ];
+        for (seen, (list, len)) in self.ordered.iter_mut().zip(lengths) {
+            m.order.0.extend((*seen..len).map(|k| (list, k as u32)));
+            *seen = len;
+        }
+        Ok(())
+    }
+}
+
+impl ModelSink {
+    fn model_card(&mut self, card: &Card<'_>) -> Result<(), NastranError> {
         let origin = card.origin();
         let m = &mut self.model;
         match card.name {
@@ -719,22 +748,35 @@ impl CardSink for ModelSink {
             "SPC1" => m.spc1s.push(parse_spc1(card, origin)?),
             name => match ElementKind::from_name(name) {
                 Some(kind) => {
-                    let (id, pid, nodes) = parse_element_nodes(card, kind)?;
-                    if let Some(&first_line) = self.element_lines.get(&id) {
-                        return Err(
-                            card.error(None, ErrorKind::DuplicateElement { id, first_line })
-                        );
+                    for &shift in element_starts(card, kind)? {
+                        let (id, pid, nodes) = parse_element_nodes(card, kind, shift)?;
+                        let lines = if kind.is_mass() {
+                            &mut self.mass_lines
+                        } else {
+                            &mut self.element_lines
+                        };
+                        if let Some(&first_line) = lines.get(&id) {
+                            return Err(
+                                card.error(None, ErrorKind::DuplicateElement { id, first_line })
+                            );
+                        }
+                        lines.insert(id, origin.line);
+                        let first_node = if kind.has_pid() { 3 } else { 2 };
+                        // A card of two elements has nothing after their nodes.
+                        let extra = if kind.two_per_card() {
+                            Vec::new()
+                        } else {
+                            card.rest(first_node + kind.max_nodes())
+                        };
+                        m.elements.push(Element {
+                            kind,
+                            id,
+                            pid,
+                            nodes: nodes[..kind.max_nodes()].to_vec(),
+                            extra,
+                            origin,
+                        });
                     }
-                    self.element_lines.insert(id, origin.line);
-                    let first_node = if kind.has_pid() { 3 } else { 2 };
-                    m.elements.push(Element {
-                        kind,
-                        id,
-                        pid,
-                        nodes: nodes[..kind.max_nodes()].to_vec(),
-                        extra: card.rest(first_node + kind.max_nodes()),
-                        origin,
-                    });
                 }
                 None => m.unsupported.push(RawCard {
                     name: name.to_string(),
@@ -1021,18 +1063,33 @@ pub(crate) fn parse_spc1(card: &Card, origin: Origin) -> Result<Spc1, NastranErr
     })
 }
 
-/// EID, PID and the node fields (0 where blank) of an element card, without
-/// allocating; corner nodes are required, Nastran lets any midside node be left out.
+/// Where the elements of a card start: field 1, and field 5 too when a card that
+/// may hold two elements has a second one there.
+pub(crate) fn element_starts(
+    card: &Card,
+    kind: ElementKind,
+) -> Result<&'static [usize], NastranError> {
+    Ok(if kind.two_per_card() && card.opt_id(5)?.is_some() {
+        &[0, 4]
+    } else {
+        &[0]
+    })
+}
+
+/// EID, PID and the node fields (0 where blank) of the element whose EID is in
+/// field `1 + shift` of a card, without allocating; corner nodes are required,
+/// Nastran lets any midside node be left out.
 pub(crate) fn parse_element_nodes(
     card: &Card,
     kind: ElementKind,
+    shift: usize,
 ) -> Result<(u64, Option<u64>, [u64; 20]), NastranError> {
-    let id = card.id(1)?;
+    let id = card.id(1 + shift)?;
     let (pid, first_node) = if kind.has_pid() {
         // A blank PID defaults to the EID (MSC's rule for elements).
-        (Some(card.opt_id(2)?.unwrap_or(id)), 3)
+        (Some(card.opt_id(2 + shift)?.unwrap_or(id)), 3 + shift)
     } else {
-        (None, 2)
+        (None, 2 + shift)
     };
     let mut nodes = [0u64; 20];
     // Fields past the card's last are blank: stop there (a CHEXA8 has 12 fewer).

@@ -80,74 +80,41 @@ pub fn write_bulk_data(
     if model.begin_bulk || !model.header.is_empty() {
         writeln!(w.out, "BEGIN BULK")?;
     }
-    for c in &model.coords {
-        w.coord(c)?;
-    }
-    for g in &model.grids {
-        w.start();
-        w.id(g.id);
-        w.zero_blank(g.cp);
-        for &x in &g.position {
-            w.real(x);
+    if model.order.0.len() == model.card_count() {
+        // A deck read from a file: its cards in its order.
+        let mut i = 0;
+        while i < model.order.0.len() {
+            let (list, k) = model.order.0[i];
+            // A CORD1 card that defined two systems is written as one again.
+            if let (CardList::Coord, Some(&(CardList::Coord, next))) =
+                (list, model.order.0.get(i + 1))
+            {
+                let (a, b) = (&model.coords[k as usize], &model.coords[next as usize]);
+                if w.coord1_pair(a, b)? {
+                    i += 2;
+                    continue;
+                }
+            }
+            w.card(model, list, k as usize)?;
+            i += 1;
         }
-        w.zero_blank(g.cd);
-        w.opt_int(g.ps);
-        w.opt_int(g.seid);
-        w.flush("GRID")?;
-    }
-    for e in &model.elements {
-        w.start();
-        w.id(e.id);
-        if let Some(p) = e.pid {
-            w.id(p);
+    } else {
+        for (list, len) in [
+            (CardList::Coord, model.coords.len()),
+            (CardList::Grid, model.grids.len()),
+            (CardList::Element, model.elements.len()),
+            (CardList::Pshell, model.pshells.len()),
+            (CardList::Psolid, model.psolids.len()),
+            (CardList::Mat1, model.mat1s.len()),
+            (CardList::Spc, model.spcs.len()),
+            (CardList::Spcd, model.spcds.len()),
+            (CardList::Spc1, model.spc1s.len()),
+            (CardList::Unsupported, model.unsupported.len()),
+        ] {
+            for k in 0..len {
+                w.card(model, list, k)?;
+            }
         }
-        for &n in &e.nodes {
-            w.zero_blank(n);
-        }
-        w.fields.extend(e.extra.iter().cloned());
-        w.flush(e.kind.name())?;
-    }
-    for p in &model.pshells {
-        w.start();
-        w.id(p.pid);
-        w.opt_id(p.mid1);
-        w.opt_real(p.thickness);
-        w.fields.extend(p.extra.iter().cloned());
-        w.flush("PSHELL")?;
-    }
-    for p in &model.psolids {
-        w.start();
-        w.id(p.pid);
-        w.id(p.mid);
-        w.fields.extend(p.extra.iter().cloned());
-        w.flush("PSOLID")?;
-    }
-    for m in &model.mat1s {
-        w.start();
-        w.id(m.mid);
-        w.opt_real(m.e);
-        w.opt_real(m.g);
-        w.opt_real(m.nu);
-        w.fields.extend(m.extra.iter().cloned());
-        w.flush("MAT1")?;
-    }
-    for s in &model.spcs {
-        w.constraints("SPC", s.sid, &s.constraints)?;
-    }
-    for s in &model.spcds {
-        w.constraints("SPCD", s.sid, &s.constraints)?;
-    }
-    for s in &model.spc1s {
-        w.start();
-        w.id(s.sid);
-        w.fields.push(OwnedValue::Int(s.components));
-        for &g in &s.grids {
-            w.id(g);
-        }
-        w.flush("SPC1")?;
-    }
-    for c in &model.unsupported {
-        writeln!(w.out, "{}", c.text)?;
     }
     writeln!(w.out, "ENDDATA")
 }
@@ -160,6 +127,87 @@ struct CardWriter<'a> {
 }
 
 impl CardWriter<'_> {
+    /// Card `k` of a list of the model.
+    fn card(&mut self, model: &BulkData, list: CardList, k: usize) -> io::Result<()> {
+        let w = self;
+        match list {
+            CardList::Coord => w.coord(&model.coords[k])?,
+            CardList::Grid => {
+                let g = &model.grids[k];
+                w.start();
+                w.id(g.id);
+                w.zero_blank(g.cp);
+                for &x in &g.position {
+                    w.real(x);
+                }
+                w.zero_blank(g.cd);
+                w.opt_int(g.ps);
+                w.opt_int(g.seid);
+                w.flush("GRID")?;
+            }
+            CardList::Element => {
+                let e = &model.elements[k];
+                w.start();
+                w.id(e.id);
+                if let Some(p) = e.pid {
+                    w.id(p);
+                }
+                for &n in &e.nodes {
+                    w.zero_blank(n);
+                }
+                w.fields.extend(e.extra.iter().cloned());
+                w.flush(e.kind.name())?;
+            }
+            CardList::Pshell => {
+                let p = &model.pshells[k];
+                w.start();
+                w.id(p.pid);
+                w.opt_id(p.mid1);
+                w.opt_real(p.thickness);
+                w.fields.extend(p.extra.iter().cloned());
+                w.flush("PSHELL")?;
+            }
+            CardList::Psolid => {
+                let p = &model.psolids[k];
+                w.start();
+                w.id(p.pid);
+                w.id(p.mid);
+                w.fields.extend(p.extra.iter().cloned());
+                w.flush("PSOLID")?;
+            }
+            CardList::Mat1 => {
+                let m = &model.mat1s[k];
+                w.start();
+                w.id(m.mid);
+                w.opt_real(m.e);
+                w.opt_real(m.g);
+                w.opt_real(m.nu);
+                w.fields.extend(m.extra.iter().cloned());
+                w.flush("MAT1")?;
+            }
+            CardList::Spc => {
+                let s = &model.spcs[k];
+                w.constraints("SPC", s.sid, &s.constraints)?;
+            }
+            CardList::Spcd => {
+                let s = &model.spcds[k];
+                w.constraints("SPCD", s.sid, &s.constraints)?;
+            }
+            CardList::Spc1 => {
+                let s = &model.spc1s[k];
+                w.start();
+                w.id(s.sid);
+                w.fields.push(OwnedValue::Int(s.components));
+                for &g in &s.grids {
+                    w.id(g);
+                }
+                w.flush("SPC1")?;
+            }
+            CardList::Unsupported => writeln!(w.out, "{}", model.unsupported[k].text)?,
+        }
+        Ok(())
+    }
+
     fn start(&mut self) {
         self.fields.clear();
     }
@@ -224,6 +272,32 @@ impl CardWriter<'_> {
             }
         };
         self.flush(&name)
+    }
+
+    /// Two CORD1 systems of one card, as that card; `false` (nothing written) when
+    /// they are not from one card.
+    fn coord1_pair(&mut self, a: &Coord, b: &Coord) -> io::Result<bool> {
+        let same_card = a.origin.file == b.origin.file && a.origin.line == b.origin.line;
+        let (
+            CoordDefinition::Grids { g1, g2, g3 },
+            CoordDefinition::Grids {
+                g1: h1,
+                g2: h2,
+                g3: h3,
+            },
+        ) = (&a.definition, &b.definition)
+        else {
+            return Ok(false);
+        };
+        if !same_card || a.kind != b.kind || a.origin.line == 0 {
+            return Ok(false);
+        }
+        self.start();
+        for id in [a.id, *g1, *g2, *g3, b.id, *h1, *h2, *h3] {
+            self.id(id);
+        }
+        self.flush(&format!("CORD1{}", a.kind.letter()))?;
+        Ok(true)
     }
 
     /// Write the card in `fields` (trailing blanks dropped).
