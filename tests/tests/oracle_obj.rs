@@ -89,3 +89,62 @@ fn obj_we_write_loads_in_vtk_and_vtk_obj_loads_in_ours() {
     assert_eq!(Some(ours.cell_count() as u64), made["cells"].as_u64());
     assert_eq!(Some(ours.points().len() as u64), made["points"].as_u64());
 }
+
+/// Issue 17: every `v` record is a point of its own, in file order, as meshio reads
+/// an OBJ file. A cube written with its own four vertices per face (the seams an
+/// exporter writes where normals or texture coordinates differ): 24 points, not 8.
+#[test]
+fn every_vertex_record_is_a_point_as_meshio_reads_it() {
+    let Some(python) = oracle_python() else {
+        return;
+    };
+    let corners = |k: usize| [(k & 1) as f64, ((k >> 1) & 1) as f64, ((k >> 2) & 1) as f64];
+    let faces = [
+        [0, 2, 3, 1],
+        [4, 5, 7, 6],
+        [0, 1, 5, 4],
+        [2, 6, 7, 3],
+        [0, 4, 6, 2],
+        [1, 3, 7, 5],
+    ];
+    let mut text = String::from("# a cube with a seam on every edge\n");
+    for f in &faces {
+        for &k in f {
+            let p = corners(k);
+            text.push_str(&format!("v {} {} {}\nvn 0 0 1\n", p[0], p[1], p[2]));
+        }
+    }
+    for (i, _) in faces.iter().enumerate() {
+        let b = 4 * i + 1;
+        text.push_str(&format!(
+            "f {}//1 {}//1 {}//1 {}//1\n",
+            b,
+            b + 1,
+            b + 2,
+            b + 3
+        ));
+    }
+    let dir = tempfile::tempdir().expect("tempdir");
+    let path = dir.path().join("seams.obj");
+    std::fs::write(&path, &text).expect("write");
+    let registry = Registry::default();
+    let ours = registry.read(&path, None).expect("read");
+    assert_eq!(ours.points().len(), 24);
+    let mi = oracle(&python, "meshio", std::slice::from_ref(&path));
+    assert_matches_meshio(
+        "seams.obj",
+        &ours,
+        entry(&mi, &path),
+        0.0,
+        MeshioSource::Vtk,
+    );
+    let merged = registry
+        .read_with(
+            &path,
+            None,
+            &meshmorph_core::ReadOptions::new().with("merge", "yes"),
+        )
+        .expect("merged");
+    assert_eq!(merged.points().len(), 8);
+    assert_eq!(merged.cell_count(), 6);
+}
