@@ -68,6 +68,9 @@ def read_pyvista(path):
         "connectivity": as_list(conn),
         "point_data": {k: as_list(mesh.point_data[k]) for k in mesh.point_data.keys()},
         "cell_data": {k: as_list(mesh.cell_data[k]) for k in mesh.cell_data.keys()},
+        # VTK's own measure of every 3D cell (0 for the others).
+        "volumes": as_list(mesh.compute_cell_sizes(length=False, area=False, volume=True)
+                           .cell_data["Volume"]),
     }
 
 

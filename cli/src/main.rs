@@ -92,6 +92,9 @@ pub(crate) fn print_warnings(run: &mut meshmorph_io::Outputs) {
     for w in run.take_warnings() {
         eprintln!("warning: {w}");
     }
+    for n in run.take_notes() {
+        say!("note: {n}");
+    }
 }
 
 #[derive(Subcommand)]

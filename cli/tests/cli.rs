@@ -463,3 +463,25 @@ fn conversion_says_what_the_output_leaves_out() {
     assert!(text.contains("CQUADR,11,1,2,5,6,3"), "{text}");
     assert!(text.contains("CELAS2  13      1000."), "{text}");
 }
+
+/// Issue 17: `info` says when composite VTK cells were split.
+#[test]
+fn info_says_composite_cells_were_split() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let path = dir.path().join("polyline.vtk");
+    std::fs::write(
+        &path,
+        "# vtk DataFile Version 4.2\np\nASCII\nDATASET UNSTRUCTURED_GRID\nPOINTS 4 double\n\
+         0 0 0 1 0 0 2 0 0 3 0 0\nCELLS 1 5\n4 0 1 2 3\nCELL_TYPES 1\n4\n",
+    )
+    .expect("write");
+    let out = bin().arg("info").arg(&path).output().expect("run");
+    assert_eq!(out.status.code(), Some(0));
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(stdout.contains("line       3"), "{stdout}");
+    assert!(
+        stderr.contains("split 1 poly-line cell as 3 lines"),
+        "{stderr}"
+    );
+}

@@ -471,3 +471,141 @@ fn deck_to_deck_keeps_every_card_in_order() {
     }
     eprintln!("{} decks rewritten in 3 field formats", decks.len());
 }
+
+/// Twelve points of a poly-line, a triangle strip and a poly-vertex, then a
+/// pentagonal prism (10 points) and a hexagonal prism (12 points) of unit height.
+fn composite_cells() -> (Vec<[f64; 3]>, Vec<(u8, Vec<usize>)>) {
+    let mut points: Vec<[f64; 3]> = (0..12)
+        .map(|k| [(k % 4) as f64, ((k / 4) % 2) as f64, (k / 8) as f64])
+        .collect();
+    let mut cells = vec![
+        (4u8, vec![0, 1, 2, 3]),
+        (6, vec![4, 5, 6, 7, 3, 2]),
+        (2, vec![8, 9, 10]),
+    ];
+    for n in [5usize, 6] {
+        let base = points.len();
+        for z in [0.0, 1.0] {
+            for k in 0..n {
+                let a = std::f64::consts::TAU * k as f64 / n as f64;
+                points.push([10.0 + n as f64 + a.cos(), a.sin(), z]);
+            }
+        }
+        cells.push((if n == 5 { 15 } else { 16 }, (base..base + 2 * n).collect()));
+    }
+    (points, cells)
+}
+
+/// Issue 17: poly-lines (4), triangle strips (6) and poly-vertices (2) are split
+/// into lines, triangles and vertices, and pentagonal and hexagonal prisms (15,
+/// 16) become polyhedra, alike in legacy `.vtk` and in `.vtu`, with their cell data
+/// repeated for each piece and the reading said; each prism has VTK's volume.
+#[test]
+fn composite_vtk_cells_are_split_alike_in_both_readers() {
+    let Some(python) = oracle_python() else {
+        return;
+    };
+    let (points, cells) = composite_cells();
+    let dir = tempfile::tempdir().expect("tempdir");
+    let coords: Vec<String> = points
+        .iter()
+        .map(|p| format!("{} {} {}", p[0], p[1], p[2]))
+        .collect();
+    let size: usize = cells.iter().map(|(_, c)| c.len() + 1).sum();
+    let mut legacy = format!(
+        "# vtk DataFile Version 4.2\ncomposite\nASCII\nDATASET UNSTRUCTURED_GRID\nPOINTS {} double\n{}\nCELLS {} {size}\n",
+        points.len(),
+        coords.join("\n"),
+        cells.len()
+    );
+    for (_, c) in &cells {
+        let ids: Vec<String> = c.iter().map(|i| i.to_string()).collect();
+        legacy.push_str(&format!("{} {}\n", c.len(), ids.join(" ")));
+    }
+    legacy.push_str(&format!("CELL_TYPES {}\n", cells.len()));
+    for (t, _) in &cells {
+        legacy.push_str(&format!("{t}\n"));
+    }
+    legacy.push_str("CELL_DATA 5\nSCALARS tag int 1\nLOOKUP_TABLE default\n1 2 3 4 5\n");
+    let conn: Vec<String> = cells
+        .iter()
+        .flat_map(|(_, c)| c.iter().map(|i| i.to_string()))
+        .collect();
+    let mut end = 0;
+    let offsets: Vec<String> = cells
+        .iter()
+        .map(|(_, c)| {
+            end += c.len();
+            end.to_string()
+        })
+        .collect();
+    let types: Vec<String> = cells.iter().map(|(t, _)| t.to_string()).collect();
+    let vtu = format!(
+        r#"<?xml version="1.0"?>
+<VTKFile type="UnstructuredGrid" version="1.0" byte_order="LittleEndian">
+<UnstructuredGrid><Piece NumberOfPoints="{}" NumberOfCells="{}">
+<Points><DataArray type="Float64" NumberOfComponents="3" format="ascii">{}</DataArray></Points>
+<CellData><DataArray type="Int32" Name="tag" format="ascii">1 2 3 4 5</DataArray></CellData>
+<Cells>
+<DataArray type="Int64" Name="connectivity" format="ascii">{}</DataArray>
+<DataArray type="Int64" Name="offsets" format="ascii">{}</DataArray>
+<DataArray type="UInt8" Name="types" format="ascii">{}</DataArray>
+</Cells></Piece></UnstructuredGrid></VTKFile>
+"#,
+        points.len(),
+        cells.len(),
+        coords.join(" "),
+        conn.join(" "),
+        offsets.join(" "),
+        types.join(" ")
+    );
+    let legacy_path = dir.path().join("composite.vtk");
+    let vtu_path = dir.path().join("composite.vtu");
+    std::fs::write(&legacy_path, legacy).expect("write");
+    std::fs::write(&vtu_path, vtu).expect("write");
+    let registry = Registry::default();
+    let a = registry.read(&legacy_path, None).expect("legacy");
+    let b = registry.read(&vtu_path, None).expect("vtu");
+    for (what, m) in [("legacy", &a), ("vtu", &b)] {
+        let counts = m.cell_counts();
+        assert_eq!(counts[&meshmorph_core::CellType::Line], 3, "{what}");
+        assert_eq!(counts[&meshmorph_core::CellType::Triangle], 4, "{what}");
+        assert_eq!(counts[&meshmorph_core::CellType::Vertex], 3, "{what}");
+        assert_eq!(counts[&meshmorph_core::CellType::Polyhedron], 2, "{what}");
+        let tag = m.cell_field("tag").expect("tag");
+        let tags: Vec<f64> = (0..m.cell_count()).map(|i| tag.values.get_f64(i)).collect();
+        assert_eq!(
+            tags,
+            [1.0, 1.0, 1.0, 2.0, 2.0, 2.0, 2.0, 3.0, 3.0, 3.0, 4.0, 5.0],
+            "{what}: cell data per piece"
+        );
+    }
+    assert_eq!(a.points(), b.points());
+    assert_eq!(a.cells(), b.cells());
+    // Each prism as a polyhedron: its volume by the divergence theorem over its
+    // faces (positive only if they face outward) is VTK's volume of the prism.
+    let pv = oracle(&python, "pyvista", std::slice::from_ref(&legacy_path));
+    let vtk_volumes = floats(&entry(&pv, &legacy_path)["volumes"]);
+    let poly = a
+        .cells()
+        .iter()
+        .find(|c| c.cell_type() == meshmorph_core::CellType::Polyhedron)
+        .expect("polyhedra");
+    let faces = poly.faces().expect("faces");
+    for (k, vtk) in [(0, vtk_volumes[3]), (1, vtk_volumes[4])] {
+        let mut volume = 0.0;
+        for f in faces.cell_faces(k) {
+            for i in 1..f.len() - 1 {
+                let (p, q, r) = (a.points()[f[0]], a.points()[f[i]], a.points()[f[i + 1]]);
+                volume += (p[0] * (q[1] * r[2] - q[2] * r[1]) - p[1] * (q[0] * r[2] - q[2] * r[0])
+                    + p[2] * (q[0] * r[1] - q[1] * r[0]))
+                    / 6.0;
+            }
+        }
+        assert!(vtk > 1.0, "VTK's prism volume {vtk}");
+        assert!(
+            (volume - vtk).abs() < 1e-9 * vtk,
+            "prism {k}: {volume} vs VTK {vtk}"
+        );
+    }
+}

@@ -44,6 +44,9 @@ pub struct ReadNotes {
     /// other cards, as `NAME count`): a conversion to another format leaves them
     /// out, and says so.
     pub left_out: Vec<String>,
+    /// What the reader did that a user should hear of but that loses nothing
+    /// (poly-lines split into segments).
+    pub notes: Vec<String>,
 }
 
 /// Format-specific options, `key=value` pairs from the command line (`-O field=large`

@@ -307,6 +307,9 @@ impl Registry {
             }
             run.warn(path, warning);
         }
+        for note in notes.notes {
+            run.note(path, note);
+        }
         Ok((mesh, Some(f.info().name), notes.left_out))
     }
 

@@ -144,6 +144,7 @@ impl MeshFormat for NastranFormat {
                 .skip(1)
                 .collect(),
             warnings: std::mem::take(&mut read.warnings),
+            notes: Vec::new(),
         };
         Ok((mesh_of(read, Some(path))?, notes))
     }

@@ -24,6 +24,27 @@ pub struct VtkCells {
     pub faces: Vec<Option<Vec<Vec<usize>>>>,
 }
 
+/// VTK's composite and prism cells, which the model holds split or as polyhedra.
+const VTK_POLY_VERTEX: u8 = 2;
+const VTK_POLY_LINE: u8 = 4;
+const VTK_TRIANGLE_STRIP: u8 = 6;
+const VTK_PENTAGONAL_PRISM: u8 = 15;
+const VTK_HEXAGONAL_PRISM: u8 = 16;
+
+/// How the reader turned a VTK cell the model has no type for into the model's
+/// cells, as a note for the user (`None`: no such cell).
+pub fn composite_note(split: &[(&str, usize, &str, usize)]) -> Option<String> {
+    let parts: Vec<String> = split
+        .iter()
+        .filter(|(_, cells, _, _)| *cells > 0)
+        .map(|(what, cells, into, pieces)| {
+            let s = if *cells == 1 { "" } else { "s" };
+            format!("{cells} {what} cell{s} as {pieces} {into}")
+        })
+        .collect();
+    (!parts.is_empty()).then(|| format!("split {}", parts.join(", ")))
+}
+
 /// Nodes per cell by VTK type id: `Some(n)` fixed, `Some(0)` variable (polygon,
 /// polyhedron), `None` for types the model does not hold.
 fn node_counts() -> [Option<usize>; 256] {
@@ -37,6 +58,112 @@ fn node_counts() -> [Option<usize>; 256] {
 }
 
 impl VtkCells {
+    /// Split poly-vertices, poly-lines and triangle strips into vertices, segments
+    /// and triangles, and turn pentagonal and hexagonal prisms into polyhedra (two
+    /// caps and a quad per side, outward as VTK lists them), since the model has
+    /// no such cells. Returns, when anything changed, the cell each new cell came
+    /// from (to repeat cell data) and a note saying what was done.
+    pub fn split_composite(&mut self) -> Option<(Vec<usize>, String)> {
+        let composite = |t: u8| {
+            matches!(
+                t,
+                VTK_POLY_VERTEX
+                    | VTK_POLY_LINE
+                    | VTK_TRIANGLE_STRIP
+                    | VTK_PENTAGONAL_PRISM
+                    | VTK_HEXAGONAL_PRISM
+            )
+        };
+        if !self.types.iter().any(|&t| composite(t)) || self.offsets.len() != self.types.len() + 1 {
+            return None;
+        }
+        let mut out = VtkCells {
+            offsets: vec![0],
+            ..VtkCells::default()
+        };
+        let mut source = Vec::with_capacity(self.types.len());
+        fn push(out: &mut VtkCells, t: u8, nodes: &[usize], faces: Option<Vec<Vec<usize>>>) {
+            out.types.push(t);
+            out.connectivity.extend_from_slice(nodes);
+            out.offsets.push(out.connectivity.len());
+            out.faces.push(faces);
+        }
+        // (cells, pieces) per kind: poly-vertex, poly-line, strip, prism.
+        let mut counts = [(0usize, 0usize); 4];
+        for (i, &t) in self.types.iter().enumerate() {
+            let cell = self
+                .connectivity
+                .get(self.offsets[i]..self.offsets[i + 1])?;
+            let before = out.types.len();
+            let kind = match t {
+                VTK_POLY_VERTEX => {
+                    for &p in cell {
+                        push(&mut out, CellType::Vertex.vtk_id(), &[p], None);
+                    }
+                    Some(0)
+                }
+                VTK_POLY_LINE => {
+                    for w in cell.windows(2) {
+                        push(&mut out, CellType::Line.vtk_id(), w, None);
+                    }
+                    Some(1)
+                }
+                VTK_TRIANGLE_STRIP => {
+                    for k in 0..cell.len().saturating_sub(2) {
+                        let tri = if k % 2 == 0 {
+                            [cell[k], cell[k + 1], cell[k + 2]]
+                        } else {
+                            [cell[k + 1], cell[k], cell[k + 2]]
+                        };
+                        push(&mut out, CellType::Triangle.vtk_id(), &tri, None);
+                    }
+                    Some(2)
+                }
+                VTK_PENTAGONAL_PRISM | VTK_HEXAGONAL_PRISM
+                    if cell.len() == 2 * (t as usize - 10) =>
+                {
+                    let n = t as usize - 10;
+                    let mut faces = vec![
+                        (0..n).rev().map(|k| cell[k]).collect::<Vec<_>>(),
+                        cell[n..].to_vec(),
+                    ];
+                    for k in 0..n {
+                        let j = (k + 1) % n;
+                        faces.push(vec![cell[k], cell[j], cell[n + j], cell[n + k]]);
+                    }
+                    push(&mut out, CellType::Polyhedron.vtk_id(), cell, Some(faces));
+                    Some(3)
+                }
+                // Anything else (a prism of the wrong size included, for the check
+                // to name) is kept as it is.
+                _ => {
+                    let faces = self.faces.get(i).cloned().flatten();
+                    push(&mut out, t, cell, faces);
+                    None
+                }
+            };
+            source.extend(std::iter::repeat_n(i, out.types.len() - before));
+            if let Some(k) = kind {
+                counts[k].0 += 1;
+                counts[k].1 += out.types.len() - before;
+            }
+        }
+        *self = out;
+        let note = composite_note(&[
+            ("poly-vertex", counts[0].0, "vertex cells", counts[0].1),
+            ("poly-line", counts[1].0, "lines", counts[1].1),
+            ("triangle strip", counts[2].0, "triangles", counts[2].1),
+            (
+                "pentagonal or hexagonal prism",
+                counts[3].0,
+                "polyhedra",
+                counts[3].1,
+            ),
+        ])
+        .unwrap_or_default();
+        Some((source, note))
+    }
+
     /// Check what the mesh model will rely on: known cell types with the right
     /// node counts and point indices in range. The message names the cell.
     pub fn check(&self, points: usize) -> Result<(), String> {
@@ -101,6 +228,8 @@ pub struct VtkGrid {
     /// A structured grid's point lattice `[ni, nj, nk]` (its cells are then
     /// [`structured_cells`]).
     pub structure: Option<[usize; 3]>,
+    /// What the reader did that a user should hear of (cells split).
+    pub notes: Vec<String>,
 }
 
 /// The cells of a structured grid of `dims` points (i fastest): hexahedra when all
@@ -367,6 +496,7 @@ impl VtkGrid {
             cell_data,
             checked: true,
             structure: mesh.structure(),
+            notes: Vec::new(),
         }
     }
 }

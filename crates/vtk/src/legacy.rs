@@ -341,8 +341,9 @@ pub fn read_legacy(data: &[u8]) -> Result<VtkGrid, FormatError> {
         return Ok(grid);
     }
     if kind == "POLYDATA" {
-        let (cells, source) = poly.into_cells_with_source().map_err(|m| cur.err(m))?;
+        let (cells, source, note) = poly.into_cells_with_source().map_err(|m| cur.err(m))?;
         grid.cells = cells;
+        grid.notes.extend(note);
         // A split poly-line or strip repeats its cell data for every piece.
         grid.cell_data = grid
             .cell_data
@@ -360,6 +361,14 @@ pub fn read_legacy(data: &[u8]) -> Result<VtkGrid, FormatError> {
             )));
         }
         grid.cells = legacy_polyhedra(types, offsets, connectivity).map_err(|m| cur.err(m))?;
+        if let Some((source, note)) = grid.cells.split_composite() {
+            grid.cell_data = grid
+                .cell_data
+                .iter()
+                .map(|f| crate::xml::expand(f, &source))
+                .collect();
+            grid.notes.push(note);
+        }
     }
     cur.pos = cells_at;
     cur.section = "CELLS";

@@ -11,6 +11,11 @@
 //! share one typed-array layer ([`array`]) and one cell layer ([`grid`]); quick-xml
 //! parses the XML structure.
 //!
+//! VTK cells the model has no type for are read as the model's cells, alike in
+//! both flavours, and the read says so: poly-vertices, poly-lines and triangle
+//! strips split into vertices, segments and triangles (cell data repeated per
+//! piece), pentagonal and hexagonal prisms as polyhedra.
+//!
 //! Ids travel as the point array `node_id` and the cell array `element_id` (Int64),
 //! so Nastran -> VTU -> Nastran keeps every id; Nastran PIDs are the cell array
 //! `property_id`. Points keep the input's order.
@@ -34,6 +39,15 @@ use meshmorph_core::{FormatError, FormatInfo, Input, Mesh, MeshFormat, WriteOpti
 pub use grid::VtkGrid;
 pub use legacy::{read_legacy, write_legacy};
 pub use xml::{read_xml, read_xml_file, write_xml, write_xml_as, XmlEncoding, XmlKind};
+
+/// The mesh of a grid, with the reader's notes.
+fn noted(mut grid: VtkGrid) -> Result<(Mesh, meshmorph_core::ReadNotes), FormatError> {
+    let notes = meshmorph_core::ReadNotes {
+        notes: std::mem::take(&mut grid.notes),
+        ..Default::default()
+    };
+    Ok((to_mesh(grid)?, notes))
+}
 
 fn to_mesh(grid: VtkGrid) -> Result<Mesh, FormatError> {
     grid.into_mesh().map_err(|m| FormatError::Parse {
@@ -72,6 +86,18 @@ impl MeshFormat for LegacyVtkFormat {
     }
     fn read(&self, input: Input<'_>) -> Result<Mesh, FormatError> {
         to_mesh(read_legacy(input.data)?)
+    }
+    fn read_path_noted(
+        &self,
+        path: &std::path::Path,
+        options: &meshmorph_core::ReadOptions,
+    ) -> Result<(Mesh, meshmorph_core::ReadNotes), FormatError> {
+        options.check_known_read(&LEGACY)?;
+        let data = meshmorph_core::files::read_input(path).map_err(|e| FormatError::Io {
+            path: Some(path.to_path_buf()),
+            source: e,
+        })?;
+        noted(read_legacy(&data)?)
     }
     fn write(
         &self,
@@ -170,6 +196,14 @@ impl MeshFormat for XmlVtkFormat {
     }
     fn read_path(&self, path: &std::path::Path) -> Result<Mesh, FormatError> {
         to_mesh(read_xml_file(path)?)
+    }
+    fn read_path_noted(
+        &self,
+        path: &std::path::Path,
+        options: &meshmorph_core::ReadOptions,
+    ) -> Result<(Mesh, meshmorph_core::ReadNotes), FormatError> {
+        options.check_known_read(self.info())?;
+        noted(read_xml_file(path)?)
     }
     fn write(
         &self,

@@ -38,14 +38,17 @@ pub struct PolySections {
 }
 
 impl PolySections {
-    /// Unstructured cells, with `source[i]` the polydata cell each came from.
-    pub fn into_cells_with_source(self) -> Result<(VtkCells, Vec<usize>), String> {
+    /// Unstructured cells, with `source[i]` the polydata cell each came from, and
+    /// a note of the cells split (`None` when none was).
+    pub fn into_cells_with_source(self) -> Result<(VtkCells, Vec<usize>, Option<String>), String> {
         let mut out = VtkCells {
             offsets: vec![0],
             ..VtkCells::default()
         };
         let mut source = Vec::new();
         let mut index = 0usize;
+        // (cells split, pieces) of poly-vertices, poly-lines and strips.
+        let mut split = [(0usize, 0usize); 3];
         let push = |out: &mut VtkCells,
                     t: CellType,
                     nodes: &[usize],
@@ -61,6 +64,9 @@ impl PolySections {
                 for &p in c {
                     push(&mut out, CellType::Vertex, &[p], index, &mut source);
                 }
+                if c.len() > 1 {
+                    split[0] = (split[0].0 + 1, split[0].1 + c.len());
+                }
                 index += 1;
             }
         }
@@ -68,6 +74,9 @@ impl PolySections {
             for c in s.cells() {
                 for w in c.windows(2) {
                     push(&mut out, CellType::Line, w, index, &mut source);
+                }
+                if c.len() > 2 {
+                    split[1] = (split[1].0 + 1, split[1].1 + c.len() - 1);
                 }
                 index += 1;
             }
@@ -94,13 +103,19 @@ impl PolySections {
                     };
                     push(&mut out, CellType::Triangle, &tri, index, &mut source);
                 }
+                split[2] = (split[2].0 + 1, split[2].1 + c.len().saturating_sub(2));
                 index += 1;
             }
         }
-        Ok((out, source))
+        let note = crate::grid::composite_note(&[
+            ("poly-vertex", split[0].0, "vertex cells", split[0].1),
+            ("poly-line", split[1].0, "lines", split[1].1),
+            ("triangle strip", split[2].0, "triangles", split[2].1),
+        ]);
+        Ok((out, source, note))
     }
 
     pub fn into_cells(self) -> Result<VtkCells, String> {
-        self.into_cells_with_source().map(|(c, _)| c)
+        self.into_cells_with_source().map(|(c, _, _)| c)
     }
 }

@@ -718,7 +718,7 @@ impl Ctx<'_> {
         &self,
         p: &PieceDesc,
         polydata: bool,
-    ) -> Result<(VtkCells, Option<Vec<usize>>), FormatError> {
+    ) -> Result<(VtkCells, Option<Vec<usize>>, Option<String>), FormatError> {
         let find_array =
             |s: Section, name: &str| p.arrays.iter().find(|a| a.section == s && a.name == name);
         if polydata {
@@ -738,10 +738,10 @@ impl Ctx<'_> {
                     *slot = Some(PolySection::from_offsets(offsets, conn));
                 }
             }
-            let (cells, src) = sections
+            let (cells, src, note) = sections
                 .into_cells_with_source()
                 .map_err(|m| err_at(self.data, 0, "PolyData", m))?;
-            return Ok((cells, Some(src)));
+            return Ok((cells, Some(src), note));
         }
         if p.cells == 0 {
             return Ok((
@@ -749,6 +749,7 @@ impl Ctx<'_> {
                     offsets: vec![0],
                     ..VtkCells::default()
                 },
+                None,
                 None,
             ));
         }
@@ -798,15 +799,16 @@ impl Ctx<'_> {
                 "offsets do not match connectivity",
             ));
         }
-        Ok((
-            VtkCells {
-                types,
-                offsets,
-                connectivity: conn,
-                faces,
-            },
-            None,
-        ))
+        let mut cells = VtkCells {
+            types,
+            offsets,
+            connectivity: conn,
+            faces,
+        };
+        Ok(match cells.split_composite() {
+            Some((source, note)) => (cells, Some(source), Some(note)),
+            None => (cells, None, None),
+        })
     }
 
     fn piece(&self, p: PieceDesc, polydata: bool) -> Result<VtkGrid, FormatError> {
@@ -824,7 +826,7 @@ impl Ctx<'_> {
         let (decoded, cells) = std::thread::scope(|scope| {
             let job = points.map(|a| scope.spawn(|| self.points(a, p.points)));
             let cells = match p.structure {
-                Some(d) => Ok((crate::grid::structured_cells(d), None)),
+                Some(d) => Ok((crate::grid::structured_cells(d), None, None)),
                 None => self.cells(&p, polydata),
             };
             let decoded = job.map(|h| {
@@ -842,8 +844,9 @@ impl Ctx<'_> {
         if let Some(points) = decoded {
             grid.points = points?;
         }
-        let (cells, source) = cells?;
+        let (cells, source, note) = cells?;
         grid.cells = cells;
+        grid.notes.extend(note);
         let at = p
             .arrays
             .iter()

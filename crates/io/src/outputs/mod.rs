@@ -139,6 +139,7 @@ pub struct Outputs {
     planned: Vec<Planned>,
     strict: bool,
     warnings: Vec<String>,
+    notes: Vec<String>,
 }
 
 /// Check that `path` names a regular file (symlinks followed) that can be read
@@ -207,6 +208,16 @@ impl Outputs {
     /// Note a read's warning, as `path: warning`.
     pub fn warn(&mut self, path: &Path, warning: String) {
         self.warnings.push(format!("{}: {warning}", path.display()));
+    }
+
+    /// Note what a read did that loses nothing but a user should hear of.
+    pub fn note(&mut self, path: &Path, note: String) {
+        self.notes.push(format!("{}: {note}", path.display()));
+    }
+
+    /// The notes since the last call.
+    pub fn take_notes(&mut self) -> Vec<String> {
+        std::mem::take(&mut self.notes)
     }
 
     /// The warnings noted since the last call.
