@@ -472,9 +472,12 @@ fn deck_to_deck_keeps_every_card_in_order() {
     eprintln!("{} decks rewritten in 3 field formats", decks.len());
 }
 
+/// Cells as (VTK type, point indices).
+type VtkCellList = Vec<(u8, Vec<usize>)>;
+
 /// Twelve points of a poly-line, a triangle strip and a poly-vertex, then a
 /// pentagonal prism (10 points) and a hexagonal prism (12 points) of unit height.
-fn composite_cells() -> (Vec<[f64; 3]>, Vec<(u8, Vec<usize>)>) {
+fn composite_cells() -> (Vec<[f64; 3]>, VtkCellList) {
     let mut points: Vec<[f64; 3]> = (0..12)
         .map(|k| [(k % 4) as f64, ((k / 4) % 2) as f64, (k / 8) as f64])
         .collect();
