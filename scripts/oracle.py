@@ -58,9 +58,16 @@ def read_pyvista(path):
     mesh = pv.read(path)
     if not isinstance(mesh, pv.UnstructuredGrid):
         mesh = mesh.cast_to_unstructured_grid()
-    types = np.asarray(mesh.celltypes)
+    types = np.asarray(mesh.celltypes).copy()
     offsets = np.asarray(mesh.offset)
-    conn = np.asarray(mesh.cell_connectivity)
+    conn = np.asarray(mesh.cell_connectivity).copy()
+    # Voxels and pixels (rectilinear and image grids cast) as the hexahedra and
+    # quads they are, in those cells' node order.
+    for voxel, cell, order in [(11, 12, [0, 1, 3, 2, 4, 5, 7, 6]), (8, 9, [0, 1, 3, 2])]:
+        for i in np.flatnonzero(types == voxel):
+            nodes = conn[offsets[i]:offsets[i + 1]]
+            conn[offsets[i]:offsets[i + 1]] = nodes[order]
+            types[i] = cell
     return {
         "points": as_list(mesh.points.astype(float)),
         "types": as_list(types),
@@ -474,6 +481,29 @@ def vtk_xml(out):
         path = os.path.join(out, f"lattice_legacy_{'binary' if binary else 'ascii'}.vtk")
         lattice.save(path, binary=binary)
         paths.append(path)
+    # A rectilinear grid and an image (its extent not starting at 0, its direction
+    # turned): .vtr / .vti in three modes, legacy RECTILINEAR_GRID / STRUCTURED_POINTS.
+    rect = pv.RectilinearGrid(np.array([0.0, 0.5, 2.0, 3.5, 4.0]), np.array([0.0, 1.0, 3.0, 3.2]),
+                              np.array([-1.0, 0.0, 2.5]))
+    image = vtk.vtkImageData()
+    image.SetExtent(2, 6, -1, 2, 0, 2)
+    image.SetOrigin(1.0, -2.0, 0.5)
+    image.SetSpacing(0.5, 2.0, 1.5)
+    image.SetDirectionMatrix(0.0, -1.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0)
+    image = pv.wrap(image)
+    for grid in (rect, image):
+        grid.point_data["temperature"] = rng.uniform(size=grid.n_points)
+        grid.cell_data["zone"] = np.arange(grid.n_cells, dtype=np.int32)
+    three_modes(vtk.vtkXMLRectilinearGridWriter, rect, "rectilinear", "vtr")
+    three_modes(vtk.vtkXMLImageDataWriter, image, "image", "vti")
+    # Legacy STRUCTURED_POINTS holds no direction nor extent: an upright image at 0.
+    upright = pv.ImageData(dimensions=(5, 4, 3), spacing=(0.5, 2.0, 1.5), origin=(1.0, -2.0, 0.5))
+    upright.point_data["temperature"] = rng.uniform(size=upright.n_points)
+    for name, grid in [("rectilinear", rect), ("image", upright)]:
+        for binary in [True, False]:
+            path = os.path.join(out, f"{name}_legacy_{'binary' if binary else 'ascii'}.vtk")
+            grid.save(path, binary=binary)
+            paths.append(path)
     return paths
 
 

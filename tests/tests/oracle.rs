@@ -336,7 +336,7 @@ fn vtk_files_vtk_writes_read_like_pyvista() {
         .filter_map(serde_json::Value::as_str)
         .map(PathBuf::from)
         .collect();
-    assert_eq!(paths.len(), 38, "files written");
+    assert_eq!(paths.len(), 48, "files written");
     let pv = oracle(&python, "pyvista", &paths);
     for path in &paths {
         let name = path.display().to_string();
@@ -345,7 +345,7 @@ fn vtk_files_vtk_writes_read_like_pyvista() {
             .unwrap_or_else(|e| panic!("{name}: {e}"));
         let theirs = entry(&pv, path);
         assert_matches_pyvista(&name, &mesh, theirs, 1e-12);
-        if name.contains("lattice") {
+        if name.contains("lattice") || name.contains("rectilinear") || name.contains("image") {
             assert_eq!(mesh.structure(), Some([5, 4, 3]), "{name}: the lattice");
         }
         for (key, fields) in [

@@ -72,6 +72,8 @@ impl Default for Registry {
                 Box::new(meshmorph_vtk::XmlVtkFormat::UNSTRUCTURED),
                 Box::new(meshmorph_vtk::XmlVtkFormat::POLYDATA),
                 Box::new(meshmorph_vtk::XmlVtkFormat::STRUCTURED),
+                Box::new(meshmorph_vtk::XmlLatticeFormat::RECTILINEAR),
+                Box::new(meshmorph_vtk::XmlLatticeFormat::IMAGE),
                 Box::new(meshmorph_vtk::LegacyVtkFormat),
                 Box::new(meshmorph_gmsh::GmshFormat),
                 Box::new(meshmorph_fluent::FluentFormat),

@@ -232,6 +232,76 @@ pub struct VtkGrid {
     pub notes: Vec<String>,
 }
 
+/// The most lattice points a file of `file_len` bytes may describe without
+/// holding them (an image's points are computed from its origin and spacing): a
+/// file asking for more is refused rather than filling memory.
+pub fn lattice_limit(file_len: usize) -> usize {
+    file_len.saturating_mul(8).max(1 << 24)
+}
+
+/// How many points a lattice of `dims` has, refused past `limit`.
+pub fn lattice_size(dims: [usize; 3], limit: usize) -> Result<usize, String> {
+    dims.iter()
+        .try_fold(1usize, |p, &d| p.checked_mul(d))
+        .filter(|&n| n <= limit)
+        .ok_or_else(|| {
+            format!(
+                "a lattice of {} x {} x {} points is more than this file can describe ({limit} at most)",
+                dims[0], dims[1], dims[2]
+            )
+        })
+}
+
+/// The points of a rectilinear grid (i fastest): every combination of the
+/// three coordinate lists.
+pub fn rectilinear_points(x: &[f64], y: &[f64], z: &[f64]) -> Vec<[f64; 3]> {
+    let mut points = Vec::with_capacity(x.len() * y.len() * z.len());
+    for &c in z {
+        for &b in y {
+            for &a in x {
+                points.push([a, b, c]);
+            }
+        }
+    }
+    points
+}
+
+/// The points of an image (VTK's `vtkImageData`, i fastest): `origin +
+/// direction * (index * spacing)`, with `index` counted from the extent's `start`
+/// and `direction` row-major.
+pub fn image_points(
+    dims: [usize; 3],
+    start: [i64; 3],
+    origin: [f64; 3],
+    spacing: [f64; 3],
+    direction: [f64; 9],
+) -> Vec<[f64; 3]> {
+    if dims.contains(&0) {
+        // No point; and no loop over the other axes, which may be huge.
+        return Vec::new();
+    }
+    let mut points = Vec::with_capacity(dims[0] * dims[1] * dims[2]);
+    for k in 0..dims[2] {
+        for j in 0..dims[1] {
+            for i in 0..dims[0] {
+                let ijk = [
+                    i as i64 + start[0],
+                    j as i64 + start[1],
+                    k as i64 + start[2],
+                ];
+                let v: [f64; 3] = std::array::from_fn(|a| ijk[a] as f64 * spacing[a]);
+                points.push(std::array::from_fn(|r| {
+                    origin[r] + (0..3).map(|c| direction[3 * r + c] * v[c]).sum::<f64>()
+                }));
+            }
+        }
+    }
+    points
+}
+
+/// The identity, VTK's default image direction.
+pub const IDENTITY: [f64; 9] = [1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0];
+
 /// The cells of a structured grid of `dims` points (i fastest): hexahedra when all
 /// three directions have more than one point, quads over the two that do, lines
 /// along the one that does.

@@ -171,12 +171,28 @@ pub fn read_legacy(data: &[u8]) -> Result<VtkGrid, FormatError> {
         .nth(1)
         .unwrap_or("")
         .to_ascii_uppercase();
-    if kind != "UNSTRUCTURED_GRID" && kind != "POLYDATA" && kind != "STRUCTURED_GRID" {
+    const KINDS: [&str; 5] = [
+        "UNSTRUCTURED_GRID",
+        "POLYDATA",
+        "STRUCTURED_GRID",
+        "RECTILINEAR_GRID",
+        "STRUCTURED_POINTS",
+    ];
+    if !KINDS.contains(&kind.as_str()) {
         return Err(cur.err(format!(
-            "DATASET {kind} is not supported (UNSTRUCTURED_GRID, STRUCTURED_GRID and POLYDATA are)"
+            "DATASET {kind} is not supported ({} are)",
+            KINDS.join(", ")
         )));
     }
+    let lattice = matches!(
+        kind.as_str(),
+        "STRUCTURED_GRID" | "RECTILINEAR_GRID" | "STRUCTURED_POINTS"
+    );
     let mut dimensions: Option<[usize; 3]> = None;
+    // RECTILINEAR_GRID's coordinate lists; STRUCTURED_POINTS' origin and spacing.
+    let mut axes: [Option<Vec<f64>>; 3] = [None, None, None];
+    let mut origin = [0.0; 3];
+    let mut spacing = [1.0; 3];
     let mut grid = VtkGrid::default();
     let mut cells: Option<(Vec<usize>, Vec<usize>)> = None;
     let mut types: Option<Vec<u8>> = None;
@@ -187,7 +203,34 @@ pub fn read_legacy(data: &[u8]) -> Result<VtkGrid, FormatError> {
         let mut words = line.split_whitespace();
         let key = words.next().unwrap_or("").to_ascii_uppercase();
         match key.as_str() {
-            "DIMENSIONS" if kind == "STRUCTURED_GRID" => {
+            "X_COORDINATES" | "Y_COORDINATES" | "Z_COORDINATES" if kind == "RECTILINEAR_GRID" => {
+                cur.section = match key.as_str() {
+                    "X_COORDINATES" => "X_COORDINATES",
+                    "Y_COORDINATES" => "Y_COORDINATES",
+                    _ => "Z_COORDINATES",
+                };
+                let axis = (key.as_bytes()[0] - b'X') as usize;
+                let n = number(&cur, words.next())?;
+                let s = scalar(&cur, words.next())?;
+                axes[axis] = Some(cur.values(s, n)?.into_f64());
+            }
+            "ORIGIN" | "SPACING" | "ASPECT_RATIO" if kind == "STRUCTURED_POINTS" => {
+                cur.section = if key == "ORIGIN" { "ORIGIN" } else { "SPACING" };
+                let mut v = [0.0; 3];
+                for x in v.iter_mut() {
+                    *x = words
+                        .next()
+                        .and_then(|w| w.parse::<f64>().ok())
+                        .filter(|x| x.is_finite())
+                        .ok_or_else(|| cur.err("expected three finite numbers"))?;
+                }
+                if key == "ORIGIN" {
+                    origin = v;
+                } else {
+                    spacing = v;
+                }
+            }
+            "DIMENSIONS" if lattice => {
                 cur.section = "DIMENSIONS";
                 let mut d = [0; 3];
                 for v in d.iter_mut() {
@@ -323,9 +366,38 @@ pub fn read_legacy(data: &[u8]) -> Result<VtkGrid, FormatError> {
             other => return Err(cur.err(format!("unknown section {other:?}"))),
         }
     }
-    if kind == "STRUCTURED_GRID" {
+    if lattice {
         cur.section = "DIMENSIONS";
-        let dims = dimensions.ok_or_else(|| cur.err("STRUCTURED_GRID without DIMENSIONS"))?;
+        let dims = dimensions.ok_or_else(|| cur.err(format!("{kind} without DIMENSIONS")))?;
+        match kind.as_str() {
+            "RECTILINEAR_GRID" => {
+                let [x, y, z] = axes;
+                let (Some(x), Some(y), Some(z)) = (x, y, z) else {
+                    return Err(cur.err("RECTILINEAR_GRID needs X_, Y_ and Z_COORDINATES"));
+                };
+                if [x.len(), y.len(), z.len()] != dims {
+                    return Err(cur.err(format!(
+                        "DIMENSIONS {} {} {} do not match coordinate lists of {}, {} and {}",
+                        dims[0],
+                        dims[1],
+                        dims[2],
+                        x.len(),
+                        y.len(),
+                        z.len()
+                    )));
+                }
+                crate::grid::lattice_size(dims, crate::grid::lattice_limit(data.len()))
+                    .map_err(|m| cur.err(m))?;
+                grid.points = crate::grid::rectilinear_points(&x, &y, &z);
+            }
+            "STRUCTURED_POINTS" => {
+                crate::grid::lattice_size(dims, crate::grid::lattice_limit(data.len()))
+                    .map_err(|m| cur.err(m))?;
+                grid.points =
+                    crate::grid::image_points(dims, [0; 3], origin, spacing, crate::grid::IDENTITY);
+            }
+            _ => {}
+        }
         if dims.iter().try_fold(1usize, |p, &d| p.checked_mul(d)) != Some(grid.points.len()) {
             return Err(cur.err(format!(
                 "DIMENSIONS {} {} {} do not match the {} points",
@@ -705,5 +777,23 @@ mod tests {
         let text = b"# vtk DataFile Version 4.2\nt\nASCII\nDATASET STRUCTURED_GRID\nDIMENSIONS 0 3 400000000000\nPOINTS 0 double\n";
         let grid = super::read_legacy(text).expect("an empty lattice");
         assert!(grid.cells.types.is_empty());
+    }
+
+    /// An image's points are computed, not read: a few bytes may not ask for 10^15
+    /// of them, and a zero dimension is an empty image, not a loop over the others.
+    #[test]
+    fn a_huge_image_is_refused_and_an_empty_one_is_empty() {
+        let text = b"# vtk DataFile Version 4.2\nt\nASCII\nDATASET STRUCTURED_POINTS\nDIMENSIONS 100000 100000 100000\nORIGIN 0 0 0\nSPACING 1 1 1\n";
+        let e = super::read_legacy(text).expect_err("too large");
+        assert!(
+            e.to_string().contains("more than this file can describe"),
+            "{e}"
+        );
+        let text = b"# vtk DataFile Version 4.2\nt\nASCII\nDATASET STRUCTURED_POINTS\nDIMENSIONS 0 3 400000000000\nORIGIN 0 0 0\nSPACING 1 1 1\n";
+        let grid = super::read_legacy(text).expect("an empty image");
+        assert!(grid.points.is_empty() && grid.cells.types.is_empty());
+        let text = b"# vtk DataFile Version 4.2\nt\nASCII\nDATASET RECTILINEAR_GRID\nDIMENSIONS 2 1 1\nX_COORDINATES 2 float\n0 1\nY_COORDINATES 1 float\n0\nZ_COORDINATES 2 float\n0 1\n";
+        let e = super::read_legacy(text).expect_err("mismatch");
+        assert!(e.to_string().contains("do not match"), "{e}");
     }
 }

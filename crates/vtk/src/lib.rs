@@ -1,8 +1,11 @@
 //! # meshmorph-vtk
 //!
 //! VTK's file formats: legacy `.vtk` (4.2 and 5.1, ASCII and binary,
-//! UNSTRUCTURED_GRID and POLYDATA) and XML `.vtu` / `.vtp` (ascii, inline base64,
-//! appended raw or base64, zlib), read and write.
+//! UNSTRUCTURED_GRID and POLYDATA) and XML `.vtu` / `.vtp` / `.vts` (ascii, inline
+//! base64, appended raw or base64, zlib), read and write; the lattice datasets
+//! (legacy STRUCTURED_GRID, RECTILINEAR_GRID, STRUCTURED_POINTS; XML `.vtr`,
+//! `.vti`) read as structured grids, an image's points computed from its origin,
+//! spacing, direction and extent (`vtkImageData`'s index-to-physical rule).
 //!
 //! Why by hand and not vtkio: vtkio 0.7 is a release candidate whose XML path fails
 //! on raw appended data (invalid UTF-8 through quick-xml) and has open bugs with VTU
@@ -227,5 +230,66 @@ impl MeshFormat for XmlVtkFormat {
             XmlKind::UnstructuredGrid => vtu_writer::write_vtu(mesh, out, enc, zlib),
             kind => write_xml_as(&VtkGrid::from_mesh(mesh), out, enc, zlib, kind),
         }
+    }
+}
+
+/// XML `.vtr` (RectilinearGrid) and `.vti` (ImageData), read as structured grids:
+/// their points computed from the coordinate lists or from the image's origin,
+/// spacing and direction, their cells from the lattice. Written as `.vts`.
+pub struct XmlLatticeFormat {
+    info: &'static FormatInfo,
+    type_attr: &'static str,
+}
+
+static VTR: FormatInfo = FormatInfo {
+    name: "vtr",
+    description: "VTK XML RectilinearGrid (read as a structured grid; write .vts)",
+    extensions: &["vtr"],
+    can_read: true,
+    can_write: false,
+    write_options: &[],
+    read_options: &[],
+    surface_only: false,
+};
+
+static VTI: FormatInfo = FormatInfo {
+    name: "vti",
+    description: "VTK XML ImageData (read as a structured grid; write .vts)",
+    extensions: &["vti"],
+    can_read: true,
+    can_write: false,
+    write_options: &[],
+    read_options: &[],
+    surface_only: false,
+};
+
+impl XmlLatticeFormat {
+    pub const RECTILINEAR: XmlLatticeFormat = XmlLatticeFormat {
+        info: &VTR,
+        type_attr: "type=\"RectilinearGrid\"",
+    };
+    pub const IMAGE: XmlLatticeFormat = XmlLatticeFormat {
+        info: &VTI,
+        type_attr: "type=\"ImageData\"",
+    };
+}
+
+impl MeshFormat for XmlLatticeFormat {
+    fn info(&self) -> &FormatInfo {
+        self.info
+    }
+    fn score(&self, head: &[u8]) -> u8 {
+        let text = String::from_utf8_lossy(&head[..head.len().min(512)]).into_owned();
+        if text.contains("<VTKFile") && text.contains(self.type_attr) {
+            100
+        } else {
+            0
+        }
+    }
+    fn read(&self, input: Input<'_>) -> Result<Mesh, FormatError> {
+        to_mesh(read_xml(input.data)?)
+    }
+    fn read_path(&self, path: &std::path::Path) -> Result<Mesh, FormatError> {
+        to_mesh(read_xml_file(path)?)
     }
 }

@@ -34,6 +34,8 @@ enum Section {
     Lines,
     Polys,
     Strips,
+    /// A RectilinearGrid piece's three coordinate lists.
+    Coordinates,
     Other,
 }
 
@@ -55,8 +57,40 @@ struct PieceDesc {
     points: usize,
     cells: usize,
     arrays: Vec<ArrayDesc>,
-    /// A StructuredGrid piece's point lattice, from its Extent.
+    /// A StructuredGrid, RectilinearGrid or ImageData piece's point lattice, from
+    /// its Extent.
     structure: Option<[usize; 3]>,
+    /// The Extent's first index on each axis (an image's points count from it).
+    start: [i64; 3],
+}
+
+/// An ImageData's geometry: its points are computed from it.
+#[derive(Debug, Clone, Copy)]
+struct Image {
+    origin: [f64; 3],
+    spacing: [f64; 3],
+    direction: [f64; 9],
+}
+
+/// The dataset types that hold a point lattice rather than cells.
+const LATTICE_TYPES: [&str; 3] = ["StructuredGrid", "RectilinearGrid", "ImageData"];
+
+/// `n` finite numbers of an attribute (`Origin="0 0 0"`).
+fn numbers<const N: usize>(text: &str) -> Option<[f64; N]> {
+    let v: Vec<f64> = text
+        .split_whitespace()
+        .map(|w| w.parse().ok().filter(|x: &f64| x.is_finite()))
+        .collect::<Option<_>>()?;
+    v.try_into().ok()
+}
+
+/// The first index of each axis of an Extent.
+fn extent_start(text: &str) -> [i64; 3] {
+    let v: Vec<i64> = text
+        .split_whitespace()
+        .filter_map(|w| w.parse().ok())
+        .collect();
+    std::array::from_fn(|a| v.get(2 * a).copied().unwrap_or(0))
 }
 
 /// The point lattice of an `Extent="x0 x1 y0 y1 z0 z1"`.
@@ -192,6 +226,7 @@ fn read_xml_from(data: &[u8], file: Option<AppendedFile<'_>>) -> Result<VtkGrid,
     let mut header = Scalar::U32;
     let mut zlib = false;
     let mut pieces: Vec<PieceDesc> = Vec::new();
+    let mut image: Option<Image> = None;
     let mut section = Section::Other;
     let mut current: Option<ArrayDesc> = None;
     // VTK writes elements inside a DataArray after its data (`<InformationKey>` for
@@ -238,14 +273,32 @@ fn read_xml_from(data: &[u8], file: Option<AppendedFile<'_>>) -> Result<VtkGrid,
                             }
                         }
                     }
+                    "ImageData" => {
+                        let get = |key: &str, default: &str| {
+                            let text = attr(e, key).unwrap_or_else(|| default.to_string());
+                            (text.clone(), key.to_string())
+                        };
+                        let bad = |(text, key): (String, String)| {
+                            err_at(data, pos, "ImageData", format!("{key} {text:?}"))
+                        };
+                        let origin = get("Origin", "0 0 0");
+                        let spacing = get("Spacing", "1 1 1");
+                        let direction = get("Direction", "1 0 0 0 1 0 0 0 1");
+                        image = Some(Image {
+                            origin: numbers(&origin.0).ok_or_else(|| bad(origin))?,
+                            spacing: numbers(&spacing.0).ok_or_else(|| bad(spacing))?,
+                            direction: numbers(&direction.0).ok_or_else(|| bad(direction))?,
+                        });
+                    }
                     "Piece" => {
                         let n = |k: &str| {
                             attr(e, k)
                                 .and_then(|v| v.trim().parse::<usize>().ok())
                                 .unwrap_or(0)
                         };
+                        let start = attr(e, "Extent").map_or([0; 3], |x| extent_start(&x));
                         let structure = match attr(e, "Extent") {
-                            Some(x) if file_type == "StructuredGrid" => {
+                            Some(x) if LATTICE_TYPES.contains(&file_type.as_str()) => {
                                 Some(extent_dims(&x).ok_or_else(|| {
                                     err_at(data, pos, "Piece", format!("Extent {x:?}"))
                                 })?)
@@ -278,6 +331,7 @@ fn read_xml_from(data: &[u8], file: Option<AppendedFile<'_>>) -> Result<VtkGrid,
                             cells,
                             arrays: Vec::new(),
                             structure,
+                            start,
                         });
                     }
                     "Points" => section = Section::Points,
@@ -288,6 +342,7 @@ fn read_xml_from(data: &[u8], file: Option<AppendedFile<'_>>) -> Result<VtkGrid,
                     "Lines" => section = Section::Lines,
                     "Polys" => section = Section::Polys,
                     "Strips" => section = Section::Strips,
+                    "Coordinates" => section = Section::Coordinates,
                     "FieldData" => section = Section::Other,
                     "DataArray" => {
                         let t = attr(e, "type").unwrap_or_default();
@@ -340,34 +395,41 @@ fn read_xml_from(data: &[u8], file: Option<AppendedFile<'_>>) -> Result<VtkGrid,
                     }
                 }
                 "Points" | "Cells" | "PointData" | "CellData" | "Verts" | "Lines" | "Polys"
-                | "Strips" | "FieldData" => section = Section::Other,
+                | "Strips" | "Coordinates" | "FieldData" => section = Section::Other,
                 _ => {}
             },
             Event::Eof => break,
             _ => {}
         }
     }
-    if file_type != "UnstructuredGrid" && file_type != "PolyData" && file_type != "StructuredGrid" {
+    let lattice = LATTICE_TYPES.contains(&file_type.as_str());
+    if file_type != "UnstructuredGrid" && file_type != "PolyData" && !lattice {
         return Err(err_at(
             data,
             0,
             "VTKFile",
             format!(
-                "type {file_type:?} is not supported (UnstructuredGrid, StructuredGrid and \
-                 PolyData are)"
+                "type {file_type:?} is not supported (UnstructuredGrid, PolyData, {} are)",
+                LATTICE_TYPES.join(", ")
             ),
         ));
     }
-    if file_type == "StructuredGrid" && (pieces.len() != 1 || pieces[0].structure.is_none()) {
+    if lattice && (pieces.len() != 1 || pieces[0].structure.is_none()) {
         return Err(err_at(
             data,
             0,
-            "StructuredGrid",
+            &file_type,
             format!(
                 "{} pieces: one piece with an Extent is supported",
                 pieces.len()
             ),
         ));
+    }
+    if lattice {
+        let limit =
+            crate::grid::lattice_limit(file.as_ref().map_or(data.len(), |f| f.end as usize));
+        crate::grid::lattice_size(pieces[0].structure.unwrap_or_default(), limit)
+            .map_err(|m| err_at(data, 0, &file_type, m))?;
     }
     // The appended block: raw or base64 bytes after the '_' marker.
     let (appended, appended_base64) = match appended_at {
@@ -399,7 +461,7 @@ fn read_xml_from(data: &[u8], file: Option<AppendedFile<'_>>) -> Result<VtkGrid,
     };
     let mut grid = VtkGrid::default();
     for piece in pieces {
-        let part = ctx.piece(piece, file_type == "PolyData")?;
+        let part = ctx.piece(piece, file_type == "PolyData", image)?;
         merge(&mut grid, part);
     }
     Ok(grid)
@@ -811,10 +873,32 @@ impl Ctx<'_> {
         })
     }
 
-    fn piece(&self, p: PieceDesc, polydata: bool) -> Result<VtkGrid, FormatError> {
+    fn piece(
+        &self,
+        p: PieceDesc,
+        polydata: bool,
+        image: Option<Image>,
+    ) -> Result<VtkGrid, FormatError> {
         let mut grid = VtkGrid::default();
         let points = p.arrays.iter().find(|a| a.section == Section::Points);
-        if points.is_none() && p.points > 0 {
+        let axes: Vec<&ArrayDesc> = p
+            .arrays
+            .iter()
+            .filter(|a| a.section == Section::Coordinates)
+            .collect();
+        if let (Some(dims), true) = (p.structure, points.is_none()) {
+            if let Some(im) = image {
+                grid.points =
+                    crate::grid::image_points(dims, p.start, im.origin, im.spacing, im.direction);
+            } else if axes.len() == 3 {
+                let mut lists = Vec::with_capacity(3);
+                for (a, &n) in axes.iter().zip(&dims) {
+                    lists.push(self.values(a, Some(n))?.into_f64());
+                }
+                grid.points = crate::grid::rectilinear_points(&lists[0], &lists[1], &lists[2]);
+            }
+        }
+        if points.is_none() && p.points > 0 && grid.points.is_empty() {
             return Err(err_at(
                 self.data,
                 0,
