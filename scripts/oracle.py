@@ -227,14 +227,24 @@ def gmsh_msh(out):
             gmsh.option.setNumber("Mesh.MeshSizeMax", 0.3)
             gmsh.model.mesh.generate(2)
         gmsh.model.mesh.setOrder(order)
-        for version in (2.2, 4.1):
+        for version in (2.2, 4.0, 4.1):
             for binary in (0, 1):
+                p = os.path.join(out, f"{shape}{order}_v{version}_{'bin' if binary else 'ascii'}.msh")
+                if version == 4.0 and binary:
+                    continue  # Gmsh writes 4.0 in ASCII only: meshio writes it below.
                 gmsh.option.setNumber("Mesh.MshFileVersion", version)
                 gmsh.option.setNumber("Mesh.Binary", binary)
-                p = os.path.join(out, f"{shape}{order}_v{version}_{'bin' if binary else 'ascii'}.msh")
                 gmsh.write(p)
                 paths.append(p)
         gmsh.finalize()
+        # Binary 4.0, as meshio writes it (from the 4.1 file: meshio takes "4" for 4.1).
+        import meshio
+        ascii41 = os.path.join(out, f"{shape}{order}_v4.1_ascii.msh")
+        binary40 = os.path.join(out, f"{shape}{order}_v4.0_bin.msh")
+        m = meshio.read(ascii41)
+        m.point_data = {}  # gmsh:dim_tags has two components, which meshio will not write
+        meshio.gmsh.write(binary40, m, fmt_version="4.0", binary=True)
+        paths.append(binary40)
     return paths
 
 

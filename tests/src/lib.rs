@@ -140,6 +140,8 @@ pub fn assert_matches_pyvista(what: &str, mesh: &Mesh, pv: &Value, rel: f64) {
 pub enum MeshioSource {
     Vtk,
     Nastran,
+    /// meshio keeps Gmsh's wedge order, which is ours.
+    Gmsh,
 }
 
 /// Compare with meshio's reading: points, and blocks by type (consecutive blocks of

@@ -100,11 +100,20 @@ fn gmsh_files_read_as_gmsh_reads_them_and_ours_open_in_gmsh() {
         .iter()
         .map(|p| PathBuf::from(p.as_str().expect("path")))
         .collect();
-    assert_eq!(generated.len(), 24, "six meshes in four variants");
+    assert_eq!(generated.len(), 36, "six meshes in six variants");
     let registry = Registry::default();
     let mut ours: Vec<(PathBuf, Mesh)> = Vec::new();
     for (i, src) in generated.iter().enumerate() {
         let mesh = registry.read(src, None).unwrap_or_else(|e| panic!("{e}"));
+        if src.to_string_lossy().ends_with("_v4.0_bin.msh") {
+            // meshio numbers elements from 0, a tag Gmsh drops: refused, not lost.
+            let out = dir.path().join(format!("ours_{i}.msh"));
+            let e = registry
+                .write(&mesh, &out, None, &WriteOptions::new())
+                .expect_err("element 0");
+            assert!(e.to_string().contains("must be positive"), "{e}");
+            continue;
+        }
         for (version, format) in [
             ("4.1", "ascii"),
             ("4.1", "binary"),
@@ -125,15 +134,36 @@ fn gmsh_files_read_as_gmsh_reads_them_and_ours_open_in_gmsh() {
             ours.push((out, mesh.clone()));
         }
     }
+    // Gmsh writes and reads MSH 4.0 in ASCII only: the binary 4.0 files, which
+    // meshio writes, are held to meshio's reading of them, and to Gmsh's reading of
+    // the 4.1 file they were written from.
+    let binary40 = |p: &PathBuf| p.to_string_lossy().ends_with("_v4.0_bin.msh");
     let all: Vec<PathBuf> = generated
         .iter()
+        .filter(|p| !binary40(p))
         .cloned()
         .chain(ours.iter().map(|(p, _)| p.clone()))
         .collect();
     let answers = oracle(&python, "gmsh", &all);
+    let meshio_40: Vec<PathBuf> = generated.iter().filter(|p| binary40(p)).cloned().collect();
+    assert_eq!(meshio_40.len(), 6);
+    let meshio = oracle(&python, "meshio", &meshio_40);
     for src in &generated {
         let mesh = registry.read(src, None).expect("read");
-        assert_matches_gmsh(&src.display().to_string(), &mesh, entry(&answers, src));
+        let what = src.display().to_string();
+        if binary40(src) {
+            assert_matches_meshio(&what, &mesh, entry(&meshio, src), 0.0, MeshioSource::Gmsh);
+            let source = PathBuf::from(what.replace("_v4.0_bin", "_v4.1_ascii"));
+            let gmsh41 = registry.read(&source, None).expect("4.1");
+            assert_eq!(
+                mesh.points(),
+                gmsh41.points(),
+                "{what}: points of the 4.1 file"
+            );
+            assert_eq!(mesh.cell_counts(), gmsh41.cell_counts(), "{what}: cells");
+        } else {
+            assert_matches_gmsh(&what, &mesh, entry(&answers, src));
+        }
     }
     for (path, mesh) in &ours {
         assert_matches_gmsh(&path.display().to_string(), mesh, entry(&answers, path));

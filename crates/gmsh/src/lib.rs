@@ -1,6 +1,6 @@
 //! # meshmorph-gmsh
 //!
-//! Gmsh's `.msh` format, versions 2.2 and 4.1, ASCII and binary, read and written.
+//! Gmsh's `.msh` format, versions 2.2 and 4.1, ASCII and binary, read and written; 4.0 read.
 //!
 //! - Nodes keep their tags (the mesh's node ids) and their file order; elements their
 //!   tags (element ids), in file order, one block per run of one type.
@@ -145,7 +145,7 @@ pub struct GmshFormat;
 
 static INFO: FormatInfo = FormatInfo {
     name: "gmsh",
-    description: "Gmsh mesh (.msh 2.2 and 4.1, ASCII and binary)",
+    description: "Gmsh mesh (.msh 2.2 and 4.1, ASCII and binary; 4.0 read)",
     extensions: &["msh"],
     can_read: true,
     can_write: true,

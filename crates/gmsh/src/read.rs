@@ -1,4 +1,9 @@
-//! Reading `.msh` 2.2 and 4.1, ASCII and binary.
+//! Reading `.msh` 2.2, 4.0 and 4.1, ASCII and binary.
+//!
+//! 4.0 differs from 4.1 in its layout only (Gmsh's reference manual, "MSH file
+//! format version 4.0"; meshio's `_gmsh40`): point entities carry a bounding box,
+//! node and element blocks start with the entity's tag before its dimension, a
+//! node's tag is on its coordinates' line, and binary tags are 32-bit.
 
 use std::collections::{BTreeMap, HashMap};
 
@@ -174,12 +179,13 @@ pub fn read_msh(data: &[u8]) -> Result<Mesh, FormatError> {
     let header = c.line().ok_or_else(|| c.err("no version line"))?;
     let words: Vec<&str> = header.split_whitespace().collect();
     let version = words.first().copied().unwrap_or("");
-    let v41 = match version {
-        "4.1" => true,
-        "2.2" | "2" | "2.1" | "2.0" => false,
+    let (v41, v40) = match version {
+        "4.1" => (true, false),
+        "4" | "4.0" => (true, true),
+        "2.2" | "2" | "2.1" | "2.0" => (false, false),
         other => {
             return Err(c.err(format!(
-                "version {other} is not supported (2.2 and 4.1 are)"
+                "version {other} is not supported (2.2, 4.0 and 4.1 are)"
             )))
         }
     };
@@ -228,12 +234,14 @@ pub fn read_msh(data: &[u8]) -> Result<Mesh, FormatError> {
             }
             "$Entities" if v41 => {
                 c.section = "Entities";
-                read_entities(&mut c, binary, &mut entity_physicals)?;
+                read_entities(&mut c, binary, v40, &mut entity_physicals)?;
                 c.end_section("Entities")?;
             }
             "$Nodes" => {
                 c.section = "Nodes";
-                if v41 {
+                if v40 {
+                    read_nodes40(&mut c, binary, &mut node_tags, &mut points)?;
+                } else if v41 {
                     read_nodes41(&mut c, binary, &mut node_tags, &mut points)?;
                 } else {
                     read_nodes22(&mut c, binary, &mut node_tags, &mut points)?;
@@ -243,7 +251,9 @@ pub fn read_msh(data: &[u8]) -> Result<Mesh, FormatError> {
             "$Elements" => {
                 saw_elements = true;
                 c.section = "Elements";
-                if v41 {
+                if v40 {
+                    read_elements40(&mut c, binary, &mut elements)?;
+                } else if v41 {
                     read_elements41(&mut c, binary, &mut elements)?;
                 } else {
                     read_elements22(&mut c, binary, &mut elements)?;
@@ -275,6 +285,7 @@ pub fn read_msh(data: &[u8]) -> Result<Mesh, FormatError> {
 fn read_entities(
     c: &mut Cursor,
     binary: bool,
+    v40: bool,
     out: &mut HashMap<(i32, i32), Vec<i32>>,
 ) -> Result<(), FormatError> {
     if binary {
@@ -292,7 +303,8 @@ fn read_entities(
             } else {
                 c.int()? as i32
             };
-            let reals = if dim == 0 { 3 } else { 6 };
+            // A point is X Y Z in 4.1, a bounding box in 4.0.
+            let reals = if dim == 0 && !v40 { 3 } else { 6 };
             for _ in 0..reals {
                 if binary {
                     c.bin_f64()?;
@@ -409,6 +421,66 @@ fn read_nodes41(
     Ok(())
 }
 
+/// 4.0's `$Nodes`: `blocks nodes`, then per block `entity dim parametric n` and a
+/// line `tag x y z [u v w]` per node (binary: i32 tag, f64 coordinates).
+fn read_nodes40(
+    c: &mut Cursor,
+    binary: bool,
+    tags: &mut Vec<u64>,
+    points: &mut Vec<[f64; 3]>,
+) -> Result<(), FormatError> {
+    if binary {
+        c.newline();
+    }
+    let (blocks, total) = if binary {
+        (c.bin_count(1)?, c.bin_count(1)?)
+    } else {
+        (c.count()?, c.count()?)
+    };
+    tags.reserve(total.min(c.data.len() / 8));
+    points.reserve(total.min(c.data.len() / 8));
+    for _ in 0..blocks {
+        let (dim, parametric, n) = if binary {
+            c.bin_i32()?;
+            let dim = c.bin_i32()?;
+            let p = c.bin_i32()?;
+            (dim, p != 0, c.bin_count(28)?)
+        } else {
+            c.int()?;
+            let dim = c.int()? as i32;
+            let p = c.int()?;
+            (dim, p != 0, c.count()?)
+        };
+        let extra = if parametric {
+            dim.clamp(0, 3) as usize
+        } else {
+            0
+        };
+        for _ in 0..n {
+            let tag = if binary {
+                let t = c.bin_i32()?;
+                u64::try_from(t).map_err(|_| c.err(format!("node tag {t}")))?
+            } else {
+                c.count()? as u64
+            };
+            tags.push(tag);
+            let mut p = [0.0; 3];
+            for v in p.iter_mut() {
+                *v = if binary { c.bin_f64()? } else { c.real()? };
+            }
+            for _ in 0..extra {
+                if binary {
+                    c.bin_f64()?;
+                } else {
+                    c.real()?;
+                }
+            }
+            points.push(p);
+        }
+    }
+    Ok(())
+}
+
 fn read_nodes22(
     c: &mut Cursor,
     binary: bool,
@@ -509,6 +581,64 @@ fn read_elements41(c: &mut Cursor, binary: bool, out: &mut Elements) -> Result<(
             gmsh_type: t,
             dim,
             entity: tag,
+            physical: None,
+            ids,
+            nodes: conn,
+        });
+    }
+    Ok(())
+}
+
+/// 4.0's `$Elements`: `blocks elements`, then per block `entity dim type n` and a
+/// row `tag node...` per element (binary: i32 throughout).
+fn read_elements40(c: &mut Cursor, binary: bool, out: &mut Elements) -> Result<(), FormatError> {
+    if binary {
+        c.newline();
+    }
+    let blocks = if binary {
+        let b = c.bin_count(1)?;
+        c.bin_u64()?;
+        b
+    } else {
+        let b = c.count()?;
+        c.int()?;
+        b
+    };
+    let tag_of =
+        |c: &Cursor, t: i32| u64::try_from(t).map_err(|_| c.err(format!("a negative tag {t}")));
+    for _ in 0..blocks {
+        let (entity, dim, t) = if binary {
+            (c.bin_i32()?, c.bin_i32()?, c.bin_i32()?)
+        } else {
+            (c.int()? as i32, c.int()? as i32, c.int()? as i32)
+        };
+        let k = node_count(c, t)?;
+        let n = if binary {
+            c.bin_count(4 * (k + 1))?
+        } else {
+            c.count()?
+        };
+        let mut ids = Vec::with_capacity(n.min(c.data.len()));
+        let mut conn = Vec::with_capacity((n * k).min(c.data.len()));
+        for _ in 0..n {
+            for j in 0..=k {
+                let v = if binary {
+                    let v = c.bin_i32()?;
+                    tag_of(c, v)?
+                } else {
+                    c.count()? as u64
+                };
+                if j == 0 {
+                    ids.push(v);
+                } else {
+                    conn.push(v);
+                }
+            }
+        }
+        out.blocks.push(RawBlock {
+            gmsh_type: t,
+            dim,
+            entity,
             physical: None,
             ids,
             nodes: conn,

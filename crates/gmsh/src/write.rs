@@ -35,6 +35,12 @@ fn blocks(mesh: &Mesh) -> Result<Vec<Block<'_>>, FormatError> {
     let geo = field_i64(mesh, GEOMETRICAL);
     let phys = field_i64(mesh, PHYSICAL);
     let ids = mesh.element_ids();
+    if ids.as_ref().is_some_and(|ids| ids.contains(&0)) {
+        // Gmsh drops such an element without a word when it reads the file.
+        return Err(FormatError::Unsupported(
+            "Gmsh element tags must be positive, and this mesh has an element 0".into(),
+        ));
+    }
     let mut out: Vec<Block> = Vec::new();
     let mut cell = 0usize;
     for (b, block) in mesh.cells().iter().enumerate() {
