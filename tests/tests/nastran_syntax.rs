@@ -78,3 +78,29 @@ fn continuations_of_every_kind_and_columns_past_72() {
     let mesh = read_mesh_file(&deck).expect("mesh").mesh;
     assert_eq!(mesh.cells()[0].cell(0), &[0, 1, 2, 3, 4, 5, 6, 7]);
 }
+
+/// Issue 17: a free-field line with too many fields names how many it has and how
+/// many fit, for small- and large-field cards alike, and never contradicts itself.
+#[test]
+fn a_long_free_field_line_counts_its_fields_right() {
+    let cases = [
+        ("GRID,1,,0.,0.,0.,,,,9,10\n", 11, 10),
+        ("GRID*,1,,0.,0.,0.,,\n", 8, 6),
+        ("GRID*,1,,0.,0.,0.,,,\n", 9, 6),
+    ];
+    for (line, fields, most) in cases {
+        let deck = format!("BEGIN BULK\n{line}ENDDATA\n");
+        let e = meshmorph_nastran::read_bulk_data(deck.as_bytes(), None)
+            .expect_err("too long")
+            .to_string();
+        assert!(
+            e.starts_with("line 2:")
+                && e.contains(&format!("has {fields} fields; at most {most} fit")),
+            "{line:?}: {e}"
+        );
+    }
+    // Exactly as many as fit: read.
+    let deck = "BEGIN BULK\nGRID*,1,,0.,0.,+A\n*A,0.\nENDDATA\n";
+    let model = meshmorph_nastran::read_bulk_data(deck.as_bytes(), None).expect("fits");
+    assert_eq!(model.grids.len(), 1);
+}

@@ -56,8 +56,9 @@ pub enum ErrorKind {
     IncludeCycle(String),
     #[error("{0} is included twice: its cards would be defined twice")]
     IncludedTwice(String),
-    #[error("a free-field line has {0} fields; at most 10 fit on one line")]
-    FreeFieldTooLong(usize),
+    #[error("a free-field line has {fields} fields; at most {most} fit on one line{}",
+        if *most == 6 { " of a large-field card (name*)" } else { "" })]
+    FreeFieldTooLong { fields: usize, most: usize },
     #[error("THRU range {0} to {1} is empty or too long")]
     BadThru(i64, i64),
     #[error("the deck does not make a valid mesh: {0}")]

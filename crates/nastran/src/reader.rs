@@ -562,6 +562,17 @@ impl<'s, S: CardSink> Lexer<'s, S> {
         let per_line = if large { 4 } else { 8 };
         let card = &mut self.card;
         if free {
+            // The name (or continuation marker), the fields, and one continuation
+            // marker at the end.
+            let fields = line.split(',').count();
+            if fields > per_line + 2 {
+                let most = per_line + 2;
+                return Err(self.error(
+                    file,
+                    line_no,
+                    ErrorKind::FreeFieldTooLong { fields, most },
+                ));
+            }
             let mut tokens = line.split(',');
             tokens.next();
             let mut count = 0;
@@ -569,10 +580,8 @@ impl<'s, S: CardSink> Lexer<'s, S> {
                 count += 1;
                 if count <= per_line {
                     push_field(card, token, line_no);
-                } else if count == per_line + 1 {
-                    card.set_pending(token, line_no);
                 } else {
-                    return Err(self.error(file, line_no, ErrorKind::FreeFieldTooLong(count + 1)));
+                    card.set_pending(token, line_no);
                 }
             }
             for _ in count..per_line {
