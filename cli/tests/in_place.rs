@@ -420,6 +420,46 @@ fn corpus_fluent_files_morph_with_only_their_nodes_changed() {
             strip(&after, &z),
             "{name}: outside the node bodies"
         );
+        // ASCII coordinates keep the file's digits (issue 17): no value written has
+        // more significant digits than the input's longest, and an unmoved node's
+        // line is the one read.
+        let digits = |d: &[u8], m: &meshmorph_fluent::FluentMesh| -> (usize, Vec<String>) {
+            let mut most = 0;
+            let mut lines = Vec::new();
+            for z in m.node_zones.iter().filter(|z| z.binary_width == 0) {
+                let Some((s, e)) = z.body else { continue };
+                let text = String::from_utf8_lossy(&d[s..e]).to_string();
+                for t in text.split_ascii_whitespace() {
+                    let mantissa = t.split(['e', 'E']).next().unwrap_or("");
+                    let n = mantissa
+                        .bytes()
+                        .filter(u8::is_ascii_digit)
+                        .skip_while(|&b| b == b'0')
+                        .count();
+                    most = most.max(n);
+                }
+                lines.extend(text.lines().map(str::to_string));
+            }
+            (most, lines)
+        };
+        let (most_before, lines_before) = digits(&before, &a);
+        let (most_after, lines_after) = digits(&after, &z);
+        assert!(
+            most_after <= most_before,
+            "{name}: {most_after} significant digits written, {most_before} read"
+        );
+        if !lines_before.is_empty() {
+            let same = lines_before
+                .iter()
+                .zip(&lines_after)
+                .filter(|(x, y)| x == y)
+                .count();
+            let unmoved = a.nodes.iter().zip(&z.nodes).filter(|(p, q)| p == q).count();
+            assert!(
+                same >= unmoved,
+                "{name}: {same} lines kept, {unmoved} nodes unmoved"
+            );
+        }
         let morphed = registry.read(&vtu, None).expect("vtu");
         let moved = a.nodes.iter().zip(&z.nodes).filter(|(p, q)| p != q).count();
         assert!(moved > 30, "{name}: {moved} nodes moved");

@@ -559,6 +559,157 @@ fn signed_area(points: &[[f64; 3]], cell: &[usize]) -> f64 {
         .sum()
 }
 
+/// How a zone's ASCII coordinates are written: their most significant digits; C's
+/// `%e` when every value has an exponent, else C's `%g`; and the exponent's form
+/// (Windows' C library writes three digits).
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct AsciiStyle {
+    significant: usize,
+    /// Every value has an exponent (`%e`).
+    scientific: bool,
+    exponent: Option<Exponent>,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Exponent {
+    upper: bool,
+    /// Whether positive exponents carry a `+`.
+    plus: bool,
+    digits: usize,
+}
+
+impl AsciiStyle {
+    /// The style of the first values of a node zone's body (`None`: no value).
+    fn of(body: &[u8]) -> Option<AsciiStyle> {
+        let text = std::str::from_utf8(body.get(..body.len().min(8192))?).ok()?;
+        let mut style: Option<AsciiStyle> = None;
+        for token in text.split_ascii_whitespace().take(300) {
+            let (mantissa, exponent) = match token.find(['e', 'E']) {
+                Some(at) => {
+                    let e = &token[at + 1..];
+                    let digits = e.trim_start_matches(['+', '-']).len();
+                    let exponent = Exponent {
+                        upper: token.as_bytes()[at] == b'E',
+                        // A signed exponent is C's `%e`, which signs positive ones too.
+                        plus: e.starts_with(['+', '-']),
+                        digits,
+                    };
+                    (&token[..at], Some(exponent))
+                }
+                None => (token, None),
+            };
+            if token.parse::<f64>().is_err() {
+                continue;
+            }
+            let significant = mantissa
+                .bytes()
+                .filter(u8::is_ascii_digit)
+                .skip_while(|&b| b == b'0')
+                .count()
+                .max(1);
+            let s = style.get_or_insert(AsciiStyle {
+                significant,
+                scientific: true,
+                exponent,
+            });
+            s.significant = s.significant.max(significant);
+            s.scientific &= exponent.is_some();
+            if s.exponent.is_none() {
+                s.exponent = exponent;
+            }
+        }
+        style
+    }
+
+    /// Where each of a line's `d` values ends, when the body's first lines all
+    /// end their values in the same columns (right-aligned fields).
+    fn columns(body: &[u8], d: usize) -> Option<Vec<usize>> {
+        let mut found: Option<Vec<usize>> = None;
+        let lines = body
+            .split(|&b| b == b'\n')
+            .map(|l| l.strip_suffix(b"\r").unwrap_or(l))
+            .filter(|l| l.iter().any(|b| !b.is_ascii_whitespace()))
+            .take(50);
+        for line in lines {
+            let mut ends = Vec::with_capacity(d);
+            for (i, &b) in line.iter().enumerate() {
+                let next_blank = line.get(i + 1).is_none_or(u8::is_ascii_whitespace);
+                if !b.is_ascii_whitespace() && next_blank {
+                    ends.push(i + 1);
+                }
+            }
+            if ends.len() != d || found.as_ref().is_some_and(|f| *f != ends) {
+                return None;
+            }
+            found = Some(ends);
+        }
+        found
+    }
+
+    /// The leading blanks of the body's first value line.
+    fn indent(body: &[u8]) -> &[u8] {
+        let line = body
+            .split(|&b| b == b'\n')
+            .map(|l| l.strip_suffix(b"\r").unwrap_or(l))
+            .find(|l| l.iter().any(|b| !b.is_ascii_whitespace()))
+            .unwrap_or(&[]);
+        let n = line
+            .iter()
+            .take_while(|b| **b == b' ' || **b == b'\t')
+            .count();
+        &line[..n]
+    }
+
+    fn format(&self, v: f64) -> String {
+        let p = self.significant.clamp(1, 17);
+        // The value rounded to p significant digits, as mantissa and exponent.
+        let sci = format!("{:.*e}", p - 1, v);
+        let (mantissa, exp) = sci.split_once('e').unwrap_or((&sci, "0"));
+        let exp: i32 = exp.parse().unwrap_or(0);
+        // C's exponent unless the file showed another form.
+        let form = self.exponent.unwrap_or(Exponent {
+            upper: false,
+            plus: true,
+            digits: 2,
+        });
+        let with_exponent = |mantissa: &str| {
+            let sign = if exp < 0 {
+                "-"
+            } else if form.plus {
+                "+"
+            } else {
+                ""
+            };
+            let letter = if form.upper { 'E' } else { 'e' };
+            format!(
+                "{mantissa}{letter}{sign}{:0width$}",
+                exp.unsigned_abs(),
+                width = form.digits
+            )
+        };
+        if self.scientific {
+            with_exponent(mantissa)
+        } else if v == 0.0 {
+            "0".to_string()
+        } else if exp < -4 || exp >= p as i32 {
+            // %g's scientific form drops the mantissa's trailing zeros.
+            with_exponent(trim_zeros(mantissa))
+        } else {
+            let decimals = (p as i32 - 1 - exp).max(0) as usize;
+            trim_zeros(&format!("{v:.decimals$}")).to_string()
+        }
+    }
+}
+
+/// A decimal's trailing zeros (and a bare point) dropped, as `%g` drops them.
+fn trim_zeros(s: &str) -> &str {
+    if s.contains('.') {
+        s.trim_end_matches('0').trim_end_matches('.')
+    } else {
+        s
+    }
+}
+
 /// Shortest text that reads back to the same value.
 fn real(v: f64) -> String {
     let a = v.abs();
@@ -573,7 +724,9 @@ fn real(v: f64) -> String {
 /// zones replaced by `nodes` (Fluent's order: node i is `nodes[i - 1]`). This is how a
 /// morphed mesh or case comes back with nothing else changed: its settings, zones,
 /// faces and unknown sections stay as they were. Binary coordinates keep their width
-/// (single precision stays single); ASCII ones are written in full precision.
+/// (single precision stays single); ASCII ones keep the zone's style and digits
+/// (`%.10g` stays ten significant digits, `%.16e` sixteen decimals with a two-digit
+/// signed exponent), so an unmoved node is written as it was read.
 pub fn rewrite_coordinates(data: &[u8], nodes: &[[f64; 3]]) -> Result<Vec<u8>, FormatError> {
     let mesh = crate::read_fluent(data)?;
     if nodes.len() != mesh.nodes.len() {
@@ -617,10 +770,32 @@ pub fn rewrite_coordinates(data: &[u8], nodes: &[[f64; 3]]) -> Result<Vec<u8>, F
                 } else {
                     b"\n"
                 };
+                let body = &data[start..end];
+                let style = AsciiStyle::of(body);
+                let indent = AsciiStyle::indent(body);
+                let columns = AsciiStyle::columns(body, d);
+                let mut line = String::new();
                 for p in &nodes[range] {
-                    let line: Vec<String> = p[..d].iter().map(|&c| real(c)).collect();
+                    line.clear();
+                    for (k, &c) in p[..d].iter().enumerate() {
+                        let text = style.map_or_else(|| real(c), |s| s.format(c));
+                        match &columns {
+                            // Right-aligned to the file's columns (`% .16e`).
+                            Some(ends) => {
+                                let pad = ends[k].saturating_sub(line.len() + text.len());
+                                let pad = if k > 0 { pad.max(1) } else { pad };
+                                line.extend(std::iter::repeat_n(' ', pad));
+                            }
+                            None if k == 0 => {}
+                            None => line.push(' '),
+                        }
+                        line.push_str(&text);
+                    }
                     out.extend_from_slice(eol);
-                    out.extend_from_slice(line.join(" ").as_bytes());
+                    if columns.is_none() {
+                        out.extend_from_slice(indent);
+                    }
+                    out.extend_from_slice(line.as_bytes());
                 }
             }
         }
@@ -628,4 +803,42 @@ pub fn rewrite_coordinates(data: &[u8], nodes: &[[f64; 3]]) -> Result<Vec<u8>, F
     }
     out.extend_from_slice(&data[at..]);
     Ok(out)
+}
+
+#[cfg(test)]
+mod style_tests {
+    use super::AsciiStyle;
+
+    /// Issue 17: a coordinate is written with the digits and form its file used.
+    #[test]
+    fn ascii_coordinates_keep_their_style() {
+        let g10 = AsciiStyle::of(b"\n47.10158094 22.88611594\n1.732050808 9\n").expect("style");
+        assert_eq!(g10.significant, 10);
+        assert!(!g10.scientific);
+        // %g with Windows' three exponent digits where a value needs one.
+        let g3 = AsciiStyle::of(b"-0.05744816675 1.2e-005 3").expect("style");
+        assert_eq!(g3.format(-0.05744816675), "-0.05744816675");
+        assert_eq!(g3.format(0.0000123), "1.23e-005");
+        for (v, text) in [
+            (47.10158094, "47.10158094"),
+            (9.0, "9"),
+            (47.101580941234, "47.10158094"),
+            (0.000012345678912, "1.234567891e-05"),
+            (-0.25, "-0.25"),
+            (1.0e12, "1e+12"),
+        ] {
+            assert_eq!(g10.format(v), text, "{v}");
+        }
+        let e16 =
+            AsciiStyle::of(b"\n 3.1749987349131651e-03 -5.4992591228342812e-03\n").expect("style");
+        assert_eq!(e16.significant, 17);
+        assert_eq!(e16.format(3.1749987349131651e-03), "3.1749987349131651e-03");
+        assert_eq!(e16.format(12.5), "1.2500000000000000e+01");
+        assert_eq!(AsciiStyle::indent(b"\n 3.1e-03 1\n"), b" ");
+        let aligned = b"\n 3.1749987349131651e-03 -5.4992591228342812e-03\n-3.1749987349121976e-03 -5.4992591228348381e-03\n";
+        assert_eq!(AsciiStyle::columns(aligned, 2), Some(vec![23, 47]));
+        assert_eq!(AsciiStyle::columns(b"\n-0.05 1.5\n0.25 1\n", 2), None);
+        let upper = AsciiStyle::of(b"1.50E+000 2.25E+000").expect("style");
+        assert_eq!(upper.format(-0.5), "-5.00E-001");
+    }
 }
