@@ -832,7 +832,8 @@ mod style_tests {
         let e16 =
             AsciiStyle::of(b"\n 3.1749987349131651e-03 -5.4992591228342812e-03\n").expect("style");
         assert_eq!(e16.significant, 17);
-        assert_eq!(e16.format(3.1749987349131651e-03), "3.1749987349131651e-03");
+        let read: f64 = "3.1749987349131651e-03".parse().expect("a number");
+        assert_eq!(e16.format(read), "3.1749987349131651e-03");
         assert_eq!(e16.format(12.5), "1.2500000000000000e+01");
         assert_eq!(AsciiStyle::indent(b"\n 3.1e-03 1\n"), b" ");
         let aligned = b"\n 3.1749987349131651e-03 -5.4992591228342812e-03\n-3.1749987349121976e-03 -5.4992591228348381e-03\n";
