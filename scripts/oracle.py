@@ -108,7 +108,21 @@ def read_nastran(path):
     nodes = {}
     for nid, node in model.nodes.items():
         nodes[str(nid)] = [float(x) for x in node.get_position()]
-    return {"nodes": nodes, "card_count": {k: int(v) for k, v in model.card_count.items()}}
+    bars = {}
+    for eid, e in model.elements.items():
+        if e.type in ("CBAR", "CBEAM"):
+            bars[str(eid)] = {
+                "x": None if e.x is None else [float(v) for v in e.x],
+                "g0": e.g0,
+                "wa": [float(v) for v in e.wa],
+                "wb": [float(v) for v in e.wb],
+            }
+    return {
+        "nodes": nodes,
+        "card_count": {k: int(v) for k, v in model.card_count.items()},
+        "element_types": {str(eid): e.type for eid, e in model.elements.items()},
+        "bars": bars,
+    }
 
 
 def gmsh_decks(out):

@@ -186,8 +186,9 @@ fn unknown_write_option_and_format_are_usage_errors() {
     assert_eq!(r.status.code(), Some(2), "clap usage errors exit 2");
 }
 
-/// A VTU cannot say which line card an element was, so CBAR 20 comes back as CROD
-/// 20, with its id and PID.
+/// Nastran -> VTU -> Nastran keeps every id and PID, and each element's card: CBAR
+/// 20 comes back as CBAR 20, with its orientation vector (the `nastran:card` and
+/// `nastran:orientation` cell arrays).
 #[test]
 fn nastran_to_vtu_to_nastran_keeps_every_id() {
     let dir = tempfile::tempdir().expect("tempdir");
@@ -212,7 +213,7 @@ fn nastran_to_vtu_to_nastran_keeps_every_id() {
     for card in [
         "GRID*                 13",
         "CHEXA*                 1               1",
-        "CROD*                 20               3",
+        "CBAR*                 20               3",
         "CQUAD4*               10               2",
     ] {
         assert!(text.contains(card), "{card:?} in\n{text}");

@@ -612,3 +612,71 @@ fn composite_vtk_cells_are_split_alike_in_both_readers() {
         );
     }
 }
+
+/// Issue 17: element cards keep their kind through Nastran -> VTU -> Nastran, CBAR
+/// and CBEAM with their orientation (vector or grid) and end offsets: pyNastran
+/// reads the same cards, vectors and offsets from the deck and from its round trip.
+#[test]
+fn element_cards_keep_their_kind_through_vtu() {
+    let Some(python) = oracle_python() else {
+        return;
+    };
+    let registry = Registry::default();
+    let dir = tempfile::tempdir().expect("tempdir");
+    let deck = root().join("fixtures/beams.bdf");
+    let mut written = Vec::new();
+    for encoding in ["ascii", "base64"] {
+        let vtu = dir.path().join(format!("beams_{encoding}.vtu"));
+        let mesh = registry.read(&deck, None).expect("deck");
+        assert!(mesh.cell_field("nastran:card").is_some(), "cards kept");
+        registry
+            .write(
+                &mesh,
+                &vtu,
+                None,
+                &WriteOptions::new().with("encoding", encoding),
+            )
+            .expect("vtu");
+        let back = dir.path().join(format!("beams_{encoding}.bdf"));
+        let from_vtu = registry.read(&vtu, None).expect("vtu back");
+        registry
+            .write(&from_vtu, &back, None, &WriteOptions::new())
+            .expect("deck back");
+        written.push(back);
+    }
+    // A deck of the default cards only reads with no card array.
+    let plain = registry
+        .read(&root().join("fixtures/plate_spcd.bdf"), None)
+        .expect("plate");
+    assert!(plain.cell_field("nastran:card").is_none());
+    let mut paths = vec![deck.clone()];
+    paths.extend(written.iter().cloned());
+    let answers = oracle(&python, "nastran", &paths);
+    let original = entry(&answers, &deck);
+    assert_eq!(original["element_types"]["21"], "CBEAM");
+    assert_eq!(original["bars"]["21"]["g0"], 4);
+    for back in &written {
+        let b = entry(&answers, back);
+        assert_eq!(
+            b["element_types"],
+            original["element_types"],
+            "{}: cards",
+            back.display()
+        );
+        for (eid, bar) in original["bars"].as_object().expect("bars") {
+            let other = &b["bars"][eid];
+            assert_eq!(other["g0"], bar["g0"], "{eid}: G0");
+            for key in ["x", "wa", "wb"] {
+                if bar[key].is_null() {
+                    assert!(other[key].is_null(), "{eid}: {key}");
+                    continue;
+                }
+                let (p, q) = (floats(&bar[key]), floats(&other[key]));
+                assert_eq!(p.len(), q.len());
+                for (x, y) in p.iter().zip(&q) {
+                    assert!((x - y).abs() < 1e-12, "{eid}: {key} {p:?} vs {q:?}");
+                }
+            }
+        }
+    }
+}

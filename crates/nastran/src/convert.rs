@@ -201,6 +201,7 @@ pub fn bulk_data_to_mesh(model: &BulkData) -> Result<Mesh, NastranError> {
     let mut pids: Vec<i64> = Vec::with_capacity(model.elements.len());
     let mut by_pid: BTreeMap<u64, Vec<usize>> = BTreeMap::new();
     let mut scratch = Vec::with_capacity(20);
+    let mut arrays = crate::cards::CardArrays::default();
     let flush = |run: &mut Option<(CellType, Vec<usize>, Vec<u64>)>,
                  blocks: &mut Vec<CellBlock>|
      -> Result<(), meshmorph_core::MeshError> {
@@ -235,6 +236,9 @@ pub fn bulk_data_to_mesh(model: &BulkData) -> Result<Mesh, NastranError> {
             None => r.1.extend_from_slice(&scratch),
         }
         r.2.push(e.id);
+        arrays.push(cell, e.kind, cell_type, |k| {
+            crate::cards::extra_value(&e.extra, k)
+        });
         pids.push(e.pid.map_or(0, |p| p as i64));
         if let Some(p) = e.pid {
             by_pid.entry(p).or_default().push(cell);
@@ -273,11 +277,18 @@ pub fn bulk_data_to_mesh(model: &BulkData) -> Result<Mesh, NastranError> {
         .into_iter()
         .map(|(p, cells)| (format!("pid_{p}"), cells))
         .collect();
-    let cell_data = if model.elements.is_empty() {
+    let mut cell_data = if model.elements.is_empty() {
         Vec::new()
     } else {
         vec![Field::i64(names::PROPERTY_ID, 1, pids)]
     };
+    cell_data.extend(
+        arrays.into_fields(
+            blocks
+                .iter()
+                .flat_map(|b| std::iter::repeat_n(b.cell_type(), b.len())),
+        ),
+    );
     Mesh::try_new(MeshParts {
         points,
         point_ids: Some(model.grids.iter().map(|g| g.id).collect()),
@@ -343,7 +354,8 @@ fn check_id_array(
     Ok(())
 }
 
-fn element_kind_for(cell_type: CellType) -> Option<ElementKind> {
+/// The card a cell type is written as when nothing says otherwise.
+pub(crate) fn element_kind_for(cell_type: CellType) -> Option<ElementKind> {
     use CellType::*;
     Some(match cell_type {
         Line => ElementKind::Crod,
@@ -401,6 +413,10 @@ pub fn mesh_to_bulk_data(mesh: &Mesh) -> Result<BulkData, ToBulkError> {
     check_unique("CONM2", &mass_ids)?;
     drop((mass_ids, other_ids));
     let pid_field = mesh.cell_field(names::PROPERTY_ID);
+    let card_field = mesh.cell_field(crate::cards::CARD);
+    let orientation = mesh.cell_field(crate::cards::ORIENTATION);
+    let g0 = mesh.cell_field(crate::cards::G0);
+    let offsets = mesh.cell_field(crate::cards::OFFSETS);
     // Pure bulk data (no BEGIN BULK): a file to INCLUDE from a deck's case control.
     let grids = mesh
         .points()
@@ -423,8 +439,15 @@ pub fn mesh_to_bulk_data(mesh: &Mesh) -> Result<BulkData, ToBulkError> {
     let mut cell = 0usize;
     for block in mesh.cells() {
         let t = block.cell_type();
-        let kind = element_kind_for(t).ok_or(ToBulkError::NoCard(t))?;
+        let default = element_kind_for(t).ok_or(ToBulkError::NoCard(t))?;
         for nodes in block.iter() {
+            // The card the cell was read from, when it is one for this cell.
+            let kind = card_field
+                .and_then(|f| crate::cards::kind_of_code(f.values.get_f64(cell) as i64))
+                .filter(|&k| {
+                    k.allowed_nodes().contains(&nodes.len()) && cell_type_of(k, nodes.len()) == t
+                })
+                .unwrap_or(default);
             let mut ids: Vec<u64> = match vtk_order(t) {
                 Some(order) => order.iter().map(|&k| point_ids[nodes[k]]).collect(),
                 None => nodes.iter().map(|&n| point_ids[n]).collect(),
@@ -434,12 +457,17 @@ pub fn mesh_to_bulk_data(mesh: &Mesh) -> Result<BulkData, ToBulkError> {
                 .map(|f| f.values.get_f64(cell) as i64)
                 .filter(|&p| p > 0)
                 .map_or(1, |p| p as u64);
+            let extra = if matches!(kind, ElementKind::Cbar | ElementKind::Cbeam) {
+                crate::cards::bar_fields(orientation, g0, offsets, cell)
+            } else {
+                Vec::new()
+            };
             model.elements.push(Element {
                 kind,
                 id: element_ids[cell],
                 pid: kind.has_pid().then_some(pid),
                 nodes: ids,
-                extra: Vec::new(),
+                extra,
                 origin: Origin::default(),
             });
             cell += 1;

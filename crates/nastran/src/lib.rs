@@ -23,6 +23,7 @@
 //! # References
 //! MSC Nastran Quick Reference Guide (bulk data entry formats and the cards above).
 
+pub mod cards;
 pub mod convert;
 pub mod coord;
 pub mod error;

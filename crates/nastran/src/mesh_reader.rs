@@ -286,6 +286,7 @@ struct MeshSink {
     spc: BTreeMap<u64, Vec<u64>>,
     unsupported: BTreeMap<String, usize>,
     modelled_apart: BTreeMap<String, usize>,
+    cards: crate::cards::CardArrays,
 }
 
 /// Append `more` to `to`, growing `to` by exactly what is needed (a large buffer
@@ -425,6 +426,9 @@ impl MeshSink {
             None => block.connectivity.extend(used.iter().map(|&n| n as usize)),
         }
         block.ids.push(id);
+        let after = if kind.has_pid() { 3 } else { 2 } + shift + kind.max_nodes();
+        self.cards
+            .push(cell, kind, cell_type, |k| card.value(after + k));
         self.pids.push(pid.map_or(0, |p| p as i64));
         if let Some(p) = pid {
             self.by_pid.entry(p).or_default().push(cell);
@@ -449,6 +453,7 @@ impl MeshSink {
             spc,
             unsupported,
             modelled_apart,
+            cards,
         } = other;
         let point_shift = self.points.len();
         let cell_shift = self.element_count;
@@ -474,6 +479,7 @@ impl MeshSink {
         for (name, n) in modelled_apart {
             *self.modelled_apart.entry(name).or_default() += n;
         }
+        self.cards.append(cards, cell_shift);
     }
 
     fn finish(&mut self) -> Result<MeshRead, NastranError> {
@@ -489,6 +495,7 @@ impl MeshSink {
             spc,
             unsupported,
             modelled_apart,
+            cards,
             ..
         } = sink;
         let mut index = IdMap::default();
@@ -565,11 +572,18 @@ impl MeshSink {
             .into_iter()
             .map(|(p, c)| (format!("pid_{p}"), c))
             .collect();
-        let cell_data = if pids.is_empty() {
+        let mut cell_data = if pids.is_empty() {
             Vec::new()
         } else {
             vec![Field::i64(names::PROPERTY_ID, 1, pids)]
         };
+        cell_data.extend(
+            cards.into_fields(
+                cells
+                    .iter()
+                    .flat_map(|b| std::iter::repeat_n(b.cell_type(), b.len())),
+            ),
+        );
         drop(index);
         let mesh = Mesh::try_new(MeshParts {
             points,
