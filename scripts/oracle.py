@@ -125,6 +125,21 @@ def read_nastran(path):
     }
 
 
+def nastran_xref(path):
+    """pyNastran reads the deck and cross-references it (every element's property
+    and material, every property's material, must exist)."""
+    from pyNastran.bdf.bdf import read_bdf
+    model = read_bdf(path, xref=True, debug=None, validate=True)
+    return {
+        "elements": len(model.elements),
+        "masses": len(model.masses),
+        "properties": {str(pid): p.type for pid, p in model.properties.items()},
+        "materials": sorted(int(m) for m in model.materials),
+        "element_pids": {str(eid): int(e.pid) for eid, e in model.elements.items()
+                         if hasattr(e, "pid")},
+    }
+
+
 def gmsh_decks(out):
     import gmsh
     os.makedirs(out, exist_ok=True)
@@ -665,7 +680,8 @@ def main():
     if cmd == "gmsh-msh":
         print(json.dumps(gmsh_msh(args[0])))
         return
-    reader = {"pyvista": read_pyvista, "meshio": read_meshio, "nastran": read_nastran, "gmsh": read_gmsh, "trimesh": read_trimesh, "fluent": read_fluent}[cmd]
+    reader = {"pyvista": read_pyvista, "meshio": read_meshio, "nastran": read_nastran,
+              "nastran-xref": nastran_xref, "gmsh": read_gmsh, "trimesh": read_trimesh, "fluent": read_fluent}[cmd]
     out = {}
     for path in args:
         try:

@@ -840,6 +840,7 @@ fn dry_run(
     let mesh = Mesh::try_new(parts)?;
     let path = run.path(out).display().to_string();
     registry.stage(&mesh, &mut run, out, to, options)?;
+    crate::print_warnings(&mut run);
     run.commit()?;
     say!(
         "dry run: {} prescribed, {} sliding, {free} free nodes; {path} written with the point \
@@ -1228,6 +1229,7 @@ pub fn run(registry: &Registry, args: &MorphArgs) -> anyhow::Result<ExitCode> {
         }
     }
     // Every file of the run at once, or none.
+    crate::print_warnings(&mut run);
     run.commit()?;
     say!(
         "{} -> {}: {} method, {} sources ({} sliding), {} centres, source error {:.2e} in the fit and {:.2e} after, max displacement {:.4e}",

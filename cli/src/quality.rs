@@ -137,6 +137,7 @@ pub(crate) fn quality(registry: &Registry, args: &QualityArgs) -> anyhow::Result
         .collect();
     let mesh = with_cell_arrays(mesh, kept)?;
     registry.stage(&mesh, &mut run, out, args.to.as_deref(), &options)?;
+    crate::print_warnings(&mut run);
     run.commit()?;
     if args.output != Path::new("-") {
         say!(

@@ -680,3 +680,108 @@ fn element_cards_keep_their_kind_through_vtu() {
         }
     }
 }
+
+/// Issue 17: a deck written from another format is a deck: pyNastran reads it and
+/// cross-references it (xref) — every element's PID has a property card of its
+/// kind (PSOLID for solids, PSHELL for shells, PROD for rods) and every property
+/// its MAT1. From every Gmsh mesh Gmsh writes here (physical groups as PIDs) and
+/// every Fluent corpus file (zones as PIDs), with and without material values.
+#[test]
+fn decks_written_from_other_formats_cross_reference_in_pynastran() {
+    let Some(python) = oracle_python() else {
+        return;
+    };
+    let dir = tempfile::tempdir().expect("tempdir");
+    let gm = oracle(&python, "gmsh-msh", &[dir.path().join("gmsh")]);
+    let mut sources: Vec<PathBuf> = gm
+        .as_array()
+        .expect("paths")
+        .iter()
+        .filter_map(serde_json::Value::as_str)
+        .filter(|p| p.ends_with("_v4.1_ascii.msh"))
+        // Quad9 has no card here (an error, not a loss): the other five.
+        .filter(|p| !p.contains("quad2"))
+        .map(PathBuf::from)
+        .collect();
+    assert_eq!(sources.len(), 5);
+    if let Some(c) = corpus() {
+        for f in [
+            "elbow.msh",
+            "mesh.msh",
+            "rotateSphere.msh",
+            "wedge_cylinder.cas",
+        ] {
+            sources.push(c.join("fluent").join(f));
+        }
+    }
+    let registry = Registry::default();
+    let mut written = Vec::new();
+    for (i, src) in sources.iter().enumerate() {
+        let mesh = registry.read(src, None).unwrap_or_else(|e| panic!("{e}"));
+        let options = if i % 2 == 0 {
+            WriteOptions::new()
+        } else {
+            WriteOptions::new()
+                .with("material", "2.1e11,0.3,7850")
+                .with("thickness", "0.002")
+                .with("field", "large")
+        };
+        let out = dir.path().join(format!("deck{i}.bdf"));
+        let mut run = meshmorph_io::Outputs::new();
+        let id = run.output(&out).expect("output");
+        registry
+            .stage(&mesh, &mut run, id, None, &options)
+            .unwrap_or_else(|e| panic!("{}: {e}", src.display()));
+        let notes = run.take_notes();
+        run.commit().expect("commit");
+        assert_eq!(
+            notes.iter().any(|n| n.contains("placeholder values")),
+            i % 2 == 0,
+            "{}: {notes:?}",
+            src.display()
+        );
+        written.push((src.clone(), out, mesh));
+    }
+    let paths: Vec<PathBuf> = written.iter().map(|(_, p, _)| p.clone()).collect();
+    let answers = oracle(&python, "nastran-xref", &paths);
+    for (src, out, mesh) in &written {
+        let a = entry(&answers, out);
+        assert!(a["error"].is_null(), "{}: {}", src.display(), a["error"]);
+        let vertices = mesh
+            .cells()
+            .iter()
+            .filter(|b| b.cell_type() == meshmorph_core::CellType::Vertex)
+            .map(|b| b.len())
+            .sum::<usize>();
+        assert_eq!(
+            a["elements"].as_u64().expect("count") as usize
+                + a["masses"].as_u64().unwrap_or(0) as usize,
+            mesh.cell_count(),
+            "{}: elements",
+            src.display()
+        );
+        assert_eq!(a["masses"].as_u64().unwrap_or(0) as usize, vertices);
+        let properties = a["properties"].as_object().expect("properties");
+        let materials: Vec<u64> = a["materials"]
+            .as_array()
+            .expect("materials")
+            .iter()
+            .filter_map(|m| m.as_u64())
+            .collect();
+        assert_eq!(
+            materials.len(),
+            properties.len(),
+            "{}: a MAT1 per PID",
+            src.display()
+        );
+        for (eid, pid) in a["element_pids"].as_object().expect("pids") {
+            let kind = properties
+                .get(&pid.to_string())
+                .unwrap_or_else(|| panic!("{}: element {eid}'s PID {pid}", src.display()));
+            assert!(
+                ["PSOLID", "PSHELL", "PROD"].contains(&kind.as_str().unwrap_or("")),
+                "{kind}"
+            );
+        }
+    }
+}

@@ -68,4 +68,8 @@ pub mod names {
     pub const ELEMENT_ID: &str = "element_id";
     /// Cell data: the Nastran property id (PID) of each element.
     pub const PROPERTY_ID: &str = "property_id";
+    /// Cell data: each cell's Gmsh physical group tag (meshio's name).
+    pub const GMSH_PHYSICAL: &str = "gmsh:physical";
+    /// Cell data: each cell's (or boundary face's) Fluent zone id.
+    pub const FLUENT_ZONE: &str = "fluent:zone";
 }

@@ -231,6 +231,19 @@ pub trait MeshFormat: Send + Sync {
         None
     }
 
+    /// [`MeshFormat::write`], with what the writer chose that a user should hear
+    /// of (placeholder values it had to make up, cells it left out). The default
+    /// says nothing.
+    fn write_noted(
+        &self,
+        mesh: &Mesh,
+        out: &mut dyn Write,
+        options: &WriteOptions,
+    ) -> Result<Vec<String>, FormatError> {
+        self.write(mesh, out, options)?;
+        Ok(Vec::new())
+    }
+
     fn write(
         &self,
         mesh: &Mesh,

@@ -25,7 +25,7 @@ use meshmorph_core::{CellBlock, CellType, Field, FormatError, Mesh, MeshParts, P
 use crate::model::{bc_type_code, FluentMesh};
 
 /// Cell field holding each cell's (or boundary face's) Fluent zone id.
-pub const ZONE: &str = "fluent:zone";
+pub const ZONE: &str = meshmorph_core::names::FLUENT_ZONE;
 /// Cell field holding the zone's type code (1 fluid, 17 solid, 3 wall, ...).
 pub const ZONE_TYPE: &str = "fluent:zone_type";
 

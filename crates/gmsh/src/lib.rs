@@ -137,7 +137,7 @@ pub(crate) fn by_cell(t: CellType) -> Option<&'static ElementType> {
 }
 
 /// Cell field names shared with meshio.
-pub const PHYSICAL: &str = "gmsh:physical";
+pub const PHYSICAL: &str = meshmorph_core::names::GMSH_PHYSICAL;
 pub const GEOMETRICAL: &str = "gmsh:geometrical";
 
 /// The registry entry for Gmsh meshes.

@@ -263,7 +263,7 @@ impl Registry {
                     rewrote = Some(());
                     done
                 }
-                None => target.write(&mesh, w, options),
+                None => target.write_noted(&mesh, w, options).map(|_| ()),
             })
             .map_err(|e| IoError::Format(e.in_file(&out_path)))?;
             if rewrote.is_some() {
@@ -344,8 +344,16 @@ impl Registry {
     ) -> Result<(), IoError> {
         let path = run.path(id).to_path_buf();
         let f = self.detect_write(&path, format)?;
-        run.stage(id, |w| f.write(mesh, w, options))
-            .map_err(|e| IoError::Format(e.in_file(&path)))
+        let mut notes = Vec::new();
+        run.stage(id, |w| {
+            notes = f.write_noted(mesh, w, options)?;
+            Ok(())
+        })
+        .map_err(|e| IoError::Format(e.in_file(&path)))?;
+        for note in notes {
+            run.note(&path, note);
+        }
+        Ok(())
     }
 }
 

@@ -12,6 +12,7 @@ use meshmorph_core::{names, CellBlock, CellType, Field, Mesh, MeshParts};
 use crate::coord::{resolve_frames, Frame, ResolveError};
 use crate::error::{ErrorKind, NastranError};
 use crate::model::*;
+pub use crate::properties::DeckOptions;
 
 const HEX20_ORDER: [usize; 20] = [
     0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 16, 17, 18, 19, 12, 13, 14, 15,
@@ -377,6 +378,18 @@ pub(crate) fn element_kind_for(cell_type: CellType) -> Option<ElementKind> {
 /// else 1). Lines become CROD. Points are written in basic (CP 0). The result has
 /// no executive or case control: it is bulk data to INCLUDE from a deck.
 pub fn mesh_to_bulk_data(mesh: &Mesh) -> Result<BulkData, ToBulkError> {
+    mesh_to_deck(mesh, &DeckOptions::default()).map(|(model, _)| model)
+}
+
+/// [`mesh_to_bulk_data`] with `options`: PIDs by the rule of [`crate::properties`],
+/// with a property card and a MAT1 per PID when `options.properties`, vertex and
+/// line cells kept or left out. Returns the deck and what a user should hear of it
+/// (placeholder values, cells left out, where the PIDs came from).
+pub fn mesh_to_deck(
+    mesh: &Mesh,
+    options: &DeckOptions,
+) -> Result<(BulkData, Vec<String>), ToBulkError> {
+    let mut notes = Vec::new();
     let point_ids: Vec<u64> = match mesh.point_ids() {
         Some(ids) => ids.to_vec(),
         None => {
@@ -412,7 +425,20 @@ pub fn mesh_to_bulk_data(mesh: &Mesh) -> Result<BulkData, ToBulkError> {
     check_unique("element", &other_ids)?;
     check_unique("CONM2", &mass_ids)?;
     drop((mass_ids, other_ids));
-    let pid_field = mesh.cell_field(names::PROPERTY_ID);
+    let (mut pids, pid_source) = crate::properties::cell_pids(mesh);
+    if options.properties {
+        let dims: Vec<u8> = mesh
+            .cells()
+            .iter()
+            .flat_map(|b| std::iter::repeat_n(b.cell_type().dimension(), b.len()))
+            .collect();
+        notes.extend(crate::properties::split_by_dimension(&mut pids, &dims));
+        if mesh.cell_field(names::PROPERTY_ID).is_none() {
+            notes.push(format!("PIDs from {pid_source}"));
+        }
+    }
+    let mut pid_dims: BTreeMap<u64, std::collections::BTreeSet<u8>> = BTreeMap::new();
+    let (mut vertices_left, mut lines_left) = (0usize, 0usize);
     let card_field = mesh.cell_field(crate::cards::CARD);
     let orientation = mesh.cell_field(crate::cards::ORIENTATION);
     let g0 = mesh.cell_field(crate::cards::G0);
@@ -439,6 +465,16 @@ pub fn mesh_to_bulk_data(mesh: &Mesh) -> Result<BulkData, ToBulkError> {
     let mut cell = 0usize;
     for block in mesh.cells() {
         let t = block.cell_type();
+        let left_out = match t.dimension() {
+            0 if !options.vertices => Some(&mut vertices_left),
+            1 if !options.lines => Some(&mut lines_left),
+            _ => None,
+        };
+        if let Some(count) = left_out {
+            *count += block.len();
+            cell += block.len();
+            continue;
+        }
         let default = element_kind_for(t).ok_or(ToBulkError::NoCard(t))?;
         for nodes in block.iter() {
             // The card the cell was read from, when it is one for this cell.
@@ -453,10 +489,10 @@ pub fn mesh_to_bulk_data(mesh: &Mesh) -> Result<BulkData, ToBulkError> {
                 None => nodes.iter().map(|&n| point_ids[n]).collect(),
             };
             ids.resize(kind.max_nodes(), 0);
-            let pid = pid_field
-                .map(|f| f.values.get_f64(cell) as i64)
-                .filter(|&p| p > 0)
-                .map_or(1, |p| p as u64);
+            let pid = pids[cell];
+            if kind.has_pid() {
+                pid_dims.entry(pid).or_default().insert(t.dimension());
+            }
             let extra = if matches!(kind, ElementKind::Cbar | ElementKind::Cbeam) {
                 crate::cards::bar_fields(orientation, g0, offsets, cell)
             } else {
@@ -473,7 +509,26 @@ pub fn mesh_to_bulk_data(mesh: &Mesh) -> Result<BulkData, ToBulkError> {
             cell += 1;
         }
     }
-    Ok(model)
+    if options.properties {
+        crate::properties::add_properties(&mut model, &pid_dims, options, &mut notes);
+    }
+    let vertex_cells = model
+        .elements
+        .iter()
+        .filter(|e| e.kind == ElementKind::Conm2)
+        .count();
+    if vertex_cells > 0 && options.properties {
+        notes.push(format!(
+            "{vertex_cells} vertex cells are CONM2 without mass (the write option \
+             vertices=skip leaves them out)"
+        ));
+    }
+    for (n, what) in [(vertices_left, "vertex"), (lines_left, "line")] {
+        if n > 0 {
+            notes.push(format!("{n} {what} cells left out"));
+        }
+    }
+    Ok((model, notes))
 }
 
 fn check_unique(what: &'static str, ids: &[u64]) -> Result<(), ToBulkError> {

@@ -32,6 +32,7 @@ pub mod materials;
 pub mod mesh_reader;
 pub mod model;
 pub mod patch;
+pub mod properties;
 pub mod reader;
 pub mod value;
 pub mod writer;
@@ -41,11 +42,12 @@ use std::path::Path;
 
 use meshmorph_core::{FormatError, FormatInfo, Input, Mesh, MeshFormat, WriteOptions};
 
-pub use convert::{bulk_data_to_mesh, mesh_to_bulk_data, set_basic_positions};
+pub use convert::{bulk_data_to_mesh, mesh_to_bulk_data, mesh_to_deck, set_basic_positions};
 pub use error::{ErrorKind, NastranError};
 pub use mesh_reader::{read_mesh, read_mesh_file, MeshRead};
 pub use model::BulkData;
 pub use patch::{patch_grid_positions, DeckPatch};
+pub use properties::DeckOptions;
 pub use reader::{read_bulk_data, read_bulk_data_file};
 pub use writer::{write_bulk_data, FieldFormat};
 
@@ -88,8 +90,23 @@ static INFO: FormatInfo = FormatInfo {
         ("field", "small (default), large or free"),
         (
             "deck",
-            "full (default: CEND and BEGIN BULK around the cards) or bulk (cards only, to INCLUDE)",
+            "full (default: CEND, BEGIN BULK, and a property card and MAT1 per PID) or bulk \
+             (the mesh's cards only, to INCLUDE)",
         ),
+        (
+            "material",
+            "E,NU,RHO of every MAT1 written (default: placeholders 1,0.3,1, said)",
+        ),
+        (
+            "thickness",
+            "every PSHELL's thickness (default: placeholder 1, said)",
+        ),
+        ("area", "every PROD's area (default: placeholder 1, said)"),
+        (
+            "vertices",
+            "conm2 (default: vertex cells as massless CONM2) or skip",
+        ),
+        ("lines", "keep (default: line cells as CROD) or skip"),
     ],
     read_options: &[],
     surface_only: false,
@@ -182,17 +199,60 @@ impl MeshFormat for NastranFormat {
         out: &mut dyn Write,
         options: &WriteOptions,
     ) -> Result<(), FormatError> {
+        self.write_noted(mesh, out, options).map(|_| ())
+    }
+
+    /// A full deck (the default) has a property card and a MAT1 per PID, so that
+    /// Nastran and pyNastran take it as it is; bulk data (`deck=bulk`) has the
+    /// mesh's cards only, to INCLUDE from a deck that defines them.
+    fn write_noted(
+        &self,
+        mesh: &Mesh,
+        out: &mut dyn Write,
+        options: &WriteOptions,
+    ) -> Result<Vec<String>, FormatError> {
         options.check_known(&INFO)?;
         let format = field_format(options)?;
-        let mut model =
-            mesh_to_bulk_data(mesh).map_err(|e| FormatError::Unsupported(e.to_string()))?;
-        if options.choice("deck", &["full", "bulk"], "full")? == "full" {
+        let full = options.choice("deck", &["full", "bulk"], "full")? == "full";
+        let positive = |key: &str| -> Result<Option<f64>, FormatError> {
+            options
+                .get(key)
+                .map(|_| options.non_negative(key, 0.0))
+                .transpose()
+        };
+        let material = match options.get("material") {
+            None => None,
+            Some(v) => {
+                let parts: Vec<f64> = v
+                    .split(',')
+                    .map(|x| x.trim().parse::<f64>().ok().filter(|x| x.is_finite()))
+                    .collect::<Option<_>>()
+                    .filter(|p: &Vec<f64>| p.len() == 3)
+                    .ok_or_else(|| {
+                        FormatError::Unsupported(format!(
+                            "option material={v}: expected E,NU,RHO (three numbers)"
+                        ))
+                    })?;
+                Some([parts[0], parts[1], parts[2]])
+            }
+        };
+        let deck_options = DeckOptions {
+            properties: full,
+            material,
+            thickness: positive("thickness")?,
+            area: positive("area")?,
+            vertices: options.choice("vertices", &["conm2", "skip"], "conm2")? == "conm2",
+            lines: options.choice("lines", &["keep", "skip"], "keep")? == "keep",
+        };
+        let (mut model, notes) = mesh_to_deck(mesh, &deck_options)
+            .map_err(|e| FormatError::Unsupported(e.to_string()))?;
+        if full {
             // The smallest deck that Nastran's readers accept as one: an empty
             // executive and case control.
             model.header = vec!["CEND".to_string()];
             model.begin_bulk = true;
         }
         write_bulk_data(&model, out, format)?;
-        Ok(())
+        Ok(notes)
     }
 }

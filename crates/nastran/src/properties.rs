@@ -1,0 +1,205 @@
+//! The properties and materials a deck written from another format needs to be a
+//! deck: a PID per cell, and one property card (PSOLID for solids, PSHELL for
+//! shells, PROD for rods) and one MAT1 per PID.
+//!
+//! A cell's PID is the first of these that the mesh holds: its `property_id`
+//! (a Nastran deck's PID), its Gmsh physical group (`gmsh:physical`), its Fluent
+//! zone (`fluent:zone`), the cell set it is in (sets in name order, numbered from
+//! 1; cells in none get the next number), else 1. A PID's cells of lower
+//! dimension than its others (a physical group of faces and volumes) get a PID of
+//! their own, since a PID has one property card. Values the mesh does not hold
+//! (E, NU, RHO, thickness, area) come from the write options or are placeholders,
+//! and the writer says which.
+
+use std::collections::{BTreeMap, BTreeSet};
+
+use meshmorph_core::{names, Mesh};
+
+use crate::model::{BulkData, Mat1, Origin, Pshell, Psolid, RawCard};
+use crate::value::OwnedValue;
+
+/// What the writer makes of what a mesh lacks.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DeckOptions {
+    /// Write a property card and a MAT1 per PID (a full deck); off for bulk data
+    /// to INCLUDE from a deck that has them.
+    pub properties: bool,
+    /// E, NU, RHO of every MAT1.
+    pub material: Option<[f64; 3]>,
+    /// Every PSHELL's thickness.
+    pub thickness: Option<f64>,
+    /// Every PROD's cross-section area.
+    pub area: Option<f64>,
+    /// Vertex cells as CONM2 (true) or left out.
+    pub vertices: bool,
+    /// Line cells as CROD (true) or left out.
+    pub lines: bool,
+}
+
+impl Default for DeckOptions {
+    /// Cards for every cell, no property cards: bulk data as the mesh has it.
+    fn default() -> Self {
+        DeckOptions {
+            properties: false,
+            material: None,
+            thickness: None,
+            area: None,
+            vertices: true,
+            lines: true,
+        }
+    }
+}
+
+/// Each cell's PID (by the rule in the module doc) and where the PIDs came from.
+pub(crate) fn cell_pids(mesh: &Mesh) -> (Vec<u64>, &'static str) {
+    let n = mesh.cell_count();
+    for (name, what) in [
+        (names::PROPERTY_ID, "property_id"),
+        (names::GMSH_PHYSICAL, "the Gmsh physical groups"),
+        (names::FLUENT_ZONE, "the Fluent zones"),
+    ] {
+        if let Some(f) = mesh.cell_field(name).filter(|f| f.components == 1) {
+            let pids: Vec<u64> = (0..n)
+                .map(|c| f.values.get_f64(c))
+                .map(|v| {
+                    if v >= 1.0 && v.fract() == 0.0 {
+                        v as u64
+                    } else {
+                        0
+                    }
+                })
+                .collect();
+            if pids.iter().any(|&p| p > 0) {
+                // Cells without one (gmsh:physical 0) share the next free PID.
+                let spare = pids.iter().max().copied().unwrap_or(0) + 1;
+                let pids = pids.into_iter().map(|p| if p == 0 { spare } else { p });
+                return (pids.collect(), what);
+            }
+        }
+    }
+    if !mesh.cell_sets().is_empty() {
+        let mut pids = vec![0u64; n];
+        for (k, members) in mesh.cell_sets().values().enumerate() {
+            for &c in members {
+                if pids[c] == 0 {
+                    pids[c] = k as u64 + 1;
+                }
+            }
+        }
+        let spare = mesh.cell_sets().len() as u64 + 1;
+        for p in pids.iter_mut().filter(|p| **p == 0) {
+            *p = spare;
+        }
+        return (pids, "the cell sets");
+    }
+    (vec![1; n], "one PID for all")
+}
+
+/// Give a PID's cells of lower dimension than its highest a PID of their own.
+/// `dims[c]` is cell `c`'s dimension; returns what was split, for a note.
+pub(crate) fn split_by_dimension(pids: &mut [u64], dims: &[u8]) -> Vec<String> {
+    let mut highest: BTreeMap<u64, u8> = BTreeMap::new();
+    for (&p, &d) in pids.iter().zip(dims) {
+        let h = highest.entry(p).or_insert(d);
+        *h = (*h).max(d);
+    }
+    let mut next = highest.keys().max().copied().unwrap_or(0) + 1;
+    let mut fresh: BTreeMap<(u64, u8), u64> = BTreeMap::new();
+    for (p, &d) in pids.iter_mut().zip(dims) {
+        if d < highest[p] {
+            *p = *fresh.entry((*p, d)).or_insert_with(|| {
+                next += 1;
+                next - 1
+            });
+        }
+    }
+    fresh
+        .into_iter()
+        .map(|((p, d), q)| format!("PID {p}'s {d}D cells are PID {q} (a PID has one property)"))
+        .collect()
+}
+
+/// A PSOLID, PSHELL or PROD and a MAT1 (MID = PID) for each PID of `dims`, with
+/// the notes of the placeholder values used.
+pub(crate) fn add_properties(
+    model: &mut BulkData,
+    dims: &BTreeMap<u64, BTreeSet<u8>>,
+    options: &DeckOptions,
+    notes: &mut Vec<String>,
+) {
+    const PLACEHOLDER_MATERIAL: [f64; 3] = [1.0, 0.3, 1.0];
+    let [e, nu, rho] = options.material.unwrap_or(PLACEHOLDER_MATERIAL);
+    let thickness = options.thickness.unwrap_or(1.0);
+    let area = options.area.unwrap_or(1.0);
+    let (mut shells, mut rods) = (false, false);
+    let origin = Origin::default();
+    for (&pid, ds) in dims {
+        // Vertex cells (CONM2) have no property.
+        let Some(&d) = ds.iter().filter(|&&d| d > 0).max() else {
+            continue;
+        };
+        match d {
+            3 => model.psolids.push(Psolid {
+                pid,
+                mid: pid,
+                extra: Vec::new(),
+                origin,
+            }),
+            2 => {
+                shells = true;
+                model.pshells.push(Pshell {
+                    pid,
+                    mid1: Some(pid),
+                    thickness: Some(thickness),
+                    // MID2 for bending, as a plate needs.
+                    extra: vec![OwnedValue::Int(pid as i64)],
+                    origin,
+                });
+            }
+            _ => {
+                rods = true;
+                model.unsupported.push(RawCard {
+                    name: "PROD".into(),
+                    text: format!("PROD,{pid},{pid},{}", real(area)),
+                    origin,
+                });
+            }
+        }
+        model.mat1s.push(Mat1 {
+            mid: pid,
+            e: Some(e),
+            g: None,
+            nu: Some(nu),
+            extra: vec![OwnedValue::Real(rho)],
+            origin,
+        });
+    }
+    if model.mat1s.is_empty() {
+        return;
+    }
+    if options.material.is_none() {
+        notes.push(format!(
+            "{} MAT1 with placeholder values E {e}, NU {nu}, RHO {rho} (the write option \
+             material=E,NU,RHO gives them)",
+            model.mat1s.len()
+        ));
+    }
+    if shells && options.thickness.is_none() {
+        notes.push(
+            "PSHELL thickness 1 is a placeholder (the write option thickness=T gives it)".into(),
+        );
+    }
+    if rods && options.area.is_none() {
+        notes.push("PROD area 1 is a placeholder (the write option area=A gives it)".into());
+    }
+}
+
+/// A real as free field takes it (always with a point or an exponent).
+fn real(v: f64) -> String {
+    let s = format!("{v:?}");
+    if s.contains(['.', 'e', 'E']) {
+        s
+    } else {
+        format!("{s}.")
+    }
+}
