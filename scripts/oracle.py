@@ -52,6 +52,16 @@ def as_list(a):
     return np.asarray(a).ravel().tolist()
 
 
+def field_strings(values):
+    import numpy as np
+    a = np.asarray(values)
+    if a.dtype.kind in "US":
+        return [str(x) for x in a]
+    if a.dtype.kind in "iuf":
+        return [p.decode("utf-8", "replace") for p in bytes(a.astype(np.uint8).ravel()).split(b"\0")[:-1]]
+    return None
+
+
 def read_pyvista(path):
     import numpy as np
     import pyvista as pv
@@ -75,6 +85,8 @@ def read_pyvista(path):
         "connectivity": as_list(conn),
         "point_data": {k: as_list(mesh.point_data[k]) for k in mesh.point_data.keys()},
         "cell_data": {k: as_list(mesh.cell_data[k]) for k in mesh.cell_data.keys()},
+        # String tables: VTK's string arrays, or bytes with a 0 after each string.
+        "field_data": {k: field_strings(mesh.field_data[k]) for k in mesh.field_data.keys()},
         # VTK's own measure of every 3D cell (0 for the others).
         "volumes": as_list(mesh.compute_cell_sizes(length=False, area=False, volume=True)
                            .cell_data["Volume"]),
@@ -122,6 +134,22 @@ def read_nastran(path):
         "card_count": {k: int(v) for k, v in model.card_count.items()},
         "element_types": {str(eid): e.type for eid, e in model.elements.items()},
         "bars": bars,
+        **constraints_and_pids(model),
+    }
+
+
+def constraints_and_pids(model):
+    """Each SPC set's grids (SPC and SPC1 cards alike) and each element's PID."""
+    spc_nodes = {}
+    for sid, cards in model.spcs.items():
+        nodes = set()
+        for card in cards:
+            nodes.update(int(n) for n in getattr(card, "node_ids", getattr(card, "nodes", [])))
+        spc_nodes[str(sid)] = sorted(nodes)
+    return {
+        "spc_nodes": spc_nodes,
+        "element_pids": {str(eid): int(e.pid) for eid, e in model.elements.items()
+                         if hasattr(e, "pid")},
     }
 
 
@@ -135,8 +163,7 @@ def nastran_xref(path):
         "masses": len(model.masses),
         "properties": {str(pid): p.type for pid, p in model.properties.items()},
         "materials": sorted(int(m) for m in model.materials),
-        "element_pids": {str(eid): int(e.pid) for eid, e in model.elements.items()
-                         if hasattr(e, "pid")},
+        **constraints_and_pids(model),
     }
 
 

@@ -785,3 +785,161 @@ fn decks_written_from_other_formats_cross_reference_in_pynastran() {
         }
     }
 }
+
+/// Issue 17: names survive VTK files. Point and cell sets go into VTU and legacy
+/// VTK files as `meshmorph:point_set` / `meshmorph:cell_set` arrays with their
+/// names in FieldData, which pyvista (VTK) reads as such and we read back as the
+/// sets; `.cas -> .vtu -> .cas` keeps velocity-inlet-5 a velocity inlet; `.bdf ->
+/// .vtu -> .bdf` keeps the SPC1 set and the PIDs, as pyNastran reads them; Fluent
+/// -> Gmsh keeps the zones as physical groups, as Gmsh reads them.
+#[test]
+fn names_survive_vtk_files() {
+    let Some(python) = oracle_python() else {
+        return;
+    };
+    let registry = Registry::default();
+    let dir = tempfile::tempdir().expect("tempdir");
+    let mut sources = vec![root().join("fixtures/bracket.bdf")];
+    if let Some(c) = corpus() {
+        sources.push(c.join("fluent/elbow.msh"));
+    }
+    let variants: [(&str, &[(&str, &str)]); 6] = [
+        ("vtu", &[("encoding", "ascii")]),
+        ("vtu", &[("encoding", "base64"), ("compress", "zlib")]),
+        ("vtu", &[("encoding", "raw")]),
+        ("vtk", &[("format", "ascii")]),
+        ("vtk", &[("format", "binary")]),
+        ("vtp", &[]),
+    ];
+    let mut written = Vec::new();
+    for (i, src) in sources.iter().enumerate() {
+        let mesh = registry.read(src, None).expect("source");
+        assert!(!mesh.cell_sets().is_empty(), "{}: sets", src.display());
+        for (j, (ext, options)) in variants.iter().enumerate() {
+            if *ext == "vtp" && mesh.dimension() == 3 {
+                continue;
+            }
+            let out = dir.path().join(format!("names{i}_{j}.{ext}"));
+            let mut o = WriteOptions::new();
+            for (k, v) in options.iter() {
+                o.set(*k, *v);
+            }
+            registry.write(&mesh, &out, None, &o).expect("write");
+            let back = registry.read(&out, None).expect("read back");
+            if *ext == "vtp" {
+                // PolyData orders cells by kind: the same sets of other indices.
+                let sizes = |m: &Mesh| -> Vec<(String, usize)> {
+                    m.cell_sets()
+                        .iter()
+                        .map(|(k, v)| (k.clone(), v.len()))
+                        .collect()
+                };
+                assert_eq!(sizes(&back), sizes(&mesh), "{}: cell sets", out.display());
+            } else {
+                assert_eq!(
+                    back.cell_sets(),
+                    mesh.cell_sets(),
+                    "{}: cell sets",
+                    out.display()
+                );
+            }
+            assert_eq!(
+                back.point_sets(),
+                mesh.point_sets(),
+                "{}: point sets",
+                out.display()
+            );
+            assert!(back.cell_field("meshmorph:cell_set").is_none());
+            written.push((out, back));
+        }
+    }
+    let paths: Vec<PathBuf> = written.iter().map(|(p, _)| p.clone()).collect();
+    let pv = oracle(&python, "pyvista", &paths);
+    for (path, mesh) in &written {
+        let v = entry(&pv, path);
+        let what = path.display().to_string();
+        let layer = ints(&v["cell_data"]["meshmorph:cell_set"]);
+        assert_eq!(layer.len(), mesh.cell_count(), "{what}: the cell set array");
+        let names = v["field_data"]["meshmorph:cell_set_names"]
+            .as_array()
+            .unwrap_or_else(|| panic!("{what}: no names in FieldData: {}", v["field_data"]));
+        // Each named set holds the cells VTK reads with its position.
+        for (k, name) in names.iter().enumerate() {
+            let name = name.as_str().expect("a name");
+            let cells: Vec<usize> = (0..layer.len())
+                .filter(|&c| layer[c] == k as i64 + 1)
+                .collect();
+            assert_eq!(&cells, &mesh.cell_sets()[name], "{what}: set {name}");
+        }
+    }
+    let Some(c) = corpus() else { return };
+    // .cas -> .vtu -> .cas, and Fluent -> Gmsh.
+    let elbow = registry
+        .read(&c.join("fluent/elbow.msh"), None)
+        .expect("elbow");
+    let vtu = dir.path().join("elbow.vtu");
+    registry
+        .write(&elbow, &vtu, None, &WriteOptions::new())
+        .expect("vtu");
+    let cas = dir.path().join("elbow.cas");
+    let from_vtu = registry.read(&vtu, None).expect("vtu");
+    registry
+        .write(
+            &from_vtu,
+            &cas,
+            None,
+            &WriteOptions::new().with("format", "ascii"),
+        )
+        .expect("cas");
+    let text = std::fs::read_to_string(&cas).expect("cas text");
+    assert!(
+        text.contains("velocity-inlet velocity-inlet-5)"),
+        "the zone keeps its name and type"
+    );
+    let msh = dir.path().join("elbow_from_fluent.msh");
+    registry
+        .write(&elbow, &msh, None, &WriteOptions::new())
+        .expect("msh");
+    // .bdf -> .vtu -> .bdf.
+    let bracket = root().join("fixtures/bracket.bdf");
+    let bvtu = dir.path().join("bracket.vtu");
+    registry
+        .write(
+            &registry.read(&bracket, None).expect("deck"),
+            &bvtu,
+            None,
+            &WriteOptions::new(),
+        )
+        .expect("vtu");
+    let bdf = dir.path().join("bracket_back.bdf");
+    registry
+        .write(
+            &registry.read(&bvtu, None).expect("vtu"),
+            &bdf,
+            None,
+            &WriteOptions::new(),
+        )
+        .expect("deck back");
+    let g = oracle(&python, "gmsh", std::slice::from_ref(&msh));
+    let groups = entry(&g, &msh)["groups"]
+        .as_object()
+        .expect("groups")
+        .clone();
+    for (name, members) in elbow.cell_sets() {
+        assert_eq!(
+            groups.get(name).and_then(|n| n.as_u64()),
+            Some(members.len() as u64),
+            "Gmsh's physical group {name}"
+        );
+    }
+    let decks = oracle(&python, "nastran", &[bracket.clone(), bdf.clone()]);
+    let (a, b) = (entry(&decks, &bracket), entry(&decks, &bdf));
+    assert_eq!(a["spc_nodes"], b["spc_nodes"], "SPC sets");
+    assert_eq!(a["element_pids"], b["element_pids"], "PIDs");
+    let xref = oracle(&python, "nastran-xref", std::slice::from_ref(&bdf));
+    assert!(
+        entry(&xref, &bdf)["error"].is_null(),
+        "{}",
+        entry(&xref, &bdf)["error"]
+    );
+}

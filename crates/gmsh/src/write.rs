@@ -3,6 +3,9 @@
 //! Entities come from the `gmsh:geometrical` and `gmsh:physical` cell fields when
 //! the mesh has them (a mesh read from Gmsh), else one entity per cell block.
 //! Physical names come from the cell sets whose cells all carry one physical tag.
+//! A mesh without `gmsh:physical` (from Fluent, Nastran, VTK) has its cell sets as
+//! physical groups: each set, in name order, whose cells share one dimension and
+//! are in no earlier set, is a group tagged by its position.
 //! All nodes go in one block, of the first entity of the highest dimension.
 
 use std::collections::BTreeMap;
@@ -30,10 +33,10 @@ fn field_i64(mesh: &Mesh, name: &str) -> Option<Vec<i64>> {
     })
 }
 
-/// Blocks of (entity, element type), in cell order.
-fn blocks(mesh: &Mesh) -> Result<Vec<Block<'_>>, FormatError> {
+/// Blocks of (entity, element type), in cell order; `phys` is each cell's
+/// physical tag.
+fn blocks<'a>(mesh: &'a Mesh, phys: &Option<Vec<i64>>) -> Result<Vec<Block<'a>>, FormatError> {
     let geo = field_i64(mesh, GEOMETRICAL);
-    let phys = field_i64(mesh, PHYSICAL);
     let ids = mesh.element_ids();
     if ids.as_ref().is_some_and(|ids| ids.contains(&0)) {
         // Gmsh drops such an element without a word when it reads the file.
@@ -79,11 +82,13 @@ fn blocks(mesh: &Mesh) -> Result<Vec<Block<'_>>, FormatError> {
     Ok(out)
 }
 
-/// Physical names: sets whose cells share one physical tag (and one dimension).
-fn physical_names(mesh: &Mesh) -> Vec<(i32, i32, String)> {
-    let Some(phys) = field_i64(mesh, PHYSICAL) else {
-        return Vec::new();
-    };
+/// A physical group's dimension, tag and name.
+type PhysicalName = (i32, i32, String);
+
+/// Each cell's physical tag and the physical names, `(dimension, tag, name)`:
+/// from `gmsh:physical` and the sets whose cells share one tag (and dimension), or,
+/// without that field, from the cell sets (see the module doc).
+fn physical_tags(mesh: &Mesh) -> (Option<Vec<i64>>, Vec<PhysicalName>) {
     let mut dims = Vec::with_capacity(mesh.cell_count());
     for b in mesh.cells() {
         dims.extend(std::iter::repeat_n(
@@ -91,6 +96,27 @@ fn physical_names(mesh: &Mesh) -> Vec<(i32, i32, String)> {
             b.len(),
         ));
     }
+    let Some(phys) = field_i64(mesh, PHYSICAL) else {
+        if mesh.cell_sets().is_empty() {
+            return (None, Vec::new());
+        }
+        let mut tags = vec![0i64; mesh.cell_count()];
+        let mut names = Vec::new();
+        for (name, members) in mesh.cell_sets() {
+            let Some(&first) = members.first() else {
+                continue;
+            };
+            let d = dims[first];
+            if members.iter().all(|&m| tags[m] == 0 && dims[m] == d) {
+                let tag = names.len() as i64 + 1;
+                for &m in members {
+                    tags[m] = tag;
+                }
+                names.push((d, tag as i32, name.clone()));
+            }
+        }
+        return (Some(tags), names);
+    };
     let mut out = Vec::new();
     for (name, members) in mesh.cell_sets() {
         let Some(&first) = members.first() else {
@@ -104,7 +130,7 @@ fn physical_names(mesh: &Mesh) -> Vec<(i32, i32, String)> {
             out.push((d, p as i32, name.clone()));
         }
     }
-    out
+    (Some(phys), out)
 }
 
 /// Gmsh node order from VTK's: `gmsh[order[k]] = vtk[k]`.
@@ -160,7 +186,8 @@ pub fn write_msh(
     v22: bool,
     binary: bool,
 ) -> Result<(), FormatError> {
-    let blocks = blocks(mesh)?;
+    let (phys, names) = physical_tags(mesh);
+    let blocks = blocks(mesh, &phys)?;
     let ids: Vec<u64> = match mesh.point_ids() {
         Some(ids) => ids.to_vec(),
         None => (1..=mesh.points().len() as u64).collect(),
@@ -181,7 +208,7 @@ pub fn write_msh(
         writeln!(w)?;
     }
     writeln!(w, "$EndMeshFormat")?;
-    let names = physical_names(mesh);
+
     if !names.is_empty() {
         writeln!(w, "$PhysicalNames\n{}", names.len())?;
         for (d, p, n) in &names {

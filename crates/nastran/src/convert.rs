@@ -437,7 +437,7 @@ pub fn mesh_to_deck(
             notes.push(format!("PIDs from {pid_source}"));
         }
     }
-    let mut pid_dims: BTreeMap<u64, std::collections::BTreeSet<u8>> = BTreeMap::new();
+    let mut pid_kinds: BTreeMap<u64, std::collections::BTreeSet<ElementKind>> = BTreeMap::new();
     let (mut vertices_left, mut lines_left) = (0usize, 0usize);
     let card_field = mesh.cell_field(crate::cards::CARD);
     let orientation = mesh.cell_field(crate::cards::ORIENTATION);
@@ -491,7 +491,7 @@ pub fn mesh_to_deck(
             ids.resize(kind.max_nodes(), 0);
             let pid = pids[cell];
             if kind.has_pid() {
-                pid_dims.entry(pid).or_default().insert(t.dimension());
+                pid_kinds.entry(pid).or_default().insert(kind);
             }
             let extra = if matches!(kind, ElementKind::Cbar | ElementKind::Cbeam) {
                 crate::cards::bar_fields(orientation, g0, offsets, cell)
@@ -510,7 +510,34 @@ pub fn mesh_to_deck(
         }
     }
     if options.properties {
-        crate::properties::add_properties(&mut model, &pid_dims, options, &mut notes);
+        crate::properties::add_properties(&mut model, &pid_kinds, options, &mut notes);
+        // SPC sets read from a deck (point sets `spc_<sid>`) as SPC1 cards.
+        let mut fixed = Vec::new();
+        for (name, members) in mesh.point_sets() {
+            let Some(sid) = name
+                .strip_prefix("spc_")
+                .and_then(|s| s.parse::<u64>().ok())
+            else {
+                continue;
+            };
+            if sid == 0 || members.is_empty() {
+                continue;
+            }
+            model.spc1s.push(Spc1 {
+                sid,
+                components: 123456,
+                grids: members.iter().map(|&p| point_ids[p]).collect(),
+                origin: Origin::default(),
+            });
+            fixed.push(sid.to_string());
+        }
+        if !fixed.is_empty() {
+            notes.push(format!(
+                "SPC1 {} fix components 123456 (a mesh keeps an SPC set's grids, not its \
+                 components)",
+                fixed.join(", ")
+            ));
+        }
     }
     let vertex_cells = model
         .elements

@@ -76,7 +76,7 @@ pub struct Coord {
 }
 
 /// Element cards, by name.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub enum ElementKind {
     Ctria3,
     Ctria6,

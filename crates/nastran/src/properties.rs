@@ -1,6 +1,7 @@
 //! The properties and materials a deck written from another format needs to be a
 //! deck: a PID per cell, and one property card (PSOLID for solids, PSHELL for
-//! shells, PROD for rods) and one MAT1 per PID.
+//! shells, PBAR, PBEAM, PROD or PTUBE for lines, as their cards need) and one MAT1
+//! per PID.
 //!
 //! A cell's PID is the first of these that the mesh holds: its `property_id`
 //! (a Nastran deck's PID), its Gmsh physical group (`gmsh:physical`), its Fluent
@@ -15,7 +16,7 @@ use std::collections::{BTreeMap, BTreeSet};
 
 use meshmorph_core::{names, Mesh};
 
-use crate::model::{BulkData, Mat1, Origin, Pshell, Psolid, RawCard};
+use crate::model::{BulkData, ElementKind, Mat1, Origin, Pshell, Psolid, RawCard};
 use crate::value::OwnedValue;
 
 /// What the writer makes of what a mesh lacks.
@@ -119,11 +120,28 @@ pub(crate) fn split_by_dimension(pids: &mut [u64], dims: &[u8]) -> Vec<String> {
         .collect()
 }
 
-/// A PSOLID, PSHELL or PROD and a MAT1 (MID = PID) for each PID of `dims`, with
+/// The property card a PID of elements of `kinds` gets: the card of the kind
+/// that comes first in [`ElementKind::ALL`] (shells, then solids, then lines).
+fn property_card(kinds: &BTreeSet<ElementKind>) -> Option<&'static str> {
+    use ElementKind::*;
+    kinds.iter().find_map(|k| match k {
+        Ctria3 | Ctria6 | Ctriar | Cquad4 | Cquad8 | Cquadr => Some("PSHELL"),
+        Cshear => Some("PSHEAR"),
+        Ctetra | Cpyram | Cpenta | Chexa => Some("PSOLID"),
+        Cbar => Some("PBAR"),
+        Cbeam => Some("PBEAM"),
+        Crod => Some("PROD"),
+        Ctube => Some("PTUBE"),
+        Cvisc => Some("PVISC"),
+        Conrod | Conm2 => None,
+    })
+}
+
+/// A property card and a MAT1 (MID = PID) for each PID of elements `kinds`, with
 /// the notes of the placeholder values used.
 pub(crate) fn add_properties(
     model: &mut BulkData,
-    dims: &BTreeMap<u64, BTreeSet<u8>>,
+    kinds: &BTreeMap<u64, BTreeSet<ElementKind>>,
     options: &DeckOptions,
     notes: &mut Vec<String>,
 ) {
@@ -131,22 +149,29 @@ pub(crate) fn add_properties(
     let [e, nu, rho] = options.material.unwrap_or(PLACEHOLDER_MATERIAL);
     let thickness = options.thickness.unwrap_or(1.0);
     let area = options.area.unwrap_or(1.0);
-    let (mut shells, mut rods) = (false, false);
+    let (mut thick, mut sections) = (false, false);
     let origin = Origin::default();
-    for (&pid, ds) in dims {
-        // Vertex cells (CONM2) have no property.
-        let Some(&d) = ds.iter().filter(|&&d| d > 0).max() else {
+    let raw = |model: &mut BulkData, name: &str, fields: String| {
+        model.unsupported.push(RawCard {
+            name: name.into(),
+            text: format!("{name},{fields}"),
+            origin,
+        })
+    };
+    for (&pid, ks) in kinds {
+        let Some(card) = property_card(ks) else {
             continue;
         };
-        match d {
-            3 => model.psolids.push(Psolid {
+        let (a, t) = (real(area), real(thickness));
+        match card {
+            "PSOLID" => model.psolids.push(Psolid {
                 pid,
                 mid: pid,
                 extra: Vec::new(),
                 origin,
             }),
-            2 => {
-                shells = true;
+            "PSHELL" => {
+                thick = true;
                 model.pshells.push(Pshell {
                     pid,
                     mid1: Some(pid),
@@ -156,13 +181,32 @@ pub(crate) fn add_properties(
                     origin,
                 });
             }
+            "PSHEAR" => {
+                thick = true;
+                raw(model, card, format!("{pid},{pid},{t}"));
+            }
+            // A, I1, I2, J (PBEAM: A, I1, I2, I12, J): a solid square of area A.
+            "PBAR" | "PBEAM" => {
+                sections = true;
+                let i = real(area * area / 12.0);
+                let j = real(0.1406 * area * area);
+                let i12 = if card == "PBEAM" { ",0." } else { "" };
+                raw(model, card, format!("{pid},{pid},{a},{i},{i}{i12},{j}"));
+            }
+            "PROD" => {
+                sections = true;
+                raw(model, card, format!("{pid},{pid},{a}"));
+            }
+            "PTUBE" => {
+                sections = true;
+                // The outer diameter of a solid rod of area A.
+                let od = real((4.0 * area / std::f64::consts::PI).sqrt());
+                raw(model, card, format!("{pid},{pid},{od}"));
+            }
+            // A damper has no material.
             _ => {
-                rods = true;
-                model.unsupported.push(RawCard {
-                    name: "PROD".into(),
-                    text: format!("PROD,{pid},{pid},{}", real(area)),
-                    origin,
-                });
+                raw(model, card, format!("{pid},0."));
+                continue;
             }
         }
         model.mat1s.push(Mat1 {
@@ -184,22 +228,40 @@ pub(crate) fn add_properties(
             model.mat1s.len()
         ));
     }
-    if shells && options.thickness.is_none() {
+    if thick && options.thickness.is_none() {
         notes.push(
-            "PSHELL thickness 1 is a placeholder (the write option thickness=T gives it)".into(),
+            "PSHELL and PSHEAR thickness 1 is a placeholder (the write option thickness=T \
+             gives it)"
+                .into(),
         );
     }
-    if rods && options.area.is_none() {
-        notes.push("PROD area 1 is a placeholder (the write option area=A gives it)".into());
+    if sections && options.area.is_none() {
+        notes.push(
+            "PROD, PBAR, PBEAM and PTUBE sections are placeholders of area 1 (the write \
+             option area=A gives it; I and J are a square's of that area)"
+                .into(),
+        );
     }
 }
 
-/// A real as free field takes it (always with a point or an exponent).
+/// A real as a free field takes it: eight significant digits at most (16
+/// characters fit a field), always with a point or an exponent.
 fn real(v: f64) -> String {
-    let s = format!("{v:?}");
-    if s.contains(['.', 'e', 'E']) {
-        s
-    } else {
-        format!("{s}.")
+    let short = format!("{v}");
+    if short.len() <= 12 && short.parse::<f64>() == Ok(v) {
+        return if short.contains(['.', 'e', 'E']) {
+            short
+        } else {
+            format!("{short}.")
+        };
     }
+    let e = format!("{v:.7e}");
+    let (m, x) = e.split_once('e').unwrap_or((&e, "0"));
+    let m = m.trim_end_matches('0');
+    let m = if m.ends_with('.') {
+        format!("{m}0")
+    } else {
+        m.to_string()
+    };
+    format!("{m}e{x}")
 }

@@ -24,12 +24,12 @@ impl Scalar {
     /// From an XML `type` attribute or a legacy type word.
     pub fn parse(name: &str) -> Option<Scalar> {
         Some(match name.to_ascii_lowercase().as_str() {
-            "int8" | "char" | "signed_char" => Scalar::I8,
-            "uint8" | "unsigned_char" | "bit" => Scalar::U8,
-            "int16" | "short" => Scalar::I16,
-            "uint16" | "unsigned_short" => Scalar::U16,
-            "int32" | "int" => Scalar::I32,
-            "uint32" | "unsigned_int" => Scalar::U32,
+            "int8" | "char" | "signed_char" | "vtktypeint8" => Scalar::I8,
+            "uint8" | "unsigned_char" | "bit" | "vtktypeuint8" => Scalar::U8,
+            "int16" | "short" | "vtktypeint16" => Scalar::I16,
+            "uint16" | "unsigned_short" | "vtktypeuint16" => Scalar::U16,
+            "int32" | "int" | "vtktypeint32" => Scalar::I32,
+            "uint32" | "unsigned_int" | "vtktypeuint32" => Scalar::U32,
             "int64" | "long" | "vtktypeint64" | "vtkidtype" | "long_long" => Scalar::I64,
             "uint64" | "unsigned_long" | "vtktypeuint64" | "unsigned_long_long" => Scalar::U64,
             "float32" | "float" => Scalar::F32,

@@ -9,6 +9,8 @@ use meshmorph_core::{
     names, CellBlock, CellType, Field, FieldValues, Mesh, MeshParts, PolyhedronFaces,
 };
 
+use crate::sets;
+
 /// VTK's linear pixel and voxel, which the model holds as quad and hexahedron.
 const VTK_PIXEL: u8 = 8;
 const VTK_VOXEL: u8 = 11;
@@ -230,6 +232,8 @@ pub struct VtkGrid {
     pub structure: Option<[usize; 3]>,
     /// What the reader did that a user should hear of (cells split).
     pub notes: Vec<String>,
+    /// The dataset's FieldData string arrays (set names, see [`crate::sets`]).
+    pub string_tables: Vec<(String, Vec<String>)>,
 }
 
 /// The most lattice points a file of `file_len` bytes may describe without
@@ -505,14 +509,17 @@ impl VtkGrid {
             };
             blocks.push(block);
         }
+        let point_sets = sets::decode(&mut self.point_data, &self.string_tables, sets::POINT_SET);
+        let cell_sets = sets::decode(&mut self.cell_data, &self.string_tables, sets::CELL_SET);
         Mesh::try_new(MeshParts {
             points: self.points,
             point_ids,
             cells: blocks,
             point_data: self.point_data,
             cell_data: self.cell_data,
+            point_sets,
+            cell_sets,
             structure: self.structure,
-            ..MeshParts::default()
         })
         .map_err(|e| e.to_string())
     }
@@ -559,7 +566,28 @@ impl VtkGrid {
             ));
         }
         cell_data.extend(mesh.cell_data().iter().cloned());
+        let mut string_tables = Vec::new();
+        for (sets, n, base, data) in [
+            (
+                mesh.point_sets(),
+                mesh.points().len(),
+                sets::POINT_SET,
+                &mut point_data,
+            ),
+            (
+                mesh.cell_sets(),
+                mesh.cell_count(),
+                sets::CELL_SET,
+                &mut cell_data,
+            ),
+        ] {
+            for layer in sets::encode(sets, n, base) {
+                data.push(layer.array);
+                string_tables.push(layer.table);
+            }
+        }
         VtkGrid {
+            string_tables,
             points: mesh.points().to_vec(),
             cells,
             point_data,

@@ -115,6 +115,50 @@ impl<'a> Cursor<'a> {
         }
     }
 
+    /// `count` strings of a `string` array: a line each in ASCII (`%XX` escapes
+    /// decoded), length-prefixed in binary (VTK's `vtkDataWriter` prefix: one
+    /// byte `0xC0 | n` below 64, two bytes `0x8000 | n` below 2^14, four bytes
+    /// `0x4000_0000 | n` below 2^30, else eight).
+    fn strings(&mut self, count: usize) -> Result<Vec<String>, FormatError> {
+        let mut out = Vec::with_capacity(count.min(self.data.len()));
+        for _ in 0..count {
+            if self.binary {
+                let first = *self
+                    .data
+                    .get(self.pos)
+                    .ok_or_else(|| self.err("a string array ends early"))?;
+                let (width, mask) = match first >> 6 {
+                    3 => (1, 0x3f_u64),
+                    2 => (2, 0x3fff),
+                    1 => (4, 0x3fff_ffff),
+                    _ => (8, u64::MAX >> 2),
+                };
+                let head = self
+                    .data
+                    .get(self.pos..self.pos + width)
+                    .ok_or_else(|| self.err("a string array ends early"))?;
+                let n = head.iter().fold(0u64, |a, &b| (a << 8) | u64::from(b)) & mask;
+                self.pos += width;
+                let n = usize::try_from(n).unwrap_or(usize::MAX);
+                let bytes = self
+                    .data
+                    .get(self.pos..self.pos.saturating_add(n))
+                    .ok_or_else(|| self.err("a string array ends early"))?;
+                out.push(String::from_utf8_lossy(bytes).into_owned());
+                self.pos += n;
+            } else {
+                let line = self
+                    .line()
+                    .ok_or_else(|| self.err("a string array ends early"))?;
+                out.push(decode_percent(line));
+            }
+        }
+        if self.binary && self.data.get(self.pos) == Some(&b'\n') {
+            self.pos += 1;
+        }
+        Ok(out)
+    }
+
     fn indices(&mut self, scalar: Scalar, count: usize) -> Result<Vec<usize>, FormatError> {
         let v = self
             .values(scalar, count)?
@@ -335,20 +379,49 @@ pub fn read_legacy(data: &[u8]) -> Result<VtkGrid, FormatError> {
                 for _ in 0..k {
                     let header = cur.line().ok_or_else(|| cur.err("FIELD ends early"))?;
                     let mut w = header.split_whitespace();
-                    let name = w.next().unwrap_or("").to_string();
+                    let name = decode_percent(w.next().unwrap_or(""));
                     let comps = number(&cur, w.next())?;
                     let tuples = number(&cur, w.next())?;
-                    let s = scalar(&cur, w.next())?;
+                    let kind = w.next();
+                    if kind.is_some_and(|t| t.eq_ignore_ascii_case("string")) {
+                        let n = comps
+                            .checked_mul(tuples)
+                            .filter(|&n| n <= data.len())
+                            .ok_or_else(|| cur.err("string array too large"))?;
+                        let strings = cur.strings(n)?;
+                        if attribute_target.is_none() {
+                            grid.string_tables.push((name, strings));
+                        }
+                        skip_metadata(&mut cur);
+                        continue;
+                    }
+                    let s = scalar(&cur, kind)?;
                     let v = cur.values(
                         s,
                         comps
                             .checked_mul(tuples)
                             .ok_or_else(|| cur.err("array too large"))?,
                     )?;
-                    if let Some((is_point, n)) = attribute_target {
-                        if tuples == n {
+                    match attribute_target {
+                        Some((is_point, n)) if tuples == n => {
                             push_field(&mut grid, is_point, &name, comps, v);
                         }
+                        // A dataset's byte table: strings, a 0 after each.
+                        None if name.ends_with("_names") || s == Scalar::U8 || s == Scalar::I8 => {
+                            let bytes: Vec<u8> = match v {
+                                Values::I64(b) => b.into_iter().map(|x| x as u8).collect(),
+                                Values::F64(b) => b.into_iter().map(|x| x as u8).collect(),
+                            };
+                            let mut strings: Vec<String> = bytes
+                                .split(|&b| b == 0)
+                                .map(|t| String::from_utf8_lossy(t).into_owned())
+                                .collect();
+                            if bytes.last() == Some(&0) {
+                                strings.pop();
+                            }
+                            grid.string_tables.push((name, strings));
+                        }
+                        _ => {}
                     }
                     skip_metadata(&mut cur);
                 }
@@ -449,6 +522,44 @@ pub fn read_legacy(data: &[u8]) -> Result<VtkGrid, FormatError> {
         .map_err(|m| cur.err(m))?;
     grid.checked = true;
     Ok(grid)
+}
+
+/// A legacy ASCII string with VTK's `%XX` escapes decoded.
+fn decode_percent(text: &str) -> String {
+    let b = text.as_bytes();
+    let mut out = Vec::with_capacity(b.len());
+    let mut i = 0;
+    while i < b.len() {
+        let hex = b
+            .get(i + 1..i + 3)
+            .and_then(|h| std::str::from_utf8(h).ok())
+            .and_then(|h| u8::from_str_radix(h, 16).ok());
+        match (b[i], hex) {
+            (b'%', Some(v)) => {
+                out.push(v);
+                i += 3;
+            }
+            (c, _) => {
+                out.push(c);
+                i += 1;
+            }
+        }
+    }
+    String::from_utf8_lossy(&out).into_owned()
+}
+
+/// A string as VTK's legacy ASCII writes it: blanks, `%` and unprintable bytes as
+/// `%XX`.
+fn encode_percent(text: &str) -> String {
+    let mut out = String::with_capacity(text.len());
+    for b in text.bytes() {
+        if b.is_ascii_graphic() && b != b'%' {
+            out.push(b as char);
+        } else {
+            out.push_str(&format!("%{b:02X}"));
+        }
+    }
+    out
 }
 
 /// Legacy 4.2 polyhedra carry their faces inline: `[nfaces, n0, ids.., n1, ..]`.
@@ -604,6 +715,27 @@ pub fn write_legacy(
     writeln!(w.out, "written by meshmorph")?;
     writeln!(w.out, "{}", if binary { "BINARY" } else { "ASCII" })?;
     writeln!(w.out, "DATASET UNSTRUCTURED_GRID")?;
+    // String tables as bytes, a 0 after each string (see `xml::write_string_tables`
+    // for why not VTK's `string` arrays).
+    if !grid.string_tables.is_empty() {
+        writeln!(w.out, "FIELD FieldData {}", grid.string_tables.len())?;
+        for (name, strings) in &grid.string_tables {
+            let bytes: Vec<u8> = strings.iter().flat_map(|s| s.bytes().chain([0])).collect();
+            // As `double`: the one type word that VTK's and meshio's 4.2 and 5.1
+            // readers all read alike in a FIELD (meshio's 5.1 reader knows no byte
+            // type, VTK's no `vtktypeuint8` there, and meshio takes `int` as 64-bit).
+            writeln!(w.out, "{} 1 {} double", encode_percent(name), bytes.len())?;
+            if binary {
+                for &b in &bytes {
+                    w.out.write_all(&f64::from(b).to_be_bytes())?;
+                }
+                writeln!(w.out)?;
+            } else {
+                let text: Vec<String> = bytes.iter().map(u8::to_string).collect();
+                writeln!(w.out, "{}", text.join(" "))?;
+            }
+        }
+    }
     writeln!(w.out, "POINTS {} double", grid.points.len())?;
     let flat: Vec<f64> = grid.points.iter().flatten().copied().collect();
     w.floats(&flat, 3)?;

@@ -19,6 +19,9 @@
 //! strips split into vertices, segments and triangles (cell data repeated per
 //! piece), pentagonal and hexagonal prisms as polyhedra.
 //!
+//! Named point and cell sets travel as index arrays with their names in FieldData
+//! ([`sets`], `docs/names-in-vtk.md`).
+//!
 //! Ids travel as the point array `node_id` and the cell array `element_id` (Int64),
 //! so Nastran -> VTU -> Nastran keeps every id; Nastran PIDs are the cell array
 //! `property_id`. Points keep the input's order.
@@ -32,6 +35,7 @@ pub mod array;
 pub mod grid;
 pub mod legacy;
 pub mod polydata;
+pub mod sets;
 pub mod vtu_writer;
 pub mod xml;
 

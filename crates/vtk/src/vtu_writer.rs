@@ -211,7 +211,14 @@ fn write_i32(parts: &[&[usize]], out: &mut dyn Write) -> std::io::Result<()> {
 }
 
 /// The arrays of a mesh, as VTK lays them out.
-fn arrays(mesh: &Mesh) -> (Vec<Array<'_>>, Vec<Array<'_>>, Array<'_>, Vec<Array<'_>>) {
+/// The arrays of a mesh: point data, cell data, points, cells. The set layers
+/// (see [`crate::sets`]) go with the point and cell data.
+#[allow(clippy::type_complexity)]
+fn arrays(
+    mesh: &Mesh,
+    point_layers: Vec<meshmorph_core::Field>,
+    cell_layers: Vec<meshmorph_core::Field>,
+) -> (Vec<Array<'_>>, Vec<Array<'_>>, Array<'_>, Vec<Array<'_>>) {
     let mut point_arrays = Vec::new();
     if let Some(ids) = mesh.point_ids() {
         point_arrays.push(Array {
@@ -222,6 +229,9 @@ fn arrays(mesh: &Mesh) -> (Vec<Array<'_>>, Vec<Array<'_>>, Array<'_>, Vec<Array<
     }
     for f in mesh.point_data() {
         point_arrays.push(field(&f.name, f.components, &f.values));
+    }
+    for layer in point_layers {
+        point_arrays.push(set_array(layer));
     }
     let mut cell_arrays = Vec::new();
     if mesh.cells().iter().all(|b| b.ids().is_some()) && !mesh.cells().is_empty() {
@@ -234,6 +244,9 @@ fn arrays(mesh: &Mesh) -> (Vec<Array<'_>>, Vec<Array<'_>>, Array<'_>, Vec<Array<
     }
     for f in mesh.cell_data() {
         cell_arrays.push(field(&f.name, f.components, &f.values));
+    }
+    for layer in cell_layers {
+        cell_arrays.push(set_array(layer));
     }
     let points = Array {
         name: "Points".into(),
@@ -314,6 +327,19 @@ fn arrays(mesh: &Mesh) -> (Vec<Array<'_>>, Vec<Array<'_>>, Array<'_>, Vec<Array<
     (point_arrays, cell_arrays, points, cells)
 }
 
+/// A set layer's array, as Int32 (set positions are small).
+fn set_array<'a>(f: meshmorph_core::Field) -> Array<'a> {
+    let values = match f.values {
+        FieldValues::I64(v) => v.into_iter().map(|x| x as i32).collect(),
+        FieldValues::F64(v) => v.into_iter().map(|x| x as i32).collect(),
+    };
+    Array {
+        name: f.name,
+        components: 1,
+        source: Source::OwnedI32(values),
+    }
+}
+
 fn field<'a>(name: &str, components: usize, values: &'a FieldValues) -> Array<'a> {
     let source = match values {
         FieldValues::F64(v) => Source::F64(v),
@@ -333,7 +359,23 @@ pub fn write_vtu(
     enc: XmlEncoding,
     zlib: bool,
 ) -> Result<(), FormatError> {
-    let (point_arrays, cell_arrays, points, cells) = arrays(mesh);
+    let mut tables = Vec::new();
+    let mut layers = |sets, n, base| -> Vec<meshmorph_core::Field> {
+        crate::sets::encode(sets, n, base)
+            .into_iter()
+            .map(|l| {
+                tables.push(l.table);
+                l.array
+            })
+            .collect()
+    };
+    let point_layers = layers(
+        mesh.point_sets(),
+        mesh.points().len(),
+        crate::sets::POINT_SET,
+    );
+    let cell_layers = layers(mesh.cell_sets(), mesh.cell_count(), crate::sets::CELL_SET);
+    let (point_arrays, cell_arrays, points, cells) = arrays(mesh, point_layers, cell_layers);
     let zlib = zlib && enc != XmlEncoding::Ascii;
     let compressor = if zlib {
         " compressor=\"vtkZLibDataCompressor\""
@@ -343,6 +385,7 @@ pub fn write_vtu(
     writeln!(out, "<?xml version=\"1.0\"?>")?;
     writeln!(out, "<VTKFile type=\"UnstructuredGrid\" version=\"1.0\" byte_order=\"LittleEndian\" header_type=\"UInt64\"{compressor}>")?;
     writeln!(out, "  <UnstructuredGrid>")?;
+    crate::xml::write_string_tables(out, &tables)?;
     writeln!(
         out,
         "    <Piece NumberOfPoints=\"{}\" NumberOfCells=\"{}\">",

@@ -36,6 +36,8 @@ enum Section {
     Strips,
     /// A RectilinearGrid piece's three coordinate lists.
     Coordinates,
+    /// The dataset's FieldData (its string arrays are kept).
+    FieldData,
     Other,
 }
 
@@ -227,6 +229,7 @@ fn read_xml_from(data: &[u8], file: Option<AppendedFile<'_>>) -> Result<VtkGrid,
     let mut zlib = false;
     let mut pieces: Vec<PieceDesc> = Vec::new();
     let mut image: Option<Image> = None;
+    let mut string_arrays: Vec<ArrayDesc> = Vec::new();
     let mut section = Section::Other;
     let mut current: Option<ArrayDesc> = None;
     // VTK writes elements inside a DataArray after its data (`<InformationKey>` for
@@ -343,7 +346,29 @@ fn read_xml_from(data: &[u8], file: Option<AppendedFile<'_>>) -> Result<VtkGrid,
                     "Polys" => section = Section::Polys,
                     "Strips" => section = Section::Strips,
                     "Coordinates" => section = Section::Coordinates,
-                    "FieldData" => section = Section::Other,
+                    "FieldData" => section = Section::FieldData,
+                    // Only string tables (set names): VTK's String arrays, or bytes
+                    // (UInt8, Int8, Char), a 0 after each string.
+                    "Array" | "DataArray"
+                        if section == Section::FieldData
+                            && !is_empty
+                            && matches!(
+                                attr(e, "type").as_deref(),
+                                Some("String" | "UInt8" | "Int8" | "Char")
+                            ) =>
+                    {
+                        current = Some(ArrayDesc {
+                            section,
+                            name: attr(e, "Name").unwrap_or_default(),
+                            scalar: Scalar::U8,
+                            components: 1,
+                            format: attr(e, "format").unwrap_or_else(|| "ascii".into()),
+                            offset: attr(e, "offset").and_then(|v| v.trim().parse().ok()),
+                            text: 0..0,
+                            byte_pos: pos,
+                        });
+                        array_child = false;
+                    }
                     "DataArray" => {
                         let t = attr(e, "type").unwrap_or_default();
                         let scalar = Scalar::parse(&t)
@@ -389,6 +414,9 @@ fn read_xml_from(data: &[u8], file: Option<AppendedFile<'_>>) -> Result<VtkGrid,
                 }
             }
             Event::End(e) => match e.name().as_ref() {
+                "Array" | "DataArray" if section == Section::FieldData => {
+                    string_arrays.extend(current.take());
+                }
                 "DataArray" => {
                     if let (Some(c), Some(p)) = (current.take(), pieces.last_mut()) {
                         p.arrays.push(c);
@@ -463,6 +491,21 @@ fn read_xml_from(data: &[u8], file: Option<AppendedFile<'_>>) -> Result<VtkGrid,
     for piece in pieces {
         let part = ctx.piece(piece, file_type == "PolyData", image)?;
         merge(&mut grid, part);
+    }
+    for a in &string_arrays {
+        let bytes: Vec<u8> = match ctx.values(a, None)? {
+            Values::I64(v) => v.into_iter().map(|b| b as u8).collect(),
+            Values::F64(v) => v.into_iter().map(|b| b as u8).collect(),
+        };
+        let mut strings: Vec<String> = bytes
+            .split(|&b| b == 0)
+            .map(|s| String::from_utf8_lossy(s).into_owned())
+            .collect();
+        // The last string's 0 leaves an empty piece after it.
+        if bytes.last() == Some(&0) {
+            strings.pop();
+        }
+        grid.string_tables.push((a.name.clone(), strings));
     }
     Ok(grid)
 }
@@ -1354,6 +1397,32 @@ pub fn write_xml(
     )
 }
 
+/// The dataset's string tables in FieldData, as UInt8 arrays of the strings'
+/// bytes with a 0 after each: VTK's own `type="String"` arrays stop meshio's
+/// reader (it knows numeric arrays only), and every reader takes bytes.
+pub(crate) fn write_string_tables(
+    out: &mut dyn Write,
+    tables: &[(String, Vec<String>)],
+) -> std::io::Result<()> {
+    if tables.is_empty() {
+        return Ok(());
+    }
+    writeln!(out, "    <FieldData>")?;
+    for (name, strings) in tables {
+        let bytes: Vec<u8> = strings.iter().flat_map(|s| s.bytes().chain([0])).collect();
+        writeln!(
+            out,
+            "      <DataArray type=\"UInt8\" Name=\"{}\" NumberOfTuples=\"{}\" format=\"ascii\">",
+            escape(name),
+            bytes.len()
+        )?;
+        let text: Vec<String> = bytes.iter().map(u8::to_string).collect();
+        writeln!(out, "        {}", text.join(" "))?;
+        writeln!(out, "      </DataArray>")?;
+    }
+    writeln!(out, "    </FieldData>")
+}
+
 /// The XML dataset types written.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum XmlKind {
@@ -1409,6 +1478,7 @@ pub fn write_xml_as(
         )?,
         None => writeln!(w.out, "  <{kind}>")?,
     }
+    write_string_tables(w.out, &grid.string_tables)?;
     let n = grid.cells.types.len();
     let mut order: Vec<usize> = (0..n).collect();
     if polydata {

@@ -1,0 +1,135 @@
+//! Named point and cell sets in VTK files, as ParaView shows them: each set is an
+//! index into a name table. Sets that share no member go into one integer array
+//! (`meshmorph:cell_set`, `meshmorph:point_set`: the 1-based position of the
+//! member's set in the table, 0 for none); sets that overlap go into further
+//! layers (`meshmorph:cell_set_2`, ...). Each layer's names are a FieldData table
+//! named after it with `_names` (`meshmorph:cell_set_names`): the names' bytes, a 0
+//! after each, every set listed, empty ones too (written as bytes, not VTK's String
+//! arrays, which meshio refuses). Reading turns the layers back into sets and drops
+//! the arrays. See `docs/names-in-vtk.md`.
+
+use std::collections::BTreeMap;
+
+use meshmorph_core::{Field, FieldValues};
+
+pub const CELL_SET: &str = "meshmorph:cell_set";
+pub const POINT_SET: &str = "meshmorph:point_set";
+const NAMES: &str = "_names";
+
+/// One layer: the array (its name and a value per entity) and its name table.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SetLayer {
+    pub array: Field,
+    pub table: (String, Vec<String>),
+}
+
+fn layer_name(base: &str, k: usize) -> String {
+    if k == 0 {
+        base.to_string()
+    } else {
+        format!("{base}_{}", k + 1)
+    }
+}
+
+/// The layers of `sets` over `n` entities, named from `base`.
+pub fn encode(sets: &BTreeMap<String, Vec<usize>>, n: usize, base: &str) -> Vec<SetLayer> {
+    let mut layers: Vec<(Vec<i64>, Vec<String>)> = Vec::new();
+    for (name, members) in sets {
+        let members: Vec<usize> = members.iter().copied().filter(|&m| m < n).collect();
+        let free = |values: &Vec<i64>| members.iter().all(|&m| values[m] == 0);
+        let k = match layers.iter().position(|(v, _)| free(v)) {
+            Some(k) => k,
+            None => {
+                layers.push((vec![0; n], Vec::new()));
+                layers.len() - 1
+            }
+        };
+        let (values, names) = &mut layers[k];
+        names.push(name.clone());
+        let code = names.len() as i64;
+        for m in members {
+            values[m] = code;
+        }
+    }
+    layers
+        .into_iter()
+        .enumerate()
+        .map(|(k, (values, names))| {
+            let name = layer_name(base, k);
+            SetLayer {
+                table: (format!("{name}{NAMES}"), names),
+                array: Field::i64(name, 1, values),
+            }
+        })
+        .collect()
+}
+
+/// The sets of the layers named from `base` among `fields` (which loses them) and
+/// `tables` (the FieldData string arrays). A layer without its table stays an
+/// ordinary array.
+pub fn decode(
+    fields: &mut Vec<Field>,
+    tables: &[(String, Vec<String>)],
+    base: &str,
+) -> BTreeMap<String, Vec<usize>> {
+    let mut sets = BTreeMap::new();
+    for k in 0.. {
+        let name = layer_name(base, k);
+        let Some(names) = tables
+            .iter()
+            .find(|(t, _)| *t == format!("{name}{NAMES}"))
+            .map(|(_, n)| n)
+        else {
+            break;
+        };
+        let Some(at) = fields
+            .iter()
+            .position(|f| f.name == name && f.components == 1)
+        else {
+            break;
+        };
+        let field = fields.remove(at);
+        let mut members: Vec<Vec<usize>> = vec![Vec::new(); names.len()];
+        let n = match &field.values {
+            FieldValues::F64(v) => v.len(),
+            FieldValues::I64(v) => v.len(),
+        };
+        for i in 0..n {
+            let code = field.values.get_f64(i);
+            if code >= 1.0 && code.fract() == 0.0 {
+                if let Some(m) = members.get_mut(code as usize - 1) {
+                    m.push(i);
+                }
+            }
+        }
+        for (name, m) in names.iter().zip(members) {
+            sets.insert(name.clone(), m);
+        }
+    }
+    sets
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn overlapping_sets_take_layers_and_come_back() {
+        let sets: BTreeMap<String, Vec<usize>> = [
+            ("a".to_string(), vec![0, 1]),
+            ("b".to_string(), vec![2]),
+            ("c".to_string(), vec![1, 2]),
+            ("empty".to_string(), vec![]),
+        ]
+        .into_iter()
+        .collect();
+        let layers = encode(&sets, 4, CELL_SET);
+        assert_eq!(layers.len(), 2);
+        assert_eq!(layers[0].table.1, vec!["a", "b", "empty"]);
+        assert_eq!(layers[1].array.name, "meshmorph:cell_set_2");
+        let mut fields: Vec<Field> = layers.iter().map(|l| l.array.clone()).collect();
+        let tables: Vec<(String, Vec<String>)> = layers.iter().map(|l| l.table.clone()).collect();
+        assert_eq!(decode(&mut fields, &tables, CELL_SET), sets);
+        assert!(fields.is_empty());
+    }
+}
