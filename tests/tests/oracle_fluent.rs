@@ -330,26 +330,33 @@ fn vtk_reads_what_we_write() {
     }
 }
 
+/// The bundled block with a cavity (a Gmsh tet mesh) written as a Fluent case
+/// `name` in `dir`, in `format` (ascii or binary).
+fn cavity_as_fluent(registry: &Registry, dir: &Path, name: &str, format: &str) -> (Mesh, PathBuf) {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+    let mesh = registry
+        .read(&root.join("examples/hole3d/block_with_cavity.msh"), None)
+        .expect("gmsh");
+    let path = dir.join(name);
+    registry
+        .write(
+            &mesh,
+            &path,
+            Some("fluent"),
+            &WriteOptions::new().with("format", format),
+        )
+        .expect("write");
+    (mesh, path)
+}
+
 /// Issue 17: real Fluent versions end binary sections as `End of Binary Section
 /// 3012)` with several blanks before the number; such a file reads as the one with one
 /// blank does.
 #[test]
 fn binary_section_ends_with_any_blanks_read_alike() {
     let registry = Registry::default();
-    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
-    let mesh = registry
-        .read(&root.join("examples/hole3d/block_with_cavity.msh"), None)
-        .expect("gmsh");
     let dir = tempfile::tempdir().expect("tempdir");
-    let one = dir.path().join("one.cas");
-    registry
-        .write(
-            &mesh,
-            &one,
-            Some("fluent"),
-            &WriteOptions::new().with("format", "binary"),
-        )
-        .expect("write");
+    let (mesh, one) = cavity_as_fluent(&registry, dir.path(), "one.cas", "binary");
     let bytes = std::fs::read(&one).expect("read back");
     let marker = b"End of Binary Section ";
     let mut wide = Vec::with_capacity(bytes.len() + 64);
@@ -381,20 +388,8 @@ fn binary_section_ends_with_any_blanks_read_alike() {
 #[test]
 fn gambit_boundary_faces_with_c0_zero_orient_from_c1() {
     let registry = Registry::default();
-    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
-    let mesh = registry
-        .read(&root.join("examples/hole3d/block_with_cavity.msh"), None)
-        .expect("gmsh");
     let dir = tempfile::tempdir().expect("tempdir");
-    let usual = dir.path().join("usual.cas");
-    registry
-        .write(
-            &mesh,
-            &usual,
-            Some("fluent"),
-            &WriteOptions::new().with("format", "ascii"),
-        )
-        .expect("write");
+    let (_, usual) = cavity_as_fluent(&registry, dir.path(), "usual.cas", "ascii");
     // Turn every boundary face (a face line ending in c1 = 0) around.
     let text = std::fs::read_to_string(&usual).expect("read back");
     let mut turned = 0;

@@ -412,14 +412,8 @@ pub fn read_legacy(data: &[u8]) -> Result<VtkGrid, FormatError> {
                                 Values::I64(b) => b.into_iter().map(|x| x as u8).collect(),
                                 Values::F64(b) => b.into_iter().map(|x| x as u8).collect(),
                             };
-                            let mut strings: Vec<String> = bytes
-                                .split(|&b| b == 0)
-                                .map(|t| String::from_utf8_lossy(t).into_owned())
-                                .collect();
-                            if bytes.last() == Some(&0) {
-                                strings.pop();
-                            }
-                            grid.string_tables.push((name, strings));
+                            grid.string_tables
+                                .push((name, crate::sets::table_strings(&bytes)));
                         }
                         _ => {}
                     }
@@ -720,7 +714,7 @@ pub fn write_legacy(
     if !grid.string_tables.is_empty() {
         writeln!(w.out, "FIELD FieldData {}", grid.string_tables.len())?;
         for (name, strings) in &grid.string_tables {
-            let bytes: Vec<u8> = strings.iter().flat_map(|s| s.bytes().chain([0])).collect();
+            let bytes = crate::sets::table_bytes(strings);
             // As `double`: the one type word that VTK's and meshio's 4.2 and 5.1
             // readers all read alike in a FIELD (meshio's 5.1 reader knows no byte
             // type, VTK's no `vtktypeuint8` there, and meshio takes `int` as 64-bit).

@@ -63,6 +63,16 @@ fn to_mesh(grid: VtkGrid) -> Result<Mesh, FormatError> {
     })
 }
 
+/// A VTK XML file of the dataset type `type_attr` (`type="PolyData"`) is sure.
+fn xml_score(head: &[u8], type_attr: &str) -> u8 {
+    let text = String::from_utf8_lossy(&head[..head.len().min(512)]);
+    if text.contains("<VTKFile") && text.contains(type_attr) {
+        100
+    } else {
+        0
+    }
+}
+
 /// Legacy `.vtk`.
 pub struct LegacyVtkFormat;
 
@@ -186,17 +196,14 @@ impl MeshFormat for XmlVtkFormat {
         }
     }
     fn score(&self, head: &[u8]) -> u8 {
-        let text = String::from_utf8_lossy(&head[..head.len().min(512)]).into_owned();
-        let want = match self.kind {
-            XmlKind::PolyData => "type=\"PolyData\"",
-            XmlKind::UnstructuredGrid => "type=\"UnstructuredGrid\"",
-            XmlKind::StructuredGrid => "type=\"StructuredGrid\"",
-        };
-        if text.contains("<VTKFile") && text.contains(want) {
-            100
-        } else {
-            0
-        }
+        xml_score(
+            head,
+            match self.kind {
+                XmlKind::PolyData => "type=\"PolyData\"",
+                XmlKind::UnstructuredGrid => "type=\"UnstructuredGrid\"",
+                XmlKind::StructuredGrid => "type=\"StructuredGrid\"",
+            },
+        )
     }
     fn read(&self, input: Input<'_>) -> Result<Mesh, FormatError> {
         to_mesh(read_xml(input.data)?)
@@ -283,12 +290,7 @@ impl MeshFormat for XmlLatticeFormat {
         self.info
     }
     fn score(&self, head: &[u8]) -> u8 {
-        let text = String::from_utf8_lossy(&head[..head.len().min(512)]).into_owned();
-        if text.contains("<VTKFile") && text.contains(self.type_attr) {
-            100
-        } else {
-            0
-        }
+        xml_score(head, self.type_attr)
     }
     fn read(&self, input: Input<'_>) -> Result<Mesh, FormatError> {
         to_mesh(read_xml(input.data)?)

@@ -16,6 +16,24 @@ pub const CELL_SET: &str = "meshmorph:cell_set";
 pub const POINT_SET: &str = "meshmorph:point_set";
 const NAMES: &str = "_names";
 
+/// A name table as bytes: each string's UTF-8 bytes and a 0 after it.
+pub fn table_bytes(strings: &[String]) -> Vec<u8> {
+    strings.iter().flat_map(|s| s.bytes().chain([0])).collect()
+}
+
+/// The strings of a byte table (see [`table_bytes`]).
+pub fn table_strings(bytes: &[u8]) -> Vec<String> {
+    let mut strings: Vec<String> = bytes
+        .split(|&b| b == 0)
+        .map(|t| String::from_utf8_lossy(t).into_owned())
+        .collect();
+    // The last string's 0 leaves an empty piece after it.
+    if bytes.last() == Some(&0) {
+        strings.pop();
+    }
+    strings
+}
+
 /// One layer: the array (its name and a value per entity) and its name table.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SetLayer {

@@ -497,15 +497,8 @@ fn read_xml_from(data: &[u8], file: Option<AppendedFile<'_>>) -> Result<VtkGrid,
             Values::I64(v) => v.into_iter().map(|b| b as u8).collect(),
             Values::F64(v) => v.into_iter().map(|b| b as u8).collect(),
         };
-        let mut strings: Vec<String> = bytes
-            .split(|&b| b == 0)
-            .map(|s| String::from_utf8_lossy(s).into_owned())
-            .collect();
-        // The last string's 0 leaves an empty piece after it.
-        if bytes.last() == Some(&0) {
-            strings.pop();
-        }
-        grid.string_tables.push((a.name.clone(), strings));
+        grid.string_tables
+            .push((a.name.clone(), crate::sets::table_strings(&bytes)));
     }
     Ok(grid)
 }
@@ -1409,7 +1402,7 @@ pub(crate) fn write_string_tables(
     }
     writeln!(out, "    <FieldData>")?;
     for (name, strings) in tables {
-        let bytes: Vec<u8> = strings.iter().flat_map(|s| s.bytes().chain([0])).collect();
+        let bytes = crate::sets::table_bytes(strings);
         writeln!(
             out,
             "      <DataArray type=\"UInt8\" Name=\"{}\" NumberOfTuples=\"{}\" format=\"ascii\">",
