@@ -107,17 +107,30 @@ pub fn decode(
             break;
         };
         let field = fields.remove(at);
-        let mut members: Vec<Vec<usize>> = vec![Vec::new(); names.len()];
-        let n = match &field.values {
-            FieldValues::F64(v) => v.len(),
-            FieldValues::I64(v) => v.len(),
+        // A code out of the table (or fractional) is no set's.
+        let t = names.len();
+        let code = |i: usize| -> usize {
+            match &field.values {
+                FieldValues::I64(v) => usize::try_from(v[i]).unwrap_or(0),
+                FieldValues::F64(v) if v[i].fract() == 0.0 && v[i] >= 1.0 => v[i] as usize,
+                FieldValues::F64(_) => 0,
+            }
         };
+        let n = field.entities();
+        // Counted first, so that each set is allocated once at its size.
+        let mut counts = vec![0usize; t + 1];
         for i in 0..n {
-            let code = field.values.get_f64(i);
-            if code >= 1.0 && code.fract() == 0.0 {
-                if let Some(m) = members.get_mut(code as usize - 1) {
-                    m.push(i);
-                }
+            let c = code(i);
+            if c <= t {
+                counts[c] += 1;
+            }
+        }
+        let mut members: Vec<Vec<usize>> =
+            counts[1..].iter().map(|&k| Vec::with_capacity(k)).collect();
+        for i in 0..n {
+            let c = code(i);
+            if (1..=t).contains(&c) {
+                members[c - 1].push(i);
             }
         }
         for (name, m) in names.iter().zip(members) {
