@@ -141,13 +141,22 @@ def read_nastran(path):
 def constraints_and_pids(model):
     """Each SPC set's grids (SPC and SPC1 cards alike) and each element's PID."""
     spc_nodes = {}
+    spc_components = {}
     for sid, cards in model.spcs.items():
         nodes = set()
+        comps = {}
         for card in cards:
-            nodes.update(int(n) for n in getattr(card, "node_ids", getattr(card, "nodes", [])))
+            ids = [int(n) for n in getattr(card, "node_ids", getattr(card, "nodes", []))]
+            nodes.update(ids)
+            c = card.components
+            per = c if isinstance(c, list) else [c] * len(ids)
+            for n, k in zip(ids, per):
+                comps[str(n)] = "".join(sorted(set(comps.get(str(n), "") + str(k))))
         spc_nodes[str(sid)] = sorted(nodes)
+        spc_components[str(sid)] = comps
     return {
         "spc_nodes": spc_nodes,
+        "spc_components": spc_components,
         "element_pids": {str(eid): int(e.pid) for eid, e in model.elements.items()
                          if hasattr(e, "pid")},
     }

@@ -900,7 +900,33 @@ fn names_survive_vtk_files() {
     registry
         .write(&elbow, &msh, None, &WriteOptions::new())
         .expect("msh");
-    // .bdf -> .vtu -> .bdf.
+    // .bdf -> .vtu -> .bdf, with partial SPC components too.
+    let partial = root().join("fixtures/spc_components.bdf");
+    let pvtu = dir.path().join("spc.vtu");
+    registry
+        .write(
+            &registry.read(&partial, None).expect("deck"),
+            &pvtu,
+            None,
+            &WriteOptions::new(),
+        )
+        .expect("vtu");
+    let pback = dir.path().join("spc_back.bdf");
+    registry
+        .write(
+            &registry.read(&pvtu, None).expect("vtu"),
+            &pback,
+            None,
+            &WriteOptions::new(),
+        )
+        .expect("deck back");
+    let spcs = oracle(&python, "nastran", &[partial.clone(), pback.clone()]);
+    let (p, q) = (entry(&spcs, &partial), entry(&spcs, &pback));
+    assert_eq!(
+        p["spc_components"]["1"]["2"], "123",
+        "the oracle sees the partial set"
+    );
+    assert_eq!(p["spc_components"], q["spc_components"], "SPC components");
     let bracket = root().join("fixtures/bracket.bdf");
     let bvtu = dir.path().join("bracket.vtu");
     registry
@@ -935,6 +961,7 @@ fn names_survive_vtk_files() {
     let decks = oracle(&python, "nastran", &[bracket.clone(), bdf.clone()]);
     let (a, b) = (entry(&decks, &bracket), entry(&decks, &bdf));
     assert_eq!(a["spc_nodes"], b["spc_nodes"], "SPC sets");
+    assert_eq!(a["spc_components"], b["spc_components"], "SPC components");
     assert_eq!(a["element_pids"], b["element_pids"], "PIDs");
     let xref = oracle(&python, "nastran-xref", std::slice::from_ref(&bdf));
     assert!(

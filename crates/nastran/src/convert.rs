@@ -248,7 +248,7 @@ pub fn bulk_data_to_mesh(model: &BulkData) -> Result<Mesh, NastranError> {
     flush(&mut run, &mut blocks).map_err(|err| mesh_error(model, err))?;
 
     let mut point_sets: BTreeMap<String, Vec<usize>> = BTreeMap::new();
-    let mut add = |sid: u64, grid: u64, origin: Origin, card: &str| -> Result<(), NastranError> {
+    let mut add = |sid: u64, components: i64, grid: u64, origin: Origin, card: &str| {
         let i = index.get(grid).ok_or_else(|| {
             located(
                 model,
@@ -257,17 +257,19 @@ pub fn bulk_data_to_mesh(model: &BulkData) -> Result<Mesh, NastranError> {
                 ErrorKind::MissingGrid(grid),
             )
         })?;
-        point_sets.entry(format!("spc_{sid}")).or_default().push(i);
-        Ok(())
+        for name in spc_set_names(sid, components) {
+            point_sets.entry(name).or_default().push(i);
+        }
+        Ok::<(), NastranError>(())
     };
     for s in &model.spcs {
         for c in &s.constraints {
-            add(s.sid, c.grid, s.origin, "SPC")?;
+            add(s.sid, c.components, c.grid, s.origin, "SPC")?;
         }
     }
     for s in &model.spc1s {
         for &g in &s.grids {
-            add(s.sid, g, s.origin, "SPC1")?;
+            add(s.sid, s.components, g, s.origin, "SPC1")?;
         }
     }
     for members in point_sets.values_mut() {
@@ -353,6 +355,24 @@ fn check_id_array(
         }
     }
     Ok(())
+}
+
+/// The point sets a constrained grid of an SPC set is in: `spc_<sid>`, and, when
+/// its components are not all six, `spc_<sid>_c<components>` too (`spc_1_c123`), so
+/// that a deck written from the mesh constrains what the deck did.
+pub(crate) fn spc_set_names(sid: u64, components: i64) -> impl Iterator<Item = String> {
+    let partial = (components != 123456).then(|| format!("spc_{sid}_c{components}"));
+    std::iter::once(format!("spc_{sid}")).chain(partial)
+}
+
+/// The SPC set and components of a point set named by [`spc_set_names`]:
+/// `spc_7` is (7, 123456), `spc_7_c123` (7, 123).
+fn spc_of_set(name: &str) -> Option<(u64, i64)> {
+    let rest = name.strip_prefix("spc_")?;
+    match rest.split_once("_c") {
+        Some((sid, c)) => Some((sid.parse().ok()?, c.parse().ok()?)),
+        None => Some((rest.parse().ok()?, 123456)),
+    }
 }
 
 /// The card a cell type is written as when nothing says otherwise.
@@ -511,32 +531,34 @@ pub fn mesh_to_deck(
     }
     if options.properties {
         crate::properties::add_properties(&mut model, &pid_kinds, options, &mut notes);
-        // SPC sets read from a deck (point sets `spc_<sid>`) as SPC1 cards.
-        let mut fixed = Vec::new();
+        // SPC sets read from a deck (point sets `spc_<sid>` and `spc_<sid>_c<c>`)
+        // as SPC1 cards: each grid with the components of its partial set, else all
+        // six.
+        let mut partial: BTreeMap<u64, std::collections::BTreeSet<usize>> = BTreeMap::new();
+        let mut sets: Vec<(u64, i64, &Vec<usize>)> = Vec::new();
         for (name, members) in mesh.point_sets() {
-            let Some(sid) = name
-                .strip_prefix("spc_")
-                .and_then(|s| s.parse::<u64>().ok())
-            else {
-                continue;
-            };
-            if sid == 0 || members.is_empty() {
-                continue;
+            if let Some((sid, c)) = spc_of_set(name).filter(|&(sid, _)| sid > 0) {
+                if c != 123456 {
+                    partial.entry(sid).or_default().extend(members);
+                }
+                sets.push((sid, c, members));
             }
-            model.spc1s.push(Spc1 {
-                sid,
-                components: 123456,
-                grids: members.iter().map(|&p| point_ids[p]).collect(),
-                origin: Origin::default(),
-            });
-            fixed.push(sid.to_string());
         }
-        if !fixed.is_empty() {
-            notes.push(format!(
-                "SPC1 {} fix components 123456 (a mesh keeps an SPC set's grids, not its \
-                 components)",
-                fixed.join(", ")
-            ));
+        for (sid, components, members) in sets {
+            let all_six = components == 123456;
+            let grids: Vec<u64> = members
+                .iter()
+                .filter(|p| !all_six || !partial.get(&sid).is_some_and(|s| s.contains(p)))
+                .map(|&p| point_ids[p])
+                .collect();
+            if !grids.is_empty() {
+                model.spc1s.push(Spc1 {
+                    sid,
+                    components,
+                    grids,
+                    origin: Origin::default(),
+                });
+            }
         }
     }
     let vertex_cells = model

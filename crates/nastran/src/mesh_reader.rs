@@ -17,7 +17,7 @@ use std::path::Path;
 
 use meshmorph_core::{names, CellBlock, CellType, Field, Mesh, MeshParts};
 
-use crate::convert::{cell_type_of, vtk_order};
+use crate::convert::{cell_type_of, spc_set_names, vtk_order};
 use crate::coord::resolve_frames;
 use crate::error::{ErrorKind, NastranError};
 use crate::model::{Coord, CoordDefinition, ElementKind};
@@ -283,7 +283,8 @@ struct MeshSink {
     element_count: usize,
     pids: Vec<i64>,
     by_pid: BTreeMap<u64, Vec<usize>>,
-    spc: BTreeMap<u64, Vec<u64>>,
+    /// SPC sets' grids, by point set name (`crate::convert::spc_set_names`).
+    spc: BTreeMap<String, Vec<u64>>,
     unsupported: BTreeMap<String, usize>,
     modelled_apart: BTreeMap<String, usize>,
     cards: crate::cards::CardArrays,
@@ -363,12 +364,16 @@ impl CardSink for MeshSink {
             "SPC" => {
                 let sid = card.id(1)?;
                 for c in card.constraints()? {
-                    self.spc.entry(sid).or_default().push(c.grid);
+                    for name in spc_set_names(sid, c.components) {
+                        self.spc.entry(name).or_default().push(c.grid);
+                    }
                 }
             }
             "SPC1" => {
                 let s = parse_spc1(card, origin)?;
-                self.spc.entry(s.sid).or_default().extend(s.grids);
+                for name in spc_set_names(s.sid, s.components) {
+                    self.spc.entry(name).or_default().extend(&s.grids);
+                }
             }
             name => match ElementKind::from_name(name) {
                 Some(kind) => {
@@ -470,8 +475,8 @@ impl MeshSink {
             set.reserve_exact(cells.len());
             set.extend(cells.into_iter().map(|c| c + cell_shift));
         }
-        for (sid, grids) in spc {
-            self.spc.entry(sid).or_default().extend(grids);
+        for (name, grids) in spc {
+            self.spc.entry(name).or_default().extend(grids);
         }
         for (name, n) in unsupported {
             *self.unsupported.entry(name).or_default() += n;
@@ -555,7 +560,7 @@ impl MeshSink {
         })?;
         let cells = resolved.into_iter().collect::<Result<Vec<_>, _>>()?;
         let mut point_sets = BTreeMap::new();
-        for (sid, grids) in spc {
+        for (name, grids) in spc {
             let mut members = grids
                 .into_iter()
                 .map(|g| {
@@ -566,7 +571,7 @@ impl MeshSink {
                 .collect::<Result<Vec<usize>, _>>()?;
             members.sort_unstable();
             members.dedup();
-            point_sets.insert(format!("spc_{sid}"), members);
+            point_sets.insert(name, members);
         }
         let cell_sets = by_pid
             .into_iter()
