@@ -254,11 +254,14 @@ def gmsh_msh(out):
     import gmsh
     os.makedirs(out, exist_ok=True)
     paths = []
-    cases = [("tet", 1), ("tet", 2), ("hex", 1), ("hex", 2), ("wedge", 1), ("quad", 2)]
+    # The quad and the second-order wedge are complete (quad9, the 18-node prism).
+    cases = [("tet", 1), ("tet", 2), ("hex", 1), ("hex", 2), ("wedge", 1), ("quad", 2),
+             ("wedge", 2)]
     for shape, order in cases:
         gmsh.initialize()
         gmsh.option.setNumber("General.Terminal", 0)
-        gmsh.option.setNumber("Mesh.SecondOrderIncomplete", 1 if shape != "quad" else 0)
+        complete = shape == "quad" or (shape, order) == ("wedge", 2)
+        gmsh.option.setNumber("Mesh.SecondOrderIncomplete", 0 if complete else 1)
         if shape == "tet":
             gmsh.model.occ.addBox(0, 0, 0, 1, 0.5, 0.5)
             gmsh.model.occ.synchronize()

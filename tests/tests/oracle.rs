@@ -699,8 +699,8 @@ fn decks_written_from_other_formats_cross_reference_in_pynastran() {
         .iter()
         .filter_map(serde_json::Value::as_str)
         .filter(|p| p.ends_with("_v4.1_ascii.msh"))
-        // Quad9 has no card here (an error, not a loss): the other five.
-        .filter(|p| !p.contains("quad2"))
+        // Quad9 and the 18-node wedge have no card here (an error, not a loss).
+        .filter(|p| !p.contains("quad2") && !p.contains("wedge2"))
         .map(PathBuf::from)
         .collect();
     assert_eq!(sources.len(), 5);

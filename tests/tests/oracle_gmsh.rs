@@ -56,8 +56,43 @@ fn gmsh_type(t: meshmorph_core::CellType) -> (i64, Option<&'static [usize]>) {
             ]),
         ),
         Wedge => (6, None),
+        // VTK's bi-quadratic wedge: the quadratic wedge's edges, then the centres of
+        // its faces (0 1 4 3), (1 2 5 4), (2 0 3 5), which Gmsh numbers 15, 17, 16.
+        Wedge18 => (
+            13,
+            Some(&[0, 1, 2, 3, 4, 5, 6, 9, 7, 12, 14, 13, 8, 10, 11, 15, 17, 16]),
+        ),
         Pyramid => (7, None),
         other => panic!("no gmsh type in this test for {other}"),
+    }
+}
+
+/// Each 18-node wedge's nodes 15, 16, 17 are the centres of VTK's faces (0 1 4 3),
+/// (1 2 5 4), (2 0 3 5): each is nearer its face's corners' centroid than the other
+/// faces' (VTK's `vtkBiQuadraticQuadraticWedge` node order).
+fn assert_wedge18_faces(what: &str, mesh: &Mesh) {
+    let faces = [[0, 1, 4, 3], [1, 2, 5, 4], [2, 0, 3, 5]];
+    for b in mesh.cells() {
+        if b.cell_type() != meshmorph_core::CellType::Wedge18 {
+            continue;
+        }
+        for c in b.iter() {
+            let p = |k: usize| mesh.points()[c[k]];
+            let centroid = |f: &[usize; 4]| -> [f64; 3] {
+                std::array::from_fn(|a| f.iter().map(|&k| p(k)[a]).sum::<f64>() / 4.0)
+            };
+            let d = |x: [f64; 3], y: [f64; 3]| (0..3).map(|a| (x[a] - y[a]).powi(2)).sum::<f64>();
+            for (k, f) in faces.iter().enumerate() {
+                let mine = d(p(15 + k), centroid(f));
+                for (j, g) in faces.iter().enumerate() {
+                    assert!(
+                        j == k || mine < d(p(15 + k), centroid(g)),
+                        "{what}: node {} is not face {f:?}'s centre",
+                        15 + k
+                    );
+                }
+            }
+        }
     }
 }
 
@@ -100,7 +135,7 @@ fn gmsh_files_read_as_gmsh_reads_them_and_ours_open_in_gmsh() {
         .iter()
         .map(|p| PathBuf::from(p.as_str().expect("path")))
         .collect();
-    assert_eq!(generated.len(), 36, "six meshes in six variants");
+    assert_eq!(generated.len(), 42, "seven meshes in six variants");
     let registry = Registry::default();
     let mut ours: Vec<(PathBuf, Mesh)> = Vec::new();
     for (i, src) in generated.iter().enumerate() {
@@ -146,13 +181,18 @@ fn gmsh_files_read_as_gmsh_reads_them_and_ours_open_in_gmsh() {
         .collect();
     let answers = oracle(&python, "gmsh", &all);
     let meshio_40: Vec<PathBuf> = generated.iter().filter(|p| binary40(p)).cloned().collect();
-    assert_eq!(meshio_40.len(), 6);
+    assert_eq!(meshio_40.len(), 7);
     let meshio = oracle(&python, "meshio", &meshio_40);
     for src in &generated {
         let mesh = registry.read(src, None).expect("read");
         let what = src.display().to_string();
+        assert_wedge18_faces(&what, &mesh);
         if binary40(src) {
-            assert_matches_meshio(&what, &mesh, entry(&meshio, src), 0.0, MeshioSource::Gmsh);
+            // meshio keeps the 18-node prism in Gmsh's order, not VTK's: that file
+            // is held to Gmsh's reading of its 4.1 source below only.
+            if !what.contains("wedge2") {
+                assert_matches_meshio(&what, &mesh, entry(&meshio, src), 0.0, MeshioSource::Gmsh);
+            }
             let source = PathBuf::from(what.replace("_v4.0_bin", "_v4.1_ascii"));
             let gmsh41 = registry.read(&source, None).expect("4.1");
             assert_eq!(
@@ -161,6 +201,18 @@ fn gmsh_files_read_as_gmsh_reads_them_and_ours_open_in_gmsh() {
                 "{what}: points of the 4.1 file"
             );
             assert_eq!(mesh.cell_counts(), gmsh41.cell_counts(), "{what}: cells");
+            // meshio numbers the elements anew: compare their nodes.
+            let nodes = |m: &Mesh| -> Vec<(meshmorph_core::CellType, Vec<usize>)> {
+                m.cells()
+                    .iter()
+                    .map(|b| (b.cell_type(), b.connectivity().to_vec()))
+                    .collect()
+            };
+            assert_eq!(
+                nodes(&mesh),
+                nodes(&gmsh41),
+                "{what}: cells of the 4.1 file"
+            );
         } else {
             assert_matches_gmsh(&what, &mesh, entry(&answers, src));
         }
@@ -198,4 +250,43 @@ fn gmsh_detection_tells_msh_by_content() {
         .read(Path::new(&p), None)
         .expect_err("cut short");
     assert!(e.to_string().contains("no $Elements section"), "{e}");
+}
+
+/// Issue 17: the 18-node prism Gmsh writes reads as VTK's bi-quadratic wedge (type
+/// 32), which VTK measures with a positive volume once we write it to VTU.
+#[test]
+fn gmsh_18_node_prisms_are_vtk_biquadratic_wedges() {
+    let Some(python) = oracle_python() else {
+        return;
+    };
+    let dir = tempfile::tempdir().expect("tempdir");
+    let generated = oracle(&python, "gmsh-msh", &[dir.path().join("gmsh")]);
+    let src = generated
+        .as_array()
+        .expect("paths")
+        .iter()
+        .filter_map(Value::as_str)
+        .find(|p| p.ends_with("wedge2_v4.1_ascii.msh"))
+        .map(PathBuf::from)
+        .expect("the second-order wedge");
+    let registry = Registry::default();
+    let mesh = registry.read(&src, None).expect("read");
+    let wedges = mesh.cell_counts()[&meshmorph_core::CellType::Wedge18];
+    assert!(wedges > 10, "{wedges} wedges");
+    let vtu = dir.path().join("wedge18.vtu");
+    registry
+        .write(&mesh, &vtu, None, &WriteOptions::new())
+        .expect("vtu");
+    let pv = oracle(&python, "pyvista", std::slice::from_ref(&vtu));
+    let v = entry(&pv, &vtu);
+    let types = ints(&v["types"]);
+    let volumes = floats(&v["volumes"]);
+    let mut seen = 0;
+    for (t, vol) in types.iter().zip(&volumes) {
+        if *t == 32 {
+            seen += 1;
+            assert!(*vol > 0.0, "VTK measures a wedge at {vol}");
+        }
+    }
+    assert_eq!(seen, wedges);
 }

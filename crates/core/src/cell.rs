@@ -24,6 +24,9 @@ pub enum CellType {
     Pyramid13,
     Wedge,
     Wedge15,
+    /// VTK's bi-quadratic quadratic wedge: Wedge15's nodes and the centres of the
+    /// three quadrilateral faces (Gmsh's 18-node prism).
+    Wedge18,
     Hexahedron,
     Hexahedron20,
     Hexahedron27,
@@ -33,7 +36,7 @@ pub enum CellType {
 
 impl CellType {
     /// Every type, in the order above.
-    pub const ALL: [CellType; 19] = [
+    pub const ALL: [CellType; 20] = [
         CellType::Vertex,
         CellType::Line,
         CellType::Line3,
@@ -48,6 +51,7 @@ impl CellType {
         CellType::Pyramid13,
         CellType::Wedge,
         CellType::Wedge15,
+        CellType::Wedge18,
         CellType::Hexahedron,
         CellType::Hexahedron20,
         CellType::Hexahedron27,
@@ -73,9 +77,27 @@ impl CellType {
             Pyramid13 => 13,
             Wedge => 6,
             Wedge15 => 15,
+            Wedge18 => 18,
             Hexahedron => 8,
             Hexahedron20 => 20,
             Hexahedron27 => 27,
+            Polygon | Polyhedron => return None,
+        })
+    }
+
+    /// The corner nodes of a cell, which come first in its node list (a Quad8's
+    /// four, a Hexahedron27's eight); `None` for polygons and polyhedra, whose
+    /// every node is a corner.
+    pub fn corner_count(self) -> Option<usize> {
+        use CellType::*;
+        Some(match self {
+            Vertex => 1,
+            Line | Line3 => 2,
+            Triangle | Triangle6 => 3,
+            Quad | Quad8 | Quad9 | Tetra | Tetra10 => 4,
+            Pyramid | Pyramid13 => 5,
+            Wedge | Wedge15 | Wedge18 => 6,
+            Hexahedron | Hexahedron20 | Hexahedron27 => 8,
             Polygon | Polyhedron => return None,
         })
     }
@@ -109,6 +131,7 @@ impl CellType {
             Pyramid13 => 27,
             Wedge => 13,
             Wedge15 => 26,
+            Wedge18 => 32,
             Hexahedron => 12,
             Hexahedron20 => 25,
             Hexahedron27 => 29,
@@ -141,6 +164,7 @@ impl CellType {
             Pyramid13 => "pyramid13",
             Wedge => "wedge",
             Wedge15 => "wedge15",
+            Wedge18 => "wedge18",
             Hexahedron => "hexahedron",
             Hexahedron20 => "hexahedron20",
             Hexahedron27 => "hexahedron27",

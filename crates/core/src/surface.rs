@@ -24,7 +24,7 @@ pub fn outward_faces(t: CellType) -> &'static [&'static [usize]] {
             &[2, 3, 4],
             &[3, 0, 4],
         ],
-        Wedge | Wedge15 => &[
+        Wedge | Wedge15 | Wedge18 => &[
             &[0, 2, 1],
             &[3, 4, 5],
             &[0, 1, 4, 3],
@@ -63,7 +63,7 @@ pub fn cell_edges(t: CellType) -> &'static [[usize; 2]] {
             [2, 4],
             [3, 4],
         ],
-        Wedge | Wedge15 => &[
+        Wedge | Wedge15 | Wedge18 => &[
             [0, 1],
             [1, 2],
             [2, 0],
@@ -141,11 +141,7 @@ pub fn boundary_faces(mesh: &Mesh) -> Vec<Vec<usize>> {
                 }
             }
             2 => {
-                let corners = match t {
-                    CellType::Triangle6 => 3,
-                    CellType::Quad8 | CellType::Quad9 => 4,
-                    _ => usize::MAX,
-                };
+                let corners = t.corner_count().unwrap_or(usize::MAX);
                 for cell in b.iter() {
                     surface.push(cell[..corners.min(cell.len())].to_vec());
                 }
@@ -229,11 +225,7 @@ pub fn triangles(mesh: &Mesh) -> Vec<[usize; 3]> {
         if b.cell_type().dimension() != 2 {
             continue;
         }
-        let corners = match b.cell_type() {
-            CellType::Triangle | CellType::Triangle6 => 3,
-            CellType::Quad | CellType::Quad8 | CellType::Quad9 => 4,
-            _ => usize::MAX,
-        };
+        let corners = b.cell_type().corner_count().unwrap_or(usize::MAX);
         for c in b.iter() {
             let c = &c[..corners.min(c.len())];
             for k in 1..c.len().saturating_sub(1) {

@@ -106,6 +106,13 @@ pub(crate) const ELEMENT_TYPES: &[ElementType] = &[
         cell_type: CellType::Wedge15,
         order: Some(&[0, 1, 2, 3, 4, 5, 6, 9, 7, 12, 14, 13, 8, 10, 11]),
     },
+    // Wedge15's edges, then the quadrilateral faces' centres: VTK's (0 1 4 3),
+    // (1 2 5 4), (2 0 3 5) are Gmsh's 15, 17, 16.
+    ElementType {
+        gmsh: 13,
+        cell_type: CellType::Wedge18,
+        order: Some(&[0, 1, 2, 3, 4, 5, 6, 9, 7, 12, 14, 13, 8, 10, 11, 15, 17, 16]),
+    },
     ElementType {
         gmsh: 5,
         cell_type: CellType::Hexahedron,

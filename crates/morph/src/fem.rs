@@ -270,7 +270,7 @@ impl Elements {
                     CellType::Hexahedron | CellType::Hexahedron20 | CellType::Hexahedron27 => {
                         boxes.push([c[0], c[1], c[2], c[3], c[4], c[5], c[6], c[7]]);
                     }
-                    CellType::Wedge | CellType::Wedge15 => {
+                    CellType::Wedge | CellType::Wedge15 | CellType::Wedge18 => {
                         for t in [[0, 1, 2, 3], [1, 2, 3, 4], [2, 3, 4, 5]] {
                             simplices.push(t.map(|k| c[k]));
                         }

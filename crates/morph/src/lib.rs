@@ -559,14 +559,10 @@ pub fn boundary_facets(mesh: &meshmorph_core::Mesh) -> Vec<Vec<usize>> {
     let mut edges: std::collections::HashMap<(usize, usize), (usize, usize, usize)> =
         std::collections::HashMap::new();
     for b in mesh.cells() {
-        let corners = match b.cell_type() {
-            meshmorph_core::CellType::Triangle | meshmorph_core::CellType::Triangle6 => 3,
-            meshmorph_core::CellType::Quad
-            | meshmorph_core::CellType::Quad8
-            | meshmorph_core::CellType::Quad9 => 4,
-            meshmorph_core::CellType::Polygon => usize::MAX,
-            _ => continue,
-        };
+        if b.cell_type().dimension() != 2 {
+            continue;
+        }
+        let corners = b.cell_type().corner_count().unwrap_or(usize::MAX);
         for c in b.iter() {
             let k = corners.min(c.len());
             for j in 0..k {

@@ -36,12 +36,7 @@ pub fn write_obj(mesh: &Mesh, out: &mut dyn Write) -> Result<(), FormatError> {
             CellType::Line | CellType::Line3 => "l",
             _ => "f",
         };
-        let corners = match b.cell_type() {
-            CellType::Line3 => 2,
-            CellType::Triangle6 => 3,
-            CellType::Quad8 | CellType::Quad9 => 4,
-            _ => usize::MAX,
-        };
+        let corners = b.cell_type().corner_count().unwrap_or(usize::MAX);
         for c in b.iter() {
             if partition && current != owner[cell] {
                 current = owner[cell];

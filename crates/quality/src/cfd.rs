@@ -241,10 +241,10 @@ fn collect(mesh: &Mesh) -> Cells {
     out
 }
 
+/// A 2D cell's corners (a Triangle6's three); every node of any other cell.
 fn corner_count(t: CellType, nodes: usize) -> usize {
-    match t {
-        CellType::Triangle | CellType::Triangle6 => 3,
-        CellType::Quad | CellType::Quad8 | CellType::Quad9 => 4,
+    match t.dimension() {
+        2 => t.corner_count().unwrap_or(nodes),
         _ => nodes,
     }
 }

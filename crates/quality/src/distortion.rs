@@ -40,23 +40,17 @@ fn size(t: CellType, p: &[V]) -> Option<f64> {
         Quad | Quad8 | Quad9 => crate::quad::area(p),
         Tetra | Tetra10 => crate::tet::volume(p),
         Pyramid | Pyramid13 => crate::pyramid::volume(p),
-        Wedge | Wedge15 => crate::wedge::volume(p),
+        Wedge | Wedge15 | Wedge18 => crate::wedge::volume(p),
         Hexahedron | Hexahedron20 | Hexahedron27 => crate::hex::volume(p),
         _ => return None,
     })
 }
 
 /// Corner nodes of the types measured (quadratic cells by their corners).
+/// The corners of a cell with an area or a volume (`None` for vertices, lines,
+/// polygons and polyhedra).
 fn corner_count(t: CellType) -> Option<usize> {
-    use CellType::*;
-    Some(match t {
-        Triangle | Triangle6 => 3,
-        Quad | Quad8 | Quad9 | Tetra | Tetra10 => 4,
-        Pyramid | Pyramid13 => 5,
-        Wedge | Wedge15 => 6,
-        Hexahedron | Hexahedron20 | Hexahedron27 => 8,
-        _ => return None,
-    })
+    t.corner_count().filter(|_| t.dimension() >= 2)
 }
 
 fn rms_edge(t: CellType, p: &[V]) -> f64 {

@@ -61,7 +61,7 @@ fn corners(t: CellType) -> &'static [[usize; 4]] {
             &[[0, 1, 2, 3], [1, 2, 0, 3], [2, 0, 1, 3], [3, 2, 1, 0]]
         }
         CellType::Hexahedron | CellType::Hexahedron20 | CellType::Hexahedron27 => &hex::CORNERS,
-        CellType::Wedge | CellType::Wedge15 => &wedge::CORNER_TETS,
+        CellType::Wedge | CellType::Wedge15 | CellType::Wedge18 => &wedge::CORNER_TETS,
         CellType::Pyramid | CellType::Pyramid13 => {
             &[[0, 1, 3, 4], [1, 2, 0, 4], [2, 3, 1, 4], [3, 0, 2, 4]]
         }
@@ -289,10 +289,8 @@ pub fn inverted_cells(mesh: &Mesh) -> Vec<bool> {
         return flags;
     }
     // 2D: against the majority orientation.
-    let corners = |t: CellType| match t {
-        CellType::Triangle | CellType::Triangle6 => 3,
-        CellType::Quad | CellType::Quad8 | CellType::Quad9 => 4,
-        CellType::Polygon => usize::MAX,
+    let corners = |t: CellType| match t.dimension() {
+        2 => t.corner_count().unwrap_or(usize::MAX),
         _ => 0,
     };
     // Per cell: its signed area, and for quads the least and greatest corner

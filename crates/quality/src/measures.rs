@@ -40,7 +40,7 @@ impl Shape {
             CellType::Quad | CellType::Quad8 | CellType::Quad9 => Shape::Quad,
             CellType::Tetra | CellType::Tetra10 => Shape::Tetra,
             CellType::Pyramid | CellType::Pyramid13 => Shape::Pyramid,
-            CellType::Wedge | CellType::Wedge15 => Shape::Wedge,
+            CellType::Wedge | CellType::Wedge15 | CellType::Wedge18 => Shape::Wedge,
             CellType::Hexahedron | CellType::Hexahedron20 | CellType::Hexahedron27 => {
                 Shape::Hexahedron
             }
