@@ -290,3 +290,46 @@ fn gmsh_18_node_prisms_are_vtk_biquadratic_wedges() {
     }
     assert_eq!(seen, wedges);
 }
+
+/// Issue 17: a 14-node pyramid (Gmsh type 14, as Gmsh reads `fixtures/pyramid14.msh`)
+/// reads as VTK's 13-node pyramid, each edge node the midpoint of VTK's edge
+/// (0 1), (1 2), (2 3), (3 0), then (0 4) ... (3 4); the base's centre stays a point.
+#[test]
+fn gmsh_14_node_pyramids_read_as_13_node_pyramids() {
+    let path = root().join("fixtures/pyramid14.msh");
+    let mesh = Registry::default().read(&path, None).expect("read");
+    assert_eq!(mesh.points().len(), 14);
+    let b = &mesh.cells()[0];
+    assert_eq!(b.cell_type(), meshmorph_core::CellType::Pyramid13);
+    let c = b.cell(0);
+    let edges = [
+        [0, 1],
+        [1, 2],
+        [2, 3],
+        [3, 0],
+        [0, 4],
+        [1, 4],
+        [2, 4],
+        [3, 4],
+    ];
+    for (k, [a, e]) in edges.iter().enumerate() {
+        let (p, q, m) = (
+            mesh.points()[c[*a]],
+            mesh.points()[c[*e]],
+            mesh.points()[c[5 + k]],
+        );
+        for d in 0..3 {
+            assert!(
+                (m[d] - (p[d] + q[d]) / 2.0).abs() < 1e-12,
+                "edge node {}",
+                5 + k
+            );
+        }
+    }
+    if let Some(python) = oracle_python() {
+        let g = oracle(&python, "gmsh", std::slice::from_ref(&path));
+        let element = ints(&entry(&g, &path)["elements"]["1"]);
+        assert_eq!(element.len(), 15, "Gmsh's type and 14 nodes");
+        assert_eq!(element[0], 14);
+    }
+}

@@ -33,6 +33,15 @@ pub(crate) struct ElementType {
     pub gmsh: i32,
     pub cell_type: CellType,
     pub order: Option<&'static [usize]>,
+    /// Nodes after the cell type's own that the model has no cell for.
+    pub dropped: usize,
+}
+
+impl ElementType {
+    /// Nodes per element in the file.
+    pub fn file_nodes(&self) -> usize {
+        self.cell_type.node_count().unwrap_or(0) + self.dropped
+    }
 }
 
 pub(crate) const ELEMENT_TYPES: &[ElementType] = &[
@@ -40,71 +49,94 @@ pub(crate) const ELEMENT_TYPES: &[ElementType] = &[
         gmsh: 15,
         cell_type: CellType::Vertex,
         order: None,
+        dropped: 0,
     },
     ElementType {
         gmsh: 1,
         cell_type: CellType::Line,
         order: None,
+        dropped: 0,
     },
     ElementType {
         gmsh: 8,
         cell_type: CellType::Line3,
         order: None,
+        dropped: 0,
     },
     ElementType {
         gmsh: 2,
         cell_type: CellType::Triangle,
         order: None,
+        dropped: 0,
     },
     ElementType {
         gmsh: 9,
         cell_type: CellType::Triangle6,
         order: None,
+        dropped: 0,
     },
     ElementType {
         gmsh: 3,
         cell_type: CellType::Quad,
         order: None,
+        dropped: 0,
     },
     ElementType {
         gmsh: 16,
         cell_type: CellType::Quad8,
         order: None,
+        dropped: 0,
     },
     ElementType {
         gmsh: 10,
         cell_type: CellType::Quad9,
         order: None,
+        dropped: 0,
     },
     ElementType {
         gmsh: 4,
         cell_type: CellType::Tetra,
         order: None,
+        dropped: 0,
     },
     ElementType {
         gmsh: 11,
         cell_type: CellType::Tetra10,
         order: Some(&[0, 1, 2, 3, 4, 5, 6, 7, 9, 8]),
+        dropped: 0,
     },
     ElementType {
         gmsh: 7,
         cell_type: CellType::Pyramid,
         order: None,
+        dropped: 0,
     },
     ElementType {
         gmsh: 19,
         cell_type: CellType::Pyramid13,
         order: Some(&[0, 1, 2, 3, 4, 5, 8, 10, 6, 7, 9, 11, 12]),
+        dropped: 0,
+    },
+    // The 14-node pyramid: Pyramid13's nodes and the base's centre, which no VTK
+    // cell holds; read as Pyramid13, its centre node left a point of the mesh (the
+    // read says so). After the 13-node entry, so that Pyramid13 writes as 19.
+    ElementType {
+        gmsh: 14,
+        cell_type: CellType::Pyramid13,
+        order: Some(&[0, 1, 2, 3, 4, 5, 8, 10, 6, 7, 9, 11, 12]),
+        dropped: 1,
     },
     ElementType {
         gmsh: 6,
         cell_type: CellType::Wedge,
         order: None,
+        dropped: 0,
     },
     ElementType {
         gmsh: 18,
         cell_type: CellType::Wedge15,
         order: Some(&[0, 1, 2, 3, 4, 5, 6, 9, 7, 12, 14, 13, 8, 10, 11]),
+        dropped: 0,
     },
     // Wedge15's edges, then the quadrilateral faces' centres: VTK's (0 1 4 3),
     // (1 2 5 4), (2 0 3 5) are Gmsh's 15, 17, 16.
@@ -112,11 +144,13 @@ pub(crate) const ELEMENT_TYPES: &[ElementType] = &[
         gmsh: 13,
         cell_type: CellType::Wedge18,
         order: Some(&[0, 1, 2, 3, 4, 5, 6, 9, 7, 12, 14, 13, 8, 10, 11, 15, 17, 16]),
+        dropped: 0,
     },
     ElementType {
         gmsh: 5,
         cell_type: CellType::Hexahedron,
         order: None,
+        dropped: 0,
     },
     ElementType {
         gmsh: 17,
@@ -124,6 +158,7 @@ pub(crate) const ELEMENT_TYPES: &[ElementType] = &[
         order: Some(&[
             0, 1, 2, 3, 4, 5, 6, 7, 8, 11, 13, 9, 16, 18, 19, 17, 10, 12, 14, 15,
         ]),
+        dropped: 0,
     },
     ElementType {
         gmsh: 12,
@@ -132,6 +167,7 @@ pub(crate) const ELEMENT_TYPES: &[ElementType] = &[
             0, 1, 2, 3, 4, 5, 6, 7, 8, 11, 13, 9, 16, 18, 19, 17, 10, 12, 14, 15, 22, 23, 21, 24,
             20, 25, 26,
         ]),
+        dropped: 0,
     },
 ];
 
@@ -179,6 +215,26 @@ impl MeshFormat for GmshFormat {
 
     fn read(&self, input: Input<'_>) -> Result<Mesh, FormatError> {
         read_msh(input.data)
+    }
+
+    fn read_path_noted(
+        &self,
+        path: &std::path::Path,
+        options: &meshmorph_core::ReadOptions,
+    ) -> Result<(Mesh, meshmorph_core::ReadNotes), FormatError> {
+        options.check_known_read(self.info())?;
+        let data = meshmorph_core::files::read_input(path).map_err(|e| FormatError::Io {
+            path: Some(path.to_path_buf()),
+            source: e,
+        })?;
+        let (mesh, notes) = read::read_msh_noted(&data)?;
+        Ok((
+            mesh,
+            meshmorph_core::ReadNotes {
+                notes,
+                ..Default::default()
+            },
+        ))
     }
 
     fn write(

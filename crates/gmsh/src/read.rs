@@ -168,6 +168,12 @@ struct Elements {
 
 /// Read a `.msh` file.
 pub fn read_msh(data: &[u8]) -> Result<Mesh, FormatError> {
+    read_msh_noted(data).map(|(mesh, _)| mesh)
+}
+
+/// Read a `.msh` file, with what the read did that a user should hear of (14-node
+/// pyramids read as 13-node ones).
+pub fn read_msh_noted(data: &[u8]) -> Result<(Mesh, Vec<String>), FormatError> {
     let mut c = Cursor {
         data,
         pos: 0,
@@ -507,7 +513,7 @@ fn read_nodes22(
 fn node_count(c: &Cursor, gmsh_type: i32) -> Result<usize, FormatError> {
     let t = by_gmsh(gmsh_type)
         .ok_or_else(|| c.err(format!("element type {gmsh_type} is not supported")))?;
-    Ok(t.cell_type.node_count().unwrap_or(0))
+    Ok(t.file_nodes())
 }
 
 fn read_elements41(c: &mut Cursor, binary: bool, out: &mut Elements) -> Result<(), FormatError> {
@@ -773,13 +779,14 @@ fn build(
     names: &HashMap<(i32, i32), String>,
     entity_physicals: &HashMap<(i32, i32), Vec<i32>>,
     v41: bool,
-) -> Result<Mesh, FormatError> {
+) -> Result<(Mesh, Vec<String>), FormatError> {
     let index = TagIndex::new(&node_tags).ok_or_else(|| c.err("a node tag is used twice"))?;
     let mut cells: Vec<CellBlock> = Vec::new();
     let mut physical = Vec::new();
     let mut geometrical = Vec::new();
     let mut sets: BTreeMap<String, Vec<usize>> = BTreeMap::new();
     let mut cell = 0usize;
+    let mut dropped: Vec<(i32, usize)> = Vec::new();
     for RawBlock {
         gmsh_type: t,
         dim,
@@ -790,7 +797,10 @@ fn build(
     } in elements.blocks
     {
         let et = by_gmsh(t).ok_or_else(|| c.err(format!("element type {t} is not supported")))?;
-        let k = et.cell_type.node_count().unwrap_or(1).max(1);
+        let k = et.file_nodes().max(1);
+        if et.dropped > 0 {
+            dropped.push((t, ids.len()));
+        }
         let mut vtk = Vec::with_capacity(conn.len());
         for (nodes, id) in conn.chunks_exact(k).zip(&ids) {
             let mut local = [0usize; 27];
@@ -841,7 +851,7 @@ fn build(
             Field::i64(GEOMETRICAL, 1, geometrical),
         ]
     };
-    Mesh::try_new(MeshParts {
+    let mesh = Mesh::try_new(MeshParts {
         points,
         point_ids: Some(node_tags),
         cells,
@@ -849,5 +859,15 @@ fn build(
         cell_sets: sets,
         ..MeshParts::default()
     })
-    .map_err(|e| c.err(e.to_string()))
+    .map_err(|e| c.err(e.to_string()))?;
+    let pyramids: usize = dropped.iter().map(|&(_, n)| n).sum();
+    let notes = if pyramids > 0 {
+        vec![format!(
+            "{pyramids} 14-node pyramids read as 13-node pyramids (no VTK cell holds the \
+             base's centre node, which stays a point of the mesh)"
+        )]
+    } else {
+        Vec::new()
+    };
+    Ok((mesh, notes))
 }
