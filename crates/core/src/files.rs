@@ -56,6 +56,14 @@ pub fn open_input(path: &Path) -> io::Result<File> {
     }
 }
 
+/// [`read_input`], its error a format's read error naming the file.
+pub fn read_format_input(path: &Path) -> Result<Vec<u8>, crate::FormatError> {
+    read_input(path).map_err(|e| crate::FormatError::Io {
+        path: Some(path.to_path_buf()),
+        source: e,
+    })
+}
+
 /// The whole of a regular file (see [`open_input`]). The buffer is reserved from the
 /// file's size with `try_reserve`, so a size the machine cannot hold is an error, not
 /// an abort.

@@ -179,10 +179,7 @@ pub trait MeshFormat: Send + Sync {
             return self.read_path(path);
         }
         options.check_known_read(self.info())?;
-        let data = crate::files::read_input(path).map_err(|e| FormatError::Io {
-            path: Some(path.to_path_buf()),
-            source: e,
-        })?;
+        let data = crate::files::read_format_input(path)?;
         self.read_with(
             Input {
                 path: Some(path),
@@ -207,10 +204,7 @@ pub trait MeshFormat: Send + Sync {
     /// Read a file. The default reads it whole and calls [`MeshFormat::read`];
     /// formats that can stream (text formats, large files) override it.
     fn read_path(&self, path: &std::path::Path) -> Result<Mesh, FormatError> {
-        let data = crate::files::read_input(path).map_err(|e| FormatError::Io {
-            path: Some(path.to_path_buf()),
-            source: e,
-        })?;
+        let data = crate::files::read_format_input(path)?;
         self.read(Input {
             path: Some(path),
             data: &data,

@@ -105,10 +105,7 @@ impl MeshFormat for GltfFormat {
     ) -> Result<(Mesh, meshmorph_core::ReadNotes), FormatError> {
         options.check_known_read(self.info())?;
         let external = options.choice("external", &["yes", "no"], "no")? == "yes";
-        let data = meshmorph_core::files::read_input(path).map_err(|e| FormatError::Io {
-            path: Some(path.to_path_buf()),
-            source: e,
-        })?;
+        let data = meshmorph_core::files::read_format_input(path)?;
         let (mesh, files) = read::read_gltf_listing(&data, path.parent(), external)?;
         Ok((
             mesh,

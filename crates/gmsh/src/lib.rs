@@ -223,10 +223,7 @@ impl MeshFormat for GmshFormat {
         options: &meshmorph_core::ReadOptions,
     ) -> Result<(Mesh, meshmorph_core::ReadNotes), FormatError> {
         options.check_known_read(self.info())?;
-        let data = meshmorph_core::files::read_input(path).map_err(|e| FormatError::Io {
-            path: Some(path.to_path_buf()),
-            source: e,
-        })?;
+        let data = meshmorph_core::files::read_format_input(path)?;
         let (mesh, notes) = read::read_msh_noted(&data)?;
         Ok((
             mesh,

@@ -110,10 +110,7 @@ impl MeshFormat for LegacyVtkFormat {
         options: &meshmorph_core::ReadOptions,
     ) -> Result<(Mesh, meshmorph_core::ReadNotes), FormatError> {
         options.check_known_read(&LEGACY)?;
-        let data = meshmorph_core::files::read_input(path).map_err(|e| FormatError::Io {
-            path: Some(path.to_path_buf()),
-            source: e,
-        })?;
+        let data = meshmorph_core::files::read_format_input(path)?;
         noted(read_legacy(&data)?)
     }
     fn write(
