@@ -157,8 +157,9 @@ def constraints_and_pids(model):
     return {
         "spc_nodes": spc_nodes,
         "spc_components": spc_components,
+        # CONROD's pid is pyNastran's flag -10: it has no property.
         "element_pids": {str(eid): int(e.pid) for eid, e in model.elements.items()
-                         if hasattr(e, "pid")},
+                         if hasattr(e, "pid") and int(e.pid) > 0},
     }
 
 
@@ -722,9 +723,12 @@ def main():
     reader = {"pyvista": read_pyvista, "meshio": read_meshio, "nastran": read_nastran,
               "nastran-xref": nastran_xref, "gmsh": read_gmsh, "trimesh": read_trimesh, "fluent": read_fluent}[cmd]
     out = {}
+    import contextlib
     for path in args:
         try:
-            out[path] = reader(path)
+            # Readers that print (pyNastran's "problem adding ...") keep stdout JSON.
+            with contextlib.redirect_stdout(sys.stderr):
+                out[path] = reader(path)
         except BaseException as e:  # meshio calls sys.exit on some files; report them all
             out[path] = {"error": f"{type(e).__name__}: {e}"}
     json.dump(out, sys.stdout)

@@ -714,6 +714,8 @@ fn decks_written_from_other_formats_cross_reference_in_pynastran() {
             sources.push(c.join("fluent").join(f));
         }
     }
+    // The corpus decks through a mesh (as from a VTU): their PIDs, new properties.
+    sources.extend(corpus_decks());
     let registry = Registry::default();
     let mut written = Vec::new();
     for (i, src) in sources.iter().enumerate() {
@@ -768,9 +770,10 @@ fn decks_written_from_other_formats_cross_reference_in_pynastran() {
             .iter()
             .filter_map(|m| m.as_u64())
             .collect();
-        assert_eq!(
-            materials.len(),
-            properties.len(),
+        // A MAT1 per property (a damper's has none; a CONROD's has no property).
+        let with_material = properties.values().filter(|k| *k != "PVISC").count();
+        assert!(
+            materials.len() >= with_material,
             "{}: a MAT1 per PID",
             src.display()
         );
@@ -779,7 +782,8 @@ fn decks_written_from_other_formats_cross_reference_in_pynastran() {
                 .get(&pid.to_string())
                 .unwrap_or_else(|| panic!("{}: element {eid}'s PID {pid}", src.display()));
             assert!(
-                ["PSOLID", "PSHELL", "PROD"].contains(&kind.as_str().unwrap_or("")),
+                ["PSOLID", "PSHELL", "PSHEAR", "PBAR", "PBEAM", "PROD", "PTUBE", "PVISC"]
+                    .contains(&kind.as_str().unwrap_or("")),
                 "{kind}"
             );
         }

@@ -13,6 +13,7 @@ use crate::coord::{resolve_frames, Frame, ResolveError};
 use crate::error::{ErrorKind, NastranError};
 use crate::model::*;
 pub use crate::properties::DeckOptions;
+use crate::value::OwnedValue;
 
 const HEX20_ORDER: [usize; 20] = [
     0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 16, 17, 18, 19, 12, 13, 14, 15,
@@ -510,13 +511,20 @@ pub fn mesh_to_deck(
             };
             ids.resize(kind.max_nodes(), 0);
             let pid = pids[cell];
-            if kind.has_pid() {
+            if kind.has_pid() || kind == ElementKind::Conrod {
                 pid_kinds.entry(pid).or_default().insert(kind);
             }
-            let extra = if matches!(kind, ElementKind::Cbar | ElementKind::Cbeam) {
-                crate::cards::bar_fields(orientation, g0, offsets, cell)
-            } else {
-                Vec::new()
+            let extra = match kind {
+                ElementKind::Cbar | ElementKind::Cbeam => {
+                    crate::cards::bar_fields(orientation, g0, offsets, cell)
+                }
+                // A CONROD holds its own material and area: the PID's MAT1 and the
+                // PROD's area a deck written from a mesh gives the others.
+                ElementKind::Conrod if options.properties => vec![
+                    OwnedValue::Int(pid as i64),
+                    OwnedValue::Real(options.area.unwrap_or(1.0)),
+                ],
+                _ => Vec::new(),
             };
             model.elements.push(Element {
                 kind,

@@ -160,6 +160,18 @@ pub(crate) fn add_properties(
     };
     for (&pid, ks) in kinds {
         let Some(card) = property_card(ks) else {
+            // A CONROD has no property but names its material.
+            if ks.contains(&ElementKind::Conrod) {
+                sections = true;
+                model.mat1s.push(Mat1 {
+                    mid: pid,
+                    e: Some(e),
+                    g: None,
+                    nu: Some(nu),
+                    extra: vec![OwnedValue::Real(rho)],
+                    origin,
+                });
+            }
             continue;
         };
         let (a, t) = (real(area), real(thickness));
@@ -237,8 +249,8 @@ pub(crate) fn add_properties(
     }
     if sections && options.area.is_none() {
         notes.push(
-            "PROD, PBAR, PBEAM and PTUBE sections are placeholders of area 1 (the write \
-             option area=A gives it; I and J are a square's of that area)"
+            "PROD, PBAR, PBEAM, PTUBE and CONROD sections are placeholders of area 1 (the \
+             write option area=A gives it; I and J are a square's of that area)"
                 .into(),
         );
     }
