@@ -1130,6 +1130,19 @@ pub fn run(registry: &Registry, args: &MorphArgs) -> anyhow::Result<ExitCode> {
         return Ok(ExitCode::from(1));
     }
     mesh.set_points(points)?;
+    // Every node's move, as a point vector: a VTK output opens in ParaView ready to
+    // warp and colour by it (a field of this run's, replacing one the input had).
+    let displacement: Vec<[f64; 3]> = mesh
+        .points()
+        .iter()
+        .zip(&original)
+        .map(|(p, o)| [p[0] - o[0], p[1] - o[1], p[2] - o[2]])
+        .collect();
+    mesh.set_point_field(meshmorph_core::Field::f64(
+        "displacement",
+        3,
+        displacement.iter().flatten().copied().collect(),
+    ))?;
     warn_dropped_z(dimension, out_format, &mesh, &original);
     // The quality after is measured while the output is written (both only read the
     // mesh).
@@ -1176,12 +1189,6 @@ pub fn run(registry: &Registry, args: &MorphArgs) -> anyhow::Result<ExitCode> {
     report.seconds.insert("motion".into(), motion_seconds);
     report.seconds.insert("quality".into(), quality_seconds);
     report.seconds.insert("write".into(), written?);
-    let displacement: Vec<[f64; 3]> = mesh
-        .points()
-        .iter()
-        .zip(&original)
-        .map(|(p, o)| [p[0] - o[0], p[1] - o[1], p[2] - o[2]])
-        .collect();
     let max_displacement = displacement
         .iter()
         .map(|d| (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt())

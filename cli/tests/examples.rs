@@ -761,3 +761,72 @@ fn a_fluent_msh_stays_fluent_and_out_of_plane_motion_is_reported() {
         "{stderr}"
     );
 }
+
+/// Issue 19: a morphed VTK output carries each node's move as the point vector
+/// `displacement`, which pyvista reads as output minus input points.
+#[test]
+fn morphed_vtu_carries_the_displacement_vector() {
+    let dir = tempfile::tempdir().expect("tmp");
+    let input = examples().join("hole2d/plate_with_hole.msh");
+    let out = dir.path().join("out.vtu");
+    let status = Command::new(env!("CARGO_BIN_EXE_meshmorph"))
+        .arg("morph")
+        .arg(&input)
+        .arg("-o")
+        .arg(&out)
+        .arg("--motion")
+        .arg(examples().join("hole2d/motion.toml"))
+        .status()
+        .expect("run");
+    assert!(status.success());
+    let morphed = Registry::default().read(&out, None).expect("out");
+    let d = morphed
+        .point_field("displacement")
+        .expect("a displacement field");
+    assert_eq!(d.components, 3);
+    let original = Registry::default().read(&input, None).expect("input");
+    let moved = (0..original.points().len())
+        .filter(|&i| (0..3).any(|k| d.values.get_f64(3 * i + k) != 0.0))
+        .count();
+    assert!(moved > 10, "{moved} nodes moved");
+    let python = std::env::var("MESHMORPH_ORACLE_PYTHON")
+        .map(PathBuf::from)
+        .ok()
+        .or_else(|| {
+            let venv = examples().join("../.venv/bin/python");
+            venv.exists().then_some(venv)
+        });
+    let Some(python) = python else { return };
+    // pyvista: the array is the output's points minus the input's (VTU of the input
+    // written by us, read by VTK too).
+    let before = dir.path().join("in.vtu");
+    Registry::default()
+        .write(
+            &original,
+            &before,
+            None,
+            &meshmorph_core::WriteOptions::new(),
+        )
+        .expect("input as vtu");
+    let code = format!(
+        "import numpy as np, pyvista as pv\n\
+         a = pv.read({:?}); b = pv.read({:?})\n\
+         d = np.asarray(b.point_data['displacement'])\n\
+         print(float(np.abs(d - (b.points - a.points)).max()), float(np.abs(d).max()))",
+        before.display().to_string(),
+        out.display().to_string()
+    );
+    let r = Command::new(python)
+        .arg("-c")
+        .arg(code)
+        .output()
+        .expect("python");
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    let text = String::from_utf8_lossy(&r.stdout);
+    let v: Vec<f64> = text
+        .split_whitespace()
+        .filter_map(|x| x.parse().ok())
+        .collect();
+    assert_eq!(v.len(), 2, "{text}");
+    assert!(v[0] < 1e-12 && v[1] > 0.0, "{text}");
+}

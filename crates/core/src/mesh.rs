@@ -161,6 +161,22 @@ impl Mesh {
         Ok(())
     }
 
+    /// Add a point field, or replace the one of its name (a morph's `displacement`).
+    pub fn set_point_field(&mut self, field: Field) -> Result<(), MeshError> {
+        if field.entities() != self.points.len() || field.components == 0 {
+            return Err(MeshError::IdsLength {
+                what: "point field value",
+                len: field.entities(),
+                expected: self.points.len(),
+            });
+        }
+        match self.point_data.iter_mut().find(|f| f.name == field.name) {
+            Some(f) => *f = field,
+            None => self.point_data.push(field),
+        }
+        Ok(())
+    }
+
     pub fn point_ids(&self) -> Option<&[u64]> {
         self.point_ids.as_deref()
     }
