@@ -35,6 +35,7 @@ mod batch;
 mod morph;
 mod quality;
 mod study;
+mod verify;
 mod walk;
 
 use clap::{Parser, Subcommand};
@@ -159,6 +160,31 @@ enum Command {
         /// Print JSON for scripts.
         #[arg(long)]
         json: bool,
+    },
+    /// Check files against an independent reader (pyvista, which is VTK's readers,
+    /// or meshio) run in Python: points, cells, arrays and volume signs agree.
+    #[command(after_help = "Examples:
+  meshmorph convert fixtures/bracket.bdf bracket.vtu && meshmorph verify bracket.vtu
+  meshmorph verify examples/hole3d/block_with_cavity.msh --reference meshio --json -
+
+Exit 0 when every file agrees, 1 when one differs, 2 when one cannot be read.")]
+    Verify {
+        /// The files to check.
+        #[arg(required = true)]
+        paths: Vec<PathBuf>,
+        /// The independent reader: auto (pyvista for VTK files, else meshio), pyvista or meshio.
+        #[arg(long, default_value = "auto", value_parser = ["auto", "pyvista", "meshio"])]
+        reference: String,
+        /// The Python to run the reader in (default: MESHMORPH_PYTHON, else python3 on PATH).
+        #[arg(long)]
+        python: Option<PathBuf>,
+        /// Also compare each file with the input it was made from: the same ids and
+        /// cells, the largest point move, the quality before and after.
+        #[arg(long, value_name = "ORIGINAL")]
+        against: Option<PathBuf>,
+        /// Write a JSON report to FILE (- for standard output).
+        #[arg(long, value_name = "FILE")]
+        json: Option<PathBuf>,
     },
     /// Deform a mesh: the boundary moves as a motion spec (or a deck's SPC/SPCD)
     /// says, the interior follows (RBF, IDW, Delaunay graph, RBF-MSA, quaternions,
@@ -298,6 +324,22 @@ fn main() -> ExitCode {
             json,
         } => info(&registry, &input, from.as_deref(), &read_options, json),
         Command::Formats { json } => formats(&registry, json),
+        Command::Verify {
+            paths,
+            reference,
+            python,
+            against,
+            json,
+        } => verify::run(
+            &registry,
+            &paths,
+            &verify::Options {
+                reference: &reference,
+                python: python.as_deref(),
+                against: against.as_deref(),
+                json: json.as_deref(),
+            },
+        ),
         Command::Morph(args) => morph::run(&registry, &args),
         Command::Study(args) => study::run(&registry, &args),
         Command::Quality(args) => quality::quality(&registry, &args),

@@ -86,7 +86,16 @@ fn every_help_example_runs_as_written() {
         "audit",
         "completions",
         "man",
+        "verify",
     ];
+    // `verify` needs a Python with pyvista and meshio: the oracle venv's.
+    let oracle = std::env::var("MESHMORPH_ORACLE_PYTHON")
+        .ok()
+        .map(PathBuf::from)
+        .or_else(|| {
+            let venv = root().join(".venv/bin/python");
+            venv.exists().then_some(venv)
+        });
     let bin_dir = bin().parent().expect("bin dir").to_path_buf();
     let path = format!(
         "{}:{}",
@@ -117,7 +126,8 @@ fn every_help_example_runs_as_written() {
                 line.split(['|', '&', ';'])
                     .any(|part| part.split_whitespace().next() == Some(**t))
             });
-            if line.contains('~') || needs.is_some_and(|t| !on_path(t)) {
+            let needs_python = line.contains("meshmorph verify") && oracle.is_none();
+            if line.contains('~') || needs.is_some_and(|t| !on_path(t)) || needs_python {
                 eprintln!("skipped: {line}");
                 continue;
             }
@@ -135,6 +145,10 @@ fn every_help_example_runs_as_written() {
                 .args(["-c", &line])
                 .current_dir(dir)
                 .env("PATH", &path)
+                .env(
+                    "MESHMORPH_PYTHON",
+                    oracle.as_deref().unwrap_or(Path::new("python3")),
+                )
                 .env("MANPAGER", "cat")
                 .env("PAGER", "cat")
                 .output()

@@ -1,0 +1,160 @@
+//! `meshmorph verify`: each file read by meshmorph and by an independent reader,
+//! the differences printed (the comparison is `meshmorph_verify`'s).
+
+use std::path::Path;
+use std::process::ExitCode;
+
+use meshmorph_io::Registry;
+use meshmorph_verify::{Against, Comparison, Reference, VerifyError};
+use serde::Serialize;
+
+#[derive(Serialize)]
+struct Entry {
+    path: String,
+    /// "agrees", "differs" or "unreadable".
+    status: &'static str,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    comparison: Option<Comparison>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    against: Option<Against>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    error: Option<String>,
+}
+
+/// What `verify` was asked.
+pub(crate) struct Options<'a> {
+    pub reference: &'a str,
+    pub python: Option<&'a Path>,
+    pub against: Option<&'a Path>,
+    pub json: Option<&'a Path>,
+}
+
+pub(crate) fn run(
+    registry: &Registry,
+    paths: &[std::path::PathBuf],
+    options: &Options,
+) -> anyhow::Result<ExitCode> {
+    let (reference, json) = (options.reference, options.json);
+    let original = match options.against {
+        Some(p) => Some(registry.read(p, None)?),
+        None => None,
+    };
+    let Some(python) = meshmorph_verify::python(options.python) else {
+        let install = Reference::Pyvista.install();
+        eprintln!("meshmorph: {}", VerifyError::NoPython { install });
+        return Ok(ExitCode::from(2));
+    };
+    let mut entries = Vec::new();
+    for path in paths {
+        let candidates: Vec<Reference> = match reference {
+            "pyvista" => vec![Reference::Pyvista],
+            "meshio" => vec![Reference::Meshio],
+            _ => Reference::for_path(path).to_vec(),
+        };
+        let mut entry = check(registry, &python, path, &candidates);
+        if let (Some(input), Ok(output)) = (&original, registry.read(path, None)) {
+            let a = meshmorph_verify::against(&output, input);
+            if !a.differences.is_empty() && entry.status == "agrees" {
+                entry.status = "differs";
+            }
+            entry.against = Some(a);
+        }
+        entries.push(entry);
+    }
+    for e in &entries {
+        match (&e.comparison, &e.error) {
+            (Some(c), _) if c.differences.is_empty() => say!(
+                "{}: agrees with {} ({} points, {} cells, {} arrays)",
+                e.path,
+                c.reader,
+                c.points,
+                c.cells,
+                c.arrays
+            ),
+            (Some(c), _) => {
+                eprintln!("{}: differs from {}:", e.path, c.reader);
+                for d in &c.differences {
+                    eprintln!("  {d}");
+                }
+            }
+            (None, Some(err)) => eprintln!("meshmorph: {err}"),
+            (None, None) => {}
+        }
+        if let Some(a) = &e.against {
+            let sj = |v: Option<f64>| v.map_or("-".to_string(), |x| format!("{x:.4}"));
+            say!(
+                "  against the input: largest move {:.4e}, min scaled Jacobian {} -> {}, \
+                 inverted cells {} -> {}",
+                a.max_move,
+                sj(a.min_scaled_jacobian_before),
+                sj(a.min_scaled_jacobian_after),
+                a.inverted_before,
+                a.inverted_after
+            );
+            for d in &a.differences {
+                eprintln!("  {d}");
+            }
+        }
+    }
+    if let Some(out) = json {
+        let text = serde_json::to_string_pretty(&entries)? + "\n";
+        if out == Path::new("-") {
+            outln!("{}", text.trim_end());
+        } else {
+            meshmorph_io::write_atomically(out, |w| {
+                w.write_all(text.as_bytes())
+                    .map_err(|e| meshmorph_core::FormatError::Io {
+                        path: Some(out.to_path_buf()),
+                        source: e,
+                    })
+            })?;
+        }
+    }
+    Ok(if entries.iter().any(|e| e.status == "unreadable") {
+        ExitCode::from(2)
+    } else if entries.iter().any(|e| e.status == "differs") {
+        ExitCode::from(1)
+    } else {
+        ExitCode::SUCCESS
+    })
+}
+
+fn check(registry: &Registry, python: &Path, path: &Path, candidates: &[Reference]) -> Entry {
+    let name = path.display().to_string();
+    let unreadable = |error: String| Entry {
+        path: name.clone(),
+        status: "unreadable",
+        comparison: None,
+        against: None,
+        error: Some(error),
+    };
+    let ours = match registry.read(path, None) {
+        Ok(m) => m,
+        Err(e) => return unreadable(e.to_string()),
+    };
+    let mut last = None;
+    for &r in candidates {
+        match meshmorph_verify::load(python, r, path) {
+            Ok(theirs) => {
+                let c = meshmorph_verify::compare(&ours, &theirs, r);
+                return Entry {
+                    path: name,
+                    status: if c.differences.is_empty() {
+                        "agrees"
+                    } else {
+                        "differs"
+                    },
+                    comparison: Some(c),
+                    against: None,
+                    error: None,
+                };
+            }
+            Err(e) => last = Some(e),
+        }
+    }
+    unreadable(
+        last.map_or("no reference reader for this file".into(), |e| {
+            e.to_string()
+        }),
+    )
+}

@@ -1,0 +1,147 @@
+//! `meshmorph verify` (issue 19): files read by meshmorph and by pyvista or meshio in
+//! a child Python agree; a changed cell is caught against the original; without a
+//! Python the exit is 2 with the command that installs a reader.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_meshmorph"))
+}
+
+fn root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
+}
+
+fn python() -> Option<PathBuf> {
+    if let Ok(p) = std::env::var("MESHMORPH_ORACLE_PYTHON") {
+        return Some(PathBuf::from(p));
+    }
+    let venv = root().join(".venv/bin/python");
+    venv.exists().then_some(venv)
+}
+
+fn verify(python: &Path, args: &[&std::ffi::OsStr]) -> (Option<i32>, serde_json::Value, String) {
+    let out = bin()
+        .arg("verify")
+        .args(args)
+        .arg("--python")
+        .arg(python)
+        .args(["--json", "-"])
+        .output()
+        .expect("run");
+    let json = serde_json::from_slice(&out.stdout).unwrap_or(serde_json::Value::Null);
+    (
+        out.status.code(),
+        json,
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+#[test]
+fn written_files_agree_and_a_changed_cell_is_caught() {
+    let Some(py) = python() else {
+        return;
+    };
+    let dir = tempfile::tempdir().expect("tempdir");
+    let vtu = dir.path().join("plate.vtu");
+    let status = bin()
+        .arg("convert")
+        .arg(root().join("examples/hole2d/plate_with_hole.msh"))
+        .arg(&vtu)
+        .args(["-O", "encoding=ascii"])
+        .status()
+        .expect("run");
+    assert!(status.success());
+    let msh = root().join("examples/hole2d/plate_with_hole.msh");
+    let (code, json, stderr) = verify(&py, &[vtu.as_os_str(), msh.as_os_str()]);
+    assert_eq!(code, Some(0), "{stderr}");
+    assert_eq!(json[0]["status"], "agrees");
+    assert_eq!(json[0]["comparison"]["reference"], "pyvista");
+    assert_eq!(json[1]["comparison"]["reference"], "meshio");
+    assert!(json[0]["comparison"]["cells"].as_u64() > Some(100));
+    // One triangle's corners swapped: a well-formed file, which both readers read
+    // alike, but not the cells it was made from.
+    let text = std::fs::read_to_string(&vtu).expect("vtu");
+    let at = text.find("Name=\"connectivity\"").expect("connectivity");
+    let start = at + text[at..].find('>').expect("tag end") + 1;
+    let body = &text[start..];
+    let mut words = body.split_whitespace();
+    let (a, b) = (words.next().expect("a"), words.next().expect("b"));
+    let first = body.find(a).expect("a") + start;
+    let swapped = format!(
+        "{}{} {}{}",
+        &text[..first],
+        b,
+        a,
+        &text[first + a.len() + 1 + b.len()..]
+    );
+    assert_ne!(swapped, text);
+    let altered = dir.path().join("altered.vtu");
+    std::fs::write(&altered, swapped).expect("write");
+    let (code, _, _) = verify(&py, &[altered.as_os_str()]);
+    assert_eq!(code, Some(0), "both readers read the altered file alike");
+    let against = vtu.as_os_str();
+    let (code, json, stderr) = verify(
+        &py,
+        &[
+            altered.as_os_str(),
+            std::ffi::OsStr::new("--against"),
+            against,
+        ],
+    );
+    assert_eq!(code, Some(1), "{stderr}");
+    assert_eq!(json[0]["status"], "differs");
+    let d = json[0]["against"]["differences"][0].as_str().unwrap_or("");
+    assert!(d.starts_with("cell 0 is VTK type 5"), "{d}");
+}
+
+#[test]
+fn a_morph_output_verified_against_its_input() {
+    let Some(py) = python() else {
+        return;
+    };
+    let dir = tempfile::tempdir().expect("tempdir");
+    let input = root().join("examples/hole2d/plate_with_hole.msh");
+    let out = dir.path().join("morphed.vtu");
+    let status = bin()
+        .arg("morph")
+        .arg(&input)
+        .arg("-o")
+        .arg(&out)
+        .arg("--motion")
+        .arg(root().join("examples/hole2d/motion.toml"))
+        .status()
+        .expect("run");
+    assert!(status.success());
+    let (code, json, stderr) = verify(
+        &py,
+        &[
+            out.as_os_str(),
+            std::ffi::OsStr::new("--against"),
+            input.as_os_str(),
+        ],
+    );
+    assert_eq!(code, Some(0), "{stderr}");
+    let a = &json[0]["against"];
+    assert!(a["max_move"].as_f64() > Some(0.0), "{a}");
+    assert_eq!(a["inverted_after"], 0);
+    assert!(
+        a["differences"].as_array().is_some_and(|d| d.is_empty()),
+        "{a}"
+    );
+}
+
+#[test]
+fn without_python_the_exit_is_2_with_the_install_command() {
+    let out = bin()
+        .arg("verify")
+        .arg(root().join("fixtures/bracket.bdf"))
+        .env_remove("MESHMORPH_PYTHON")
+        .env("PATH", "")
+        .output()
+        .expect("run");
+    assert_eq!(out.status.code(), Some(2));
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(stderr.contains("pip install pyvista"), "{stderr}");
+}
