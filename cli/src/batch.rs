@@ -25,6 +25,8 @@ pub(crate) struct Job {
     pub jobs: Option<usize>,
     pub force: bool,
     pub json: bool,
+    /// Verify each output against this reference once written.
+    pub verify: Option<String>,
 }
 
 #[derive(Serialize)]
@@ -112,6 +114,9 @@ pub(crate) fn run(registry: &Registry, job: &Job) -> anyhow::Result<ExitCode> {
                 crate::note_surface(registry, &mesh, &output, Some(to));
                 run.commit()?;
                 crate::note_left_out(file, &output, &converted.left_out);
+                if let Some(r) = &job.verify {
+                    crate::verify::written(registry, &output, r).map_err(anyhow::Error::msg)?;
+                }
                 Ok(Done {
                     input: file.display().to_string(),
                     output: output.display().to_string(),

@@ -143,6 +143,11 @@ enum Command {
         /// Print a JSON summary of the batch.
         #[arg(long, requires = "batch")]
         json: bool,
+        /// Verify each output once written, against REFERENCE (auto, pyvista or
+        /// meshio; see `meshmorph verify`): a difference is a failure.
+        #[arg(long, value_name = "REFERENCE", num_args = 0..=1, default_missing_value = "auto",
+              value_parser = ["auto", "pyvista", "meshio"])]
+        verify: Option<String>,
     },
     /// Describe a mesh: points, dimension, cells by type, bounds, sets.
     #[command(
@@ -283,6 +288,7 @@ fn main() -> ExitCode {
             jobs,
             force,
             json,
+            verify,
         } => {
             if batch {
                 batch::run(
@@ -299,6 +305,7 @@ fn main() -> ExitCode {
                         jobs,
                         force,
                         json,
+                        verify,
                     },
                 )
             } else if paths.len() != 2 {
@@ -315,6 +322,18 @@ fn main() -> ExitCode {
                     &options,
                     &read_options,
                 )
+                .map(|code| match verify.as_deref() {
+                    Some(r) if code == ExitCode::SUCCESS && paths[1] != Path::new("-") => {
+                        match verify::written(&registry, &paths[1], r) {
+                            Ok(()) => code,
+                            Err(e) => {
+                                eprintln!("meshmorph: {e}");
+                                ExitCode::from(1)
+                            }
+                        }
+                    }
+                    _ => code,
+                })
             }
         }
         Command::Info {

@@ -64,6 +64,11 @@ pub struct MorphArgs {
     /// nodes) for ParaView; solve nothing.
     #[arg(long)]
     pub dry_run: bool,
+    /// Verify the output once written, against REFERENCE (auto, pyvista or meshio;
+    /// see `meshmorph verify`): a difference is a failure (exit 1).
+    #[arg(long, value_name = "REFERENCE", num_args = 0..=1, default_missing_value = "auto",
+          value_parser = ["auto", "pyvista", "meshio"])]
+    pub verify: Option<String>,
     /// Print the JSON report (as --report writes it) on standard output.
     #[arg(long)]
     pub json: bool,
@@ -1250,6 +1255,12 @@ pub fn run(registry: &Registry, args: &MorphArgs) -> anyhow::Result<ExitCode> {
         final_source_error,
         max_displacement
     );
+    if let (Some(r), false) = (&args.verify, output == Path::new("-")) {
+        if let Err(e) = crate::verify::written(registry, &output, r) {
+            eprintln!("meshmorph: {e}");
+            return Ok(ExitCode::from(1));
+        }
+    }
     if after.inverted > 0 && !args.allow_inverted {
         eprintln!(
             "meshmorph: the result has {} inverted cell(s) (written anyway; --allow-inverted to accept)",

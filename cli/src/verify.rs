@@ -158,3 +158,33 @@ fn check(registry: &Registry, python: &Path, path: &Path, candidates: &[Referenc
         }),
     )
 }
+
+/// Verify a file just written (`--verify`): `Ok` when the reference reads it as
+/// meshmorph does, else what differs or why it could not be read.
+pub(crate) fn written(registry: &Registry, path: &Path, reference: &str) -> Result<(), String> {
+    let Some(python) = meshmorph_verify::python(None) else {
+        return Err(VerifyError::NoPython {
+            install: Reference::Pyvista.install(),
+        }
+        .to_string());
+    };
+    let candidates: Vec<Reference> = match reference {
+        "pyvista" => vec![Reference::Pyvista],
+        "meshio" => vec![Reference::Meshio],
+        _ => Reference::for_path(path).to_vec(),
+    };
+    let e = check(registry, &python, path, &candidates);
+    match (e.comparison, e.error) {
+        (Some(c), _) if c.differences.is_empty() => {
+            say!("{}: verified, agrees with {}", e.path, c.reader);
+            Ok(())
+        }
+        (Some(c), _) => Err(format!(
+            "{}: verify: differs from {}: {}",
+            e.path,
+            c.reader,
+            c.differences.join("; ")
+        )),
+        (None, err) => Err(format!("{}: verify: {}", e.path, err.unwrap_or_default())),
+    }
+}

@@ -145,3 +145,57 @@ fn without_python_the_exit_is_2_with_the_install_command() {
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(stderr.contains("pip install pyvista"), "{stderr}");
 }
+
+/// `--verify` on convert, convert --batch and morph: each output is verified once
+/// written, and says so.
+#[test]
+fn outputs_are_verified_once_written() {
+    let Some(py) = python() else {
+        return;
+    };
+    let dir = tempfile::tempdir().expect("tempdir");
+    let vtu = dir.path().join("bracket.vtu");
+    let out = bin()
+        .arg("convert")
+        .arg(root().join("fixtures/bracket.bdf"))
+        .arg(&vtu)
+        .arg("--verify")
+        .env("MESHMORPH_PYTHON", &py)
+        .output()
+        .expect("run");
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(0), "{stderr}");
+    assert!(stderr.contains("verified, agrees with pyvista"), "{stderr}");
+    let batch = dir.path().join("batch");
+    let out = bin()
+        .args(["convert", "--batch"])
+        .arg(root().join("examples/hole2d"))
+        .args(["--to", "vtu", "--json", "--verify", "meshio", "--out-dir"])
+        .arg(&batch)
+        .env("MESHMORPH_PYTHON", &py)
+        .output()
+        .expect("run");
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(0), "{stderr}");
+    let summary: serde_json::Value = serde_json::from_slice(&out.stdout).expect("json");
+    assert!(
+        summary["failed"].as_array().is_some_and(|f| f.is_empty()),
+        "{summary}"
+    );
+    assert!(stderr.contains("verified, agrees with meshio"), "{stderr}");
+    let morphed = dir.path().join("morphed.vtu");
+    let out = bin()
+        .arg("morph")
+        .arg(root().join("examples/hole2d/plate_with_hole.msh"))
+        .arg("-o")
+        .arg(&morphed)
+        .arg("--motion")
+        .arg(root().join("examples/hole2d/motion.toml"))
+        .arg("--verify")
+        .env("MESHMORPH_PYTHON", &py)
+        .output()
+        .expect("run");
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(0), "{stderr}");
+    assert!(stderr.contains("verified, agrees with pyvista"), "{stderr}");
+}
