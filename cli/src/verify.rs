@@ -51,13 +51,16 @@ pub(crate) fn run(
             "meshio" => vec![Reference::Meshio],
             _ => Reference::for_path(path).to_vec(),
         };
-        let mut entry = check(registry, &python, path, &candidates);
-        if let (Some(input), Ok(output)) = (&original, registry.read(path, None)) {
-            let a = meshmorph_verify::against(&output, input);
+        let against = |output: &meshmorph_core::Mesh, entry: &mut Entry| {
+            if let Some(input) = &original {
+                entry.against = Some(meshmorph_verify::against(output, input));
+            }
+        };
+        let mut entry = check(registry, &python, path, &candidates, against);
+        if let Some(a) = &entry.against {
             if !a.differences.is_empty() && entry.status == "agrees" {
                 entry.status = "differs";
             }
-            entry.against = Some(a);
         }
         entries.push(entry);
     }
@@ -119,7 +122,16 @@ pub(crate) fn run(
     })
 }
 
-fn check(registry: &Registry, python: &Path, path: &Path, candidates: &[Reference]) -> Entry {
+/// Read `path` with meshmorph and the first of `candidates` that can; `also` sees
+/// meshmorph's reading once the entry is made (for `--against`), so the file is read
+/// once.
+fn check(
+    registry: &Registry,
+    python: &Path,
+    path: &Path,
+    candidates: &[Reference],
+    also: impl FnOnce(&meshmorph_core::Mesh, &mut Entry),
+) -> Entry {
     let name = path.display().to_string();
     let unreadable = |error: String| Entry {
         path: name.clone(),
@@ -137,7 +149,7 @@ fn check(registry: &Registry, python: &Path, path: &Path, candidates: &[Referenc
         match meshmorph_verify::load(python, r, path) {
             Ok(theirs) => {
                 let c = meshmorph_verify::compare(&ours, &theirs, r);
-                return Entry {
+                let mut entry = Entry {
                     path: name,
                     status: if c.differences.is_empty() {
                         "agrees"
@@ -148,15 +160,19 @@ fn check(registry: &Registry, python: &Path, path: &Path, candidates: &[Referenc
                     against: None,
                     error: None,
                 };
+                also(&ours, &mut entry);
+                return entry;
             }
             Err(e) => last = Some(e),
         }
     }
-    unreadable(
+    let mut entry = unreadable(
         last.map_or("no reference reader for this file".into(), |e| {
             e.to_string()
         }),
-    )
+    );
+    also(&ours, &mut entry);
+    entry
 }
 
 /// Verify a file just written (`--verify`): `Ok` when the reference reads it as
@@ -173,7 +189,7 @@ pub(crate) fn written(registry: &Registry, path: &Path, reference: &str) -> Resu
         "meshio" => vec![Reference::Meshio],
         _ => Reference::for_path(path).to_vec(),
     };
-    let e = check(registry, &python, path, &candidates);
+    let e = check(registry, &python, path, &candidates, |_, _| {});
     match (e.comparison, e.error) {
         (Some(c), _) if c.differences.is_empty() => {
             say!("{}: verified, agrees with {}", e.path, c.reader);
