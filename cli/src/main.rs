@@ -190,6 +190,9 @@ Exit 0 when every file agrees, 1 when one differs, 2 when one cannot be read.")]
         /// Write a JSON report to FILE (- for standard output).
         #[arg(long, value_name = "FILE")]
         json: Option<PathBuf>,
+        /// Files checked at once (default: one per core).
+        #[arg(long, value_name = "N")]
+        jobs: Option<usize>,
     },
     /// Deform a mesh: the boundary moves as a motion spec (or a deck's SPC/SPCD)
     /// says, the interior follows (RBF, IDW, Delaunay graph, RBF-MSA, quaternions,
@@ -349,6 +352,7 @@ fn main() -> ExitCode {
             python,
             against,
             json,
+            jobs,
         } => verify::run(
             &registry,
             &paths,
@@ -357,6 +361,7 @@ fn main() -> ExitCode {
                 python: python.as_deref(),
                 against: against.as_deref(),
                 json: json.as_deref(),
+                jobs,
             },
         ),
         Command::Morph(args) => morph::run(&registry, &args),

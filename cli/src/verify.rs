@@ -27,6 +27,8 @@ pub(crate) struct Options<'a> {
     pub python: Option<&'a Path>,
     pub against: Option<&'a Path>,
     pub json: Option<&'a Path>,
+    /// Files checked at once (default: one per core).
+    pub jobs: Option<usize>,
 }
 
 pub(crate) fn run(
@@ -44,8 +46,7 @@ pub(crate) fn run(
         eprintln!("meshmorph: {}", VerifyError::NoPython { install });
         return Ok(ExitCode::from(2));
     };
-    let mut entries = Vec::new();
-    for path in paths {
+    let one = |path: &std::path::PathBuf| {
         let candidates: Vec<Reference> = match reference {
             "pyvista" => vec![Reference::Pyvista],
             "meshio" => vec![Reference::Meshio],
@@ -62,8 +63,16 @@ pub(crate) fn run(
                 entry.status = "differs";
             }
         }
-        entries.push(entry);
-    }
+        entry
+    };
+    // Files at once (each its own Python), in the order given.
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(options.jobs.unwrap_or(0))
+        .build()?;
+    let entries: Vec<Entry> = pool.install(|| {
+        use rayon::prelude::*;
+        paths.par_iter().map(one).collect()
+    });
     for e in &entries {
         match (&e.comparison, &e.error) {
             (Some(c), _) if c.differences.is_empty() => say!(

@@ -54,7 +54,16 @@ fn written_files_agree_and_a_changed_cell_is_caught() {
         .expect("run");
     assert!(status.success());
     let msh = root().join("examples/hole2d/plate_with_hole.msh");
-    let (code, json, stderr) = verify(&py, &[vtu.as_os_str(), msh.as_os_str()]);
+    // Two files at once: the report keeps the order given.
+    let (code, json, stderr) = verify(
+        &py,
+        &[
+            vtu.as_os_str(),
+            msh.as_os_str(),
+            std::ffi::OsStr::new("--jobs"),
+            std::ffi::OsStr::new("2"),
+        ],
+    );
     assert_eq!(code, Some(0), "{stderr}");
     assert_eq!(json[0]["status"], "agrees");
     assert_eq!(json[0]["comparison"]["reference"], "pyvista");
