@@ -127,6 +127,16 @@ impl<'a> Cursor<'a> {
             .ok_or_else(|| self.err(format!("a count of {n} does not fit in the file")))
     }
 
+    /// A node's x y z, then its `extra` parametric coordinates skipped.
+    fn position(&mut self, binary: bool, extra: usize) -> Result<[f64; 3], FormatError> {
+        let mut value = || if binary { self.bin_f64() } else { self.real() };
+        let p = [value()?, value()?, value()?];
+        for _ in 0..extra {
+            value()?;
+        }
+        Ok(p)
+    }
+
     /// Binary data starts right after the newline that ends its header line: step
     /// over exactly that (skipping whitespace could eat data bytes).
     fn newline(&mut self) {
@@ -409,18 +419,7 @@ fn read_nodes41(
             });
         }
         for _ in 0..n {
-            let mut p = [0.0; 3];
-            for v in p.iter_mut() {
-                *v = if binary { c.bin_f64()? } else { c.real()? };
-            }
-            for _ in 0..extra {
-                if binary {
-                    c.bin_f64()?;
-                } else {
-                    c.real()?;
-                }
-            }
-            points.push(p);
+            points.push(c.position(binary, extra)?);
         }
         debug_assert_eq!(points.len() - first, n);
     }
@@ -470,18 +469,7 @@ fn read_nodes40(
                 c.count()? as u64
             };
             tags.push(tag);
-            let mut p = [0.0; 3];
-            for v in p.iter_mut() {
-                *v = if binary { c.bin_f64()? } else { c.real()? };
-            }
-            for _ in 0..extra {
-                if binary {
-                    c.bin_f64()?;
-                } else {
-                    c.real()?;
-                }
-            }
-            points.push(p);
+            points.push(c.position(binary, extra)?);
         }
     }
     Ok(())

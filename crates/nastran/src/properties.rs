@@ -158,19 +158,21 @@ pub(crate) fn add_properties(
             origin,
         })
     };
+    // The one material of a PID (MID = PID).
+    let mat1 = |mid: u64| Mat1 {
+        mid,
+        e: Some(e),
+        g: None,
+        nu: Some(nu),
+        extra: vec![OwnedValue::Real(rho)],
+        origin,
+    };
     for (&pid, ks) in kinds {
         let Some(card) = property_card(ks) else {
             // A CONROD has no property but names its material.
             if ks.contains(&ElementKind::Conrod) {
                 sections = true;
-                model.mat1s.push(Mat1 {
-                    mid: pid,
-                    e: Some(e),
-                    g: None,
-                    nu: Some(nu),
-                    extra: vec![OwnedValue::Real(rho)],
-                    origin,
-                });
+                model.mat1s.push(mat1(pid));
             }
             continue;
         };
@@ -221,14 +223,7 @@ pub(crate) fn add_properties(
                 continue;
             }
         }
-        model.mat1s.push(Mat1 {
-            mid: pid,
-            e: Some(e),
-            g: None,
-            nu: Some(nu),
-            extra: vec![OwnedValue::Real(rho)],
-            origin,
-        });
+        model.mat1s.push(mat1(pid));
     }
     if model.mat1s.is_empty() {
         return;

@@ -54,6 +54,22 @@ struct ArrayDesc {
     byte_pos: usize,
 }
 
+impl ArrayDesc {
+    /// The array a `<DataArray>` (or FieldData `<Array>`) element at `pos` declares.
+    fn of(e: &BytesStart, section: Section, scalar: Scalar, components: usize, pos: usize) -> Self {
+        ArrayDesc {
+            section,
+            name: attr(e, "Name").unwrap_or_default(),
+            scalar,
+            components,
+            format: attr(e, "format").unwrap_or_else(|| "ascii".into()),
+            offset: attr(e, "offset").and_then(|v| v.trim().parse().ok()),
+            text: 0..0,
+            byte_pos: pos,
+        }
+    }
+}
+
 #[derive(Debug, Default)]
 struct PieceDesc {
     points: usize,
@@ -357,34 +373,17 @@ fn read_xml_from(data: &[u8], file: Option<AppendedFile<'_>>) -> Result<VtkGrid,
                                 Some("String" | "UInt8" | "Int8" | "Char")
                             ) =>
                     {
-                        current = Some(ArrayDesc {
-                            section,
-                            name: attr(e, "Name").unwrap_or_default(),
-                            scalar: Scalar::U8,
-                            components: 1,
-                            format: attr(e, "format").unwrap_or_else(|| "ascii".into()),
-                            offset: attr(e, "offset").and_then(|v| v.trim().parse().ok()),
-                            text: 0..0,
-                            byte_pos: pos,
-                        });
+                        current = Some(ArrayDesc::of(e, section, Scalar::U8, 1, pos));
                         array_child = false;
                     }
                     "DataArray" => {
                         let t = attr(e, "type").unwrap_or_default();
                         let scalar = Scalar::parse(&t)
                             .ok_or_else(|| err_at(data, pos, "DataArray", format!("type {t:?}")))?;
-                        let desc = ArrayDesc {
-                            section,
-                            name: attr(e, "Name").unwrap_or_default(),
-                            scalar,
-                            components: attr(e, "NumberOfComponents")
-                                .and_then(|v| v.parse().ok())
-                                .unwrap_or(1),
-                            format: attr(e, "format").unwrap_or_else(|| "ascii".into()),
-                            offset: attr(e, "offset").and_then(|v| v.trim().parse().ok()),
-                            text: 0..0,
-                            byte_pos: pos,
-                        };
+                        let components = attr(e, "NumberOfComponents")
+                            .and_then(|v| v.parse().ok())
+                            .unwrap_or(1);
+                        let desc = ArrayDesc::of(e, section, scalar, components, pos);
                         if let Some(p) = pieces.last_mut() {
                             if is_empty {
                                 p.arrays.push(desc);
