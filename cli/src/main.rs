@@ -34,6 +34,7 @@ macro_rules! say {
 mod batch;
 mod morph;
 mod quality;
+mod render;
 mod study;
 mod verify;
 mod walk;
@@ -220,6 +221,13 @@ Exit 0 when every file agrees, 1 when one differs, 2 when one cannot be read.")]
         after_help = "Examples:\n  meshmorph audit examples/ --recursive --html report.html\n  meshmorph audit examples/*/*.msh --fail-if 'scaled_jacobian<0.2' --fail-if 'non_orthogonality>70'\n  meshmorph audit fixtures/bracket.bdf --json - | jq '.files[0].metrics.scaled_jacobian.p50'\n  meshmorph audit examples/ --recursive --metrics all --csv quality.csv\n\nExit codes: 0 every file readable, without inverted cells and within every --fail-if;\n1 a file failed a check; 2 a file could not be read."
     )]
     Audit(Box<quality::AuditArgs>),
+    /// Draw a mesh as PNG or SVG: 2D cells as they are, 3D cells as their boundary
+    /// (optionally clipped), coloured by a field or a quality measure with a colour
+    /// bar; inverted cells outlined in red.
+    #[command(
+        after_help = "Examples:\n  meshmorph render examples/hole2d/plate_with_hole.msh -o plate.png --color quality:scaled_jacobian --edges\n  meshmorph morph examples/hole3d/block_with_cavity.msh -o block.vtu --motion examples/hole3d/motion.toml && meshmorph render block.vtu -o block.svg --color displacement --clip z=0.5 --view z\n  meshmorph render fixtures/bracket.bdf -o bracket.png --view 30,20 --size 1200x900 --title Bracket --edges\n  meshmorph render examples/bent_wing/wing.vtk -o - --format svg --color quality:skew --cmap turbo > wing.svg"
+    )]
+    Render(Box<render::RenderArgs>),
     /// List the quality measures: VTK's per cell shape, and the CFD checks.
     Measures {
         /// Print JSON for scripts.
@@ -366,6 +374,7 @@ fn main() -> ExitCode {
         ),
         Command::Morph(args) => morph::run(&registry, &args),
         Command::Study(args) => study::run(&registry, &args),
+        Command::Render(args) => render::run(&registry, &args),
         Command::Quality(args) => quality::quality(&registry, &args),
         Command::Audit(args) => quality::audit(&registry, &args),
         Command::Measures { json } => quality::list_measures(json),

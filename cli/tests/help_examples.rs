@@ -87,6 +87,7 @@ fn every_help_example_runs_as_written() {
         "completions",
         "man",
         "verify",
+        "render",
     ];
     // `verify` needs a Python with pyvista and meshio: the oracle venv's.
     let oracle = std::env::var("MESHMORPH_ORACLE_PYTHON")

@@ -11,6 +11,7 @@ use std::process::Command;
 
 use meshmorph_io::Registry;
 
+#[allow(dead_code)]
 mod common;
 use common::{python, root};
 

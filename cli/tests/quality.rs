@@ -10,6 +10,10 @@ use std::process::{Command, Output};
 use meshmorph_io::Registry;
 use serde_json::Value;
 
+#[allow(dead_code)]
+mod common;
+use common::{chromium, chromium_load};
+
 fn root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
 }
@@ -218,24 +222,6 @@ fn audit_reports_good_inverted_and_broken_files() {
     );
 }
 
-fn chromium() -> Option<PathBuf> {
-    if let Ok(p) = std::env::var("MESHMORPH_CHROMIUM") {
-        return Some(PathBuf::from(p));
-    }
-    let found = ["/usr/bin/chromium", "/usr/bin/chromium-browser"]
-        .iter()
-        .map(PathBuf::from)
-        .find(|p| p.exists());
-    if found.is_none() {
-        assert!(
-            std::env::var_os("MESHMORPH_REQUIRE_CHROMIUM").is_none(),
-            "Chromium is required (scripts/test.sh installs Debian's chromium)"
-        );
-        eprintln!("skipped: no Chromium (scripts/test.sh installs it)");
-    }
-    found
-}
-
 #[test]
 fn html_report_renders_in_headless_chromium() {
     let Some(browser) = chromium() else {
@@ -261,23 +247,9 @@ fn html_report_renders_in_headless_chromium() {
         !page.contains("http://") && !page.contains("https://"),
         "self-contained"
     );
-    let profile = d.join("profile");
-    let run = |extra: &[&str]| {
-        Command::new(&browser)
-            .args([
-                "--headless",
-                "--no-sandbox",
-                "--disable-gpu",
-                "--no-first-run",
-                &format!("--user-data-dir={}", profile.display()),
-            ])
-            .args(extra)
-            .arg(format!("file://{}", html.display()))
-            .output()
-            .expect("run chromium")
-    };
-    let dom = run(&["--dump-dom"]);
-    let dom = String::from_utf8_lossy(&dom.stdout);
+    let loaded = chromium_load(&browser, &html, d, &["--dump-dom"]);
+    assert!(loaded.console.is_empty(), "console: {:?}", loaded.console);
+    let dom = loaded.dom;
     // The sorting script ran on every table: one files table and two with metrics.
     assert_eq!(
         dom.matches("data-ready=\"1\"").count(),
@@ -291,10 +263,15 @@ fn html_report_renders_in_headless_chromium() {
         "histograms drawn"
     );
     let png = d.join("shot.png");
-    run(&[
-        "--window-size=1200,900",
-        &format!("--screenshot={}", png.display()),
-    ]);
+    chromium_load(
+        &browser,
+        &html,
+        d,
+        &[
+            "--window-size=1200,900",
+            &format!("--screenshot={}", png.display()),
+        ],
+    );
     let bytes = std::fs::read(&png).expect("screenshot");
     assert!(
         bytes.starts_with(b"\x89PNG") && bytes.len() > 10_000,

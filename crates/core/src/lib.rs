@@ -19,6 +19,7 @@ mod error;
 mod field;
 pub mod files;
 mod format;
+pub mod markup;
 mod mesh;
 pub mod surface;
 

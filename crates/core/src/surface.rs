@@ -94,21 +94,45 @@ pub fn cell_edges(t: CellType) -> &'static [[usize; 2]] {
 
 /// Faces of the 3D cells used by exactly one cell, outward, as point indices; then
 /// the 2D cells' corners. Polyhedra give their own faces.
+pub fn boundary_faces(mesh: &Mesh) -> Vec<Vec<usize>> {
+    boundary_faces_where(mesh, |_| true)
+        .into_iter()
+        .map(|f| f.nodes)
+        .collect()
+}
+
+/// One face of a boundary surface and the cell it belongs to.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BoundaryFace {
+    /// Point indices, outward for a face of a 3D cell.
+    pub nodes: Vec<usize>,
+    /// The cell's index counted over all blocks in order (the index of cell data).
+    pub cell: usize,
+    /// True for a face of a 3D cell, false for a 2D cell itself.
+    pub of_volume: bool,
+}
+
+/// The boundary of the cells `keep` accepts (by index over all blocks): faces of
+/// kept 3D cells no other kept cell shares, then the kept 2D cells. With every cell
+/// kept this is [`boundary_faces`]; with a subset it is the surface of that subset,
+/// as a crinkle clip shows it.
 ///
 /// Faces are matched by their sorted corners: faces of up to four corners (every
 /// fixed type) through one sort of fixed-size keys, larger polyhedron faces through
 /// a map. Boundary faces come out in the order their cells list them.
-pub fn boundary_faces(mesh: &Mesh) -> Vec<Vec<usize>> {
-    // Every face, flat: nodes[offsets[f]..offsets[f + 1]].
+pub fn boundary_faces_where(mesh: &Mesh, keep: impl Fn(usize) -> bool) -> Vec<BoundaryFace> {
+    // Every face, flat: nodes[offsets[f]..offsets[f + 1]], of cell face_cell[f].
     let mut nodes: Vec<usize> = Vec::new();
     let mut offsets: Vec<usize> = vec![0];
+    let mut face_cell: Vec<usize> = Vec::new();
     let mut small: Vec<([usize; 4], usize)> = Vec::new();
     let mut large: HashMap<Vec<usize>, (usize, usize)> = HashMap::new();
-    let mut surface: Vec<Vec<usize>> = Vec::new();
-    let mut add = |face: &mut dyn Iterator<Item = usize>| {
+    let mut surface: Vec<BoundaryFace> = Vec::new();
+    let mut add = |face: &mut dyn Iterator<Item = usize>, cell: usize| {
         let f = offsets.len() - 1;
         nodes.extend(face);
         offsets.push(nodes.len());
+        face_cell.push(cell);
         let this = &nodes[offsets[f]..];
         if this.len() <= 4 {
             let mut key = [usize::MAX; 4];
@@ -121,33 +145,39 @@ pub fn boundary_faces(mesh: &Mesh) -> Vec<Vec<usize>> {
             large.entry(key).or_insert((0, f)).0 += 1;
         }
     };
+    let mut first = 0;
     for b in mesh.cells() {
         let t = b.cell_type();
         match t.dimension() {
             3 if t == CellType::Polyhedron => {
                 if let Some(f) = b.faces() {
-                    for c in 0..b.len() {
+                    for c in (0..b.len()).filter(|&c| keep(first + c)) {
                         for face in f.cell_faces(c) {
-                            add(&mut face.iter().copied());
+                            add(&mut face.iter().copied(), first + c);
                         }
                     }
                 }
             }
             3 => {
-                for cell in b.iter() {
+                for (c, cell) in b.iter().enumerate().filter(|&(c, _)| keep(first + c)) {
                     for face in outward_faces(t) {
-                        add(&mut face.iter().map(|&k| cell[k]));
+                        add(&mut face.iter().map(|&k| cell[k]), first + c);
                     }
                 }
             }
             2 => {
                 let corners = t.corner_count().unwrap_or(usize::MAX);
-                for cell in b.iter() {
-                    surface.push(cell[..corners.min(cell.len())].to_vec());
+                for (c, cell) in b.iter().enumerate().filter(|&(c, _)| keep(first + c)) {
+                    surface.push(BoundaryFace {
+                        nodes: cell[..corners.min(cell.len())].to_vec(),
+                        cell: first + c,
+                        of_volume: false,
+                    });
                 }
             }
             _ => {}
         }
+        first += b.len();
     }
     small.sort_unstable();
     let mut kept: Vec<usize> = Vec::new();
@@ -164,9 +194,13 @@ pub fn boundary_faces(mesh: &Mesh) -> Vec<Vec<usize>> {
     }
     kept.extend(large.into_values().filter(|(n, _)| *n == 1).map(|(_, f)| f));
     kept.sort_unstable();
-    let mut out: Vec<Vec<usize>> = kept
+    let mut out: Vec<BoundaryFace> = kept
         .into_iter()
-        .map(|f| nodes[offsets[f]..offsets[f + 1]].to_vec())
+        .map(|f| BoundaryFace {
+            nodes: nodes[offsets[f]..offsets[f + 1]].to_vec(),
+            cell: face_cell[f],
+            of_volume: true,
+        })
         .collect();
     out.extend(surface);
     out

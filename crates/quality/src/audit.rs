@@ -496,12 +496,7 @@ impl Report {
     }
 }
 
-pub(crate) fn escape(s: &str) -> String {
-    s.replace('&', "&amp;")
-        .replace('<', "&lt;")
-        .replace('>', "&gt;")
-        .replace('"', "&quot;")
-}
+pub(crate) use meshmorph_core::markup::xml_escape as escape;
 
 /// A statistic with four significant digits, in the text and the HTML alike
 /// (`0.0016` stays `0.001600`, not `0.0016` in one and `1.6e-3` in the other, and a

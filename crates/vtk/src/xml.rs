@@ -1295,12 +1295,7 @@ fn field_arrays(fields: &[Field], enc: XmlEncoding) -> Vec<OutArray> {
         .collect()
 }
 
-pub(crate) fn escape(s: &str) -> String {
-    s.replace('&', "&amp;")
-        .replace('"', "&quot;")
-        .replace('<', "&lt;")
-        .replace('>', "&gt;")
-}
+pub(crate) use meshmorph_core::markup::xml_escape as escape;
 
 struct XmlWriter<'a> {
     out: &'a mut dyn Write,
