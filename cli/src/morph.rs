@@ -72,6 +72,11 @@ pub struct MorphArgs {
     /// Print the JSON report (as --report writes it) on standard output.
     #[arg(long)]
     pub json: bool,
+    /// Write a self-contained HTML report: the mesh before and after (scaled
+    /// Jacobian, inverted cells outlined), the displacement, quality histograms
+    /// before and after, and the report's figures.
+    #[arg(long, value_name = "FILE.html")]
+    pub html: Option<PathBuf>,
     /// Exit 0 even when the result has inverted cells.
     #[arg(long)]
     pub allow_inverted: bool,
@@ -980,6 +985,11 @@ pub fn run(registry: &Registry, args: &MorphArgs) -> anyhow::Result<ExitCode> {
         .json
         .then(|| declare_output(&mut run, Path::new("-")))
         .transpose()?;
+    let html_id = args
+        .html
+        .as_ref()
+        .map(|p| declare_output(&mut run, p))
+        .transpose()?;
     let started = Instant::now();
     let mut mesh =
         registry.read_into_run(&mut run, &args.input, args.from.as_deref(), &read_options)?;
@@ -1155,7 +1165,7 @@ pub fn run(registry: &Registry, args: &MorphArgs) -> anyhow::Result<ExitCode> {
         let started = Instant::now();
         let after = meshmorph_quality::summary(&mesh);
         // Only the report shows the distortion (a pass over every cell).
-        let distortion = if args.report.is_some() || args.json {
+        let distortion = if args.report.is_some() || args.json || args.html.is_some() {
             meshmorph_quality::distortion::distortion(&mesh, &original)
         } else {
             Default::default()
@@ -1221,7 +1231,7 @@ pub fn run(registry: &Registry, args: &MorphArgs) -> anyhow::Result<ExitCode> {
                 })
         })?;
     }
-    if report_id.is_some() || json_id.is_some() {
+    if report_id.is_some() || json_id.is_some() || html_id.is_some() {
         let r = Report {
             input: args.input.display().to_string(),
             output: output.display().to_string(),
@@ -1238,6 +1248,17 @@ pub fn run(registry: &Registry, args: &MorphArgs) -> anyhow::Result<ExitCode> {
         let text = serde_json::to_string_pretty(&r)? + "\n";
         for id in [report_id, json_id].into_iter().flatten() {
             run.stage_bytes(id, text.as_bytes())?;
+        }
+        if let Some(id) = html_id {
+            let page =
+                meshmorph_render::page::morph_report_html(&meshmorph_render::page::MorphPage {
+                    title: &format!("meshmorph morph: {} -> {}", r.input, r.output),
+                    before_points: &original,
+                    after: &mesh,
+                    figures: &serde_json::to_value(&r)?,
+                    size: (520, 400),
+                })?;
+            run.stage_bytes(id, page.as_bytes())?;
         }
     }
     // Every file of the run at once, or none.

@@ -65,6 +65,10 @@ pub(crate) struct AuditArgs {
     /// Write a self-contained HTML report (`-` for standard output).
     #[arg(long, value_name = "FILE")]
     pub html: Option<PathBuf>,
+    /// In the HTML report, a picture of each file coloured by scaled Jacobian with
+    /// its inverted and worst cells outlined (a volume cut through its worst cell).
+    #[arg(long, requires = "html")]
+    pub pictures: bool,
     /// Fail a file with any cell breaking MEASURE<VALUE (also <=, >, >=); repeatable.
     #[arg(long = "fail-if", value_name = "MEASURE<VALUE")]
     pub fail_if: Vec<String>,
@@ -157,13 +161,18 @@ pub(crate) fn quality(registry: &Registry, args: &QualityArgs) -> anyhow::Result
 fn audit_file(
     registry: &Registry,
     path: &Path,
-    from: Option<&str>,
+    args: &AuditArgs,
     read_options: &meshmorph_core::WriteOptions,
     names: &[&str],
     thresholds: &[Threshold],
-    scope: audit::CellScope,
 ) -> (FileReport, Vec<PathBuf>) {
     let display = path.display().to_string();
+    let (from, picture) = (args.from.as_deref(), args.pictures);
+    let scope = if args.cells == "all" {
+        audit::CellScope::All
+    } else {
+        audit::CellScope::Volume
+    };
     let unreadable = |path: String, error: String| FileReport {
         path,
         status: "error",
@@ -171,6 +180,7 @@ fn audit_file(
         failed_checks: Vec::new(),
         warnings: Vec::new(),
         audit: None,
+        picture: None,
     };
     // The files this one read (a deck's INCLUDEs), which no output may replace.
     let mut run = crate::new_run();
@@ -198,10 +208,23 @@ fn audit_file(
                 failed_checks: failed,
                 warnings,
                 audit: Some(a),
+                picture: None,
             }
         }
         Err(e) => unreadable(display, e.to_string()),
     };
+    let mut report = report;
+    if picture && report.audit.is_some() {
+        report.picture = Some(
+            match meshmorph_render::page::quality_picture(&mesh, (480, 360), None) {
+                Ok((p, caption)) => meshmorph_render::page::figure(&p, &caption),
+                Err(e) => format!(
+                    "<p>no picture: {}</p>",
+                    meshmorph_core::markup::xml_escape(&e.to_string())
+                ),
+            },
+        );
+    }
     (report, read)
 }
 
@@ -370,19 +393,7 @@ pub(crate) fn audit(registry: &Registry, args: &AuditArgs) -> anyhow::Result<Exi
     let reports = Mutex::new(Vec::with_capacity(files.len()));
     pool.install(|| {
         files.par_iter().enumerate().for_each(|(k, file)| {
-            let (r, read) = audit_file(
-                registry,
-                file,
-                args.from.as_deref(),
-                &read_options,
-                &names,
-                &thresholds,
-                if args.cells == "all" {
-                    audit::CellScope::All
-                } else {
-                    audit::CellScope::Volume
-                },
-            );
+            let (r, read) = audit_file(registry, file, args, &read_options, &names, &thresholds);
             reports
                 .lock()
                 .unwrap_or_else(|e| e.into_inner())
@@ -426,6 +437,7 @@ pub(crate) fn audit(registry: &Registry, args: &AuditArgs) -> anyhow::Result<Exi
         failed_checks: Vec::new(),
         warnings: Vec::new(),
         audit: None,
+        picture: None,
     }));
     let report = Report::new(files_reported);
     let to_stdout = any_to_stdout(&[args.json.as_ref(), args.csv.as_ref(), args.html.as_ref()]);

@@ -95,6 +95,7 @@ pub(crate) fn options(args: &RenderArgs) -> anyhow::Result<Options> {
             .map(|c| c.parse::<Clip>().map_err(anyhow::Error::msg))
             .transpose()?,
         range,
+        extent: None,
     })
 }
 

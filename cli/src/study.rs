@@ -7,6 +7,7 @@ use std::process::ExitCode;
 use std::time::Instant;
 
 use anyhow::{bail, Context};
+use meshmorph_core::Mesh;
 use meshmorph_io::Registry;
 use meshmorph_quality::study::{render_study_html, Study, StudyRow};
 
@@ -106,6 +107,28 @@ fn mean_scaled_jacobian(mesh: &meshmorph_core::Mesh) -> Option<f64> {
     (!own.is_empty()).then(|| own.iter().sum::<f64>() / own.len() as f64)
 }
 
+/// Each method's mesh at its largest extent, as report pictures on one colour
+/// range so the methods compare at a glance.
+fn study_pictures(largest: &[(String, f64, Mesh)]) -> anyhow::Result<Vec<String>> {
+    let values: Vec<f64> = largest
+        .iter()
+        .flat_map(|(_, _, m)| {
+            meshmorph_quality::cell_values(m, "scaled_jacobian").unwrap_or_default()
+        })
+        .collect();
+    let range = meshmorph_render::value_range(&values, None);
+    largest
+        .iter()
+        .map(|(method, extent, mesh)| {
+            let (p, caption) = meshmorph_render::page::quality_picture(mesh, (360, 270), range)?;
+            Ok(meshmorph_render::page::figure(
+                &p,
+                &format!("{method} at extent {extent}: {caption}"),
+            ))
+        })
+        .collect()
+}
+
 pub fn run(registry: &Registry, args: &StudyArgs) -> anyhow::Result<ExitCode> {
     let read_options = crate::parse_options(&args.read_options)?;
     let mut run = crate::new_run();
@@ -121,6 +144,8 @@ pub fn run(registry: &Registry, args: &StudyArgs) -> anyhow::Result<ExitCode> {
     let background = background_points(registry, &mut run, &args.how)?;
     let original = mesh.points().to_vec();
     let mut rows = Vec::new();
+    // Each method's mesh at its largest extent that morphed, for the page's pictures.
+    let mut largest: Vec<(String, f64, Mesh)> = Vec::new();
     let mut failed = false;
     let json_to_stdout = crate::quality::any_to_stdout(&[args.html.as_ref(), args.json.as_ref()]);
     // Every method and its options checked before the first morph: a typo in the
@@ -154,6 +179,15 @@ pub fn run(registry: &Registry, args: &StudyArgs) -> anyhow::Result<ExitCode> {
                     let mut moved = mesh.clone();
                     moved.set_points(points)?;
                     let q = meshmorph_quality::summary(&moved);
+                    if args.html.is_some() {
+                        match largest.iter_mut().find(|(m, _, _)| m == name) {
+                            Some(slot) if extent.abs() > slot.1.abs() => {
+                                *slot = (name.clone(), extent, moved.clone())
+                            }
+                            Some(_) => {}
+                            None => largest.push((name.clone(), extent, moved.clone())),
+                        }
+                    }
                     StudyRow {
                         method: name.clone(),
                         extent,
@@ -202,11 +236,17 @@ pub fn run(registry: &Registry, args: &StudyArgs) -> anyhow::Result<ExitCode> {
             rows.push(row);
         }
     }
+    let pictures = if args.html.is_some() {
+        study_pictures(&largest)?
+    } else {
+        Vec::new()
+    };
     let study = Study {
         input: args.input.display().to_string(),
         motion: args.motion.display().to_string(),
         methods: args.methods.clone(),
         rows,
+        pictures,
     };
     if let Some(id) = outputs[0] {
         run.stage_bytes(id, render_study_html(&study).as_bytes())?;

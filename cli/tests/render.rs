@@ -324,3 +324,127 @@ fn a_morph_output_colours_by_its_displacement() {
     );
     assert_eq!(v["range"][0], 0.0);
 }
+
+/// A page loads in headless Chromium with no console line, and its pictures are
+/// decoded: the screenshot holds the colour map's colours, not only text.
+fn check_page(page: &Path, scratch: &Path, pictures: usize) -> String {
+    let html = std::fs::read_to_string(page).expect("html");
+    assert_eq!(
+        html.matches("<img src=\"data:image/svg+xml;base64,")
+            .count(),
+        pictures,
+        "pictures in {}",
+        page.display()
+    );
+    assert!(
+        !html.contains("http://")
+            || html.matches("http://").count()
+                == html.matches("http://www.w3.org/2000/svg").count()
+    );
+    let Some(browser) = chromium() else {
+        return html;
+    };
+    let loaded = chromium_load(&browser, page, scratch, &["--dump-dom"]);
+    assert!(loaded.console.is_empty(), "console: {:?}", loaded.console);
+    assert_eq!(loaded.dom.matches("<figure>").count(), pictures);
+    let shot = scratch.join("page.png");
+    chromium_load(
+        &browser,
+        page,
+        scratch,
+        &[
+            "--window-size=1600,1200",
+            &format!("--screenshot={}", shot.display()),
+        ],
+    );
+    let img = Image::decode(&std::fs::read(&shot).expect("screenshot"));
+    // Viridis's dark end (scaled Jacobian's and displacement's least) is drawn.
+    let dark = img
+        .rgb
+        .iter()
+        .filter(|p| near(**p, VIRIDIS_LOW, 24))
+        .count();
+    assert!(
+        dark > 100,
+        "{dark} pixels near viridis's low end in {}",
+        page.display()
+    );
+    html
+}
+
+#[test]
+fn morph_html_report_shows_before_after_and_the_figures() {
+    let dir = tempfile::tempdir().expect("tmp");
+    let page = dir.path().join("report.html");
+    let ex = root().join("examples/hole2d");
+    let r = meshmorph(&[
+        "morph",
+        s(&ex.join("plate_with_hole.msh")),
+        "-o",
+        s(&dir.path().join("plate.vtu")),
+        "--motion",
+        s(&ex.join("motion.toml")),
+        "--html",
+        s(&page),
+    ]);
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    let html = check_page(&page, dir.path(), 3);
+    for caption in [
+        "Before: scaled Jacobian",
+        "After: scaled Jacobian",
+        "Displacement magnitude",
+    ] {
+        assert!(
+            html.contains(&format!("<figcaption>{caption}</figcaption>")),
+            "{caption}"
+        );
+    }
+    assert!(html.contains("<svg class=\"hist\""));
+    assert!(html.contains("<tr><th>method</th><td>rbf</td></tr>"));
+    assert!(html.contains("<tr><th>quality_after.inverted</th><td>0</td></tr>"));
+}
+
+#[test]
+fn study_and_audit_pages_carry_pictures() {
+    let dir = tempfile::tempdir().expect("tmp");
+    let ex = root().join("examples/rotating_block");
+    let study = dir.path().join("study.html");
+    let r = meshmorph(&[
+        "study",
+        s(&ex.join("block2d.vtk")),
+        "--motion",
+        s(&ex.join("motion.toml")),
+        "--methods",
+        "rbf,quaternion",
+        "--scale",
+        "0:1:2",
+        "--html",
+        s(&study),
+    ]);
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    let html = check_page(&study, dir.path(), 2);
+    assert!(
+        html.contains("<figcaption>rbf at extent 1: ")
+            && html.contains("<figcaption>quaternion at extent 1: ")
+    );
+
+    let audit = dir.path().join("audit.html");
+    let r = meshmorph(&[
+        "audit",
+        s(&root().join("examples/hole3d/block_with_cavity.msh")),
+        s(&root().join("examples/hole2d/plate_with_hole.msh")),
+        "--html",
+        s(&audit),
+        "--pictures",
+    ]);
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    let html = check_page(&audit, dir.path(), 2);
+    // The volume is cut through its worst cell, which is then in sight.
+    assert!(html.contains("through the worst cell"), "cut");
+    let r = meshmorph(&[
+        "audit",
+        s(&root().join("fixtures/bracket.bdf")),
+        "--pictures",
+    ]);
+    assert_eq!(r.status.code(), Some(2), "--pictures needs --html");
+}

@@ -455,6 +455,10 @@ pub struct FileReport {
     pub warnings: Vec<String>,
     #[serde(flatten)]
     pub audit: Option<MeshAudit>,
+    /// An HTML fragment (a `<figure>` with the file's picture) the HTML report
+    /// shows with the file; made by the caller, as this crate draws nothing.
+    #[serde(skip)]
+    pub picture: Option<String>,
 }
 
 #[derive(Debug, Clone, Serialize)]
@@ -551,7 +555,7 @@ table{border-collapse:collapse;margin:1em 0}th,td{border:1px solid #ccc;padding:
 th{background:#eee;cursor:pointer}td.l,th.l{text-align:left}.ok{color:#176b1c}.failed{color:#b35c00}\
 .error{color:#b00020}tr.outside td{background:#fff4e0}tr.failed td{background:#fde3e3}\
 svg.hist rect{fill:#4a78b5}svg.hist text{font-size:9px;fill:#555}\
-section{border-top:2px solid #ddd;margin-top:2em}";
+section{border-top:2px solid #ddd;margin-top:2em}figure{margin:1em 0}figcaption{color:#555}";
 
 const SCRIPT: &str = "document.querySelectorAll('table.sortable').forEach(function(t){\
 t.querySelectorAll('th').forEach(function(th,i){th.addEventListener('click',function(){\
@@ -611,6 +615,9 @@ pub fn render_html(report: &Report) -> String {
                 "0-based cell indices"
             }
         ));
+        if let Some(p) = &f.picture {
+            h.push_str(p);
+        }
         if a.inverted > 0 {
             let shown: Vec<String> = a.inverted_ids.iter().take(50).map(u64::to_string).collect();
             h.push_str(&format!(

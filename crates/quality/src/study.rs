@@ -33,6 +33,11 @@ pub struct Study {
     pub motion: String,
     pub methods: Vec<String>,
     pub rows: Vec<StudyRow>,
+    /// HTML fragments (each a `<figure>`: a method's mesh at the largest extent)
+    /// the page shows beside the charts; made by the caller, as this crate draws
+    /// nothing.
+    #[serde(skip)]
+    pub pictures: Vec<String>,
 }
 
 const COLOURS: [&str; 8] = [
@@ -157,7 +162,7 @@ fn cell(v: Option<f64>) -> String {
 
 const STYLE: &str = "body{font-family:system-ui,sans-serif;margin:2em;color:#222}\
 table{border-collapse:collapse;margin-top:1em}td,th{border:1px solid #ccc;padding:3px 8px;text-align:right}\
-th{background:#f3f3f3}td.m{text-align:left}tr.bad td{background:#fde8e8}.charts{display:flex;flex-wrap:wrap;gap:1em}\
+th{background:#f3f3f3}td.m{text-align:left}tr.bad td{background:#fde8e8}.charts,.pictures{display:flex;flex-wrap:wrap;gap:1em}figure{margin:0}figcaption{text-align:center;color:#555;max-width:360px}\
 svg.chart text{font-size:10px;fill:#444}svg.chart text.t{font-size:12px;fill:#222}\
 svg.chart .axis{stroke:#444}svg.chart .grid{stroke:#eee}.legend span{display:inline-block;margin-right:1.2em}\
 .legend i{display:inline-block;width:14px;height:4px;margin-right:4px;vertical-align:middle}";
@@ -195,7 +200,15 @@ pub fn render_study_html(study: &Study) -> String {
     h.push_str(&chart(study, "seconds", true, &|r| {
         r.error.is_none().then_some(r.seconds)
     }));
-    h.push_str("</div><table><thead><tr><th>method</th><th>extent</th><th>min scaled Jacobian</th><th>mean scaled Jacobian</th><th>inverted</th><th>cells</th><th>seconds</th><th>error</th></tr></thead><tbody>");
+    h.push_str("</div>");
+    if !study.pictures.is_empty() {
+        h.push_str("<h2>At the largest extent</h2><div class=\"pictures\">");
+        for p in &study.pictures {
+            h.push_str(p);
+        }
+        h.push_str("</div>");
+    }
+    h.push_str("<table><thead><tr><th>method</th><th>extent</th><th>min scaled Jacobian</th><th>mean scaled Jacobian</th><th>inverted</th><th>cells</th><th>seconds</th><th>error</th></tr></thead><tbody>");
     for r in &study.rows {
         let bad = r.inverted > 0 || r.error.is_some();
         h.push_str(&format!(
@@ -243,6 +256,7 @@ mod tests {
                 row("quaternion", 0.5, 0.6),
                 row("quaternion", 1.0, 0.2),
             ],
+            pictures: Vec::new(),
         };
         let html = render_study_html(&study);
         // Four charts, two lines each, three points per line.

@@ -194,7 +194,9 @@ mod tests {
             .parse::<ColourBy>()
             .expect("parse")
             .colouring(&mesh);
-        assert!(err.expect_err("no such field").contains("it has displacement"));
+        assert!(err
+            .expect_err("no such field")
+            .contains("it has displacement"));
     }
 
     #[test]

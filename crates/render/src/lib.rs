@@ -15,6 +15,7 @@
 
 mod colour;
 mod colour_by;
+pub mod page;
 mod raster;
 pub mod scene;
 mod svg;
@@ -40,6 +41,8 @@ pub enum RenderError {
     },
     #[error("could not encode the picture: {0}")]
     Encode(String),
+    #[error("{0}")]
+    Mesh(String),
 }
 
 impl Picture {

@@ -137,6 +137,9 @@ pub struct Options {
     /// The colour bar's range; None spans the field. Two pictures to be compared
     /// (before and after a morph) share one.
     pub range: Option<(f64, f64)>,
+    /// A box (least and greatest corner) the picture's frame holds besides what is
+    /// drawn: two pictures to be compared share one, so they share a scale.
+    pub extent: Option<[[f64; 3]; 2]>,
 }
 
 impl Default for Options {
@@ -150,6 +153,7 @@ impl Default for Options {
             colour_map: ColourMap::default(),
             clip: None,
             range: None,
+            extent: None,
         }
     }
 }
@@ -263,6 +267,20 @@ pub fn draw(
     }
     if lo[0] > hi[0] {
         return Err(RenderError::NothingToDraw);
+    }
+    if let Some([a, b]) = options.extent {
+        for k in 0..8 {
+            let corner = [
+                if k & 1 == 0 { a[0] } else { b[0] },
+                if k & 2 == 0 { a[1] } else { b[1] },
+                if k & 4 == 0 { a[2] } else { b[2] },
+            ];
+            let (x, y, _) = project(&corner);
+            if x.is_finite() && y.is_finite() {
+                lo = [lo[0].min(x), lo[1].min(y)];
+                hi = [hi[0].max(x), hi[1].max(y)];
+            }
+        }
     }
     let coloured = !matches!(colouring, Colouring::Plain);
     let left = MARGIN;
@@ -430,17 +448,24 @@ pub fn draw(
     })
 }
 
+impl View {
+    /// The view `Auto` stands for on this mesh (others as they are): two pictures
+    /// of one mesh before and after a morph resolve it once and share it.
+    pub fn resolved(self, mesh: &Mesh) -> View {
+        match self {
+            View::Auto => flat_axis(mesh).map_or(View::Iso, |axis| View::Axis {
+                axis,
+                negative: false,
+            }),
+            v => v,
+        }
+    }
+}
+
 /// The page's right and up directions and the direction toward the eye, unit
 /// vectors forming a right-handed frame (right x up = toward).
-fn camera(mesh: &Mesh, view: View) -> ([f64; 3], [f64; 3], [f64; 3]) {
-    let view = match view {
-        View::Auto => flat_axis(mesh).map_or(View::Iso, |axis| View::Axis {
-            axis,
-            negative: false,
-        }),
-        v => v,
-    };
-    let (toward, up) = match view {
+pub(crate) fn camera(mesh: &Mesh, view: View) -> ([f64; 3], [f64; 3], [f64; 3]) {
+    let (toward, up) = match view.resolved(mesh) {
         View::Axis { axis, negative } => {
             let mut d = [0.0; 3];
             d[axis] = if negative { -1.0 } else { 1.0 };

@@ -114,8 +114,8 @@ fn push_bar(s: &mut String, bar: &ColourBar, w: f32, h: f32, titled: bool) {
     );
     let _ = writeln!(
         s,
-        "<text x=\"{}\" y=\"{}\" font-family=\"{FONT}\" font-size=\"12\" text-anchor=\"middle\" fill=\"{}\">{}</text>",
-        x + BAR_WIDTH / 2.0,
+        "<text x=\"{}\" y=\"{}\" font-family=\"{FONT}\" font-size=\"12\" text-anchor=\"end\" fill=\"{}\">{}</text>",
+        w - 6.0,
         top - 10.0,
         Rgb::TEXT.hex(),
         xml_escape(&bar.label)
