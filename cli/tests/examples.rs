@@ -830,3 +830,35 @@ fn morphed_vtu_carries_the_displacement_vector() {
     assert_eq!(v.len(), 2, "{text}");
     assert!(v[0] < 1e-12 && v[1] > 0.0, "{text}");
 }
+
+/// Every example's README shows its case before and after: both pictures exist,
+/// are 480x360 PNGs (as scripts/example_pictures.sh draws them) and differ (the
+/// morph moved something in sight).
+#[test]
+fn every_example_readme_shows_before_and_after() {
+    let examples = Path::new(env!("CARGO_MANIFEST_DIR")).join("../examples");
+    let mut seen = 0;
+    for entry in std::fs::read_dir(&examples).expect("examples") {
+        let dir = entry.expect("entry").path();
+        if !dir.is_dir() {
+            continue;
+        }
+        let readme = std::fs::read_to_string(dir.join("README.md"))
+            .unwrap_or_else(|_| panic!("{} has a README.md", dir.display()));
+        let mut pixels = Vec::new();
+        for stage in ["before", "after"] {
+            assert!(readme.contains(&format!("]({stage}.png)")), "{}", dir.display());
+            let bytes = std::fs::read(dir.join(format!("{stage}.png"))).expect("picture");
+            let decoder = png::Decoder::new(bytes.as_slice());
+            let mut reader = decoder.read_info().expect("png");
+            let mut buf = vec![0; reader.output_buffer_size()];
+            let info = reader.next_frame(&mut buf).expect("frame");
+            assert_eq!((info.width, info.height), (480, 360), "{}", dir.display());
+            buf.truncate(info.buffer_size());
+            pixels.push(buf);
+        }
+        assert_ne!(pixels[0], pixels[1], "{}: the morph shows", dir.display());
+        seen += 1;
+    }
+    assert_eq!(seen, 8);
+}

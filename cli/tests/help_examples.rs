@@ -29,9 +29,9 @@ fn examples(help: &str) -> Vec<String> {
         .collect()
 }
 
-/// The `meshmorph` lines of the README's `sh` blocks (continuations joined).
-fn readme_examples() -> Vec<String> {
-    let text = std::fs::read_to_string(root().join("README.md")).expect("README");
+/// The `meshmorph` lines of a README's `sh` blocks (continuations joined).
+fn readme_examples(readme: &Path) -> Vec<String> {
+    let text = std::fs::read_to_string(readme).expect("README");
     let mut out = Vec::new();
     let mut in_block = false;
     let mut pending = String::new();
@@ -113,7 +113,20 @@ fn every_help_example_runs_as_written() {
             (c.to_string(), lines)
         })
         .collect();
-    sources.push(("README".into(), readme_examples()));
+    sources.push(("README".into(), readme_examples(&root().join("README.md"))));
+    // Each example's README: its morph, then the pictures of it.
+    let mut example_readmes: Vec<PathBuf> = std::fs::read_dir(root().join("examples"))
+        .expect("examples")
+        .filter_map(|e| Some(e.ok()?.path().join("README.md")))
+        .filter(|p| p.exists())
+        .collect();
+    example_readmes.sort();
+    assert!(example_readmes.len() >= 8, "every example has a README");
+    for readme in example_readmes {
+        let lines = readme_examples(&readme);
+        assert!(lines.len() >= 3, "{}: a morph and two pictures", readme.display());
+        sources.push(("README".into(), lines));
+    }
     for (command, lines) in sources {
         // The README's lines follow on from each other (plate.vtu, then plate.bdf
         // from it), so they share one folder; each --help line stands alone.
