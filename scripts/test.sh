@@ -20,16 +20,26 @@ if [ ! -x "$venv/bin/python" ] || [ "$(cat "$stamp" 2>/dev/null)" != "$want" ]; 
 fi
 export MESHMORPH_ORACLE_PYTHON="$venv/bin/python"
 
-# The audit's HTML report is checked in headless Chromium (Debian's package).
-if ! command -v chromium >/dev/null 2>&1 && [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null 2>&1; then
-  echo "scripts/test.sh: installing Debian's chromium for the HTML report test"
+# Debian packages the tests use: Chromium draws the HTML reports and SVG pictures,
+# ParaView's pvpython is a reference reader of `meshmorph verify`, DejaVu is the
+# pictures' font. Each is installed when missing (as root, with apt), and the tests
+# that need it then fail rather than skip.
+need=()
+command -v chromium >/dev/null 2>&1 || need+=(chromium)
+command -v pvpython >/dev/null 2>&1 || need+=(paraview python3-paraview)
+[ -e /usr/share/fonts/truetype/dejavu/DejaVuSans.ttf ] || need+=(fonts-dejavu-core)
+if [ ${#need[@]} -gt 0 ] && [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null 2>&1; then
+  echo "scripts/test.sh: installing Debian's ${need[*]}"
   export DEBIAN_FRONTEND=noninteractive
-  apt-get install -y -q chromium >/dev/null 2>&1 ||
-    { apt-get update -q >/dev/null 2>&1 && apt-get install -y -q chromium >/dev/null 2>&1; } ||
-    echo "scripts/test.sh: could not install chromium; the HTML render test will be skipped"
+  apt-get install -y -q --no-install-recommends "${need[@]}" >/dev/null 2>&1 ||
+    { apt-get update -q >/dev/null 2>&1 && apt-get install -y -q --no-install-recommends "${need[@]}" >/dev/null 2>&1; } ||
+    echo "scripts/test.sh: could not install ${need[*]}; the tests that need them will be skipped"
 fi
 if command -v chromium >/dev/null 2>&1; then
   export MESHMORPH_REQUIRE_CHROMIUM=1
+fi
+if command -v pvpython >/dev/null 2>&1; then
+  export MESHMORPH_REQUIRE_PVPYTHON=1
 fi
 
 cargo test --workspace --locked "$@"

@@ -144,10 +144,10 @@ enum Command {
         /// Print a JSON summary of the batch.
         #[arg(long, requires = "batch")]
         json: bool,
-        /// Verify each output once written, against REFERENCE (auto, pyvista or
-        /// meshio; see `meshmorph verify`): a difference is a failure.
+        /// Verify each output once written, against REFERENCE (auto, pyvista, vtk,
+        /// paraview or meshio; see `meshmorph verify`): a difference is a failure.
         #[arg(long, value_name = "REFERENCE", num_args = 0..=1, default_missing_value = "auto",
-              value_parser = ["auto", "pyvista", "meshio"])]
+              value_parser = clap::builder::PossibleValuesParser::new(crate::verify::reference_names()))]
         verify: Option<String>,
     },
     /// Describe a mesh: points, dimension, cells by type, bounds, sets.
@@ -178,8 +178,10 @@ Exit 0 when every file agrees, 1 when one differs, 2 when one cannot be read.")]
         /// The files to check.
         #[arg(required = true)]
         paths: Vec<PathBuf>,
-        /// The independent reader: auto (pyvista for VTK files, else meshio), pyvista or meshio.
-        #[arg(long, default_value = "auto", value_parser = ["auto", "pyvista", "meshio"])]
+        /// The independent reader: auto (for VTK, STL and OBJ files the first of pyvista,
+        /// vtk and paraview installed, else meshio; meshio for the others), pyvista,
+        /// vtk (VTK's readers without pyvista), paraview (in pvpython) or meshio.
+        #[arg(long, default_value = "auto", value_parser = clap::builder::PossibleValuesParser::new(crate::verify::reference_names()))]
         reference: String,
         /// The Python to run the reader in (default: MESHMORPH_PYTHON, else python3 on PATH).
         #[arg(long)]

@@ -64,10 +64,10 @@ pub struct MorphArgs {
     /// nodes) for ParaView; solve nothing.
     #[arg(long)]
     pub dry_run: bool,
-    /// Verify the output once written, against REFERENCE (auto, pyvista or meshio;
-    /// see `meshmorph verify`): a difference is a failure (exit 1).
+    /// Verify the output once written, against REFERENCE (auto, pyvista, vtk,
+    /// paraview or meshio; see `meshmorph verify`): a difference is a failure (exit 1).
     #[arg(long, value_name = "REFERENCE", num_args = 0..=1, default_missing_value = "auto",
-          value_parser = ["auto", "pyvista", "meshio"])]
+          value_parser = clap::builder::PossibleValuesParser::new(crate::verify::reference_names()))]
     pub verify: Option<String>,
     /// Print the JSON report (as --report writes it) on standard output.
     #[arg(long)]

@@ -31,6 +31,11 @@ pub(crate) struct Options<'a> {
     pub jobs: Option<usize>,
 }
 
+/// What `--reference` and `--verify` take: `auto`, then every reader's name.
+pub(crate) fn reference_names() -> Vec<&'static str> {
+    std::iter::once("auto").chain(Reference::names()).collect()
+}
+
 pub(crate) fn run(
     registry: &Registry,
     paths: &[std::path::PathBuf],
@@ -41,23 +46,14 @@ pub(crate) fn run(
         Some(p) => Some(registry.read(p, None)?),
         None => None,
     };
-    let Some(python) = meshmorph_verify::python(options.python) else {
-        let install = Reference::Pyvista.install();
-        eprintln!("meshmorph: {}", VerifyError::NoPython { install });
-        return Ok(ExitCode::from(2));
-    };
     let one = |path: &std::path::PathBuf| {
-        let candidates: Vec<Reference> = match reference {
-            "pyvista" => vec![Reference::Pyvista],
-            "meshio" => vec![Reference::Meshio],
-            _ => Reference::for_path(path).to_vec(),
-        };
+        let candidates = Reference::candidates(reference, path);
         let against = |output: &meshmorph_core::Mesh, entry: &mut Entry| {
             if let Some(input) = &original {
                 entry.against = Some(meshmorph_verify::against(output, input));
             }
         };
-        let mut entry = check(registry, &python, path, &candidates, against);
+        let mut entry = check(registry, options.python, path, &candidates, against);
         if let Some(a) = &entry.against {
             if !a.differences.is_empty() && entry.status == "agrees" {
                 entry.status = "differs";
@@ -136,7 +132,7 @@ pub(crate) fn run(
 /// once.
 fn check(
     registry: &Registry,
-    python: &Path,
+    python: Option<&Path>,
     path: &Path,
     candidates: &[Reference],
     also: impl FnOnce(&meshmorph_core::Mesh, &mut Entry),
@@ -155,7 +151,15 @@ fn check(
     };
     let mut last = None;
     for &r in candidates {
-        match meshmorph_verify::load(python, r, path) {
+        let Some(program) = r.interpreter(python) else {
+            let install = r.install();
+            last = Some(match r {
+                Reference::Paraview => VerifyError::NoPvpython { install },
+                _ => VerifyError::NoPython { install },
+            });
+            continue;
+        };
+        match meshmorph_verify::load(&program, r, path) {
             Ok(theirs) => {
                 let c = meshmorph_verify::compare(&ours, &theirs, r);
                 let mut entry = Entry {
@@ -187,18 +191,8 @@ fn check(
 /// Verify a file just written (`--verify`): `Ok` when the reference reads it as
 /// meshmorph does, else what differs or why it could not be read.
 pub(crate) fn written(registry: &Registry, path: &Path, reference: &str) -> Result<(), String> {
-    let Some(python) = meshmorph_verify::python(None) else {
-        return Err(VerifyError::NoPython {
-            install: Reference::Pyvista.install(),
-        }
-        .to_string());
-    };
-    let candidates: Vec<Reference> = match reference {
-        "pyvista" => vec![Reference::Pyvista],
-        "meshio" => vec![Reference::Meshio],
-        _ => Reference::for_path(path).to_vec(),
-    };
-    let e = check(registry, &python, path, &candidates, |_, _| {});
+    let candidates = Reference::candidates(reference, path);
+    let e = check(registry, None, path, &candidates, |_, _| {});
     match (e.comparison, e.error) {
         (Some(c), _) if c.differences.is_empty() => {
             say!("{}: verified, agrees with {}", e.path, c.reader);

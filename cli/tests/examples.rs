@@ -847,7 +847,11 @@ fn every_example_readme_shows_before_and_after() {
             .unwrap_or_else(|_| panic!("{} has a README.md", dir.display()));
         let mut pixels = Vec::new();
         for stage in ["before", "after"] {
-            assert!(readme.contains(&format!("]({stage}.png)")), "{}", dir.display());
+            assert!(
+                readme.contains(&format!("]({stage}.png)")),
+                "{}",
+                dir.display()
+            );
             let bytes = std::fs::read(dir.join(format!("{stage}.png"))).expect("picture");
             let decoder = png::Decoder::new(bytes.as_slice());
             let mut reader = decoder.read_info().expect("png");

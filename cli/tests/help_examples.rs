@@ -124,7 +124,11 @@ fn every_help_example_runs_as_written() {
     assert!(example_readmes.len() >= 8, "every example has a README");
     for readme in example_readmes {
         let lines = readme_examples(&readme);
-        assert!(lines.len() >= 3, "{}: a morph and two pictures", readme.display());
+        assert!(
+            lines.len() >= 3,
+            "{}: a morph and two pictures",
+            readme.display()
+        );
         sources.push(("README".into(), lines));
     }
     for (command, lines) in sources {

@@ -1,5 +1,5 @@
-//! `meshmorph verify` (issue 19): files read by meshmorph and by pyvista or meshio in
-//! a child Python agree; a changed cell is caught against the original; without a
+//! `meshmorph verify` (issue 19): files read by meshmorph and by pyvista, plain VTK,
+//! ParaView's pvpython or meshio in a child process agree; a changed cell is caught against the original; without a
 //! Python the exit is 2 with the command that installs a reader.
 
 use std::path::{Path, PathBuf};
@@ -152,7 +152,85 @@ fn without_python_the_exit_is_2_with_the_install_command() {
         .expect("run");
     assert_eq!(out.status.code(), Some(2));
     let stderr = String::from_utf8_lossy(&out.stderr);
-    assert!(stderr.contains("pip install pyvista"), "{stderr}");
+    // A deck only meshio reads: the command that installs meshio.
+    assert!(stderr.contains("python3 -m pip install meshio"), "{stderr}");
+}
+
+/// ParaView's pvpython, or None (the test skips, and says so) unless
+/// `MESHMORPH_REQUIRE_PVPYTHON` is set (scripts/test.sh sets it once it has
+/// installed Debian's paraview): then a missing pvpython fails.
+fn pvpython() -> Option<PathBuf> {
+    let found = std::env::var_os("MESHMORPH_PVPYTHON")
+        .map(PathBuf::from)
+        .or_else(|| Some(PathBuf::from("/usr/bin/pvpython")).filter(|p| p.exists()));
+    if found.is_none() {
+        assert!(
+            std::env::var_os("MESHMORPH_REQUIRE_PVPYTHON").is_none(),
+            "pvpython is required (scripts/test.sh installs Debian's paraview)"
+        );
+        eprintln!("skipped: no pvpython (scripts/test.sh installs it)");
+    }
+    found
+}
+
+/// VTK's readers called directly, and ParaView's in pvpython: each reads a file we
+/// wrote (XML and legacy, cells and arrays) as meshmorph does, and says which
+/// reader it was.
+#[test]
+fn plain_vtk_and_paraview_read_our_files_alike() {
+    let Some(py) = python() else {
+        return;
+    };
+    let dir = tempfile::tempdir().expect("tempdir");
+    let mut files = Vec::new();
+    for name in ["block.vtu", "block.vtk"] {
+        let out = dir.path().join(name);
+        let status = bin()
+            .arg("quality")
+            .arg(root().join("examples/hole3d/block_with_cavity.msh"))
+            .arg("-o")
+            .arg(&out)
+            .args(["--metrics", "scaled_jacobian,volume"])
+            .status()
+            .expect("run");
+        assert!(status.success());
+        files.push(out);
+    }
+    let mut references = vec![("vtk", "vtkXMLUnstructuredGridReader", "vtkDataSetReader")];
+    let pv = pvpython();
+    if pv.is_some() {
+        references.push((
+            "paraview",
+            "XMLUnstructuredGridReader",
+            "LegacyVTKFileReader",
+        ));
+    }
+    for (reference, xml_reader, legacy_reader) in references {
+        let mut cmd = bin();
+        cmd.arg("verify")
+            .args(&files)
+            .args(["--reference", reference, "--python"])
+            .arg(&py)
+            .args(["--json", "-"]);
+        if let Some(pv) = &pv {
+            cmd.env("MESHMORPH_PVPYTHON", pv);
+        }
+        let out = cmd.output().expect("run");
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(0), "{reference}: {stderr}");
+        let json: serde_json::Value = serde_json::from_slice(&out.stdout).expect("json");
+        for (k, reader) in [xml_reader, legacy_reader].iter().enumerate() {
+            let c = &json[k]["comparison"];
+            assert_eq!(c["reference"], reference);
+            assert!(
+                c["reader"].as_str().is_some_and(|r| r.ends_with(reader)),
+                "{c}"
+            );
+            assert_eq!(c["cells"], 3441, "{c}");
+            // gmsh:physical, gmsh:geometrical and the two measures, each compared.
+            assert!(c["arrays"].as_u64() >= Some(4), "{c}");
+        }
+    }
 }
 
 /// `--verify` on convert, convert --batch and morph: each output is verified once

@@ -1,7 +1,8 @@
 //! # meshmorph-verify
 //!
 //! A mesh file read twice, by meshmorph and by an independent reader in a child
-//! process (pyvista, which is VTK's own readers, or meshio), and the two readings
+//! process (VTK's own readers through pyvista, plain VTK or ParaView's pvpython,
+//! or meshio), and the two readings
 //! compared: points and their coordinates, cells by type and connectivity (cell by
 //! cell for VTK, which keeps the file's order; as multisets for meshio, which groups
 //! cells by type), every array meshmorph reads (ids included) by name and value, and
@@ -10,7 +11,8 @@
 //!
 //! The reference loader is a small Python program (`reference.py`, in the binary)
 //! run as `python - KIND PATH`; it prints JSON. Which Python: the one given, else
-//! `MESHMORPH_PYTHON`, else `python3` on PATH.
+//! `MESHMORPH_PYTHON`, else `python3` on PATH; ParaView's loader runs in `pvpython`
+//! (`MESHMORPH_PVPYTHON`, else on PATH).
 
 use std::collections::BTreeMap;
 use std::io::Write;
@@ -26,20 +28,58 @@ const LOADER: &str = include_str!("reference.py");
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Reference {
+    /// pyvista: VTK's readers, as pyvista picks them.
     Pyvista,
+    /// VTK's readers, called directly (a Python with `vtk` and no pyvista).
+    Vtk,
+    /// ParaView's readers, in its `pvpython`.
+    Paraview,
     Meshio,
 }
 
+/// Each reader: its name, and the command that installs it. One table; the names
+/// `--reference` takes and the install hints both come from it.
+const READERS: &[(Reference, &str, &str)] = &[
+    (
+        Reference::Pyvista,
+        "pyvista",
+        "python3 -m pip install pyvista",
+    ),
+    (Reference::Vtk, "vtk", "python3 -m pip install vtk"),
+    (
+        Reference::Paraview,
+        "paraview",
+        "apt-get install paraview python3-paraview (for pvpython)",
+    ),
+    (Reference::Meshio, "meshio", "python3 -m pip install meshio"),
+];
+
 impl Reference {
-    pub fn name(self) -> &'static str {
-        match self {
-            Reference::Pyvista => "pyvista",
-            Reference::Meshio => "meshio",
-        }
+    fn row(self) -> &'static (Reference, &'static str, &'static str) {
+        READERS.iter().find(|r| r.0 == self).unwrap_or(&READERS[0])
     }
 
-    /// The readers to try for a file, best first: VTK's own for VTK files, meshio
-    /// for the formats VTK has no reader of.
+    pub fn name(self) -> &'static str {
+        self.row().1
+    }
+
+    /// Every reader's name, for `--reference`.
+    pub fn names() -> impl Iterator<Item = &'static str> {
+        READERS.iter().map(|r| r.1)
+    }
+
+    pub fn from_name(name: &str) -> Option<Reference> {
+        READERS.iter().find(|r| r.1 == name).map(|r| r.0)
+    }
+
+    /// Whether the reader keeps the file's cells in order and reads every array
+    /// (VTK's readers do; meshio groups cells by type and skips some arrays).
+    pub fn is_vtk(self) -> bool {
+        self != Reference::Meshio
+    }
+
+    /// The readers to try for a file, best first: VTK's own for the formats VTK
+    /// reads (through pyvista, plain VTK, then ParaView), meshio for the others.
     pub fn for_path(path: &Path) -> &'static [Reference] {
         let ext = path
             .extension()
@@ -47,17 +87,47 @@ impl Reference {
             .unwrap_or("")
             .to_ascii_lowercase();
         match ext.as_str() {
-            "vtu" | "vtk" | "vtp" | "vts" | "vtr" | "vti" | "stl" | "obj" => {
-                &[Reference::Pyvista, Reference::Meshio]
-            }
+            "vtu" | "vtk" | "vtp" | "vts" | "vtr" | "vti" | "stl" | "obj" => &[
+                Reference::Pyvista,
+                Reference::Vtk,
+                Reference::Paraview,
+                Reference::Meshio,
+            ],
             _ => &[Reference::Meshio],
+        }
+    }
+
+    /// The readers `--reference NAME` asks for: the one named, or for `auto` those
+    /// of [`Reference::for_path`].
+    pub fn candidates(name: &str, path: &Path) -> Vec<Reference> {
+        match Reference::from_name(name) {
+            Some(r) => vec![r],
+            None => Reference::for_path(path).to_vec(),
         }
     }
 
     /// The command that installs this reader.
     pub fn install(self) -> String {
-        format!("python3 -m pip install {}", self.name())
+        self.row().2.to_string()
     }
+
+    /// The program that runs this reader's loader: ParaView's `pvpython`
+    /// (`MESHMORPH_PVPYTHON`, else on PATH), else [`python`]`(explicit)`.
+    pub fn interpreter(self, explicit: Option<&Path>) -> Option<PathBuf> {
+        match self {
+            Reference::Paraview => std::env::var_os("MESHMORPH_PVPYTHON")
+                .map(PathBuf::from)
+                .or_else(|| on_path("pvpython")),
+            _ => python(explicit),
+        }
+    }
+}
+
+fn on_path(program: &str) -> Option<PathBuf> {
+    let path = std::env::var_os("PATH")?;
+    std::env::split_paths(&path)
+        .map(|d| d.join(program))
+        .find(|p| p.is_file())
 }
 
 /// What the reference reader read.
@@ -78,6 +148,8 @@ pub enum VerifyError {
         "no Python found (give one, or set MESHMORPH_PYTHON); install a reader with: {install}"
     )]
     NoPython { install: String },
+    #[error("no pvpython found (set MESHMORPH_PVPYTHON, or put it on PATH); install ParaView with: {install}")]
+    NoPvpython { install: String },
     #[error("{reference} is not installed in {python}: {message}; install it with: {install}")]
     Missing {
         reference: &'static str,
@@ -103,10 +175,7 @@ pub fn python(explicit: Option<&Path>) -> Option<PathBuf> {
     if let Some(p) = std::env::var_os("MESHMORPH_PYTHON") {
         return Some(PathBuf::from(p));
     }
-    let path = std::env::var_os("PATH")?;
-    std::env::split_paths(&path)
-        .map(|d| d.join("python3"))
-        .find(|p| p.is_file())
+    on_path("python3")
 }
 
 /// Read `path` with `reference` in `python`.
@@ -247,7 +316,7 @@ fn compare_cells(ours: &Mesh, theirs: &Loaded, reference: Reference, d: &mut Vec
     };
     match reference {
         // VTK keeps the file's cell order: cell by cell.
-        Reference::Pyvista => {
+        r if r.is_vtk() => {
             let wrong = (0..count)
                 .filter(|&i| mine[i].0 != theirs.types[i] || mine[i].1 != cell(i))
                 .take(FIRST);
@@ -264,7 +333,7 @@ fn compare_cells(ours: &Mesh, theirs: &Loaded, reference: Reference, d: &mut Vec
         }
         // meshio groups cells by type, and orders some nodes its own way: the same
         // cells, each as its set of nodes.
-        Reference::Meshio => {
+        _ => {
             let key = |t: u8, c: &[usize]| {
                 let mut c = c.to_vec();
                 c.sort_unstable();
@@ -321,7 +390,7 @@ fn compare_arrays(
     for (name, values) in &mine {
         // A format without arrays (STL, OBJ) has none to compare for meshio.
         let Some(other) = theirs.arrays.get(name) else {
-            if reference == Reference::Pyvista {
+            if reference.is_vtk() {
                 d.push(format!(
                     "array {name} is not in {}'s reading",
                     reference.name()

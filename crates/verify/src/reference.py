@@ -1,19 +1,37 @@
 # meshmorph verify's reference loader: reads one mesh file with an independent reader
 # and prints what meshmorph compares, as JSON on standard output.
-#   python reference.py pyvista|meshio PATH
+#   python - pyvista|vtk|paraview|meshio PATH   (this file on standard input)
 import json
 import sys
 
 
-def pyvista_load(path):
+def vtk_payload(grid, reader):
+    """What meshmorph compares, from any VTK dataset (pyvista's are VTK's own),
+    through VTK's API only: it serves pyvista, plain VTK and ParaView alike."""
     import numpy as np
-    import pyvista as pv
-    mesh = pv.read(path)
-    if not isinstance(mesh, pv.UnstructuredGrid):
-        mesh = mesh.cast_to_unstructured_grid()
-    types = np.asarray(mesh.celltypes).astype(int).copy()
-    offsets = np.asarray(mesh.offset).astype(int)
-    conn = np.asarray(mesh.cell_connectivity).astype(int).copy()
+    from vtkmodules.util.numpy_support import vtk_to_numpy
+    from vtkmodules.vtkCommonDataModel import vtkUnstructuredGrid
+    from vtkmodules.vtkFiltersCore import vtkAppendFilter
+    from vtkmodules.vtkFiltersVerdict import vtkCellSizeFilter
+    if not isinstance(grid, vtkUnstructuredGrid):
+        # VTK's own cast (pyvista's cast_to_unstructured_grid is this filter):
+        # polydata's cells come out verts, lines, polys, strips, as VTK orders them.
+        append = vtkAppendFilter()
+        append.AddInputData(grid)
+        append.Update()
+        grid = append.GetOutput()
+    n = grid.GetNumberOfCells()
+    if n:
+        import warnings
+        with warnings.catch_warnings():
+            # GetCellTypesArray is GetCellTypes from VTK 9.6 on, and ParaView's
+            # older VTK has only the first.
+            warnings.simplefilter("ignore", DeprecationWarning)
+            types = vtk_to_numpy(grid.GetCellTypesArray()).astype(int).copy()
+        offsets = vtk_to_numpy(grid.GetCells().GetOffsetsArray()).astype(int)
+        conn = vtk_to_numpy(grid.GetCells().GetConnectivityArray()).astype(int).copy()
+    else:
+        types, offsets, conn = np.zeros(0, int), np.zeros(1, int), np.zeros(0, int)
     # Voxels and pixels (rectilinear and image grids) as the hexahedra and quads
     # they are, in those cells' node order.
     for voxel, cell, order in [(11, 12, [0, 1, 3, 2, 4, 5, 7, 6]), (8, 9, [0, 1, 3, 2])]:
@@ -21,22 +39,86 @@ def pyvista_load(path):
             nodes = conn[offsets[i]:offsets[i + 1]]
             conn[offsets[i]:offsets[i + 1]] = nodes[order]
             types[i] = cell
-    sizes = mesh.compute_cell_sizes(length=False, area=False, volume=True).cell_data["Volume"]
+    sizes = vtkCellSizeFilter()
+    sizes.SetInputData(grid)
+    for off in (sizes.ComputeVertexCountOff, sizes.ComputeLengthOff, sizes.ComputeAreaOff):
+        off()
+    sizes.ComputeVolumeOn()
+    sizes.Update()
+    volumes = sizes.GetOutput().GetCellData().GetArray("Volume")
     arrays = {}
-    for where, data in (("point", mesh.point_data), ("cell", mesh.cell_data)):
-        for k in data.keys():
-            a = np.asarray(data[k])
-            if a.dtype.kind in "iuf":
-                arrays[f"{where}:{k}"] = a.astype(float).ravel().tolist()
+    for where, data in (("point", grid.GetPointData()), ("cell", grid.GetCellData())):
+        for k in range(data.GetNumberOfArrays()):
+            a = data.GetArray(k)
+            if a is None or a.GetName() is None:
+                continue
+            v = vtk_to_numpy(a)
+            if v.dtype.kind in "iuf":
+                arrays[f"{where}:{a.GetName()}"] = v.astype(float).ravel().tolist()
+    points = grid.GetPoints()
+    xyz = vtk_to_numpy(points.GetData()).astype(float) if points is not None else np.zeros((0, 3))
     return {
-        "reader": f"pyvista {pv.__version__}",
-        "points": np.asarray(mesh.points, dtype=float).ravel().tolist(),
+        "reader": reader,
+        "points": xyz.ravel().tolist(),
         "types": types.tolist(),
         "offsets": offsets.tolist(),
         "connectivity": conn.tolist(),
-        "volumes": np.asarray(sizes, dtype=float).tolist(),
+        "volumes": vtk_to_numpy(volumes).astype(float).tolist() if volumes is not None else None,
         "arrays": arrays,
     }
+
+
+def pyvista_load(path):
+    import pyvista as pv
+    return vtk_payload(pv.read(path), f"pyvista {pv.__version__}")
+
+
+# VTK's reader of each format it reads, by extension: the classes pyvista picks.
+VTK_READERS = {
+    ".vtu": ("vtkIOXML", "vtkXMLUnstructuredGridReader"),
+    ".vtp": ("vtkIOXML", "vtkXMLPolyDataReader"),
+    ".vts": ("vtkIOXML", "vtkXMLStructuredGridReader"),
+    ".vtr": ("vtkIOXML", "vtkXMLRectilinearGridReader"),
+    ".vti": ("vtkIOXML", "vtkXMLImageDataReader"),
+    ".vtk": ("vtkIOLegacy", "vtkDataSetReader"),
+    ".stl": ("vtkIOGeometry", "vtkSTLReader"),
+    ".obj": ("vtkIOGeometry", "vtkOBJReader"),
+}
+
+
+def vtk_load(path):
+    import importlib
+    import os
+    from vtkmodules.vtkCommonCore import vtkVersion
+    ext = os.path.splitext(path)[1].lower()
+    if ext not in VTK_READERS:
+        raise ValueError(f"VTK has no reader of {ext} files")
+    module, name = VTK_READERS[ext]
+    reader = getattr(importlib.import_module(f"vtkmodules.{module}"), name)()
+    reader.SetFileName(path)
+    if name == "vtkDataSetReader":
+        # Every array of a legacy file, not only the first of each kind.
+        for on in ("ReadAllScalarsOn", "ReadAllVectorsOn", "ReadAllNormalsOn",
+                   "ReadAllTensorsOn", "ReadAllColorScalarsOn", "ReadAllTCoordsOn",
+                   "ReadAllFieldsOn"):
+            getattr(reader, on)()
+    reader.Update()
+    if reader.GetErrorCode() if hasattr(reader, "GetErrorCode") else 0:
+        raise ValueError(f"{name} failed (error code {reader.GetErrorCode()})")
+    return vtk_payload(reader.GetOutput(), f"vtk {vtkVersion.GetVTKVersion()} {name}")
+
+
+def paraview_load(path):
+    from paraview import servermanager, simple
+    source = simple.OpenDataFile(path)
+    if source is None:
+        raise ValueError("ParaView has no reader of this file")
+    source.UpdatePipeline()
+    data = servermanager.Fetch(source)
+    if data.IsA("vtkMultiBlockDataSet") or data.IsA("vtkPartitionedDataSetCollection"):
+        raise ValueError("ParaView read a multiblock dataset; compare one block at a time")
+    version = servermanager.vtkSMProxyManager.GetParaViewSourceVersion()
+    return vtk_payload(data, f"{version} {source.GetXMLName()}")
 
 
 def meshio_load(path):
@@ -83,7 +165,8 @@ def main():
     import contextlib
     try:
         with contextlib.redirect_stdout(sys.stderr):
-            out = {"pyvista": pyvista_load, "meshio": meshio_load}[kind](path)
+            out = {"pyvista": pyvista_load, "vtk": vtk_load, "paraview": paraview_load,
+                   "meshio": meshio_load}[kind](path)
     except ImportError as e:
         print(json.dumps({"missing": str(e)}))
         return
