@@ -4,30 +4,12 @@
 //! a broken mesh reports each as it should, with exit codes 0, 1 and 2; the HTML
 //! report renders in headless Chromium with its script run.
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
-
 use meshmorph_io::Registry;
 use serde_json::Value;
 
 #[allow(dead_code)]
 mod common;
-use common::{chromium, chromium_load};
-
-fn root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
-}
-
-fn meshmorph(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_meshmorph"))
-        .args(args)
-        .output()
-        .expect("run meshmorph")
-}
-
-fn s(p: &Path) -> &str {
-    p.to_str().expect("utf-8 path")
-}
+use common::{chromium, chromium_load, meshmorph, root, s};
 
 #[test]
 fn quality_writes_the_measures_as_cell_arrays() {

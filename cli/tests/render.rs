@@ -5,22 +5,10 @@
 //! the cell behind the one in front; inverted cells are outlined and counted.
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
 
 #[allow(dead_code)]
 mod common;
-use common::{chromium, chromium_load, root};
-
-fn meshmorph(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_meshmorph"))
-        .args(args)
-        .output()
-        .expect("run meshmorph")
-}
-
-fn s(p: &Path) -> &str {
-    p.to_str().expect("utf-8 path")
-}
+use common::{chromium, chromium_load, meshmorph, root, s};
 
 /// Two unit quads side by side in z = 0, cell values 0 and 1.
 const TWO_QUADS: &str = "# vtk DataFile Version 4.2
@@ -127,23 +115,28 @@ fn check_two_quads(img: &Image, tolerance: u8) {
     assert!(near(high, VIRIDIS_HIGH, 20), "{high:?}");
 }
 
-#[test]
-fn png_pixels_are_the_cells_colours() {
-    let dir = tempfile::tempdir().expect("tmp");
-    let mesh = dir.path().join("quads.vtk");
+/// The two quads written to `dir` and drawn to `out` at 400x200 by their array v.
+fn render_two_quads(dir: &Path, out: &Path) {
+    let mesh = dir.join("quads.vtk");
     std::fs::write(&mesh, TWO_QUADS).expect("write");
-    let png = dir.path().join("quads.png");
     let r = meshmorph(&[
         "render",
         s(&mesh),
         "-o",
-        s(&png),
+        s(out),
         "--color",
         "v",
         "--size",
         "400x200",
     ]);
     assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+}
+
+#[test]
+fn png_pixels_are_the_cells_colours() {
+    let dir = tempfile::tempdir().expect("tmp");
+    let png = dir.path().join("quads.png");
+    render_two_quads(dir.path(), &png);
     let img = Image::decode(&std::fs::read(&png).expect("png"));
     assert_eq!((img.width, img.rgb.len()), (400, 400 * 200));
     check_two_quads(&img, 0);
@@ -152,26 +145,15 @@ fn png_pixels_are_the_cells_colours() {
 #[test]
 fn svg_drawn_by_chromium_shows_the_same_pixels() {
     let dir = tempfile::tempdir().expect("tmp");
-    let mesh = dir.path().join("quads.vtk");
-    std::fs::write(&mesh, TWO_QUADS).expect("write");
     let svg = dir.path().join("quads.svg");
-    let r = meshmorph(&[
-        "render",
-        s(&mesh),
-        "-o",
-        s(&svg),
-        "--color",
-        "v",
-        "--size",
-        "400x200",
-    ]);
-    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    render_two_quads(dir.path(), &svg);
     let text = std::fs::read_to_string(&svg).expect("svg");
     assert!(
         text.starts_with("<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"400\" height=\"200\"")
     );
     // A title is text, escaped.
     let titled = dir.path().join("titled.svg");
+    let mesh = dir.path().join("quads.vtk");
     let r = meshmorph(&[
         "render",
         s(&mesh),

@@ -3,6 +3,19 @@
 
 use std::path::{Path, PathBuf};
 
+/// The binary run with `args`, its output collected.
+pub fn meshmorph(args: &[&str]) -> std::process::Output {
+    std::process::Command::new(env!("CARGO_BIN_EXE_meshmorph"))
+        .args(args)
+        .output()
+        .expect("run meshmorph")
+}
+
+/// A path as the `&str` an argument list takes.
+pub fn s(p: &Path) -> &str {
+    p.to_str().expect("utf-8 path")
+}
+
 /// The repository's root.
 pub fn root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("..")

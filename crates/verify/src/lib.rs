@@ -3,7 +3,7 @@
 //! A mesh file read twice, by meshmorph and by an independent reader in a child
 //! process (VTK's own readers through pyvista, plain VTK or ParaView's pvpython,
 //! or meshio), and the two readings
-//! compared: points and their coordinates, cells by type and connectivity (cell by
+//! compared: points and their coordinates, the bounds, cells by type and connectivity (cell by
 //! cell for VTK, which keeps the file's order; as multisets for meshio, which groups
 //! cells by type), every array meshmorph reads (ids included) by name and value, and
 //! for every linear 3D cell whether VTK's volume and meshmorph agree on its sign.
@@ -275,6 +275,7 @@ pub fn compare(ours: &Mesh, theirs: &Loaded, reference: Reference) -> Comparison
             ));
         }
     }
+    compare_bounds(ours, theirs, reference, &mut d);
     compare_cells(ours, theirs, reference, &mut d);
     let arrays = compare_arrays(ours, theirs, reference, &mut d);
     if let Some(volumes) = &theirs.volumes {
@@ -287,6 +288,33 @@ pub fn compare(ours: &Mesh, theirs: &Loaded, reference: Reference) -> Comparison
         cells: ours.cell_count(),
         arrays,
         differences: d,
+    }
+}
+
+/// The bounding boxes, which say how far apart two readings are even when their
+/// point counts differ (and the points cannot be compared one by one).
+fn compare_bounds(ours: &Mesh, theirs: &Loaded, reference: Reference, d: &mut Vec<String>) {
+    let mut lo = [f64::INFINITY; 3];
+    let mut hi = [f64::NEG_INFINITY; 3];
+    for p in theirs.points.chunks_exact(3) {
+        for k in 0..3 {
+            lo[k] = lo[k].min(p[k]);
+            hi[k] = hi[k].max(p[k]);
+        }
+    }
+    let Some([a, b]) = ours.bounds() else {
+        return;
+    };
+    let scale = (0..3)
+        .map(|k| b[k] - a[k])
+        .fold(f64::MIN_POSITIVE, f64::max);
+    let off =
+        (0..3).any(|k| (a[k] - lo[k]).abs() > 1e-9 * scale || (b[k] - hi[k]).abs() > 1e-9 * scale);
+    if off {
+        d.push(format!(
+            "bounds {a:?} .. {b:?}, {} reads {lo:?} .. {hi:?}",
+            reference.name()
+        ));
     }
 }
 
@@ -515,5 +543,69 @@ pub fn against(output: &Mesh, input: &Mesh) -> Against {
         inverted_before: before.inverted,
         inverted_after: after.inverted,
         differences: d,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use meshmorph_core::{CellBlock, MeshParts};
+
+    fn triangle() -> Mesh {
+        Mesh::try_new(MeshParts {
+            points: vec![[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 2.0, 0.0]],
+            cells: vec![CellBlock::new(CellType::Triangle, vec![0, 1, 2]).expect("cells")],
+            ..MeshParts::default()
+        })
+        .expect("mesh")
+    }
+
+    fn reading(points: Vec<f64>) -> Loaded {
+        Loaded {
+            reader: "test".into(),
+            points,
+            types: vec![5],
+            offsets: vec![0, 3],
+            connectivity: vec![0, 1, 2],
+            volumes: None,
+            arrays: BTreeMap::new(),
+        }
+    }
+
+    #[test]
+    fn the_same_reading_agrees() {
+        let c = compare(
+            &triangle(),
+            &reading(vec![0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 2.0, 0.0]),
+            Reference::Vtk,
+        );
+        assert!(c.differences.is_empty(), "{:?}", c.differences);
+    }
+
+    #[test]
+    fn a_point_too_few_is_named_with_the_bounds() {
+        let c = compare(
+            &triangle(),
+            &reading(vec![0.0, 0.0, 0.0, 1.0, 0.0, 0.0]),
+            Reference::Vtk,
+        );
+        assert_eq!(c.differences[0], "3 points, vtk reads 2");
+        assert!(
+            c.differences[1].starts_with("bounds [0.0, 0.0, 0.0] .. [1.0, 2.0, 0.0], vtk reads"),
+            "{:?}",
+            c.differences
+        );
+    }
+
+    #[test]
+    fn reader_names_parse_back() {
+        for n in Reference::names() {
+            assert_eq!(Reference::from_name(n).map(Reference::name), Some(n));
+        }
+        assert_eq!(
+            Reference::candidates("auto", Path::new("a.msh")),
+            vec![Reference::Meshio]
+        );
+        assert_eq!(Reference::candidates("auto", Path::new("a.VTU")).len(), 4);
     }
 }
