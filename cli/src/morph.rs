@@ -13,7 +13,7 @@ use meshmorph_core::Mesh;
 use meshmorph_io::{OutputId, Outputs, Registry};
 use meshmorph_morph::fem;
 use meshmorph_morph::spec::{MotionSpec, Resources, SpecFile};
-use meshmorph_morph::{BoundaryMotion, Kernel, Method, Motion, Polynomial, RbfSettings};
+use meshmorph_morph::{morph_mesh, BoundaryMotion, Choice, Method, MethodOptions, Motion};
 use serde::Serialize;
 
 #[derive(clap::Args, Debug)]
@@ -299,210 +299,44 @@ struct Report {
     distortion: meshmorph_quality::distortion::Distortion,
 }
 
-/// A meshless method, or one that uses the mesh's connectivity.
-pub(crate) enum Chosen {
-    Meshless(Method),
-    Physical(fem::Physical, fem::Solver),
-}
-
-pub(crate) fn physical(name: &str, args: &MethodArgs) -> anyhow::Result<Option<fem::Physical>> {
-    let chi = args.stiffness_exponent;
-    let q = args.diffusivity_exponent;
-    Ok(Some(match name {
-        "elastic" => fem::Physical::Elastic {
-            poisson: args.nu,
-            stiffness: match args.stiffness.as_str() {
-                "uniform" => fem::Stiffness::Uniform,
-                "inverse-volume" => fem::Stiffness::InverseVolume { exponent: chi },
-                "inverse-distance" => fem::Stiffness::InverseDistance { exponent: chi },
-                "masud" => fem::Stiffness::Masud,
-                "strain-energy" => fem::Stiffness::StrainEnergy { exponent: chi },
-                s => bail!(
-                    "--stiffness must be uniform, inverse-volume, inverse-distance, masud or \
-                     strain-energy, not {s:?}"
-                ),
-            },
-        },
-        "laplacian" => fem::Physical::Laplacian {
-            diffusivity: match args.diffusivity.as_str() {
-                "uniform" => fem::Diffusivity::Uniform,
-                "distance" => fem::Diffusivity::Distance { exponent: q },
-                "distance-quadratic" => fem::Diffusivity::DistanceQuadratic { exponent: q },
-                "distance-exponential" => fem::Diffusivity::DistanceExponential { exponent: q },
-                "inverse-volume" => fem::Diffusivity::InverseVolume { exponent: q },
-                d => bail!("unknown --diffusivity {d:?}"),
-            },
-        },
-        "spring" => fem::Physical::Spring,
-        "torsional-spring" => fem::Physical::TorsionalSpring,
-        "semi-torsional-spring" => fem::Physical::SemiTorsionalSpring {
-            coefficient: non_negative("--torsion-coefficient", args.torsion_coefficient)?,
-        },
-        "ball-vertex-spring" => fem::Physical::BallVertexSpring,
-        "tfi" => fem::Physical::Tfi,
-        "quaternion" => fem::Physical::Quaternion,
-        "algebraic-damping" => fem::Physical::AlgebraicDamping {
-            exponent: non_negative("--decay-exponent", args.decay_exponent)?,
-            passes: args.smoothing_passes,
-        },
-        "ortho-semi-torsional-spring" => fem::Physical::OrthoSemiTorsionalSpring {
-            orthogonal: non_negative("--k1", args.k1)?,
-            torsional: non_negative("--k2", args.k2)?,
-        },
-        _ => return Ok(None),
-    }))
-}
-
-fn non_negative(flag: &str, value: f64) -> anyhow::Result<f64> {
-    if value.is_finite() && value >= 0.0 {
-        Ok(value)
-    } else {
-        bail!("{flag} must be a finite number >= 0, not {value}")
-    }
-}
-
+/// The method `name` with the flags' options; an option the method cannot take is
+/// named by its flag.
 pub(crate) fn chosen(
     name: &str,
     args: &MethodArgs,
     dimension: usize,
     background: Option<Vec<[f64; 3]>>,
-) -> anyhow::Result<Chosen> {
-    if let Some(p) = physical(name, args)? {
-        if !(args.nu > -1.0 && args.nu < 0.5) {
-            bail!("--nu must lie in (-1, 0.5), not {}", args.nu);
-        }
-        let iterations = 100_000;
-        let solver = match args.solver.as_str() {
-            "auto" => fem::Solver::Auto,
-            "direct" => fem::Solver::Direct,
-            "cg" => fem::Solver::Cg {
-                tolerance: args.tolerance,
-                max_iterations: iterations,
-            },
-            "jacobi" => fem::Solver::Jacobi {
-                tolerance: args.tolerance,
-                max_iterations: iterations,
-            },
-            s => bail!("--solver must be auto, direct, cg or jacobi, not {s:?}"),
-        };
-        return Ok(Chosen::Physical(p, solver));
-    }
-    Ok(Chosen::Meshless(method(name, args, dimension, background)?))
-}
-
-fn method(
-    name: &str,
-    args: &MethodArgs,
-    dimension: usize,
-    background: Option<Vec<[f64; 3]>>,
-) -> anyhow::Result<Method> {
-    let rbf = || -> anyhow::Result<RbfSettings> {
-        Ok(RbfSettings {
-            kernel: Kernel::from_name(&args.kernel, args.shape, args.radius)
-                .map_err(|e| anyhow!(e))?,
-            polynomial: Polynomial::from_name(&args.poly).map_err(|e| anyhow!(e))?,
-            dimension,
-        })
+) -> anyhow::Result<Choice> {
+    let options = MethodOptions {
+        torsion_coefficient: args.torsion_coefficient,
+        decay_exponent: args.decay_exponent,
+        smoothing_passes: args.smoothing_passes,
+        k1: args.k1,
+        k2: args.k2,
+        nu: args.nu,
+        stiffness: args.stiffness.clone(),
+        stiffness_exponent: args.stiffness_exponent,
+        diffusivity: args.diffusivity.clone(),
+        diffusivity_exponent: args.diffusivity_exponent,
+        solver: args.solver.clone(),
+        tolerance: args.tolerance,
+        kernel: args.kernel.clone(),
+        shape: args.shape,
+        radius: args.radius,
+        poly: args.poly.clone(),
+        greedy: args.greedy,
+        max_centres: args.max_centres,
+        weights: args.weights.clone(),
+        power: args.power,
+        tree_tolerance: args.tree_tolerance,
+        rotations: args.rotations.clone(),
+        max_substeps: args.max_substeps,
+        background_cells: args.background_cells,
+        background_spacing: args.background_spacing,
+        background,
     };
-    match name {
-        "rbf" => Ok(Method::Rbf {
-            settings: rbf()?,
-            greedy: args
-                .greedy
-                .map(|tolerance| meshmorph_morph::greedy::GreedySettings {
-                    tolerance,
-                    max_centres: args.max_centres.max(1),
-                }),
-        }),
-        "delaunay-graph" => Ok(Method::DelaunayGraph {
-            dimension,
-            max_substeps: args.max_substeps.max(1),
-        }),
-        "rbf-msa" => {
-            if let Some(h) = args.background_spacing {
-                if !(h.is_finite() && h > 0.0) {
-                    bail!("--background-spacing must be a number > 0, not {h}");
-                }
-            }
-            Ok(Method::RbfMsa {
-                settings: meshmorph_morph::msa::MsaSettings {
-                    rbf: rbf()?,
-                    spacing: args.background_spacing,
-                    cells: args.background_cells.max(1),
-                    background,
-                    max_substeps: args.max_substeps.max(1),
-                },
-            })
-        }
-        "idw" => Ok(Method::Idw {
-            weights: match args.weights.as_str() {
-                "shepard" => meshmorph_morph::idw::IdwWeights::Shepard { power: args.power },
-                "witteveen" => meshmorph_morph::idw::IdwWeights::WITTEVEEN,
-                w => bail!("--weights must be shepard or witteveen, not {w:?}"),
-            },
-            tree_tolerance: args.tree_tolerance,
-            rotations: meshmorph_morph::Rotations::from_name(&args.rotations)
-                .map_err(|e| anyhow!(e))?,
-        }),
-        m => bail!(
-            "unknown --method {m:?} (rbf, idw, delaunay-graph, rbf-msa, quaternion, elastic, \
-             laplacian, spring, torsional-spring, semi-torsional-spring, ball-vertex-spring, \
-             ortho-semi-torsional-spring, algebraic-damping or tfi)"
-        ),
-    }
-}
-
-/// The boundary facets, for the methods that turn sources with their surface
-/// (IDW with rotations from the normals, quaternions).
-pub(crate) fn add_facets(method: &Chosen, mesh: &Mesh, motion: &mut BoundaryMotion) {
-    let wanted = matches!(
-        method,
-        Chosen::Meshless(meshmorph_morph::Method::Idw {
-            rotations: meshmorph_morph::Rotations::Normals,
-            ..
-        }) | Chosen::Physical(fem::Physical::Quaternion, _)
-    );
-    if wanted && motion.facets.is_empty() {
-        motion.facets = meshmorph_morph::boundary_facets(mesh);
-    }
-}
-
-/// Morph `mesh` (its points `original`) by `method`: the meshless driver, or the
-/// connectivity one on the mesh's cells (with per-cell `materials` for
-/// elasticity when a deck gave them).
-pub(crate) fn morph_mesh(
-    mesh: &Mesh,
-    original: &[[f64; 3]],
-    method: &Chosen,
-    motion: &BoundaryMotion,
-    materials: Option<&[Option<fem::Material>]>,
-    progress: &(dyn Fn(meshmorph_morph::Progress) + Sync),
-) -> anyhow::Result<(
-    Vec<[f64; 3]>,
-    meshmorph_morph::MorphReport,
-    Option<fem::SolveInfo>,
-)> {
-    Ok(match method {
-        Chosen::Meshless(m) => {
-            let (points, report) = meshmorph_morph::morph(original, motion, m, progress)?;
-            (points, report, None)
-        }
-        Chosen::Physical(p, solver) => {
-            let mut elements = fem::Elements::of(mesh);
-            if let (fem::Physical::Elastic { poisson, .. }, Some(materials)) = (p, materials) {
-                if materials.iter().any(Option::is_some) {
-                    elements.set_materials(materials, *poisson);
-                }
-            }
-            if elements.simplices.is_empty() && elements.boxes.is_empty() {
-                bail!("no {}D cells to work on", mesh.dimension());
-            }
-            let (points, report, info) = meshmorph_morph::morph_connected(
-                &elements, original, motion, p, *solver, progress,
-            )?;
-            (points, report, Some(info))
-        }
-    })
+    Choice::new(name, &options, dimension)
+        .map_err(|e| anyhow!("--{}: {}", e.option.replace('_', "-"), e.message))
 }
 
 /// RBF-MSA's background nodes, when `--background` names a mesh.
@@ -863,8 +697,8 @@ fn dry_run(
 
 /// A dense RBF fit is O(N^3): with thousands of sources say how long it will take
 /// and what is faster, before it starts.
-fn warn_dense_fit(method: &Chosen, motion: &BoundaryMotion) {
-    let Chosen::Meshless(Method::Rbf {
+fn warn_dense_fit(method: &Choice, motion: &BoundaryMotion) {
+    let Choice::Meshless(Method::Rbf {
         settings,
         greedy: None,
     }) = method
@@ -1037,7 +871,7 @@ pub fn run(registry: &Registry, args: &MorphArgs) -> anyhow::Result<ExitCode> {
             args.input.display()
         ),
     };
-    add_facets(&method, &mesh, &mut motion);
+    method.add_facets(&mesh, &mut motion);
     print_groups(&motion.groups);
     let motion_seconds = motion_started.elapsed().as_secs_f64();
     // Said in a dry run too: how long the fit would take is what a dry run is for.
@@ -1092,7 +926,7 @@ pub fn run(registry: &Registry, args: &MorphArgs) -> anyhow::Result<ExitCode> {
     // The quality before is measured while the morph runs (it only reads the mesh).
     let morph = || -> anyhow::Result<_> {
         let materials = match (&method, in_format) {
-            (Chosen::Physical(fem::Physical::Elastic { .. }, _), "nastran") => {
+            (Choice::Connected(fem::Physical::Elastic { .. }, _), "nastran") => {
                 Some(deck_materials(deck.as_ref(), &args.input, &mesh)?)
             }
             _ => None,

@@ -11,9 +11,7 @@ use meshmorph_core::Mesh;
 use meshmorph_io::Registry;
 use meshmorph_quality::study::{render_study_html, Study, StudyRow};
 
-use crate::morph::{
-    add_facets, background_points, chosen, morph_mesh, motion_from_spec, MethodArgs,
-};
+use crate::morph::{background_points, chosen, motion_from_spec, MethodArgs};
 
 #[derive(clap::Args, Debug)]
 pub struct StudyArgs {
@@ -157,14 +155,16 @@ pub fn run(registry: &Registry, args: &StudyArgs) -> anyhow::Result<ExitCode> {
         .collect::<anyhow::Result<_>>()?;
     for (name, method) in args.methods.iter().zip(methods) {
         let mut base = motion.clone();
-        add_facets(&method, &mesh, &mut base);
+        method.add_facets(&mesh, &mut base);
         for &extent in &extents {
             let mut scaled = base.clone();
             for (_, m) in scaled.prescribed.iter_mut() {
                 *m = m.scaled(extent);
             }
             let started = Instant::now();
-            let outcome = morph_mesh(&mesh, &original, &method, &scaled, None, &|_| {});
+            let outcome =
+                meshmorph_morph::morph_mesh(&mesh, &original, &method, &scaled, None, &|_| {})
+                    .map_err(anyhow::Error::from);
             let seconds = started.elapsed().as_secs_f64();
             // A result that cannot be right is a failed morph, as in `morph`.
             let outcome = outcome.and_then(|(points, report, info)| {

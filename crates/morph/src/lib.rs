@@ -26,6 +26,7 @@
 //! with data reduction algorithms", J. Comput. Phys. 228 (2009) 6231-6249.
 
 pub mod checks;
+pub mod choose;
 mod damping;
 mod delaunay;
 pub mod fem;
@@ -48,6 +49,7 @@ mod tfi;
 use std::collections::BTreeMap;
 use std::time::Instant;
 
+pub use choose::{morph_mesh, Choice, MethodOptions, OptionError, METHODS};
 pub use kernel::{Kernel, RadialKernel};
 pub use motion::{BoundaryMotion, Motion, SlideSurface};
 pub use rbf::{Polynomial, RbfInterpolant, RbfSettings};

@@ -1,0 +1,422 @@
+//! A morphing method chosen by name with its options, and the one call that runs
+//! it on a mesh. Every method, stiffness, diffusivity, solver, weight and rotation
+//! name is parsed here (kernels and polynomials by their own `from_name`), so the
+//! command line, a study's method list and the Python keywords agree.
+//!
+//! Errors name the option as a key (`stiffness`, `torsion_coefficient`); a caller
+//! turns the key into its own spelling (`--stiffness`, a keyword argument).
+
+use meshmorph_core::Mesh;
+
+use crate::fem::{self, Diffusivity, Physical, Solver, Stiffness};
+use crate::idw::IdwWeights;
+use crate::{BoundaryMotion, Kernel, Method, MorphError, MorphReport, Polynomial, Progress};
+use crate::{RbfSettings, Rotations};
+
+/// Every method's name, in the order help lists them.
+pub const METHODS: &[&str] = &[
+    "rbf",
+    "idw",
+    "delaunay-graph",
+    "rbf-msa",
+    "quaternion",
+    "elastic",
+    "laplacian",
+    "spring",
+    "torsional-spring",
+    "semi-torsional-spring",
+    "ball-vertex-spring",
+    "ortho-semi-torsional-spring",
+    "algebraic-damping",
+    "tfi",
+];
+
+/// The options of every method, with the defaults a user gets when giving none.
+/// Each method reads the fields it uses.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MethodOptions {
+    /// Semi-torsional springs' coefficient c.
+    pub torsion_coefficient: f64,
+    /// Algebraic damping: the exponent q of the decay (1 - s)^q.
+    pub decay_exponent: f64,
+    /// Algebraic damping: smoothing sweeps after the damped copy.
+    pub smoothing_passes: usize,
+    /// Ortho-semi-torsional springs: the vertex-to-face springs' scale.
+    pub k1: f64,
+    /// Ortho-semi-torsional springs: the edges' semi-torsional coefficient.
+    pub k2: f64,
+    /// Poisson's ratio of the pseudo-solid.
+    pub nu: f64,
+    /// uniform, inverse-volume, inverse-distance, masud or strain-energy.
+    pub stiffness: String,
+    pub stiffness_exponent: f64,
+    /// uniform, distance, distance-quadratic, distance-exponential or inverse-volume.
+    pub diffusivity: String,
+    pub diffusivity_exponent: f64,
+    /// auto, direct, cg or jacobi.
+    pub solver: String,
+    /// Relative tolerance of cg and jacobi.
+    pub tolerance: f64,
+    /// An RBF kernel name (see [`Kernel::from_name`]).
+    pub kernel: String,
+    /// Shape parameter of global kernels.
+    pub shape: f64,
+    /// Support radius of compact kernels.
+    pub radius: Option<f64>,
+    /// linear, constant or none.
+    pub poly: String,
+    /// Greedy centre selection's tolerance, relative to the largest displacement.
+    pub greedy: Option<f64>,
+    pub max_centres: usize,
+    /// shepard or witteveen.
+    pub weights: String,
+    /// Shepard's exponent.
+    pub power: f64,
+    /// IDW tree code's opening tolerance (0: exact).
+    pub tree_tolerance: f64,
+    /// normals, motion or none.
+    pub rotations: String,
+    /// Delaunay graph and RBF-MSA: pieces per increment at most.
+    pub max_substeps: usize,
+    /// RBF-MSA: background lattice cells along the sources' longest side.
+    pub background_cells: usize,
+    /// RBF-MSA: background lattice spacing (instead of cells).
+    pub background_spacing: Option<f64>,
+    /// RBF-MSA: the background's nodes (instead of a lattice).
+    pub background: Option<Vec<[f64; 3]>>,
+}
+
+impl Default for MethodOptions {
+    fn default() -> Self {
+        MethodOptions {
+            torsion_coefficient: 1.0,
+            decay_exponent: 2.0,
+            smoothing_passes: 0,
+            k1: 1.0,
+            k2: 1.0,
+            nu: 0.3,
+            stiffness: "uniform".into(),
+            stiffness_exponent: 1.0,
+            diffusivity: "uniform".into(),
+            diffusivity_exponent: 1.0,
+            solver: "auto".into(),
+            tolerance: 1e-10,
+            kernel: "tps".into(),
+            shape: 1.0,
+            radius: None,
+            poly: "linear".into(),
+            greedy: None,
+            max_centres: 10_000,
+            weights: "witteveen".into(),
+            power: 2.0,
+            tree_tolerance: 0.0,
+            rotations: "normals".into(),
+            max_substeps: 64,
+            background_cells: 16,
+            background_spacing: None,
+            background: None,
+        }
+    }
+}
+
+/// An option with a value its method cannot take.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{option}: {message}")]
+pub struct OptionError {
+    /// The option's key (a [`MethodOptions`] field, or `method`).
+    pub option: &'static str,
+    pub message: String,
+}
+
+fn bad(option: &'static str, message: impl Into<String>) -> OptionError {
+    OptionError {
+        option,
+        message: message.into(),
+    }
+}
+
+fn non_negative(option: &'static str, value: f64) -> Result<f64, OptionError> {
+    if value.is_finite() && value >= 0.0 {
+        Ok(value)
+    } else {
+        Err(bad(
+            option,
+            format!("must be a finite number >= 0, not {value}"),
+        ))
+    }
+}
+
+/// A method ready to run: meshless (points and sources only), or one that works on
+/// the mesh's cells.
+#[derive(Debug, Clone)]
+pub enum Choice {
+    Meshless(Method),
+    Connected(Physical, Solver),
+}
+
+impl Choice {
+    /// The method `name` with `options`, for a mesh of `dimension`.
+    pub fn new(
+        name: &str,
+        options: &MethodOptions,
+        dimension: usize,
+    ) -> Result<Choice, OptionError> {
+        if let Some(p) = physical(name, options)? {
+            if !(options.nu > -1.0 && options.nu < 0.5) {
+                return Err(bad(
+                    "nu",
+                    format!("must lie in (-1, 0.5), not {}", options.nu),
+                ));
+            }
+            let iterations = 100_000;
+            let solver = match options.solver.as_str() {
+                "auto" => Solver::Auto,
+                "direct" => Solver::Direct,
+                "cg" => Solver::Cg {
+                    tolerance: options.tolerance,
+                    max_iterations: iterations,
+                },
+                "jacobi" => Solver::Jacobi {
+                    tolerance: options.tolerance,
+                    max_iterations: iterations,
+                },
+                s => {
+                    return Err(bad(
+                        "solver",
+                        format!("must be auto, direct, cg or jacobi, not {s:?}"),
+                    ))
+                }
+            };
+            return Ok(Choice::Connected(p, solver));
+        }
+        Ok(Choice::Meshless(meshless(name, options, dimension)?))
+    }
+
+    /// Whether the method turns sources with their boundary surface (IDW with
+    /// rotations from the normals, quaternions), and so needs the facets.
+    pub fn needs_facets(&self) -> bool {
+        self.facets_wanted()
+    }
+
+    /// Give `motion` the mesh's boundary facets when this method needs them and it
+    /// has none (done once before many morphs of one mesh, as a study does).
+    pub fn add_facets(&self, mesh: &Mesh, motion: &mut BoundaryMotion) {
+        if self.needs_facets() && motion.facets.is_empty() {
+            motion.facets = crate::boundary_facets(mesh);
+        }
+    }
+
+    fn facets_wanted(&self) -> bool {
+        matches!(
+            self,
+            Choice::Meshless(Method::Idw {
+                rotations: Rotations::Normals,
+                ..
+            }) | Choice::Connected(Physical::Quaternion, _)
+        )
+    }
+}
+
+fn physical(name: &str, o: &MethodOptions) -> Result<Option<Physical>, OptionError> {
+    let chi = o.stiffness_exponent;
+    let q = o.diffusivity_exponent;
+    Ok(Some(match name {
+        "elastic" => Physical::Elastic {
+            poisson: o.nu,
+            stiffness: match o.stiffness.as_str() {
+                "uniform" => Stiffness::Uniform,
+                "inverse-volume" => Stiffness::InverseVolume { exponent: chi },
+                "inverse-distance" => Stiffness::InverseDistance { exponent: chi },
+                "masud" => Stiffness::Masud,
+                "strain-energy" => Stiffness::StrainEnergy { exponent: chi },
+                s => {
+                    return Err(bad(
+                        "stiffness",
+                        format!(
+                            "must be uniform, inverse-volume, inverse-distance, masud or \
+                             strain-energy, not {s:?}"
+                        ),
+                    ))
+                }
+            },
+        },
+        "laplacian" => Physical::Laplacian {
+            diffusivity: match o.diffusivity.as_str() {
+                "uniform" => Diffusivity::Uniform,
+                "distance" => Diffusivity::Distance { exponent: q },
+                "distance-quadratic" => Diffusivity::DistanceQuadratic { exponent: q },
+                "distance-exponential" => Diffusivity::DistanceExponential { exponent: q },
+                "inverse-volume" => Diffusivity::InverseVolume { exponent: q },
+                d => {
+                    return Err(bad(
+                        "diffusivity",
+                        format!(
+                            "must be uniform, distance, distance-quadratic, \
+                             distance-exponential or inverse-volume, not {d:?}"
+                        ),
+                    ))
+                }
+            },
+        },
+        "spring" => Physical::Spring,
+        "torsional-spring" => Physical::TorsionalSpring,
+        "semi-torsional-spring" => Physical::SemiTorsionalSpring {
+            coefficient: non_negative("torsion_coefficient", o.torsion_coefficient)?,
+        },
+        "ball-vertex-spring" => Physical::BallVertexSpring,
+        "tfi" => Physical::Tfi,
+        "quaternion" => Physical::Quaternion,
+        "algebraic-damping" => Physical::AlgebraicDamping {
+            exponent: non_negative("decay_exponent", o.decay_exponent)?,
+            passes: o.smoothing_passes,
+        },
+        "ortho-semi-torsional-spring" => Physical::OrthoSemiTorsionalSpring {
+            orthogonal: non_negative("k1", o.k1)?,
+            torsional: non_negative("k2", o.k2)?,
+        },
+        _ => return Ok(None),
+    }))
+}
+
+fn meshless(name: &str, o: &MethodOptions, dimension: usize) -> Result<Method, OptionError> {
+    let rbf = || -> Result<RbfSettings, OptionError> {
+        Ok(RbfSettings {
+            kernel: Kernel::from_name(&o.kernel, o.shape, o.radius)
+                .map_err(|e| bad("kernel", e))?,
+            polynomial: Polynomial::from_name(&o.poly).map_err(|e| bad("poly", e))?,
+            dimension,
+        })
+    };
+    match name {
+        "rbf" => Ok(Method::Rbf {
+            settings: rbf()?,
+            greedy: o.greedy.map(|tolerance| crate::greedy::GreedySettings {
+                tolerance,
+                max_centres: o.max_centres.max(1),
+            }),
+        }),
+        "delaunay-graph" => Ok(Method::DelaunayGraph {
+            dimension,
+            max_substeps: o.max_substeps.max(1),
+        }),
+        "rbf-msa" => {
+            if let Some(h) = o.background_spacing {
+                if !(h.is_finite() && h > 0.0) {
+                    return Err(bad(
+                        "background_spacing",
+                        format!("must be a number > 0, not {h}"),
+                    ));
+                }
+            }
+            Ok(Method::RbfMsa {
+                settings: crate::msa::MsaSettings {
+                    rbf: rbf()?,
+                    spacing: o.background_spacing,
+                    cells: o.background_cells.max(1),
+                    background: o.background.clone(),
+                    max_substeps: o.max_substeps.max(1),
+                },
+            })
+        }
+        "idw" => Ok(Method::Idw {
+            weights: match o.weights.as_str() {
+                "shepard" => IdwWeights::Shepard { power: o.power },
+                "witteveen" => IdwWeights::WITTEVEEN,
+                w => {
+                    return Err(bad(
+                        "weights",
+                        format!("must be shepard or witteveen, not {w:?}"),
+                    ))
+                }
+            },
+            tree_tolerance: o.tree_tolerance,
+            rotations: Rotations::from_name(&o.rotations).map_err(|e| bad("rotations", e))?,
+        }),
+        m => Err(bad(
+            "method",
+            format!("{m:?} is not a method ({})", METHODS.join(", ")),
+        )),
+    }
+}
+
+/// What a morph gives: the moved points, the report, and the sparse solve's figures
+/// for the methods that solve one.
+pub type Morphed = (Vec<[f64; 3]>, MorphReport, Option<fem::SolveInfo>);
+
+/// Morph `mesh` (its points `original`) by `choice` under `motion`: the meshless
+/// driver, or the connectivity one on the mesh's cells (with per-cell `materials`
+/// for elasticity when a deck gave them). The boundary facets are added to the
+/// motion when the method needs them and the motion has none.
+pub fn morph_mesh(
+    mesh: &Mesh,
+    original: &[[f64; 3]],
+    choice: &Choice,
+    motion: &BoundaryMotion,
+    materials: Option<&[Option<fem::Material>]>,
+    progress: &(dyn Fn(Progress) + Sync),
+) -> Result<Morphed, MorphError> {
+    let with_facets;
+    let motion = if choice.needs_facets() && motion.facets.is_empty() {
+        let mut m = motion.clone();
+        choice.add_facets(mesh, &mut m);
+        with_facets = m;
+        &with_facets
+    } else {
+        motion
+    };
+    Ok(match choice {
+        Choice::Meshless(m) => {
+            let (points, report) = crate::morph(original, motion, m, progress)?;
+            (points, report, None)
+        }
+        Choice::Connected(p, solver) => {
+            let mut elements = fem::Elements::of(mesh);
+            if let (Physical::Elastic { poisson, .. }, Some(materials)) = (p, materials) {
+                if materials.iter().any(Option::is_some) {
+                    elements.set_materials(materials, *poisson);
+                }
+            }
+            if elements.simplices.is_empty() && elements.boxes.is_empty() {
+                return Err(MorphError::Input(format!(
+                    "no {}D cells to work on",
+                    mesh.dimension()
+                )));
+            }
+            let (points, report, info) =
+                crate::morph_connected(&elements, original, motion, p, *solver, progress)?;
+            (points, report, Some(info))
+        }
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_method_is_chosen_by_its_name() {
+        let o = MethodOptions::default();
+        for name in METHODS {
+            assert!(Choice::new(name, &o, 3).is_ok(), "{name}");
+        }
+        let e = Choice::new("rfb", &o, 3).expect_err("unknown");
+        assert_eq!(e.option, "method");
+    }
+
+    #[test]
+    fn a_bad_option_is_named_by_its_key() {
+        let o = MethodOptions {
+            stiffness: "stiff".into(),
+            ..MethodOptions::default()
+        };
+        let e = Choice::new("elastic", &o, 3).expect_err("bad stiffness");
+        assert_eq!(e.option, "stiffness");
+        assert!(!e.to_string().contains("--"), "{e}");
+        let o = MethodOptions {
+            k2: -1.0,
+            ..MethodOptions::default()
+        };
+        let e = Choice::new("ortho-semi-torsional-spring", &o, 3).expect_err("negative k2");
+        assert_eq!(e.option, "k2");
+    }
+}
