@@ -2,7 +2,12 @@
 //! top by resvg, so the legend is the SVG's own.
 //!
 //! Faces go straight to tiny-skia rather than through an SVG document: a million
-//! faces parsed back from text would cost more than drawing them.
+//! faces parsed back from text would cost more than drawing them. They are filled
+//! without anti-aliasing: pixel-centre sampling tiles faces that share an edge
+//! exactly (no seam of background between them, which anti-aliased fills leave and
+//! the SVG closes with a hairline of the fill's colour), each pixel is exactly its
+//! face's colour, and a million faces fill in a third of the time. Edges and
+//! outlines are anti-aliased strokes on top.
 
 use resvg::tiny_skia::{
     Color, FillRule, LineCap, LineJoin, Paint, PathBuilder, Pixmap, Stroke, Transform,
@@ -23,7 +28,7 @@ pub fn pixmap(picture: &Picture) -> Result<Pixmap, RenderError> {
     })?;
     pix.fill(colour(Rgb::WHITE));
     let mut paint = Paint {
-        anti_alias: true,
+        anti_alias: false,
         ..Paint::default()
     };
     let mut stroke = Stroke {
@@ -54,9 +59,7 @@ pub fn pixmap(picture: &Picture) -> Result<Pixmap, RenderError> {
                 None,
             );
         }
-        // As in the SVG: the fill's own hairline closes anti-aliasing seams.
-        let line = shape.stroke.or(shape.fill.map(|f| (f, 0.5)));
-        if let Some((c, width)) = line {
+        if let Some((c, width)) = shape.stroke {
             paint.set_color(colour(c));
             stroke.width = width;
             pix.stroke_path(&path, &paint, &stroke, Transform::identity(), None);
