@@ -12,7 +12,6 @@ use anyhow::{anyhow, bail, Context};
 use meshmorph_core::Mesh;
 use meshmorph_io::{OutputId, Outputs, Registry};
 use meshmorph_morph::fem;
-use meshmorph_morph::spec::{MotionSpec, Resources, SpecFile};
 use meshmorph_morph::{morph_mesh, BoundaryMotion, Choice, Method, MethodOptions, Motion};
 use serde::Serialize;
 
@@ -355,7 +354,8 @@ pub(crate) fn background_points(
     Ok(Some(mesh.points().to_vec()))
 }
 
-/// The motion from a spec file, with the files it names loaded (relative to it).
+/// The motion from a spec file, with the files it names loaded (relative to it),
+/// each declared to `run` as an input no output may replace.
 pub(crate) fn motion_from_spec(
     registry: &Registry,
     run: &mut Outputs,
@@ -364,87 +364,11 @@ pub(crate) fn motion_from_spec(
     steps: Option<usize>,
 ) -> anyhow::Result<BoundaryMotion> {
     run.input(path)?;
-    let text = meshmorph_core::files::read_input_text(path)
-        .with_context(|| format!("{}", path.display()))?;
-    let spec = MotionSpec::from_toml(&text).map_err(|e| anyhow!("{}: {e}", path.display()))?;
-    let base = path.parent().unwrap_or(Path::new("."));
-    let mut resources = Resources::default();
-    for file in spec.files() {
-        match file {
-            SpecFile::Displacements(f) => {
-                let full = base.join(&f);
-                run.input(&full)?;
-                resources
-                    .displacements
-                    .insert(f, read_displacements(&full)?);
-            }
-            SpecFile::Surface(f) => {
-                let full = base.join(&f);
-                let surface = registry.read_into_run(run, &full, None, &Default::default())?;
-                let surface = meshmorph_core::surface::as_surface(&surface)?;
-                let triangles = meshmorph_core::surface::triangles(&surface);
-                let t = meshmorph_morph::surface::TriangleSurface::new(
-                    surface.points().to_vec(),
-                    triangles,
-                )
-                .map_err(|e| anyhow!("{}: {e}", full.display()))?;
-                resources.surfaces.insert(f, t);
-            }
-        }
+    let spec = meshmorph_api::motion_from_spec(registry, path, mesh, steps)?;
+    for f in &spec.files {
+        run.input(f)?;
     }
-    spec.resolve(mesh, &resources, steps)
-        .map_err(|e| anyhow!("{}: {e}", path.display()))
-}
-
-/// `id, dx, dy, dz` rows; a header line is allowed.
-fn read_displacements(path: &Path) -> anyhow::Result<Vec<(u64, [f64; 3])>> {
-    let mut reader = csv::ReaderBuilder::new()
-        .has_headers(false)
-        .trim(csv::Trim::All)
-        .comment(Some(b'#'))
-        .from_reader(
-            meshmorph_core::files::open_input(path)
-                .with_context(|| format!("{}", path.display()))?,
-        );
-    let mut rows = Vec::new();
-    for (i, record) in reader.records().enumerate() {
-        let record = record.with_context(|| format!("{}", path.display()))?;
-        let line = record.position().map_or(i as u64 + 1, |p| p.line());
-        let fields: Vec<&str> = record.iter().collect();
-        if i == 0 && fields.first().is_some_and(|f| f.parse::<u64>().is_err()) {
-            continue; // a header
-        }
-        if fields.len() != 4 {
-            bail!(
-                "{}:{line}: expected id, dx, dy, dz; found {} fields",
-                path.display(),
-                fields.len()
-            );
-        }
-        let id = fields[0].parse::<u64>().map_err(|_| {
-            anyhow!(
-                "{}:{line}: {:?} is not a node id",
-                path.display(),
-                fields[0]
-            )
-        })?;
-        let mut d = [0.0; 3];
-        for k in 0..3 {
-            d[k] = fields[k + 1]
-                .parse::<f64>()
-                .ok()
-                .filter(|v| v.is_finite())
-                .ok_or_else(|| {
-                    anyhow!(
-                        "{}:{line}: {:?} is not a number",
-                        path.display(),
-                        fields[k + 1]
-                    )
-                })?;
-        }
-        rows.push((id, d));
-    }
-    Ok(rows)
+    Ok(spec.motion)
 }
 
 /// The seed's default: a deck's SPC/SPC1 nodes are the sources; SPCD moves them.

@@ -934,3 +934,80 @@ mod tests {
         assert!(e.to_string().contains("at most 10000 increments"), "{e}");
     }
 }
+
+/// A row of a displacement file that cannot be read, and its line.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("line {line}: {message}")]
+pub struct RowError {
+    pub line: u64,
+    pub message: String,
+}
+
+/// The rows of a `displacement_file`: `id, dx, dy, dz` per line, `#` comments, a
+/// header line allowed; read with the csv crate. Errors name the line.
+pub fn parse_displacements(text: &str) -> Result<Vec<(u64, [f64; 3])>, RowError> {
+    let bad = |line: u64, message: String| RowError { line, message };
+    let mut reader = csv::ReaderBuilder::new()
+        .has_headers(false)
+        .trim(csv::Trim::All)
+        .comment(Some(b'#'))
+        .flexible(true)
+        .from_reader(text.as_bytes());
+    let mut rows = Vec::new();
+    for (i, record) in reader.records().enumerate() {
+        let record = record.map_err(|e| {
+            let line = e.position().map_or(i as u64 + 1, |p| p.line());
+            bad(line, e.to_string())
+        })?;
+        let line = record.position().map_or(i as u64 + 1, |p| p.line());
+        let fields: Vec<&str> = record.iter().collect();
+        if i == 0 && fields.first().is_some_and(|f| f.parse::<u64>().is_err()) {
+            continue; // a header
+        }
+        if fields.len() != 4 {
+            return Err(bad(
+                line,
+                format!("expected id, dx, dy, dz; found {} fields", fields.len()),
+            ));
+        }
+        let id = fields[0]
+            .parse::<u64>()
+            .map_err(|_| bad(line, format!("{:?} is not a node id", fields[0])))?;
+        let mut d = [0.0; 3];
+        for (k, value) in d.iter_mut().enumerate() {
+            *value = fields[k + 1]
+                .parse::<f64>()
+                .ok()
+                .filter(|v| v.is_finite())
+                .ok_or_else(|| bad(line, format!("{:?} is not a number", fields[k + 1])))?;
+        }
+        rows.push((id, d));
+    }
+    Ok(rows)
+}
+
+#[cfg(test)]
+mod displacement_rows {
+    use super::parse_displacements;
+
+    #[test]
+    fn rows_header_and_comments() {
+        let rows = parse_displacements("id,dx,dy,dz\n# moved\n7, 0.1, 0, -2e-3\n").expect("rows");
+        assert_eq!(rows, vec![(7, [0.1, 0.0, -2e-3])]);
+    }
+
+    #[test]
+    fn errors_name_the_line() {
+        let e = parse_displacements("1,0,0,0\n2,0,nan,0\n").expect_err("nan");
+        assert!(
+            e.to_string().contains("line 2: \"nan\" is not a number"),
+            "{e}"
+        );
+        let e = parse_displacements("1,0,0\n").expect_err("short");
+        assert!(
+            e.to_string()
+                .contains("line 1: expected id, dx, dy, dz; found 3"),
+            "{e}"
+        );
+    }
+}
