@@ -44,6 +44,18 @@ fi
 
 cargo test --workspace --locked "$@"
 
+# The Python package (python/): built into the venv (a debug build: the tests are
+# small) when its sources or the crates under it changed, then its pytest suite,
+# which compares it with meshio, pyvista and the binary just built.
+pystamp="$venv/.meshmorph-python"
+pywant=$(git ls-files -z python crates Cargo.lock | xargs -0 sha256sum | sha256sum | cut -d' ' -f1)
+if [ "$(cat "$pystamp" 2>/dev/null)" != "$pywant" ]; then
+  echo "scripts/test.sh: building the Python package into .venv (maturin, debug)"
+  MATURIN_PEP517_ARGS="--profile dev --locked" "$venv/bin/python" -m pip install --quiet ./python
+  echo "$pywant" > "$pystamp"
+fi
+(cd "$root/target" && MESHMORPH_BIN="$root/target/debug/meshmorph" "$venv/bin/python" -m pytest -q -p no:cacheprovider "$root/python/tests")
+
 # Issue 16's fault probes against the binary the tests built: devices, symlinks,
 # FIFOs, read-only files, a full tmpfs, SIGTERM mid-write; inputs checksummed.
 bash scripts/probe_faults.sh target/debug/meshmorph

@@ -119,6 +119,64 @@ impl Default for MethodOptions {
     }
 }
 
+impl MethodOptions {
+    /// Set the option `key` (a field's name; `-` taken as `_`) from text, as a
+    /// keyword argument or a config gives it: numbers parsed, `none` clears an
+    /// optional value. The background's nodes are not text: set that field itself.
+    pub fn set(&mut self, key: &str, value: &str) -> Result<(), OptionError> {
+        let key = key.replace('-', "_");
+        let v = value.trim();
+        macro_rules! num {
+            ($field:ident) => {{
+                self.$field = v
+                    .parse()
+                    .map_err(|_| bad(stringify!($field), format!("{v:?} is not a number")))?
+            }};
+        }
+        macro_rules! opt {
+            ($field:ident) => {{
+                self.$field =
+                    if v.eq_ignore_ascii_case("none") {
+                        None
+                    } else {
+                        Some(v.parse().map_err(|_| {
+                            bad(stringify!($field), format!("{v:?} is not a number"))
+                        })?)
+                    }
+            }};
+        }
+        match key.as_str() {
+            "torsion_coefficient" => num!(torsion_coefficient),
+            "decay_exponent" => num!(decay_exponent),
+            "smoothing_passes" => num!(smoothing_passes),
+            "k1" => num!(k1),
+            "k2" => num!(k2),
+            "nu" => num!(nu),
+            "stiffness" => self.stiffness = v.into(),
+            "stiffness_exponent" => num!(stiffness_exponent),
+            "diffusivity" => self.diffusivity = v.into(),
+            "diffusivity_exponent" => num!(diffusivity_exponent),
+            "solver" => self.solver = v.into(),
+            "tolerance" => num!(tolerance),
+            "kernel" => self.kernel = v.into(),
+            "shape" => num!(shape),
+            "radius" => opt!(radius),
+            "poly" => self.poly = v.into(),
+            "greedy" => opt!(greedy),
+            "max_centres" => num!(max_centres),
+            "weights" => self.weights = v.into(),
+            "power" => num!(power),
+            "tree_tolerance" => num!(tree_tolerance),
+            "rotations" => self.rotations = v.into(),
+            "max_substeps" => num!(max_substeps),
+            "background_cells" => num!(background_cells),
+            "background_spacing" => opt!(background_spacing),
+            _ => return Err(bad("option", format!("{key:?} is not a method option"))),
+        }
+        Ok(())
+    }
+}
+
 /// An option with a value its method cannot take.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[error("{option}: {message}")]
@@ -401,6 +459,25 @@ mod tests {
         }
         let e = Choice::new("rfb", &o, 3).expect_err("unknown");
         assert_eq!(e.option, "method");
+    }
+
+    #[test]
+    fn options_set_from_text() {
+        let mut o = MethodOptions::default();
+        o.set("kernel", "wendland-c2").expect("kernel");
+        o.set("radius", "1.5").expect("radius");
+        o.set("max-substeps", "8").expect("substeps");
+        assert_eq!(
+            (o.kernel.as_str(), o.radius, o.max_substeps),
+            ("wendland-c2", Some(1.5), 8)
+        );
+        o.set("radius", "none").expect("none");
+        assert_eq!(o.radius, None);
+        assert_eq!(o.set("radius", "wide").expect_err("text").option, "radius");
+        assert_eq!(
+            o.set("colour", "red").expect_err("unknown").option,
+            "option"
+        );
     }
 
     #[test]

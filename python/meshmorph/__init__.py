@@ -1,0 +1,179 @@
+"""meshmorph: convert, audit and morph computational meshes, on numpy arrays.
+
+    import meshmorph
+    mesh = meshmorph.read("fixtures/bracket.bdf")
+    moved, report = meshmorph.morph(mesh, motion="examples/hole2d/motion.toml")
+    moved.write("moved.vtu")
+
+The work is meshmorph's Rust library (the same code as the `meshmorph` command);
+it runs with the interpreter released. Errors are `FormatError` (with `.path` and
+`.line`), `MorphError` and `OptionError` (with `.option`), all `MeshmorphError`.
+"""
+import json
+import os
+
+import numpy as np
+
+from ._meshmorph import (
+    FormatError,
+    Mesh,
+    MeshmorphError,
+    MorphError,
+    OptionError,
+    _morph,
+    cell_types,
+    measures,
+    methods,
+    quality,
+    read,
+)
+
+__all__ = [
+    "FormatError", "Mesh", "MeshmorphError", "MorphError", "OptionError", "cell_types",
+    "from_meshio", "from_pyvista", "measures", "methods", "morph", "quality", "read",
+    "to_meshio", "to_pyvista",
+]
+
+
+def morph(mesh, motion=None, method="rbf", sources=None, displacements=None, steps=None,
+          **options):
+    """Morph `mesh`; returns `(moved_mesh, report)`.
+
+    The motion is a motion spec (a path to its TOML, or a dict with the same schema:
+    `{"group": [{"select": {...}, "motion": ...}]}`), or per-node displacements:
+    `sources` (point indices, or a boolean mask over the points) with
+    `displacements`, a `(len(sources), 3)` array; the other points are free (give
+    the fixed boundary as sources with zero displacement). `method` is one of
+    `methods()`; `options` are the method's (`kernel="wendland-c2"`, `radius=1.5`,
+    `poly="none"`), as the command line's flags with `_` for `-`.
+
+    The moved mesh has a `displacement` point array; the report is the command's
+    (`max_displacement`, `final_source_error`, `inverted`, ...). A result that
+    cannot be right raises `MorphError`.
+    """
+    spec_json = spec_path = None
+    src = None
+    if motion is not None:
+        if sources is not None or displacements is not None:
+            raise MorphError("give motion, or sources with displacements, not both")
+        if isinstance(motion, dict):
+            spec_json = json.dumps(motion)
+        else:
+            spec_path = os.fspath(motion)
+    else:
+        if sources is None or displacements is None:
+            raise MorphError("give motion, or sources with displacements")
+        s = np.asarray(sources)
+        if s.dtype == bool:
+            if s.shape != (mesh.n_points,):
+                raise MorphError(f"a mask of {s.shape[0]} for {mesh.n_points} points")
+            s = np.flatnonzero(s)
+        src = [int(i) for i in s.ravel()]
+        displacements = np.ascontiguousarray(displacements, dtype=np.float64).reshape(-1, 3)
+    moved, report = _morph(mesh, spec_json, spec_path, src, displacements, method, steps,
+                           **options)
+    return moved, json.loads(report)
+
+
+# meshio's cell type names are VTK's (meshmorph's) for every type both know.
+def from_meshio(m):
+    """A `meshio.Mesh` as a meshmorph `Mesh` (points, cells, point and cell data)."""
+    cells = [(block.type, np.asarray(block.data, dtype=np.int64)) for block in m.cells]
+    names = {b.type for b in m.cells}
+    unknown = names - set(cell_types())
+    if unknown:
+        raise MeshmorphError(f"meshio cell types meshmorph has no name for: {sorted(unknown)}")
+    cell_data = {}
+    for k, blocks in m.cell_data.items():
+        arrays = [np.asarray(b) for b in blocks]
+        if all(a.dtype.kind in "iufb" for a in arrays):
+            cell_data[k] = np.concatenate(arrays)
+    point_data = {k: np.asarray(v) for k, v in m.point_data.items()
+                  if np.asarray(v).dtype.kind in "iufb"}
+    points = np.asarray(m.points, dtype=np.float64)
+    return Mesh(points, cells, point_data=point_data, cell_data=cell_data)
+
+
+def to_meshio(mesh):
+    """A meshmorph `Mesh` as a `meshio.Mesh` (fixed-type blocks; polygons by size)."""
+    import meshio
+    cells, sizes = [], []
+    for t, data in mesh.cells:
+        if isinstance(data, list):
+            if t != "polygon":
+                raise MeshmorphError(f"meshio has no {t} blocks of lists")
+            by_size = {}
+            for c in data:
+                by_size.setdefault(len(c), []).append(c)
+            for k, cs in by_size.items():
+                cells.append(("polygon", np.asarray(cs)))
+        else:
+            cells.append((t, data))
+        sizes.append(len(data))
+    cell_data = {}
+    for k, v in mesh.cell_data.items():
+        split, at = [], 0
+        for n in sizes:
+            split.append(v[at:at + n])
+            at += n
+        cell_data[k] = split
+    return meshio.Mesh(mesh.points, cells, point_data=dict(mesh.point_data),
+                       cell_data=cell_data if len(sizes) == len(cells) else {})
+
+
+def from_pyvista(grid):
+    """A pyvista (VTK) dataset as a meshmorph `Mesh`, through VTK's own cells."""
+    import pyvista as pv
+    if not isinstance(grid, pv.UnstructuredGrid):
+        grid = grid.cast_to_unstructured_grid()
+    names = {v: k for k, v in _VTK_IDS.items()}
+    types = np.asarray(grid.celltypes)
+    # pyvista 0.47 renamed `offset` to `cell_offsets`.
+    offsets = np.asarray(grid.cell_offsets if hasattr(type(grid), "cell_offsets") else grid.offset)
+    conn = np.asarray(grid.cell_connectivity, dtype=np.int64)
+    cells = []
+    start = 0
+    # Blocks of consecutive cells of one type keep VTK's cell order.
+    while start < len(types):
+        t = types[start]
+        end = start
+        while end < len(types) and types[end] == t:
+            end += 1
+        if int(t) not in names:
+            raise MeshmorphError(f"VTK cell type {int(t)} has no meshmorph name")
+        rows = [conn[offsets[i]:offsets[i + 1]] for i in range(start, end)]
+        cells.append((names[int(t)], np.asarray(rows, dtype=np.int64)))
+        start = end
+    point_data = {k: np.asarray(grid.point_data[k]) for k in grid.point_data.keys()
+                  if np.asarray(grid.point_data[k]).dtype.kind in "iufb"}
+    cell_data = {k: np.asarray(grid.cell_data[k]) for k in grid.cell_data.keys()
+                 if np.asarray(grid.cell_data[k]).dtype.kind in "iufb"}
+    return Mesh(np.asarray(grid.points, dtype=np.float64), cells, point_data=point_data,
+                cell_data=cell_data)
+
+
+def to_pyvista(mesh):
+    """A meshmorph `Mesh` as a `pyvista.UnstructuredGrid` (VTK's cell types)."""
+    import pyvista as pv
+    cells, types = [], []
+    for t, data in mesh.cells:
+        rows = data if isinstance(data, list) else list(data)
+        for c in rows:
+            cells.append(len(c))
+            cells.extend(int(i) for i in c)
+            types.append(_VTK_IDS[t])
+    grid = pv.UnstructuredGrid(np.asarray(cells, dtype=np.int64),
+                               np.asarray(types, dtype=np.uint8), mesh.points)
+    for k, v in mesh.point_data.items():
+        grid.point_data[k] = v
+    for k, v in mesh.cell_data.items():
+        grid.cell_data[k] = v
+    return grid
+
+
+_VTK_IDS = {
+    "vertex": 1, "line": 3, "triangle": 5, "polygon": 7, "quad": 9, "tetra": 10,
+    "hexahedron": 12, "wedge": 13, "pyramid": 14, "line3": 21, "triangle6": 22,
+    "quad8": 23, "tetra10": 24, "hexahedron20": 25, "wedge15": 26, "pyramid13": 27,
+    "quad9": 28, "hexahedron27": 29, "wedge18": 32,
+}

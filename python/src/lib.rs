@@ -1,0 +1,619 @@
+//! The `meshmorph._meshmorph` extension: meshmorph's mesh model, readers, writers,
+//! quality measures and morphs for Python, on numpy arrays. The Python package
+//! (`python/meshmorph/__init__.py`) wraps it with the conversions to and from
+//! meshio and pyvista.
+//!
+//! Work runs with the interpreter detached (other Python threads go on); errors are
+//! exceptions of the package's own classes, a file's error with its path (and line
+//! where the reader knows it).
+
+use std::collections::HashMap;
+use std::path::PathBuf;
+
+use meshmorph_core::{CellBlock, CellType, Field, FieldValues, FormatOptions, MeshParts};
+use meshmorph_morph::{BoundaryMotion, Choice, MethodOptions, Motion};
+use numpy::ndarray::Array2;
+use numpy::{IntoPyArray, PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray2};
+use pyo3::exceptions::PyException;
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyList};
+
+pyo3::create_exception!(
+    meshmorph,
+    MeshmorphError,
+    PyException,
+    "Any meshmorph error."
+);
+pyo3::create_exception!(
+    meshmorph,
+    FormatError,
+    MeshmorphError,
+    "A file that cannot be read or written: `.path` and, where known, `.line`."
+);
+pyo3::create_exception!(
+    meshmorph,
+    MorphError,
+    MeshmorphError,
+    "A morph that cannot be done, or whose result cannot be right."
+);
+pyo3::create_exception!(
+    meshmorph,
+    OptionError,
+    MeshmorphError,
+    "An option with a value its method cannot take: `.option` names it."
+);
+
+/// A file error as `FormatError` with `.path` and `.line` set (None when unknown).
+fn format_error(py: Python<'_>, e: &meshmorph_io::IoError) -> PyErr {
+    use meshmorph_core::FormatError as F;
+    let (path, line) = match e {
+        meshmorph_io::IoError::Format(F::Parse { location, .. }) => (
+            location.file.as_ref().map(|p| p.display().to_string()),
+            location.line,
+        ),
+        meshmorph_io::IoError::Format(F::InvalidMesh { file: p, .. })
+        | meshmorph_io::IoError::Format(F::Io { path: p, .. }) => {
+            (p.as_ref().map(|p| p.display().to_string()), None)
+        }
+        meshmorph_io::IoError::Undetected { path } | meshmorph_io::IoError::NoMesh { path, .. } => {
+            (Some(path.clone()), None)
+        }
+        _ => (None, None),
+    };
+    let err = FormatError::new_err(e.to_string());
+    let value = err.value(py);
+    let _ = value.setattr("path", path);
+    let _ = value.setattr("line", line);
+    err
+}
+
+fn api_error(py: Python<'_>, e: meshmorph_api::ApiError) -> PyErr {
+    use meshmorph_api::ApiError;
+    match &e {
+        ApiError::Io(io) => format_error(py, io),
+        ApiError::Read { path, .. }
+        | ApiError::Row { path, .. }
+        | ApiError::InFile { path, .. } => {
+            let line = match &e {
+                ApiError::Row { source, .. } => Some(source.line),
+                _ => None,
+            };
+            let err = FormatError::new_err(e.to_string());
+            let value = err.value(py);
+            let _ = value.setattr("path", path.display().to_string());
+            let _ = value.setattr("line", line);
+            err
+        }
+        _ => MorphError::new_err(e.to_string()),
+    }
+}
+
+fn options_of(kwargs: Option<&Bound<'_, PyDict>>) -> PyResult<FormatOptions> {
+    let mut o = FormatOptions::new();
+    if let Some(kw) = kwargs {
+        for (k, v) in kw.iter() {
+            o.set(k.extract::<String>()?, python_text(&v)?);
+        }
+    }
+    Ok(o)
+}
+
+/// A keyword's value as the text an option takes: `True`/`False` as yes/no.
+fn python_text(v: &Bound<'_, PyAny>) -> PyResult<String> {
+    if let Ok(b) = v.extract::<bool>() {
+        return Ok(if b { "yes" } else { "no" }.into());
+    }
+    Ok(v.str()?.to_string())
+}
+
+/// A mesh: points, cells in blocks of one type, point and cell arrays, sets, ids.
+#[pyclass(module = "meshmorph", name = "Mesh", frozen)]
+struct PyMesh {
+    inner: meshmorph_core::Mesh,
+}
+
+fn array_of(py: Python<'_>, field: &Field) -> PyResult<Py<PyAny>> {
+    let n = field.entities();
+    let c = field.components.max(1);
+    Ok(match &field.values {
+        FieldValues::F64(v) => {
+            let a = v.clone().into_pyarray(py);
+            if c == 1 {
+                a.into_any().unbind()
+            } else {
+                a.reshape([n, c])?.into_any().unbind()
+            }
+        }
+        FieldValues::I64(v) => {
+            let a = v.clone().into_pyarray(py);
+            if c == 1 {
+                a.into_any().unbind()
+            } else {
+                a.reshape([n, c])?.into_any().unbind()
+            }
+        }
+    })
+}
+
+/// A numpy array (1D, or 2D with components) as a field.
+fn field_of(name: &str, a: &Bound<'_, PyAny>, entities: usize) -> PyResult<Field> {
+    let np = a.py().import("numpy")?;
+    let arr = np.call_method1("asarray", (a,))?;
+    let kind: String = arr.getattr("dtype")?.getattr("kind")?.extract()?;
+    let shape: Vec<usize> = arr.getattr("shape")?.extract()?;
+    let components = match shape.as_slice() {
+        [n] if *n == entities => 1,
+        [n, c] if *n == entities => *c,
+        _ => {
+            return Err(MeshmorphError::new_err(format!(
+                "array {name:?} has shape {shape:?}, not ({entities},) or ({entities}, k)"
+            )))
+        }
+    };
+    let flat = arr.call_method0("ravel")?;
+    Ok(if kind == "i" || kind == "u" || kind == "b" {
+        Field::i64(
+            name,
+            components,
+            flat.call_method1("astype", ("int64",))?.extract()?,
+        )
+    } else {
+        Field::f64(
+            name,
+            components,
+            flat.call_method1("astype", ("float64",))?.extract()?,
+        )
+    })
+}
+
+#[pymethods]
+impl PyMesh {
+    /// Mesh(points, cells, point_data=None, cell_data=None, point_ids=None,
+    /// cell_ids=None): points an (n, 3) (or (n, 2)) array, cells a list of
+    /// (type, (k, nodes) int array) with VTK's type names and node order
+    /// ("triangle", "tetra", "hexahedron", ...; see `meshmorph.cell_types()`).
+    #[new]
+    #[pyo3(signature = (points, cells, point_data=None, cell_data=None, point_ids=None, cell_ids=None))]
+    fn new(
+        points: PyReadonlyArray2<'_, f64>,
+        cells: Vec<(String, PyReadonlyArray2<'_, i64>)>,
+        point_data: Option<HashMap<String, Bound<'_, PyAny>>>,
+        cell_data: Option<HashMap<String, Bound<'_, PyAny>>>,
+        point_ids: Option<Vec<u64>>,
+        cell_ids: Option<Vec<u64>>,
+    ) -> PyResult<Self> {
+        let p = points.as_array();
+        if p.ncols() != 2 && p.ncols() != 3 {
+            return Err(MeshmorphError::new_err(format!(
+                "points have {} columns, not 3 (or 2)",
+                p.ncols()
+            )));
+        }
+        let pts: Vec<[f64; 3]> = p
+            .rows()
+            .into_iter()
+            .map(|r| [r[0], r[1], if r.len() > 2 { r[2] } else { 0.0 }])
+            .collect();
+        let mut blocks = Vec::new();
+        for (name, conn) in &cells {
+            let t = CellType::from_name(name)
+                .ok_or_else(|| MeshmorphError::new_err(format!("{name:?} is not a cell type")))?;
+            let c = conn.as_array();
+            let mut nodes = Vec::with_capacity(c.len());
+            for &v in c.iter() {
+                nodes.push(usize::try_from(v).map_err(|_| {
+                    MeshmorphError::new_err(format!("{name}: node index {v} is negative"))
+                })?);
+            }
+            let block = if t == CellType::Polygon {
+                let k = c.ncols();
+                let offsets = (0..=c.nrows()).map(|i| i * k).collect();
+                CellBlock::polygons(nodes, offsets)
+            } else {
+                CellBlock::new(t, nodes)
+            }
+            .map_err(|e| MeshmorphError::new_err(e.to_string()))?;
+            blocks.push(block);
+        }
+        let cell_count: usize = blocks.iter().map(CellBlock::len).sum();
+        let mut parts = MeshParts {
+            points: pts,
+            cells: blocks,
+            point_ids,
+            ..MeshParts::default()
+        };
+        if let Some(ids) = cell_ids {
+            if ids.len() != cell_count {
+                return Err(MeshmorphError::new_err(format!(
+                    "{} cell ids for {cell_count} cells",
+                    ids.len()
+                )));
+            }
+            let mut at = 0;
+            let blocks = std::mem::take(&mut parts.cells);
+            for b in blocks {
+                let n = b.len();
+                parts.cells.push(
+                    b.with_ids(ids[at..at + n].to_vec())
+                        .map_err(|e| MeshmorphError::new_err(e.to_string()))?,
+                );
+                at += n;
+            }
+        }
+        let n = parts.points.len();
+        for (k, v) in point_data.unwrap_or_default() {
+            parts.point_data.push(field_of(&k, &v, n)?);
+        }
+        for (k, v) in cell_data.unwrap_or_default() {
+            parts.cell_data.push(field_of(&k, &v, cell_count)?);
+        }
+        let inner = meshmorph_core::Mesh::try_new(parts)
+            .map_err(|e| MeshmorphError::new_err(e.to_string()))?;
+        Ok(PyMesh { inner })
+    }
+
+    /// The points, an (n, 3) float64 array (a copy).
+    #[getter]
+    fn points<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let n = self.inner.points().len();
+        let flat: Vec<f64> = self.inner.points().iter().flatten().copied().collect();
+        Ok(Array2::from_shape_vec((n, 3), flat)
+            .map_err(|e| MeshmorphError::new_err(e.to_string()))?
+            .into_pyarray(py))
+    }
+
+    /// The cells, a list of (type, array): a (k, nodes) int64 array per block of a
+    /// fixed type; for polygons and polyhedra a list of 1D arrays (a polyhedron's
+    /// nodes, its faces in `cell_faces`).
+    #[getter]
+    fn cells<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyList>> {
+        let out = PyList::empty(py);
+        for b in self.inner.cells() {
+            let name = b.cell_type().name();
+            match b.cell_type().node_count() {
+                Some(k) => {
+                    let flat: Vec<i64> = b.connectivity().iter().map(|&v| v as i64).collect();
+                    let a = Array2::from_shape_vec((b.len(), k), flat)
+                        .map_err(|e| MeshmorphError::new_err(e.to_string()))?;
+                    out.append((name, a.into_pyarray(py)))?;
+                }
+                None => {
+                    let cells = PyList::empty(py);
+                    for c in b.iter() {
+                        let v: Vec<i64> = c.iter().map(|&v| v as i64).collect();
+                        cells.append(v.into_pyarray(py))?;
+                    }
+                    out.append((name, cells))?;
+                }
+            }
+        }
+        Ok(out)
+    }
+
+    /// Point arrays by name: (n,) or (n, components).
+    #[getter]
+    fn point_data<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let d = PyDict::new(py);
+        for f in self.inner.point_data() {
+            d.set_item(&f.name, array_of(py, f)?)?;
+        }
+        Ok(d)
+    }
+
+    /// Cell arrays by name, over all cells in block order.
+    #[getter]
+    fn cell_data<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let d = PyDict::new(py);
+        for f in self.inner.cell_data() {
+            d.set_item(&f.name, array_of(py, f)?)?;
+        }
+        Ok(d)
+    }
+
+    /// Named sets of point indices.
+    #[getter]
+    fn point_sets<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let d = PyDict::new(py);
+        for (k, v) in self.inner.point_sets() {
+            let v: Vec<i64> = v.iter().map(|&i| i as i64).collect();
+            d.set_item(k, v.into_pyarray(py))?;
+        }
+        Ok(d)
+    }
+
+    /// Named sets of cell indices (over all cells in block order).
+    #[getter]
+    fn cell_sets<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let d = PyDict::new(py);
+        for (k, v) in self.inner.cell_sets() {
+            let v: Vec<i64> = v.iter().map(|&i| i as i64).collect();
+            d.set_item(k, v.into_pyarray(py))?;
+        }
+        Ok(d)
+    }
+
+    /// The points' ids (a deck's GRID ids), or None.
+    #[getter]
+    fn point_ids<'py>(&self, py: Python<'py>) -> Option<Bound<'py, PyArray1<u64>>> {
+        self.inner.point_ids().map(|v| v.to_vec().into_pyarray(py))
+    }
+
+    /// The cells' ids (a deck's element ids), or None.
+    #[getter]
+    fn cell_ids<'py>(&self, py: Python<'py>) -> Option<Bound<'py, PyArray1<u64>>> {
+        self.inner.element_ids().map(|v| v.into_pyarray(py))
+    }
+
+    #[getter]
+    fn n_points(&self) -> usize {
+        self.inner.points().len()
+    }
+
+    #[getter]
+    fn n_cells(&self) -> usize {
+        self.inner.cell_count()
+    }
+
+    /// The mesh with other points (the same cells, ids and arrays): an (n, 3) array.
+    fn with_points(&self, points: PyReadonlyArray2<'_, f64>) -> PyResult<PyMesh> {
+        let p = points.as_array();
+        if p.nrows() != self.inner.points().len() || p.ncols() != 3 {
+            return Err(MeshmorphError::new_err(format!(
+                "points of shape ({}, {}), the mesh has ({}, 3)",
+                p.nrows(),
+                p.ncols(),
+                self.inner.points().len()
+            )));
+        }
+        let mut inner = self.inner.clone();
+        inner
+            .set_points(p.rows().into_iter().map(|r| [r[0], r[1], r[2]]).collect())
+            .map_err(|e| MeshmorphError::new_err(e.to_string()))?;
+        Ok(PyMesh { inner })
+    }
+
+    /// write(path, format=None, **options): the format from the extension (or
+    /// `format`), options as `meshmorph formats` lists them (`field="large"`). The
+    /// file is replaced atomically.
+    #[pyo3(signature = (path, format=None, **options))]
+    fn write(
+        &self,
+        py: Python<'_>,
+        path: PathBuf,
+        format: Option<String>,
+        options: Option<&Bound<'_, PyDict>>,
+    ) -> PyResult<()> {
+        let options = options_of(options)?;
+        let registry = meshmorph_io::Registry::default();
+        py.detach(|| registry.write(&self.inner, &path, format.as_deref(), &options))
+            .map_err(|e| format_error(py, &e))
+    }
+
+    fn __repr__(&self) -> String {
+        let counts: Vec<String> = self
+            .inner
+            .cell_counts()
+            .iter()
+            .map(|(t, n)| format!("{n} {}", t.name()))
+            .collect();
+        format!(
+            "<meshmorph.Mesh: {} points, {}>",
+            self.inner.points().len(),
+            if counts.is_empty() {
+                "no cells".to_string()
+            } else {
+                counts.join(", ")
+            }
+        )
+    }
+}
+
+/// read(path, format=None, **options) -> Mesh: the format from the extension and
+/// content (or `format`), read options as `meshmorph formats` lists them.
+#[pyfunction]
+#[pyo3(signature = (path, format=None, **options))]
+fn read(
+    py: Python<'_>,
+    path: PathBuf,
+    format: Option<String>,
+    options: Option<&Bound<'_, PyDict>>,
+) -> PyResult<PyMesh> {
+    let options = options_of(options)?;
+    let registry = meshmorph_io::Registry::default();
+    let inner = py
+        .detach(|| registry.read_with(&path, format.as_deref(), &options))
+        .map_err(|e| format_error(py, &e))?;
+    Ok(PyMesh { inner })
+}
+
+/// quality(mesh, metrics=None) -> dict of name -> (cells,) float64 array: VTK's
+/// measures and the CFD checks (NaN where a measure is not defined for a cell).
+#[pyfunction]
+#[pyo3(signature = (mesh, metrics=None))]
+fn quality<'py>(
+    py: Python<'py>,
+    mesh: &PyMesh,
+    metrics: Option<Vec<String>>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let names: Vec<String> = metrics.unwrap_or_else(|| {
+        [
+            "scaled_jacobian",
+            "aspect_ratio",
+            "skew",
+            "min_angle",
+            "max_angle",
+        ]
+        .map(String::from)
+        .to_vec()
+    });
+    let refs: Vec<&str> = names.iter().map(String::as_str).collect();
+    let values = py
+        .detach(|| meshmorph_quality::evaluate(&mesh.inner, &refs))
+        .map_err(|e| MeshmorphError::new_err(e.to_string()))?;
+    let d = PyDict::new(py);
+    for (name, v) in values {
+        d.set_item(name, v.into_pyarray(py))?;
+    }
+    Ok(d)
+}
+
+/// Every quality measure's name.
+#[pyfunction]
+fn measures() -> Vec<&'static str> {
+    meshmorph_quality::all_names()
+}
+
+/// Every morphing method's name.
+#[pyfunction]
+fn methods() -> Vec<&'static str> {
+    meshmorph_morph::METHODS.to_vec()
+}
+
+/// Every cell type's name, in VTK's node order.
+#[pyfunction]
+fn cell_types() -> Vec<&'static str> {
+    (0..=255u8)
+        .filter_map(CellType::from_vtk_id)
+        .map(CellType::name)
+        .collect()
+}
+
+/// The method options from keywords (`kernel="wendland-c2"`, `radius=1.5`), each
+/// checked by its field's type; an unknown keyword is an `OptionError`.
+fn method_options(kwargs: Option<&Bound<'_, PyDict>>) -> PyResult<MethodOptions> {
+    let mut o = MethodOptions::default();
+    let Some(kw) = kwargs else { return Ok(o) };
+    for (k, v) in kw.iter() {
+        let key: String = k.extract()?;
+        let text = python_text(&v)?;
+        o.set(&key, &text).map_err(|e| {
+            let err = OptionError::new_err(e.to_string());
+            let _ = err.value(kw.py()).setattr("option", e.option);
+            err
+        })?;
+    }
+    Ok(o)
+}
+
+/// _morph(mesh, spec_json, base, sources, displacements, method, steps, **options)
+/// -> (Mesh, report JSON): the package's `morph` calls this.
+#[pyfunction]
+#[pyo3(signature = (mesh, spec_json, spec_path, sources, displacements, method, steps, **options))]
+#[allow(clippy::too_many_arguments)]
+fn _morph(
+    py: Python<'_>,
+    mesh: &PyMesh,
+    spec_json: Option<String>,
+    spec_path: Option<PathBuf>,
+    sources: Option<Vec<usize>>,
+    displacements: Option<PyReadonlyArray2<'_, f64>>,
+    method: String,
+    steps: Option<usize>,
+    options: Option<&Bound<'_, PyDict>>,
+) -> PyResult<(PyMesh, String)> {
+    let options = method_options(options)?;
+    let registry = meshmorph_io::Registry::default();
+    let m = &mesh.inner;
+    let motion: BoundaryMotion =
+        match (spec_json, spec_path, sources, displacements) {
+            (Some(json), None, None, None) => {
+                let toml = json_to_toml(&json).map_err(MeshmorphError::new_err)?;
+                py.detach(|| {
+                    meshmorph_api::motion_from_toml(
+                        &registry,
+                        &toml,
+                        std::path::Path::new("<motion dict>"),
+                        std::path::Path::new("."),
+                        m,
+                        steps,
+                    )
+                })
+                .map_err(|e| api_error(py, e))?
+                .motion
+            }
+            (None, Some(path), None, None) => {
+                py.detach(|| meshmorph_api::motion_from_spec(&registry, &path, m, steps))
+                    .map_err(|e| api_error(py, e))?
+                    .motion
+            }
+            (None, None, Some(sources), Some(d)) => {
+                let d = d.as_array();
+                if d.nrows() != sources.len() || d.ncols() != 3 {
+                    return Err(MorphError::new_err(format!(
+                        "{} sources but displacements of shape ({}, {})",
+                        sources.len(),
+                        d.nrows(),
+                        d.ncols()
+                    )));
+                }
+                let n = m.points().len();
+                if let Some(&bad) = sources.iter().find(|&&i| i >= n) {
+                    return Err(MorphError::new_err(format!(
+                        "source {bad} is past the mesh's {n} points"
+                    )));
+                }
+                BoundaryMotion {
+                    prescribed: sources
+                        .iter()
+                        .zip(d.rows())
+                        .map(|(&i, r)| (i, Motion::Displacement([r[0], r[1], r[2]])))
+                        .collect(),
+                    steps: steps.unwrap_or(1).max(1),
+                    ..BoundaryMotion::default()
+                }
+            }
+            _ => return Err(MorphError::new_err(
+                "give the motion as a spec (a path or a dict), or as sources with displacements",
+            )),
+        };
+    let choice = Choice::new(&method, &options, m.dimension() as usize).map_err(|e| {
+        let err = OptionError::new_err(e.to_string());
+        let _ = err.value(py).setattr("option", e.option);
+        err
+    })?;
+    let morphed = py
+        .detach(|| meshmorph_api::morph(m, &choice, &motion, &|_| {}))
+        .map_err(|e| api_error(py, e))?;
+    let mut report = serde_json::to_value(&morphed.report)
+        .map_err(|e| MeshmorphError::new_err(e.to_string()))?;
+    if let Some(r) = report.as_object_mut() {
+        r.insert("max_displacement".into(), morphed.max_displacement.into());
+        r.insert(
+            "final_source_error".into(),
+            morphed.final_source_error.into(),
+        );
+        let q = meshmorph_quality::summary(&morphed.mesh);
+        r.insert("inverted".into(), q.inverted.into());
+        r.insert("min_scaled_jacobian".into(), q.min_scaled_jacobian.into());
+    }
+    Ok((
+        PyMesh {
+            inner: morphed.mesh,
+        },
+        report.to_string(),
+    ))
+}
+
+/// A motion spec given as JSON (a Python dict) as the TOML text the spec parser
+/// reads, so both spellings go through one parser and its checks.
+fn json_to_toml(json: &str) -> Result<String, String> {
+    let value: serde_json::Value = serde_json::from_str(json).map_err(|e| e.to_string())?;
+    toml::to_string(&value).map_err(|e| format!("the motion dict cannot be a spec: {e}"))
+}
+
+#[pymodule]
+fn _meshmorph(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    let py = m.py();
+    m.add_class::<PyMesh>()?;
+    m.add_function(wrap_pyfunction!(read, m)?)?;
+    m.add_function(wrap_pyfunction!(quality, m)?)?;
+    m.add_function(wrap_pyfunction!(measures, m)?)?;
+    m.add_function(wrap_pyfunction!(methods, m)?)?;
+    m.add_function(wrap_pyfunction!(cell_types, m)?)?;
+    m.add_function(wrap_pyfunction!(_morph, m)?)?;
+    m.add("MeshmorphError", py.get_type::<MeshmorphError>())?;
+    m.add("FormatError", py.get_type::<FormatError>())?;
+    m.add("MorphError", py.get_type::<MorphError>())?;
+    m.add("OptionError", py.get_type::<OptionError>())?;
+    Ok(())
+}

@@ -1,0 +1,170 @@
+"""The Python package against independent readers and the command line.
+
+Round trips with meshio and pyvista objects (no file between); a file meshmorph
+writes read back by meshio; a morph through Python equal to the command's output;
+a motion given as a dict equal to the same spec's file; sources and displacements
+as arrays; exceptions carrying the path and line.
+"""
+import os
+import subprocess
+import sys
+import tomllib
+
+import numpy as np
+import pytest
+
+import meshmorph
+
+ROOT = os.path.abspath(os.path.join(os.path.dirname(__file__), "..", ".."))
+PLATE = os.path.join(ROOT, "examples/hole2d/plate_with_hole.msh")
+MOTION = os.path.join(ROOT, "examples/hole2d/motion.toml")
+BLOCK = os.path.join(ROOT, "examples/hole3d/block_with_cavity.msh")
+DECK = os.path.join(ROOT, "fixtures/bracket.bdf")
+BIN = os.environ.get("MESHMORPH_BIN", os.path.join(ROOT, "target/debug/meshmorph"))
+
+
+def test_read_gives_numpy_arrays():
+    m = meshmorph.read(DECK)
+    assert m.points.shape == (14, 3) and m.points.dtype == np.float64
+    assert [t for t, _ in m.cells] == ["hexahedron", "wedge", "tetra", "quad", "triangle", "line"]
+    assert m.cells[0][1].shape == (1, 8)
+    assert list(m.point_ids[:3]) == [1, 2, 3]
+    assert m.n_cells == 6 and len(m.cell_ids) == 6
+
+
+def test_meshio_round_trip_and_meshio_reads_our_file(tmp_path):
+    meshio = pytest.importorskip("meshio")
+    ours = meshmorph.read(BLOCK)
+    theirs = meshio.read(BLOCK)
+    back = meshmorph.from_meshio(theirs)
+    # Gmsh's points and tetrahedra, read by meshio, as meshmorph reads them.
+    np.testing.assert_array_equal(back.points, ours.points)
+    assert [t for t, _ in back.cells] == ["tetra"] == [t for t, _ in ours.cells if t == "tetra"]
+    np.testing.assert_array_equal(back.cells[0][1], dict(ours.cells)["tetra"])
+    # A file we write, read by meshio.
+    path = tmp_path / "block.vtu"
+    ours.write(str(path))
+    read = meshio.read(path)
+    np.testing.assert_allclose(read.points, ours.points, rtol=0, atol=0)
+    m = meshmorph.to_meshio(ours)
+    assert {b.type for b in m.cells} == {t for t, _ in ours.cells}
+
+
+def test_pyvista_round_trip_keeps_cells_and_volumes():
+    pytest.importorskip("pyvista")
+    ours = meshmorph.read(BLOCK)
+    grid = meshmorph.to_pyvista(ours)
+    assert grid.n_points == ours.n_points and grid.n_cells == ours.n_cells
+    # VTK measures every tetrahedron positive: the node order is VTK's.
+    vols = grid.compute_cell_sizes(length=False, area=False).cell_data["Volume"]
+    tets = np.asarray(grid.celltypes) == 10
+    assert (vols[tets] > 0).all()
+    back = meshmorph.from_pyvista(grid)
+    np.testing.assert_array_equal(back.points, ours.points)
+    assert [t for t, _ in back.cells] == [t for t, _ in ours.cells]
+
+
+def test_morph_equals_the_command(tmp_path):
+    out = tmp_path / "plate.vtu"
+    subprocess.run([BIN, "--quiet", "morph", PLATE, "-o", str(out), "--motion", MOTION],
+                   check=True)
+    cli = meshmorph.read(str(out))
+    moved, report = meshmorph.morph(meshmorph.read(PLATE), motion=MOTION)
+    np.testing.assert_allclose(moved.points, cli.points, rtol=0, atol=1e-15)
+    np.testing.assert_allclose(moved.point_data["displacement"],
+                               cli.point_data["displacement"], rtol=0, atol=1e-15)
+    assert report["method"] == "rbf" and report["inverted"] == 0
+    assert report["max_displacement"] == pytest.approx(
+        np.linalg.norm(moved.point_data["displacement"], axis=1).max(), abs=1e-15)
+
+
+def test_a_dict_motion_is_the_spec_file():
+    with open(MOTION, "rb") as f:
+        spec = tomllib.load(f)
+    plate = meshmorph.read(PLATE)
+    a, _ = meshmorph.morph(plate, motion=MOTION)
+    b, _ = meshmorph.morph(plate, motion=spec)
+    np.testing.assert_array_equal(a.points, b.points)
+
+
+def boundary_nodes(mesh):
+    """Nodes on edges that one triangle alone uses: the plate's outer edge and hole."""
+    tris = dict(mesh.cells)["triangle"]
+    edges = np.sort(np.concatenate([tris[:, [0, 1]], tris[:, [1, 2]], tris[:, [2, 0]]]), axis=1)
+    unique, counts = np.unique(edges, axis=0, return_counts=True)
+    return np.unique(unique[counts == 1])
+
+
+def test_sources_and_displacements_as_arrays():
+    plate = meshmorph.read(PLATE)
+    a, _ = meshmorph.morph(plate, motion=MOTION)
+    d = a.point_data["displacement"]
+    # The spec prescribes every boundary node (the hole's move, the rest stay):
+    # the same sources and targets as arrays give the same morph.
+    sources = boundary_nodes(plate)
+    assert len(sources) > 12 and np.linalg.norm(d[sources], axis=1).max() > 0
+    mask = np.zeros(plate.n_points, dtype=bool)
+    mask[sources] = True
+    b, report = meshmorph.morph(plate, sources=mask, displacements=d[sources])
+    np.testing.assert_allclose(b.points, a.points, rtol=0, atol=1e-12)
+    assert report["final_source_error"] < 1e-12
+    c, _ = meshmorph.morph(plate, sources=sources, displacements=d[sources])
+    np.testing.assert_array_equal(b.points, c.points)
+
+
+def test_errors_carry_path_line_and_option(tmp_path):
+    bad = os.path.join(ROOT, "fixtures/bad/truncated_binary.vtk")
+    with pytest.raises(meshmorph.FormatError) as e:
+        meshmorph.read(bad)
+    assert e.value.path == bad and e.value.line == 11
+    rows = tmp_path / "rows.csv"
+    rows.write_text("1, 0.1, zero, 0\n")
+    spec = {"group": [{"select": {"all_boundary": True}, "motion": {"displacement_file": str(rows)}}]}
+    with pytest.raises(meshmorph.FormatError) as e:
+        meshmorph.morph(meshmorph.read(PLATE), motion=spec)
+    assert e.value.path == str(rows) and e.value.line == 1
+    with pytest.raises(meshmorph.OptionError) as e:
+        meshmorph.morph(meshmorph.read(PLATE), motion=MOTION, kernel="nope")
+    assert e.value.option == "kernel"
+    with pytest.raises(meshmorph.OptionError) as e:
+        meshmorph.morph(meshmorph.read(PLATE), motion=MOTION, colour="red")
+    assert e.value.option == "option"
+    assert issubclass(meshmorph.FormatError, meshmorph.MeshmorphError)
+
+
+def test_quality_matches_the_command(tmp_path):
+    out = tmp_path / "q.vtu"
+    subprocess.run([BIN, "--quiet", "quality", PLATE, "-o", str(out), "--metrics",
+                    "scaled_jacobian,min_angle"], check=True)
+    cli = meshmorph.read(str(out)).cell_data
+    q = meshmorph.quality(meshmorph.read(PLATE), metrics=["scaled_jacobian", "min_angle"])
+    for k in q:
+        np.testing.assert_array_equal(q[k], cli[k])
+
+
+def test_mesh_from_arrays_writes_and_reads_back(tmp_path):
+    pts = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1]], dtype=float)
+    m = meshmorph.Mesh(pts, [("tetra", np.array([[0, 1, 2, 3]]))],
+                       cell_data={"v": np.array([2.5])}, point_ids=[10, 11, 12, 13])
+    path = tmp_path / "t.bdf"
+    m.write(str(path))
+    back = meshmorph.read(str(path))
+    np.testing.assert_array_equal(back.points, pts)
+    assert list(back.point_ids) == [10, 11, 12, 13]
+    with pytest.raises(meshmorph.MeshmorphError):
+        meshmorph.Mesh(pts, [("tetra", np.array([[0, 1, 2, 9]]))])
+
+
+def test_the_readme_example_runs(tmp_path, monkeypatch):
+    text = open(os.path.join(ROOT, "README.md")).read()
+    block = text.split("```python\n", 1)[1].split("```", 1)[0]
+    for name in ("fixtures", "examples"):
+        os.symlink(os.path.join(ROOT, name), tmp_path / name)
+    monkeypatch.chdir(tmp_path)
+    scope = {}
+    exec(compile(block, "README.md", "exec"), scope)
+    for k in range(3):
+        m = meshmorph.read(str(tmp_path / f"plate-{k}.vtu"))
+        assert m.n_points == 25
+    assert scope["report"]["inverted"] == 0
+    assert scope["report"]["max_displacement"] == pytest.approx(0.3)
