@@ -433,6 +433,20 @@ pub(crate) fn error_text(e: &anyhow::Error) -> String {
         }
         text.push_str(&part);
     }
+    // The libraries' messages name no flag; the command's hint does.
+    for cause in e.chain() {
+        match cause.downcast_ref::<meshmorph_io::IoError>() {
+            Some(meshmorph_io::IoError::Undetected { .. }) => {
+                text.push_str(" with --from/--to (see `meshmorph formats`)");
+                break;
+            }
+            Some(meshmorph_io::IoError::UnknownFormat(_)) => {
+                text.push_str(" (see `meshmorph formats`)");
+                break;
+            }
+            _ => {}
+        }
+    }
     text
 }
 

@@ -33,9 +33,9 @@ const HEAD: usize = 4096;
 /// Errors of the registry itself (the formats' own errors pass through).
 #[derive(Debug, thiserror::Error)]
 pub enum IoError {
-    #[error("unknown format {0:?} (see `meshmorph formats`)")]
+    #[error("unknown format {0:?}")]
     UnknownFormat(String),
-    #[error("{path}: cannot tell the format from the extension or the content; name it with --from/--to")]
+    #[error("{path}: cannot tell the format from the extension or the content; name it")]
     Undetected { path: String },
     #[error(transparent)]
     Format(#[from] FormatError),

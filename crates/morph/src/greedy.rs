@@ -55,7 +55,7 @@ pub fn fit(
     rbf::check_well_posed(settings.kernel, settings.polynomial)?;
     if !(greedy.tolerance.is_finite() && greedy.tolerance >= 0.0) {
         return Err(MorphError::Input(format!(
-            "--greedy must be >= 0, not {}",
+            "the greedy tolerance must be >= 0, not {}",
             greedy.tolerance
         )));
     }
@@ -345,7 +345,7 @@ fn fit_projected<K: RadialKernel>(
     let q = frame.terms(settings.polynomial);
     if n < q {
         return Err(MorphError::IllPosed(format!(
-            "{n} source node(s) cannot fix a polynomial of {q} terms: add sources or lower --poly"
+            "{n} source node(s) cannot fix a polynomial of {q} terms: add sources or lower the polynomial (poly)"
         )));
     }
     let dmax = displacements.iter().map(|d| norm(*d)).fold(0.0, f64::max);

@@ -212,7 +212,7 @@ pub fn fit_with_rotations(
     }
     if !(theta.is_finite() && theta >= 0.0) {
         return Err(MorphError::Input(format!(
-            "--tree-tolerance must be >= 0, not {theta}"
+            "the tree tolerance must be >= 0, not {theta}"
         )));
     }
     if sources.is_empty() {
@@ -223,7 +223,7 @@ pub fn fit_with_rotations(
     if let IdwWeights::Shepard { power } = weights {
         if !(power.is_finite() && power > 0.0) {
             return Err(MorphError::Input(format!(
-                "--power must be > 0, not {power}"
+                "Shepard's power must be > 0, not {power}"
             )));
         }
     }

@@ -373,10 +373,10 @@ impl Kernel {
         let need_radius = || {
             radius
                 .filter(|r| r.is_finite() && *r > 0.0)
-                .ok_or_else(|| format!("kernel {name} needs --radius R > 0"))
+                .ok_or_else(|| format!("kernel {name} needs a support radius > 0 (radius)"))
         };
         if !(shape.is_finite() && shape > 0.0) {
-            return Err(format!("--shape must be > 0, not {shape}"));
+            return Err(format!("the shape parameter must be > 0, not {shape}"));
         }
         Ok(match name {
             "linear" => Kernel::Linear(Linear { shape }),

@@ -110,7 +110,7 @@ impl Rotations {
             "motion" => Ok(Rotations::Motion),
             "normals" => Ok(Rotations::Normals),
             _ => Err(format!(
-                "--rotations must be normals, motion or none, not {name:?}"
+                "must be normals, motion or none, not {name:?}"
             )),
         }
     }

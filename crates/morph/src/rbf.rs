@@ -55,7 +55,7 @@ impl Polynomial {
             "constant" => Ok(Polynomial::Constant),
             "linear" => Ok(Polynomial::Linear),
             _ => Err(format!(
-                "--poly must be linear, constant or none, not {name:?}"
+                "must be linear, constant or none, not {name:?}"
             )),
         }
     }
@@ -266,7 +266,7 @@ pub fn check_well_posed(kernel: Kernel, polynomial: Polynomial) -> Result<(), Mo
     match (need, polynomial.degree()) {
         (Some(n), have) if have.is_none_or(|h| h < n) && n <= 1 => {
             Err(MorphError::IllPosed(format!(
-                "the {} kernel needs at least a {} polynomial term for a unique answer (--poly {})",
+                "the {} kernel needs at least a {} polynomial term for a unique answer (poly {})",
                 kernel.name(),
                 if n == 0 { "constant" } else { "linear" },
                 if n == 0 {
@@ -298,7 +298,7 @@ pub fn fit(
     let terms = frame.terms(settings.polynomial);
     if centres.len() < terms.max(1) {
         return Err(MorphError::IllPosed(format!(
-            "{} source node(s) cannot fix a polynomial of {terms} terms: add sources or lower --poly",
+            "{} source node(s) cannot fix a polynomial of {terms} terms: add sources or lower the polynomial (poly)",
             centres.len()
         )));
     }
