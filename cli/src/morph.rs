@@ -2,7 +2,7 @@
 //! report quality before and after, write. Wiring only: the work is in
 //! meshmorph-morph and meshmorph-quality.
 
-use std::collections::{BTreeMap, HashMap};
+use std::collections::HashMap;
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -12,7 +12,7 @@ use anyhow::{anyhow, bail, Context};
 use meshmorph_core::Mesh;
 use meshmorph_io::{OutputId, Outputs, Registry};
 use meshmorph_morph::fem;
-use meshmorph_morph::{morph_mesh, BoundaryMotion, Choice, Method, MethodOptions, Motion};
+use meshmorph_morph::{morph_mesh, BoundaryMotion, Choice, Method, MethodOptions};
 use serde::Serialize;
 
 #[derive(clap::Args, Debug)]
@@ -378,107 +378,32 @@ fn motion_from_deck(
     mesh: &Mesh,
     args: &MorphArgs,
 ) -> anyhow::Result<BoundaryMotion> {
-    let mut sets: BTreeMap<u64, Vec<u64>> = BTreeMap::new();
-    for s in &deck.spcs {
-        sets.entry(s.sid)
-            .or_default()
-            .extend(s.constraints.iter().map(|c| c.grid));
-    }
-    for s in &deck.spc1s {
-        sets.entry(s.sid)
-            .or_default()
-            .extend(s.grids.iter().copied());
-    }
-    if sets.is_empty() {
-        bail!(
-            "{}: no SPC or SPC1 cards to drive the morph; give a motion spec with --motion",
-            path.display()
-        );
-    }
-    let sid = match args.spc_set {
-        Some(s) if sets.contains_key(&s) => s,
-        Some(s) => bail!(
-            "no SPC set {s} (the deck has {:?})",
-            sets.keys().collect::<Vec<_>>()
-        ),
-        None if sets.len() == 1 => *sets.keys().next().unwrap_or(&0),
-        None => bail!(
-            "the deck has SPC sets {:?}: pick one with --spc-set",
-            sets.keys().collect::<Vec<_>>()
-        ),
-    };
-    let mut displacement: HashMap<u64, [f64; 3]> = HashMap::new();
-    for s in &deck.spcds {
-        for c in &s.constraints {
-            let d = displacement.entry(c.grid).or_insert([0.0; 3]);
-            for digit in c.components.to_string().chars() {
-                if let Some(k) = digit.to_digit(10).filter(|k| (1..=3).contains(k)) {
-                    d[k as usize - 1] = c.value;
-                }
+    use meshmorph_api::ApiError;
+    use meshmorph_nastran::spc::SpcError;
+    meshmorph_api::motion_from_deck(deck, mesh, args.spc_set, args.steps.unwrap_or(1)).map_err(
+        |e| match e {
+            ApiError::Spc(SpcError::NoConstraints) => {
+                anyhow!("{}: {e}; give a motion spec with --motion", path.display())
             }
-        }
-    }
-    let ids = mesh
-        .point_ids()
-        .ok_or_else(|| anyhow!("the deck's mesh has no GRID ids"))?;
-    let index: HashMap<u64, usize> = ids.iter().enumerate().map(|(i, &id)| (id, i)).collect();
-    let mut nodes = sets.remove(&sid).unwrap_or_default();
-    nodes.sort_unstable();
-    nodes.dedup();
-    let mut prescribed = Vec::with_capacity(nodes.len());
-    for g in nodes {
-        let n = *index.get(&g).ok_or_else(|| {
-            anyhow!("SPC set {sid} names GRID {g}, which the deck does not define")
-        })?;
-        let m = match displacement.get(&g) {
-            Some(d) => Motion::Displacement(*d),
-            None => Motion::Fixed,
-        };
-        prescribed.push((n, m));
-    }
-    Ok(BoundaryMotion {
-        prescribed,
-        steps: meshmorph_morph::motion::checked_steps(args.steps.unwrap_or(1))?,
-        ..BoundaryMotion::default()
-    })
+            ApiError::Spc(SpcError::SeveralSets { .. }) => anyhow!("{e} with --spc-set"),
+            e => anyhow!("{}: {e}", path.display()),
+        },
+    )
 }
 
-/// Per mesh cell, its material from the deck (MAT1 through the cell's PSHELL or
-/// PSOLID, PSHELL's thickness), for elasticity; `None` where the deck gives none.
+/// Per mesh cell, its material from the deck (read again when the morph was not
+/// given it), for elasticity.
 fn deck_materials(
     deck: Option<&meshmorph_nastran::BulkData>,
     input: &Path,
     mesh: &Mesh,
 ) -> anyhow::Result<Vec<Option<fem::Material>>> {
-    let read;
-    let deck = match deck {
-        Some(d) => d,
+    Ok(match deck {
+        Some(d) => meshmorph_api::deck_materials(d, mesh),
         None => {
-            read = meshmorph_nastran::read_bulk_data_file(input)?;
-            &read
+            meshmorph_api::deck_materials(&meshmorph_nastran::read_bulk_data_file(input)?, mesh)
         }
-    };
-    let by_property = meshmorph_nastran::materials::property_materials(deck);
-    let Some(pids) = mesh
-        .cell_data()
-        .iter()
-        .find(|f| f.name == meshmorph_core::names::PROPERTY_ID && f.components == 1)
-    else {
-        return Ok(vec![None; mesh.cell_count()]);
-    };
-    Ok((0..mesh.cell_count())
-        .map(|c| {
-            let pid = pids.values.get_f64(c);
-            (pid >= 0.0)
-                .then(|| by_property.get(&(pid as u64)))
-                .flatten()
-                .map(|m| fem::Material {
-                    youngs_modulus: m.youngs_modulus,
-                    poisson: m.poisson,
-                    thickness: m.thickness.unwrap_or(1.0),
-                })
-        })
-        .collect())
+    })
 }
 
 /// Nastran in and out: the deck's files as read, with only the moved GRIDs'

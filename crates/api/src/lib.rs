@@ -14,7 +14,7 @@ use std::path::{Path, PathBuf};
 use meshmorph_core::{Field, Mesh};
 pub use meshmorph_io::Registry;
 use meshmorph_morph::spec::{parse_displacements, MotionSpec, Resources, SpecFile};
-use meshmorph_morph::{BoundaryMotion, Choice, MorphError, MorphReport, Progress};
+use meshmorph_morph::{BoundaryMotion, Choice, MorphError, MorphReport, Motion, Progress};
 
 /// Why a job failed.
 #[derive(Debug, thiserror::Error)]
@@ -40,6 +40,8 @@ pub enum ApiError {
     },
     #[error(transparent)]
     Morph(#[from] MorphError),
+    #[error(transparent)]
+    Spc(#[from] meshmorph_nastran::spc::SpcError),
     /// The morph ran but its result cannot be right (a source off its target, a
     /// non-finite or runaway displacement).
     #[error("the morph's result cannot be right: {}", problems.join("; "))]
@@ -178,4 +180,55 @@ pub fn morph(
         max_displacement,
         final_source_error,
     })
+}
+
+/// The motion a deck states (see [`meshmorph_nastran::spc`]): SPC set `sid`'s
+/// nodes (the only set when `None`) on the mesh read from that deck, moved by
+/// their SPCD or fixed, in `steps` increments.
+pub fn motion_from_deck(
+    deck: &meshmorph_nastran::BulkData,
+    mesh: &Mesh,
+    sid: Option<u64>,
+    steps: usize,
+) -> Result<BoundaryMotion, ApiError> {
+    let spc = meshmorph_nastran::spc::spc_motion(deck, sid)?;
+    let ids = mesh
+        .point_ids()
+        .ok_or_else(|| MorphError::Input("the deck's mesh has no GRID ids".into()))?;
+    let index: std::collections::HashMap<u64, usize> =
+        ids.iter().enumerate().map(|(i, &id)| (id, i)).collect();
+    let mut prescribed = Vec::with_capacity(spc.nodes.len());
+    for (g, d) in spc.nodes {
+        let n = *index.get(&g).ok_or_else(|| {
+            MorphError::Input(format!(
+                "SPC set {} names GRID {g}, which the deck does not define",
+                spc.sid
+            ))
+        })?;
+        prescribed.push((n, d.map_or(Motion::Fixed, Motion::Displacement)));
+    }
+    Ok(BoundaryMotion {
+        prescribed,
+        steps: meshmorph_morph::motion::checked_steps(steps)?,
+        ..BoundaryMotion::default()
+    })
+}
+
+/// Per cell, its material from the deck for elasticity (MAT1 through the cell's
+/// PSHELL or PSOLID; a shell's thickness, 1 for solids); `None` where the deck
+/// gives none.
+pub fn deck_materials(
+    deck: &meshmorph_nastran::BulkData,
+    mesh: &Mesh,
+) -> Vec<Option<meshmorph_morph::fem::Material>> {
+    meshmorph_nastran::materials::cell_materials(deck, mesh)
+        .into_iter()
+        .map(|m| {
+            m.map(|m| meshmorph_morph::fem::Material {
+                youngs_modulus: m.youngs_modulus,
+                poisson: m.poisson,
+                thickness: m.thickness.unwrap_or(1.0),
+            })
+        })
+        .collect()
 }

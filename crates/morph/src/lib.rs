@@ -109,9 +109,7 @@ impl Rotations {
             "none" => Ok(Rotations::None),
             "motion" => Ok(Rotations::Motion),
             "normals" => Ok(Rotations::Normals),
-            _ => Err(format!(
-                "must be normals, motion or none, not {name:?}"
-            )),
+            _ => Err(format!("must be normals, motion or none, not {name:?}")),
         }
     }
 

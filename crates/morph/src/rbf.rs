@@ -54,9 +54,7 @@ impl Polynomial {
             "none" => Ok(Polynomial::None),
             "constant" => Ok(Polynomial::Constant),
             "linear" => Ok(Polynomial::Linear),
-            _ => Err(format!(
-                "must be linear, constant or none, not {name:?}"
-            )),
+            _ => Err(format!("must be linear, constant or none, not {name:?}")),
         }
     }
 

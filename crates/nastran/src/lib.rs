@@ -34,6 +34,7 @@ pub mod model;
 pub mod patch;
 pub mod properties;
 pub mod reader;
+pub mod spc;
 pub mod value;
 pub mod writer;
 

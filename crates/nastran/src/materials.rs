@@ -63,6 +63,30 @@ pub fn property_materials(model: &BulkData) -> HashMap<u64, ElementMaterial> {
     out
 }
 
+/// Per cell of `mesh` (read from the deck), its material through the cell's
+/// `property_id`; `None` where the deck gives none (or the mesh has no PIDs).
+pub fn cell_materials(
+    model: &BulkData,
+    mesh: &meshmorph_core::Mesh,
+) -> Vec<Option<ElementMaterial>> {
+    let by_property = property_materials(model);
+    let Some(pids) = mesh
+        .cell_data()
+        .iter()
+        .find(|f| f.name == meshmorph_core::names::PROPERTY_ID && f.components == 1)
+    else {
+        return vec![None; mesh.cell_count()];
+    };
+    (0..mesh.cell_count())
+        .map(|c| {
+            let pid = pids.values.get_f64(c);
+            (pid >= 0.0)
+                .then(|| by_property.get(&(pid as u64)).cloned())
+                .flatten()
+        })
+        .collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
