@@ -30,6 +30,7 @@ from ._meshmorph import (
 
 __all__ = [
     "FormatError", "Mesh", "MeshmorphError", "MorphError", "OptionError", "cell_types",
+    "register_meshio",
     "from_meshio", "from_pyvista", "measures", "methods", "morph", "quality", "read",
     "to_meshio", "to_pyvista",
 ]
@@ -169,6 +170,46 @@ def to_pyvista(mesh):
     for k, v in mesh.cell_data.items():
         grid.cell_data[k] = v
     return grid
+
+
+# The formats meshio reads through meshmorph after `register_meshio()`: Nastran
+# (meshio's own reader keeps no CORD systems, INCLUDEs or continuations of every
+# kind) and Fluent (which meshio does not read). Gmsh's `.msh` stays meshio's.
+_MESHIO_FORMATS = {
+    "nastran": [".bdf", ".nas", ".dat", ".fem", ".blk", ".bulk", ".pch"],
+    "fluent": [".cas"],
+}
+
+
+def register_meshio(formats=("nastran", "fluent")):
+    """Let `meshio.read` and `meshio.write` use meshmorph's readers and writers
+    for `formats` (by extension): one call, then `meshio.read("deck.bdf")` and
+    `meshio.read("case.cas")` read as meshmorph does. Returns the format names
+    registered with meshio (`meshmorph-nastran`, ...)."""
+    import meshio
+    names = []
+    for f in formats:
+        if f not in _MESHIO_FORMATS:
+            raise MeshmorphError(f"{f!r} is not one of {sorted(_MESHIO_FORMATS)}")
+        name = f"meshmorph-{f}"
+
+        def reader(path, _f=f):
+            return to_meshio(read(path, format=_f))
+
+        def writer(path, mesh, _f=f, **options):
+            from_meshio(mesh).write(path, format=_f, **options)
+
+        meshio.register_format(name, _MESHIO_FORMATS[f], reader, {name: writer})
+        # register_format appends: meshio would still try its own Nastran reader
+        # first (and read a deck's CORD2C points as if Cartesian). Put ours first.
+        from meshio import _helpers
+        for ext in _MESHIO_FORMATS[f]:
+            kinds = _helpers.extension_to_filetypes.setdefault(ext, [])
+            if name in kinds:
+                kinds.remove(name)
+            kinds.insert(0, name)
+        names.append(name)
+    return names
 
 
 _VTK_IDS = {

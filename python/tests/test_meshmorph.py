@@ -168,3 +168,25 @@ def test_the_readme_example_runs(tmp_path, monkeypatch):
         assert m.n_points == 25
     assert scope["report"]["inverted"] == 0
     assert scope["report"]["max_displacement"] == pytest.approx(0.3)
+
+
+def test_meshio_reads_decks_and_cases_through_meshmorph(tmp_path):
+    meshio = pytest.importorskip("meshio")
+    assert meshmorph.register_meshio() == ["meshmorph-nastran", "meshmorph-fluent"]
+    ours = meshmorph.read(DECK)
+    m = meshio.read(DECK)
+    # GRID 13 is in a cylindrical system: meshmorph's point, not the raw fields
+    # meshio's own reader would give.
+    np.testing.assert_array_equal(m.points, ours.points)
+    assert m.points[12].tolist() != [1.0, 90.0, 2.0]
+    assert [b.type for b in m.cells] == [t for t, _ in ours.cells]
+    # Fluent, which meshio has no reader of: a case meshmorph writes, read by meshio.
+    case = tmp_path / "block.cas"
+    meshmorph.read(BLOCK).write(str(case))
+    m = meshio.read(case)
+    assert sum(len(b.data) for b in m.cells if b.type == "tetra") == 3441
+    # And meshio writes a deck through meshmorph.
+    out = tmp_path / "out.bdf"
+    meshio.write(out, meshio.read(DECK))
+    # Small fields: 8 characters a coordinate.
+    np.testing.assert_allclose(meshmorph.read(str(out)).points, ours.points, rtol=0, atol=1e-12)
