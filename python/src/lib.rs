@@ -13,7 +13,7 @@ use std::path::PathBuf;
 use meshmorph_core::{CellBlock, CellType, Field, FieldValues, FormatOptions, MeshParts};
 use meshmorph_morph::{BoundaryMotion, Choice, MethodOptions, Motion};
 use numpy::ndarray::Array2;
-use numpy::{IntoPyArray, PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray2};
+use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray2};
 use pyo3::exceptions::PyException;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
@@ -115,24 +115,37 @@ struct PyMesh {
 fn array_of(py: Python<'_>, field: &Field) -> PyResult<Py<PyAny>> {
     let n = field.entities();
     let c = field.components.max(1);
-    Ok(match &field.values {
-        FieldValues::F64(v) => {
-            let a = v.clone().into_pyarray(py);
-            if c == 1 {
-                a.into_any().unbind()
-            } else {
-                a.reshape([n, c])?.into_any().unbind()
-            }
-        }
-        FieldValues::I64(v) => {
-            let a = v.clone().into_pyarray(py);
-            if c == 1 {
-                a.into_any().unbind()
-            } else {
-                a.reshape([n, c])?.into_any().unbind()
-            }
-        }
+    let a = match &field.values {
+        FieldValues::F64(v) => v.clone().into_pyarray(py).into_any(),
+        FieldValues::I64(v) => v.clone().into_pyarray(py).into_any(),
+    };
+    Ok(if c == 1 {
+        a.unbind()
+    } else {
+        a.call_method1("reshape", ((n, c),))?.unbind()
     })
+}
+
+/// Arrays by name, as numpy arrays.
+fn fields_dict<'py>(py: Python<'py>, fields: &[Field]) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    for f in fields {
+        d.set_item(&f.name, array_of(py, f)?)?;
+    }
+    Ok(d)
+}
+
+/// Named index sets, as int64 arrays.
+fn sets_dict<'py>(
+    py: Python<'py>,
+    sets: &std::collections::BTreeMap<String, Vec<usize>>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    for (k, v) in sets {
+        let v: Vec<i64> = v.iter().map(|&i| i as i64).collect();
+        d.set_item(k, v.into_pyarray(py))?;
+    }
+    Ok(d)
 }
 
 /// A numpy array (1D, or 2D with components) as a field.
@@ -293,43 +306,25 @@ impl PyMesh {
     /// Point arrays by name: (n,) or (n, components).
     #[getter]
     fn point_data<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        let d = PyDict::new(py);
-        for f in self.inner.point_data() {
-            d.set_item(&f.name, array_of(py, f)?)?;
-        }
-        Ok(d)
+        fields_dict(py, self.inner.point_data())
     }
 
     /// Cell arrays by name, over all cells in block order.
     #[getter]
     fn cell_data<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        let d = PyDict::new(py);
-        for f in self.inner.cell_data() {
-            d.set_item(&f.name, array_of(py, f)?)?;
-        }
-        Ok(d)
+        fields_dict(py, self.inner.cell_data())
     }
 
     /// Named sets of point indices.
     #[getter]
     fn point_sets<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        let d = PyDict::new(py);
-        for (k, v) in self.inner.point_sets() {
-            let v: Vec<i64> = v.iter().map(|&i| i as i64).collect();
-            d.set_item(k, v.into_pyarray(py))?;
-        }
-        Ok(d)
+        sets_dict(py, self.inner.point_sets())
     }
 
     /// Named sets of cell indices (over all cells in block order).
     #[getter]
     fn cell_sets<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        let d = PyDict::new(py);
-        for (k, v) in self.inner.cell_sets() {
-            let v: Vec<i64> = v.iter().map(|&i| i as i64).collect();
-            d.set_item(k, v.into_pyarray(py))?;
-        }
-        Ok(d)
+        sets_dict(py, self.inner.cell_sets())
     }
 
     /// The points' ids (a deck's GRID ids), or None.

@@ -1,0 +1,96 @@
+#!/usr/bin/env python3
+"""Python package benchmark: `meshmorph.read` of a 1,026,895-tetrahedron VTU (with
+its points and cells handed to numpy) against `meshmorph info` on the same file
+(the whole command) and against `meshio.read`, in the same run.
+
+The package is built as a release wheel (maturin) into target/bench-venv, beside
+numpy and meshio at the oracle venv's versions, so the debug build the tests use
+does not count. Medians of --repeat runs; each Python read in a fresh interpreter,
+timed inside it (interpreter start and imports left out).
+
+  scripts/bench_python.py [--repeat 3]
+
+Run from the repository root after `cargo build --release`. Uses the oracle venv
+for maturin and pyvista (which writes the input).
+"""
+import argparse
+import os
+import statistics
+import subprocess
+import time
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+ORACLE = os.environ.get("MESHMORPH_ORACLE_PYTHON", os.path.join(ROOT, ".venv/bin/python"))
+BIN = os.path.join(ROOT, "target/release/meshmorph")
+DATA = os.path.join(ROOT, "target/bench-data")
+VENV = os.path.join(ROOT, "target/bench-venv")
+PY = os.path.join(VENV, "bin/python")
+
+
+def setup():
+    os.makedirs(DATA, exist_ok=True)
+    tets = os.path.join(DATA, "tet1m.vtu")
+    if not os.path.exists(tets):
+        subprocess.run([ORACLE, "-c", f"""
+import pyvista as pv
+g = pv.ImageData(dimensions=(60, 60, 60)).triangulate()
+g = g.cast_to_unstructured_grid() if not isinstance(g, pv.UnstructuredGrid) else g
+g.save({tets!r})
+print(g.n_cells, "tetrahedra")
+"""], check=True)
+    wheels = os.path.join(ROOT, "target/wheels")
+    subprocess.run([os.path.join(os.path.dirname(ORACLE), "maturin"), "build", "--release",
+                    "--locked", "-q", "-m", os.path.join(ROOT, "python/Cargo.toml"), "-o", wheels],
+                   check=True)
+    if not os.path.exists(PY):
+        subprocess.run([ORACLE, "-m", "venv", VENV], check=True)
+        subprocess.run([PY, "-m", "pip", "install", "-q", "numpy==1.26.4", "meshio==5.3.5"],
+                       check=True)
+    wheel = sorted(os.path.join(wheels, w) for w in os.listdir(wheels) if w.endswith(".whl"))[-1]
+    subprocess.run([PY, "-m", "pip", "install", "-q", "--force-reinstall", "--no-deps", wheel],
+                   check=True)
+    return tets
+
+
+def inner(code, repeat):
+    times = []
+    for _ in range(repeat):
+        r = subprocess.run([PY, "-c", code], check=True, capture_output=True, text=True,
+                           cwd="/")
+        times.append(float(r.stdout.strip().splitlines()[-1]))
+    return statistics.median(times)
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--repeat", type=int, default=3)
+    a = ap.parse_args()
+    tets = setup()
+    info = []
+    for _ in range(a.repeat):
+        t = time.perf_counter()
+        subprocess.run([BIN, "info", tets], check=True, capture_output=True)
+        info.append(time.perf_counter() - t)
+    info = statistics.median(info)
+    ours = inner(f"""
+import time, meshmorph
+t = time.perf_counter()
+m = meshmorph.read({tets!r})
+points, cells = m.points, m.cells
+assert cells[0][1].shape[1] == 4
+print(time.perf_counter() - t)
+""", a.repeat)
+    theirs = inner(f"""
+import time, meshio
+t = time.perf_counter()
+m = meshio.read({tets!r})
+print(time.perf_counter() - t)
+""", a.repeat)
+    print(f"{'reading tet1m.vtu':<36} {'s':>7}")
+    print(f"{'meshmorph info (whole command)':<36} {info:>7.3f}")
+    print(f"{'meshmorph.read + numpy arrays':<36} {ours:>7.3f}  {ours / info:.2f}x info")
+    print(f"{'meshio.read':<36} {theirs:>7.3f}  {theirs / ours:.2f}x meshmorph.read")
+
+
+if __name__ == "__main__":
+    main()
