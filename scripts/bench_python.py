@@ -1,7 +1,9 @@
 #!/usr/bin/env python3
 """Python package benchmark: `meshmorph.read` of a 1,026,895-tetrahedron VTU (with
 its points and cells handed to numpy) against `meshmorph info` on the same file
-(the whole command) and against `meshio.read`, in the same run.
+(the whole command) and against `meshio.read`, in the same run: the file as
+pyvista writes it (appended raw binary) and as meshmorph writes it by default
+(inline base64).
 
 The package is built as a release wheel (maturin) into target/bench-venv, beside
 numpy and meshio at the oracle venv's versions, so the debug build the tests use
@@ -49,7 +51,11 @@ print(g.n_cells, "tetrahedra")
     wheel = sorted(os.path.join(wheels, w) for w in os.listdir(wheels) if w.endswith(".whl"))[-1]
     subprocess.run([PY, "-m", "pip", "install", "-q", "--force-reinstall", "--no-deps", wheel],
                    check=True)
-    return tets
+    inline = os.path.join(DATA, "tet1m_base64.vtu")
+    if not os.path.exists(inline):
+        subprocess.run([BIN, "--quiet", "convert", tets, inline, "-O", "encoding=base64"],
+                       check=True)
+    return [tets, inline]
 
 
 def inner(code, repeat):
@@ -65,14 +71,16 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--repeat", type=int, default=3)
     a = ap.parse_args()
-    tets = setup()
-    info = []
-    for _ in range(a.repeat):
-        t = time.perf_counter()
-        subprocess.run([BIN, "info", tets], check=True, capture_output=True)
-        info.append(time.perf_counter() - t)
-    info = statistics.median(info)
-    ours = inner(f"""
+    print(f"{'file':<22} {'meshmorph info s':>17} {'meshmorph.read s':>17} {'meshio.read s':>14}"
+          f" {'read / info':>12} {'meshio / read':>14}")
+    for tets in setup():
+        info = []
+        for _ in range(a.repeat):
+            t = time.perf_counter()
+            subprocess.run([BIN, "info", tets], check=True, capture_output=True)
+            info.append(time.perf_counter() - t)
+        info = statistics.median(info)
+        ours = inner(f"""
 import time, meshmorph
 t = time.perf_counter()
 m = meshmorph.read({tets!r})
@@ -80,17 +88,14 @@ points, cells = m.points, m.cells
 assert cells[0][1].shape[1] == 4
 print(time.perf_counter() - t)
 """, a.repeat)
-    theirs = inner(f"""
+        theirs = inner(f"""
 import time, meshio
 t = time.perf_counter()
 m = meshio.read({tets!r})
 print(time.perf_counter() - t)
 """, a.repeat)
-    print(f"{'reading tet1m.vtu':<36} {'s':>7}")
-    print(f"{'meshmorph info (whole command)':<36} {info:>7.3f}")
-    print(f"{'meshmorph.read + numpy arrays':<36} {ours:>7.3f}  {ours / info:.2f}x info")
-    print(f"{'meshio.read':<36} {theirs:>7.3f}  {theirs / ours:.2f}x meshmorph.read")
-
+        print(f"{os.path.basename(tets):<22} {info:>17.3f} {ours:>17.3f} {theirs:>14.3f}"
+              f" {ours / info:>12.2f} {theirs / ours:>14.2f}")
 
 if __name__ == "__main__":
     main()
