@@ -18,6 +18,7 @@ from ._meshmorph import (
     FormatError,
     Mesh,
     MeshmorphError,
+    Morpher,
     MorphError,
     OptionError,
     _morph,
@@ -29,7 +30,7 @@ from ._meshmorph import (
 )
 
 __all__ = [
-    "FormatError", "Mesh", "MeshmorphError", "MorphError", "OptionError", "cell_types",
+    "FormatError", "Mesh", "MeshmorphError", "Morpher", "MorphError", "OptionError", "cell_types",
     "register_meshio",
     "from_meshio", "from_pyvista", "measures", "methods", "morph", "quality", "read",
     "to_meshio", "to_pyvista",

@@ -481,11 +481,7 @@ fn method_options(kwargs: Option<&Bound<'_, PyDict>>) -> PyResult<MethodOptions>
     for (k, v) in kw.iter() {
         let key: String = k.extract()?;
         let text = python_text(&v)?;
-        o.set(&key, &text).map_err(|e| {
-            let err = OptionError::new_err(e.to_string());
-            let _ = err.value(kw.py()).setattr("option", e.option);
-            err
-        })?;
+        o.set(&key, &text).map_err(|e| option_error(kw.py(), &e))?;
     }
     Ok(o)
 }
@@ -561,11 +557,8 @@ fn _morph(
                 "give the motion as a spec (a path or a dict), or as sources with displacements",
             )),
         };
-    let choice = Choice::new(&method, &options, m.dimension() as usize).map_err(|e| {
-        let err = OptionError::new_err(e.to_string());
-        let _ = err.value(py).setattr("option", e.option);
-        err
-    })?;
+    let choice =
+        Choice::new(&method, &options, m.dimension() as usize).map_err(|e| option_error(py, &e))?;
     let morphed = py
         .detach(|| meshmorph_api::morph(m, &choice, &motion, &|_| {}))
         .map_err(|e| api_error(py, e))?;
@@ -589,6 +582,91 @@ fn _morph(
     ))
 }
 
+/// Morpher(mesh, sources, method="rbf", **options): an RBF morph of `mesh` from
+/// fixed `sources` (point indices), fitted once; `morph(displacements)` moves
+/// the mesh for each new `(len(sources), 3)` array of the sources' displacements
+/// at the cost of one solve (the same answer as `meshmorph.morph` of them).
+#[pyclass(module = "meshmorph", name = "Morpher", frozen)]
+struct PyMorpher {
+    mesh: meshmorph_core::Mesh,
+    morpher: meshmorph_morph::morpher::Morpher,
+}
+
+#[pymethods]
+impl PyMorpher {
+    #[new]
+    #[pyo3(signature = (mesh, sources, method="rbf".to_string(), **options))]
+    fn new(
+        py: Python<'_>,
+        mesh: &PyMesh,
+        sources: Vec<usize>,
+        method: String,
+        options: Option<&Bound<'_, PyDict>>,
+    ) -> PyResult<Self> {
+        let options = method_options(options)?;
+        let choice = Choice::new(&method, &options, mesh.inner.dimension() as usize)
+            .map_err(|e| option_error(py, &e))?;
+        let settings = match choice {
+            Choice::Meshless(meshmorph_morph::Method::Rbf {
+                settings,
+                greedy: None,
+            }) => settings,
+            _ => {
+                return Err(MorphError::new_err(
+                    "a Morpher keeps an RBF system with a global kernel factored: \
+                     method=\"rbf\" without greedy; other methods through morph()",
+                ))
+            }
+        };
+        let points = mesh.inner.points().to_vec();
+        let morpher = py
+            .detach(|| meshmorph_morph::morpher::Morpher::new(&points, sources, &settings))
+            .map_err(|e| MorphError::new_err(e.to_string()))?;
+        Ok(PyMorpher {
+            mesh: mesh.inner.clone(),
+            morpher,
+        })
+    }
+
+    /// The mesh moved by `displacements` of the sources, with its `displacement`
+    /// point array.
+    fn morph(&self, py: Python<'_>, displacements: PyReadonlyArray2<'_, f64>) -> PyResult<PyMesh> {
+        let d = displacements.as_array();
+        let k = self.morpher.sources().len();
+        if d.nrows() != k || d.ncols() != 3 {
+            return Err(MorphError::new_err(format!(
+                "{k} sources but displacements of shape ({}, {})",
+                d.nrows(),
+                d.ncols()
+            )));
+        }
+        let d: Vec<[f64; 3]> = d.rows().into_iter().map(|r| [r[0], r[1], r[2]]).collect();
+        let mesh = py
+            .detach(|| -> Result<meshmorph_core::Mesh, String> {
+                let points = self.morpher.morph(&d).map_err(|e| e.to_string())?;
+                let original = self.mesh.points();
+                let shift: Vec<f64> = points
+                    .iter()
+                    .zip(original)
+                    .flat_map(|(p, q)| [p[0] - q[0], p[1] - q[1], p[2] - q[2]])
+                    .collect();
+                let mut m = self.mesh.clone();
+                m.set_points(points).map_err(|e| e.to_string())?;
+                m.set_point_field(Field::f64("displacement", 3, shift))
+                    .map_err(|e| e.to_string())?;
+                Ok(m)
+            })
+            .map_err(MorphError::new_err)?;
+        Ok(PyMesh { inner: mesh })
+    }
+}
+
+fn option_error(py: Python<'_>, e: &meshmorph_morph::OptionError) -> PyErr {
+    let err = OptionError::new_err(e.to_string());
+    let _ = err.value(py).setattr("option", e.option);
+    err
+}
+
 /// A motion spec given as JSON (a Python dict) as the TOML text the spec parser
 /// reads, so both spellings go through one parser and its checks.
 fn json_to_toml(json: &str) -> Result<String, String> {
@@ -600,6 +678,7 @@ fn json_to_toml(json: &str) -> Result<String, String> {
 fn _meshmorph(m: &Bound<'_, PyModule>) -> PyResult<()> {
     let py = m.py();
     m.add_class::<PyMesh>()?;
+    m.add_class::<PyMorpher>()?;
     m.add_function(wrap_pyfunction!(read, m)?)?;
     m.add_function(wrap_pyfunction!(quality, m)?)?;
     m.add_function(wrap_pyfunction!(measures, m)?)?;

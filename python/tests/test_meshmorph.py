@@ -190,3 +190,23 @@ def test_meshio_reads_decks_and_cases_through_meshmorph(tmp_path):
     meshio.write(out, meshio.read(DECK))
     # Small fields: 8 characters a coordinate.
     np.testing.assert_allclose(meshmorph.read(str(out)).points, ours.points, rtol=0, atol=1e-12)
+
+
+def test_a_morpher_reevaluation_equals_a_fresh_morph():
+    plate = meshmorph.read(PLATE)
+    sources = boundary_nodes(plate)
+    hole = np.linalg.norm(plate.points[sources, :2] - 0.5, axis=1) < 0.3
+    assert 0 < hole.sum() < len(sources)
+    morpher = meshmorph.Morpher(plate, sources, kernel="tps")
+    for k, shift in enumerate([0.02, 0.05, -0.03]):
+        d = np.zeros((len(sources), 3))
+        d[hole, 0] = shift
+        d[hole, 1] = 0.5 * shift * k
+        again = morpher.morph(d)
+        fresh, _ = meshmorph.morph(plate, sources=sources, displacements=d, kernel="tps")
+        np.testing.assert_allclose(again.points, fresh.points, rtol=0, atol=1e-12)
+        np.testing.assert_allclose(again.point_data["displacement"][sources], d, atol=0)
+    with pytest.raises(meshmorph.MorphError):
+        meshmorph.Morpher(plate, sources, method="idw")
+    with pytest.raises(meshmorph.MorphError):
+        morpher.morph(np.zeros((3, 3)))

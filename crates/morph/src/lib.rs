@@ -34,6 +34,7 @@ pub mod graph;
 pub mod greedy;
 pub mod idw;
 pub mod kernel;
+pub mod morpher;
 pub mod motion;
 pub mod msa;
 mod quaternion;

@@ -1002,3 +1002,120 @@ mod tests {
         }
     }
 }
+
+/// An RBF system on fixed centres, factored once (the saddle matrix
+/// `[K P; P^T 0]` by Bunch-Kaufman, as [`fit`] solves it): each [`FactoredRbf::fit`]
+/// of new displacements costs one solve, not a factorisation. The optimisation
+/// loop's case: the same sources, displacements changing.
+pub struct FactoredRbf {
+    settings: RbfSettings,
+    centres: Vec<[f64; 3]>,
+    frame: PolyFrame,
+    terms: usize,
+    matrix: Mat<f64>,
+    factor: faer::linalg::solvers::Lblt<f64>,
+}
+
+impl FactoredRbf {
+    /// Factor the system of `settings` on `centres` (global kernels: a compact
+    /// kernel's sparse system is refactored by [`fit`] each time).
+    pub fn new(settings: &RbfSettings, centres: &[[f64; 3]]) -> Result<FactoredRbf, MorphError> {
+        check_well_posed(settings.kernel, settings.polynomial)?;
+        if settings.kernel.is_compact() {
+            return Err(MorphError::Input(
+                "a compact kernel's system is not kept factored: fit it each time".into(),
+            ));
+        }
+        let frame = PolyFrame::of(centres, settings.dimension);
+        let terms = frame.terms(settings.polynomial);
+        if centres.len() < terms.max(1) {
+            return Err(MorphError::IllPosed(format!(
+                "{} source node(s) cannot fix a polynomial of {terms} terms",
+                centres.len()
+            )));
+        }
+        let m = with_kernel!(settings.kernel, k => kernel_matrix(k, centres));
+        let n = centres.len();
+        let p = p_matrix(centres, frame, terms);
+        let matrix = Mat::<f64>::from_fn(n + terms, n + terms, |i, j| match (i < n, j < n) {
+            (true, true) => m[(i, j)],
+            (true, false) => p[(i, j - n)],
+            (false, true) => p[(j, i - n)],
+            (false, false) => 0.0,
+        });
+        let factor = matrix.lblt(Side::Lower);
+        Ok(FactoredRbf {
+            settings: *settings,
+            centres: centres.to_vec(),
+            frame,
+            terms,
+            matrix,
+            factor,
+        })
+    }
+
+    /// The interpolant of `displacements` at the centres, checked as [`fit`]
+    /// checks it (finite weights, a small residual).
+    pub fn fit(&self, displacements: &[[f64; 3]]) -> Result<RbfInterpolant, MorphError> {
+        let n = self.centres.len();
+        if displacements.len() != n {
+            return Err(MorphError::Input(format!(
+                "{n} centres but {} displacements",
+                displacements.len()
+            )));
+        }
+        let b = rhs(displacements, self.terms);
+        let x = self.factor.solve(&b);
+        check_finite(&x)?;
+        let r = &self.matrix * &x - &b;
+        let scale_b = b.norm_max().max(f64::MIN_POSITIVE);
+        if r.norm_max() > 1e-6 * scale_b.max(1.0) {
+            return Err(MorphError::Singular(format!(
+                "the RBF system is singular (residual {:.1e})",
+                r.norm_max()
+            )));
+        }
+        Ok(assemble(
+            &self.settings,
+            &self.centres,
+            split(&x, n, self.terms),
+            self.frame,
+        ))
+    }
+}
+
+#[cfg(test)]
+mod factored_tests {
+    use super::*;
+
+    #[test]
+    fn a_factored_fit_equals_a_fresh_one() {
+        let centres: Vec<[f64; 3]> = (0..40)
+            .map(|i| {
+                let t = i as f64 * 0.37;
+                [t.cos() * (1.0 + 0.1 * t), t.sin(), (0.3 * t).sin()]
+            })
+            .collect();
+        let settings = RbfSettings {
+            kernel: Kernel::from_name("tps", 1.0, None).expect("kernel"),
+            polynomial: Polynomial::Linear,
+            dimension: 3,
+        };
+        let factored = FactoredRbf::new(&settings, &centres).expect("factor");
+        let probe = [[0.1, 0.2, 0.3], [1.5, -0.5, 0.2]];
+        for k in 0..3 {
+            let d: Vec<[f64; 3]> = centres
+                .iter()
+                .map(|c| [0.01 * k as f64 * c[1], 0.02 * c[0], -0.005 * k as f64])
+                .collect();
+            let fresh = fit(&settings, &centres, &d).expect("fit");
+            let again = factored.fit(&d).expect("factored fit");
+            for p in &probe {
+                let (a, b) = (fresh.eval_one(p), again.eval_one(p));
+                for j in 0..3 {
+                    assert!((a[j] - b[j]).abs() < 1e-12, "{a:?} vs {b:?}");
+                }
+            }
+        }
+    }
+}
