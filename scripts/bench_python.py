@@ -70,6 +70,7 @@ def inner(code, repeat):
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--evals", type=int, default=20)
     a = ap.parse_args()
     print(f"{'file':<22} {'meshmorph info s':>17} {'meshmorph.read s':>17} {'meshio.read s':>14}"
           f" {'read / info':>12} {'meshio / read':>14}")
@@ -96,6 +97,48 @@ print(time.perf_counter() - t)
 """, a.repeat)
         print(f"{os.path.basename(tets):<22} {info:>17.3f} {ours:>17.3f} {theirs:>14.3f}"
               f" {ours / info:>12.2f} {theirs / ours:>14.2f}")
+    morpher(a.evals)
+
+
+def morpher(evals):
+    """`evals` re-evaluations of one Morpher against `evals` fresh morphs: a 20^3
+    lattice of hexahedra (8,000 points), its 2,168 boundary nodes the sources, their
+    displacements changing each time."""
+    grid = os.path.join(DATA, "lattice20.vtu")
+    if not os.path.exists(grid):
+        subprocess.run([ORACLE, "-c", f"""
+import pyvista as pv
+pv.ImageData(dimensions=(20, 20, 20)).cast_to_unstructured_grid().save({grid!r})
+"""], check=True)
+    code = f"""
+import time, numpy as np, meshmorph
+m = meshmorph.read({grid!r})
+p = m.points
+lo, hi = p.min(axis=0), p.max(axis=0)
+sources = np.flatnonzero(((p == lo) | (p == hi)).any(axis=1))
+def d(k):
+    out = np.zeros((len(sources), 3))
+    out[:, 2] = 0.1 * np.sin(p[sources, 0] * 0.3 + k)
+    return out
+t = time.perf_counter()
+mo = meshmorph.Morpher(m, sources)
+fit = time.perf_counter() - t
+for k in range({evals}):
+    a = mo.morph(d(k))
+again = time.perf_counter() - t
+t = time.perf_counter()
+for k in range({evals}):
+    b, _ = meshmorph.morph(m, sources=sources, displacements=d(k))
+fresh = time.perf_counter() - t
+assert np.abs(a.points - b.points).max() < 1e-10
+print(len(sources), fit, again, fresh)
+"""
+    r = subprocess.run([PY, "-c", code], check=True, capture_output=True, text=True, cwd="/")
+    n, fit, again, fresh = r.stdout.split()
+    print(f"Morpher, {n} sources, {evals} evaluations: {float(again):.2f} s "
+          f"(of which the fit {float(fit):.2f} s) against {evals} fresh morphs "
+          f"{float(fresh):.2f} s: {float(fresh) / float(again):.1f}x")
+
 
 if __name__ == "__main__":
     main()
