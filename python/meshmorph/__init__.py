@@ -185,7 +185,9 @@ _MESHIO_FORMATS = {
 def register_meshio(formats=("nastran", "fluent")):
     """Let `meshio.read` and `meshio.write` use meshmorph's readers and writers
     for `formats` (by extension): one call, then `meshio.read("deck.bdf")` and
-    `meshio.read("case.cas")` read as meshmorph does. Returns the format names
+    `meshio.read("case.cas")` read as meshmorph does. pyvista, which has no Nastran
+    reader and hands such files to meshio, then reads decks through meshmorph too
+    (`.cas` stays VTK's own Fluent reader in pyvista). Returns the format names
     registered with meshio (`meshmorph-nastran`, ...)."""
     import meshio
     names = []

@@ -210,3 +210,15 @@ def test_a_morpher_reevaluation_equals_a_fresh_morph():
         meshmorph.Morpher(plate, sources, method="idw")
     with pytest.raises(meshmorph.MorphError):
         morpher.morph(np.zeros((3, 3)))
+
+
+def test_pyvista_reads_decks_through_meshmorph_once_registered():
+    pv = pytest.importorskip("pyvista")
+    pytest.importorskip("meshio")
+    meshmorph.register_meshio()
+    # pyvista has no Nastran reader of its own and falls back to meshio, which now
+    # reads through meshmorph: GRID 13's cylindrical coordinates are converted.
+    grid = pv.read(DECK)
+    ours = meshmorph.read(DECK)
+    np.testing.assert_array_equal(np.asarray(grid.points), ours.points)
+    assert grid.n_cells == ours.n_cells
