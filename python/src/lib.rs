@@ -3,7 +3,8 @@
 //! (`python/meshmorph/__init__.py`) wraps it with the conversions to and from
 //! meshio and pyvista.
 //!
-//! Work runs with the interpreter detached (other Python threads go on); errors are
+//! Work runs with the interpreter detached (other Python threads go on), a morph on a
+//! thread of its own so that Ctrl-C returns at once (`interruptible`); errors are
 //! exceptions of the package's own classes, a file's error with its path (and line
 //! where the reader knows it).
 
@@ -85,6 +86,41 @@ fn api_error(py: Python<'_>, e: meshmorph_api::ApiError) -> PyErr {
             err
         }
         _ => MorphError::new_err(e.to_string()),
+    }
+}
+
+/// Run `work` on a thread of its own while this one waits with the interpreter
+/// detached, looking at Python's signals every 50 ms: Ctrl-C raises
+/// `KeyboardInterrupt` at once. The abandoned work runs to its end on its thread
+/// (the morphs have no cancel point) and its result is dropped.
+fn interruptible<T: Send + 'static>(
+    py: Python<'_>,
+    work: impl FnOnce() -> T + Send + 'static,
+) -> PyResult<T> {
+    use std::sync::mpsc::{channel, RecvTimeoutError};
+    let (tx, rx) = channel();
+    std::thread::Builder::new()
+        .name("meshmorph-work".into())
+        .spawn(move || {
+            let _ = tx.send(work());
+        })
+        .map_err(|e| MeshmorphError::new_err(format!("cannot start the work: {e}")))?;
+    let mut rx = rx;
+    loop {
+        // The receiver goes into the detached wait and comes back (it is Send, not
+        // Sync).
+        let (got, back) = py.detach(move || {
+            let got = rx.recv_timeout(std::time::Duration::from_millis(50));
+            (got, rx)
+        });
+        rx = back;
+        match got {
+            Ok(value) => return Ok(value),
+            Err(RecvTimeoutError::Timeout) => py.check_signals()?,
+            Err(RecvTimeoutError::Disconnected) => {
+                return Err(MeshmorphError::new_err("the work stopped without a result"))
+            }
+        }
     }
 }
 
@@ -559,9 +595,11 @@ fn _morph(
         };
     let choice =
         Choice::new(&method, &options, m.dimension() as usize).map_err(|e| option_error(py, &e))?;
-    let morphed = py
-        .detach(|| meshmorph_api::morph(m, &choice, &motion, &|_| {}))
-        .map_err(|e| api_error(py, e))?;
+    let owned = m.clone();
+    let morphed = interruptible(py, move || {
+        meshmorph_api::morph(&owned, &choice, &motion, &|_| {})
+    })?
+    .map_err(|e| api_error(py, e))?;
     let mut report = serde_json::to_value(&morphed.report)
         .map_err(|e| MeshmorphError::new_err(e.to_string()))?;
     if let Some(r) = report.as_object_mut() {
@@ -619,9 +657,10 @@ impl PyMorpher {
             }
         };
         let points = mesh.inner.points().to_vec();
-        let morpher = py
-            .detach(|| meshmorph_morph::morpher::Morpher::new(&points, sources, &settings))
-            .map_err(|e| MorphError::new_err(e.to_string()))?;
+        let morpher = interruptible(py, move || {
+            meshmorph_morph::morpher::Morpher::new(&points, sources, &settings)
+        })?
+        .map_err(|e| MorphError::new_err(e.to_string()))?;
         Ok(PyMorpher {
             mesh: mesh.inner.clone(),
             morpher,

@@ -222,3 +222,30 @@ def test_pyvista_reads_decks_through_meshmorph_once_registered():
     ours = meshmorph.read(DECK)
     np.testing.assert_array_equal(np.asarray(grid.points), ours.points)
     assert grid.n_cells == ours.n_cells
+
+
+def test_ctrl_c_interrupts_a_long_morph(tmp_path):
+    pv = pytest.importorskip("pyvista")
+    import _thread
+    import threading
+    import time
+
+    # Every node of a 16^3 lattice a source (4,096): a dense RBF system whose fit
+    # takes 5 s in the debug build the tests use and over 0.1 s in a release one.
+    path = tmp_path / "lattice.vtu"
+    pv.ImageData(dimensions=(16, 16, 16)).cast_to_unstructured_grid().save(path)
+    m = meshmorph.read(str(path))
+    sources = np.arange(m.n_points)
+    d = np.zeros((m.n_points, 3))
+    d[:, 2] = 0.01 * m.points[:, 0]
+    timer = threading.Timer(0.1, _thread.interrupt_main)
+    timer.start()
+    started = time.perf_counter()
+    try:
+        # Raised from inside the morph: a morph done before the timer would return
+        # and fail this `raises`.
+        with pytest.raises(KeyboardInterrupt):
+            meshmorph.morph(m, sources=sources, displacements=d)
+    finally:
+        timer.cancel()
+    assert time.perf_counter() - started < 2.0
