@@ -34,6 +34,7 @@ pub mod graph;
 pub mod greedy;
 pub mod idw;
 pub mod kernel;
+pub(crate) mod linalg;
 pub mod morpher;
 pub mod motion;
 pub mod msa;

@@ -39,7 +39,8 @@
 use glam::{DQuat, DVec3};
 use rayon::prelude::*;
 
-use crate::fem::{solve_system, Bsr, Elements, SolveInfo, Solver};
+use crate::fem::{Elements, SolveInfo, Solver};
+use crate::linalg::{solve_system, Bsr};
 use crate::motion::facet_normals;
 use crate::MorphError;
 
