@@ -61,7 +61,12 @@ fn format_error(py: Python<'_>, e: &meshmorph_io::IoError) -> PyErr {
         }
         _ => (None, None),
     };
-    let err = FormatError::new_err(e.to_string());
+    located(py, e.to_string(), path, line)
+}
+
+/// A `FormatError` with `message` and its `.path` and `.line` (None when unknown).
+fn located(py: Python<'_>, message: String, path: Option<String>, line: Option<u64>) -> PyErr {
+    let err = FormatError::new_err(message);
     let value = err.value(py);
     let _ = value.setattr("path", path);
     let _ = value.setattr("line", line);
@@ -79,11 +84,7 @@ fn api_error(py: Python<'_>, e: meshmorph_api::ApiError) -> PyErr {
                 ApiError::Row { source, .. } => Some(source.line),
                 _ => None,
             };
-            let err = FormatError::new_err(e.to_string());
-            let value = err.value(py);
-            let _ = value.setattr("path", path.display().to_string());
-            let _ = value.setattr("line", line);
-            err
+            located(py, e.to_string(), Some(path.display().to_string()), line)
         }
         _ => MorphError::new_err(e.to_string()),
     }

@@ -14,7 +14,7 @@ use meshmorph_core::Mesh;
 
 use crate::colour::value_range;
 use crate::colour_by::inverted_cells;
-use crate::scene::{camera, draw, Clip, Colouring, Options, Picture, View};
+use crate::scene::{corner_mean, draw, Clip, Colouring, Options, Picture, View};
 use crate::svg::tick_label;
 use crate::RenderError;
 
@@ -61,17 +61,9 @@ pub fn quality_picture(
     marked.dedup();
     let view = View::Auto.resolved(mesh);
     let clip = match (mesh.dimension(), order.first()) {
-        (3, Some(&worst)) => cell_centre(mesh, worst).map(|centre| {
-            let toward = camera(mesh, view).2;
-            let axis = (0..3)
-                .max_by(|&a, &b| toward[a].abs().total_cmp(&toward[b].abs()))
-                .unwrap_or(0);
-            Clip {
-                axis,
-                value: centre[axis],
-                keep_below: toward[axis] > 0.0,
-            }
-        }),
+        (3, Some(&worst)) => {
+            cell_centre(mesh, worst).map(|centre| Clip::facing_eye(mesh, view, |a| centre[a]))
+        }
         _ => None,
     };
     let colouring = if order.is_empty() {
@@ -112,14 +104,10 @@ fn cell_centre(mesh: &Mesh, mut index: usize) -> Option<[f64; 3]> {
         if index < b.len() {
             let corners = b.cell_type().corner_count().unwrap_or(usize::MAX);
             let nodes = b.cell(index);
-            let nodes = &nodes[..corners.min(nodes.len())];
-            let mut c = [0.0; 3];
-            for &n in nodes {
-                for (c, p) in c.iter_mut().zip(mesh.points()[n]) {
-                    *c += p / nodes.len() as f64;
-                }
-            }
-            return Some(c);
+            return Some(corner_mean(
+                mesh.points(),
+                &nodes[..corners.min(nodes.len())],
+            ));
         }
         index -= b.len();
     }
@@ -161,17 +149,7 @@ pub fn morph_report_html(page: &MorphPage) -> Result<String, RenderError> {
     // A volume mesh is cut through its middle, across the axis the eye looks
     // along most, so the pictures show the interior that moved, not the outside.
     let clip = match (after.dimension(), extent) {
-        (3, Some([lo, hi])) => {
-            let toward = camera(&before, view).2;
-            let axis = (0..3)
-                .max_by(|&a, &b| toward[a].abs().total_cmp(&toward[b].abs()))
-                .unwrap_or(0);
-            Some(Clip {
-                axis,
-                value: (lo[axis] + hi[axis]) / 2.0,
-                keep_below: toward[axis] > 0.0,
-            })
-        }
+        (3, Some([lo, hi])) => Some(Clip::facing_eye(&before, view, |a| (lo[a] + hi[a]) / 2.0)),
         _ => None,
     };
     let options = Options {

@@ -124,6 +124,20 @@ pub enum Colouring {
     Points { label: String, values: Vec<f64> },
 }
 
+impl Colouring {
+    /// The value a face or line of `cell` on `nodes` is drawn with: the cell's, or
+    /// its nodes' mean (NaN for a plain picture).
+    fn value(&self, cell: usize, nodes: &[usize]) -> f64 {
+        match self {
+            Colouring::Plain => f64::NAN,
+            Colouring::Cells { values, .. } => values[cell],
+            Colouring::Points { values, .. } => {
+                nodes.iter().map(|&i| values[i]).sum::<f64>() / nodes.len() as f64
+            }
+        }
+    }
+}
+
 /// How the picture is made.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Options {
@@ -344,13 +358,7 @@ pub fn draw(
         if f.of_volume && facing < 1e-9 && !(is_marked[f.cell] && facing.abs() >= 1e-9) {
             continue;
         }
-        let value = match colouring {
-            Colouring::Plain => f64::NAN,
-            Colouring::Cells { values, .. } => values[f.cell],
-            Colouring::Points { values, .. } => {
-                f.nodes.iter().map(|&i| values[i]).sum::<f64>() / f.nodes.len() as f64
-            }
-        };
+        let value = colouring.value(f.cell, &f.nodes);
         let base = if coloured {
             colour_of(value)
         } else {
@@ -382,13 +390,7 @@ pub fn draw(
         ));
     }
     for (nodes, cell) in &lines {
-        let value = match colouring {
-            Colouring::Plain => f64::NAN,
-            Colouring::Cells { values, .. } => values[*cell],
-            Colouring::Points { values, .. } => {
-                nodes.iter().map(|&i| values[i]).sum::<f64>() / nodes.len() as f64
-            }
-        };
+        let value = colouring.value(*cell, nodes);
         let colour = if is_marked[*cell] {
             marked_seen[*cell] = true;
             Rgb::MARK
@@ -509,9 +511,7 @@ fn clip_mask(mesh: &Mesh, clip: Clip) -> Vec<bool> {
     for b in mesh.cells() {
         let corners = b.cell_type().corner_count().unwrap_or(usize::MAX);
         for cell in b.iter() {
-            let cell = &cell[..corners.min(cell.len())];
-            let centre =
-                cell.iter().map(|&i| points[i][clip.axis]).sum::<f64>() / cell.len().max(1) as f64;
+            let centre = corner_mean(points, &cell[..corners.min(cell.len())])[clip.axis];
             keep.push(if clip.keep_below {
                 centre <= clip.value
             } else {
@@ -520,6 +520,35 @@ fn clip_mask(mesh: &Mesh, clip: Clip) -> Vec<bool> {
         }
     }
     keep
+}
+
+/// The mean of a cell's corner points (summed, then divided: a clip through a
+/// cell's centre keeps that cell).
+pub(crate) fn corner_mean(points: &[[f64; 3]], corners: &[usize]) -> [f64; 3] {
+    let mut c = [0.0; 3];
+    for &n in corners {
+        for (c, p) in c.iter_mut().zip(points[n]) {
+            *c += p;
+        }
+    }
+    c.map(|v| v / corners.len().max(1) as f64)
+}
+
+impl Clip {
+    /// A clip across the axis the eye looks along most (for `view` of `mesh`),
+    /// through `at(axis)`, keeping the side away from the eye: the cut face is then
+    /// seen square on.
+    pub(crate) fn facing_eye(mesh: &Mesh, view: View, at: impl FnOnce(usize) -> f64) -> Clip {
+        let toward = camera(mesh, view).2;
+        let axis = (0..3)
+            .max_by(|&a, &b| toward[a].abs().total_cmp(&toward[b].abs()))
+            .unwrap_or(0);
+        Clip {
+            axis,
+            value: at(axis),
+            keep_below: toward[axis] > 0.0,
+        }
+    }
 }
 
 fn newell_normal(p: &[[f64; 3]]) -> [f64; 3] {
