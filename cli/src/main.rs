@@ -557,24 +557,11 @@ fn info(
         meshmorph_io::read_head(input)?
     };
     let format = registry.detect_read(input, &head, from)?.info().name;
-    // Nastran decks also report the cards meshmorph keeps but does not model.
-    let (mesh, unsupported): (Mesh, BTreeMap<String, usize>) =
-        if format == "nastran" && input != Path::new("-") && read_options.is_empty() {
-            let mut read = meshmorph_nastran::read_mesh_file(input)?;
-            read.mesh = meshmorph_io::non_empty(read.mesh, input, registry.by_name(format)?)?;
-            for w in &read.warnings {
-                if STRICT.load(std::sync::atomic::Ordering::Relaxed) {
-                    anyhow::bail!("{}: {w} (an error in a strict reading)", input.display());
-                }
-                eprintln!("warning: {}: {w}", input.display());
-            }
-            (read.mesh, read.unsupported)
-        } else {
-            let mut run = new_run();
-            let mesh = registry.read_into_run(&mut run, input, Some(format), &read_options)?;
-            print_warnings(&mut run);
-            (mesh, BTreeMap::new())
-        };
+    // What the format keeps but does not model (a deck's other cards) is said too.
+    let mut run = new_run();
+    let read = registry.read_noted_into_run(&mut run, input, Some(format), &read_options)?;
+    print_warnings(&mut run);
+    let (mesh, unsupported) = (read.mesh, read.kept);
     let info = Info {
         path: input.display().to_string(),
         format: format.to_string(),

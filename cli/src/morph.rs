@@ -1,8 +1,9 @@
-//! `meshmorph morph`: read, resolve the motion (a spec, or a deck's SPC/SPCD), morph,
-//! report quality before and after, write. Wiring only: the work is in
-//! meshmorph-morph and meshmorph-quality.
+//! `meshmorph morph`: read, resolve the motion (a spec, or what the file states: a
+//! deck's SPC/SPCD), morph, report quality before and after, write (in place through
+//! the format's [`Source`](meshmorph_core::Source) when the output keeps the input's
+//! format). Wiring only: the work is in meshmorph-api, meshmorph-morph and
+//! meshmorph-quality.
 
-use std::collections::HashMap;
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -12,7 +13,7 @@ use anyhow::{anyhow, bail, Context};
 use meshmorph_core::Mesh;
 use meshmorph_io::{OutputId, Outputs, Registry};
 use meshmorph_morph::fem;
-use meshmorph_morph::{morph_mesh, BoundaryMotion, Choice, Method, MethodOptions};
+use meshmorph_morph::{BoundaryMotion, Choice, Method, MethodOptions};
 use serde::Serialize;
 
 #[derive(clap::Args, Debug)]
@@ -371,137 +372,27 @@ pub(crate) fn motion_from_spec(
     Ok(spec.motion)
 }
 
-/// The seed's default: a deck's SPC/SPC1 nodes are the sources; SPCD moves them.
-fn motion_from_deck(
+/// The motion the input states (a deck's SPC set and SPCD cards), with the flag
+/// that mends what is missing.
+fn motion_from_source(
     path: &Path,
-    deck: &meshmorph_nastran::BulkData,
+    source: &dyn meshmorph_core::Source,
     mesh: &Mesh,
     args: &MorphArgs,
 ) -> anyhow::Result<BoundaryMotion> {
     use meshmorph_api::ApiError;
-    use meshmorph_nastran::spc::SpcError;
-    meshmorph_api::motion_from_deck(deck, mesh, args.spc_set, args.steps.unwrap_or(1)).map_err(
+    use meshmorph_core::stated::StatedMotionError;
+    meshmorph_api::motion_from_source(source, mesh, args.spc_set, args.steps.unwrap_or(1)).map_err(
         |e| match e {
-            ApiError::Spc(SpcError::NoConstraints) => {
+            ApiError::Stated(StatedMotionError::NoConstraints { .. }) => {
                 anyhow!("{}: {e}; give a motion spec with --motion", path.display())
             }
-            ApiError::Spc(SpcError::SeveralSets { .. }) => anyhow!("{e} with --spc-set"),
+            ApiError::Stated(StatedMotionError::SeveralSets { .. }) => {
+                anyhow!("{}: {e} with --spc-set", path.display())
+            }
             e => anyhow!("{}: {e}", path.display()),
         },
     )
-}
-
-/// Per mesh cell, its material from the deck (read again when the morph was not
-/// given it), for elasticity.
-fn deck_materials(
-    deck: Option<&meshmorph_nastran::BulkData>,
-    input: &Path,
-    mesh: &Mesh,
-) -> anyhow::Result<Vec<Option<fem::Material>>> {
-    Ok(match deck {
-        Some(d) => meshmorph_api::deck_materials(d, mesh),
-        None => {
-            meshmorph_api::deck_materials(&meshmorph_nastran::read_bulk_data_file(input)?, mesh)
-        }
-    })
-}
-
-/// Nastran in and out: the deck's files as read, with only the moved GRIDs'
-/// coordinate fields changed (in each card's own field format and CP system), and
-/// included files that hold moved GRIDs copied beside the output. With `-O field=`
-/// the deck is written anew in that format instead, every card kept.
-fn write_deck(
-    mut deck: meshmorph_nastran::BulkData,
-    output: &Path,
-    mesh: &Mesh,
-    options: &meshmorph_core::WriteOptions,
-    run: &mut Outputs,
-    out: OutputId,
-    replace_copies: bool,
-) -> anyhow::Result<()> {
-    let ids = mesh
-        .point_ids()
-        .ok_or_else(|| anyhow!("the morphed deck lost its GRID ids"))?;
-    let position: HashMap<u64, [f64; 3]> = ids
-        .iter()
-        .copied()
-        .zip(mesh.points().iter().copied())
-        .collect();
-    let from_file = deck
-        .files
-        .0
-        .first()
-        .is_some_and(|p| !p.as_os_str().is_empty());
-    if from_file && options.get("field").is_none() {
-        let patch = meshmorph_nastran::patch_grid_positions(
-            &deck,
-            output,
-            |id| position.get(&id).copied(),
-            |p| run.is_free(p, replace_copies),
-        )?;
-        for (k, f) in patch.files.iter().enumerate() {
-            // The output first, then the copies of included files.
-            let id = if k == 0 { out } else { run.output(&f.output)? };
-            run.stage_bytes(id, &f.text)?;
-            if k > 0 {
-                say!(
-                    "{} -> {} (an included file with moved GRIDs)",
-                    f.source.display(),
-                    f.output.display()
-                );
-            }
-        }
-        if !patch.widened.is_empty() {
-            let list: Vec<String> = patch.widened.iter().take(20).map(u64::to_string).collect();
-            say!(
-                "meshmorph: {} GRIDs widened to large field to hold their new position: {}{}",
-                patch.widened.len(),
-                list.join(", "),
-                if patch.widened.len() > 20 {
-                    ", ..."
-                } else {
-                    ""
-                }
-            );
-        }
-        return Ok(());
-    }
-    meshmorph_nastran::set_basic_positions(&mut deck, |id| position.get(&id).copied())?;
-    let format = match options.choice("field", &["small", "large", "free"], "small")? {
-        "large" => meshmorph_nastran::FieldFormat::Large,
-        "free" => meshmorph_nastran::FieldFormat::Free,
-        _ => meshmorph_nastran::FieldFormat::Small,
-    };
-    run.stage(out, |w| {
-        meshmorph_nastran::write_bulk_data(&deck, w, format).map_err(|e| {
-            meshmorph_core::FormatError::Io {
-                path: Some(output.to_path_buf()),
-                source: e,
-            }
-        })
-    })?;
-    Ok(())
-}
-
-/// A 2D Fluent case holds x and y only: say so when the morph moved nodes out of
-/// their plane, which the written case cannot show.
-fn warn_dropped_z(dimension: usize, out_format: &str, mesh: &Mesh, original: &[[f64; 3]]) {
-    if dimension != 2 || out_format != "fluent" {
-        return;
-    }
-    let (moved, largest) = mesh
-        .points()
-        .iter()
-        .zip(original)
-        .map(|(p, o)| (p[2] - o[2]).abs())
-        .filter(|dz| *dz > 0.0)
-        .fold((0usize, 0f64), |(n, m), dz| (n + 1, m.max(dz)));
-    if moved > 0 {
-        say!(
-            "warning: the 2D Fluent case keeps x and y only: the out-of-plane motion of \
-             {moved} nodes (up to {largest:.4e}) is not written"
-        );
-    }
 }
 
 /// `--dry-run`: the mesh with a point array `group`, written, and nothing solved.
@@ -674,13 +565,6 @@ pub fn run(registry: &Registry, args: &MorphArgs) -> anyhow::Result<ExitCode> {
         .map(|p| declare_output(&mut run, p))
         .transpose()?;
     let started = Instant::now();
-    let mut mesh =
-        registry.read_into_run(&mut run, &args.input, args.from.as_deref(), &read_options)?;
-    crate::print_warnings(&mut run);
-    let read_seconds = started.elapsed().as_secs_f64();
-    let dimension = mesh.dimension() as usize;
-    let background = background_points(registry, &mut run, &args.how)?;
-    let method = chosen(&args.method, &args.how, dimension, background)?;
     let in_format = if args.input == Path::new("-") {
         ""
     } else {
@@ -704,19 +588,35 @@ pub fn run(registry: &Registry, args: &MorphArgs) -> anyhow::Result<ExitCode> {
         args.to.as_deref()
     };
     let out_format = registry.detect_write(&output, to)?.info().name;
-    // The deck's own model, read once, for its SPC/SPCD cards and to be written back.
-    let deck_back = in_format == "nastran" && out_format == "nastran" && output != Path::new("-");
-    let deck = if in_format == "nastran" && (args.motion.is_none() || deck_back) {
-        Some(meshmorph_nastran::read_bulk_data_file(&args.input)?)
+    // The file as its format's own model, parsed once, when the morph needs more
+    // of it than the mesh: to write it back with only its points moved, for the
+    // motion it states (a deck's SPC/SPCD), or for its materials.
+    let same_format = in_format == out_format && output != Path::new("-");
+    let wants_source = same_format || args.motion.is_none() || args.method == "elastic";
+    let opened = if wants_source {
+        registry.open_source_into_run(&mut run, &args.input, args.from.as_deref(), &read_options)?
     } else {
         None
     };
+    let (mesh, source) = match opened {
+        Some((mesh, source)) => (mesh, Some(source)),
+        None => (
+            registry.read_into_run(&mut run, &args.input, args.from.as_deref(), &read_options)?,
+            None,
+        ),
+    };
+    crate::print_warnings(&mut run);
+    let read_seconds = started.elapsed().as_secs_f64();
+    let dimension = mesh.dimension() as usize;
+    let background = background_points(registry, &mut run, &args.how)?;
+    let method = chosen(&args.method, &args.how, dimension, background)?;
     let motion_started = Instant::now();
-    let mut motion = match (&args.motion, &deck) {
+    let mut motion = match (&args.motion, &source) {
         (Some(spec), _) => motion_from_spec(registry, &mut run, spec, &mesh, args.steps)?,
-        (None, Some(deck)) => motion_from_deck(&args.input, deck, &mesh, args)?,
+        (None, Some(source)) => motion_from_source(&args.input, source.as_ref(), &mesh, args)?,
         (None, None) => bail!(
-            "{}: without --motion, only a Nastran deck says what moves",
+            "{}: without --motion, only a file that states its constraints (a Nastran \
+             deck's SPC/SPCD) says what moves",
             args.input.display()
         ),
     };
@@ -772,25 +672,23 @@ pub fn run(registry: &Registry, args: &MorphArgs) -> anyhow::Result<ExitCode> {
         ),
     };
     let original = mesh.points().to_vec();
-    // The quality before is measured while the morph runs (it only reads the mesh).
     let morph = || -> anyhow::Result<_> {
-        let materials = match (&method, in_format) {
-            (Choice::Connected(fem::Physical::Elastic { .. }, _), "nastran") => {
-                Some(deck_materials(deck.as_ref(), &args.input, &mesh)?)
+        let materials = match (&method, &source) {
+            (Choice::Connected(fem::Physical::Elastic { .. }, _), Some(source)) => {
+                Some(meshmorph_api::materials_from_source(source.as_ref(), &mesh))
             }
             _ => None,
         };
-        morph_mesh(
+        Ok(meshmorph_api::morph(
             &mesh,
-            &original,
             &method,
             &motion,
             materials.as_deref(),
             &progress,
-        )
-        .with_context(|| format!("{} (--method {})", args.input.display(), args.method))
+        ))
     };
-    // The quality before is said as soon as it is known, while the fit runs.
+    // The quality before is measured while the morph runs (it only reads the mesh),
+    // and said as soon as it is known, while the fit runs.
     let ((before, before_seconds), outcome) = rayon::join(
         || {
             let started = Instant::now();
@@ -805,43 +703,40 @@ pub fn run(registry: &Registry, args: &MorphArgs) -> anyhow::Result<ExitCode> {
         morph,
     );
     let mut quality_seconds = before_seconds;
-    let (points, mut report, info) = outcome?;
-    let max_reaction = info.map(|i| i.max_reaction);
-    let solver_iterations = info.map(|i| i.iterations);
     if let Some(b) = &bar {
         b.finish_and_clear();
     }
+    let morphed = match outcome? {
+        Ok(m) => m,
+        // A result that cannot be right is not written: the run's outputs are
+        // dropped with their temporaries, and the old files stay as they were.
+        Err(meshmorph_api::ApiError::Unsound { problems }) => {
+            for p in &problems {
+                eprintln!("meshmorph: {}: {p}", args.input.display());
+            }
+            eprintln!(
+                "meshmorph: nothing written; try another --kernel or --poly constant, --steps, \
+                 or --method idw"
+            );
+            return Ok(ExitCode::from(1));
+        }
+        Err(e) => {
+            return Err(anyhow::Error::new(e))
+                .with_context(|| format!("{} (--method {})", args.input.display(), args.method))
+        }
+    };
+    let meshmorph_api::Morphed {
+        mesh,
+        mut report,
+        max_displacement,
+        final_source_error,
+        solve,
+    } = morphed;
+    let max_reaction = solve.map(|i| i.max_reaction);
+    let solver_iterations = solve.map(|i| i.iterations);
     for note in &report.notes {
         say!("note: {note}");
     }
-    // A result that cannot be right is not written: the run's outputs are dropped
-    // with their temporaries, and the old files stay as they were.
-    let problems = meshmorph_morph::checks::check_result(&original, &points, &motion);
-    if !problems.is_empty() {
-        for p in &problems {
-            eprintln!("meshmorph: {}: {p}", args.input.display());
-        }
-        eprintln!(
-            "meshmorph: nothing written; try another --kernel or --poly constant, --steps, \
-             or --method idw"
-        );
-        return Ok(ExitCode::from(1));
-    }
-    mesh.set_points(points)?;
-    // Every node's move, as a point vector: a VTK output opens in ParaView ready to
-    // warp and colour by it (a field of this run's, replacing one the input had).
-    let displacement: Vec<[f64; 3]> = mesh
-        .points()
-        .iter()
-        .zip(&original)
-        .map(|(p, o)| [p[0] - o[0], p[1] - o[1], p[2] - o[2]])
-        .collect();
-    mesh.set_point_field(meshmorph_core::Field::f64(
-        "displacement",
-        3,
-        displacement.iter().flatten().copied().collect(),
-    ))?;
-    warn_dropped_z(dimension, out_format, &mesh, &original);
     // The quality after is measured while the output is written (both only read the
     // mesh).
     let measure = || {
@@ -857,25 +752,21 @@ pub fn run(registry: &Registry, args: &MorphArgs) -> anyhow::Result<ExitCode> {
     };
     let write = || -> anyhow::Result<f64> {
         let started = Instant::now();
-        if let (true, Some(deck)) = (deck_back, deck) {
-            write_deck(
-                deck,
-                &output,
-                &mesh,
-                &options,
-                &mut run,
-                out_id,
-                args.overwrite,
-            )?;
-        } else if in_format == "fluent" && out_format == "fluent" && output != Path::new("-") {
-            // The case as read, with only its node coordinates changed.
-            let data = meshmorph_core::files::read_input(&args.input)
-                .with_context(|| args.input.display().to_string())?;
-            let text = meshmorph_fluent::rewrite_coordinates(&data, mesh.points())
-                .map_err(|e| e.in_file(&args.input))?;
-            run.stage_bytes(out_id, &text)?;
-        } else {
-            registry.stage(&mesh, &mut run, out_id, to, &options)?;
+        match (&source, same_format) {
+            (Some(source), true) => {
+                let said = meshmorph_api::stage_rewrite(
+                    &mut run,
+                    out_id,
+                    source.as_ref(),
+                    &mesh,
+                    &options,
+                    args.overwrite,
+                )?;
+                for line in said {
+                    say!("note: {line}");
+                }
+            }
+            _ => registry.stage(&mesh, &mut run, out_id, to, &options)?,
         }
         Ok(started.elapsed().as_secs_f64())
     };
@@ -887,31 +778,14 @@ pub fn run(registry: &Registry, args: &MorphArgs) -> anyhow::Result<ExitCode> {
     report.seconds.insert("motion".into(), motion_seconds);
     report.seconds.insert("quality".into(), quality_seconds);
     report.seconds.insert("write".into(), written?);
-    let max_displacement = displacement
-        .iter()
-        .map(|d| (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt())
-        .fold(0.0, f64::max);
-    let final_source_error =
-        meshmorph_morph::checks::final_source_error(&original, mesh.points(), &motion);
     if let (Some(f06), Some(f06_id)) = (&args.f06, f06_id) {
-        let ids: Vec<u64> = match mesh.point_ids() {
-            Some(ids) => ids.to_vec(),
-            None => (1..=mesh.points().len() as u64).collect(),
-        };
-        let rows: Vec<meshmorph_nastran::f06::DisplacementRow> = ids
-            .iter()
-            .zip(&displacement)
-            .map(|(&grid, d)| meshmorph_nastran::f06::DisplacementRow {
-                grid,
-                values: [d[0], d[1], d[2], 0.0, 0.0, 0.0],
-            })
-            .collect();
         run.stage(f06_id, |w| {
-            meshmorph_nastran::f06::write_displacement_vector(w, "MESHMORPH MORPH", 1, &rows)
-                .map_err(|e| meshmorph_core::FormatError::Io {
+            meshmorph_api::write_f06_displacements(&mesh, w).map_err(|e| {
+                meshmorph_core::FormatError::Io {
                     path: Some(f06.clone()),
                     source: e,
-                })
+                }
+            })
         })?;
     }
     if report_id.is_some() || json_id.is_some() || html_id.is_some() {

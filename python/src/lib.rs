@@ -598,7 +598,7 @@ fn _morph(
         Choice::new(&method, &options, m.dimension() as usize).map_err(|e| option_error(py, &e))?;
     let owned = m.clone();
     let morphed = interruptible(py, move || {
-        meshmorph_api::morph(&owned, &choice, &motion, &|_| {})
+        meshmorph_api::morph(&owned, &choice, &motion, None, &|_| {})
     })?
     .map_err(|e| api_error(py, e))?;
     let mut report = serde_json::to_value(&morphed.report)

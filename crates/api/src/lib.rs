@@ -2,17 +2,19 @@
 //!
 //! meshmorph's jobs as functions over plain values, for the command line and the
 //! Python package alike: the files a motion spec names read into a
-//! [`BoundaryMotion`], a morph run on a mesh with the checks a careful engineer
-//! makes afterwards. Formats stay behind the registry ([`Registry`]), numerics in
-//! meshmorph-morph and meshmorph-quality; this crate only joins them.
+//! [`BoundaryMotion`], the motion and materials a file states (through its
+//! format's [`Source`]), a morph run on a mesh with the checks a careful engineer
+//! makes afterwards, the morphed file written back in place. Formats stay behind
+//! the registry ([`Registry`]), numerics in meshmorph-morph and meshmorph-quality;
+//! this crate only joins them.
 //!
 //! Errors name the file and what in it was wrong; none names a command-line flag
 //! (a caller adds its own hint).
 
 use std::path::{Path, PathBuf};
 
-use meshmorph_core::{Field, Mesh};
-pub use meshmorph_io::Registry;
+use meshmorph_core::{Field, Mesh, Source};
+pub use meshmorph_io::{OutputId, Outputs, Registry};
 use meshmorph_morph::spec::{parse_displacements, MotionSpec, Resources, SpecFile};
 use meshmorph_morph::{BoundaryMotion, Choice, MorphError, MorphReport, Motion, Progress};
 
@@ -40,8 +42,9 @@ pub enum ApiError {
     },
     #[error(transparent)]
     Morph(#[from] MorphError),
+    /// What a file states of its motion (see [`motion_from_source`]) cannot be used.
     #[error(transparent)]
-    Spc(#[from] meshmorph_nastran::spc::SpcError),
+    Stated(#[from] meshmorph_core::stated::StatedMotionError),
     /// The morph ran but its result cannot be right (a source off its target, a
     /// non-finite or runaway displacement).
     #[error("the morph's result cannot be right: {}", problems.join("; "))]
@@ -140,21 +143,25 @@ pub struct Morphed {
     pub max_displacement: f64,
     /// The largest distance of a prescribed node from its target afterwards.
     pub final_source_error: f64,
+    /// The sparse solve's figures, for the methods that solve one.
+    pub solve: Option<meshmorph_morph::fem::SolveInfo>,
 }
 
-/// Morph `mesh` by `choice` under `motion` and check the result as `morph` does
-/// (sources on their targets, displacements finite and bounded): an unsound result
-/// is an error, never a mesh.
+/// Morph `mesh` by `choice` under `motion` (with per-cell `materials` for
+/// elasticity, from [`materials_from_source`]) and check the result as a careful
+/// engineer would (sources on their targets, displacements finite and bounded):
+/// an unsound result is an error, never a mesh.
 pub fn morph(
     mesh: &Mesh,
     choice: &Choice,
     motion: &BoundaryMotion,
+    materials: Option<&[Option<meshmorph_morph::fem::Material>]>,
     progress: &(dyn Fn(Progress) + Sync),
 ) -> Result<Morphed, ApiError> {
-    let original = mesh.points().to_vec();
-    let (points, report, _) =
-        meshmorph_morph::morph_mesh(mesh, &original, choice, motion, None, progress)?;
-    let problems = meshmorph_morph::checks::check_result(&original, &points, motion);
+    let original = mesh.points();
+    let (points, report, solve) =
+        meshmorph_morph::morph_mesh(mesh, original, choice, motion, materials, progress)?;
+    let problems = meshmorph_morph::checks::check_result(original, &points, motion);
     if !problems.is_empty() {
         return Err(ApiError::Unsound {
             problems: problems.iter().map(ToString::to_string).collect(),
@@ -162,47 +169,49 @@ pub fn morph(
     }
     let displacement: Vec<f64> = points
         .iter()
-        .zip(&original)
+        .zip(original)
         .flat_map(|(p, q)| [p[0] - q[0], p[1] - q[1], p[2] - q[2]])
         .collect();
     let max_displacement = displacement
         .chunks_exact(3)
         .map(|d| (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt())
         .fold(0.0, f64::max);
-    let final_source_error =
-        meshmorph_morph::checks::final_source_error(&original, &points, motion);
+    let final_source_error = meshmorph_morph::checks::final_source_error(original, &points, motion);
     let mut moved = mesh.clone();
     moved.set_points(points)?;
+    // A field of this run's, replacing one the input had: a VTK output opens in
+    // ParaView ready to warp and colour by it.
     moved.set_point_field(Field::f64("displacement", 3, displacement))?;
     Ok(Morphed {
         mesh: moved,
         report,
         max_displacement,
         final_source_error,
+        solve,
     })
 }
 
-/// The motion a deck states (see [`meshmorph_nastran::spc`]): SPC set `sid`'s
-/// nodes (the only set when `None`) on the mesh read from that deck, moved by
-/// their SPCD or fixed, in `steps` increments.
-pub fn motion_from_deck(
-    deck: &meshmorph_nastran::BulkData,
+/// The motion a file states (a deck's SPC set `set`, the only set when `None`; see
+/// [`meshmorph_core::stated`]) on the mesh read from it: each node of the set
+/// moved by its prescribed translation or fixed, in `steps` increments.
+pub fn motion_from_source(
+    source: &dyn Source,
     mesh: &Mesh,
-    sid: Option<u64>,
+    set: Option<u64>,
     steps: usize,
 ) -> Result<BoundaryMotion, ApiError> {
-    let spc = meshmorph_nastran::spc::spc_motion(deck, sid)?;
+    let stated = source.stated_motion(set)?;
     let ids = mesh
         .point_ids()
-        .ok_or_else(|| MorphError::Input("the deck's mesh has no GRID ids".into()))?;
+        .ok_or_else(|| MorphError::Input("the file's mesh has no node ids".into()))?;
     let index: std::collections::HashMap<u64, usize> =
         ids.iter().enumerate().map(|(i, &id)| (id, i)).collect();
-    let mut prescribed = Vec::with_capacity(spc.nodes.len());
-    for (g, d) in spc.nodes {
+    let mut prescribed = Vec::with_capacity(stated.nodes.len());
+    for (g, d) in stated.nodes {
         let n = *index.get(&g).ok_or_else(|| {
             MorphError::Input(format!(
-                "SPC set {} names GRID {g}, which the deck does not define",
-                spc.sid
+                "constraint set {} names node {g}, which the file does not define",
+                stated.set
             ))
         })?;
         prescribed.push((n, d.map_or(Motion::Fixed, Motion::Displacement)));
@@ -214,14 +223,15 @@ pub fn motion_from_deck(
     })
 }
 
-/// Per cell, its material from the deck for elasticity (MAT1 through the cell's
-/// PSHELL or PSOLID; a shell's thickness, 1 for solids); `None` where the deck
-/// gives none.
-pub fn deck_materials(
-    deck: &meshmorph_nastran::BulkData,
+/// Per cell, its material from the file for elasticity (a deck's MAT1 through the
+/// cell's PSHELL or PSOLID; a shell's thickness, 1 for solids); `None` where the
+/// file gives none.
+pub fn materials_from_source(
+    source: &dyn Source,
     mesh: &Mesh,
 ) -> Vec<Option<meshmorph_morph::fem::Material>> {
-    meshmorph_nastran::materials::cell_materials(deck, mesh)
+    source
+        .cell_materials(mesh)
         .into_iter()
         .map(|m| {
             m.map(|m| meshmorph_morph::fem::Material {
@@ -231,4 +241,69 @@ pub fn deck_materials(
             })
         })
         .collect()
+}
+
+/// Stage the source's files written again with `mesh`'s points as output `out` of
+/// `run` (and the copies a rewrite makes beside it, each declared to the run: a
+/// copy takes a name that is no input of the run and, unless `replace_copies`, no
+/// file the run did not make). Returned: what to tell the user (each copy made,
+/// the format's notes).
+pub fn stage_rewrite(
+    run: &mut Outputs,
+    out: OutputId,
+    source: &dyn Source,
+    mesh: &Mesh,
+    options: &meshmorph_core::WriteOptions,
+    replace_copies: bool,
+) -> Result<Vec<String>, ApiError> {
+    let output = run.path(out).to_path_buf();
+    let rewritten = source
+        .rewrite_points(mesh, &output, options, &|p| run.is_free(p, replace_copies))
+        .map_err(|e| meshmorph_io::IoError::Format(e.in_file(&output)))?;
+    let mut said = Vec::new();
+    for (k, f) in rewritten.files.iter().enumerate() {
+        let id = if k == 0 {
+            out
+        } else {
+            run.output(&f.output).map_err(meshmorph_io::IoError::from)?
+        };
+        run.stage_bytes(id, &f.bytes)
+            .map_err(meshmorph_io::IoError::from)?;
+        if k > 0 {
+            said.push(format!(
+                "{} -> {} (a file of the input with moved points)",
+                f.source.display(),
+                f.output.display()
+            ));
+        }
+    }
+    said.extend(rewritten.notes);
+    Ok(said)
+}
+
+/// The morph's displacements as a Nastran f06 displacement table (subcase 1,
+/// translations; rotations 0), by node id (1, 2, ... when the mesh has none).
+pub fn write_f06_displacements(mesh: &Mesh, out: &mut dyn std::io::Write) -> std::io::Result<()> {
+    let displacement = mesh
+        .point_data()
+        .iter()
+        .find(|f| f.name == "displacement" && f.components == 3)
+        .and_then(|f| match &f.values {
+            meshmorph_core::FieldValues::F64(v) => Some(v.as_slice()),
+            meshmorph_core::FieldValues::I64(_) => None,
+        })
+        .unwrap_or(&[]);
+    let ids: Vec<u64> = match mesh.point_ids() {
+        Some(ids) => ids.to_vec(),
+        None => (1..=mesh.points().len() as u64).collect(),
+    };
+    let rows: Vec<meshmorph_nastran::f06::DisplacementRow> = ids
+        .iter()
+        .zip(displacement.chunks_exact(3))
+        .map(|(&grid, d)| meshmorph_nastran::f06::DisplacementRow {
+            grid,
+            values: [d[0], d[1], d[2], 0.0, 0.0, 0.0],
+        })
+        .collect();
+    meshmorph_nastran::f06::write_displacement_vector(out, "MESHMORPH MORPH", 1, &rows)
 }

@@ -47,6 +47,64 @@ pub struct ReadNotes {
     /// What the reader did that a user should hear of but that loses nothing
     /// (poly-lines split into segments).
     pub notes: Vec<String>,
+    /// Records the format keeps as they were but does not model (a deck's cards
+    /// meshmorph has no type for), by name and count: a rewrite in the file's own
+    /// format writes them back.
+    pub kept: BTreeMap<String, usize>,
+}
+
+/// One file written again by [`Source::rewrite_points`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct RewrittenFile {
+    /// The file of the source it is a copy of.
+    pub source: std::path::PathBuf,
+    pub output: std::path::PathBuf,
+    pub bytes: Vec<u8>,
+}
+
+/// The files of a source written again with its points moved, the output first,
+/// and what the rewrite did that a user should hear of.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Rewritten {
+    pub files: Vec<RewrittenFile>,
+    pub notes: Vec<String>,
+}
+
+/// A file read whole into its format's own model, so that it can be written again
+/// with only its points moved (an in-place morph) and asked what it states besides
+/// the mesh (see [`crate::stated`]), all from one parse. Made by
+/// [`MeshFormat::open_source`].
+pub trait Source: Send + Sync {
+    /// The file again, its text going to `output`, with each of its points where
+    /// `mesh` (the mesh read from it, moved) has it and everything else as it was.
+    /// A file whose points live in several files (a deck's INCLUDEs) comes back as
+    /// several: the output, then copies of the others beside it under the first
+    /// name `is_free` accepts (so no copy replaces a file the caller cares for).
+    fn rewrite_points(
+        &self,
+        mesh: &Mesh,
+        output: &Path,
+        options: &WriteOptions,
+        is_free: &dyn Fn(&Path) -> bool,
+    ) -> Result<Rewritten, FormatError>;
+
+    /// The nodes constraint set `set` (the file's only set when `None`) holds, and
+    /// their prescribed motion. The default: the format states none.
+    fn stated_motion(
+        &self,
+        set: Option<u64>,
+    ) -> Result<crate::stated::StatedMotion, crate::stated::StatedMotionError> {
+        let _ = set;
+        Err(crate::stated::StatedMotionError::NoConstraints {
+            records: "constraints",
+        })
+    }
+
+    /// Per cell of `mesh` (the mesh read from this source), its material, `None`
+    /// where the file gives none. The default: none anywhere.
+    fn cell_materials(&self, mesh: &Mesh) -> Vec<Option<crate::stated::CellMaterial>> {
+        vec![None; mesh.cell_count()]
+    }
 }
 
 /// Format-specific options, `key=value` pairs from the command line (`-O field=large`
@@ -222,6 +280,19 @@ pub trait MeshFormat: Send + Sync {
         options: &WriteOptions,
     ) -> Option<Result<(), FormatError>> {
         let _ = (path, out, options);
+        None
+    }
+
+    /// Read `path` as a [`Source`]: the mesh, what the read learnt besides it, and
+    /// the model to write the file again with its points moved. `None`: the format
+    /// cannot rewrite its files in place (a morph writes the mesh instead).
+    #[allow(clippy::type_complexity)]
+    fn open_source(
+        &self,
+        path: &Path,
+        options: &ReadOptions,
+    ) -> Option<Result<(Mesh, ReadNotes, Box<dyn Source>), FormatError>> {
+        let _ = (path, options);
         None
     }
 

@@ -21,12 +21,14 @@ pub mod files;
 mod format;
 pub mod markup;
 mod mesh;
+pub mod stated;
 pub mod surface;
 
 pub use cell::{unique_in_order, CellBlock, CellType, PolyhedronFaces};
 pub use error::{FormatError, Location, MeshError};
 pub use field::{names, Field, FieldValues};
 pub use format::{
-    FormatInfo, FormatOptions, Input, MeshFormat, ReadNotes, ReadOptions, WriteOptions,
+    FormatInfo, FormatOptions, Input, MeshFormat, ReadNotes, ReadOptions, Rewritten, RewrittenFile,
+    Source, WriteOptions,
 };
 pub use mesh::{Mesh, MeshParts};

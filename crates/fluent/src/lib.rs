@@ -35,7 +35,12 @@ pub mod model;
 mod read;
 mod write;
 
-use meshmorph_core::{FormatError, FormatInfo, Input, Mesh, MeshFormat, WriteOptions};
+use std::path::Path;
+
+use meshmorph_core::{
+    FormatError, FormatInfo, Input, Mesh, MeshFormat, ReadNotes, ReadOptions, Rewritten,
+    RewrittenFile, Source, WriteOptions,
+};
 
 pub use cells::{fluent_to_mesh, ZONE, ZONE_TYPE};
 pub use model::FluentMesh;
@@ -45,6 +50,63 @@ pub use write::{rewrite_coordinates, write_fluent};
 /// Read a Fluent file straight into a [`Mesh`].
 pub fn read_mesh(data: &[u8]) -> Result<Mesh, FormatError> {
     fluent_to_mesh(&read_fluent(data)?)
+}
+
+/// A 2D case holds x and y only: the out-of-plane motion of a morphed 2D case (read
+/// with z = 0 everywhere) is lost in its rewrite, and said.
+fn dropped_z(mesh: &Mesh) -> Option<String> {
+    let (count, largest) = mesh
+        .points()
+        .iter()
+        .map(|p| p[2].abs())
+        .filter(|z| *z > 0.0)
+        .fold((0usize, 0f64), |(n, m), z| (n + 1, m.max(z)));
+    (count > 0).then(|| {
+        format!(
+            "the 2D case keeps x and y only: the out-of-plane motion of {count} nodes (up to \
+             {largest:.4e}) is not written"
+        )
+    })
+}
+
+/// A case kept as its bytes, for an in-place morph: written again byte for byte
+/// with only its node coordinates changed ([`rewrite_coordinates`]).
+pub struct CaseSource {
+    data: Vec<u8>,
+    /// A 2D case (its nodes hold x and y only).
+    planar: bool,
+}
+
+impl Source for CaseSource {
+    /// The case's own encoding is kept (binary stays binary), so a `format`
+    /// option is not applied; said.
+    fn rewrite_points(
+        &self,
+        mesh: &Mesh,
+        output: &Path,
+        options: &WriteOptions,
+        _is_free: &dyn Fn(&Path) -> bool,
+    ) -> Result<Rewritten, FormatError> {
+        options.check_known(&INFO)?;
+        let bytes = rewrite_coordinates(&self.data, mesh.points())?;
+        let mut notes: Vec<String> = match self.planar {
+            true => dropped_z(mesh).into_iter().collect(),
+            false => Vec::new(),
+        };
+        if let Some(f) = options.get("format") {
+            notes.push(format!(
+                "format={f} not applied: the case is rewritten in its own encoding"
+            ));
+        }
+        Ok(Rewritten {
+            files: vec![RewrittenFile {
+                source: Default::default(),
+                output: output.to_path_buf(),
+                bytes,
+            }],
+            notes,
+        })
+    }
 }
 
 /// The registry entry for Fluent meshes and cases.
@@ -77,6 +139,21 @@ impl MeshFormat for FluentFormat {
 
     fn read(&self, input: Input<'_>) -> Result<Mesh, FormatError> {
         read_mesh(input.data)
+    }
+
+    fn open_source(
+        &self,
+        path: &Path,
+        options: &ReadOptions,
+    ) -> Option<Result<(Mesh, ReadNotes, Box<dyn Source>), FormatError>> {
+        Some((|| {
+            options.check_known_read(&INFO)?;
+            let data = meshmorph_core::files::read_format_input(path)?;
+            let mesh = read_mesh(&data).map_err(|e| e.in_file(path))?;
+            let planar = mesh.dimension() == 2;
+            let source: Box<dyn Source> = Box::new(CaseSource { data, planar });
+            Ok((mesh, ReadNotes::default(), source))
+        })())
     }
 
     fn write(

@@ -15,7 +15,9 @@
 use std::io::{Read, Write};
 use std::path::Path;
 
-use meshmorph_core::{FormatError, Input, Mesh, MeshFormat, ReadOptions, WriteOptions};
+use meshmorph_core::{
+    FormatError, Input, Mesh, MeshFormat, ReadNotes, ReadOptions, Source, WriteOptions,
+};
 
 pub mod outputs;
 
@@ -234,7 +236,7 @@ impl Registry {
         format: Option<&str>,
         options: &ReadOptions,
     ) -> Result<Mesh, IoError> {
-        Ok(self.read_noted_into_run(run, path, format, options)?.0)
+        Ok(self.read_noted_into_run(run, path, format, options)?.mesh)
     }
 
     /// Convert `path` to the output `id` of `run`: read as [`Registry::read_into_run`]
@@ -253,7 +255,12 @@ impl Registry {
         to: Option<&str>,
         options: &WriteOptions,
     ) -> Result<Converted, IoError> {
-        let (mesh, source, left_out) = self.read_noted_into_run(run, path, from, read_options)?;
+        let ReadFile {
+            mesh,
+            format: source,
+            left_out,
+            ..
+        } = self.read_noted_into_run(run, path, from, read_options)?;
         let out_path = run.path(id).to_path_buf();
         let target = self.detect_write(&out_path, to)?;
         if source == Some(target.info().name) && read_options.is_empty() {
@@ -278,41 +285,65 @@ impl Registry {
         Ok(Converted { mesh, left_out })
     }
 
-    /// [`Registry::read_into_run`], with the format read and the file's
-    /// [`ReadNotes::left_out`](meshmorph_core::ReadNotes).
-    fn read_noted_into_run(
+    /// [`Registry::read_into_run`], with the format read and what the file holds
+    /// besides the mesh.
+    pub fn read_noted_into_run(
         &self,
         run: &mut Outputs,
         path: &Path,
         format: Option<&str>,
         options: &ReadOptions,
-    ) -> Result<(Mesh, Option<&'static str>, Vec<String>), IoError> {
+    ) -> Result<ReadFile, IoError> {
         run.input(path)?;
         if path == Path::new("-") {
-            return Ok((self.read_with(path, format, options)?, None, Vec::new()));
+            return Ok(ReadFile {
+                mesh: self.read_with(path, format, options)?,
+                format: None,
+                left_out: Vec::new(),
+                kept: Default::default(),
+            });
         }
         let head = read_head(path)?;
         let f = self.detect_read(path, &head, format)?;
-        let (mesh, notes) = f
+        let (mesh, mut notes) = f
             .read_path_noted(path, options)
             .map_err(|e| IoError::Format(e.in_file(path)))?;
         let mesh = non_empty(mesh, path, f)?;
-        for other in &notes.files {
-            run.input(other)?;
+        let kept = std::mem::take(&mut notes.kept);
+        let left_out = take_notes(run, path, notes)?;
+        Ok(ReadFile {
+            mesh,
+            format: Some(f.info().name),
+            left_out,
+            kept,
+        })
+    }
+
+    /// Read `path` into `run` as [`Registry::read_into_run`] does, but as a
+    /// [`Source`] when its format can rewrite its files in place
+    /// ([`MeshFormat::open_source`]): the mesh and the source from one parse.
+    /// `None` for a format that cannot (or standard input): read the mesh instead.
+    #[allow(clippy::type_complexity)]
+    pub fn open_source_into_run(
+        &self,
+        run: &mut Outputs,
+        path: &Path,
+        format: Option<&str>,
+        options: &ReadOptions,
+    ) -> Result<Option<(Mesh, Box<dyn Source>)>, IoError> {
+        if path == Path::new("-") {
+            return Ok(None);
         }
-        for warning in notes.warnings {
-            if run.strict() {
-                return Err(IoError::Strict {
-                    path: path.display().to_string(),
-                    warning,
-                });
-            }
-            run.warn(path, warning);
-        }
-        for note in notes.notes {
-            run.note(path, note);
-        }
-        Ok((mesh, Some(f.info().name), notes.left_out))
+        run.input(path)?;
+        let head = read_head(path)?;
+        let f = self.detect_read(path, &head, format)?;
+        let Some(opened) = f.open_source(path, options) else {
+            return Ok(None);
+        };
+        let (mesh, notes, source) = opened.map_err(|e| IoError::Format(e.in_file(path)))?;
+        let mesh = non_empty(mesh, path, f)?;
+        take_notes(run, path, notes)?;
+        Ok(Some((mesh, source)))
     }
 
     /// Write `mesh` to `path` (`-` for standard output) atomically, as a run of its
@@ -357,6 +388,18 @@ impl Registry {
     }
 }
 
+/// A file read into a run (see [`Registry::read_noted_into_run`]).
+#[derive(Debug)]
+pub struct ReadFile {
+    pub mesh: Mesh,
+    /// The format it was read as (`None` for standard input).
+    pub format: Option<&'static str>,
+    /// What the file holds besides the mesh, `NAME count`.
+    pub left_out: Vec<String>,
+    /// What the format keeps as it was but does not model, by name and count.
+    pub kept: std::collections::BTreeMap<String, usize>,
+}
+
 /// A conversion's mesh, and what its file held that the output leaves out.
 #[derive(Debug)]
 pub struct Converted {
@@ -378,4 +421,26 @@ pub fn write_atomically(
     run.stage(id, body).map_err(|e| e.in_file(path))?;
     run.commit()?;
     Ok(())
+}
+
+/// Declare to `run` the other files a read of `path` opened, pass on its warnings
+/// (the first an error in a strict run) and notes; what the file held besides the
+/// mesh is returned.
+fn take_notes(run: &mut Outputs, path: &Path, notes: ReadNotes) -> Result<Vec<String>, IoError> {
+    for other in &notes.files {
+        run.input(other)?;
+    }
+    for warning in notes.warnings {
+        if run.strict() {
+            return Err(IoError::Strict {
+                path: path.display().to_string(),
+                warning,
+            });
+        }
+        run.warn(path, warning);
+    }
+    for note in notes.notes {
+        run.note(path, note);
+    }
+    Ok(notes.left_out)
 }

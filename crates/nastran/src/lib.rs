@@ -41,7 +41,10 @@ pub mod writer;
 use std::io::Write;
 use std::path::Path;
 
-use meshmorph_core::{FormatError, FormatInfo, Input, Mesh, MeshFormat, WriteOptions};
+use meshmorph_core::{
+    FormatError, FormatInfo, Input, Mesh, MeshFormat, ReadNotes, ReadOptions, Rewritten,
+    RewrittenFile, Source, WriteOptions,
+};
 
 pub use convert::{bulk_data_to_mesh, mesh_to_bulk_data, mesh_to_deck, set_basic_positions};
 pub use error::{ErrorKind, NastranError};
@@ -76,6 +79,93 @@ fn field_format(options: &WriteOptions) -> Result<FieldFormat, FormatError> {
             _ => FieldFormat::Small,
         },
     )
+}
+
+/// A deck read into its card model once, for an in-place morph: the mesh comes
+/// from the model, the morphed deck is the deck's own text with only the moved
+/// GRIDs' coordinate fields changed, and the SPC sets and materials are the
+/// model's.
+pub struct DeckSource {
+    pub deck: BulkData,
+}
+
+impl Source for DeckSource {
+    /// Each moved GRID in its own field format and CP system; included files that
+    /// hold moved GRIDs copied beside the output. With a `field` option the deck is
+    /// written anew in that field format instead, every card kept, INCLUDEs
+    /// inlined.
+    fn rewrite_points(
+        &self,
+        mesh: &Mesh,
+        output: &Path,
+        options: &WriteOptions,
+        is_free: &dyn Fn(&Path) -> bool,
+    ) -> Result<Rewritten, FormatError> {
+        options.check_known(&INFO)?;
+        let ids = mesh
+            .point_ids()
+            .ok_or_else(|| FormatError::Unsupported("the morphed deck lost its GRID ids".into()))?;
+        let position: std::collections::HashMap<u64, [f64; 3]> = ids
+            .iter()
+            .copied()
+            .zip(mesh.points().iter().copied())
+            .collect();
+        let source = self.deck.files.0.first().cloned().unwrap_or_default();
+        if options.get("field").is_some() {
+            let mut deck = self.deck.clone();
+            set_basic_positions(&mut deck, |id| position.get(&id).copied())?;
+            let mut bytes = Vec::new();
+            write_bulk_data(&deck, &mut bytes, field_format(options)?)?;
+            return Ok(Rewritten {
+                files: vec![RewrittenFile {
+                    source,
+                    output: output.to_path_buf(),
+                    bytes,
+                }],
+                notes: Vec::new(),
+            });
+        }
+        let patch =
+            patch_grid_positions(&self.deck, output, |id| position.get(&id).copied(), is_free)?;
+        let mut notes = Vec::new();
+        if !patch.widened.is_empty() {
+            let list: Vec<String> = patch.widened.iter().take(20).map(u64::to_string).collect();
+            notes.push(format!(
+                "{} GRIDs widened to large field to hold their new position: {}{}",
+                patch.widened.len(),
+                list.join(", "),
+                if patch.widened.len() > 20 {
+                    ", ..."
+                } else {
+                    ""
+                }
+            ));
+        }
+        Ok(Rewritten {
+            files: patch
+                .files
+                .into_iter()
+                .map(|f| RewrittenFile {
+                    source: f.source,
+                    output: f.output,
+                    bytes: f.text,
+                })
+                .collect(),
+            notes,
+        })
+    }
+
+    fn stated_motion(
+        &self,
+        set: Option<u64>,
+    ) -> Result<meshmorph_core::stated::StatedMotion, meshmorph_core::stated::StatedMotionError>
+    {
+        spc::spc_motion(&self.deck, set)
+    }
+
+    fn cell_materials(&self, mesh: &Mesh) -> Vec<Option<meshmorph_core::stated::CellMaterial>> {
+        materials::cell_materials(&self.deck, mesh)
+    }
 }
 
 /// The registry entry for Nastran bulk data.
@@ -164,8 +254,35 @@ impl MeshFormat for NastranFormat {
                 .collect(),
             warnings: std::mem::take(&mut read.warnings),
             notes: Vec::new(),
+            kept: std::mem::take(&mut read.unsupported),
         };
         Ok((mesh_of(read, Some(path))?, notes))
+    }
+
+    /// The deck's card model, read once; its mesh and notes as
+    /// [`MeshFormat::read_path_noted`] gives them.
+    fn open_source(
+        &self,
+        path: &Path,
+        options: &ReadOptions,
+    ) -> Option<Result<(Mesh, ReadNotes, Box<dyn Source>), FormatError>> {
+        Some((|| {
+            options.check_known_read(&INFO)?;
+            let deck = read_bulk_data_file(path)?;
+            let mut read = MeshRead::of_model_ref(&deck)?;
+            let notes = ReadNotes {
+                left_out: read.left_out(),
+                files: std::mem::take(&mut read.files)
+                    .into_iter()
+                    .skip(1)
+                    .collect(),
+                warnings: std::mem::take(&mut read.warnings),
+                notes: Vec::new(),
+                kept: std::mem::take(&mut read.unsupported),
+            };
+            let source: Box<dyn Source> = Box::new(DeckSource { deck });
+            Ok((mesh_of(read, Some(path))?, notes, source))
+        })())
     }
 
     /// Deck to deck: every card in the deck's order, INCLUDEs inlined; modelled

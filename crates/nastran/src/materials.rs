@@ -8,13 +8,7 @@ use std::collections::HashMap;
 use crate::model::BulkData;
 
 /// Young's modulus, Poisson's ratio and (shells) thickness of one element.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct ElementMaterial {
-    pub youngs_modulus: f64,
-    pub poisson: f64,
-    /// PSHELL's T; `None` for solids.
-    pub thickness: Option<f64>,
-}
+pub use meshmorph_core::stated::CellMaterial as ElementMaterial;
 
 /// E and NU of a MAT1 from whichever two of E, G, NU it gives; E alone means NU = 0.
 fn elastic(e: Option<f64>, g: Option<f64>, nu: Option<f64>) -> Option<(f64, f64)> {

@@ -48,7 +48,15 @@ pub struct MeshRead {
 impl MeshRead {
     /// The mesh of a card model, with the model's counts and notes.
     fn of_model(model: crate::BulkData) -> Result<MeshRead, NastranError> {
-        let mesh = crate::bulk_data_to_mesh(&model)?;
+        let mut read = Self::of_model_ref(&model)?;
+        read.files = model.files.0;
+        read.warnings = model.warnings.0;
+        Ok(read)
+    }
+
+    /// [`MeshRead::of_model`], the model kept (its file list and warnings copied).
+    pub(crate) fn of_model_ref(model: &crate::BulkData) -> Result<MeshRead, NastranError> {
+        let mesh = crate::bulk_data_to_mesh(model)?;
         let modelled_apart = [
             ("MAT1", model.mat1s.len()),
             ("PSHELL", model.pshells.len()),
@@ -63,8 +71,8 @@ impl MeshRead {
             mesh,
             unsupported: model.unsupported_counts(),
             modelled_apart,
-            files: model.files.0,
-            warnings: model.warnings.0,
+            files: model.files.0.clone(),
+            warnings: model.warnings.0.clone(),
         })
     }
 

@@ -8,22 +8,13 @@ use crate::model::BulkData;
 
 /// One SPC set's nodes by GRID id, each with its SPCD translation or `None`
 /// (fixed).
-#[derive(Debug, Clone, PartialEq)]
-pub struct SpcMotion {
-    pub sid: u64,
-    pub nodes: Vec<(u64, Option<[f64; 3]>)>,
-}
+pub use meshmorph_core::stated::StatedMotion as SpcMotion;
+/// Why a deck states no motion to use (no SPC or SPC1 card, no such set, several
+/// sets and none chosen).
+pub use meshmorph_core::stated::StatedMotionError as SpcError;
 
-/// Why a deck states no motion to use.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-pub enum SpcError {
-    #[error("no SPC or SPC1 cards to drive the morph")]
-    NoConstraints,
-    #[error("no SPC set {sid} (the deck has {sets:?})")]
-    NoSuchSet { sid: u64, sets: Vec<u64> },
-    #[error("the deck has SPC sets {sets:?}: pick one")]
-    SeveralSets { sets: Vec<u64> },
-}
+/// What a deck lacks when it has no SPC or SPC1 card.
+const RECORDS: &str = "SPC or SPC1 cards";
 
 /// The motion of SPC set `sid` (the deck's only set when `None`).
 pub fn spc_motion(deck: &BulkData, sid: Option<u64>) -> Result<SpcMotion, SpcError> {
@@ -40,11 +31,11 @@ pub fn spc_motion(deck: &BulkData, sid: Option<u64>) -> Result<SpcMotion, SpcErr
     }
     let names = |sets: &BTreeMap<u64, Vec<u64>>| sets.keys().copied().collect::<Vec<_>>();
     let sid = match sid {
-        _ if sets.is_empty() => return Err(SpcError::NoConstraints),
+        _ if sets.is_empty() => return Err(SpcError::NoConstraints { records: RECORDS }),
         Some(s) if sets.contains_key(&s) => s,
         Some(s) => {
             return Err(SpcError::NoSuchSet {
-                sid: s,
+                set: s,
                 sets: names(&sets),
             })
         }
@@ -66,7 +57,7 @@ pub fn spc_motion(deck: &BulkData, sid: Option<u64>) -> Result<SpcMotion, SpcErr
     nodes.sort_unstable();
     nodes.dedup();
     Ok(SpcMotion {
-        sid,
+        set: sid,
         nodes: nodes
             .into_iter()
             .map(|g| (g, displacement.get(&g).copied()))
@@ -87,7 +78,7 @@ mod tests {
     #[test]
     fn the_only_set_with_its_spcd() {
         let m = spc_motion(&deck(), None).expect("motion");
-        assert_eq!(m.sid, 1);
+        assert_eq!(m.set, 1);
         assert_eq!(m.nodes.len(), 10);
         // GRID 1 is held; GRID 5 moves by its SPCD, 0.1 along x.
         assert_eq!(m.nodes.iter().find(|n| n.0 == 1), Some(&(1, None)));
@@ -102,13 +93,13 @@ mod tests {
         assert_eq!(
             spc_motion(&deck(), Some(9)),
             Err(SpcError::NoSuchSet {
-                sid: 9,
+                set: 9,
                 sets: vec![1]
             })
         );
         assert_eq!(
             spc_motion(&BulkData::default(), None),
-            Err(SpcError::NoConstraints)
+            Err(SpcError::NoConstraints { records: RECORDS })
         );
     }
 }

@@ -342,7 +342,14 @@ pub fn inverted_cells(mesh: &Mesh) -> Vec<bool> {
 
 pub fn summary(mesh: &Mesh) -> Summary {
     let points = mesh.points();
-    let dim = mesh.dimension();
+    // The cells of the mesh's top dimension are measured: a 2D mesh moved out of its
+    // plane is a surface in 3D, its faces still the cells (not none).
+    let dim = mesh
+        .cells()
+        .iter()
+        .map(|b| b.cell_type().dimension())
+        .max()
+        .unwrap_or(0);
     // 3D meshes without polyhedra: the scaled Jacobian and the corner test in one
     // pass over the cells (the summary runs before and after every morph).
     if dim == 3
@@ -484,6 +491,28 @@ mod tests {
         })
         .expect("flat");
         assert_eq!(inverted_cells(&flat), vec![false, false, false, true]);
+    }
+
+    /// A unit square lifted out of its plane (z = 0.01 everywhere) is a surface in
+    /// 3D: its one quad is still measured (scaled Jacobian 1), not left out.
+    #[test]
+    fn a_flat_mesh_moved_out_of_plane_keeps_its_cells_measured() {
+        use meshmorph_core::{CellBlock, MeshParts};
+        let mesh = Mesh::try_new(MeshParts {
+            points: vec![
+                [0.0, 0.0, 0.01],
+                [1.0, 0.0, 0.01],
+                [1.0, 1.0, 0.01],
+                [0.0, 1.0, 0.01],
+            ],
+            cells: vec![CellBlock::new(CellType::Quad, vec![0, 1, 2, 3]).expect("quad")],
+            ..MeshParts::default()
+        })
+        .expect("mesh");
+        assert_eq!(mesh.dimension(), 3);
+        let s = summary(&mesh);
+        assert_eq!(s.cells, 1);
+        assert!((s.min_scaled_jacobian.expect("measured") - 1.0).abs() < 1e-12);
     }
 
     /// Issue 16's folded quad: node 2 pushed past the diagonal 0-... keeps the quad's
