@@ -11,7 +11,15 @@ class FormatError(MeshmorphError):
     path: Optional[str]
     line: Optional[int]
 
-class MorphError(MeshmorphError): ...
+class MorphError(MeshmorphError):
+    """A morph that could not be done. ``kind`` is ``"input"``, ``"ill_posed"``,
+    ``"singular"`` or ``"spec"`` (absent for an unsound result); ``group`` the
+    motion spec's group (1-based) and ``step`` the failing ``(step, steps)``, when
+    known."""
+
+    kind: str
+    group: Optional[int]
+    step: Optional[tuple[int, int]]
 
 class OptionError(MeshmorphError):
     option: str

@@ -86,6 +86,20 @@ fn api_error(py: Python<'_>, e: meshmorph_api::ApiError) -> PyErr {
             };
             located(py, e.to_string(), Some(path.display().to_string()), line)
         }
+        ApiError::Morph(m) => {
+            let err = MorphError::new_err(e.to_string());
+            let value = err.value(py);
+            let kind = match m.kind {
+                meshmorph_morph::ErrorKind::Input => "input",
+                meshmorph_morph::ErrorKind::IllPosed => "ill_posed",
+                meshmorph_morph::ErrorKind::Singular => "singular",
+                meshmorph_morph::ErrorKind::Spec => "spec",
+            };
+            let _ = value.setattr("kind", kind);
+            let _ = value.setattr("group", m.group);
+            let _ = value.setattr("step", m.step);
+            err
+        }
         _ => MorphError::new_err(e.to_string()),
     }
 }

@@ -212,6 +212,17 @@ def test_a_morpher_reevaluation_equals_a_fresh_morph():
         morpher.morph(np.zeros((3, 3)))
 
 
+def test_a_morph_error_says_its_kind():
+    plate = meshmorph.read(PLATE)
+    with pytest.raises(meshmorph.MorphError) as caught:
+        meshmorph.morph(
+            plate, sources=[0, 1, 2], displacements=np.zeros((3, 3)), kernel="tps", poly="none"
+        )
+    assert caught.value.kind == "ill_posed"
+    assert caught.value.group is None and caught.value.step is None
+    assert "linear polynomial" in str(caught.value)
+
+
 def test_pyvista_reads_decks_through_meshmorph_once_registered():
     pv = pytest.importorskip("pyvista")
     pytest.importorskip("meshio")

@@ -121,7 +121,7 @@ pub fn motion_from_toml(
                     surface.points().to_vec(),
                     triangles,
                 )
-                .map_err(|e| in_file(&full)(MorphError::Spec(e)))?;
+                .map_err(|e| in_file(&full)(MorphError::spec(e)))?;
                 resources.surfaces.insert(f, t);
                 files.push(full);
             }
@@ -203,13 +203,13 @@ pub fn motion_from_source(
     let stated = source.stated_motion(set)?;
     let ids = mesh
         .point_ids()
-        .ok_or_else(|| MorphError::Input("the file's mesh has no node ids".into()))?;
+        .ok_or_else(|| MorphError::input("the file's mesh has no node ids".into()))?;
     let index: std::collections::HashMap<u64, usize> =
         ids.iter().enumerate().map(|(i, &id)| (id, i)).collect();
     let mut prescribed = Vec::with_capacity(stated.nodes.len());
     for (g, d) in stated.nodes {
         let n = *index.get(&g).ok_or_else(|| {
-            MorphError::Input(format!(
+            MorphError::input(format!(
                 "constraint set {} names node {g}, which the file does not define",
                 stated.set
             ))

@@ -28,7 +28,7 @@ pub const SOURCE_TOLERANCE: f64 = 1e-6;
 /// The checks shared by every driver before any work.
 pub(crate) fn validate(points: &[[f64; 3]], motion: &BoundaryMotion) -> Result<(), MorphError> {
     if motion.prescribed.is_empty() {
-        return Err(MorphError::Input(
+        return Err(MorphError::input(
             "no prescribed nodes: nothing drives the morph (select some in the motion spec, \
              or give a deck with SPC nodes)"
                 .into(),
@@ -41,7 +41,7 @@ pub(crate) fn validate(points: &[[f64; 3]], motion: &BoundaryMotion) -> Result<(
         .chain(motion.sliding.iter().map(|(n, _)| *n));
     for n in nodes {
         if n >= points.len() {
-            return Err(MorphError::Input(format!(
+            return Err(MorphError::input(format!(
                 "node index {n} is past the mesh's {} points",
                 points.len()
             )));
@@ -52,7 +52,7 @@ pub(crate) fn validate(points: &[[f64; 3]], motion: &BoundaryMotion) -> Result<(
         .iter()
         .find(|(_, s)| *s >= motion.surfaces.len())
     {
-        return Err(MorphError::Input(format!(
+        return Err(MorphError::input(format!(
             "sliding surface {s} is not defined"
         )));
     }
@@ -100,7 +100,7 @@ fn coincident_sources(points: &[[f64; 3]], motion: &BoundaryMotion) -> Result<()
         let (da, db) = (target(a), target(b));
         if norm(sub(da, db)) > 1e-9 * scale {
             let p = at(a);
-            return Err(MorphError::IllPosed(format!(
+            return Err(MorphError::ill_posed(format!(
                 "nodes {} and {} are both at ({}, {}, {}) but are told to move differently \
                  ({:?} and {:?}): no morph can move one point two ways (merge the nodes, \
                  or give them one motion)",

@@ -1,7 +1,8 @@
 //! A morphing method chosen by name with its options, and the one call that runs
-//! it on a mesh. Every method, stiffness, diffusivity, solver, weight and rotation
-//! name is parsed here (kernels and polynomials by their own `from_name`), so the
-//! command line, a study's method list and the Python keywords agree.
+//! it on a mesh. Every name (method, kernel, polynomial, stiffness, diffusivity,
+//! solver, weights, rotations) is parsed through its table in [`crate::names`],
+//! here only, so the command line, a study's method list and the Python keywords
+//! agree.
 //!
 //! Errors name the option as a key (`stiffness`, `torsion_coefficient`); a caller
 //! turns the key into its own spelling (`--stiffness`, a keyword argument).
@@ -10,26 +11,12 @@ use meshmorph_core::Mesh;
 
 use crate::fem::{self, Diffusivity, Physical, Solver, Stiffness};
 use crate::idw::IdwWeights;
-use crate::{BoundaryMotion, Kernel, Method, MorphError, MorphReport, Polynomial, Progress};
-use crate::{RbfSettings, Rotations};
+use crate::names::{DiffusivityName, MethodName, SolverName, StiffnessName, WeightsName};
+use crate::Rotations;
+use crate::{BoundaryMotion, Kernel, Method, MorphError, MorphReport, Progress, RbfSettings};
 
 /// Every method's name, in the order help lists them.
-pub const METHODS: &[&str] = &[
-    "rbf",
-    "idw",
-    "delaunay-graph",
-    "rbf-msa",
-    "quaternion",
-    "elastic",
-    "laplacian",
-    "spring",
-    "torsional-spring",
-    "semi-torsional-spring",
-    "ball-vertex-spring",
-    "ortho-semi-torsional-spring",
-    "algebraic-damping",
-    "tfi",
-];
+pub const METHODS: &[&str] = MethodName::NAMES;
 
 /// The options of every method, with the defaults a user gets when giving none.
 /// Each method reads the fields it uses.
@@ -227,23 +214,17 @@ impl Choice {
                 ));
             }
             let iterations = 100_000;
-            let solver = match options.solver.as_str() {
-                "auto" => Solver::Auto,
-                "direct" => Solver::Direct,
-                "cg" => Solver::Cg {
+            let solver = match parse::<SolverName>("solver", &options.solver)? {
+                SolverName::Auto => Solver::Auto,
+                SolverName::Direct => Solver::Direct,
+                SolverName::Cg => Solver::Cg {
                     tolerance: options.tolerance,
                     max_iterations: iterations,
                 },
-                "jacobi" => Solver::Jacobi {
+                SolverName::Jacobi => Solver::Jacobi {
                     tolerance: options.tolerance,
                     max_iterations: iterations,
                 },
-                s => {
-                    return Err(bad(
-                        "solver",
-                        format!("must be auto, direct, cg or jacobi, not {s:?}"),
-                    ))
-                }
             };
             return Ok(Choice::Connected(p, solver));
         }
@@ -278,86 +259,77 @@ impl Choice {
 fn physical(name: &str, o: &MethodOptions) -> Result<Option<Physical>, OptionError> {
     let chi = o.stiffness_exponent;
     let q = o.diffusivity_exponent;
+    let Ok(name) = name.parse::<MethodName>() else {
+        return Ok(None);
+    };
+    use MethodName as M;
     Ok(Some(match name {
-        "elastic" => Physical::Elastic {
+        M::Elastic => Physical::Elastic {
             poisson: o.nu,
-            stiffness: match o.stiffness.as_str() {
-                "uniform" => Stiffness::Uniform,
-                "inverse-volume" => Stiffness::InverseVolume { exponent: chi },
-                "inverse-distance" => Stiffness::InverseDistance { exponent: chi },
-                "masud" => Stiffness::Masud,
-                "strain-energy" => Stiffness::StrainEnergy { exponent: chi },
-                s => {
-                    return Err(bad(
-                        "stiffness",
-                        format!(
-                            "must be uniform, inverse-volume, inverse-distance, masud or \
-                             strain-energy, not {s:?}"
-                        ),
-                    ))
-                }
+            stiffness: match parse::<StiffnessName>("stiffness", &o.stiffness)? {
+                StiffnessName::Uniform => Stiffness::Uniform,
+                StiffnessName::InverseVolume => Stiffness::InverseVolume { exponent: chi },
+                StiffnessName::InverseDistance => Stiffness::InverseDistance { exponent: chi },
+                StiffnessName::Masud => Stiffness::Masud,
+                StiffnessName::StrainEnergy => Stiffness::StrainEnergy { exponent: chi },
             },
         },
-        "laplacian" => Physical::Laplacian {
-            diffusivity: match o.diffusivity.as_str() {
-                "uniform" => Diffusivity::Uniform,
-                "distance" => Diffusivity::Distance { exponent: q },
-                "distance-quadratic" => Diffusivity::DistanceQuadratic { exponent: q },
-                "distance-exponential" => Diffusivity::DistanceExponential { exponent: q },
-                "inverse-volume" => Diffusivity::InverseVolume { exponent: q },
-                d => {
-                    return Err(bad(
-                        "diffusivity",
-                        format!(
-                            "must be uniform, distance, distance-quadratic, \
-                             distance-exponential or inverse-volume, not {d:?}"
-                        ),
-                    ))
+        M::Laplacian => Physical::Laplacian {
+            diffusivity: match parse::<DiffusivityName>("diffusivity", &o.diffusivity)? {
+                DiffusivityName::Uniform => Diffusivity::Uniform,
+                DiffusivityName::Distance => Diffusivity::Distance { exponent: q },
+                DiffusivityName::DistanceQuadratic => {
+                    Diffusivity::DistanceQuadratic { exponent: q }
                 }
+                DiffusivityName::DistanceExponential => {
+                    Diffusivity::DistanceExponential { exponent: q }
+                }
+                DiffusivityName::InverseVolume => Diffusivity::InverseVolume { exponent: q },
             },
         },
-        "spring" => Physical::Spring,
-        "torsional-spring" => Physical::TorsionalSpring,
-        "semi-torsional-spring" => Physical::SemiTorsionalSpring {
+        M::Spring => Physical::Spring,
+        M::TorsionalSpring => Physical::TorsionalSpring,
+        M::SemiTorsionalSpring => Physical::SemiTorsionalSpring {
             coefficient: non_negative("torsion_coefficient", o.torsion_coefficient)?,
         },
-        "ball-vertex-spring" => Physical::BallVertexSpring,
-        "tfi" => Physical::Tfi,
-        "quaternion" => Physical::Quaternion,
-        "algebraic-damping" => Physical::AlgebraicDamping {
+        M::BallVertexSpring => Physical::BallVertexSpring,
+        M::Tfi => Physical::Tfi,
+        M::Quaternion => Physical::Quaternion,
+        M::AlgebraicDamping => Physical::AlgebraicDamping {
             exponent: non_negative("decay_exponent", o.decay_exponent)?,
             passes: o.smoothing_passes,
         },
-        "ortho-semi-torsional-spring" => Physical::OrthoSemiTorsionalSpring {
+        M::OrthoSemiTorsionalSpring => Physical::OrthoSemiTorsionalSpring {
             orthogonal: non_negative("k1", o.k1)?,
             torsional: non_negative("k2", o.k2)?,
         },
-        _ => return Ok(None),
+        M::Rbf | M::Idw | M::DelaunayGraph | M::RbfMsa => return Ok(None),
     }))
 }
 
 fn meshless(name: &str, o: &MethodOptions, dimension: usize) -> Result<Method, OptionError> {
     let rbf = || -> Result<RbfSettings, OptionError> {
         Ok(RbfSettings {
-            kernel: Kernel::from_name(&o.kernel, o.shape, o.radius)
+            kernel: Kernel::new(parse("kernel", &o.kernel)?, o.shape, o.radius)
                 .map_err(|e| bad("kernel", e))?,
-            polynomial: Polynomial::from_name(&o.poly).map_err(|e| bad("poly", e))?,
+            polynomial: parse("poly", &o.poly)?,
             dimension,
         })
     };
-    match name {
-        "rbf" => Ok(Method::Rbf {
+    use MethodName as M;
+    match parse::<MethodName>("method", name)? {
+        M::Rbf => Ok(Method::Rbf {
             settings: rbf()?,
             greedy: o.greedy.map(|tolerance| crate::greedy::GreedySettings {
                 tolerance,
                 max_centres: o.max_centres.max(1),
             }),
         }),
-        "delaunay-graph" => Ok(Method::DelaunayGraph {
+        M::DelaunayGraph => Ok(Method::DelaunayGraph {
             dimension,
             max_substeps: o.max_substeps.max(1),
         }),
-        "rbf-msa" => {
+        M::RbfMsa => {
             if let Some(h) = o.background_spacing {
                 if !(h.is_finite() && h > 0.0) {
                     return Err(bad(
@@ -376,25 +348,28 @@ fn meshless(name: &str, o: &MethodOptions, dimension: usize) -> Result<Method, O
                 },
             })
         }
-        "idw" => Ok(Method::Idw {
-            weights: match o.weights.as_str() {
-                "shepard" => IdwWeights::Shepard { power: o.power },
-                "witteveen" => IdwWeights::WITTEVEEN,
-                w => {
-                    return Err(bad(
-                        "weights",
-                        format!("must be shepard or witteveen, not {w:?}"),
-                    ))
-                }
+        M::Idw => Ok(Method::Idw {
+            weights: match parse::<WeightsName>("weights", &o.weights)? {
+                WeightsName::Shepard => IdwWeights::Shepard { power: o.power },
+                WeightsName::Witteveen => IdwWeights::WITTEVEEN,
             },
             tree_tolerance: o.tree_tolerance,
-            rotations: Rotations::from_name(&o.rotations).map_err(|e| bad("rotations", e))?,
+            rotations: parse("rotations", &o.rotations)?,
         }),
         m => Err(bad(
             "method",
-            format!("{m:?} is not a method ({})", METHODS.join(", ")),
+            format!("{m} works on the mesh's cells, not on points alone"),
         )),
     }
+}
+
+/// The name `text` of option `option`, or the option's error listing the names.
+fn parse<T: std::str::FromStr<Err = crate::names::UnknownName>>(
+    option: &'static str,
+    text: &str,
+) -> Result<T, OptionError> {
+    text.parse()
+        .map_err(|e: crate::names::UnknownName| bad(option, e.to_string()))
 }
 
 /// What a morph gives: the moved points, the report, and the sparse solve's figures
@@ -435,7 +410,7 @@ pub fn morph_mesh(
                 }
             }
             if elements.simplices.is_empty() && elements.boxes.is_empty() {
-                return Err(MorphError::Input(format!(
+                return Err(MorphError::input(format!(
                     "no {}D cells to work on",
                     mesh.dimension()
                 )));

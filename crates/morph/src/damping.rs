@@ -110,7 +110,7 @@ pub(crate) fn damp(
         }
     }
     if out.iter().flatten().any(|v| !v.is_finite()) {
-        return Err(MorphError::Input(
+        return Err(MorphError::input(
             "algebraic damping gave a non-finite displacement".into(),
         ));
     }

@@ -416,7 +416,7 @@ fn triangulate(points: &[V]) -> Result<Simplices, MorphError> {
         })
         .collect();
     let t = spade::DelaunayTriangulation::<Site>::bulk_load(sites)
-        .map_err(|e| MorphError::Input(format!("Delaunay triangulation: {e}")))?;
+        .map_err(|e| MorphError::input(format!("Delaunay triangulation: {e}")))?;
     let mut corners = Vec::with_capacity(t.num_inner_faces());
     for f in t.inner_faces() {
         let v = f.vertices();
@@ -432,7 +432,7 @@ fn triangulate(points: &[V]) -> Result<Simplices, MorphError> {
         corners.push(c);
     }
     if corners.is_empty() {
-        return Err(MorphError::IllPosed(
+        return Err(MorphError::ill_posed(
             "the points are collinear: they span no triangle".into(),
         ));
     }
@@ -477,7 +477,7 @@ fn link(s: &Simplices) -> Vec<[u32; 4]> {
 fn tetrahedralise(input: &[V]) -> Result<Simplices, MorphError> {
     let real = input.len();
     if real < 4 {
-        return Err(MorphError::IllPosed(format!(
+        return Err(MorphError::ill_posed(format!(
             "{real} points span no tetrahedron"
         )));
     }
@@ -650,7 +650,7 @@ fn tetrahedralise(input: &[V]) -> Result<Simplices, MorphError> {
     s.corners = corners;
     s.neighbours = neighbours;
     if (0..s.len()).all(|t| s.is_ghost(t)) {
-        return Err(MorphError::IllPosed(
+        return Err(MorphError::ill_posed(
             "the points are coplanar: they span no tetrahedron".into(),
         ));
     }

@@ -783,15 +783,15 @@ pub fn solve(
     known: &[Option<V>],
 ) -> Result<(Vec<V>, SolveInfo), MorphError> {
     if *method == Physical::Quaternion {
-        return Err(MorphError::Input(
+        return Err(MorphError::input(
             "quaternion propagation needs the boundary facets: run it through morph_connected"
                 .into(),
         ));
     }
     if *method == Physical::Tfi {
         let dims = elements.structure.ok_or_else(|| {
-            MorphError::Input(
-                "--method tfi needs a structured grid (read from .vts or a legacy \
+            MorphError::input(
+                "transfinite interpolation (tfi) needs a structured grid (read from .vts or a legacy \
                  STRUCTURED_GRID file)"
                     .into(),
             )
@@ -801,7 +801,7 @@ pub fn solve(
     }
     if let Physical::AlgebraicDamping { exponent, passes } = *method {
         if !known.iter().any(Option::is_some) {
-            return Err(MorphError::Input("no prescribed nodes".into()));
+            return Err(MorphError::input("no prescribed nodes".into()));
         }
         let d = crate::damping::damp(points, elements, known, exponent, passes)?;
         return Ok((d, SolveInfo::default()));
@@ -858,7 +858,7 @@ fn solve_with(
     let dim = elements.dim;
     let sources: Vec<usize> = (0..points.len()).filter(|&n| known[n].is_some()).collect();
     if sources.is_empty() {
-        return Err(MorphError::Input("no prescribed nodes".into()));
+        return Err(MorphError::input("no prescribed nodes".into()));
     }
     let assembly = Items::new(method, points, elements, &sources, coefficient);
     let items = assembly.count();

@@ -56,7 +56,7 @@ pub fn fit(
     max_substeps: usize,
 ) -> Result<GraphInterpolant, MorphError> {
     if sources.len() != displacements.len() {
-        return Err(MorphError::Input(format!(
+        return Err(MorphError::input(format!(
             "{} sources but {} displacements",
             sources.len(),
             displacements.len()
@@ -79,7 +79,7 @@ pub fn fit(
     }
     let needed = dimension + 1;
     if points.len() < needed {
-        return Err(MorphError::IllPosed(format!(
+        return Err(MorphError::ill_posed(format!(
             "the Delaunay graph needs at least {needed} distinct sources in {dimension}D, \
              not {}",
             points.len()

@@ -54,14 +54,14 @@ pub fn fit(
 ) -> Result<RbfInterpolant, MorphError> {
     rbf::check_well_posed(settings.kernel, settings.polynomial)?;
     if !(greedy.tolerance.is_finite() && greedy.tolerance >= 0.0) {
-        return Err(MorphError::Input(format!(
+        return Err(MorphError::input(format!(
             "the greedy tolerance must be >= 0, not {}",
             greedy.tolerance
         )));
     }
     let n = sources.len();
     if n == 0 || displacements.len() != n {
-        return Err(MorphError::Input("greedy selection needs sources".into()));
+        return Err(MorphError::input("greedy selection needs sources".into()));
     }
     let terms = rbf::PolyFrame::of(sources, settings.dimension).terms(settings.polynomial);
     let (definite, projectable) = with_kernel!(settings.kernel, k => (
@@ -344,7 +344,7 @@ fn fit_projected<K: RadialKernel>(
     let frame = rbf::PolyFrame::of(sources, settings.dimension);
     let q = frame.terms(settings.polynomial);
     if n < q {
-        return Err(MorphError::IllPosed(format!(
+        return Err(MorphError::ill_posed(format!(
             "{n} source node(s) cannot fix a polynomial of {q} terms: add sources or lower the polynomial (poly)"
         )));
     }

@@ -208,21 +208,21 @@ pub fn fit_with_rotations(
     theta: f64,
 ) -> Result<IdwInterpolant, MorphError> {
     if spins.is_some_and(|s| s.len() != sources.len()) {
-        return Err(MorphError::Input("one rotation per source".into()));
+        return Err(MorphError::input("one rotation per source".into()));
     }
     if !(theta.is_finite() && theta >= 0.0) {
-        return Err(MorphError::Input(format!(
+        return Err(MorphError::input(format!(
             "the tree tolerance must be >= 0, not {theta}"
         )));
     }
     if sources.is_empty() {
-        return Err(MorphError::Input(
+        return Err(MorphError::input(
             "IDW needs at least one source node".into(),
         ));
     }
     if let IdwWeights::Shepard { power } = weights {
         if !(power.is_finite() && power > 0.0) {
-            return Err(MorphError::Input(format!(
+            return Err(MorphError::input(format!(
                 "Shepard's power must be > 0, not {power}"
             )));
         }

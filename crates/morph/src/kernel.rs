@@ -27,6 +27,8 @@
 //! A. de Boer, M. van der Schoot, H. Bijl, "Mesh deformation based on radial basis
 //! function interpolation", Computers & Structures 85 (2007) 784-795.
 
+use crate::names::KernelName;
+
 /// A radial basis function. Small `Copy` types, so that the hot loops are
 /// monomorphised per kernel.
 pub trait RadialKernel: Copy + Send + Sync + std::fmt::Debug {
@@ -350,26 +352,23 @@ pub enum Kernel {
     WendlandC6(WendlandC6),
 }
 
-/// The kernel names `--kernel` takes.
-pub const KERNEL_NAMES: &[&str] = &[
-    "linear",
-    "cubic",
-    "quintic",
-    "tps",
-    "mq",
-    "imq",
-    "iq",
-    "gaussian",
-    "wendland-c0",
-    "wendland-c2",
-    "wendland-c4",
-    "wendland-c6",
-];
+/// The kernel names, from their one table ([`KernelName`]).
+pub const KERNEL_NAMES: &[&str] = KernelName::NAMES;
 
 impl Kernel {
     /// Build a kernel from its name, the shape parameter (global kernels) and the
     /// support radius (Wendland kernels).
     pub fn from_name(name: &str, shape: f64, radius: Option<f64>) -> Result<Kernel, String> {
+        let name: KernelName = name
+            .parse()
+            .map_err(|e: crate::names::UnknownName| e.to_string())?;
+        Kernel::new(name, shape, radius)
+    }
+
+    /// The kernel `name` with the shape parameter (global kernels) and the support
+    /// radius (Wendland kernels).
+    pub fn new(name: KernelName, shape: f64, radius: Option<f64>) -> Result<Kernel, String> {
+        use KernelName as N;
         let need_radius = || {
             radius
                 .filter(|r| r.is_finite() && *r > 0.0)
@@ -379,32 +378,26 @@ impl Kernel {
             return Err(format!("the shape parameter must be > 0, not {shape}"));
         }
         Ok(match name {
-            "linear" => Kernel::Linear(Linear { shape }),
-            "cubic" => Kernel::Cubic(Cubic { shape }),
-            "quintic" => Kernel::Quintic(Quintic { shape }),
-            "tps" => Kernel::ThinPlateSpline(ThinPlateSpline { shape }),
-            "mq" => Kernel::Multiquadric(Multiquadric { shape }),
-            "imq" => Kernel::InverseMultiquadric(InverseMultiquadric { shape }),
-            "iq" => Kernel::InverseQuadratic(InverseQuadratic { shape }),
-            "gaussian" => Kernel::Gaussian(Gaussian { shape }),
-            "wendland-c0" => Kernel::WendlandC0(WendlandC0 {
+            N::Linear => Kernel::Linear(Linear { shape }),
+            N::Cubic => Kernel::Cubic(Cubic { shape }),
+            N::Quintic => Kernel::Quintic(Quintic { shape }),
+            N::ThinPlateSpline => Kernel::ThinPlateSpline(ThinPlateSpline { shape }),
+            N::Multiquadric => Kernel::Multiquadric(Multiquadric { shape }),
+            N::InverseMultiquadric => Kernel::InverseMultiquadric(InverseMultiquadric { shape }),
+            N::InverseQuadratic => Kernel::InverseQuadratic(InverseQuadratic { shape }),
+            N::Gaussian => Kernel::Gaussian(Gaussian { shape }),
+            N::WendlandC0 => Kernel::WendlandC0(WendlandC0 {
                 radius: need_radius()?,
             }),
-            "wendland-c2" => Kernel::WendlandC2(WendlandC2 {
+            N::WendlandC2 => Kernel::WendlandC2(WendlandC2 {
                 radius: need_radius()?,
             }),
-            "wendland-c4" => Kernel::WendlandC4(WendlandC4 {
+            N::WendlandC4 => Kernel::WendlandC4(WendlandC4 {
                 radius: need_radius()?,
             }),
-            "wendland-c6" => Kernel::WendlandC6(WendlandC6 {
+            N::WendlandC6 => Kernel::WendlandC6(WendlandC6 {
                 radius: need_radius()?,
             }),
-            _ => {
-                return Err(format!(
-                    "unknown kernel {name:?} (one of {})",
-                    KERNEL_NAMES.join(", ")
-                ))
-            }
         })
     }
 
@@ -413,21 +406,27 @@ impl Kernel {
         self.name().starts_with("wendland")
     }
 
-    pub fn name(&self) -> &'static str {
+    /// Which kernel it is.
+    pub fn kind(&self) -> KernelName {
+        use KernelName as N;
         match self {
-            Kernel::Linear(_) => "linear",
-            Kernel::Cubic(_) => "cubic",
-            Kernel::Quintic(_) => "quintic",
-            Kernel::ThinPlateSpline(_) => "tps",
-            Kernel::Multiquadric(_) => "mq",
-            Kernel::InverseMultiquadric(_) => "imq",
-            Kernel::InverseQuadratic(_) => "iq",
-            Kernel::Gaussian(_) => "gaussian",
-            Kernel::WendlandC0(_) => "wendland-c0",
-            Kernel::WendlandC2(_) => "wendland-c2",
-            Kernel::WendlandC4(_) => "wendland-c4",
-            Kernel::WendlandC6(_) => "wendland-c6",
+            Kernel::Linear(_) => N::Linear,
+            Kernel::Cubic(_) => N::Cubic,
+            Kernel::Quintic(_) => N::Quintic,
+            Kernel::ThinPlateSpline(_) => N::ThinPlateSpline,
+            Kernel::Multiquadric(_) => N::Multiquadric,
+            Kernel::InverseMultiquadric(_) => N::InverseMultiquadric,
+            Kernel::InverseQuadratic(_) => N::InverseQuadratic,
+            Kernel::Gaussian(_) => N::Gaussian,
+            Kernel::WendlandC0(_) => N::WendlandC0,
+            Kernel::WendlandC2(_) => N::WendlandC2,
+            Kernel::WendlandC4(_) => N::WendlandC4,
+            Kernel::WendlandC6(_) => N::WendlandC6,
         }
+    }
+
+    pub fn name(&self) -> &'static str {
+        self.kind().name()
     }
 }
 

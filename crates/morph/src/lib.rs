@@ -38,6 +38,7 @@ pub(crate) mod linalg;
 pub mod morpher;
 pub mod motion;
 pub mod msa;
+pub mod names;
 mod quaternion;
 pub mod rbf;
 mod sparse;
@@ -52,22 +53,98 @@ use std::collections::BTreeMap;
 use std::time::Instant;
 
 pub use choose::{morph_mesh, Choice, MethodOptions, OptionError, METHODS};
+
 pub use kernel::{Kernel, RadialKernel};
 pub use motion::{BoundaryMotion, Motion, SlideSurface};
 pub use rbf::{Polynomial, RbfInterpolant, RbfSettings};
 
-/// Why a morph could not be done.
-#[derive(Debug, thiserror::Error)]
-pub enum MorphError {
-    #[error("{0}")]
-    Input(String),
-    #[error("{0}")]
-    IllPosed(String),
-    #[error("{0}")]
-    Singular(String),
-    #[error("motion spec: {0}")]
-    Spec(String),
+/// Why a morph could not be done: the kind of failure (for a caller to act on),
+/// what was wrong, and where, when known: the motion spec's group and the
+/// increment of a morph in several. Messages name no command-line flag.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MorphError {
+    pub kind: ErrorKind,
+    pub message: String,
+    /// The motion spec's group (1-based) the error is in.
+    pub group: Option<usize>,
+    /// The increment that failed, as (step, steps), both 1-based.
+    pub step: Option<(usize, usize)>,
 }
+
+/// What kind of failure a [`MorphError`] is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ErrorKind {
+    /// The mesh or the motion cannot be morphed as given (no sources, a node out
+    /// of range, no cells for a method that needs them).
+    Input,
+    /// The problem has no unique answer (fewer sources than the polynomial's
+    /// terms, sources all on a line).
+    IllPosed,
+    /// A factorisation or solve broke down (a singular kernel matrix, a solve
+    /// that did not converge).
+    Singular,
+    /// The motion spec is wrong (its TOML, a selector, a motion).
+    Spec,
+}
+
+impl MorphError {
+    fn of(kind: ErrorKind, message: String) -> MorphError {
+        MorphError {
+            kind,
+            message,
+            group: None,
+            step: None,
+        }
+    }
+
+    pub fn input(message: String) -> MorphError {
+        Self::of(ErrorKind::Input, message)
+    }
+
+    pub fn ill_posed(message: String) -> MorphError {
+        Self::of(ErrorKind::IllPosed, message)
+    }
+
+    pub fn singular(message: String) -> MorphError {
+        Self::of(ErrorKind::Singular, message)
+    }
+
+    pub fn spec(message: String) -> MorphError {
+        Self::of(ErrorKind::Spec, message)
+    }
+
+    /// The error, placed in the spec's `group` (1-based).
+    pub fn in_group(mut self, group: usize) -> MorphError {
+        self.group = Some(group);
+        self
+    }
+
+    /// The error, placed in increment `step` of `steps` (unless already placed).
+    pub fn at_step(mut self, step: usize, steps: usize) -> MorphError {
+        if steps > 1 && self.step.is_none() {
+            self.step = Some((step, steps));
+        }
+        self
+    }
+}
+
+impl std::fmt::Display for MorphError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        if self.kind == ErrorKind::Spec {
+            write!(f, "motion spec: ")?;
+        }
+        if let Some(g) = self.group {
+            write!(f, "group {g}: ")?;
+        }
+        write!(f, "{}", self.message)?;
+        if let Some((k, n)) = self.step {
+            write!(f, " (step {k} of {n})")?;
+        }
+        Ok(())
+    }
+}
+
+impl std::error::Error for MorphError {}
 
 /// The method and its parameters.
 #[derive(Debug, Clone)]
@@ -92,46 +169,30 @@ pub enum Method {
     RbfMsa { settings: msa::MsaSettings },
 }
 
-/// Where IDW's per-source rotations come from (IDWarp's `useRotations`).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Rotations {
-    /// Sources carry no rotation.
-    None,
-    /// Only sources whose motion is a `rotate` carry its rotation.
-    Motion,
-    /// As `Motion`, and every other source on the boundary turns as its surface
-    /// normal does in each increment (the smallest such rotation), so a deforming
-    /// surface turns the nodes near it.
-    Normals,
-}
-
-impl Rotations {
-    pub fn from_name(name: &str) -> Result<Rotations, String> {
-        match name {
-            "none" => Ok(Rotations::None),
-            "motion" => Ok(Rotations::Motion),
-            "normals" => Ok(Rotations::Normals),
-            _ => Err(format!("must be normals, motion or none, not {name:?}")),
-        }
-    }
-
-    pub fn name(self) -> &'static str {
-        match self {
-            Rotations::None => "none",
-            Rotations::Motion => "motion",
-            Rotations::Normals => "normals",
-        }
+names::named! {
+    /// Where IDW's per-source rotations come from (IDWarp's `useRotations`).
+    pub enum Rotations: "rotation source" {
+        /// Sources carry no rotation.
+        None = "none",
+        /// Only sources whose motion is a `rotate` carry its rotation.
+        Motion = "motion",
+        /// As `Motion`, and every other source on the boundary turns as its surface
+        /// normal does in each increment (the smallest such rotation), so a deforming
+        /// surface turns the nodes near it.
+        Normals = "normals",
     }
 }
 
 impl Method {
     pub fn name(&self) -> &'static str {
+        use names::MethodName as N;
         match self {
-            Method::Rbf { .. } => "rbf",
-            Method::Idw { .. } => "idw",
-            Method::DelaunayGraph { .. } => "delaunay-graph",
-            Method::RbfMsa { .. } => "rbf-msa",
+            Method::Rbf { .. } => N::Rbf,
+            Method::Idw { .. } => N::Idw,
+            Method::DelaunayGraph { .. } => N::DelaunayGraph,
+            Method::RbfMsa { .. } => N::RbfMsa,
         }
+        .name()
     }
 
     /// The parameters, for reports.
@@ -389,6 +450,35 @@ pub fn morph(
     method: &Method,
     progress: &(dyn Fn(Progress) + Sync),
 ) -> Result<(Vec<[f64; 3]>, MorphReport), MorphError> {
+    placed_in_step(motion, progress, |progress| {
+        morph_steps(points, motion, method, progress)
+    })
+}
+
+/// Run `work`, an incremental morph reporting to `progress`, and place an error in
+/// the increment it was last heard of in.
+fn placed_in_step<T>(
+    motion: &BoundaryMotion,
+    progress: &(dyn Fn(Progress) + Sync),
+    work: impl FnOnce(&(dyn Fn(Progress) + Sync)) -> Result<T, MorphError>,
+) -> Result<T, MorphError> {
+    let last = std::sync::atomic::AtomicUsize::new(0);
+    let heard = |p: Progress| {
+        last.store(p.step, std::sync::atomic::Ordering::Relaxed);
+        progress(p)
+    };
+    work(&heard).map_err(|e| match last.load(std::sync::atomic::Ordering::Relaxed) {
+        0 => e,
+        step => e.at_step(step, motion.steps.max(1)),
+    })
+}
+
+fn morph_steps(
+    points: &[[f64; 3]],
+    motion: &BoundaryMotion,
+    method: &Method,
+    progress: &(dyn Fn(Progress) + Sync),
+) -> Result<(Vec<[f64; 3]>, MorphReport), MorphError> {
     let steps = motion.steps.max(1);
     checks::validate(points, motion)?;
     let mut report = MorphReport {
@@ -586,6 +676,19 @@ pub fn boundary_facets(mesh: &meshmorph_core::Mesh) -> Vec<Vec<usize>> {
 /// two-step sliding as [`morph`], each step one (or, with sliding nodes, two)
 /// sparse solves on the mesh as it stands after the step before.
 pub fn morph_connected(
+    elements: &fem::Elements,
+    points: &[[f64; 3]],
+    motion: &BoundaryMotion,
+    method: &fem::Physical,
+    solver: fem::Solver,
+    progress: &(dyn Fn(Progress) + Sync),
+) -> Result<(Vec<[f64; 3]>, MorphReport, fem::SolveInfo), MorphError> {
+    placed_in_step(motion, progress, |progress| {
+        morph_connected_steps(elements, points, motion, method, solver, progress)
+    })
+}
+
+fn morph_connected_steps(
     elements: &fem::Elements,
     points: &[[f64; 3]],
     motion: &BoundaryMotion,
@@ -808,5 +911,44 @@ mod tests {
         assert!(without > 1e-2, "without rotations: {without:e}");
         // Only `rotate` motions turn sources under Rotations::Motion: none here.
         assert!((deviation(Rotations::Motion) - without).abs() < 1e-15);
+    }
+}
+
+#[cfg(test)]
+mod error_tests {
+    use super::*;
+
+    /// An error met in the second of three increments says so, and keeps its kind.
+    #[test]
+    fn an_error_is_placed_in_the_increment_it_happened_in() {
+        let motion = BoundaryMotion {
+            steps: 3,
+            ..BoundaryMotion::default()
+        };
+        let e = placed_in_step(&motion, &|_| {}, |progress| -> Result<(), MorphError> {
+            for step in 1..=2 {
+                progress(Progress {
+                    step,
+                    steps: 3,
+                    phase: Phase::Fit,
+                });
+            }
+            Err(MorphError::singular("the kernel matrix is singular".into()))
+        })
+        .expect_err("fails");
+        assert_eq!(e.kind, ErrorKind::Singular);
+        assert_eq!(e.step, Some((2, 3)));
+        assert_eq!(e.to_string(), "the kernel matrix is singular (step 2 of 3)");
+    }
+
+    /// A spec error in the second group is a Spec error placed in group 2.
+    #[test]
+    fn a_spec_error_names_its_group() {
+        let text = "[[group]]\nselect = { ids = [1] }\nmotion = \"fixed\"\n\
+                    [[group]]\nselect = { ids = [2] }\n";
+        let e = spec::MotionSpec::from_toml(text).expect_err("group 2 has no motion");
+        assert_eq!(e.kind, ErrorKind::Spec);
+        assert_eq!(e.group, Some(2));
+        assert!(e.to_string().starts_with("motion spec: group 2: "), "{e}");
     }
 }

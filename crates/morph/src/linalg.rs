@@ -220,7 +220,7 @@ impl Bsr {
         }
         let n = self.rows() * bs;
         SparseColMat::<usize, f64>::try_new_from_triplets(n, n, &triplets)
-            .map_err(|e| MorphError::Singular(format!("stiffness matrix: {e:?}")))
+            .map_err(|e| MorphError::singular(format!("stiffness matrix: {e:?}")))
     }
 }
 
@@ -330,9 +330,9 @@ impl Coarse {
         }
         let size = count * bs;
         let m = SparseColMat::<usize, f64>::try_new_from_triplets(size, size, &triplets)
-            .map_err(|e| MorphError::Singular(format!("coarse matrix: {e:?}")))?;
+            .map_err(|e| MorphError::singular(format!("coarse matrix: {e:?}")))?;
         let llt = m.sp_cholesky(Side::Lower).map_err(|_| {
-            MorphError::Singular("the coarse matrix is not positive definite".into())
+            MorphError::singular("the coarse matrix is not positive definite".into())
         })?;
         Ok(Coarse {
             aggregate,
@@ -412,7 +412,7 @@ fn cg(
             .zip(&z)
             .for_each(|(pi, zi)| *pi = zi + beta * *pi);
     }
-    Err(MorphError::Singular(format!(
+    Err(MorphError::singular(format!(
         "conjugate gradients did not reach {tolerance:e} in {max_iterations} iterations"
     )))
 }
@@ -445,7 +445,7 @@ fn jacobi(
             return Ok((x, iteration));
         }
     }
-    Err(MorphError::Singular(format!(
+    Err(MorphError::singular(format!(
         "Jacobi iteration did not settle to {tolerance:e} in {max_iterations} iterations"
     )))
 }
@@ -477,7 +477,7 @@ pub(crate) fn solve_system(
     } else if direct {
         let m = k.lower()?;
         let llt = m.sp_cholesky(Side::Lower).map_err(|_| {
-            MorphError::Singular(
+            MorphError::singular(
                 "the stiffness matrix is not positive definite: is every piece of the mesh \
                  held by a prescribed node?"
                     .into(),

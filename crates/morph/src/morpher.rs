@@ -23,7 +23,7 @@ impl Morpher {
         settings: &RbfSettings,
     ) -> Result<Morpher, MorphError> {
         if let Some(&bad) = sources.iter().find(|&&i| i >= points.len()) {
-            return Err(MorphError::Input(format!(
+            return Err(MorphError::input(format!(
                 "source {bad} is past the mesh's {} points",
                 points.len()
             )));
@@ -31,7 +31,7 @@ impl Morpher {
         let mut seen = sources.clone();
         seen.sort_unstable();
         if seen.windows(2).any(|w| w[0] == w[1]) {
-            return Err(MorphError::Input("a source node is given twice".into()));
+            return Err(MorphError::input("a source node is given twice".into()));
         }
         let centres: Vec<[f64; 3]> = sources.iter().map(|&i| points[i]).collect();
         Ok(Morpher {

@@ -193,7 +193,7 @@ pub const MAX_STEPS: usize = 10_000;
 /// `steps` (0 read as 1) if at most [`MAX_STEPS`].
 pub fn checked_steps(steps: usize) -> Result<usize, crate::MorphError> {
     if steps > MAX_STEPS {
-        return Err(crate::MorphError::Input(format!(
+        return Err(crate::MorphError::input(format!(
             "steps = {steps}: at most {MAX_STEPS} increments"
         )));
     }

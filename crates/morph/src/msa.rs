@@ -92,13 +92,13 @@ pub fn fit(
     displacements: &[V],
 ) -> Result<(GraphInterpolant, BackgroundSize), MorphError> {
     if sources.is_empty() {
-        return Err(MorphError::Input("RBF-MSA needs sources".into()));
+        return Err(MorphError::input("RBF-MSA needs sources".into()));
     }
     let dim = settings.rbf.dimension;
     let (low, high) = bounds(sources);
     let h = spacing_of(settings, low, high);
     if !(h.is_finite() && h > 0.0) {
-        return Err(MorphError::Input(format!(
+        return Err(MorphError::input(format!(
             "the background spacing must be > 0, not {h}"
         )));
     }
@@ -142,7 +142,7 @@ fn lattice(low: V, high: V, centres: &[V], dim: usize, h: f64) -> Result<Vec<V>,
     };
     let total = count(0) * count(1) * count(2);
     if total.is_nan() || total > MAX_LATTICE_POINTS as f64 {
-        return Err(MorphError::Input(format!(
+        return Err(MorphError::input(format!(
             "a background lattice of spacing {h:.3e} over the sources would have {total:.3e} \
              points, more than {MAX_LATTICE_POINTS}: use fewer background cells or a larger \
              spacing"

@@ -118,10 +118,10 @@ pub(crate) fn solve(
 ) -> Result<(Vec<V>, SolveInfo), MorphError> {
     let dim = elements.dim;
     if !known.iter().any(Option::is_some) {
-        return Err(MorphError::Input("no prescribed nodes".into()));
+        return Err(MorphError::input("no prescribed nodes".into()));
     }
     if facets.is_empty() {
-        return Err(MorphError::Input(
+        return Err(MorphError::input(
             "quaternion propagation needs the mesh's boundary facets".into(),
         ));
     }

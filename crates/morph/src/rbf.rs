@@ -40,37 +40,21 @@ use rayon::prelude::*;
 use crate::kernel::{Kernel, RadialKernel};
 use crate::{with_kernel, MorphError};
 
-/// The polynomial added to the kernel sum.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Polynomial {
-    None,
-    Constant,
-    Linear,
+crate::names::named! {
+    /// The polynomial added to the kernel sum.
+    pub enum Polynomial: "polynomial" {
+        None = "none",
+        Constant = "constant",
+        Linear = "linear",
+    }
 }
 
 impl Polynomial {
-    pub fn from_name(name: &str) -> Result<Polynomial, String> {
-        match name {
-            "none" => Ok(Polynomial::None),
-            "constant" => Ok(Polynomial::Constant),
-            "linear" => Ok(Polynomial::Linear),
-            _ => Err(format!("must be linear, constant or none, not {name:?}")),
-        }
-    }
-
     fn degree(self) -> Option<u8> {
         match self {
             Polynomial::None => None,
             Polynomial::Constant => Some(0),
             Polynomial::Linear => Some(1),
-        }
-    }
-
-    pub fn name(self) -> &'static str {
-        match self {
-            Polynomial::None => "none",
-            Polynomial::Constant => "constant",
-            Polynomial::Linear => "linear",
         }
     }
 }
@@ -263,7 +247,7 @@ pub fn check_well_posed(kernel: Kernel, polynomial: Polynomial) -> Result<(), Mo
     let need = with_kernel!(kernel, k => k.min_degree());
     match (need, polynomial.degree()) {
         (Some(n), have) if have.is_none_or(|h| h < n) && n <= 1 => {
-            Err(MorphError::IllPosed(format!(
+            Err(MorphError::ill_posed(format!(
                 "the {} kernel needs at least a {} polynomial term for a unique answer (poly {})",
                 kernel.name(),
                 if n == 0 { "constant" } else { "linear" },
@@ -286,7 +270,7 @@ pub fn fit(
 ) -> Result<RbfInterpolant, MorphError> {
     check_well_posed(settings.kernel, settings.polynomial)?;
     if centres.len() != displacements.len() {
-        return Err(MorphError::Input(format!(
+        return Err(MorphError::input(format!(
             "{} centres but {} displacements",
             centres.len(),
             displacements.len()
@@ -295,7 +279,7 @@ pub fn fit(
     let frame = PolyFrame::of(centres, settings.dimension);
     let terms = frame.terms(settings.polynomial);
     if centres.len() < terms.max(1) {
-        return Err(MorphError::IllPosed(format!(
+        return Err(MorphError::ill_posed(format!(
             "{} source node(s) cannot fix a polynomial of {terms} terms: add sources or lower the polynomial (poly)",
             centres.len()
         )));
@@ -445,7 +429,7 @@ fn solve_spd_schur(
     terms: usize,
 ) -> Result<Solved, MorphError> {
     let llt = m.llt(Side::Lower).map_err(|_| {
-        MorphError::Singular(
+        MorphError::singular(
             "the kernel matrix is not positive definite (repeated source points, or a shape \
              parameter so small that the kernel is flat)"
                 .into(),
@@ -487,9 +471,9 @@ pub(crate) fn schur_solve(
     let beta = s.partial_piv_lu().solve(&b);
     check_finite(&beta)?;
     if (&s * &beta - &b).norm_max() > 1e-8 * b.norm_max().max(1e-300) {
-        return Err(MorphError::Singular(
-            "the sources do not fix the polynomial (all on one plane or line?): use --poly \
-             constant or none"
+        return Err(MorphError::singular(
+            "the sources do not fix the polynomial (all on one plane or line?): use a constant \
+             polynomial or none"
                 .into(),
         ));
     }
@@ -616,7 +600,7 @@ fn solve_null_space(
         stack,
         params,
     )
-    .map_err(|_| MorphError::Singular("not positive definite on the null space".into()))?;
+    .map_err(|_| MorphError::singular("not positive definite on the null space".into()))?;
     let mut y = d.submatrix(k, 0, n - k, 3).to_owned();
     faer::linalg::cholesky::llt::solve::solve_in_place_with_conj(
         m.submatrix(k, k, n - k, n - k),
@@ -634,7 +618,7 @@ fn solve_null_space(
                 v -= r[i][j] * beta[(j, c)];
             }
             if r[i][i] == 0.0 {
-                return Err(MorphError::Singular(
+                return Err(MorphError::singular(
                     "the sources do not fix the polynomial (all on one plane or line?)".into(),
                 ));
             }
@@ -672,7 +656,7 @@ fn solve_saddle(
     let r = &a * &x - &b;
     let scale_b = b.norm_max().max(f64::MIN_POSITIVE);
     if r.norm_max() > 1e-6 * scale_b.max(1.0) {
-        return Err(MorphError::Singular(format!(
+        return Err(MorphError::singular(format!(
             "the RBF system is singular (residual {:.1e}): repeated source points, or too few \
              sources off one plane for the polynomial",
             r.norm_max()
@@ -686,7 +670,7 @@ fn check_finite(x: &Mat<f64>) -> Result<(), MorphError> {
     if finite {
         Ok(())
     } else {
-        Err(MorphError::Singular(
+        Err(MorphError::singular(
             "the RBF system is singular (non-finite weights)".into(),
         ))
     }
@@ -1022,14 +1006,14 @@ impl FactoredRbf {
     pub fn new(settings: &RbfSettings, centres: &[[f64; 3]]) -> Result<FactoredRbf, MorphError> {
         check_well_posed(settings.kernel, settings.polynomial)?;
         if settings.kernel.is_compact() {
-            return Err(MorphError::Input(
+            return Err(MorphError::input(
                 "a compact kernel's system is not kept factored: fit it each time".into(),
             ));
         }
         let frame = PolyFrame::of(centres, settings.dimension);
         let terms = frame.terms(settings.polynomial);
         if centres.len() < terms.max(1) {
-            return Err(MorphError::IllPosed(format!(
+            return Err(MorphError::ill_posed(format!(
                 "{} source node(s) cannot fix a polynomial of {terms} terms",
                 centres.len()
             )));
@@ -1059,7 +1043,7 @@ impl FactoredRbf {
     pub fn fit(&self, displacements: &[[f64; 3]]) -> Result<RbfInterpolant, MorphError> {
         let n = self.centres.len();
         if displacements.len() != n {
-            return Err(MorphError::Input(format!(
+            return Err(MorphError::input(format!(
                 "{n} centres but {} displacements",
                 displacements.len()
             )));
@@ -1070,7 +1054,7 @@ impl FactoredRbf {
         let r = &self.matrix * &x - &b;
         let scale_b = b.norm_max().max(f64::MIN_POSITIVE);
         if r.norm_max() > 1e-6 * scale_b.max(1.0) {
-            return Err(MorphError::Singular(format!(
+            return Err(MorphError::singular(format!(
                 "the RBF system is singular (residual {:.1e})",
                 r.norm_max()
             )));

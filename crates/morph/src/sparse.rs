@@ -45,9 +45,9 @@ pub(crate) fn solve_compact<K: RadialKernel>(
         .collect();
     let triplets: Vec<Triplet<usize, usize, f64>> = columns.into_iter().flatten().collect();
     let m = SparseColMat::<usize, f64>::try_new_from_triplets(n, n, &triplets)
-        .map_err(|e| MorphError::Singular(format!("sparse kernel matrix: {e:?}")))?;
+        .map_err(|e| MorphError::singular(format!("sparse kernel matrix: {e:?}")))?;
     let llt = m.sp_cholesky(Side::Lower).map_err(|_| {
-        MorphError::Singular(
+        MorphError::singular(
             "the compact kernel matrix is not positive definite (repeated source points?)".into(),
         )
     })?;

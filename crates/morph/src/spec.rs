@@ -239,11 +239,16 @@ pub enum SpecFile {
     Surface(String),
 }
 
+/// A spec error in group `g` (0-based).
+fn group_error(g: usize, message: String) -> MorphError {
+    MorphError::spec(message).in_group(g + 1)
+}
+
 impl MotionSpec {
     /// Parse a spec; errors name the line (TOML's own messages).
     pub fn from_toml(text: &str) -> Result<MotionSpec, MorphError> {
         if let Some((line, word)) = non_finite_literal(text) {
-            return Err(MorphError::Spec(format!(
+            return Err(MorphError::spec(format!(
                 "line {line}: {word} is not a number a motion can use"
             )));
         }
@@ -256,10 +261,11 @@ impl MotionSpec {
                     .count()
             });
             let message = e.to_string().trim_end().to_string();
-            MorphError::Spec(match group {
-                Some(g) if g > 0 => format!("group {g}: {message}"),
-                _ => message,
-            })
+            let error = MorphError::spec(message);
+            match group {
+                Some(g) if g > 0 => error.in_group(g),
+                _ => error,
+            }
         })?;
         for (g, group) in spec.groups.iter().enumerate() {
             let s = &group.select;
@@ -277,46 +283,40 @@ impl MotionSpec {
             .filter(|b| **b)
             .count();
             if chosen != 1 {
-                return Err(MorphError::Spec(format!(
-                    "group {}: select takes exactly one of box, sphere, ball, cylinder, plane, ids, set, all_boundary",
-                    g + 1
-                )));
+                return Err(group_error(g, "select takes exactly one of box, sphere, ball, cylinder, plane, ids, set, all_boundary".to_string()));
             }
             match (&group.motion, &group.slide) {
                 (None, None) => {
-                    return Err(MorphError::Spec(format!(
-                        "group {}: give it a motion or a slide",
-                        g + 1
-                    )))
+                    return Err(group_error(g, "give it a motion or a slide".to_string()))
                 }
                 (Some(_), Some(_)) => {
-                    return Err(MorphError::Spec(format!(
-                        "group {}: a group either moves (motion) or slides (slide), not both",
-                        g + 1
-                    )))
+                    return Err(group_error(
+                        g,
+                        "a group either moves (motion) or slides (slide), not both".to_string(),
+                    ))
                 }
                 _ => {}
             }
             if let Some(MotionValue::Word(w)) = &group.motion {
                 if w != "fixed" {
-                    return Err(MorphError::Spec(format!(
-                        "group {}: motion {w:?}: a word motion can only be \"fixed\"",
-                        g + 1
-                    )));
+                    return Err(group_error(
+                        g,
+                        format!("motion {w:?}: a word motion can only be \"fixed\""),
+                    ));
                 }
             }
             if let Some(MotionValue::Table(t)) = &group.motion {
                 if t.displacement_file.is_some() && (t.rotate.is_some() || t.translate.is_some()) {
-                    return Err(MorphError::Spec(format!(
-                        "group {}: displacement_file cannot be combined with rotate or translate",
-                        g + 1
-                    )));
+                    return Err(group_error(
+                        g,
+                        "displacement_file cannot be combined with rotate or translate".to_string(),
+                    ));
                 }
                 if t.displacement_file.is_none() && t.rotate.is_none() && t.translate.is_none() {
-                    return Err(MorphError::Spec(format!(
-                        "group {}: motion needs rotate, translate or displacement_file",
-                        g + 1
-                    )));
+                    return Err(group_error(
+                        g,
+                        "motion needs rotate, translate or displacement_file".to_string(),
+                    ));
                 }
             }
             if let Some(sl) = &group.slide {
@@ -330,10 +330,10 @@ impl MotionSpec {
                 .filter(|b| **b)
                 .count();
                 if n != 1 {
-                    return Err(MorphError::Spec(format!(
-                        "group {}: slide takes exactly one of plane, cylinder, sphere, surface",
-                        g + 1
-                    )));
+                    return Err(group_error(
+                        g,
+                        "slide takes exactly one of plane, cylinder, sphere, surface".to_string(),
+                    ));
                 }
             }
         }
@@ -393,7 +393,7 @@ impl MotionSpec {
                 selected.retain(|&n| boundary[n]);
             }
             if selected.is_empty() {
-                return Err(MorphError::Spec(empty_group(mesh, group, g)));
+                return Err(empty_group(mesh, group, g));
             }
             for &n in &selected {
                 owner[n] = Some(g);
@@ -442,11 +442,7 @@ impl MotionSpec {
                                 .unwrap_or_default()
                         });
                         let d = rows.get(&ids[n]).copied().ok_or_else(|| {
-                            MorphError::Spec(format!(
-                                "group {}: {f} has no row for node {}",
-                                g + 1,
-                                ids[n]
-                            ))
+                            group_error(g, format!("{f} has no row for node {}", ids[n]))
                         })?;
                         motion.prescribed.push((n, Motion::Displacement(d)));
                     } else {
@@ -454,10 +450,7 @@ impl MotionSpec {
                         let m = match &t.rotate {
                             Some(r) => {
                                 if norm(r.axis) == 0.0 {
-                                    return Err(MorphError::Spec(format!(
-                                        "group {}: rotate.axis is zero",
-                                        g + 1
-                                    )));
+                                    return Err(group_error(g, "rotate.axis is zero".to_string()));
                                 }
                                 Motion::Rigid {
                                     axis: r.axis,
@@ -561,7 +554,7 @@ impl Select {
 }
 
 /// Why a group selected nothing, with what to check.
-fn empty_group(mesh: &Mesh, group: &Group, g: usize) -> String {
+fn empty_group(mesh: &Mesh, group: &Group, g: usize) -> MorphError {
     let kind = group.select.kind();
     let only = if group.boundary_only {
         " on the boundary (boundary_only)"
@@ -581,7 +574,7 @@ fn empty_group(mesh: &Mesh, group: &Group, g: usize) -> String {
         "all_boundary" => "; the mesh has no boundary nodes".to_string(),
         _ => String::new(),
     };
-    format!("group {}: its {kind} selects no node{only}{hint}", g + 1)
+    group_error(g, format!("its {kind} selects no node{only}{hint}"))
 }
 
 /// The first `nan` or `inf` value in TOML text, with its line: TOML reads them as
@@ -669,10 +662,7 @@ fn select(
                         .split_once('-')
                         .and_then(|(a, b)| Some((a.trim().parse().ok()?, b.trim().parse().ok()?)));
                     parsed.filter(|(a, b)| a <= b).ok_or_else(|| {
-                        MorphError::Spec(format!(
-                            "group {}: ids: {r:?} is not a range like \"10-20\"",
-                            g + 1
-                        ))
+                        group_error(g, format!("ids: {r:?} is not a range like \"10-20\""))
                     })?
                 }
             };
@@ -680,10 +670,7 @@ fn select(
             index_of.extend_range(lo, hi, &mut out);
             let found = out.len() > before;
             if !found {
-                return Err(MorphError::Spec(format!(
-                    "group {}: no node has an id in {lo}..={hi}",
-                    g + 1
-                )));
+                return Err(group_error(g, format!("no node has an id in {lo}..={hi}")));
             }
         }
         return Ok(out);
@@ -711,15 +698,17 @@ fn select(
             .chain(mesh.cell_sets().keys())
             .collect();
         known.truncate(20);
-        return Err(MorphError::Spec(format!(
-            "group {}: no point or cell set named {name:?} (the mesh has: {})",
-            g + 1,
-            known
-                .iter()
-                .map(|s| s.as_str())
-                .collect::<Vec<_>>()
-                .join(", ")
-        )));
+        return Err(group_error(
+            g,
+            format!(
+                "no point or cell set named {name:?} (the mesh has: {})",
+                known
+                    .iter()
+                    .map(|s| s.as_str())
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ),
+        ));
     }
     Ok(boundary
         .iter()
@@ -732,10 +721,7 @@ fn select(
 fn slide_surface(sl: &Slide, resources: &Resources, g: usize) -> Result<SlideSurface, MorphError> {
     if let Some(p) = &sl.plane {
         if norm(p.normal) == 0.0 {
-            return Err(MorphError::Spec(format!(
-                "group {}: slide.plane.normal is zero",
-                g + 1
-            )));
+            return Err(group_error(g, "slide.plane.normal is zero".to_string()));
         }
         return Ok(SlideSurface::Plane {
             point: p.point,
@@ -744,10 +730,10 @@ fn slide_surface(sl: &Slide, resources: &Resources, g: usize) -> Result<SlideSur
     }
     if let Some(c) = &sl.cylinder {
         if norm(c.axis) == 0.0 || c.radius <= 0.0 {
-            return Err(MorphError::Spec(format!(
-                "group {}: slide.cylinder needs a non-zero axis and radius > 0",
-                g + 1
-            )));
+            return Err(group_error(
+                g,
+                "slide.cylinder needs a non-zero axis and radius > 0".to_string(),
+            ));
         }
         return Ok(SlideSurface::Cylinder {
             origin: c.origin,
@@ -757,10 +743,7 @@ fn slide_surface(sl: &Slide, resources: &Resources, g: usize) -> Result<SlideSur
     }
     if let Some(s) = &sl.sphere {
         if s.radius <= 0.0 {
-            return Err(MorphError::Spec(format!(
-                "group {}: slide.sphere needs radius > 0",
-                g + 1
-            )));
+            return Err(group_error(g, "slide.sphere needs radius > 0".to_string()));
         }
         return Ok(SlideSurface::Sphere {
             center: s.center,
@@ -773,9 +756,7 @@ fn slide_surface(sl: &Slide, resources: &Resources, g: usize) -> Result<SlideSur
         .get(path)
         .cloned()
         .map(SlideSurface::Triangles)
-        .ok_or_else(|| {
-            MorphError::Spec(format!("group {}: surface {path:?} was not loaded", g + 1))
-        })
+        .ok_or_else(|| group_error(g, format!("surface {path:?} was not loaded")))
 }
 
 #[cfg(test)]

@@ -33,7 +33,7 @@ pub(crate) fn interpolate(
 ) -> Result<Vec<V>, MorphError> {
     let count = dims.iter().product::<usize>();
     if count != points.len() || known.len() != count {
-        return Err(MorphError::Input(format!(
+        return Err(MorphError::input(format!(
             "a {}x{}x{} lattice needs {count} points, not {}",
             dims[0],
             dims[1],
@@ -55,7 +55,7 @@ pub(crate) fn interpolate(
         .filter(|&n| on_boundary(coords(n)) && known[n].is_none())
         .count();
     if missing > 0 {
-        return Err(MorphError::Input(format!(
+        return Err(MorphError::input(format!(
             "transfinite interpolation needs every node on the block's boundary prescribed; \
              {missing} are not (select all_boundary)"
         )));
