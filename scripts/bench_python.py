@@ -10,7 +10,13 @@ numpy and meshio at the oracle venv's versions, so the debug build the tests use
 does not count. Medians of --repeat runs; each Python read in a fresh interpreter,
 timed inside it (interpreter start and imports left out).
 
-  scripts/bench_python.py [--repeat 3]
+  scripts/bench_python.py [--repeat 3] [--evals 20] [--lattice 20] [--fresh N]
+  scripts/bench_python.py --morpher-only --lattice 42 --evals 100 --fresh 10
+
+The Morpher part: --evals re-evaluations of one Morpher against --fresh fresh
+morphs (default: as many) on a --lattice^3 grid of hexahedra whose boundary nodes
+are the sources (42: 74,088 points, 10,088 sources); per-step medians are printed
+too, so a run of fewer fresh morphs than evaluations compares step for step.
 
 Run from the repository root after `cargo build --release`. Uses the oracle venv
 for maturin and pyvista (which writes the input).
@@ -40,6 +46,17 @@ g = g.cast_to_unstructured_grid() if not isinstance(g, pv.UnstructuredGrid) else
 g.save({tets!r})
 print(g.n_cells, "tetrahedra")
 """], check=True)
+    setup_venv()
+    inline = os.path.join(DATA, "tet1m_base64.vtu")
+    if not os.path.exists(inline):
+        subprocess.run([BIN, "--quiet", "convert", tets, inline, "-O", "encoding=base64"],
+                       check=True)
+    return [tets, inline]
+
+
+def setup_venv():
+    """The release wheel, built and installed into the benchmark venv."""
+    os.makedirs(DATA, exist_ok=True)
     wheels = os.path.join(ROOT, "target/wheels")
     subprocess.run([os.path.join(os.path.dirname(ORACLE), "maturin"), "build", "--release",
                     "--locked", "-q", "-m", os.path.join(ROOT, "python/Cargo.toml"), "-o", wheels],
@@ -51,11 +68,6 @@ print(g.n_cells, "tetrahedra")
     wheel = sorted(os.path.join(wheels, w) for w in os.listdir(wheels) if w.endswith(".whl"))[-1]
     subprocess.run([PY, "-m", "pip", "install", "-q", "--force-reinstall", "--no-deps", wheel],
                    check=True)
-    inline = os.path.join(DATA, "tet1m_base64.vtu")
-    if not os.path.exists(inline):
-        subprocess.run([BIN, "--quiet", "convert", tets, inline, "-O", "encoding=base64"],
-                       check=True)
-    return [tets, inline]
 
 
 def inner(code, repeat):
@@ -71,7 +83,14 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--evals", type=int, default=20)
+    ap.add_argument("--lattice", type=int, default=20)
+    ap.add_argument("--fresh", type=int, default=None)
+    ap.add_argument("--morpher-only", action="store_true")
     a = ap.parse_args()
+    if a.morpher_only:
+        setup_venv()
+        morpher(a.evals, a.lattice, a.fresh or a.evals)
+        return
     print(f"{'file':<22} {'meshmorph info s':>17} {'meshmorph.read s':>17} {'meshio.read s':>14}"
           f" {'read / info':>12} {'meshio / read':>14}")
     for tets in setup():
@@ -97,21 +116,21 @@ print(time.perf_counter() - t)
 """, a.repeat)
         print(f"{os.path.basename(tets):<22} {info:>17.3f} {ours:>17.3f} {theirs:>14.3f}"
               f" {ours / info:>12.2f} {theirs / ours:>14.2f}")
-    morpher(a.evals)
+    morpher(a.evals, a.lattice, a.fresh or a.evals)
 
 
-def morpher(evals):
-    """`evals` re-evaluations of one Morpher against `evals` fresh morphs: a 20^3
-    lattice of hexahedra (8,000 points), its 2,168 boundary nodes the sources, their
+def morpher(evals, lattice, fresh_count):
+    """`evals` re-evaluations of one Morpher against `fresh_count` fresh morphs: a
+    `lattice`^3 grid of hexahedra, its boundary nodes the sources, their
     displacements changing each time."""
-    grid = os.path.join(DATA, "lattice20.vtu")
+    grid = os.path.join(DATA, f"lattice{lattice}.vtu")
     if not os.path.exists(grid):
         subprocess.run([ORACLE, "-c", f"""
 import pyvista as pv
-pv.ImageData(dimensions=(20, 20, 20)).cast_to_unstructured_grid().save({grid!r})
+pv.ImageData(dimensions=({lattice}, {lattice}, {lattice})).cast_to_unstructured_grid().save({grid!r})
 """], check=True)
     code = f"""
-import time, numpy as np, meshmorph
+import time, statistics, numpy as np, meshmorph
 m = meshmorph.read({grid!r})
 p = m.points
 lo, hi = p.min(axis=0), p.max(axis=0)
@@ -123,21 +142,29 @@ def d(k):
 t = time.perf_counter()
 mo = meshmorph.Morpher(m, sources)
 fit = time.perf_counter() - t
+steps = []
 for k in range({evals}):
+    s = time.perf_counter()
     a = mo.morph(d(k))
+    steps.append(time.perf_counter() - s)
 again = time.perf_counter() - t
-t = time.perf_counter()
-for k in range({evals}):
+fresh = []
+for k in range({fresh_count}):
+    s = time.perf_counter()
     b, _ = meshmorph.morph(m, sources=sources, displacements=d(k))
-fresh = time.perf_counter() - t
-assert np.abs(a.points - b.points).max() < 1e-10
-print(len(sources), fit, again, fresh)
+    fresh.append(time.perf_counter() - s)
+b, _ = meshmorph.morph(m, sources=sources, displacements=d({evals} - 1))
+assert np.abs(a.points - b.points).max() < 1e-9
+print(len(p), len(sources), fit, again, statistics.median(steps), sum(fresh), statistics.median(fresh))
 """
     r = subprocess.run([PY, "-c", code], check=True, capture_output=True, text=True, cwd="/")
-    n, fit, again, fresh = r.stdout.split()
-    print(f"Morpher, {n} sources, {evals} evaluations: {float(again):.2f} s "
-          f"(of which the fit {float(fit):.2f} s) against {evals} fresh morphs "
-          f"{float(fresh):.2f} s: {float(fresh) / float(again):.1f}x")
+    points, n, fit, again, step, fresh, fresh_step = r.stdout.split()
+    fit, again, step, fresh, fresh_step = map(float, (fit, again, step, fresh, fresh_step))
+    print(f"Morpher, {points} points, {n} sources: fit {fit:.2f} s, then {evals} evaluations, "
+          f"{again:.2f} s in all with the fit (median step {step:.3f} s); {fresh_count} fresh "
+          f"morphs {fresh:.2f} s (median {fresh_step:.2f} s); per step {fresh_step / step:.1f}x, "
+          f"{evals} steps with the fit against {evals} fresh morphs at the median "
+          f"{evals * fresh_step / again:.1f}x")
 
 
 if __name__ == "__main__":

@@ -11,8 +11,8 @@
 //! turn while the block's own edge does: the corner angle closes as the block turns
 //! and reaches zero at 90 degrees. RBF, RBF-MSA and quaternions turn that region.
 
-use crate::fem::tests::{block_in_box_for, inverted_quads_for, turned_block};
-use crate::fem::torsion_3d_tests::inverted_hexes;
+use crate::fem::tests::solve::{block_in_box_for, inverted_quads_for, turned_block};
+use crate::fem::tests::torsion_3d::inverted_hexes;
 use crate::kernel::{Kernel, ThinPlateSpline};
 use crate::motion::BoundaryMotion;
 use crate::msa::MsaSettings;
