@@ -23,6 +23,7 @@ pub mod markup;
 mod mesh;
 pub mod stated;
 pub mod surface;
+pub mod vec3;
 
 pub use cell::{unique_in_order, CellBlock, CellType, PolyhedronFaces};
 pub use error::{FormatError, Location, MeshError};

@@ -12,8 +12,9 @@
 //! polynomial or a flat kernel blow up between sources while matching them
 //! exactly; and every prescribed node ended where its motion puts it.
 
-use crate::motion::{norm, sub, BoundaryMotion};
+use crate::motion::BoundaryMotion;
 use crate::MorphError;
+use meshmorph_core::vec3::{norm, sub};
 
 /// A displacement larger than this many times the largest prescribed one is a
 /// runaway. Smooth interpolants stay within a few times the boundary's motion

@@ -22,7 +22,7 @@
 
 use rayon::prelude::*;
 
-use crate::fem::Elements;
+use crate::elements::Elements;
 use crate::MorphError;
 
 type V = [f64; 3];

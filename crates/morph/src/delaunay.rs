@@ -229,7 +229,7 @@ impl Simplices {
     /// vertex: the box's own boundary nodes lie there) is interpolated on that
     /// part alone, the ghost corners weighing exactly 0.
     fn on_hull_face(&self, s: usize, p: V) -> Option<[f64; 4]> {
-        use crate::motion::{cross, dot, sub};
+        use meshmorph_core::vec3::{cross, dot, sub};
         let corners = self.corner_points(s, &self.points);
         let c = self.corners_of(s);
         for g in (0..4).filter(|&i| c[i] as usize >= self.real) {
@@ -311,7 +311,7 @@ impl Simplices {
                         next.push(nb);
                     } else {
                         let c = centroid(&self.corner_points(nb, &self.points)[..self.dim + 1]);
-                        let d = crate::motion::norm(crate::motion::sub(c, p));
+                        let d = meshmorph_core::vec3::norm(meshmorph_core::vec3::sub(c, p));
                         if best.is_none_or(|(_, b)| d < b) {
                             best = Some((nb, d));
                         }
@@ -385,10 +385,10 @@ fn determinant(dim: usize, p: &[V]) -> f64 {
         (p[1][0] - p[0][0]) * (p[2][1] - p[0][1]) - (p[1][1] - p[0][1]) * (p[2][0] - p[0][0])
     } else {
         // robust::orient3d is det[a - d; b - d; c - d].
-        let a = crate::motion::sub(p[0], p[3]);
-        let b = crate::motion::sub(p[1], p[3]);
-        let c = crate::motion::sub(p[2], p[3]);
-        crate::motion::dot(a, crate::motion::cross(b, c))
+        let a = meshmorph_core::vec3::sub(p[0], p[3]);
+        let b = meshmorph_core::vec3::sub(p[1], p[3]);
+        let c = meshmorph_core::vec3::sub(p[2], p[3]);
+        meshmorph_core::vec3::dot(a, meshmorph_core::vec3::cross(b, c))
     }
 }
 

@@ -35,9 +35,9 @@ use faer::Mat;
 use rayon::prelude::*;
 
 use crate::kernel::RadialKernel;
-use crate::motion::norm;
 use crate::rbf::{self, RbfInterpolant, RbfSettings};
 use crate::{with_kernel, MorphError};
+use meshmorph_core::vec3::norm;
 
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct GreedySettings {
@@ -90,7 +90,7 @@ fn seeds(sources: &[[f64; 3]], displacements: &[[f64; 3]], count: usize) -> Vec<
     let mut chosen = vec![first];
     let mut nearest: Vec<f64> = sources
         .iter()
-        .map(|p| norm(crate::motion::sub(*p, sources[first])))
+        .map(|p| norm(meshmorph_core::vec3::sub(*p, sources[first])))
         .collect();
     while chosen.len() < count.min(sources.len()) {
         let far = (0..sources.len())
@@ -98,7 +98,7 @@ fn seeds(sources: &[[f64; 3]], displacements: &[[f64; 3]], count: usize) -> Vec<
             .unwrap_or(0);
         chosen.push(far);
         for (i, p) in sources.iter().enumerate() {
-            nearest[i] = nearest[i].min(norm(crate::motion::sub(*p, sources[far])));
+            nearest[i] = nearest[i].min(norm(meshmorph_core::vec3::sub(*p, sources[far])));
         }
     }
     chosen
@@ -153,7 +153,7 @@ fn next_batch(
     let errors: Vec<f64> = values
         .par_iter()
         .zip(displacements.par_iter())
-        .map(|(v, d)| norm(crate::motion::sub(*v, *d)))
+        .map(|(v, d)| norm(meshmorph_core::vec3::sub(*v, *d)))
         .collect();
     let worst = errors.iter().copied().fold(0.0, f64::max);
     let mut candidates: Vec<usize> = (0..sources.len()).filter(|&i| !chosen[i]).collect();
@@ -274,7 +274,7 @@ fn fit_incremental<K: RadialKernel>(
             chosen[i] = true;
             let k: Vec<f64> = order
                 .iter()
-                .map(|&j| kernel.phi(norm(crate::motion::sub(sources[i], sources[j]))))
+                .map(|&j| kernel.phi(norm(meshmorph_core::vec3::sub(sources[i], sources[j]))))
                 .collect();
             if factor.push(&k, diagonal) {
                 order.push(i);
@@ -363,7 +363,7 @@ fn fit_projected<K: RadialKernel>(
     let Some(pu_inv) = invert_small(pu, q) else {
         return Ok(None);
     };
-    let phi = |a: &[f64; 3], b: &[f64; 3]| kernel.phi(norm(crate::motion::sub(*a, *b)));
+    let phi = |a: &[f64; 3], b: &[f64; 3]| kernel.phi(norm(meshmorph_core::vec3::sub(*a, *b)));
     let mut phi_uu = [[0.0; 4]; 4];
     for (j, &a) in unisolvent.iter().enumerate() {
         for (k, &b) in unisolvent.iter().enumerate() {
@@ -503,7 +503,12 @@ fn next_batch_by_residual(
 ) -> Vec<usize> {
     let mut candidates: Vec<(f64, usize)> = (0..sources.len())
         .filter(|&i| !chosen[i])
-        .map(|i| (norm(crate::motion::sub(value(i), displacements[i])), i))
+        .map(|i| {
+            (
+                norm(meshmorph_core::vec3::sub(value(i), displacements[i])),
+                i,
+            )
+        })
         .collect();
     candidates.sort_by(|a, b| b.0.total_cmp(&a.0));
     candidates.into_iter().take(batch).map(|(_, i)| i).collect()

@@ -396,7 +396,7 @@ mod tests {
             .collect();
         let d: Vec<[f64; 3]> = sources
             .iter()
-            .map(|p| crate::motion::sub(motion.at(*p, 1.0), *p))
+            .map(|p| meshmorph_core::vec3::sub(motion.at(*p, 1.0), *p))
             .collect();
         let spins = vec![spin; sources.len()];
         let targets: Vec<[f64; 3]> = (0..100)
@@ -414,7 +414,7 @@ mod tests {
             let mut worst_turning: f64 = 0.0;
             let mut worst_plain: f64 = 0.0;
             for ((t, u), v) in targets.iter().zip(&a).zip(&b) {
-                let want = crate::motion::sub(motion.at(*t, 1.0), *t);
+                let want = meshmorph_core::vec3::sub(motion.at(*t, 1.0), *t);
                 for k in 0..3 {
                     worst_turning = worst_turning.max((u[k] - want[k]).abs());
                     worst_plain = worst_plain.max((v[k] - want[k]).abs());

@@ -29,6 +29,7 @@ pub mod checks;
 pub mod choose;
 mod damping;
 mod delaunay;
+pub mod elements;
 pub mod fem;
 pub mod graph;
 pub mod greedy;
@@ -41,7 +42,6 @@ pub mod msa;
 pub mod names;
 mod quaternion;
 pub mod rbf;
-mod sparse;
 pub mod spec;
 pub mod springs;
 pub mod surface;
@@ -408,7 +408,7 @@ fn max_error(field: &[[f64; 3]], want: &[[f64; 3]]) -> f64 {
     field
         .iter()
         .zip(want)
-        .map(|(a, b)| motion::norm(motion::sub(*a, *b)))
+        .map(|(a, b)| meshmorph_core::vec3::norm(meshmorph_core::vec3::sub(*a, *b)))
         .fold(0.0, f64::max)
 }
 
@@ -505,7 +505,7 @@ fn morph_steps(
         let a_disp: Vec<[f64; 3]> = targets
             .iter()
             .zip(&a_pos)
-            .map(|(t, p)| motion::sub(*t, *p))
+            .map(|(t, p)| meshmorph_core::vec3::sub(*t, *p))
             .collect();
         let spins = source_spins(method, motion, &current, &a_nodes, &targets);
         let started = Instant::now();
@@ -528,7 +528,7 @@ fn morph_steps(
                 .zip(b_pos.iter().zip(&b_moved))
                 .map(|((_, s), (p, d))| {
                     let moved = [p[0] + d[0], p[1] + d[1], p[2] + d[2]];
-                    motion::sub(motion.surfaces[*s].project(moved), *p)
+                    meshmorph_core::vec3::sub(motion.surfaces[*s].project(moved), *p)
                 })
                 .collect();
             add_time(&mut report, "slide", started);
@@ -766,7 +766,7 @@ fn morph_connected_steps(
             .map(|(n, m)| m.at(original[*n], t))
             .collect();
         for ((n, _), target) in motion.prescribed.iter().zip(&targets) {
-            known[*n] = Some(motion::sub(*target, current[*n]));
+            known[*n] = Some(meshmorph_core::vec3::sub(*target, current[*n]));
         }
         let started = Instant::now();
         let solve = |known: &[Option<[f64; 3]>]| match method {
@@ -782,7 +782,10 @@ fn morph_connected_steps(
             for (n, s) in &motion.sliding {
                 let p = current[*n];
                 let moved = [p[0] + d[*n][0], p[1] + d[*n][1], p[2] + d[*n][2]];
-                known[*n] = Some(motion::sub(motion.surfaces[*s].project(moved), p));
+                known[*n] = Some(meshmorph_core::vec3::sub(
+                    motion.surfaces[*s].project(moved),
+                    p,
+                ));
             }
             (d, i) = solve(&known)?;
         }
@@ -794,7 +797,7 @@ fn morph_connected_steps(
         let err = known
             .iter()
             .zip(&d)
-            .filter_map(|(k, x)| k.map(|k| motion::sub(k, *x)))
+            .filter_map(|(k, x)| k.map(|k| meshmorph_core::vec3::sub(k, *x)))
             .map(|e| (e[0] * e[0] + e[1] * e[1] + e[2] * e[2]).sqrt())
             .fold(0.0, f64::max);
         report.max_source_error = report.max_source_error.max(err);
@@ -878,7 +881,7 @@ mod tests {
             .map(|n| {
                 (
                     n,
-                    Motion::Displacement(motion::sub(turned(points[n]), points[n])),
+                    Motion::Displacement(meshmorph_core::vec3::sub(turned(points[n]), points[n])),
                 )
             })
             .collect();

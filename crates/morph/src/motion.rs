@@ -1,6 +1,8 @@
 //! What the boundary does: prescribed motions of source nodes, sliding surfaces,
 //! and increments.
 
+use meshmorph_core::vec3::{cross, dot, norm, sub, unit};
+
 /// How a prescribed node moves. `at(p, t)` is its position after the fraction `t`
 /// of the motion (so that a rotation in `n` increments rotates by `angle / n` each).
 #[derive(Debug, Clone, PartialEq)]
@@ -69,35 +71,6 @@ impl Motion {
         let columns =
             [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]].map(|e| rotate(e, *axis, angle));
         Some([0, 1, 2].map(|r| [0, 1, 2].map(|c| columns[c][r] - if r == c { 1.0 } else { 0.0 })))
-    }
-}
-
-pub(crate) fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
-}
-
-pub(crate) fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-}
-
-pub(crate) fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [
-        a[1] * b[2] - a[2] * b[1],
-        a[2] * b[0] - a[0] * b[2],
-        a[0] * b[1] - a[1] * b[0],
-    ]
-}
-
-pub(crate) fn norm(a: [f64; 3]) -> f64 {
-    dot(a, a).sqrt()
-}
-
-pub(crate) fn unit(a: [f64; 3]) -> [f64; 3] {
-    let n = norm(a);
-    if n > 0.0 {
-        [a[0] / n, a[1] / n, a[2] / n]
-    } else {
-        a
     }
 }
 

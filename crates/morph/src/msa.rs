@@ -209,7 +209,7 @@ mod tests {
         let turn = |p: V| [c * p[0] - s * p[1] + 0.1, s * p[0] + c * p[1], 0.0];
         let d: Vec<V> = sources
             .iter()
-            .map(|p| crate::motion::sub(turn(*p), *p))
+            .map(|p| meshmorph_core::vec3::sub(turn(*p), *p))
             .collect();
         let settings = MsaSettings {
             rbf: RbfSettings {
@@ -232,7 +232,7 @@ mod tests {
         let mut out = vec![[0.0; 3]; points.len()];
         g.eval(&points, &mut out);
         for (p, o) in points.iter().zip(&out) {
-            let want = crate::motion::sub(turn(*p), *p);
+            let want = meshmorph_core::vec3::sub(turn(*p), *p);
             assert!((o[0] - want[0]).abs() < 1e-9 && (o[1] - want[1]).abs() < 1e-9);
         }
     }

@@ -157,7 +157,7 @@ pub(crate) fn solve(
     let tree: Option<kiddo::ImmutableKdTree<f64, 3>> =
         (!moving.is_empty()).then(|| kiddo::ImmutableKdTree::new_from_slice(&moving));
     let weight = |a: usize, b: usize| {
-        let l = crate::motion::norm(crate::motion::sub(points[a], points[b]));
+        let l = meshmorph_core::vec3::norm(meshmorph_core::vec3::sub(points[a], points[b]));
         if l.is_nan() || l <= 0.0 {
             return 0.0;
         }
@@ -344,11 +344,11 @@ mod tests {
             let known: Vec<Option<V>> = points
                 .iter()
                 .enumerate()
-                .map(|(i, p)| (i != 13).then(|| crate::motion::sub(rigid(*p), *p)))
+                .map(|(i, p)| (i != 13).then(|| meshmorph_core::vec3::sub(rigid(*p), *p)))
                 .collect();
             let elements = Elements::of(&mesh);
             let (d, _) = solve(&points, &elements, &known, &facets, Solver::Direct).expect("solve");
-            let want = crate::motion::sub(rigid(points[13]), points[13]);
+            let want = meshmorph_core::vec3::sub(rigid(points[13]), points[13]);
             (d[13], want)
         };
         let (at_zero, want) = run(0.0);

@@ -24,11 +24,10 @@ use std::collections::{BTreeMap, HashMap};
 
 use serde::Deserialize;
 
+use meshmorph_core::vec3::{dot, norm, sub, unit};
 use meshmorph_core::Mesh;
 
-use crate::motion::{
-    checked_steps, dot, norm, sub, unit, BoundaryMotion, GroupCount, Motion, SlideSurface,
-};
+use crate::motion::{checked_steps, BoundaryMotion, GroupCount, Motion, SlideSurface};
 use crate::surface::TriangleSurface;
 use crate::MorphError;
 

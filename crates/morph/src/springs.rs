@@ -57,8 +57,8 @@
 
 use rayon::prelude::*;
 
-use crate::fem::Elements;
-use crate::motion::{cross, dot, sub};
+use crate::elements::Elements;
+use meshmorph_core::vec3::{cross, dot, sub};
 
 type V = [f64; 3];
 

@@ -6,7 +6,7 @@
 //! triangle instead of being clamped to the edge, so that a surface slightly too
 //! small extrapolates rather than pinning the nodes.
 
-use crate::motion::{cross, dot, norm, sub, unit};
+use meshmorph_core::vec3::{cross, dot, norm, sub, unit};
 
 #[derive(Debug, Clone)]
 pub struct TriangleSurface {

@@ -19,6 +19,8 @@
 
 use std::collections::HashMap;
 
+use meshmorph_core::vec3::{cross, dot, norm, sub};
+
 use crate::model::{CoordDefinition, CoordKind};
 
 /// A resolved coordinate system: origin and unit axes in the basic system.
@@ -112,22 +114,6 @@ fn to_cartesian(kind: CoordKind, p: [f64; 3]) -> [f64; 3] {
     }
 }
 
-fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
-}
-fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-}
-fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [
-        a[1] * b[2] - a[2] * b[1],
-        a[2] * b[0] - a[0] * b[2],
-        a[0] * b[1] - a[1] * b[0],
-    ]
-}
-fn norm(a: [f64; 3]) -> f64 {
-    dot(a, a).sqrt()
-}
 fn normalize(a: [f64; 3]) -> Option<[f64; 3]> {
     let n = norm(a);
     (n > 0.0 && n.is_finite()).then(|| [a[0] / n, a[1] / n, a[2] / n])

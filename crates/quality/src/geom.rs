@@ -1,77 +1,20 @@
-//! Small vector helpers and Verdict's conventions for out-of-range values.
+//! Vector helpers (core's [`meshmorph_core::vec3`], and a few of Verdict's own) and
+//! Verdict's conventions for out-of-range values.
 //!
 //! Where Verdict raises a positive number to 1/3, 2/3 or 4/3 the measures use
 //! `cbrt` (a few ulps from `pow`, several times faster); the oracle tests hold
 //! them to VTK at 1e-9.
 
-pub type V = [f64; 3];
+pub use meshmorph_core::vec3::V;
 
 /// Verdict's stand-in for infinity: metrics are clamped to plus or minus this.
 pub const VERDICT_DBL_MAX: f64 = 1.0e30;
 /// Verdict's "zero" for lengths, areas and volumes.
 pub const VERDICT_DBL_MIN: f64 = 1.0e-30;
 
-#[inline(always)]
-pub fn sub(a: V, b: V) -> V {
-    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
-}
-
-#[inline(always)]
-pub fn add(a: V, b: V) -> V {
-    [a[0] + b[0], a[1] + b[1], a[2] + b[2]]
-}
-
-#[inline(always)]
-pub fn scale(s: f64, a: V) -> V {
-    [s * a[0], s * a[1], s * a[2]]
-}
-
-#[inline(always)]
-pub fn neg(a: V) -> V {
-    [-a[0], -a[1], -a[2]]
-}
-
-#[inline(always)]
-pub fn dot(a: V, b: V) -> f64 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-}
-
-#[inline(always)]
-pub fn cross(a: V, b: V) -> V {
-    [
-        a[1] * b[2] - a[2] * b[1],
-        a[2] * b[0] - a[0] * b[2],
-        a[0] * b[1] - a[1] * b[0],
-    ]
-}
-
-#[inline(always)]
-pub fn len2(a: V) -> f64 {
-    dot(a, a)
-}
-
-#[inline(always)]
-pub fn len(a: V) -> f64 {
-    dot(a, a).sqrt()
-}
-
-/// `a . (b x c)`.
-#[inline(always)]
-pub fn det(a: V, b: V, c: V) -> f64 {
-    dot(a, cross(b, c))
-}
-
-/// Scales `a` to unit length (left alone when zero) and returns its former length.
-#[inline(always)]
-pub fn normalize(a: &mut V) -> f64 {
-    let m = len(*a);
-    if m != 0.0 {
-        a[0] /= m;
-        a[1] /= m;
-        a[2] /= m;
-    }
-    m
-}
+/// The length of `a` (core's `norm`).
+pub use meshmorph_core::vec3::norm as len;
+pub use meshmorph_core::vec3::{add, cross, det, dot, len2, neg, normalize, scale, sub};
 
 #[inline(always)]
 pub fn normalized(mut a: V) -> V {

@@ -276,3 +276,11 @@ pub(super) fn element_matrix(
         }
     }
 }
+
+/// Element size (area or volume).
+pub(super) fn element_size(points: &[V], nodes: &[usize], dim: usize, simplex: bool) -> f64 {
+    gradients(points, nodes, dim, simplex)
+        .iter()
+        .map(|(_, w)| w)
+        .sum()
+}

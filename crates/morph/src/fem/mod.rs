@@ -49,15 +49,13 @@
 // Small dense element matrices: index loops read as the formulas do.
 #![allow(clippy::needless_range_loop)]
 
-use meshmorph_core::{CellType, Mesh};
 use rayon::prelude::*;
 
 pub use crate::linalg::Solver;
 use crate::linalg::{invert, solve_system, Bsr};
-use crate::motion::sub;
 use crate::MorphError;
 
-type V = [f64; 3];
+pub(crate) type V = [f64; 3];
 
 /// How the elements' stiffness varies.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -185,14 +183,13 @@ pub struct Material {
 }
 
 mod assembly;
-mod elements;
 mod matrices;
 #[cfg(test)]
 pub(crate) mod tests;
 
+pub use crate::elements::Elements;
+use crate::elements::*;
 use assembly::Items;
-pub use elements::Elements;
-use elements::*;
 use matrices::*;
 
 /// What a solve gives back besides the displacements.

@@ -5,7 +5,9 @@
 pub(crate) mod solve {
     use crate::fem::*;
     use crate::motion::{BoundaryMotion, Motion};
+    use meshmorph_core::vec3::sub;
     use meshmorph_core::{CellBlock, MeshParts};
+    use meshmorph_core::{CellType, Mesh};
 
     /// The survey's rotating block: a 4 x 1 block in a 20 x 20 box, meshed with
     /// 0.5-wide quads, the block's cells removed.
@@ -218,7 +220,9 @@ mod stiffness {
 
 pub(crate) mod torsion_3d {
     use crate::fem::*;
+    use meshmorph_core::vec3::sub;
     use meshmorph_core::{CellBlock, MeshParts};
+    use meshmorph_core::{CellType, Mesh};
 
     /// The survey's block in a box, extruded one cell (0.5) in z: hexahedra.
     fn slab() -> (Mesh, Vec<usize>, Vec<usize>) {
@@ -288,7 +292,9 @@ pub(crate) mod torsion_3d {
 
 mod coarse {
     use crate::fem::*;
+
     use meshmorph_core::{CellBlock, MeshParts};
+    use meshmorph_core::{CellType, Mesh};
 
     /// CG with the two-level preconditioner gives Cholesky's field, in a fraction
     /// of block Jacobi's iterations: an 80 x 60 quad plate (4,941 nodes), the left

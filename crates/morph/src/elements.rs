@@ -1,7 +1,13 @@
 //! The mesh as finite elements: simplices and boxes by their corners, with the
 //! sizes, centres and distances the stiffening and diffusivity strategies read.
+//! Shared by the finite-element solve ([`crate::fem`]), the spring analogies
+//! ([`crate::springs`]) and algebraic damping.
 
-use super::*;
+use meshmorph_core::vec3::sub;
+use meshmorph_core::{CellType, Mesh};
+use rayon::prelude::*;
+
+use crate::fem::{Material, V};
 
 /// The elements the methods assemble: corner nodes, `dim + 1` (simplex) or `2^dim`
 /// (box) of them.
@@ -98,7 +104,7 @@ impl Elements {
         }
     }
 
-    pub(super) fn count(&self) -> usize {
+    pub(crate) fn count(&self) -> usize {
         self.simplices.len() + self.boxes.len()
     }
 
@@ -123,7 +129,7 @@ impl Elements {
             .collect();
     }
 
-    pub(super) fn nodes(&self, e: usize) -> &[usize] {
+    pub(crate) fn nodes(&self, e: usize) -> &[usize] {
         let k = self.dim + 1;
         if e < self.simplices.len() {
             &self.simplices[e][..k]
@@ -133,20 +139,12 @@ impl Elements {
     }
 }
 
-pub(super) fn dist(a: V, b: V) -> f64 {
+pub(crate) fn dist(a: V, b: V) -> f64 {
     let d = sub(a, b);
     (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt()
 }
 
-/// Element size (area or volume).
-pub(super) fn element_size(points: &[V], nodes: &[usize], dim: usize, simplex: bool) -> f64 {
-    gradients(points, nodes, dim, simplex)
-        .iter()
-        .map(|(_, w)| w)
-        .sum()
-}
-
-pub(super) fn centroid(points: &[V], nodes: &[usize]) -> V {
+pub(crate) fn centroid(points: &[V], nodes: &[usize]) -> V {
     let mut c = [0.0; 3];
     for &n in nodes {
         for k in 0..3 {
@@ -158,7 +156,7 @@ pub(super) fn centroid(points: &[V], nodes: &[usize]) -> V {
 
 /// The distance from each element's centre to the nearest of `sources`, by a
 /// kd-tree.
-pub(super) fn distances(points: &[V], elements: &Elements, sources: &[usize]) -> Vec<f64> {
+pub(crate) fn distances(points: &[V], elements: &Elements, sources: &[usize]) -> Vec<f64> {
     let entries: Vec<[f64; 3]> = sources.iter().map(|&s| points[s]).collect();
     let tree: kiddo::ImmutableKdTree<f64, 3> = kiddo::ImmutableKdTree::new_from_slice(&entries);
     (0..elements.count())
@@ -173,7 +171,7 @@ pub(super) fn distances(points: &[V], elements: &Elements, sources: &[usize]) ->
 }
 
 /// The mesh's size: its bounding box diagonal.
-pub(super) fn mesh_size(points: &[V]) -> f64 {
+pub(crate) fn mesh_size(points: &[V]) -> f64 {
     let mut lo = [f64::INFINITY; 3];
     let mut hi = [f64::NEG_INFINITY; 3];
     for p in points {

@@ -8,20 +8,17 @@ use faer::sparse::{SparseColMat, Triplet};
 use faer::{Mat, Side};
 use rayon::prelude::*;
 
+use super::{schur_solve, Saddle, Solved};
 use crate::kernel::RadialKernel;
-use crate::rbf::{schur_solve, Solved};
 use crate::MorphError;
 
-#[allow(clippy::too_many_arguments)]
 pub(crate) fn solve_compact<K: RadialKernel>(
     kernel: K,
     radius: f64,
     tree: &kiddo::ImmutableKdTree<f64, 3>,
-    centres: &[[f64; 3]],
-    displacements: &[[f64; 3]],
-    frame: crate::rbf::PolyFrame,
-    terms: usize,
+    system: Saddle,
 ) -> Result<Solved, MorphError> {
+    let centres = system.centres;
     let n = centres.len();
     // Lower triangle (row >= column), gathered per column in parallel.
     let columns: Vec<Vec<Triplet<usize, usize, f64>>> = (0..n)
@@ -51,11 +48,5 @@ pub(crate) fn solve_compact<K: RadialKernel>(
             "the compact kernel matrix is not positive definite (repeated source points?)".into(),
         )
     })?;
-    schur_solve(
-        &|x: &mut Mat<f64>| llt.solve_in_place(x.as_mut()),
-        centres,
-        displacements,
-        frame,
-        terms,
-    )
+    schur_solve(&|x: &mut Mat<f64>| llt.solve_in_place(x.as_mut()), system)
 }

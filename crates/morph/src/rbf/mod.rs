@@ -40,6 +40,8 @@ use rayon::prelude::*;
 use crate::kernel::{Kernel, RadialKernel};
 use crate::{with_kernel, MorphError};
 
+mod sparse;
+
 crate::names::named! {
     /// The polynomial added to the kernel sum.
     pub enum Polynomial: "polynomial" {
@@ -284,29 +286,30 @@ pub fn fit(
             centres.len()
         )));
     }
-    with_kernel!(settings.kernel, k => fit_with(k, settings, centres, displacements, frame, terms))
+    let system = Saddle {
+        centres,
+        displacements,
+        frame,
+        terms,
+    };
+    with_kernel!(settings.kernel, k => fit_with(k, settings, system))
 }
 
 fn fit_with<K: RadialKernel>(
     kernel: K,
     settings: &RbfSettings,
-    centres: &[[f64; 3]],
-    displacements: &[[f64; 3]],
-    frame: PolyFrame,
-    terms: usize,
+    system: Saddle,
 ) -> Result<RbfInterpolant, MorphError> {
+    let Saddle {
+        centres,
+        displacements: _,
+        frame,
+        terms,
+    } = system;
     let positive_definite = kernel.min_degree().is_none();
     let (weights, poly, tree) = if let Some(radius) = kernel.support() {
         let tree = kiddo::ImmutableKdTree::new_from_slice(centres);
-        let (w, p) = crate::sparse::solve_compact(
-            kernel,
-            radius,
-            &tree,
-            centres,
-            displacements,
-            frame,
-            terms,
-        )?;
+        let (w, p) = sparse::solve_compact(kernel, radius, &tree, system)?;
         (w, p, Some(tree))
     } else {
         let m = kernel_matrix(kernel, centres);
@@ -314,9 +317,9 @@ fn fit_with<K: RadialKernel>(
         // matrix (a flat gaussian); then the indefinite solver, checked by its
         // residual, decides.
         let (w, p) = match positive_definite {
-            true => match solve_spd_schur(m.clone(), centres, displacements, frame, terms) {
+            true => match solve_spd_schur(m.clone(), system) {
                 Ok(x) => x,
-                Err(_) => solve_saddle(m, centres, displacements, frame, terms)?,
+                Err(_) => solve_saddle(m, system)?,
             },
             // Conditionally positive definite, with the polynomial it needs: the
             // kernel matrix is positive definite on the polynomials' null space.
@@ -325,15 +328,15 @@ fn fit_with<K: RadialKernel>(
                     .min_degree()
                     .is_some_and(|d| (d as usize) < terms.min(2)) =>
             {
-                match solve_null_space(m, centres, displacements, frame, terms) {
+                match solve_null_space(m, system) {
                     Ok(x) => x,
                     Err(_) => {
                         let m = kernel_matrix(kernel, centres);
-                        solve_saddle(m, centres, displacements, frame, terms)?
+                        solve_saddle(m, system)?
                     }
                 }
             }
-            false => solve_saddle(m, centres, displacements, frame, terms)?,
+            false => solve_saddle(m, system)?,
         };
         (w, p, None)
     };
@@ -385,7 +388,15 @@ pub(crate) fn from_solver(
 ) -> Result<RbfInterpolant, MorphError> {
     let frame = PolyFrame::of(centres, settings.dimension);
     let terms = frame.terms(settings.polynomial);
-    let solved = schur_solve(solve, centres, displacements, frame, terms)?;
+    let solved = schur_solve(
+        solve,
+        Saddle {
+            centres,
+            displacements,
+            frame,
+            terms,
+        },
+    )?;
     Ok(assemble(settings, centres, solved, frame))
 }
 
@@ -420,14 +431,19 @@ fn split(x: &Mat<f64>, n: usize, terms: usize) -> Solved {
 
 pub(crate) type Solved = (Vec<[f64; 3]>, Vec<[f64; 3]>);
 
+/// The saddle-point system of a fit, but for its kernel matrix (given apart: dense,
+/// sparse, or as a solver): the centres, their displacements (the right-hand side),
+/// and the polynomial's frame and number of terms.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Saddle<'a> {
+    pub(crate) centres: &'a [[f64; 3]],
+    pub(crate) displacements: &'a [[f64; 3]],
+    pub(crate) frame: PolyFrame,
+    pub(crate) terms: usize,
+}
+
 /// Cholesky of M, then the polynomial by block elimination.
-fn solve_spd_schur(
-    m: Mat<f64>,
-    centres: &[[f64; 3]],
-    displacements: &[[f64; 3]],
-    frame: PolyFrame,
-    terms: usize,
-) -> Result<Solved, MorphError> {
+fn solve_spd_schur(m: Mat<f64>, system: Saddle) -> Result<Solved, MorphError> {
     let llt = m.llt(Side::Lower).map_err(|_| {
         MorphError::singular(
             "the kernel matrix is not positive definite (repeated source points, or a shape \
@@ -435,24 +451,21 @@ fn solve_spd_schur(
                 .into(),
         )
     })?;
-    schur_solve(
-        &|x: &mut Mat<f64>| llt.solve_in_place(x.as_mut()),
-        centres,
-        displacements,
-        frame,
-        terms,
-    )
+    schur_solve(&|x: &mut Mat<f64>| llt.solve_in_place(x.as_mut()), system)
 }
 
 /// Given a solver for M (positive definite), solve the saddle system by the Schur
 /// complement S = P^T M^-1 P: S beta = P^T M^-1 d, lambda = M^-1 (d - P beta).
 pub(crate) fn schur_solve(
     solve: &dyn Fn(&mut Mat<f64>),
-    centres: &[[f64; 3]],
-    displacements: &[[f64; 3]],
-    frame: PolyFrame,
-    terms: usize,
+    system: Saddle,
 ) -> Result<Solved, MorphError> {
+    let Saddle {
+        centres,
+        displacements,
+        frame,
+        terms,
+    } = system;
     let n = centres.len();
     let d = rhs(displacements, 0);
     if terms == 0 {
@@ -535,13 +548,13 @@ fn reflect(reflectors: &[Reflector], x: &mut Mat<f64>, reverse: bool) {
 /// space of P^T: with P = Q [R; 0] and lambda = Q [0; y], Z^T M Z y = (Q^T d)_2 is
 /// positive definite (Cholesky, about half the cost of LBL^T) and
 /// R beta = (Q^T d)_1 - (Q^T M Q)_12 y.
-fn solve_null_space(
-    mut m: Mat<f64>,
-    centres: &[[f64; 3]],
-    displacements: &[[f64; 3]],
-    frame: PolyFrame,
-    terms: usize,
-) -> Result<Solved, MorphError> {
+fn solve_null_space(mut m: Mat<f64>, system: Saddle) -> Result<Solved, MorphError> {
+    let Saddle {
+        centres,
+        displacements,
+        frame,
+        terms,
+    } = system;
     let n = centres.len();
     let k = terms;
     let p = p_matrix(centres, frame, terms);
@@ -633,13 +646,13 @@ fn solve_null_space(
 }
 
 /// The full saddle system by LBL^T (symmetric indefinite), checked by its residual.
-fn solve_saddle(
-    m: Mat<f64>,
-    centres: &[[f64; 3]],
-    displacements: &[[f64; 3]],
-    frame: PolyFrame,
-    terms: usize,
-) -> Result<Solved, MorphError> {
+fn solve_saddle(m: Mat<f64>, system: Saddle) -> Result<Solved, MorphError> {
+    let Saddle {
+        centres,
+        displacements,
+        frame,
+        terms,
+    } = system;
     let n = centres.len();
     let size = n + terms;
     let p = p_matrix(centres, frame, terms);
