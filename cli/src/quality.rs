@@ -4,19 +4,18 @@
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
-use std::sync::Mutex;
 
 use clap::Args;
 use indicatif::ProgressStyle;
-use meshmorph_core::{Field, Mesh};
+use meshmorph_api::audit::AuditOptions;
+use meshmorph_core::Mesh;
 use meshmorph_io::Registry;
-use meshmorph_quality::audit::{self, FileReport, Report, Threshold};
-use rayon::prelude::*;
+use meshmorph_quality::audit::{self, Report, Threshold};
 
-/// The measures written or audited when `--metrics` is not given.
-pub(crate) const DEFAULT_METRICS: &str = "scaled_jacobian,jacobian,aspect_ratio,condition,shape,\
-skew,min_angle,max_angle,area,volume,orthogonal_quality,equiangle_skewness,non_orthogonality,\
-face_skewness,cell_aspect_ratio";
+/// The measures written or audited when `--metrics` is not given (the library's
+/// list, comma-joined for the flag's default).
+pub(crate) static DEFAULT_METRICS: std::sync::LazyLock<String> =
+    std::sync::LazyLock::new(|| meshmorph_api::audit::DEFAULT_METRICS.join(","));
 
 #[derive(Args)]
 pub(crate) struct QualityArgs {
@@ -26,7 +25,7 @@ pub(crate) struct QualityArgs {
     #[arg(short, long)]
     pub output: PathBuf,
     /// Comma-separated measures, or `all` (see `meshmorph measures`).
-    #[arg(long, default_value = DEFAULT_METRICS, value_name = "LIST")]
+    #[arg(long, default_value = DEFAULT_METRICS.as_str(), value_name = "LIST")]
     pub metrics: String,
     /// Input format (overrides the extension): see `meshmorph formats`.
     #[arg(long)]
@@ -54,7 +53,7 @@ pub(crate) struct AuditArgs {
     #[arg(long)]
     pub follow: bool,
     /// Comma-separated measures, or `all`.
-    #[arg(long, default_value = DEFAULT_METRICS, value_name = "LIST")]
+    #[arg(long, default_value = DEFAULT_METRICS.as_str(), value_name = "LIST")]
     pub metrics: String,
     /// Write the report as JSON (`-` for standard output).
     #[arg(long, value_name = "FILE")]
@@ -95,18 +94,6 @@ fn metric_list(list: &str) -> Vec<&str> {
         .collect()
 }
 
-/// The mesh with its old arrays of these names replaced by the new ones.
-fn with_cell_arrays(mesh: Mesh, arrays: Vec<(String, Vec<f64>)>) -> anyhow::Result<Mesh> {
-    let mut parts = mesh.into_parts();
-    parts
-        .cell_data
-        .retain(|f| !arrays.iter().any(|(n, _)| *n == f.name));
-    for (name, values) in arrays {
-        parts.cell_data.push(Field::f64(name, 1, values));
-    }
-    Ok(Mesh::try_new(parts)?)
-}
-
 pub(crate) fn quality(registry: &Registry, args: &QualityArgs) -> anyhow::Result<ExitCode> {
     let read_options = crate::parse_options(&args.read_options)?;
     let options = crate::parse_options(&args.options)?;
@@ -116,30 +103,21 @@ pub(crate) fn quality(registry: &Registry, args: &QualityArgs) -> anyhow::Result
     let out = run.output(&args.output)?;
     let mesh =
         registry.read_into_run(&mut run, &args.input, args.from.as_deref(), &read_options)?;
-    let evaluated = meshmorph_quality::evaluate(&mesh, &names)?;
-    // Measures no cell of this mesh has (a hexahedron measure on a tet mesh) would
-    // be arrays of NaN: leave them out, and say so.
-    let (kept, empty): (Vec<_>, Vec<_>) = evaluated
-        .into_iter()
-        .partition(|(_, v)| v.iter().any(|x| !x.is_nan()));
-    if !empty.is_empty() {
-        let list: Vec<&str> = empty.iter().map(|(n, _)| n.as_str()).collect();
+    let measured = meshmorph_api::measure(mesh, &names)?;
+    // Measures no cell of this mesh has would be arrays of NaN: left out, and said.
+    if !measured.left_out.is_empty() {
         say!(
             "meshmorph: no cell of {} has {}: not written",
             args.input.display(),
-            list.join(", ")
+            measured.left_out.join(", ")
         );
     }
-    let summary: Vec<String> = kept
+    let summary: Vec<String> = measured
+        .ranges
         .iter()
-        .map(|(n, v)| {
-            let finite = v.iter().filter(|x| !x.is_nan());
-            let lo = finite.clone().fold(f64::INFINITY, |m, x| m.min(*x));
-            let hi = finite.fold(f64::NEG_INFINITY, |m, x| m.max(*x));
-            format!("  {n:<24} {lo:>12.6} .. {hi:<12.6}")
-        })
+        .map(|(n, lo, hi)| format!("  {n:<24} {lo:>12.6} .. {hi:<12.6}"))
         .collect();
-    let mesh = with_cell_arrays(mesh, kept)?;
+    let mesh = measured.mesh;
     registry.stage(&mesh, &mut run, out, args.to.as_deref(), &options)?;
     crate::print_warnings(&mut run);
     run.commit()?;
@@ -156,76 +134,6 @@ pub(crate) fn quality(registry: &Registry, args: &QualityArgs) -> anyhow::Result
         }
     }
     Ok(ExitCode::SUCCESS)
-}
-
-fn audit_file(
-    registry: &Registry,
-    path: &Path,
-    args: &AuditArgs,
-    read_options: &meshmorph_core::WriteOptions,
-    names: &[&str],
-    thresholds: &[Threshold],
-) -> (FileReport, Vec<PathBuf>) {
-    let display = path.display().to_string();
-    let (from, picture) = (args.from.as_deref(), args.pictures);
-    let scope = if args.cells == "all" {
-        audit::CellScope::All
-    } else {
-        audit::CellScope::Volume
-    };
-    let unreadable = |path: String, error: String| FileReport {
-        path,
-        status: "error",
-        error: Some(error),
-        failed_checks: Vec::new(),
-        warnings: Vec::new(),
-        audit: None,
-        picture: None,
-    };
-    // The files this one read (a deck's INCLUDEs), which no output may replace.
-    let mut run = crate::new_run();
-    let mesh = match registry.read_into_run(&mut run, path, from, read_options) {
-        Ok(m) => m,
-        Err(e) => return (unreadable(display, e.to_string()), Vec::new()),
-    };
-    let read = run.inputs();
-    let warnings = run.take_warnings();
-    let report = match audit::audit_mesh_scoped(&mesh, names, thresholds, scope) {
-        Ok((a, broken)) => {
-            let mut failed = Vec::new();
-            if a.inverted > 0 {
-                failed.push(format!("inverted cells: {}", a.inverted));
-            }
-            for (t, n) in thresholds.iter().zip(broken) {
-                if n > 0 {
-                    failed.push(format!("{t}: {n} cells"));
-                }
-            }
-            FileReport {
-                path: display,
-                status: if failed.is_empty() { "ok" } else { "failed" },
-                error: None,
-                failed_checks: failed,
-                warnings,
-                audit: Some(a),
-                picture: None,
-            }
-        }
-        Err(e) => unreadable(display, e.to_string()),
-    };
-    let mut report = report;
-    if picture && report.audit.is_some() {
-        report.picture = Some(
-            match meshmorph_render::page::quality_picture(&mesh, (480, 360), None) {
-                Ok((p, caption)) => meshmorph_render::page::figure(&p, &caption),
-                Err(e) => format!(
-                    "<p>no picture: {}</p>",
-                    meshmorph_core::markup::xml_escape(&e.to_string())
-                ),
-            },
-        );
-    }
-    (report, read)
 }
 
 /// The outputs `paths` of `run`, declared; `-` is standard output (one of them at
@@ -358,18 +266,27 @@ fn print_text(report: &Report) -> anyhow::Result<()> {
 }
 
 pub(crate) fn audit(registry: &Registry, args: &AuditArgs) -> anyhow::Result<ExitCode> {
-    let names = metric_list(&args.metrics);
-    for n in &names {
-        if *n != "all" && !meshmorph_quality::all_names().contains(n) {
-            return Err(meshmorph_quality::UnknownMeasure(n.to_string()).into());
-        }
-    }
     let thresholds: Vec<Threshold> = args
         .fail_if
         .iter()
         .map(|s| s.parse::<Threshold>().map_err(anyhow::Error::msg))
         .collect::<anyhow::Result<_>>()?;
-    let read_options = crate::parse_options(&args.read_options)?;
+    let options = AuditOptions {
+        metrics: metric_list(&args.metrics)
+            .into_iter()
+            .map(String::from)
+            .collect(),
+        thresholds,
+        scope: if args.cells == "all" {
+            audit::CellScope::All
+        } else {
+            audit::CellScope::Volume
+        },
+        format: args.from.clone(),
+        read_options: crate::parse_options(&args.read_options)?,
+        strict: crate::new_run().strict(),
+    };
+    options.check()?;
     let found = crate::walk::expand_said(registry, &args.paths, args.recursive, args.follow)?;
     let files: Vec<PathBuf> = found.files.into_iter().map(|(f, _)| f).collect();
     let mut run = crate::new_run();
@@ -390,54 +307,38 @@ pub(crate) fn audit(registry: &Registry, args: &AuditArgs) -> anyhow::Result<Exi
         ProgressStyle::with_template("{bar:40} {pos}/{len} {wide_msg}")
             .unwrap_or_else(|_| ProgressStyle::default_bar()),
     );
-    let reports = Mutex::new(Vec::with_capacity(files.len()));
-    pool.install(|| {
-        files.par_iter().enumerate().for_each(|(k, file)| {
-            let (r, read) = audit_file(registry, file, args, &read_options, &names, &thresholds);
-            reports
-                .lock()
-                .unwrap_or_else(|e| e.into_inner())
-                .push((k, r, read));
-            bar.set_message(file.display().to_string());
-            bar.inc(1);
-        });
-    });
+    let picture =
+        |mesh: &Mesh| match meshmorph_render::page::quality_picture(mesh, (480, 360), None) {
+            Ok((p, caption)) => meshmorph_render::page::figure(&p, &caption),
+            Err(e) => format!(
+                "<p>no picture: {}</p>",
+                meshmorph_core::markup::xml_escape(&e.to_string())
+            ),
+        };
+    let picture: Option<&meshmorph_api::audit::Picture> = match args.pictures {
+        true => Some(&picture),
+        false => None,
+    };
+    let done = |file: &Path| {
+        bar.set_message(file.display().to_string());
+        bar.inc(1);
+    };
+    let audited =
+        pool.install(|| meshmorph_api::audit::audit(registry, &files, &options, picture, &done))?;
     bar.finish_and_clear();
-    let mut reports = reports.into_inner().unwrap_or_else(|e| e.into_inner());
-    reports.sort_by_key(|(k, _, _)| *k);
-    for (_, _, read) in &reports {
-        for f in read {
-            run.input(f)?;
-        }
+    for f in &audited.read {
+        run.input(f)?;
     }
-    // A file that another file of the audit INCLUDEs is audited as part of that deck,
-    // not again as a mesh of its own.
-    let canonical = |p: &Path| p.canonicalize().unwrap_or_else(|_| p.to_path_buf());
-    let mut included: std::collections::HashMap<PathBuf, String> = Default::default();
-    for (k, _, read) in &reports {
-        let own = canonical(&files[*k]);
-        for f in read.iter().map(|f| canonical(f)).filter(|f| *f != own) {
-            included
-                .entry(f)
-                .or_insert_with(|| files[*k].display().to_string());
-        }
+    for (file, deck) in &audited.included {
+        say!("{}: audited as part of {deck}", file.display());
     }
-    let mut files_reported: Vec<FileReport> = Vec::with_capacity(reports.len());
-    for (k, r, _) in reports {
-        match included.get(&canonical(&files[k])) {
-            Some(deck) => say!("{}: audited as part of {deck}", files[k].display()),
-            None => files_reported.push(r),
-        }
-    }
+    let mut files_reported = audited.report.files;
     // Folders the walk could not read are reported as unreadable files.
-    files_reported.extend(found.unreadable.iter().map(|(p, e)| FileReport {
-        path: p.display().to_string(),
-        status: "error",
-        error: Some(format!("cannot read the folder: {e}")),
-        failed_checks: Vec::new(),
-        warnings: Vec::new(),
-        audit: None,
-        picture: None,
+    files_reported.extend(found.unreadable.iter().map(|(p, e)| {
+        meshmorph_api::audit::unreadable(
+            p.display().to_string(),
+            format!("cannot read the folder: {e}"),
+        )
     }));
     let report = Report::new(files_reported);
     let to_stdout = any_to_stdout(&[args.json.as_ref(), args.csv.as_ref(), args.html.as_ref()]);

@@ -21,6 +21,7 @@ from ._meshmorph import (
     Morpher,
     MorphError,
     OptionError,
+    _audit,
     _morph,
     cell_types,
     measures,
@@ -30,11 +31,28 @@ from ._meshmorph import (
 )
 
 __all__ = [
-    "FormatError", "Mesh", "MeshmorphError", "Morpher", "MorphError", "OptionError", "cell_types",
+    "FormatError", "Mesh", "MeshmorphError", "Morpher", "MorphError", "OptionError", "audit",
+    "cell_types",
     "register_meshio",
     "from_meshio", "from_pyvista", "measures", "methods", "morph", "quality", "read",
     "to_meshio", "to_pyvista",
 ]
+
+
+def audit(paths, metrics=None, fail_if=(), cells="volume", format=None, strict=False,
+          **read_options):
+    """Audit mesh files; returns the report as `meshmorph audit --json` writes it.
+
+    `paths` are files (a str or a list of them); `metrics` the measures (default:
+    the command's list; `["all"]` for every one); `fail_if` thresholds such as
+    `"scaled_jacobian<0.2"`; `cells` is `"volume"` (the cells of the highest
+    dimension) or `"all"`. A file that cannot be read is reported with status
+    `"error"`; `report["summary"]` counts files ok, failed and in error.
+    """
+    if isinstance(paths, (str, os.PathLike)):
+        paths = [paths]
+    return json.loads(_audit([os.fspath(p) for p in paths], metrics, list(fail_if), cells,
+                             format, strict, **read_options))
 
 
 def morph(mesh, motion=None, method="rbf", sources=None, displacements=None, steps=None,

@@ -76,3 +76,13 @@ def _morph(
     steps: Optional[int],
     **options: Any,
 ) -> tuple[Mesh, str]: ...
+
+def _audit(
+    paths: Sequence[str],
+    metrics: Optional[Sequence[str]] = None,
+    fail_if: Optional[Sequence[str]] = None,
+    cells: str = "volume",
+    format: Optional[str] = None,
+    strict: bool = False,
+    **read_options: str,
+) -> str: ...

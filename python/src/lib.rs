@@ -503,6 +503,57 @@ fn quality<'py>(
     Ok(d)
 }
 
+/// _audit(paths, metrics, fail_if, cells, format, strict, **read_options) -> str:
+/// the audit's report as the command line's JSON (`audit` in Python parses it).
+#[pyfunction]
+#[pyo3(signature = (paths, metrics=None, fail_if=None, cells="volume", format=None, strict=false, **read_options))]
+#[allow(clippy::too_many_arguments)]
+fn _audit(
+    py: Python<'_>,
+    paths: Vec<PathBuf>,
+    metrics: Option<Vec<String>>,
+    fail_if: Option<Vec<String>>,
+    cells: &str,
+    format: Option<String>,
+    strict: bool,
+    read_options: Option<&Bound<'_, PyDict>>,
+) -> PyResult<String> {
+    use meshmorph_api::audit::AuditOptions;
+    let thresholds = fail_if
+        .unwrap_or_default()
+        .iter()
+        .map(|t| t.parse::<meshmorph_quality::audit::Threshold>())
+        .collect::<Result<Vec<_>, _>>()
+        .map_err(MeshmorphError::new_err)?;
+    let scope = match cells {
+        "volume" => meshmorph_quality::audit::CellScope::Volume,
+        "all" => meshmorph_quality::audit::CellScope::All,
+        c => {
+            return Err(MeshmorphError::new_err(format!(
+                "cells must be \"volume\" or \"all\", not {c:?}"
+            )))
+        }
+    };
+    let options = AuditOptions {
+        metrics: metrics.unwrap_or_else(|| {
+            meshmorph_api::audit::DEFAULT_METRICS
+                .iter()
+                .map(|m| m.to_string())
+                .collect()
+        }),
+        thresholds,
+        scope,
+        format,
+        read_options: options_of(read_options)?,
+        strict,
+    };
+    let registry = meshmorph_io::Registry::default();
+    let audited = py
+        .detach(|| meshmorph_api::audit::audit(&registry, &paths, &options, None, &|_| {}))
+        .map_err(|e| api_error(py, e))?;
+    serde_json::to_string(&audited.report).map_err(|e| MeshmorphError::new_err(e.to_string()))
+}
+
 /// Every quality measure's name.
 #[pyfunction]
 fn measures() -> Vec<&'static str> {
@@ -735,6 +786,7 @@ fn _meshmorph(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyMorpher>()?;
     m.add_function(wrap_pyfunction!(read, m)?)?;
     m.add_function(wrap_pyfunction!(quality, m)?)?;
+    m.add_function(wrap_pyfunction!(_audit, m)?)?;
     m.add_function(wrap_pyfunction!(measures, m)?)?;
     m.add_function(wrap_pyfunction!(methods, m)?)?;
     m.add_function(wrap_pyfunction!(cell_types, m)?)?;

@@ -5,6 +5,7 @@ writes read back by meshio; a morph through Python equal to the command's output
 a motion given as a dict equal to the same spec's file; sources and displacements
 as arrays; exceptions carrying the path and line.
 """
+import json
 import os
 import subprocess
 import sys
@@ -260,3 +261,20 @@ def test_ctrl_c_interrupts_a_long_morph(tmp_path):
     finally:
         timer.cancel()
     assert time.perf_counter() - started < 2.0
+
+
+def test_audit_is_the_commands_json(tmp_path):
+    """meshmorph.audit gives the report `meshmorph audit --json -` prints, an
+    unreadable file among the rest reported, not raised."""
+    bad = tmp_path / "broken.bdf"
+    bad.write_text("GRID    1       0       1.0     abc     0.0\n")
+    deck = os.path.join(ROOT, "fixtures/bracket.bdf")
+    paths = [deck, PLATE, str(bad)]
+    report = meshmorph.audit(paths, fail_if=["scaled_jacobian<0.2"])
+    cli = subprocess.run([BIN, "audit", *paths, "--fail-if", "scaled_jacobian<0.2", "--json", "-"],
+                         capture_output=True, text=True)
+    assert cli.returncode == 2, cli.stderr
+    assert report == json.loads(cli.stdout)
+    assert report["summary"]["files"] == 3 and report["summary"]["error"] == 1
+    assert [f["status"] for f in report["files"]][2] == "error"
+    assert "broken.bdf" in report["files"][2]["error"]

@@ -11,6 +11,8 @@
 //! Errors name the file and what in it was wrong; none names a command-line flag
 //! (a caller adds its own hint).
 
+pub mod audit;
+
 use std::path::{Path, PathBuf};
 
 use meshmorph_core::{Field, Mesh, Source};
@@ -42,6 +44,8 @@ pub enum ApiError {
     },
     #[error(transparent)]
     Morph(#[from] MorphError),
+    #[error(transparent)]
+    Measure(#[from] meshmorph_quality::UnknownMeasure),
     /// What a file states of its motion (see [`motion_from_source`]) cannot be used.
     #[error(transparent)]
     Stated(#[from] meshmorph_core::stated::StatedMotionError),
@@ -306,4 +310,45 @@ pub fn write_f06_displacements(mesh: &Mesh, out: &mut dyn std::io::Write) -> std
         })
         .collect();
     meshmorph_nastran::f06::write_displacement_vector(out, "MESHMORPH MORPH", 1, &rows)
+}
+
+/// A mesh measured: one cell array per measure, and the measures no cell of it
+/// has (a hexahedron measure on a tetrahedron mesh), left out rather than written
+/// as arrays of NaN.
+#[derive(Debug, Clone)]
+pub struct Measured {
+    /// The mesh with a cell array per measure kept (replacing one of that name).
+    pub mesh: Mesh,
+    /// Each measure kept, with its least and largest value.
+    pub ranges: Vec<(String, f64, f64)>,
+    pub left_out: Vec<String>,
+}
+
+/// Measure `mesh` by `names` (see `meshmorph_quality::all_names`, or `all`).
+pub fn measure(mesh: Mesh, names: &[&str]) -> Result<Measured, ApiError> {
+    let evaluated = meshmorph_quality::evaluate(&mesh, names)?;
+    let (kept, empty): (Vec<_>, Vec<_>) = evaluated
+        .into_iter()
+        .partition(|(_, v)| v.iter().any(|x| !x.is_nan()));
+    let ranges = kept
+        .iter()
+        .map(|(n, v)| {
+            let finite = v.iter().filter(|x| !x.is_nan());
+            let lo = finite.clone().fold(f64::INFINITY, |m, x| m.min(*x));
+            let hi = finite.fold(f64::NEG_INFINITY, |m, x| m.max(*x));
+            (n.clone(), lo, hi)
+        })
+        .collect();
+    let mut parts = mesh.into_parts();
+    parts
+        .cell_data
+        .retain(|f| !kept.iter().any(|(n, _)| *n == f.name));
+    for (name, values) in kept {
+        parts.cell_data.push(Field::f64(name, 1, values));
+    }
+    Ok(Measured {
+        mesh: Mesh::try_new(parts)?,
+        ranges,
+        left_out: empty.into_iter().map(|(n, _)| n).collect(),
+    })
 }
