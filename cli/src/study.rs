@@ -4,12 +4,11 @@
 
 use std::path::PathBuf;
 use std::process::ExitCode;
-use std::time::Instant;
 
 use anyhow::{bail, Context};
 use meshmorph_core::Mesh;
 use meshmorph_io::Registry;
-use meshmorph_quality::study::{render_study_html, Study, StudyRow};
+use meshmorph_quality::study::{render_study_html, Study};
 
 use crate::morph::{background_points, chosen, motion_from_spec, MethodArgs};
 
@@ -91,20 +90,6 @@ fn extents(text: &str) -> anyhow::Result<Vec<f64>> {
         .collect())
 }
 
-fn mean_scaled_jacobian(mesh: &meshmorph_core::Mesh) -> Option<f64> {
-    let dim = mesh.dimension();
-    let values = meshmorph_quality::cell_values(mesh, "scaled_jacobian").ok()?;
-    let mut cells = mesh
-        .cells()
-        .iter()
-        .flat_map(|b| std::iter::repeat_n(b.cell_type().dimension() == dim, b.len()));
-    let own: Vec<f64> = values
-        .into_iter()
-        .filter(|v| cells.next().unwrap_or(false) && v.is_finite())
-        .collect();
-    (!own.is_empty()).then(|| own.iter().sum::<f64>() / own.len() as f64)
-}
-
 /// Each method's mesh at its largest extent, as report pictures on one colour
 /// range so the methods compare at a glance.
 fn study_pictures(largest: &[(String, f64, Mesh)]) -> anyhow::Result<Vec<String>> {
@@ -140,7 +125,6 @@ pub fn run(registry: &Registry, args: &StudyArgs) -> anyhow::Result<ExitCode> {
     let motion = motion_from_spec(registry, &mut run, &args.motion, &mesh, args.steps)?;
     let extents = extents(&args.scale)?;
     let background = background_points(registry, &mut run, &args.how)?;
-    let original = mesh.points().to_vec();
     let mut rows = Vec::new();
     // Each method's mesh at its largest extent that morphed, for the page's pictures.
     let mut largest: Vec<(String, f64, Mesh)> = Vec::new();
@@ -157,62 +141,26 @@ pub fn run(registry: &Registry, args: &StudyArgs) -> anyhow::Result<ExitCode> {
         let mut base = motion.clone();
         method.add_facets(&mesh, &mut base);
         for &extent in &extents {
-            let mut scaled = base.clone();
-            for (_, m) in scaled.prescribed.iter_mut() {
-                *m = m.scaled(extent);
-            }
-            let started = Instant::now();
-            let outcome =
-                meshmorph_morph::morph_mesh(&mesh, &original, &method, &scaled, None, &|_| {})
-                    .map_err(anyhow::Error::from);
-            let seconds = started.elapsed().as_secs_f64();
-            // A result that cannot be right is a failed morph, as in `morph`.
-            let outcome = outcome.and_then(|(points, report, info)| {
-                let problems = meshmorph_morph::checks::check_result(&original, &points, &scaled);
-                match problems.first() {
-                    Some(p) => Err(anyhow::anyhow!("{p}")),
-                    None => Ok((points, report, info)),
-                }
-            });
-            let row = match outcome {
-                Ok((points, _, _)) => {
-                    let mut moved = mesh.clone();
-                    moved.set_points(points)?;
-                    let q = meshmorph_quality::summary(&moved);
+            let done = meshmorph_api::study::morph_at_extent(&mesh, name, &method, &base, extent);
+            let mut row = done.row;
+            match done.outcome {
+                Ok(moved) => {
                     if args.html.is_some() {
                         match largest.iter_mut().find(|(m, _, _)| m == name) {
                             Some(slot) if extent.abs() > slot.1.abs() => {
-                                *slot = (name.clone(), extent, moved.clone())
+                                *slot = (name.clone(), extent, moved)
                             }
                             Some(_) => {}
-                            None => largest.push((name.clone(), extent, moved.clone())),
+                            None => largest.push((name.clone(), extent, moved)),
                         }
-                    }
-                    StudyRow {
-                        method: name.clone(),
-                        extent,
-                        min_scaled_jacobian: q.min_scaled_jacobian,
-                        mean_scaled_jacobian: mean_scaled_jacobian(&moved),
-                        inverted: q.inverted,
-                        cells: q.cells,
-                        seconds,
-                        error: None,
                     }
                 }
                 Err(e) => {
                     failed = true;
-                    StudyRow {
-                        method: name.clone(),
-                        extent,
-                        min_scaled_jacobian: None,
-                        mean_scaled_jacobian: None,
-                        inverted: 0,
-                        cells: 0,
-                        seconds,
-                        error: Some(crate::error_text(&e)),
-                    }
+                    // With the flag that mends it, as `morph` says it.
+                    row.error = Some(crate::error_text(&anyhow::Error::new(e)));
                 }
-            };
+            }
             let line = format!(
                 "{:<28} extent {:>8.4}  min SJ {:>8}  mean SJ {:>8}  inverted {:>6}  {:.3} s{}",
                 row.method,
