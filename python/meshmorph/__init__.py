@@ -22,6 +22,7 @@ from ._meshmorph import (
     MorphError,
     OptionError,
     _audit,
+    _format_extensions,
     _morph,
     cell_types,
     measures,
@@ -33,7 +34,7 @@ from ._meshmorph import (
 __all__ = [
     "FormatError", "Mesh", "MeshmorphError", "Morpher", "MorphError", "OptionError", "audit",
     "cell_types",
-    "register_meshio",
+    "register_meshio", "register_pyvista",
     "from_meshio", "from_pyvista", "measures", "methods", "morph", "quality", "read",
     "to_meshio", "to_pyvista",
 ]
@@ -231,6 +232,35 @@ def register_meshio(formats=("nastran", "fluent")):
             kinds.insert(0, name)
         names.append(name)
     return names
+
+
+def register_pyvista(formats=("nastran", "fluent")):
+    """Give pyvista's reader registry meshmorph's readers for `formats` (by
+    extension; pyvista 0.48 or later): then `pyvista.read("deck.bdf")` and
+    `pyvista.read("case.cas")` read as meshmorph does (a deck's CORD2C points
+    converted, a case's zones as cell data). `.cas` replaces VTK's own Fluent
+    reader there; `.msh` reads as Fluent or Gmsh by its content; `.dat` stays
+    pyvista's Tecplot reader. Returns the extensions registered."""
+    import pyvista
+    if not hasattr(pyvista, "register_reader"):
+        raise MeshmorphError(
+            f"pyvista {pyvista.__version__} has no register_reader (0.48 or later has); "
+            "register_meshio() reads decks through pyvista's meshio fallback instead")
+    from pyvista.core.utilities.reader import CLASS_READERS
+    done = []
+    for f in formats:
+        for ext in _format_extensions(f):
+            builtin = ext in CLASS_READERS
+            if builtin and ext != ".cas":
+                continue
+
+            def reader(path, _ext=ext, **_options):
+                # By content: a .msh is Fluent's or Gmsh's.
+                return to_pyvista(read(path))
+
+            pyvista.register_reader(ext, reader, override=True)
+            done.append(ext)
+    return done
 
 
 _VTK_IDS = {

@@ -554,6 +554,21 @@ fn _audit(
     serde_json::to_string(&audited.report).map_err(|e| MeshmorphError::new_err(e.to_string()))
 }
 
+/// The extensions (with the dot) of the format `name`, as the registry detects it.
+#[pyfunction]
+fn _format_extensions(name: &str) -> PyResult<Vec<String>> {
+    let registry = meshmorph_io::Registry::default();
+    let format = registry
+        .by_name(name)
+        .map_err(|e| MeshmorphError::new_err(e.to_string()))?;
+    Ok(format
+        .info()
+        .extensions
+        .iter()
+        .map(|e| format!(".{e}"))
+        .collect())
+}
+
 /// Every quality measure's name.
 #[pyfunction]
 fn measures() -> Vec<&'static str> {
@@ -787,6 +802,7 @@ fn _meshmorph(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(read, m)?)?;
     m.add_function(wrap_pyfunction!(quality, m)?)?;
     m.add_function(wrap_pyfunction!(_audit, m)?)?;
+    m.add_function(wrap_pyfunction!(_format_extensions, m)?)?;
     m.add_function(wrap_pyfunction!(measures, m)?)?;
     m.add_function(wrap_pyfunction!(methods, m)?)?;
     m.add_function(wrap_pyfunction!(cell_types, m)?)?;

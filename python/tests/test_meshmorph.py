@@ -236,6 +236,28 @@ def test_pyvista_reads_decks_through_meshmorph_once_registered():
     assert grid.n_cells == ours.n_cells
 
 
+def test_pyvista_reads_decks_and_cases_through_meshmorph_once_registered(tmp_path):
+    pv = pytest.importorskip("pyvista")
+    if not hasattr(pv, "register_reader"):
+        pytest.skip("pyvista without register_reader")
+    registered = meshmorph.register_pyvista()
+    assert ".bdf" in registered and ".cas" in registered and ".dat" not in registered
+    grid = pv.read(DECK)
+    ours = meshmorph.read(DECK)
+    np.testing.assert_array_equal(np.asarray(grid.points), ours.points)
+    assert grid.n_cells == ours.n_cells
+    case = tmp_path / "block.cas"
+    subprocess.run([BIN, "--quiet", "convert", os.path.join(ROOT, "examples/hole3d/block_with_cavity.msh"),
+                    str(case)], check=True)
+    grid = pv.read(str(case))
+    ours = meshmorph.read(str(case))
+    np.testing.assert_array_equal(np.asarray(grid.points), ours.points)
+    assert "fluent:zone" in grid.cell_data
+    # A Gmsh .msh still reads as Gmsh (by its content).
+    gmsh = pv.read(os.path.join(ROOT, "examples/hole3d/block_with_cavity.msh"))
+    assert gmsh.n_points == meshmorph.read(os.path.join(ROOT, "examples/hole3d/block_with_cavity.msh")).n_points
+
+
 def test_ctrl_c_interrupts_a_long_morph(tmp_path):
     pv = pytest.importorskip("pyvista")
     import _thread
