@@ -104,20 +104,49 @@ fn api_error(py: Python<'_>, e: meshmorph_api::ApiError) -> PyErr {
     }
 }
 
+/// Set when the caller stopped waiting (Ctrl-C): the work's next progress report
+/// ends it ([`Cancel::check`]).
+#[derive(Clone, Default)]
+struct Cancel(std::sync::Arc<std::sync::atomic::AtomicBool>);
+
+/// The unwind payload of a cancelled work: caught on the work's thread, never
+/// seen.
+struct Cancelled;
+
+impl Cancel {
+    /// Unwind out of the work when cancelled. `resume_unwind` runs no panic hook,
+    /// so nothing is printed; the work's thread catches it and ends.
+    fn check(&self) {
+        if self.0.load(std::sync::atomic::Ordering::Relaxed) {
+            std::panic::resume_unwind(Box::new(Cancelled));
+        }
+    }
+}
+
 /// Run `work` on a thread of its own while this one waits with the interpreter
 /// detached, looking at Python's signals every 50 ms: Ctrl-C raises
-/// `KeyboardInterrupt` at once. The abandoned work runs to its end on its thread
-/// (the morphs have no cancel point) and its result is dropped.
+/// `KeyboardInterrupt` at once, and the work stops at its next progress report
+/// (a morph's next phase or increment: [`Cancel::check`] in its progress
+/// callback); what it was computing then is dropped.
 fn interruptible<T: Send + 'static>(
     py: Python<'_>,
-    work: impl FnOnce() -> T + Send + 'static,
+    work: impl FnOnce(&Cancel) -> T + Send + 'static,
 ) -> PyResult<T> {
     use std::sync::mpsc::{channel, RecvTimeoutError};
     let (tx, rx) = channel();
+    let cancel = Cancel::default();
+    let theirs = cancel.clone();
     std::thread::Builder::new()
         .name("meshmorph-work".into())
         .spawn(move || {
-            let _ = tx.send(work());
+            let done = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| work(&theirs)));
+            match done {
+                Ok(value) => {
+                    let _ = tx.send(value);
+                }
+                Err(payload) if payload.is::<Cancelled>() => {}
+                Err(payload) => std::panic::resume_unwind(payload),
+            }
         })
         .map_err(|e| MeshmorphError::new_err(format!("cannot start the work: {e}")))?;
     let mut rx = rx;
@@ -131,7 +160,12 @@ fn interruptible<T: Send + 'static>(
         rx = back;
         match got {
             Ok(value) => return Ok(value),
-            Err(RecvTimeoutError::Timeout) => py.check_signals()?,
+            Err(RecvTimeoutError::Timeout) => {
+                if let Err(e) = py.check_signals() {
+                    cancel.0.store(true, std::sync::atomic::Ordering::Relaxed);
+                    return Err(e);
+                }
+            }
             Err(RecvTimeoutError::Disconnected) => {
                 return Err(MeshmorphError::new_err("the work stopped without a result"))
             }
@@ -677,8 +711,8 @@ fn _morph(
     let choice =
         Choice::new(&method, &options, m.dimension() as usize).map_err(|e| option_error(py, &e))?;
     let owned = m.clone();
-    let morphed = interruptible(py, move || {
-        meshmorph_api::morph(&owned, &choice, &motion, None, &|_| {})
+    let morphed = interruptible(py, move |cancel| {
+        meshmorph_api::morph(&owned, &choice, &motion, None, &|_| cancel.check())
     })?
     .map_err(|e| api_error(py, e))?;
     let mut report = serde_json::to_value(&morphed.report)
@@ -738,7 +772,7 @@ impl PyMorpher {
             }
         };
         let points = mesh.inner.points().to_vec();
-        let morpher = interruptible(py, move || {
+        let morpher = interruptible(py, move |_| {
             meshmorph_morph::morpher::Morpher::new(&points, sources, &settings)
         })?
         .map_err(|e| MorphError::new_err(e.to_string()))?;

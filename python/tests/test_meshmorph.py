@@ -285,6 +285,57 @@ def test_ctrl_c_interrupts_a_long_morph(tmp_path):
     assert time.perf_counter() - started < 2.0
 
 
+def work_threads():
+    """The package's work threads alive in this process (by their name)."""
+    names = []
+    for task in os.listdir("/proc/self/task"):
+        try:
+            with open(f"/proc/self/task/{task}/comm") as f:
+                names.append(f.read().strip())
+        except OSError:
+            pass
+    return names.count("meshmorph-work")
+
+
+@pytest.mark.skipif(not os.path.isdir("/proc/self/task"), reason="needs /proc")
+def test_an_interrupted_morph_stops_its_work(tmp_path):
+    """After Ctrl-C the abandoned morph stops at its next increment, not at its
+    end: twenty increments of a 4,096-source fit (seconds each in a debug build)
+    would run for minutes; the work thread is gone within the increment."""
+    pv = pytest.importorskip("pyvista")
+    import _thread
+    import threading
+    import time
+
+    path = tmp_path / "lattice.vtu"
+    pv.ImageData(dimensions=(16, 16, 16)).cast_to_unstructured_grid().save(path)
+    m = meshmorph.read(str(path))
+    sources = np.arange(m.n_points)
+    d = np.zeros((m.n_points, 3))
+    d[:, 2] = 0.01 * m.points[:, 0]
+    before = work_threads()
+    timer = threading.Timer(0.1, _thread.interrupt_main)
+    timer.start()
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            started = time.perf_counter()
+            meshmorph.morph(m, sources=sources, displacements=d, steps=20)
+    finally:
+        timer.cancel()
+    interrupted = time.perf_counter()
+    while work_threads() > before and time.perf_counter() - interrupted < 60:
+        time.sleep(0.1)
+    stopped = time.perf_counter() - interrupted
+    one_step = time.perf_counter() - started
+    assert work_threads() == before, "the work thread still runs after 60 s"
+    # Timed against one fresh single-step morph of the same system: the stop came
+    # within about one increment, far from twenty.
+    t = time.perf_counter()
+    meshmorph.morph(m, sources=sources, displacements=d)
+    step = time.perf_counter() - t
+    assert stopped < 3 * step + 1.0, (stopped, step, one_step)
+
+
 def test_audit_is_the_commands_json(tmp_path):
     """meshmorph.audit gives the report `meshmorph audit --json -` prints, an
     unreadable file among the rest reported, not raised."""
