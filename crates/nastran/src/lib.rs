@@ -81,6 +81,21 @@ fn field_format(options: &WriteOptions) -> Result<FieldFormat, FormatError> {
     )
 }
 
+/// What a deck read learnt besides the mesh: what it holds that the mesh does not,
+/// the INCLUDEd files, its warnings and the cards kept but not modelled.
+fn notes_of(read: &mut MeshRead) -> ReadNotes {
+    ReadNotes {
+        left_out: read.left_out(),
+        files: std::mem::take(&mut read.files)
+            .into_iter()
+            .skip(1)
+            .collect(),
+        warnings: std::mem::take(&mut read.warnings),
+        notes: Vec::new(),
+        kept: std::mem::take(&mut read.unsupported),
+    }
+}
+
 /// A deck read into its card model once, for an in-place morph: the mesh comes
 /// from the model, the morphed deck is the deck's own text with only the moved
 /// GRIDs' coordinate fields changed, and the SPC sets and materials are the
@@ -246,16 +261,7 @@ impl MeshFormat for NastranFormat {
     ) -> Result<(Mesh, meshmorph_core::ReadNotes), FormatError> {
         options.check_known_read(&INFO)?;
         let mut read = read_mesh_file(path)?;
-        let notes = meshmorph_core::ReadNotes {
-            left_out: read.left_out(),
-            files: std::mem::take(&mut read.files)
-                .into_iter()
-                .skip(1)
-                .collect(),
-            warnings: std::mem::take(&mut read.warnings),
-            notes: Vec::new(),
-            kept: std::mem::take(&mut read.unsupported),
-        };
+        let notes = notes_of(&mut read);
         Ok((mesh_of(read, Some(path))?, notes))
     }
 
@@ -270,16 +276,7 @@ impl MeshFormat for NastranFormat {
             options.check_known_read(&INFO)?;
             let deck = read_bulk_data_file(path)?;
             let mut read = MeshRead::of_model_ref(&deck)?;
-            let notes = ReadNotes {
-                left_out: read.left_out(),
-                files: std::mem::take(&mut read.files)
-                    .into_iter()
-                    .skip(1)
-                    .collect(),
-                warnings: std::mem::take(&mut read.warnings),
-                notes: Vec::new(),
-                kept: std::mem::take(&mut read.unsupported),
-            };
+            let notes = notes_of(&mut read);
             let source: Box<dyn Source> = Box::new(DeckSource { deck });
             Ok((mesh_of(read, Some(path))?, notes, source))
         })())
