@@ -10,7 +10,7 @@ numpy and meshio at the oracle venv's versions, so the debug build the tests use
 does not count. Medians of --repeat runs; each Python read in a fresh interpreter,
 timed inside it (interpreter start and imports left out).
 
-  scripts/bench_python.py [--repeat 3] [--evals 20] [--lattice 20] [--fresh N]
+  scripts/bench_python.py [--repeat 3] [--evals 20] [--lattice 20] [--fresh N] [--deck]
   scripts/bench_python.py --morpher-only --lattice 42 --evals 100 --fresh 10
 
 The Morpher part: --evals re-evaluations of one Morpher against --fresh fresh
@@ -86,6 +86,8 @@ def main():
     ap.add_argument("--lattice", type=int, default=20)
     ap.add_argument("--fresh", type=int, default=None)
     ap.add_argument("--morpher-only", action="store_true")
+    ap.add_argument("--deck", action="store_true",
+                    help="also the same mesh as a Nastran deck (meshio parses it in Python)")
     a = ap.parse_args()
     if a.morpher_only:
         setup_venv()
@@ -93,7 +95,13 @@ def main():
         return
     print(f"{'file':<22} {'meshmorph info s':>17} {'meshmorph.read s':>17} {'meshio.read s':>14}"
           f" {'read / info':>12} {'meshio / read':>14}")
-    for tets in setup():
+    files = setup()
+    if a.deck:
+        deck = os.path.join(DATA, "tet1m.bdf")
+        if not os.path.exists(deck):
+            subprocess.run([BIN, "--quiet", "convert", files[0], deck], check=True)
+        files.append(deck)
+    for tets in files:
         info = []
         for _ in range(a.repeat):
             t = time.perf_counter()
@@ -105,7 +113,7 @@ import time, meshmorph
 t = time.perf_counter()
 m = meshmorph.read({tets!r})
 points, cells = m.points, m.cells
-assert cells[0][1].shape[1] == 4
+assert cells[-1][1].shape[1] == 4
 print(time.perf_counter() - t)
 """, a.repeat)
         theirs = inner(f"""
