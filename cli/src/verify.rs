@@ -5,7 +5,7 @@ use std::path::Path;
 use std::process::ExitCode;
 
 use meshmorph_io::Registry;
-use meshmorph_verify::{Against, Comparison, Reference, VerifyError};
+use meshmorph_verify::{Against, Comparison, Reference};
 use serde::Serialize;
 
 #[derive(Serialize)]
@@ -137,55 +137,32 @@ fn check(
     candidates: &[Reference],
     also: impl FnOnce(&meshmorph_core::Mesh, &mut Entry),
 ) -> Entry {
-    let name = path.display().to_string();
-    let unreadable = |error: String| Entry {
-        path: name.clone(),
-        status: "unreadable",
-        comparison: None,
+    use meshmorph_api::verify::Verified;
+    let entry = |status, comparison, error| Entry {
+        path: path.display().to_string(),
+        status,
+        comparison,
         against: None,
-        error: Some(error),
+        error,
     };
-    let ours = match registry.read(path, None) {
-        Ok(m) => m,
-        Err(e) => return unreadable(e.to_string()),
-    };
-    let mut last = None;
-    for &r in candidates {
-        let Some(program) = r.interpreter(python) else {
-            let install = r.install();
-            last = Some(match r {
-                Reference::Paraview => VerifyError::NoPvpython { install },
-                _ => VerifyError::NoPython { install },
-            });
-            continue;
-        };
-        match meshmorph_verify::load(&program, r, path) {
-            Ok(theirs) => {
-                let c = meshmorph_verify::compare(&ours, &theirs, r);
-                let mut entry = Entry {
-                    path: name,
-                    status: if c.differences.is_empty() {
-                        "agrees"
-                    } else {
-                        "differs"
-                    },
-                    comparison: Some(c),
-                    against: None,
-                    error: None,
-                };
-                also(&ours, &mut entry);
-                return entry;
-            }
-            Err(e) => last = Some(e),
+    match meshmorph_api::verify::verify_file(registry, python, path, candidates) {
+        Verified::Unreadable(e) => entry("unreadable", None, Some(e)),
+        Verified::Compared { ours, comparison } => {
+            let status = if comparison.differences.is_empty() {
+                "agrees"
+            } else {
+                "differs"
+            };
+            let mut e = entry(status, Some(comparison), None);
+            also(&ours, &mut e);
+            e
+        }
+        Verified::NoReference { ours, reason } => {
+            let mut e = entry("unreadable", None, Some(reason));
+            also(&ours, &mut e);
+            e
         }
     }
-    let mut entry = unreadable(
-        last.map_or("no reference reader for this file".into(), |e| {
-            e.to_string()
-        }),
-    );
-    also(&ours, &mut entry);
-    entry
 }
 
 /// Verify a file just written (`--verify`): `Ok` when the reference reads it as

@@ -13,6 +13,7 @@
 
 pub mod audit;
 pub mod study;
+pub mod verify;
 
 use std::path::{Path, PathBuf};
 
