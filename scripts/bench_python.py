@@ -10,7 +10,7 @@ numpy and meshio at the oracle venv's versions, so the debug build the tests use
 does not count. Medians of --repeat runs; each Python read in a fresh interpreter,
 timed inside it (interpreter start and imports left out).
 
-  scripts/bench_python.py [--repeat 3] [--evals 20] [--lattice 20] [--fresh N] [--deck]
+  scripts/bench_python.py [--repeat 3] [--evals 20] [--lattice 20] [--fresh N] [--ascii] [--deck]
   scripts/bench_python.py --morpher-only --lattice 42 --evals 100 --fresh 10
 
 The Morpher part: --evals re-evaluations of one Morpher against --fresh fresh
@@ -86,6 +86,8 @@ def main():
     ap.add_argument("--lattice", type=int, default=20)
     ap.add_argument("--fresh", type=int, default=None)
     ap.add_argument("--morpher-only", action="store_true")
+    ap.add_argument("--ascii", action="store_true",
+                    help="also the mesh as ASCII VTU (meshio's text path)")
     ap.add_argument("--deck", action="store_true",
                     help="also the same mesh as a Nastran deck (meshio parses it in Python)")
     a = ap.parse_args()
@@ -96,6 +98,12 @@ def main():
     print(f"{'file':<22} {'meshmorph info s':>17} {'meshmorph.read s':>17} {'meshio.read s':>14}"
           f" {'read / info':>12} {'meshio / read':>14}")
     files = setup()
+    if a.ascii:
+        text = os.path.join(DATA, "tet1m_ascii.vtu")
+        if not os.path.exists(text):
+            subprocess.run([BIN, "--quiet", "convert", files[0], text, "-O", "encoding=ascii"],
+                           check=True)
+        files.append(text)
     if a.deck:
         deck = os.path.join(DATA, "tet1m.bdf")
         if not os.path.exists(deck):
