@@ -94,157 +94,109 @@ pub struct MorphArgs {
     pub read_options: Vec<String>,
 }
 
-/// The method options (by their clap id, the field name of [`MethodArgs`]) that each
-/// method uses; an option none of the chosen methods uses is warned about.
-const METHOD_OPTIONS: &[(&str, &[&str])] = &[
-    (
-        "rbf",
-        &["kernel", "shape", "radius", "poly", "greedy", "max_centres"],
-    ),
-    (
-        "rbf-msa",
-        &[
-            "kernel",
-            "shape",
-            "radius",
-            "poly",
-            "max_substeps",
-            "background_cells",
-            "background_spacing",
-            "background",
-        ],
-    ),
-    ("idw", &["weights", "power", "tree_tolerance", "rotations"]),
-    ("delaunay-graph", &["max_substeps"]),
-    (
-        "elastic",
-        &[
-            "nu",
-            "stiffness",
-            "stiffness_exponent",
-            "solver",
-            "tolerance",
-        ],
-    ),
-    (
-        "laplacian",
-        &["diffusivity", "diffusivity_exponent", "solver", "tolerance"],
-    ),
-    ("spring", &["solver", "tolerance"]),
-    ("torsional-spring", &["solver", "tolerance"]),
-    ("ball-vertex-spring", &["solver", "tolerance"]),
-    (
-        "semi-torsional-spring",
-        &["torsion_coefficient", "solver", "tolerance"],
-    ),
-    (
-        "ortho-semi-torsional-spring",
-        &["k1", "k2", "solver", "tolerance"],
-    ),
-    ("algebraic-damping", &["decay_exponent", "smoothing_passes"]),
-    ("quaternion", &["solver", "tolerance"]),
-    ("tfi", &[]),
-];
-
 /// Whether the option `id` is no method option, or one that some method of
 /// `methods` uses (an unknown method is reported by its own check).
 pub(crate) fn option_applies(id: &str, methods: &[String]) -> bool {
-    let is_method_option = METHOD_OPTIONS.iter().any(|(_, ids)| ids.contains(&id));
+    use meshmorph_morph::names::MethodName;
+    // Clap's ids are the fields of [`MethodArgs`], named as the library's options.
+    let is_method_option = MethodName::ALL.iter().any(|m| m.options().contains(&id));
     !is_method_option
         || methods.iter().any(|m| {
-            METHOD_OPTIONS
-                .iter()
-                .find(|(name, _)| name == m)
-                .is_none_or(|(_, ids)| ids.contains(&id))
+            m.parse::<MethodName>()
+                .map_or(true, |m| m.options().contains(&id))
         })
 }
+
+/// The library's defaults: each flag's default is its option's there.
+static DEFAULTS: std::sync::LazyLock<MethodOptions> =
+    std::sync::LazyLock::new(MethodOptions::default);
 
 /// The options of the methods, shared by `morph` and `study`.
 #[derive(clap::Args, Debug, Clone)]
 pub struct MethodArgs {
     /// Semi-torsional springs' coefficient c: edge stiffness (1/L)(1 + c sum 1/sin^2)
     /// over the angles facing the edge.
-    #[arg(long = "torsion-coefficient", value_name = "C", default_value_t = 1.0)]
+    #[arg(long = "torsion-coefficient", value_name = "C", default_value_t = DEFAULTS.torsion_coefficient)]
     pub torsion_coefficient: f64,
     /// Algebraic damping: the exponent q of the decay (1 - s)^q.
-    #[arg(long, default_value_t = 2.0, value_name = "Q")]
+    #[arg(long, default_value_t = DEFAULTS.decay_exponent, value_name = "Q")]
     pub decay_exponent: f64,
     /// Algebraic damping: smoothing sweeps after the damped copy.
-    #[arg(long, default_value_t = 0, value_name = "N")]
+    #[arg(long, default_value_t = DEFAULTS.smoothing_passes, value_name = "N")]
     pub smoothing_passes: usize,
     /// Ortho-semi-torsional springs: k1 scales the vertex-to-face springs.
-    #[arg(long, default_value_t = 1.0)]
+    #[arg(long, default_value_t = DEFAULTS.k1)]
     pub k1: f64,
     /// Ortho-semi-torsional springs: k2, the semi-torsional coefficient of the edges.
-    #[arg(long, default_value_t = 1.0)]
+    #[arg(long, default_value_t = DEFAULTS.k2)]
     pub k2: f64,
     /// Poisson's ratio of the pseudo-solid (elastic).
-    #[arg(long, default_value_t = 0.3)]
+    #[arg(long, default_value_t = DEFAULTS.nu)]
     pub nu: f64,
     /// Elastic stiffness: uniform, inverse-volume (E = (V_mean/V)^chi),
     /// inverse-distance (E = (L/d)^chi, d to the nearest prescribed node), masud
     /// (E = 1 + (1 - V_min/V_max) V_max/V) or strain-energy (Hsu: a uniform solve,
     /// then E = (psi/psi_mean)^chi from each element's strain energy density).
-    #[arg(long, default_value = "uniform")]
+    #[arg(long, default_value_t = DEFAULTS.stiffness.clone())]
     pub stiffness: String,
     /// The exponent chi of --stiffness.
-    #[arg(long, default_value_t = 1.0, value_name = "CHI")]
+    #[arg(long, default_value_t = DEFAULTS.stiffness_exponent, value_name = "CHI")]
     pub stiffness_exponent: f64,
     /// Laplacian diffusivity: uniform, distance, distance-quadratic,
     /// distance-exponential or inverse-volume.
-    #[arg(long, default_value = "uniform")]
+    #[arg(long, default_value_t = DEFAULTS.diffusivity.clone())]
     pub diffusivity: String,
     /// The exponent q of --diffusivity.
-    #[arg(long, default_value_t = 1.0, value_name = "Q")]
+    #[arg(long, default_value_t = DEFAULTS.diffusivity_exponent, value_name = "Q")]
     pub diffusivity_exponent: f64,
     /// Sparse solver for elastic, laplacian and spring: auto (Cholesky for 2D and
     /// up to 20,000 unknowns, else CG), direct, cg, or jacobi.
-    #[arg(long, default_value = "auto")]
+    #[arg(long, default_value_t = DEFAULTS.solver.clone())]
     pub solver: String,
     /// Relative tolerance of the cg and jacobi solvers.
-    #[arg(long, default_value_t = 1e-10)]
+    #[arg(long, default_value_t = DEFAULTS.tolerance)]
     pub tolerance: f64,
     /// RBF kernel: linear, cubic, quintic, tps, mq, imq, iq, gaussian, wendland-c0,
     /// wendland-c2, wendland-c4, wendland-c6.
-    #[arg(long, default_value = "tps")]
+    #[arg(long, default_value_t = DEFAULTS.kernel.clone())]
     pub kernel: String,
     /// Shape parameter EPS of global kernels, applied as phi(EPS r).
-    #[arg(long, default_value_t = 1.0)]
+    #[arg(long, default_value_t = DEFAULTS.shape)]
     pub shape: f64,
     /// Support radius of Wendland kernels.
     #[arg(long)]
     pub radius: Option<f64>,
     /// Polynomial term: linear, constant or none.
-    #[arg(long, default_value = "linear")]
+    #[arg(long, default_value_t = DEFAULTS.poly.clone())]
     pub poly: String,
     /// Greedy centre selection: stop when every source is within TOL times the
     /// largest displacement.
     #[arg(long, value_name = "TOL")]
     pub greedy: Option<f64>,
     /// At most this many centres with --greedy.
-    #[arg(long, default_value_t = 10_000)]
+    #[arg(long, default_value_t = DEFAULTS.max_centres)]
     pub max_centres: usize,
     /// IDW weights: shepard or witteveen (IDWarp's two-exponent weights).
-    #[arg(long, default_value = "witteveen")]
+    #[arg(long, default_value_t = DEFAULTS.weights.clone())]
     pub weights: String,
     /// Shepard's exponent.
-    #[arg(long, default_value_t = 2.0)]
+    #[arg(long, default_value_t = DEFAULTS.power)]
     pub power: f64,
     /// IDW tree code: a cluster of sources smaller than THETA times its distance
     /// counts as one (0: every source, exactly).
-    #[arg(long, default_value_t = 0.0, value_name = "THETA")]
+    #[arg(long, default_value_t = DEFAULTS.tree_tolerance, value_name = "THETA")]
     pub tree_tolerance: f64,
     /// IDW source rotations (IDWarp's useRotations): normals (a `rotate` group's
     /// rotation, else the turn of the boundary normal at each source), motion (only
     /// `rotate` groups) or none.
-    #[arg(long, default_value = "normals")]
+    #[arg(long, default_value_t = DEFAULTS.rotations.clone())]
     pub rotations: String,
     /// Delaunay graph and RBF-MSA: at most this many pieces per increment when
     /// the moved graph would invert an element.
-    #[arg(long, default_value_t = 64, value_name = "N")]
+    #[arg(long, default_value_t = DEFAULTS.max_substeps, value_name = "N")]
     pub max_substeps: usize,
     /// RBF-MSA: background lattice cells along the sources' longest side.
-    #[arg(long, default_value_t = 16, value_name = "N")]
+    #[arg(long, default_value_t = DEFAULTS.background_cells, value_name = "N")]
     pub background_cells: usize,
     /// RBF-MSA: background lattice spacing (instead of --background-cells).
     #[arg(long, value_name = "H")]

@@ -18,6 +18,43 @@ use crate::{BoundaryMotion, Kernel, Method, MorphError, MorphReport, Progress, R
 /// Every method's name, in the order help lists them.
 pub const METHODS: &[&str] = MethodName::NAMES;
 
+impl MethodName {
+    /// The [`MethodOptions`] fields the method reads (so a caller can say when an
+    /// option given applies to none of the methods chosen).
+    pub fn options(self) -> &'static [&'static str] {
+        use MethodName as M;
+        const SOLVE: &[&str] = &["solver", "tolerance"];
+        match self {
+            M::Rbf => &["kernel", "shape", "radius", "poly", "greedy", "max_centres"],
+            M::RbfMsa => &[
+                "kernel",
+                "shape",
+                "radius",
+                "poly",
+                "max_substeps",
+                "background_cells",
+                "background_spacing",
+                "background",
+            ],
+            M::Idw => &["weights", "power", "tree_tolerance", "rotations"],
+            M::DelaunayGraph => &["max_substeps"],
+            M::Elastic => &[
+                "nu",
+                "stiffness",
+                "stiffness_exponent",
+                "solver",
+                "tolerance",
+            ],
+            M::Laplacian => &["diffusivity", "diffusivity_exponent", "solver", "tolerance"],
+            M::Spring | M::TorsionalSpring | M::BallVertexSpring | M::Quaternion => SOLVE,
+            M::SemiTorsionalSpring => &["torsion_coefficient", "solver", "tolerance"],
+            M::OrthoSemiTorsionalSpring => &["k1", "k2", "solver", "tolerance"],
+            M::AlgebraicDamping => &["decay_exponent", "smoothing_passes"],
+            M::Tfi => &[],
+        }
+    }
+}
+
 /// The options of every method, with the defaults a user gets when giving none.
 /// Each method reads the fields it uses.
 #[derive(Debug, Clone, PartialEq)]
@@ -425,6 +462,21 @@ pub fn morph_mesh(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Every option a method is said to read is one `MethodOptions::set` takes
+    /// (RBF-MSA's background mesh, a file, excepted: it comes as points).
+    #[test]
+    fn every_method_reads_options_that_exist() {
+        for m in MethodName::ALL {
+            for key in m.options().iter().filter(|k| **k != "background") {
+                let refused = MethodOptions::default()
+                    .set(key, "1")
+                    .err()
+                    .is_some_and(|e| e.message.contains("is not a method option"));
+                assert!(!refused, "{m}: {key}");
+            }
+        }
+    }
 
     #[test]
     fn every_method_is_chosen_by_its_name() {

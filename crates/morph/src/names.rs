@@ -30,6 +30,8 @@ macro_rules! named {
         impl $enum {
             /// Every name, in the table's order.
             pub const NAMES: &'static [&'static str] = &[$($text),+];
+            /// Every variant, in the table's order.
+            pub const ALL: &'static [$enum] = &[$($enum::$variant),+];
 
             pub fn name(self) -> &'static str {
                 match self {
