@@ -258,20 +258,25 @@ def test_pyvista_reads_decks_and_cases_through_meshmorph_once_registered(tmp_pat
     assert gmsh.n_points == meshmorph.read(os.path.join(ROOT, "examples/hole3d/block_with_cavity.msh")).n_points
 
 
-def test_ctrl_c_interrupts_a_long_morph(tmp_path):
+def slow_morph_inputs(tmp_path):
+    """Every node of a 16^3 lattice a source (4,096): a dense RBF system whose fit
+    takes seconds in the debug build the tests use (over 0.1 s in a release one);
+    the mesh, the sources and their displacements."""
     pv = pytest.importorskip("pyvista")
+    path = tmp_path / "lattice.vtu"
+    pv.ImageData(dimensions=(16, 16, 16)).cast_to_unstructured_grid().save(path)
+    m = meshmorph.read(str(path))
+    d = np.zeros((m.n_points, 3))
+    d[:, 2] = 0.01 * m.points[:, 0]
+    return m, np.arange(m.n_points), d
+
+
+def test_ctrl_c_interrupts_a_long_morph(tmp_path):
     import _thread
     import threading
     import time
 
-    # Every node of a 16^3 lattice a source (4,096): a dense RBF system whose fit
-    # takes 5 s in the debug build the tests use and over 0.1 s in a release one.
-    path = tmp_path / "lattice.vtu"
-    pv.ImageData(dimensions=(16, 16, 16)).cast_to_unstructured_grid().save(path)
-    m = meshmorph.read(str(path))
-    sources = np.arange(m.n_points)
-    d = np.zeros((m.n_points, 3))
-    d[:, 2] = 0.01 * m.points[:, 0]
+    m, sources, d = slow_morph_inputs(tmp_path)
     timer = threading.Timer(0.1, _thread.interrupt_main)
     timer.start()
     started = time.perf_counter()
@@ -302,17 +307,11 @@ def test_an_interrupted_morph_stops_its_work(tmp_path):
     """After Ctrl-C the abandoned morph stops at its next increment, not at its
     end: twenty increments of a 4,096-source fit (seconds each in a debug build)
     would run for minutes; the work thread is gone within the increment."""
-    pv = pytest.importorskip("pyvista")
     import _thread
     import threading
     import time
 
-    path = tmp_path / "lattice.vtu"
-    pv.ImageData(dimensions=(16, 16, 16)).cast_to_unstructured_grid().save(path)
-    m = meshmorph.read(str(path))
-    sources = np.arange(m.n_points)
-    d = np.zeros((m.n_points, 3))
-    d[:, 2] = 0.01 * m.points[:, 0]
+    m, sources, d = slow_morph_inputs(tmp_path)
     before = work_threads()
     timer = threading.Timer(0.1, _thread.interrupt_main)
     timer.start()
