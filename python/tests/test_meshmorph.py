@@ -291,15 +291,17 @@ def test_ctrl_c_interrupts_a_long_morph(tmp_path):
 
 
 def work_threads():
-    """The package's work threads alive in this process (by their name)."""
-    names = []
+    """The ids of the package's work threads alive in this process (by name; an
+    earlier test's abandoned work may still be among them)."""
+    ids = set()
     for task in os.listdir("/proc/self/task"):
         try:
             with open(f"/proc/self/task/{task}/comm") as f:
-                names.append(f.read().strip())
+                if f.read().strip() == "meshmorph-work":
+                    ids.add(task)
         except OSError:
             pass
-    return names.count("meshmorph-work")
+    return ids
 
 
 @pytest.mark.skipif(not os.path.isdir("/proc/self/task"), reason="needs /proc")
@@ -322,11 +324,12 @@ def test_an_interrupted_morph_stops_its_work(tmp_path):
     finally:
         timer.cancel()
     interrupted = time.perf_counter()
-    while work_threads() > before and time.perf_counter() - interrupted < 60:
+    ours = work_threads() - before
+    while ours & work_threads() and time.perf_counter() - interrupted < 60:
         time.sleep(0.1)
     stopped = time.perf_counter() - interrupted
     one_step = time.perf_counter() - started
-    assert work_threads() == before, "the work thread still runs after 60 s"
+    assert not ours & work_threads(), "the work thread still runs after 60 s"
     # Timed against one fresh single-step morph of the same system: the stop came
     # within about one increment, far from twenty.
     t = time.perf_counter()
