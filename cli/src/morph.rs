@@ -551,7 +551,7 @@ pub fn run(registry: &Registry, args: &MorphArgs) -> anyhow::Result<ExitCode> {
         None
     };
     let (mesh, source) = match opened {
-        Some((mesh, source)) => (mesh, Some(source)),
+        Some(o) => (o.mesh, Some(o.source)),
         None => (
             registry.read_into_run(&mut run, &args.input, args.from.as_deref(), &read_options)?,
             None,

@@ -100,6 +100,19 @@ pub trait Source: Send + Sync {
         })
     }
 
+    /// The file written again in its own format with `options`, whole, keeping
+    /// what a mesh cannot hold (a deck's loads, properties and case control): a
+    /// conversion to the same format. `None`: the format has no such path, and the
+    /// mesh is written instead.
+    fn rewrite(
+        &self,
+        out: &mut dyn Write,
+        options: &WriteOptions,
+    ) -> Option<Result<(), FormatError>> {
+        let _ = (out, options);
+        None
+    }
+
     /// Per cell of `mesh` (the mesh read from this source), its material, `None`
     /// where the file gives none. The default: none anywhere.
     fn cell_materials(&self, mesh: &Mesh) -> Vec<Option<crate::stated::CellMaterial>> {
@@ -267,20 +280,6 @@ pub trait MeshFormat: Send + Sync {
             path: Some(path),
             data: &data,
         })
-    }
-
-    /// Write the file at `path`, of this format, again in this format with
-    /// `options`, keeping what a mesh cannot hold (a deck's loads, properties and
-    /// case control). `None`: the format has no such path, and the mesh read from
-    /// the file is written instead.
-    fn rewrite(
-        &self,
-        path: &std::path::Path,
-        out: &mut dyn Write,
-        options: &WriteOptions,
-    ) -> Option<Result<(), FormatError>> {
-        let _ = (path, out, options);
-        None
     }
 
     /// Read `path` as a [`Source`]: the mesh, what the read learnt besides it, and

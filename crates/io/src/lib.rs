@@ -241,9 +241,9 @@ impl Registry {
 
     /// Convert `path` to the output `id` of `run`: read as [`Registry::read_into_run`]
     /// does, then written in the output's format. A file converted to its own format
-    /// is rewritten by the format when it can ([`MeshFormat::rewrite`]: a deck keeps
-    /// every card); else the mesh is written, and what the file held besides it
-    /// (`NAME count`) is returned, for the caller to say.
+    /// is rewritten whole by its [`Source`] when it can ([`Source::rewrite`]: a deck
+    /// keeps every card), from the one parse; else the mesh is written, and what the
+    /// file held besides it (`NAME count`) is returned, for the caller to say.
     #[allow(clippy::too_many_arguments)]
     pub fn convert_into_run(
         &self,
@@ -255,33 +255,39 @@ impl Registry {
         to: Option<&str>,
         options: &WriteOptions,
     ) -> Result<Converted, IoError> {
-        let ReadFile {
-            mesh,
-            format: source,
-            left_out,
-            ..
-        } = self.read_noted_into_run(run, path, from, read_options)?;
         let out_path = run.path(id).to_path_buf();
         let target = self.detect_write(&out_path, to)?;
-        if source == Some(target.info().name) && read_options.is_empty() {
-            let mut rewrote = None;
-            run.stage(id, |w| match target.rewrite(path, w, options) {
-                Some(done) => {
-                    rewrote = Some(());
-                    done
-                }
-                None => target.write_noted(&mesh, w, options).map(|_| ()),
-            })
-            .map_err(|e| IoError::Format(e.in_file(&out_path)))?;
-            if rewrote.is_some() {
-                return Ok(Converted {
-                    mesh,
-                    left_out: Vec::new(),
-                });
+        let same_format = path != Path::new("-")
+            && read_options.is_empty()
+            && self.detect_read(path, &read_head(path)?, from)?.info().name == target.info().name;
+        let opened = match same_format {
+            true => self.open_source_into_run(run, path, from, read_options)?,
+            false => None,
+        };
+        let (mesh, left_out) = match opened {
+            Some(Opened {
+                mesh,
+                source,
+                left_out,
+            }) => {
+                let mut rewrote = false;
+                run.stage(id, |w| match source.rewrite(w, options) {
+                    Some(done) => {
+                        rewrote = true;
+                        done
+                    }
+                    None => target.write_noted(&mesh, w, options).map(|_| ()),
+                })
+                .map_err(|e| IoError::Format(e.in_file(&out_path)))?;
+                let left_out = if rewrote { Vec::new() } else { left_out };
+                return Ok(Converted { mesh, left_out });
             }
-        } else {
-            self.stage(&mesh, run, id, to, options)?;
-        }
+            None => {
+                let read = self.read_noted_into_run(run, path, from, read_options)?;
+                (read.mesh, read.left_out)
+            }
+        };
+        self.stage(&mesh, run, id, to, options)?;
         Ok(Converted { mesh, left_out })
     }
 
@@ -323,14 +329,13 @@ impl Registry {
     /// [`Source`] when its format can rewrite its files in place
     /// ([`MeshFormat::open_source`]): the mesh and the source from one parse.
     /// `None` for a format that cannot (or standard input): read the mesh instead.
-    #[allow(clippy::type_complexity)]
     pub fn open_source_into_run(
         &self,
         run: &mut Outputs,
         path: &Path,
         format: Option<&str>,
         options: &ReadOptions,
-    ) -> Result<Option<(Mesh, Box<dyn Source>)>, IoError> {
+    ) -> Result<Option<Opened>, IoError> {
         if path == Path::new("-") {
             return Ok(None);
         }
@@ -342,8 +347,12 @@ impl Registry {
         };
         let (mesh, notes, source) = opened.map_err(|e| IoError::Format(e.in_file(path)))?;
         let mesh = non_empty(mesh, path, f)?;
-        take_notes(run, path, notes)?;
-        Ok(Some((mesh, source)))
+        let left_out = take_notes(run, path, notes)?;
+        Ok(Some(Opened {
+            mesh,
+            source,
+            left_out,
+        }))
     }
 
     /// Write `mesh` to `path` (`-` for standard output) atomically, as a run of its
@@ -386,6 +395,14 @@ impl Registry {
         }
         Ok(())
     }
+}
+
+/// A file opened as its format's [`Source`] (see [`Registry::open_source_into_run`]).
+pub struct Opened {
+    pub mesh: Mesh,
+    pub source: Box<dyn Source>,
+    /// What the file holds besides the mesh, `NAME count`.
+    pub left_out: Vec<String>,
 }
 
 /// A file read into a run (see [`Registry::read_noted_into_run`]).

@@ -170,6 +170,31 @@ impl Source for DeckSource {
         })
     }
 
+    /// Deck to deck: every card in the deck's order, INCLUDEs inlined; modelled
+    /// cards in the asked field format, the others as they were written.
+    fn rewrite(
+        &self,
+        out: &mut dyn Write,
+        options: &WriteOptions,
+    ) -> Option<Result<(), FormatError>> {
+        Some((|| {
+            options.check_known(&INFO)?;
+            let format = field_format(options)?;
+            let mut model = self.deck.clone();
+            if options.choice("deck", &["full", "bulk"], "full")? == "full" {
+                if model.header.is_empty() {
+                    model.header = vec!["CEND".to_string()];
+                }
+                model.begin_bulk = true;
+            } else {
+                model.header.clear();
+                model.begin_bulk = false;
+            }
+            write_bulk_data(&model, out, format)?;
+            Ok(())
+        })())
+    }
+
     fn stated_motion(
         &self,
         set: Option<u64>,
@@ -279,32 +304,6 @@ impl MeshFormat for NastranFormat {
             let notes = notes_of(&mut read);
             let source: Box<dyn Source> = Box::new(DeckSource { deck });
             Ok((mesh_of(read, Some(path))?, notes, source))
-        })())
-    }
-
-    /// Deck to deck: every card in the deck's order, INCLUDEs inlined; modelled
-    /// cards in the asked field format, the others as they were written.
-    fn rewrite(
-        &self,
-        path: &Path,
-        out: &mut dyn Write,
-        options: &WriteOptions,
-    ) -> Option<Result<(), FormatError>> {
-        Some((|| {
-            options.check_known(&INFO)?;
-            let format = field_format(options)?;
-            let mut model = read_bulk_data_file(path)?;
-            if options.choice("deck", &["full", "bulk"], "full")? == "full" {
-                if model.header.is_empty() {
-                    model.header = vec!["CEND".to_string()];
-                }
-                model.begin_bulk = true;
-            } else {
-                model.header.clear();
-                model.begin_bulk = false;
-            }
-            write_bulk_data(&model, out, format)?;
-            Ok(())
         })())
     }
 
