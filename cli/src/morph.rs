@@ -544,7 +544,8 @@ pub fn run(registry: &Registry, args: &MorphArgs) -> anyhow::Result<ExitCode> {
     // of it than the mesh: to write it back with only its points moved, for the
     // motion it states (a deck's SPC/SPCD), or for its materials.
     let same_format = in_format == out_format && output != Path::new("-");
-    let wants_source = same_format || args.motion.is_none() || args.method == "elastic";
+    let elastic = args.method.parse() == Ok(meshmorph_morph::names::MethodName::Elastic);
+    let wants_source = same_format || args.motion.is_none() || elastic;
     let opened = if wants_source {
         registry.open_source_into_run(&mut run, &args.input, args.from.as_deref(), &read_options)?
     } else {
@@ -624,20 +625,14 @@ pub fn run(registry: &Registry, args: &MorphArgs) -> anyhow::Result<ExitCode> {
         ),
     };
     let original = mesh.points().to_vec();
-    let morph = || -> anyhow::Result<_> {
+    let morph = || {
         let materials = match (&method, &source) {
             (Choice::Connected(fem::Physical::Elastic { .. }, _), Some(source)) => {
                 Some(meshmorph_api::materials_from_source(source.as_ref(), &mesh))
             }
             _ => None,
         };
-        Ok(meshmorph_api::morph(
-            &mesh,
-            &method,
-            &motion,
-            materials.as_deref(),
-            &progress,
-        ))
+        meshmorph_api::morph(&mesh, &method, &motion, materials.as_deref(), &progress)
     };
     // The quality before is measured while the morph runs (it only reads the mesh),
     // and said as soon as it is known, while the fit runs.
@@ -658,7 +653,7 @@ pub fn run(registry: &Registry, args: &MorphArgs) -> anyhow::Result<ExitCode> {
     if let Some(b) = &bar {
         b.finish_and_clear();
     }
-    let morphed = match outcome? {
+    let morphed = match outcome {
         Ok(m) => m,
         // A result that cannot be right is not written: the run's outputs are
         // dropped with their temporaries, and the old files stay as they were.
