@@ -295,6 +295,34 @@ pub trait MeshFormat: Send + Sync {
         None
     }
 
+    /// Whether the folder `path` is a mesh of this format (a format whose mesh is a
+    /// folder of files, as an OpenFOAM case is). The default: no format reads
+    /// folders.
+    fn claims_folder(&self, path: &Path) -> bool {
+        let _ = path;
+        false
+    }
+
+    /// Whether the format writes a folder of files rather than one file, so that
+    /// an output named without an extension (or an existing folder) is its own.
+    fn writes_folders(&self) -> bool {
+        false
+    }
+
+    /// Write `mesh` as several files, for a format whose mesh is a folder of them:
+    /// every file and its bytes (paths under `output`, which names the folder, or
+    /// a file in it that names the case), and what the writer chose that a user
+    /// should hear of. `None`: the format writes one stream ([`MeshFormat::write`]).
+    fn write_files(
+        &self,
+        mesh: &Mesh,
+        output: &Path,
+        options: &WriteOptions,
+    ) -> Option<Result<Rewritten, FormatError>> {
+        let _ = (mesh, output, options);
+        None
+    }
+
     /// [`MeshFormat::write`], with what the writer chose that a user should hear
     /// of (placeholder values it had to make up, cells it left out). The default
     /// says nothing.

@@ -16,6 +16,7 @@
 
 mod cell;
 mod error;
+pub mod faces;
 mod field;
 pub mod files;
 mod format;

@@ -3,24 +3,14 @@
 //! Fluent stores no cell connectivity: each face names the cells on either side,
 //! and its right-hand normal points into `c0` (in 2D, `c0` lies left of the edge
 //! `n0 -> n1`; both checked on every file of the corpus). Turning each cell's faces
-//! outward therefore gives an oriented shell, from which the VTK node order
-//! follows without looking at coordinates:
-//!
-//! - triangle, quad, polygon: chain the outward edges (counter-clockwise);
-//! - tetrahedron: an outward face reversed, then the apex;
-//! - pyramid: the quad reversed (so its normal points at the apex), then the apex;
-//! - wedge, hexahedron: one triangle / quad reversed as the bottom, and each bottom
-//!   node's partner along the edge that leaves the bottom face;
-//! - anything else, or a cell whose faces do not fit its shape: a polyhedron with
-//!   its outward faces.
-//!
-//! The shape comes from the faces themselves (4 triangles, 6 quads, 2 triangles and
-//! 3 quads, 1 quad and 4 triangles), which also covers zones that omit the element
-//! type (TGrid 2D files do).
+//! outward therefore gives an oriented shell, which
+//! [`meshmorph_core::faces::shell`] turns into a VTK cell without looking at
+//! coordinates.
 
 use std::collections::BTreeMap;
 
-use meshmorph_core::{CellBlock, CellType, Field, FormatError, Mesh, MeshParts, PolyhedronFaces};
+use meshmorph_core::faces::{cell_from_shell, CellGroups, ShellCell};
+use meshmorph_core::{CellBlock, Field, FormatError, Mesh, MeshParts};
 
 use crate::model::{bc_type_code, FluentMesh};
 
@@ -28,13 +18,6 @@ use crate::model::{bc_type_code, FluentMesh};
 pub const ZONE: &str = meshmorph_core::names::FLUENT_ZONE;
 /// Cell field holding the zone's type code (1 fluid, 17 solid, 3 wall, ...).
 pub const ZONE_TYPE: &str = "fluent:zone_type";
-
-/// A rebuilt cell: its type and VTK-ordered nodes (0-based), or polyhedron faces.
-pub(crate) enum Rebuilt {
-    Fixed(CellType, Vec<usize>),
-    Polygon(Vec<usize>),
-    Polyhedron(Vec<Vec<usize>>),
-}
 
 /// For every cell (1-based), the faces touching it.
 struct CellFaces {
@@ -135,116 +118,14 @@ fn outward(mesh: &FluentMesh, f: u32, cell: u32, out: &mut Vec<usize>) {
     }
 }
 
-pub(crate) fn rebuild(mesh: &FluentMesh, cell: u32, faces: &[u32]) -> Option<Rebuilt> {
+pub(crate) fn rebuild(mesh: &FluentMesh, cell: u32, faces: &[u32]) -> Option<ShellCell> {
     let mut shell: Vec<Vec<usize>> = Vec::with_capacity(faces.len());
     let mut buf = Vec::new();
     for &f in faces {
         outward(mesh, f, cell, &mut buf);
         shell.push(buf.clone());
     }
-    if mesh.dimension == 2 {
-        return chain(&shell).map(|loop_| match loop_.len() {
-            3 => Rebuilt::Fixed(CellType::Triangle, loop_),
-            4 => Rebuilt::Fixed(CellType::Quad, loop_),
-            _ => Rebuilt::Polygon(loop_),
-        });
-    }
-    let tris: Vec<&Vec<usize>> = shell.iter().filter(|f| f.len() == 3).collect();
-    let quads: Vec<&Vec<usize>> = shell.iter().filter(|f| f.len() == 4).collect();
-    let fixed = match (shell.len(), tris.len(), quads.len()) {
-        (4, 4, 0) => {
-            let b = tris[0];
-            apex(&shell, b).map(|a| Rebuilt::Fixed(CellType::Tetra, vec![b[0], b[2], b[1], a]))
-        }
-        (5, 4, 1) => {
-            let b = quads[0];
-            apex(&shell, b)
-                .map(|a| Rebuilt::Fixed(CellType::Pyramid, vec![b[0], b[3], b[2], b[1], a]))
-        }
-        (5, 2, 3) => {
-            let b = tris[0];
-            prism(&shell, &[b[0], b[2], b[1]]).map(|n| Rebuilt::Fixed(CellType::Wedge, n))
-        }
-        (6, 0, 6) => {
-            let b = quads[0];
-            prism(&shell, &[b[0], b[3], b[2], b[1]])
-                .map(|n| Rebuilt::Fixed(CellType::Hexahedron, n))
-        }
-        _ => None,
-    };
-    match fixed {
-        Some(c) => Some(c),
-        None if shell.len() >= 4 => Some(Rebuilt::Polyhedron(shell)),
-        None => None,
-    }
-}
-
-/// The edges of a 2D cell chained into a loop.
-fn chain(edges: &[Vec<usize>]) -> Option<Vec<usize>> {
-    if edges.len() < 3 || edges.iter().any(|e| e.len() != 2) {
-        return None;
-    }
-    let mut nodes = vec![edges[0][0], edges[0][1]];
-    let mut used = vec![false; edges.len()];
-    used[0] = true;
-    while nodes.len() < edges.len() {
-        let last = *nodes.last()?;
-        let next = (0..edges.len()).find(|&e| !used[e] && edges[e][0] == last)?;
-        used[next] = true;
-        nodes.push(edges[next][1]);
-    }
-    // The loop must close, through the one edge left.
-    let left = (0..edges.len()).find(|&e| !used[e])?;
-    (edges[left] == [*nodes.last()?, nodes[0]]).then_some(nodes)
-}
-
-/// The one node of the shell not on `base`.
-fn apex(shell: &[Vec<usize>], base: &[usize]) -> Option<usize> {
-    let mut apex = None;
-    for &n in shell.iter().flatten() {
-        if !base.contains(&n) {
-            match apex {
-                None => apex = Some(n),
-                Some(a) if a == n => {}
-                Some(_) => return None,
-            }
-        }
-    }
-    apex
-}
-
-/// Bottom nodes then, for each, its partner along the edge leaving the bottom.
-fn prism(shell: &[Vec<usize>], bottom: &[usize]) -> Option<Vec<usize>> {
-    let mut out = bottom.to_vec();
-    for &b in bottom {
-        let mut partner = None;
-        for face in shell {
-            let n = face.len();
-            for i in 0..n {
-                let (p, q) = (face[i], face[(i + 1) % n]);
-                let other = if p == b {
-                    q
-                } else if q == b {
-                    p
-                } else {
-                    continue;
-                };
-                if bottom.contains(&other) {
-                    continue;
-                }
-                match partner {
-                    None => partner = Some(other),
-                    Some(x) if x == other => {}
-                    Some(_) => return None,
-                }
-            }
-        }
-        out.push(partner?);
-    }
-    let mut sorted = out.clone();
-    sorted.sort_unstable();
-    sorted.dedup();
-    (sorted.len() == out.len()).then_some(out)
+    cell_from_shell(shell, mesh.dimension)
 }
 
 /// Convert to a [`Mesh`]: cells rebuilt from faces, grouped by zone and then by
@@ -278,7 +159,7 @@ pub fn fluent_to_mesh(fluent: &FluentMesh) -> Result<Mesh, FormatError> {
     let mut zones: Vec<&crate::model::CellZone> = fluent.cell_zones.iter().collect();
     zones.sort_by_key(|z| z.first);
     for zone in zones {
-        let mut groups: Vec<Group> = Vec::new();
+        let mut groups = CellGroups::new();
         for cell in zone.first..=zone.last {
             let c = cell as usize;
             let faces = &cf.faces[cf.offsets[c]..cf.offsets[c + 1]];
@@ -289,30 +170,18 @@ pub fn fluent_to_mesh(fluent: &FluentMesh) -> Result<Mesh, FormatError> {
                     format!("its {} face(s) do not close a cell", faces.len()),
                 )
             })?;
-            let kind = match &rebuilt {
-                Rebuilt::Fixed(t, _) => *t,
-                Rebuilt::Polygon(_) => CellType::Polygon,
-                Rebuilt::Polyhedron(_) => CellType::Polyhedron,
-            };
-            let g = match groups.iter().position(|g| g.cell_type == kind) {
-                Some(g) => g,
-                None => {
-                    groups.push(Group::new(kind));
-                    groups.len() - 1
-                }
-            };
-            groups[g].push(rebuilt, cell as u64);
+            groups.push(rebuilt, cell as u64);
         }
         let name = zone_name(fluent, zone.id, "fluid");
         let code = zone_type(zone.id, 1);
         let set = sets.entry(name).or_default();
-        for g in groups {
-            let n = g.ids.len();
+        for block in groups.into_blocks().map_err(invalid)? {
+            let n = block.len();
             set.extend(total..total + n);
             total += n;
             zone_field.extend(std::iter::repeat_n(zone.id as i64, n));
             type_field.extend(std::iter::repeat_n(code as i64, n));
-            blocks.push(g.into_block().map_err(invalid)?);
+            blocks.push(block);
         }
     }
 
@@ -322,47 +191,30 @@ pub fn fluent_to_mesh(fluent: &FluentMesh) -> Result<Mesh, FormatError> {
         if zone.bc_type == 2 || zone.table.is_empty() {
             continue;
         }
-        let mut groups: Vec<Group> = Vec::new();
+        let mut groups = CellGroups::new();
         for f in zone.table.clone().filter(|&f| !dropped[f]) {
-            let nodes: Vec<usize> = fluent
-                .faces
-                .face(f)
-                .iter()
-                .map(|&n| n as usize - 1)
-                .collect();
+            let nodes = fluent.faces.face(f).iter().map(|&n| n as usize - 1);
             // Outward from the domain: reversed from c0's side in 3D.
-            let (kind, nodes) = match (fluent.dimension, nodes.len()) {
-                (2, 2) => (CellType::Line, nodes),
-                (3, 3) => (CellType::Triangle, nodes.into_iter().rev().collect()),
-                (3, 4) => (CellType::Quad, nodes.into_iter().rev().collect()),
-                (3, _) => (CellType::Polygon, nodes.into_iter().rev().collect()),
-                _ => continue,
+            let nodes: Vec<usize> = match fluent.dimension {
+                2 => nodes.collect(),
+                _ => nodes.rev().collect(),
             };
+            if (fluent.dimension == 2) != (nodes.len() == 2) {
+                continue;
+            }
             let id = (ncells + 1 + (f - zone.table.start) + zone.first as usize - 1) as u64;
-            let g = match groups.iter().position(|g| g.cell_type == kind) {
-                Some(g) => g,
-                None => {
-                    groups.push(Group::new(kind));
-                    groups.len() - 1
-                }
-            };
-            let rebuilt = if kind == CellType::Polygon {
-                Rebuilt::Polygon(nodes)
-            } else {
-                Rebuilt::Fixed(kind, nodes)
-            };
-            groups[g].push(rebuilt, id);
+            groups.push(ShellCell::surface(nodes), id);
         }
         let name = zone_name(fluent, zone.id, "boundary");
         let code = zone_type(zone.id, zone.bc_type);
         let set = sets.entry(name).or_default();
-        for g in groups {
-            let n = g.ids.len();
+        for block in groups.into_blocks().map_err(invalid)? {
+            let n = block.len();
             set.extend(total..total + n);
             total += n;
             zone_field.extend(std::iter::repeat_n(zone.id as i64, n));
             type_field.extend(std::iter::repeat_n(code as i64, n));
-            blocks.push(g.into_block().map_err(invalid)?);
+            blocks.push(block);
         }
     }
 
@@ -385,60 +237,4 @@ fn zone_name(fluent: &FluentMesh, id: u32, fallback: &str) -> String {
         .get(&id)
         .map(|z| z.name.clone())
         .unwrap_or_else(|| format!("{fallback}-{id}"))
-}
-
-/// Cells of one type gathered for a block.
-struct Group {
-    cell_type: CellType,
-    connectivity: Vec<usize>,
-    offsets: Vec<usize>,
-    faces: PolyhedronFaces,
-    ids: Vec<u64>,
-}
-
-impl Group {
-    fn new(cell_type: CellType) -> Group {
-        Group {
-            cell_type,
-            connectivity: Vec::new(),
-            offsets: vec![0],
-            faces: PolyhedronFaces {
-                face_connectivity: Vec::new(),
-                face_offsets: vec![0],
-                cell_face_offsets: vec![0],
-            },
-            ids: Vec::new(),
-        }
-    }
-
-    fn push(&mut self, cell: Rebuilt, id: u64) {
-        match cell {
-            Rebuilt::Fixed(_, nodes) => self.connectivity.extend(nodes),
-            Rebuilt::Polygon(nodes) => {
-                self.connectivity.extend(nodes);
-                self.offsets.push(self.connectivity.len());
-            }
-            Rebuilt::Polyhedron(faces) => {
-                for f in faces {
-                    self.faces.face_connectivity.extend(f);
-                    self.faces
-                        .face_offsets
-                        .push(self.faces.face_connectivity.len());
-                }
-                self.faces
-                    .cell_face_offsets
-                    .push(self.faces.face_offsets.len() - 1);
-            }
-        }
-        self.ids.push(id);
-    }
-
-    fn into_block(self) -> Result<CellBlock, meshmorph_core::MeshError> {
-        let block = match self.cell_type {
-            CellType::Polygon => CellBlock::polygons(self.connectivity, self.offsets)?,
-            CellType::Polyhedron => CellBlock::polyhedra(self.faces)?,
-            t => CellBlock::new(t, self.connectivity)?,
-        };
-        block.with_ids(self.ids)
-    }
 }

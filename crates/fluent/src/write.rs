@@ -18,7 +18,7 @@ use std::io::Write;
 
 use rustc_hash::FxHashMap;
 
-use meshmorph_core::surface::outward_faces;
+use meshmorph_core::faces::{face_key, face_table, FaceKey};
 use meshmorph_core::{CellType, FormatError, Mesh};
 
 use crate::cells::{ZONE, ZONE_TYPE};
@@ -43,25 +43,6 @@ fn io(e: std::io::Error) -> FormatError {
         path: None,
         source: e,
     }
-}
-
-fn key_of(nodes: &[u32]) -> FaceKey {
-    if nodes.len() <= 4 {
-        let mut k = [u32::MAX; 4];
-        k[..nodes.len()].copy_from_slice(nodes);
-        k.sort_unstable();
-        FaceKey::Small(k)
-    } else {
-        let mut v = nodes.to_vec();
-        v.sort_unstable();
-        FaceKey::Large(v)
-    }
-}
-
-#[derive(Hash, PartialEq, Eq)]
-enum FaceKey {
-    Small([u32; 4]),
-    Large(Vec<u32>),
 }
 
 /// Write `mesh` as a Fluent mesh (`.msh` / `.cas` mesh sections).
@@ -158,128 +139,52 @@ pub fn write_fluent(mesh: &Mesh, out: &mut dyn Write, binary: bool) -> Result<()
     name_zones(mesh, &mut volume, "fluid", 1);
     name_zones(mesh, &mut boundary, "wall", 3);
 
-    // Cells numbered zone by zone.
-    let mut number = vec![0u32; cell_ref.len()];
-    let mut n = 0u32;
-    for z in &volume {
-        for &gi in &z.cells {
-            n += 1;
-            number[gi] = n;
-        }
-    }
-    let ncells = n;
+    let ncells: u32 = volume.iter().map(|z| z.cells.len() as u32).sum();
 
-    // Every cell's faces, outward (2D: counter-clockwise edges), in cell order.
+    // Every face once, outward from its owner (the first cell, in zone order, to
+    // list it). The owner's outward nodes point away from it: in 3D that is into
+    // the neighbour, which is therefore c0; a boundary face is flipped so that its
+    // normal points into its only cell. In 2D the owner's counter-clockwise edge
+    // has it on the left: c0.
     let points = mesh.points();
-    let mut rec_nodes: Vec<u32> = Vec::new();
-    let mut rec_offsets: Vec<usize> = vec![0];
-    let mut rec_cell: Vec<u32> = Vec::new();
-    for z in &volume {
-        for &gi in &z.cells {
-            let (b, i) = cell_ref[gi];
-            let block = &mesh.cells()[b];
-            let cell = block.cell(i);
-            let c = number[gi];
-            let mut push = |nodes: &mut dyn Iterator<Item = u32>| {
-                rec_nodes.extend(nodes);
-                rec_offsets.push(rec_nodes.len());
-                rec_cell.push(c);
-            };
-            if dim == 2 {
-                let ccw = signed_area(points, cell) >= 0.0;
-                let k = cell.len();
-                for j in 0..k {
-                    let (p, q) = (cell[j], cell[(j + 1) % k]);
-                    let (p, q) = if ccw { (p, q) } else { (q, p) };
-                    push(&mut [p as u32 + 1, q as u32 + 1].into_iter());
-                }
-            } else if let Some(pf) = block.faces() {
-                for f in pf.cell_faces(i) {
-                    push(&mut f.iter().map(|&p| p as u32 + 1));
-                }
-            } else {
-                for f in outward_faces(block.cell_type()) {
-                    push(&mut f.iter().map(|&k| cell[k] as u32 + 1));
-                }
-            }
-        }
-    }
-    // Match them by sorted corners: one sort of fixed keys for faces of up to four
-    // nodes, a map for larger polygons. Each group is one face: the first record
-    // (in cell order) owns it, the second (if any) is its neighbour.
-    let record = |r: usize| &rec_nodes[rec_offsets[r]..rec_offsets[r + 1]];
-    let mut small: Vec<([u32; 4], u32)> = Vec::with_capacity(rec_cell.len());
-    let mut large: FxHashMap<Vec<u32>, Vec<u32>> = FxHashMap::default();
-    for r in 0..rec_cell.len() {
-        match key_of(record(r)) {
-            FaceKey::Small(k) => small.push((k, r as u32)),
-            FaceKey::Large(k) => large.entry(k).or_default().push(r as u32),
-        }
-    }
-    small.sort_unstable();
-    let mut groups: Vec<(u32, Option<u32>)> = Vec::with_capacity(small.len() / 2 + 1);
-    let mut push_group = |members: &[u32]| -> Result<(), FormatError> {
-        match members {
-            [a] => groups.push((*a, None)),
-            [a, b] => groups.push((*a, Some(*b))),
-            _ => {
-                return Err(FormatError::Unsupported(format!(
-                    "a face of cell {} is shared by {} cells; Fluent faces join two",
-                    rec_cell[members[0] as usize],
-                    members.len()
-                )))
-            }
-        }
-        Ok(())
-    };
-    let mut i = 0;
-    let mut members: Vec<u32> = Vec::with_capacity(4);
-    while i < small.len() {
-        members.clear();
-        let mut j = i;
-        while j < small.len() && small[j].0 == small[i].0 {
-            members.push(small[j].1);
-            j += 1;
-        }
-        push_group(&members)?;
-        i = j;
-    }
-    for (_, mut m) in large {
-        m.sort_unstable();
-        push_group(&m)?;
-    }
-    groups.sort_unstable();
-    // Faces in their owners' order. The owner's outward nodes point away from it:
-    // in 3D that is into the neighbour, which is therefore c0; a boundary face is
-    // flipped so that its normal points into its only cell. In 2D the owner's
-    // counter-clockwise edge has it on the left: c0.
+    let order: Vec<(usize, usize)> = volume
+        .iter()
+        .flat_map(|z| z.cells.iter().map(|&gi| cell_ref[gi]))
+        .collect();
+    let table = face_table(mesh, &order, dim).map_err(|e| {
+        FormatError::Unsupported(format!(
+            "a face of cell {} is shared by {} cells; Fluent faces join two",
+            e.cell + 1,
+            e.count
+        ))
+    })?;
     let mut faces = Faces {
-        offsets: Vec::with_capacity(groups.len() + 1),
-        nodes: Vec::with_capacity(rec_nodes.len() / 2 + 8),
-        cells: Vec::with_capacity(groups.len()),
+        offsets: Vec::with_capacity(table.len() + 1),
+        nodes: Vec::with_capacity(table.len() * 4),
+        cells: Vec::with_capacity(table.len()),
     };
     faces.offsets.push(0);
-    for &(a, b) in &groups {
-        let nodes = record(a as usize);
-        let owner = rec_cell[a as usize];
-        let other = b.map(|b| rec_cell[b as usize]);
+    for f in 0..table.len() {
+        let nodes = table.face(f).iter().map(|&p| p + 1);
+        let owner = table.owner[f] + 1;
+        let other = table.is_internal(f).then(|| table.neighbour[f] + 1);
         match (dim, other) {
             (2, n) => {
-                faces.nodes.extend_from_slice(nodes);
+                faces.nodes.extend(nodes);
                 faces.cells.push([owner, n.unwrap_or(0)]);
             }
             (_, Some(n)) => {
-                faces.nodes.extend_from_slice(nodes);
+                faces.nodes.extend(nodes);
                 faces.cells.push([n, owner]);
             }
             (_, None) => {
-                faces.nodes.extend(nodes.iter().rev());
+                faces.nodes.extend(nodes.rev());
                 faces.cells.push([owner, 0]);
             }
         }
         faces.offsets.push(faces.nodes.len());
     }
-    drop(rec_nodes);
+    drop(table);
 
     // Faces grouped by zone: interior, the mesh's boundary zones, the rest.
     let mut boundary_zone_of: FxHashMap<FaceKey, usize> = FxHashMap::default();
@@ -291,7 +196,7 @@ pub fn write_fluent(mesh: &Mesh, out: &mut dyn Write, binary: bool) -> Result<()
                 .iter()
                 .map(|&p| p as u32 + 1)
                 .collect();
-            boundary_zone_of.insert(key_of(&nodes), z);
+            boundary_zone_of.insert(face_key(&nodes), z);
         }
     }
     let mut interior = Vec::new();
@@ -302,7 +207,7 @@ pub fn write_fluent(mesh: &Mesh, out: &mut dyn Write, binary: bool) -> Result<()
         } else {
             let nodes = &faces.nodes[faces.offsets[f]..faces.offsets[f + 1]];
             let z = boundary_zone_of
-                .get(&key_of(nodes))
+                .get(&face_key(nodes))
                 .copied()
                 .unwrap_or(boundary.len());
             by_zone[z].push(f as u32);
@@ -547,16 +452,6 @@ fn element_type(t: CellType) -> u32 {
         // Polygons: Fluent has no 2D polygon cell type; 7 is the closest it reads.
         _ => 7,
     }
-}
-
-fn signed_area(points: &[[f64; 3]], cell: &[usize]) -> f64 {
-    let n = cell.len();
-    (0..n)
-        .map(|j| {
-            let (p, q) = (points[cell[j]], points[cell[(j + 1) % n]]);
-            p[0] * q[1] - q[0] * p[1]
-        })
-        .sum()
 }
 
 /// How a zone's ASCII coordinates are written: their most significant digits; C's

@@ -1,0 +1,244 @@
+//! Faces to a cell (see the [module doc](super)).
+//!
+//! Given a cell's faces each turned outward, the VTK node order follows from the
+//! faces alone:
+//!
+//! - triangle, quad, polygon: chain the outward edges (counter-clockwise);
+//! - tetrahedron: an outward face reversed, then the apex;
+//! - pyramid: the quad reversed (so its normal points at the apex), then the apex;
+//! - wedge, hexahedron: one triangle / quad reversed as the bottom, and each bottom
+//!   node's partner along the edge that leaves the bottom face;
+//! - anything else, or a cell whose faces do not fit its shape: a polyhedron with
+//!   its outward faces.
+//!
+//! The shape comes from the faces themselves (4 triangles, 6 quads, 2 triangles and
+//! 3 quads, 1 quad and 4 triangles), so files that omit the cell type still read.
+
+use crate::{CellBlock, CellType, MeshError, PolyhedronFaces};
+
+/// A cell recognised from its faces: its type and VTK-ordered nodes, or a polygon's
+/// loop, or a polyhedron's outward faces.
+#[derive(Debug, Clone, PartialEq)]
+pub enum ShellCell {
+    Fixed(CellType, Vec<usize>),
+    Polygon(Vec<usize>),
+    Polyhedron(Vec<Vec<usize>>),
+}
+
+impl ShellCell {
+    pub fn cell_type(&self) -> CellType {
+        match self {
+            ShellCell::Fixed(t, _) => *t,
+            ShellCell::Polygon(_) => CellType::Polygon,
+            ShellCell::Polyhedron(_) => CellType::Polyhedron,
+        }
+    }
+
+    /// A face (or a 2D cell's edge) as a cell of its own: a line, triangle, quad or
+    /// polygon (a boundary patch's faces as surface cells).
+    pub fn surface(nodes: Vec<usize>) -> ShellCell {
+        match nodes.len() {
+            2 => ShellCell::Fixed(CellType::Line, nodes),
+            3 => ShellCell::Fixed(CellType::Triangle, nodes),
+            4 => ShellCell::Fixed(CellType::Quad, nodes),
+            _ => ShellCell::Polygon(nodes),
+        }
+    }
+}
+
+/// The cell whose outward faces are `shell` (point indices; in 2D, `dimension` 2,
+/// its outward edges), or `None` when they close no cell (fewer than four faces in
+/// 3D, edges that do not chain into one loop in 2D).
+pub fn cell_from_shell(shell: Vec<Vec<usize>>, dimension: u8) -> Option<ShellCell> {
+    if dimension == 2 {
+        return chain(&shell).map(|loop_| match loop_.len() {
+            3 => ShellCell::Fixed(CellType::Triangle, loop_),
+            4 => ShellCell::Fixed(CellType::Quad, loop_),
+            _ => ShellCell::Polygon(loop_),
+        });
+    }
+    let tris: Vec<&Vec<usize>> = shell.iter().filter(|f| f.len() == 3).collect();
+    let quads: Vec<&Vec<usize>> = shell.iter().filter(|f| f.len() == 4).collect();
+    let fixed = match (shell.len(), tris.len(), quads.len()) {
+        (4, 4, 0) => {
+            let b = tris[0];
+            apex(&shell, b).map(|a| ShellCell::Fixed(CellType::Tetra, vec![b[0], b[2], b[1], a]))
+        }
+        (5, 4, 1) => {
+            let b = quads[0];
+            apex(&shell, b)
+                .map(|a| ShellCell::Fixed(CellType::Pyramid, vec![b[0], b[3], b[2], b[1], a]))
+        }
+        (5, 2, 3) => {
+            let b = tris[0];
+            prism(&shell, &[b[0], b[2], b[1]]).map(|n| ShellCell::Fixed(CellType::Wedge, n))
+        }
+        (6, 0, 6) => {
+            let b = quads[0];
+            prism(&shell, &[b[0], b[3], b[2], b[1]])
+                .map(|n| ShellCell::Fixed(CellType::Hexahedron, n))
+        }
+        _ => None,
+    };
+    match fixed {
+        Some(c) => Some(c),
+        None if shell.len() >= 4 => Some(ShellCell::Polyhedron(shell)),
+        None => None,
+    }
+}
+
+/// The edges of a 2D cell chained into a loop.
+fn chain(edges: &[Vec<usize>]) -> Option<Vec<usize>> {
+    if edges.len() < 3 || edges.iter().any(|e| e.len() != 2) {
+        return None;
+    }
+    let mut nodes = vec![edges[0][0], edges[0][1]];
+    let mut used = vec![false; edges.len()];
+    used[0] = true;
+    while nodes.len() < edges.len() {
+        let last = *nodes.last()?;
+        let next = (0..edges.len()).find(|&e| !used[e] && edges[e][0] == last)?;
+        used[next] = true;
+        nodes.push(edges[next][1]);
+    }
+    // The loop must close, through the one edge left.
+    let left = (0..edges.len()).find(|&e| !used[e])?;
+    (edges[left] == [*nodes.last()?, nodes[0]]).then_some(nodes)
+}
+
+/// The one node of the shell not on `base`.
+fn apex(shell: &[Vec<usize>], base: &[usize]) -> Option<usize> {
+    let mut apex = None;
+    for &n in shell.iter().flatten() {
+        if !base.contains(&n) {
+            match apex {
+                None => apex = Some(n),
+                Some(a) if a == n => {}
+                Some(_) => return None,
+            }
+        }
+    }
+    apex
+}
+
+/// Bottom nodes then, for each, its partner along the edge leaving the bottom.
+fn prism(shell: &[Vec<usize>], bottom: &[usize]) -> Option<Vec<usize>> {
+    let mut out = bottom.to_vec();
+    for &b in bottom {
+        let mut partner = None;
+        for face in shell {
+            let n = face.len();
+            for i in 0..n {
+                let (p, q) = (face[i], face[(i + 1) % n]);
+                let other = if p == b {
+                    q
+                } else if q == b {
+                    p
+                } else {
+                    continue;
+                };
+                if bottom.contains(&other) {
+                    continue;
+                }
+                match partner {
+                    None => partner = Some(other),
+                    Some(x) if x == other => {}
+                    Some(_) => return None,
+                }
+            }
+        }
+        out.push(partner?);
+    }
+    let mut sorted = out.clone();
+    sorted.sort_unstable();
+    sorted.dedup();
+    (sorted.len() == out.len()).then_some(out)
+}
+
+/// Cells gathered into one block per type, the types in the order first met (the
+/// cells of one zone or patch, say).
+#[derive(Debug, Default)]
+pub struct CellGroups {
+    groups: Vec<Group>,
+}
+
+impl CellGroups {
+    pub fn new() -> CellGroups {
+        CellGroups::default()
+    }
+
+    /// Add a cell with its id.
+    pub fn push(&mut self, cell: ShellCell, id: u64) {
+        let kind = cell.cell_type();
+        let g = match self.groups.iter().position(|g| g.cell_type == kind) {
+            Some(g) => g,
+            None => {
+                self.groups.push(Group::new(kind));
+                self.groups.len() - 1
+            }
+        };
+        self.groups[g].push(cell, id);
+    }
+
+    /// The blocks, one per type, each with its cells' ids.
+    pub fn into_blocks(self) -> Result<Vec<CellBlock>, MeshError> {
+        self.groups.into_iter().map(Group::into_block).collect()
+    }
+}
+
+/// Cells of one type gathered for a block.
+#[derive(Debug)]
+struct Group {
+    cell_type: CellType,
+    connectivity: Vec<usize>,
+    offsets: Vec<usize>,
+    faces: PolyhedronFaces,
+    ids: Vec<u64>,
+}
+
+impl Group {
+    fn new(cell_type: CellType) -> Group {
+        Group {
+            cell_type,
+            connectivity: Vec::new(),
+            offsets: vec![0],
+            faces: PolyhedronFaces {
+                face_connectivity: Vec::new(),
+                face_offsets: vec![0],
+                cell_face_offsets: vec![0],
+            },
+            ids: Vec::new(),
+        }
+    }
+
+    fn push(&mut self, cell: ShellCell, id: u64) {
+        match cell {
+            ShellCell::Fixed(_, nodes) => self.connectivity.extend(nodes),
+            ShellCell::Polygon(nodes) => {
+                self.connectivity.extend(nodes);
+                self.offsets.push(self.connectivity.len());
+            }
+            ShellCell::Polyhedron(faces) => {
+                for f in faces {
+                    self.faces.face_connectivity.extend(f);
+                    self.faces
+                        .face_offsets
+                        .push(self.faces.face_connectivity.len());
+                }
+                self.faces
+                    .cell_face_offsets
+                    .push(self.faces.face_offsets.len() - 1);
+            }
+        }
+        self.ids.push(id);
+    }
+
+    fn into_block(self) -> Result<CellBlock, MeshError> {
+        let block = match self.cell_type {
+            CellType::Polygon => CellBlock::polygons(self.connectivity, self.offsets)?,
+            CellType::Polyhedron => CellBlock::polyhedra(self.faces)?,
+            t => CellBlock::new(t, self.connectivity)?,
+        };
+        block.with_ids(self.ids)
+    }
+}
