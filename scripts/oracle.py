@@ -388,6 +388,36 @@ def read_fluent(path):
     return {"points": points, "blocks": blocks}
 
 
+def read_openfoam(path):
+    """vtkOpenFOAMReader (through pyvista) on a case's .foam file: the internal
+    mesh's points and cells (polyhedra not decomposed), each cell's volume, and
+    each patch's face count."""
+    import pyvista as pv
+    reader = pv.OpenFOAMReader(path)
+    try:  # VTK 9.3 and later keep polyhedra whole and dropped the switch
+        reader.decompose_polyhedra = False
+    except AttributeError:
+        pass
+    reader.enable_all_patch_arrays()
+    out = reader.read()
+    internal = out["internalMesh"]
+    conn, offsets, types = [], [0], []
+    for j in range(internal.n_cells):
+        cell = internal.get_cell(j)
+        types.append(int(cell.type))
+        conn.extend(int(k) for k in cell.point_ids)
+        offsets.append(len(conn))
+    volumes = as_list(internal.compute_cell_sizes(length=False, area=False, volume=True)
+                      .cell_data["Volume"])
+    patches = {}
+    if "boundary" in out.keys():
+        b = out["boundary"]
+        for name in b.keys():
+            patches[name] = int(b[name].n_cells)
+    return {"points": as_list(internal.points), "types": types, "offsets": offsets,
+            "connectivity": conn, "volumes": volumes, "patches": patches}
+
+
 SCIPY_KERNELS = {"linear": "linear", "cubic": "cubic", "quintic": "quintic",
                  "tps": "thin_plate_spline", "mq": "multiquadric", "imq": "inverse_multiquadric",
                  "iq": "inverse_quadratic", "gaussian": "gaussian"}
@@ -721,7 +751,8 @@ def main():
         print(json.dumps(gmsh_msh(args[0])))
         return
     reader = {"pyvista": read_pyvista, "meshio": read_meshio, "nastran": read_nastran,
-              "nastran-xref": nastran_xref, "gmsh": read_gmsh, "trimesh": read_trimesh, "fluent": read_fluent}[cmd]
+              "nastran-xref": nastran_xref, "gmsh": read_gmsh, "trimesh": read_trimesh, "fluent": read_fluent,
+              "openfoam": read_openfoam}[cmd]
     out = {}
     import contextlib
     for path in args:

@@ -22,12 +22,15 @@ export MESHMORPH_ORACLE_PYTHON="$venv/bin/python"
 
 # Debian packages the tests use: Chromium draws the HTML reports and SVG pictures,
 # ParaView's pvpython is a reference reader of `meshmorph verify`, DejaVu is the
-# pictures' font. Each is installed when missing (as root, with apt), and the tests
+# pictures' font, OpenFOAM (blockMesh, checkMesh, gmshToFoam, polyDualMesh, and
+# its tutorials' blockMeshDicts) makes and checks polyMesh cases. Each is installed when missing (as root, with apt), and the tests
 # that need it then fail rather than skip.
 need=()
 command -v chromium >/dev/null 2>&1 || need+=(chromium)
 command -v pvpython >/dev/null 2>&1 || need+=(paraview python3-paraview)
 [ -e /usr/share/fonts/truetype/dejavu/DejaVuSans.ttf ] || need+=(fonts-dejavu-core)
+command -v checkMesh >/dev/null 2>&1 || need+=(openfoam)
+[ -d /usr/share/doc/openfoam-examples/examples ] || need+=(openfoam-examples)
 if [ ${#need[@]} -gt 0 ] && [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null 2>&1; then
   echo "scripts/test.sh: installing Debian's ${need[*]}"
   export DEBIAN_FRONTEND=noninteractive
@@ -40,6 +43,9 @@ if command -v chromium >/dev/null 2>&1; then
 fi
 if command -v pvpython >/dev/null 2>&1; then
   export MESHMORPH_REQUIRE_PVPYTHON=1
+fi
+if command -v checkMesh >/dev/null 2>&1 && [ -d /usr/share/doc/openfoam-examples/examples ]; then
+  export MESHMORPH_REQUIRE_OPENFOAM=1
 fi
 
 cargo test --workspace --locked "$@"

@@ -62,7 +62,12 @@ pub(crate) fn run(registry: &Registry, job: &Job) -> anyhow::Result<ExitCode> {
         .as_deref()
         .ok_or_else(|| anyhow::anyhow!("--batch needs --out-dir DIR"))?;
     let format = registry.by_name(to)?;
-    let ext = format.info().extensions.first().copied().unwrap_or(to);
+    // A format whose mesh is a folder (an OpenFOAM case) writes one per input,
+    // named as the input without its extension.
+    let ext = match format.writes_folders() {
+        true => "",
+        false => format.info().extensions.first().copied().unwrap_or(to),
+    };
     let options = crate::parse_options(&job.options)?;
     let read_options = crate::parse_options(&job.read_options)?;
     let found = crate::walk::expand_said(registry, &job.inputs, job.recursive, job.follow)?;

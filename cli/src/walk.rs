@@ -1,6 +1,7 @@
 //! The files that `audit` and `convert --batch` work on: files as given, folders'
 //! files of a known mesh extension (subfolders' too with `--recursive`), and glob
-//! patterns' matches.
+//! patterns' matches. A folder that is one mesh (an OpenFOAM case) is listed as a
+//! file, named or met in a walk, and not entered.
 //!
 //! Symlinked folders are not entered unless `--follow`, and then each folder is
 //! entered once (by device and inode), so a link back up the tree is no cycle. A
@@ -100,7 +101,9 @@ impl Walk<'_> {
         }
         paths.sort();
         for (p, link) in paths {
-            if p.is_dir() {
+            if self.registry.is_mesh_folder(&p) {
+                self.file(p, base.to_path_buf());
+            } else if p.is_dir() {
                 if link && !self.follow {
                     self.found.skipped_links.push(p);
                 } else if self.recursive {
@@ -143,7 +146,10 @@ pub(crate) fn expand(
     };
     for input in inputs {
         let text = input.to_string_lossy();
-        if input.is_dir() {
+        if registry.is_mesh_folder(input) {
+            let base = input.parent().map(Path::to_path_buf).unwrap_or_default();
+            walk.file(input.clone(), base);
+        } else if input.is_dir() {
             walk.folder(input, input);
         } else if input.exists() || std::fs::symlink_metadata(input).is_ok() {
             let base = input.parent().map(Path::to_path_buf).unwrap_or_default();

@@ -18,7 +18,8 @@ fn every_bad_fixture_fails_with_a_located_error_and_leaves_no_output() {
     let mut count = 0;
     for entry in std::fs::read_dir(fixtures().join("bad")).expect("fixtures/bad") {
         let path = entry.expect("entry").path();
-        if path.extension().is_some_and(|e| e == "md") {
+        // Folders of bad cases (OpenFOAM) have their own test (openfoam.rs).
+        if path.extension().is_some_and(|e| e == "md") || path.is_dir() {
             continue;
         }
         count += 1;

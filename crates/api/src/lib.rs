@@ -267,6 +267,29 @@ pub fn stage_rewrite(
         .rewrite_points(mesh, &output, options, &|p| run.is_free(p, replace_copies))
         .map_err(|e| meshmorph_io::IoError::Format(e.in_file(&output)))?;
     let mut said = Vec::new();
+    // A case (a folder of files): every file under the one output.
+    if rewritten.files.first().is_some_and(|f| f.output != output) {
+        let copies = rewritten.files[1..]
+            .iter()
+            .filter(|f| !f.source.as_os_str().is_empty())
+            .count();
+        if copies > 0 {
+            said.push(format!(
+                "the input's other {copies} file(s) copied as they are beside the moved points"
+            ));
+        }
+        run.stage_files(
+            out,
+            rewritten
+                .files
+                .into_iter()
+                .map(|f| (f.output, f.bytes))
+                .collect(),
+        )
+        .map_err(meshmorph_io::IoError::from)?;
+        said.extend(rewritten.notes);
+        return Ok(said);
+    }
     for (k, f) in rewritten.files.iter().enumerate() {
         let id = if k == 0 {
             out

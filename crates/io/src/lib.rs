@@ -79,6 +79,7 @@ impl Default for Registry {
                 Box::new(meshmorph_vtk::LegacyVtkFormat),
                 Box::new(meshmorph_gmsh::GmshFormat),
                 Box::new(meshmorph_fluent::FluentFormat),
+                Box::new(meshmorph_openfoam::OpenFoamFormat),
                 Box::new(meshmorph_stl::StlFormat),
                 Box::new(meshmorph_obj::ObjFormat),
                 Box::new(meshmorph_gltf::GltfFormat::GLTF),
@@ -88,8 +89,12 @@ impl Default for Registry {
     }
 }
 
-/// The first bytes of a file, for content sniffing.
+/// The first bytes of a file, for content sniffing; none for a folder (a case,
+/// which [`Registry::detect_read`] asks the formats about).
 pub fn read_head(path: &Path) -> Result<Vec<u8>, IoError> {
+    if path.is_dir() {
+        return Ok(Vec::new());
+    }
     let io = |e| FormatError::Io {
         path: Some(path.to_path_buf()),
         source: e,
@@ -111,6 +116,11 @@ fn extension(path: &Path) -> Option<String> {
 impl Registry {
     pub fn formats(&self) -> impl Iterator<Item = &dyn MeshFormat> {
         self.formats.iter().map(|f| f.as_ref())
+    }
+
+    /// Whether `path` is a folder that a format reads as one mesh (a case).
+    pub fn is_mesh_folder(&self, path: &Path) -> bool {
+        path.is_dir() && self.formats().any(|f| f.claims_folder(path))
     }
 
     pub fn by_name(&self, name: &str) -> Result<&dyn MeshFormat, IoError> {
@@ -139,6 +149,14 @@ impl Registry {
     ) -> Result<&dyn MeshFormat, IoError> {
         if let Some(n) = name {
             return self.by_name(n);
+        }
+        if path.is_dir() {
+            return self
+                .formats()
+                .find(|f| f.claims_folder(path))
+                .ok_or_else(|| IoError::Undetected {
+                    path: path.display().to_string(),
+                });
         }
         let candidates = self.by_extension(path);
         // One format owns the extension: trust it. Several (or none): ask the content.
@@ -177,9 +195,17 @@ impl Registry {
         if let Some(n) = name {
             return self.by_name(n);
         }
-        self.by_extension(path)
-            .into_iter()
-            .find(|f| f.info().can_write)
+        // A folder, or a name without an extension: a format that writes folders.
+        let folder = path.is_dir() || (path != Path::new("-") && path.extension().is_none());
+        let by_folder = folder
+            .then(|| self.formats().find(|f| f.writes_folders()))
+            .flatten();
+        by_folder
+            .or_else(|| {
+                self.by_extension(path)
+                    .into_iter()
+                    .find(|f| f.info().can_write)
+            })
             .ok_or_else(|| IoError::Undetected {
                 path: path.display().to_string(),
             })
@@ -259,6 +285,7 @@ impl Registry {
         let target = self.detect_write(&out_path, to)?;
         let same_format = path != Path::new("-")
             && read_options.is_empty()
+            && !target.writes_folders()
             && self.detect_read(path, &read_head(path)?, from)?.info().name == target.info().name;
         let opened = match same_format {
             true => self.open_source_into_run(run, path, from, read_options)?,
@@ -364,11 +391,9 @@ impl Registry {
         format: Option<&str>,
         options: &WriteOptions,
     ) -> Result<(), IoError> {
-        let f = self.detect_write(path, format)?;
         let mut run = Outputs::new();
         let id = run.output(path)?;
-        run.stage(id, |w| f.write(mesh, w, options))
-            .map_err(|e| e.in_file(path))?;
+        self.stage(mesh, &mut run, id, format, options)?;
         run.commit()?;
         Ok(())
     }
@@ -384,6 +409,21 @@ impl Registry {
     ) -> Result<(), IoError> {
         let path = run.path(id).to_path_buf();
         let f = self.detect_write(&path, format)?;
+        if let Some(files) = f.write_files(mesh, &path, options) {
+            let files = files.map_err(|e| IoError::Format(e.in_file(&path)))?;
+            run.stage_files(
+                id,
+                files
+                    .files
+                    .into_iter()
+                    .map(|f| (f.output, f.bytes))
+                    .collect(),
+            )?;
+            for note in files.notes {
+                run.note(&path, note);
+            }
+            return Ok(());
+        }
         let mut notes = Vec::new();
         run.stage(id, |w| {
             notes = f.write_noted(mesh, w, options)?;

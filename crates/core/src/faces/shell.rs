@@ -82,9 +82,24 @@ pub fn cell_from_shell(shell: Vec<Vec<usize>>, dimension: u8) -> Option<ShellCel
     };
     match fixed {
         Some(c) => Some(c),
-        None if shell.len() >= 4 => Some(ShellCell::Polyhedron(shell)),
+        None if shell.len() >= 4 && closed(&shell) => Some(ShellCell::Polyhedron(shell)),
         None => None,
     }
+}
+
+/// Whether outward faces close a volume: every edge one face walks from `a` to
+/// `b`, another walks back from `b` to `a`.
+fn closed(shell: &[Vec<usize>]) -> bool {
+    let mut edges: Vec<(usize, usize)> = Vec::new();
+    for face in shell {
+        for i in 0..face.len() {
+            edges.push((face[i], face[(i + 1) % face.len()]));
+        }
+    }
+    let mut reversed: Vec<(usize, usize)> = edges.iter().map(|&(a, b)| (b, a)).collect();
+    edges.sort_unstable();
+    reversed.sort_unstable();
+    edges == reversed
 }
 
 /// The edges of a 2D cell chained into a loop.

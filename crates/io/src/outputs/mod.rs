@@ -27,6 +27,11 @@
 //! power cut) can leave a `.NAME.meshmorph-*.tmp` or `.bak` file behind; the target
 //! itself is never torn.
 //!
+//! A format whose mesh is a folder of files (an OpenFOAM case) stages them all
+//! under one output ([`Outputs::stage_files`]): each file is checked as an output
+//! is, the folders it needs are made at commit (and removed again if the commit
+//! fails), and the files are renamed into place with the rest, all or nothing.
+//!
 //! No fsync: the renames already guarantee that no target is ever half written;
 //! durability across a power cut would cost seconds per file.
 
@@ -101,12 +106,27 @@ enum Target {
         path: PathBuf,
         permissions: Option<Permissions>,
     },
+    /// A folder, written through [`Outputs::stage_files`] only.
+    Folder,
 }
 
 #[derive(Debug)]
 enum Content {
     Bytes(Vec<u8>),
     Temporary(tempfile::TempPath),
+    /// The files of a folder output, written to temporaries at commit.
+    Files(Vec<StagedFile>),
+}
+
+/// One file of a folder output (see [`Outputs::stage_files`]).
+#[derive(Debug)]
+struct StagedFile {
+    /// As named, for messages.
+    named: PathBuf,
+    /// The file written (a symlink's target).
+    path: PathBuf,
+    permissions: Option<Permissions>,
+    bytes: Vec<u8>,
 }
 
 #[derive(Debug)]
@@ -136,6 +156,8 @@ pub struct OutputId(usize);
 pub struct Outputs {
     inputs: Vec<(PathBuf, FileId)>,
     replaceable: Vec<FileId>,
+    /// Folders (canonical) whose files may be replaced (a case morphed in place).
+    replaceable_folders: Vec<PathBuf>,
     planned: Vec<Planned>,
     strict: bool,
     warnings: Vec<String>,
@@ -171,12 +193,16 @@ impl Outputs {
     }
 
     /// Declare a file the run reads (`-`, standard input, is skipped). It must be a
-    /// regular file, and no output declared so far may be it.
+    /// regular file, or a folder (a case whose files the read declares one by
+    /// one), and no output declared so far may be it.
     pub fn input(&mut self, path: &Path) -> Result<(), FileError> {
         if path == Path::new("-") {
             return Ok(());
         }
-        let meta = regular_metadata(path)?;
+        let meta = match std::fs::metadata(path) {
+            Ok(m) if m.is_dir() => m,
+            _ => regular_metadata(path)?,
+        };
         let id = FileId::of(path, &meta);
         if !self.replaceable.contains(&id) {
             if let Some(p) = self
@@ -235,7 +261,23 @@ impl Outputs {
     pub fn allow_replacing(&mut self, input: &Path) {
         if let Ok(meta) = std::fs::metadata(input) {
             self.replaceable.push(FileId::of(input, &meta));
+            // A case folder: every file in it may be replaced.
+            if meta.is_dir() {
+                if let Ok(c) = input.canonicalize() {
+                    self.replaceable_folders.push(c);
+                }
+            }
         }
+    }
+
+    /// Whether the input with identity `id`, at `path`, may be replaced.
+    fn replaceable_input(&self, id: &FileId, path: &Path) -> bool {
+        self.replaceable.contains(id)
+            || path.canonicalize().is_ok_and(|c| {
+                self.replaceable_folders
+                    .iter()
+                    .any(|folder| c.starts_with(folder))
+            })
     }
 
     /// Whether `path` is free for a new output: not an input, not a declared
@@ -299,6 +341,7 @@ impl Outputs {
                             permissions: Some(meta.permissions()),
                         },
                         Kind::CharDevice | Kind::Fifo => Target::InPlace(resolved),
+                        Kind::Directory => Target::Folder,
                         kind => return Err(err(FileErrorKind::NotAFile(KindName(kind)))),
                     };
                     (target, Key::Existing(id))
@@ -318,10 +361,15 @@ impl Outputs {
         };
         // A folder the run cannot write in (permissions, a read-only file system)
         // is found now, before any work, by making and removing a temporary there.
-        if let Target::File { path: target, .. } = &target {
+        let probe_in = match &target {
+            Target::File { path: target, .. } => Some(folder_of(target)),
+            Target::Folder => Some(path.to_path_buf()),
+            _ => None,
+        };
+        if let Some(folder) = probe_in {
             tempfile::Builder::new()
                 .prefix(".meshmorph-probe-")
-                .tempfile_in(folder_of(target))
+                .tempfile_in(folder)
                 .map_err(|e| err(FileErrorKind::Io(std::io::Error::from(e.kind()))))?;
         }
         if let Some(p) = self.planned.iter().find(|p| p.key == key) {
@@ -360,6 +408,12 @@ impl Outputs {
             signals::untrack(&t);
         }
         let content = match &planned.target {
+            Target::Folder => {
+                return Err(FormatError::Unsupported(format!(
+                    "{} is a folder: a format that writes one file cannot write it",
+                    named.display()
+                )))
+            }
             Target::Stdout | Target::InPlace(_) => {
                 let mut bytes = Vec::new();
                 body(&mut bytes)?;
@@ -405,6 +459,65 @@ impl Outputs {
         Ok(())
     }
 
+    /// Stage the output `id` as several files (a format whose mesh is a folder of
+    /// them): each checked now as [`Outputs::output`] checks a file (not an input
+    /// unless allowed, not twice, a regular file or new, not read-only), written
+    /// at commit with the folders it needs. The output's own path names the folder
+    /// (or a file of it); the files may lie anywhere under it.
+    pub fn stage_files(
+        &mut self,
+        id: OutputId,
+        files: Vec<(PathBuf, Vec<u8>)>,
+    ) -> Result<(), FileError> {
+        let mut staged: Vec<StagedFile> = Vec::with_capacity(files.len());
+        for (path, bytes) in files {
+            let err = |kind| FileError::new(&path, kind);
+            let (resolved, permissions) = match std::fs::metadata(&path) {
+                Ok(meta) => {
+                    let id = FileId::of(&path, &meta);
+                    if let Some((input, _)) = self
+                        .inputs
+                        .iter()
+                        .find(|(_, i)| *i == id && !self.replaceable_input(i, &path))
+                    {
+                        return Err(err(FileErrorKind::IsInput(input.clone())));
+                    }
+                    match Kind::of(&meta) {
+                        Kind::Regular if meta.permissions().readonly() => {
+                            return Err(err(FileErrorKind::ReadOnly))
+                        }
+                        Kind::Regular => (
+                            path.canonicalize().map_err(|e| err(FileErrorKind::Io(e)))?,
+                            Some(meta.permissions()),
+                        ),
+                        kind => return Err(err(FileErrorKind::NotAFile(KindName(kind)))),
+                    }
+                }
+                Err(_) if std::fs::symlink_metadata(&path).is_ok() => {
+                    let to = std::fs::read_link(&path).unwrap_or_default();
+                    return Err(err(FileErrorKind::DanglingLink(to)));
+                }
+                Err(_) => (path.clone(), None),
+            };
+            if staged.iter().any(|s| s.path == resolved) {
+                return Err(err(FileErrorKind::SameOutput(path.clone())));
+            }
+            staged.push(StagedFile {
+                named: path,
+                path: resolved,
+                permissions,
+                bytes,
+            });
+        }
+        let planned = &mut self.planned[id.0];
+        if let Some(Content::Temporary(t)) = planned.content.take() {
+            signals::untrack(&t);
+        }
+        planned.target = Target::Folder;
+        planned.content = Some(Content::Files(staged));
+        Ok(())
+    }
+
     /// Stage the bytes of a text or report.
     pub fn stage_bytes(&mut self, id: OutputId, bytes: &[u8]) -> Result<(), FormatError> {
         let named = self.planned[id.0].named.clone();
@@ -445,23 +558,57 @@ impl Outputs {
                         .map_err(io)?;
                     f.write_all(bytes).and_then(|_| f.flush()).map_err(io)?;
                 }
-                Target::File { .. } => {}
+                Target::File { .. } | Target::Folder => {}
             }
             p.content = None;
+        }
+        // A folder output's files go to temporaries now, in the folders they need.
+        let mut made_folders: Vec<PathBuf> = Vec::new();
+        let mut renames: Vec<(PathBuf, PathBuf, tempfile::TempPath)> = Vec::new();
+        let mut prepared = Ok(());
+        for p in &mut self.planned {
+            match p.content.take() {
+                Some(Content::Files(files)) => {
+                    for f in files {
+                        match temporary_for(&f, &mut made_folders) {
+                            Ok(temp) => renames.push((f.named, f.path, temp)),
+                            Err(e) => {
+                                prepared = Err(FormatError::Io {
+                                    path: Some(f.named),
+                                    source: e,
+                                });
+                                break;
+                            }
+                        }
+                    }
+                }
+                Some(Content::Temporary(temp)) => {
+                    if let Target::File { path, .. } = &p.target {
+                        renames.push((p.named.clone(), path.clone(), temp));
+                    }
+                }
+                other => p.content = other,
+            }
+            if prepared.is_err() {
+                break;
+            }
+        }
+        if let Err(e) = prepared {
+            for (_, _, temp) in renames {
+                signals::untrack(&temp);
+            }
+            remove_made(&made_folders);
+            return Err(e);
         }
         // Then the files: back up, rename, and undo on the first failure, with the
         // signal list locked so that a signal waits for the renames to end.
         let mut live = signals::live();
         let mut done: Vec<(PathBuf, Option<PathBuf>)> = Vec::new();
         let mut failure = None;
-        for p in &mut self.planned {
-            let (Target::File { path, .. }, Some(Content::Temporary(_))) = (&p.target, &p.content)
-            else {
-                continue;
-            };
-            let Some(Content::Temporary(temp)) = p.content.take() else {
-                continue;
-            };
+        let mut left: Vec<tempfile::TempPath> = Vec::new();
+        let mut renames = renames.into_iter();
+        for (named, path, temp) in renames.by_ref() {
+            let path = &path;
             // Without a backup (a file system without hard links) the rename still
             // happens; only its undo is lost.
             let backup = path.exists().then(|| backup_of(path).ok()).flatten();
@@ -480,7 +627,7 @@ impl Outputs {
                         let _ = std::fs::remove_file(b);
                         signals::untrack_in(&mut live, b);
                     }
-                    failure = Some((p.named.clone(), e));
+                    failure = Some((named, e));
                     break;
                 }
             }
@@ -497,11 +644,12 @@ impl Outputs {
                     }
                 }
             }
-            for p in &mut self.planned {
-                if let Some(Content::Temporary(t)) = p.content.take() {
-                    signals::untrack_in(&mut live, &t);
-                }
+            left.extend(renames.map(|(_, _, t)| t));
+            for t in &left {
+                signals::untrack_in(&mut live, t);
             }
+            drop(left);
+            remove_made(&made_folders);
             return Err(FormatError::Io {
                 path: Some(named),
                 source: e,
@@ -524,6 +672,55 @@ impl Drop for Outputs {
                 signals::untrack(&t);
             }
         }
+    }
+}
+
+/// A temporary beside `file`'s target holding its bytes, with the mode it should
+/// have; the folders it needs are made, each new one added to `made`.
+fn temporary_for(
+    file: &StagedFile,
+    made: &mut Vec<PathBuf>,
+) -> std::io::Result<tempfile::TempPath> {
+    let folder = folder_of(&file.path);
+    let mut missing = Vec::new();
+    let mut f = folder.as_path();
+    while !f.as_os_str().is_empty() && !f.exists() {
+        missing.push(f.to_path_buf());
+        match f.parent() {
+            Some(p) => f = p,
+            None => break,
+        }
+    }
+    std::fs::create_dir_all(&folder)?;
+    made.extend(missing.into_iter().rev());
+    let name = file
+        .path
+        .file_name()
+        .map_or("output".into(), |n| n.to_string_lossy().into_owned());
+    let mut temp = tempfile::Builder::new()
+        .prefix(&format!(".{name}.meshmorph-"))
+        .suffix(".tmp")
+        .tempfile_in(&folder)?;
+    signals::track(temp.path());
+    let written = (|| {
+        temp.write_all(&file.bytes)?;
+        let mode = match &file.permissions {
+            Some(p) => p.clone(),
+            None => default_permissions(temp.as_file())?,
+        };
+        temp.as_file().set_permissions(mode)
+    })();
+    if let Err(e) = written {
+        signals::untrack(temp.path());
+        return Err(e);
+    }
+    Ok(temp.into_temp_path())
+}
+
+/// Remove the folders a failed commit made, deepest first (only while empty).
+fn remove_made(made: &[PathBuf]) {
+    for folder in made.iter().rev() {
+        let _ = std::fs::remove_dir(folder);
     }
 }
 

@@ -183,16 +183,96 @@ fn a_fifo_is_written_in_place_and_refused_as_input() {
 }
 
 #[test]
-fn folders_are_refused_as_inputs_and_outputs() {
+fn a_folder_is_no_input_file_and_an_output_only_of_files_staged_in_it() {
     let dir = tempfile::tempdir().expect("tempdir");
     assert!(matches!(
         check_input(dir.path()).map_err(kind_of),
         Err(FileErrorKind::NotAFile(_))
     ));
+    let mut run = Outputs::new();
+    let id = run.output(dir.path()).expect("a folder output");
+    assert!(run.stage_bytes(id, b"one stream").is_err());
+    run.stage_files(id, vec![(dir.path().join("a/b/c.txt"), b"c".to_vec())])
+        .expect("files under it");
+    run.commit().expect("commit");
+    assert_eq!(
+        std::fs::read(dir.path().join("a/b/c.txt")).expect("c"),
+        b"c"
+    );
+}
+
+#[test]
+fn staged_files_are_all_or_nothing_and_their_new_folders_go_on_failure() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let case = dir.path().join("case");
+    std::fs::create_dir(&case).expect("case");
+    std::fs::write(case.join("kept"), b"old").expect("kept");
+    // A folder where a file should go makes the commit fail after the first file.
+    std::fs::create_dir(case.join("blocked")).expect("blocked");
+    let mut run = Outputs::new();
+    let id = run.output(&case).expect("output");
+    let staged = run.stage_files(
+        id,
+        vec![
+            (case.join("kept"), b"new".to_vec()),
+            (case.join("new/deeper/file"), b"x".to_vec()),
+            (case.join("blocked"), b"y".to_vec()),
+        ],
+    );
     assert!(matches!(
-        Outputs::new().output(dir.path()).map_err(kind_of),
+        staged.map_err(|e| e.kind),
         Err(FileErrorKind::NotAFile(_))
     ));
+    // A folder made where a file goes after staging makes its rename fail at
+    // commit (as root too): the earlier renames are undone, the new folders removed.
+    let mut run = Outputs::new();
+    let id = run.output(&case).expect("output");
+    run.stage_files(
+        id,
+        vec![
+            (case.join("kept"), b"new".to_vec()),
+            (case.join("new/deeper/file"), b"x".to_vec()),
+            (case.join("late"), b"z".to_vec()),
+        ],
+    )
+    .expect("stage");
+    std::fs::create_dir_all(case.join("late/full")).expect("late");
+    assert!(run.commit().is_err(), "a rename over a folder fails");
+    assert_eq!(std::fs::read(case.join("kept")).expect("kept"), b"old");
+    assert!(!case.join("new").exists(), "the new folders are removed");
+    let left: Vec<_> = std::fs::read_dir(&case)
+        .expect("case")
+        .map(|e| e.expect("entry").file_name().to_string_lossy().into_owned())
+        .collect();
+    let mut left = left;
+    left.sort();
+    assert_eq!(
+        left,
+        ["blocked", "kept", "late"],
+        "no temporaries or backups left"
+    );
+}
+
+#[test]
+fn an_input_inside_a_folder_output_is_refused_unless_its_folder_may_be_replaced() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let case = dir.path().join("case");
+    std::fs::create_dir(&case).expect("case");
+    std::fs::write(case.join("points"), b"old").expect("points");
+    let mut run = Outputs::new();
+    run.input(&case).expect("a folder input");
+    run.input(&case.join("points")).expect("its file");
+    let id = run.output(&dir.path().join("other")).expect("output");
+    let refused = run.stage_files(id, vec![(case.join("points"), b"new".to_vec())]);
+    assert!(matches!(
+        refused.map_err(|e| e.kind),
+        Err(FileErrorKind::IsInput(_))
+    ));
+    run.allow_replacing(&case);
+    run.stage_files(id, vec![(case.join("points"), b"new".to_vec())])
+        .expect("allowed");
+    run.commit().expect("commit");
+    assert_eq!(std::fs::read(case.join("points")).expect("points"), b"new");
 }
 
 #[test]

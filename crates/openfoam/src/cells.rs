@@ -1,0 +1,202 @@
+//! [`PolyMesh`] -> [`Mesh`]: cells rebuilt from their faces, patches as boundary
+//! surface cells, zones as sets.
+//!
+//! A face's right-hand normal points out of its owner (into its neighbour, or out
+//! of the domain for a boundary face), so a cell's outward shell is its owned faces
+//! as given and its neighbouring faces reversed; [`meshmorph_core::faces::shell`]
+//! turns the shell into a VTK cell with positive volume.
+
+use std::collections::BTreeMap;
+
+use meshmorph_core::faces::{cell_from_shell, CellGroups, ShellCell};
+use meshmorph_core::{Field, FormatError, Mesh, MeshParts};
+
+use crate::model::{patch_type_code, PolyMesh};
+use crate::PATCH_TYPE;
+
+/// Convert to a [`Mesh`]: cells grouped by type (ids are OpenFOAM's cell labels
+/// plus one), then each patch's faces as surface cells (ids continuing after the
+/// cells), in a cell set named after the patch, the cell field
+/// [`PATCH_TYPE`] holding the patch's type code (`-1` for volume cells); cellZones
+/// as cell sets, pointZones as point sets, faceZones as the point sets of their
+/// faces' nodes (their faces and flip maps are not kept: said in the notes).
+pub fn polymesh_to_mesh(poly: &PolyMesh) -> Result<(Mesh, Vec<String>), FormatError> {
+    let invalid = |e| FormatError::InvalidMesh {
+        file: None,
+        source: e,
+    };
+    let ncells = poly.cell_count();
+    let nfaces = poly.face_count();
+    // A cell has four faces at least and a face two cells at most: a larger label
+    // is an error, not an allocation.
+    if ncells > nfaces / 2 + 1 {
+        let (file, line) = &poly.owner_at;
+        return Err(FormatError::at_line(
+            *line,
+            Some("owner".into()),
+            format!(
+                "cells up to {}, more than {nfaces} faces can bound",
+                ncells - 1
+            ),
+        )
+        .in_file(file));
+    }
+    // Faces per cell, by counting sort.
+    let mut offsets = vec![0usize; ncells + 1];
+    for &c in poly.owner.iter().chain(&poly.neighbour) {
+        offsets[c as usize + 1] += 1;
+    }
+    for i in 1..offsets.len() {
+        offsets[i] += offsets[i - 1];
+    }
+    let mut next = offsets.clone();
+    let mut cell_faces = vec![0u32; offsets[ncells]];
+    for (f, &c) in poly.owner.iter().enumerate() {
+        cell_faces[next[c as usize]] = f as u32;
+        next[c as usize] += 1;
+    }
+    for (f, &c) in poly.neighbour.iter().enumerate() {
+        // A neighbour's faces are marked by their high bit: reversed in its shell.
+        cell_faces[next[c as usize]] = f as u32 | 1 << 31;
+        next[c as usize] += 1;
+    }
+    if nfaces >= 1 << 31 {
+        return Err(FormatError::Unsupported(format!(
+            "{nfaces} faces: more than meshmorph reads from one polyMesh (2^31)"
+        )));
+    }
+    let mut groups = CellGroups::new();
+    for c in 0..ncells {
+        let shell: Vec<Vec<usize>> = cell_faces[offsets[c]..offsets[c + 1]]
+            .iter()
+            .map(|&tagged| {
+                let face = poly
+                    .face((tagged & !(1 << 31)) as usize)
+                    .iter()
+                    .map(|&p| p as usize);
+                match tagged >> 31 {
+                    0 => face.collect(),
+                    _ => face.rev().collect(),
+                }
+            })
+            .collect();
+        let count = shell.len();
+        let cell = cell_from_shell(shell, 3).ok_or_else(|| {
+            let (file, line) = &poly.owner_at;
+            FormatError::at_line(
+                *line,
+                Some(format!("cell {c}")),
+                format!("its {count} face(s) do not close a cell"),
+            )
+            .in_file(file)
+        })?;
+        groups.push(cell, c as u64 + 1);
+    }
+    let mut blocks = groups.into_blocks().map_err(invalid)?;
+    // Where each cell label went once grouped by type.
+    let mut position = vec![0usize; ncells];
+    let mut k = 0;
+    for block in &blocks {
+        for &id in block.ids().unwrap_or(&[]) {
+            position[id as usize - 1] = k;
+            k += 1;
+        }
+    }
+    let mut patch_type = vec![-1i64; ncells];
+    let mut sets: BTreeMap<String, Vec<usize>> = BTreeMap::new();
+    let mut notes = Vec::new();
+    let mut total = ncells;
+    for patch in &poly.patches {
+        let code = patch_type_code(&patch.kind).unwrap_or_else(|| {
+            notes.push(format!(
+                "patch {:?} has type {:?}, which meshmorph keeps as \"patch\"",
+                patch.name, patch.kind
+            ));
+            0
+        });
+        let mut faces = CellGroups::new();
+        for f in patch.start..patch.start + patch.count {
+            let nodes = poly.face(f).iter().map(|&p| p as usize).collect();
+            faces.push(
+                ShellCell::surface(nodes),
+                (ncells + 1 + f - poly.neighbour.len()) as u64,
+            );
+        }
+        let set = sets.entry(patch.name.clone()).or_default();
+        for block in faces.into_blocks().map_err(invalid)? {
+            set.extend(total..total + block.len());
+            total += block.len();
+            patch_type.extend(std::iter::repeat_n(code, block.len()));
+            blocks.push(block);
+        }
+    }
+    for zone in &poly.cell_zones {
+        let set = sets.entry(zone.name.clone()).or_default();
+        for &c in &zone.labels {
+            let p = position.get(c as usize).ok_or_else(|| {
+                FormatError::at_line(
+                    zone.line,
+                    Some(format!("cellZone {}", zone.name)),
+                    format!("holds cell {c}, but there are {ncells} cells"),
+                )
+                .in_file(&zone.file)
+            })?;
+            set.push(*p);
+        }
+    }
+    let mut point_sets: BTreeMap<String, Vec<usize>> = BTreeMap::new();
+    let npoints = poly.points.len();
+    for zone in &poly.point_zones {
+        if let Some(p) = zone.labels.iter().find(|&&p| p as usize >= npoints) {
+            return Err(FormatError::at_line(
+                zone.line,
+                Some(format!("pointZone {}", zone.name)),
+                format!("holds point {p}, but there are {npoints} points"),
+            )
+            .in_file(&zone.file));
+        }
+        point_sets
+            .entry(zone.name.clone())
+            .or_default()
+            .extend(zone.labels.iter().map(|&p| p as usize));
+    }
+    for zone in &poly.face_zones {
+        let mut nodes: Vec<usize> = Vec::new();
+        for &f in &zone.labels {
+            if f as usize >= nfaces {
+                return Err(FormatError::at_line(
+                    zone.line,
+                    Some(format!("faceZone {}", zone.name)),
+                    format!("holds face {f}, but there are {nfaces} faces"),
+                )
+                .in_file(&zone.file));
+            }
+            nodes.extend(poly.face(f as usize).iter().map(|&p| p as usize));
+        }
+        nodes.sort_unstable();
+        nodes.dedup();
+        point_sets
+            .entry(zone.name.clone())
+            .or_default()
+            .extend(nodes);
+        notes.push(format!(
+            "faceZone {:?} ({} faces) read as the point set of its faces' nodes",
+            zone.name,
+            zone.labels.len()
+        ));
+    }
+    for set in point_sets.values_mut() {
+        set.sort_unstable();
+        set.dedup();
+    }
+    let mesh = Mesh::try_new(MeshParts {
+        points: poly.points.clone(),
+        cells: blocks,
+        cell_data: vec![Field::i64(PATCH_TYPE, 1, patch_type)],
+        cell_sets: sets,
+        point_sets,
+        ..MeshParts::default()
+    })
+    .map_err(invalid)?;
+    Ok((mesh, notes))
+}
