@@ -102,8 +102,12 @@ def read_meshio(path):
             blocks.append({"type": b.type, "n": len(b.data), "data": []})
         else:
             blocks.append({"type": b.type, "n": len(b.data), "data": as_list(b.data)})
+    points = m.points.astype(float)
+    if points.shape[1] == 2:  # 2D formats (SU2's NDIME= 2): z = 0, as meshmorph reads them
+        import numpy as np
+        points = np.hstack([points, np.zeros((len(points), 1))])
     return {
-        "points": as_list(m.points.astype(float)),
+        "points": as_list(points),
         "blocks": blocks,
         "point_data": {k: as_list(v) for k, v in m.point_data.items()},
         "cell_data": {k: [x for block in v for x in as_list(block)] for k, v in m.cell_data.items()},
@@ -314,6 +318,57 @@ def gmsh_msh(out):
         m.point_data = {}  # gmsh:dim_tags has two components, which meshio will not write
         meshio.gmsh.write(binary40, m, fmt_version="4.0", binary=True)
         paths.append(binary40)
+    return paths
+
+
+def gmsh_su2(out):
+    """SU2 files written by gmsh: tetrahedra, hexahedra and prisms in 3D, triangles
+    and quads in 2D, each with its physical surfaces (curves) as markers."""
+    import gmsh
+    os.makedirs(out, exist_ok=True)
+    paths = []
+    for name in ["tet", "hex", "wedge", "tri", "quad"]:
+        gmsh.initialize()
+        gmsh.option.setNumber("General.Terminal", 0)
+        gmsh.option.setNumber("Mesh.SaveAll", 0)
+        if name in ("tet", "hex"):
+            gmsh.model.occ.addBox(0, 0, 0, 1, 0.5, 0.5)
+            gmsh.model.occ.synchronize()
+            if name == "hex":
+                for _, t in gmsh.model.getEntities(1):
+                    gmsh.model.mesh.setTransfiniteCurve(t, 4)
+                for _, t in gmsh.model.getEntities(2):
+                    gmsh.model.mesh.setTransfiniteSurface(t)
+                    gmsh.model.mesh.setRecombine(2, t)
+                gmsh.model.mesh.setTransfiniteVolume(1)
+            gmsh.model.addPhysicalGroup(3, [1], 1, "body")
+            gmsh.model.addPhysicalGroup(2, [1, 2], 2, "ends")
+            gmsh.model.addPhysicalGroup(2, [3, 4, 5, 6], 3, "sides")
+            gmsh.option.setNumber("Mesh.MeshSizeMax", 0.25)
+            gmsh.model.mesh.generate(3)
+        elif name == "wedge":
+            d = gmsh.model.occ.addDisk(0, 0, 0, 1, 1)
+            ext = gmsh.model.occ.extrude([(2, d)], 0, 0, 0.3, numElements=[2], recombine=True)
+            gmsh.model.occ.synchronize()
+            gmsh.option.setNumber("Mesh.MeshSizeMax", 0.4)
+            gmsh.model.addPhysicalGroup(3, [1], 1, "disc")
+            surfaces = [t for _, t in gmsh.model.getEntities(2)]
+            gmsh.model.addPhysicalGroup(2, surfaces, 2, "skin")
+            gmsh.model.mesh.generate(3)
+        else:
+            gmsh.model.occ.addRectangle(0, 0, 0, 1, 1)
+            gmsh.model.occ.synchronize()
+            if name == "quad":
+                gmsh.model.mesh.setRecombine(2, 1)
+            gmsh.model.addPhysicalGroup(2, [1], 1, "plate")
+            gmsh.model.addPhysicalGroup(1, [1, 3], 2, "bottom_top")
+            gmsh.model.addPhysicalGroup(1, [2, 4], 3, "sides")
+            gmsh.option.setNumber("Mesh.MeshSizeMax", 0.2)
+            gmsh.model.mesh.generate(2)
+        p = os.path.join(out, f"{name}.su2")
+        gmsh.write(p)
+        paths.append(p)
+        gmsh.finalize()
     return paths
 
 
@@ -746,6 +801,9 @@ def main():
         return
     if cmd == "delaunay":
         print(json.dumps(delaunay_cases(args[0])))
+        return
+    if cmd == "gmsh-su2":
+        print(json.dumps(gmsh_su2(args[0])))
         return
     if cmd == "gmsh-msh":
         print(json.dumps(gmsh_msh(args[0])))
