@@ -107,6 +107,8 @@ def main():
     rows = []
 
     def size(p):
+        if os.path.isdir(p):
+            return sum(os.path.getsize(os.path.join(p, f)) for f in os.listdir(p)) / 1e6
         return os.path.getsize(p) / 1e6
 
     def wanted(task):
@@ -165,6 +167,29 @@ def main():
         peer(task, "VTK", "import time,vtk; r=vtk.vtkFLUENTReader(); r.SetFileName(%r); "
              "t=time.perf_counter(); r.Update(); print(time.perf_counter()-t)" % path, path)
     ours("fluent bin write", ["convert", vturaw, out + "_fluent.cas", "-O", "format=binary"], out + "_fluent.cas")
+    # Issue 21's exchange formats: SU2 and Abaqus against meshio, OpenFOAM cases
+    # (which meshio does not read) against VTK's vtkOpenFOAMReader. A case's size
+    # is its polyMesh files'.
+    su2 = os.path.join(args.data, f"hex{n}.su2")
+    inp = os.path.join(args.data, f"hex{n}.inp")
+    cases = [(os.path.join(args.data, f"hex{n}_foam_{enc}"), enc) for enc in ("ascii", "binary")]
+    for path in (su2, inp):
+        if not os.path.exists(path):
+            subprocess.run([BIN, "convert", vturaw, path], check=True, stderr=subprocess.DEVNULL)
+    for case, enc in cases:
+        if not os.path.exists(case):
+            subprocess.run([BIN, "convert", vturaw, case, "--to", "openfoam", "-O", f"format={enc}"],
+                           check=True, stderr=subprocess.DEVNULL)
+            open(os.path.join(case, "case.foam"), "w").close()
+    for task, path in [("su2 read", su2), ("abaqus read", inp)]:
+        ours(task, ["info", "--json", path], path)
+        peer(task, "meshio", f"import time,meshio; t=time.perf_counter(); m=meshio.read({path!r}); print(time.perf_counter()-t)", path)
+    for case, enc in cases:
+        task = f"openfoam {enc} read"
+        poly = os.path.join(case, "constant", "polyMesh")
+        ours(task, ["info", "--json", case], poly)
+        peer(task, "VTK", "import time,vtk; r=vtk.vtkOpenFOAMReader(); r.SetFileName(%r); "
+             "t=time.perf_counter(); r.Update(); print(time.perf_counter()-t)" % os.path.join(case, "case.foam"), poly)
     # Writes: ours is the whole convert process (its read included); the peers' time
     # is their write call alone.
     ours("nastran write", ["convert", vturaw, out + ".bdf"], out + ".bdf")

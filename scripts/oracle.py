@@ -372,6 +372,54 @@ def gmsh_su2(out):
     return paths
 
 
+def gmsh_inp(out):
+    """Abaqus decks written by gmsh: first- and second-order tetrahedra and
+    hexahedra, prisms, and a 2D plate of triangles, each with physical groups as
+    element and node sets."""
+    import gmsh
+    os.makedirs(out, exist_ok=True)
+    paths = []
+    for name, order in [("tet", 1), ("tet", 2), ("hex", 1), ("hex", 2), ("wedge", 1), ("tri", 1)]:
+        gmsh.initialize()
+        gmsh.option.setNumber("General.Terminal", 0)
+        gmsh.option.setNumber("Mesh.SecondOrderIncomplete", 1)
+        gmsh.option.setNumber("Mesh.SaveGroupsOfNodes", 1)
+        if name in ("tet", "hex"):
+            gmsh.model.occ.addBox(0, 0, 0, 1, 0.5, 0.5)
+            gmsh.model.occ.synchronize()
+            if name == "hex":
+                for _, t in gmsh.model.getEntities(1):
+                    gmsh.model.mesh.setTransfiniteCurve(t, 3)
+                for _, t in gmsh.model.getEntities(2):
+                    gmsh.model.mesh.setTransfiniteSurface(t)
+                    gmsh.model.mesh.setRecombine(2, t)
+                gmsh.model.mesh.setTransfiniteVolume(1)
+            gmsh.model.addPhysicalGroup(3, [1], 1, "body")
+            gmsh.model.addPhysicalGroup(2, [1, 2], 2, "ends")
+            gmsh.option.setNumber("Mesh.MeshSizeMax", 0.3)
+            gmsh.model.mesh.generate(3)
+        elif name == "wedge":
+            d = gmsh.model.occ.addDisk(0, 0, 0, 1, 1)
+            gmsh.model.occ.extrude([(2, d)], 0, 0, 0.3, numElements=[2], recombine=True)
+            gmsh.model.occ.synchronize()
+            gmsh.option.setNumber("Mesh.MeshSizeMax", 0.4)
+            gmsh.model.addPhysicalGroup(3, [1], 1, "disc")
+            gmsh.model.mesh.generate(3)
+        else:
+            gmsh.model.occ.addRectangle(0, 0, 0, 1, 1)
+            gmsh.model.occ.synchronize()
+            gmsh.model.addPhysicalGroup(2, [1], 1, "plate")
+            gmsh.model.addPhysicalGroup(1, [1, 3], 2, "edges")
+            gmsh.option.setNumber("Mesh.MeshSizeMax", 0.2)
+            gmsh.model.mesh.generate(2)
+        gmsh.model.mesh.setOrder(order)
+        p = os.path.join(out, f"{name}{order}.inp")
+        gmsh.write(p)
+        paths.append(p)
+        gmsh.finalize()
+    return paths
+
+
 def read_gmsh(path):
     import gmsh
     gmsh.initialize()
@@ -801,6 +849,9 @@ def main():
         return
     if cmd == "delaunay":
         print(json.dumps(delaunay_cases(args[0])))
+        return
+    if cmd == "gmsh-inp":
+        print(json.dumps(gmsh_inp(args[0])))
         return
     if cmd == "gmsh-su2":
         print(json.dumps(gmsh_su2(args[0])))

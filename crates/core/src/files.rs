@@ -82,6 +82,38 @@ pub fn read_input(path: &Path) -> io::Result<Vec<u8>> {
     Ok(data)
 }
 
+/// The name a copy of `path` takes in `folder` when a rewrite must change it (an
+/// included file with moved points): the first of `NAME.morphed.EXT`,
+/// `NAME.morphed1.EXT`, ... that is not in `taken` and that `is_free` accepts (the
+/// caller's say: not an input of the run, not a file it did not create).
+pub fn morphed_copy_name(
+    folder: &Path,
+    path: &Path,
+    taken: &[std::path::PathBuf],
+    is_free: impl Fn(&Path) -> bool,
+) -> std::path::PathBuf {
+    let stem = path
+        .file_stem()
+        .map_or("include".into(), |s| s.to_string_lossy().into_owned());
+    let ext = path.extension().map(|e| e.to_string_lossy().into_owned());
+    let mut n = 0;
+    loop {
+        let base = if n == 0 {
+            format!("{stem}.morphed")
+        } else {
+            format!("{stem}.morphed{n}")
+        };
+        let p = folder.join(match &ext {
+            Some(e) => format!("{base}.{e}"),
+            None => base,
+        });
+        if !taken.contains(&p) && is_free(&p) {
+            return p;
+        }
+        n += 1;
+    }
+}
+
 /// [`read_input`] as UTF-8 text.
 pub fn read_input_text(path: &Path) -> io::Result<String> {
     String::from_utf8(read_input(path)?)

@@ -81,6 +81,7 @@ impl Default for Registry {
                 Box::new(meshmorph_fluent::FluentFormat),
                 Box::new(meshmorph_openfoam::OpenFoamFormat),
                 Box::new(meshmorph_su2::Su2Format),
+                Box::new(meshmorph_abaqus::AbaqusFormat),
                 Box::new(meshmorph_stl::StlFormat),
                 Box::new(meshmorph_obj::ObjFormat),
                 Box::new(meshmorph_gltf::GltfFormat::GLTF),

@@ -504,26 +504,7 @@ pub fn patch_grid_positions(
         if !copied[f] {
             continue;
         }
-        let stem = path
-            .file_stem()
-            .map_or("include".into(), |s| s.to_string_lossy().into_owned());
-        let ext = path.extension().map(|e| e.to_string_lossy().into_owned());
-        let mut n = 0;
-        let name = loop {
-            let base = if n == 0 {
-                format!("{stem}.morphed")
-            } else {
-                format!("{stem}.morphed{n}")
-            };
-            let p = out_dir.join(match &ext {
-                Some(e) => format!("{base}.{e}"),
-                None => base,
-            });
-            if !taken.contains(&p) && is_free(&p) {
-                break p;
-            }
-            n += 1;
-        };
+        let name = meshmorph_core::files::morphed_copy_name(&out_dir, path, &taken, &is_free);
         taken.push(name.clone());
         names.insert(f, name);
     }
