@@ -569,7 +569,7 @@ pub fn run(registry: &Registry, args: &MorphArgs) -> anyhow::Result<ExitCode> {
         (None, Some(source)) => motion_from_source(&args.input, source.as_ref(), &mesh, args)?,
         (None, None) => bail!(
             "{}: without --motion, only a file that states its constraints (a Nastran \
-             deck's SPC/SPCD) says what moves",
+             deck's SPC/SPCD, an Abaqus deck's *BOUNDARY) says what moves",
             args.input.display()
         ),
     };

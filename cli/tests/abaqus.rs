@@ -129,3 +129,35 @@ fn a_deck_converted_to_a_deck_keeps_every_keyword_with_its_includes_read_in() {
     let mesh = registry.read(&out, None).expect("read");
     assert_eq!((mesh.points().len(), mesh.cell_count()), (5, 2));
 }
+
+#[test]
+fn a_deck_without_a_motion_spec_is_driven_by_its_boundary_lines() {
+    let dir = tempfile::tempdir().expect("tmp");
+    let deck = dir.path().join("driven.inp");
+    std::fs::write(
+        &deck,
+        "*HEADING\nheld on one face, node 5 pulled along x\n*NODE\n\
+         1, 0.0, 0.0, 0.0\n2, 1.0, 0.0, 0.0\n3, 0.0, 1.0, 0.0\n4, 0.0, 0.0, 1.0\n5, 1.0, 1.0, 1.0\n\
+         *NSET, NSET=BASE\n1, 2, 3\n*ELEMENT, TYPE=C3D4\n1, 1, 2, 3, 4\n2, 2, 3, 4, 5\n\
+         *STEP\n*STATIC\n*BOUNDARY\nBASE, ENCASTRE\n5, 1, 1, 0.1\n5, 2, 3\n*END STEP\n",
+    )
+    .expect("deck");
+    let out = dir.path().join("driven.vtu");
+    let o = meshmorph(&["morph", s(&deck), "-o", s(&out)]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let mesh = Registry::default().read(&out, None).expect("read");
+    let p = mesh.points();
+    for k in 0..3 {
+        assert_eq!(
+            p[k],
+            [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]][k],
+            "held node {}",
+            k + 1
+        );
+    }
+    assert!(
+        (p[4][0] - 1.1).abs() < 1e-12 && p[4][1] == 1.0 && p[4][2] == 1.0,
+        "node 5: {:?}",
+        p[4]
+    );
+}

@@ -107,6 +107,23 @@ impl Source for DeckSource {
         })
     }
 
+    /// The `*BOUNDARY` lines' nodes and motion, as one set (see
+    /// [`read::boundary_motion`]).
+    fn stated_motion(
+        &self,
+        set: Option<u64>,
+    ) -> Result<meshmorph_core::stated::StatedMotion, meshmorph_core::stated::StatedMotionError>
+    {
+        use meshmorph_core::stated::StatedMotionError;
+        match set {
+            None | Some(1) => read::boundary_motion(&self.model),
+            Some(s) => Err(StatedMotionError::NoSuchSet {
+                set: s,
+                sets: vec![1],
+            }),
+        }
+    }
+
     /// A deck to a deck: its text as it was, every keyword kept, its `*INCLUDE`s
     /// read into it (so that the output stands alone).
     fn rewrite(

@@ -108,6 +108,19 @@ pub struct Model {
     pub node_sets: BTreeMap<String, Vec<(usize, u64)>>,
     pub element_sets: BTreeMap<String, Vec<(usize, u64)>>,
     pub kept: BTreeMap<String, usize>,
+    /// `*BOUNDARY` data lines, in the deck's order.
+    pub boundary: Vec<Boundary>,
+}
+
+/// One `*BOUNDARY` data line: a node or node set, held in degrees of freedom
+/// `first..=last` (all for a type such as `ENCASTRE`), moved by `magnitude` there.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Boundary {
+    pub target: String,
+    pub first: usize,
+    pub last: usize,
+    pub magnitude: Option<f64>,
+    pub at: LineAt,
 }
 
 /// The comma-separated fields of a data line.
@@ -379,11 +392,86 @@ pub fn read_model(deck: &Deck) -> Result<Model, FormatError> {
                 };
                 sets.entry(name).or_default().extend(members);
             }
+            "BOUNDARY" => {
+                *model.kept.entry("BOUNDARY".into()).or_default() += 1;
+                for &at in &k.data {
+                    let f: Vec<&str> = fields(deck.text(at)).collect();
+                    let Some(target) = f.first() else { continue };
+                    let dof = |i: usize| {
+                        f.get(i)
+                            .and_then(|v| lexical_core::parse::<usize>(v.as_bytes()).ok())
+                    };
+                    let (first, last) = match (dof(1), dof(2)) {
+                        (Some(a), Some(b)) => (a, b),
+                        (Some(a), None) => (a, a),
+                        // A type (ENCASTRE, PINNED, XSYMM, ...): held.
+                        _ => (1, 6),
+                    };
+                    let magnitude = match f.get(3) {
+                        Some(v) => Some(number(deck, at, "BOUNDARY", v)?),
+                        None => None,
+                    };
+                    model.boundary.push(Boundary {
+                        target: target.to_string(),
+                        first,
+                        last,
+                        magnitude,
+                        at,
+                    });
+                }
+            }
             "INCLUDE" | "HEADING" => {}
             other => *model.kept.entry(other.to_string()).or_default() += 1,
         }
     }
     Ok(model)
+}
+
+/// The motion the deck's `*BOUNDARY` lines state, as one set (1): every node they
+/// name held, moved by their magnitudes in degrees of freedom 1 to 3 (0 where
+/// none; rotations move no node). Node sets are the flat deck's (or its one
+/// part's).
+pub fn boundary_motion(
+    model: &Model,
+) -> Result<meshmorph_core::stated::StatedMotion, meshmorph_core::stated::StatedMotionError> {
+    use meshmorph_core::stated::{StatedMotion, StatedMotionError};
+    if model.boundary.is_empty() {
+        return Err(StatedMotionError::NoConstraints {
+            records: "*BOUNDARY lines",
+        });
+    }
+    let sets = |name: &str| -> Option<&Vec<u64>> {
+        model
+            .parts
+            .iter()
+            .filter(|p| !p.nodes.is_empty() || !p.node_sets.is_empty())
+            .find_map(|p| {
+                p.node_sets
+                    .iter()
+                    .find(|(n, _)| n.eq_ignore_ascii_case(name))
+                    .map(|(_, v)| v)
+            })
+    };
+    let mut moved: BTreeMap<u64, Option<[f64; 3]>> = BTreeMap::new();
+    for b in &model.boundary {
+        let nodes: Vec<u64> = match lexical_core::parse::<u64>(b.target.as_bytes()) {
+            Ok(id) => vec![id],
+            Err(_) => sets(&b.target).cloned().unwrap_or_default(),
+        };
+        for id in nodes {
+            let entry = moved.entry(id).or_insert(None);
+            if let Some(m) = b.magnitude.filter(|m| *m != 0.0) {
+                let d = entry.get_or_insert([0.0; 3]);
+                for dof in b.first.max(1)..=b.last.min(3) {
+                    d[dof - 1] = m;
+                }
+            }
+        }
+    }
+    Ok(StatedMotion {
+        set: 1,
+        nodes: moved.into_iter().collect(),
+    })
 }
 
 /// Where each point of the mesh came from: its part, node, and placement.
