@@ -420,6 +420,69 @@ def gmsh_inp(out):
     return paths
 
 
+def gmsh_cgns(out):
+    """CGNS files written by gmsh: tetrahedra, hexahedra and prisms, each with
+    physical surfaces."""
+    import gmsh
+    os.makedirs(out, exist_ok=True)
+    paths = []
+    for name in ["tet", "hex", "wedge"]:
+        gmsh.initialize()
+        gmsh.option.setNumber("General.Terminal", 0)
+        if name == "wedge":
+            d = gmsh.model.occ.addDisk(0, 0, 0, 1, 1)
+            gmsh.model.occ.extrude([(2, d)], 0, 0, 0.3, numElements=[2], recombine=True)
+            gmsh.model.occ.synchronize()
+            gmsh.option.setNumber("Mesh.MeshSizeMax", 0.4)
+            gmsh.model.addPhysicalGroup(3, [1], 1, "disc")
+        else:
+            gmsh.model.occ.addBox(0, 0, 0, 1, 0.5, 0.5)
+            gmsh.model.occ.synchronize()
+            if name == "hex":
+                for _, t in gmsh.model.getEntities(1):
+                    gmsh.model.mesh.setTransfiniteCurve(t, 4)
+                for _, t in gmsh.model.getEntities(2):
+                    gmsh.model.mesh.setTransfiniteSurface(t)
+                    gmsh.model.mesh.setRecombine(2, t)
+                gmsh.model.mesh.setTransfiniteVolume(1)
+            gmsh.model.addPhysicalGroup(3, [1], 1, "body")
+            gmsh.model.addPhysicalGroup(2, [1, 2], 2, "ends")
+            gmsh.option.setNumber("Mesh.MeshSizeMax", 0.3)
+        gmsh.model.mesh.generate(3)
+        p = os.path.join(out, f"{name}.cgns")
+        gmsh.write(p)
+        paths.append(p)
+        gmsh.finalize()
+    return paths
+
+
+def read_cgns_vtk(path):
+    """vtkCGNSReader (through pyvista): the first zone's interior cells and its
+    boundary patches' cell counts."""
+    import pyvista as pv
+    r = pv.CGNSReader(path)
+    r.load_boundary_patch = True
+    zone = r.read()[0][0]
+    out = {"patches": {}}
+    # A zone without patches comes as its interior alone.
+    parts = [("Internal", zone)] if not hasattr(zone, "n_blocks") else \
+        [(zone.get_block_name(i), zone[i]) for i in range(zone.n_blocks)]
+    for name, b in parts:
+        if name == "Internal":
+            conn, offsets, types = [], [0], []
+            for j in range(b.n_cells):
+                c = b.get_cell(j)
+                types.append(int(c.type))
+                conn.extend(int(k) for k in c.point_ids)
+                offsets.append(len(conn))
+            out.update({"points": as_list(b.points.astype(float)), "types": types,
+                        "offsets": offsets, "connectivity": conn})
+        elif name == "Patches" and b is not None:
+            for j in range(b.n_blocks):
+                out["patches"][b.get_block_name(j)] = int(b[j].n_cells)
+    return out
+
+
 def read_gmsh(path):
     import gmsh
     gmsh.initialize()
@@ -850,6 +913,9 @@ def main():
     if cmd == "delaunay":
         print(json.dumps(delaunay_cases(args[0])))
         return
+    if cmd == "gmsh-cgns":
+        print(json.dumps(gmsh_cgns(args[0])))
+        return
     if cmd == "gmsh-inp":
         print(json.dumps(gmsh_inp(args[0])))
         return
@@ -861,7 +927,7 @@ def main():
         return
     reader = {"pyvista": read_pyvista, "meshio": read_meshio, "nastran": read_nastran,
               "nastran-xref": nastran_xref, "gmsh": read_gmsh, "trimesh": read_trimesh, "fluent": read_fluent,
-              "openfoam": read_openfoam}[cmd]
+              "openfoam": read_openfoam, "cgns-vtk": read_cgns_vtk}[cmd]
     out = {}
     import contextlib
     for path in args:

@@ -30,6 +30,10 @@ command -v chromium >/dev/null 2>&1 || need+=(chromium)
 command -v pvpython >/dev/null 2>&1 || need+=(paraview python3-paraview)
 [ -e /usr/share/fonts/truetype/dejavu/DejaVuSans.ttf ] || need+=(fonts-dejavu-core)
 command -v checkMesh >/dev/null 2>&1 || need+=(openfoam)
+# CGNS: the crate builds on Debian's HDF5; cgnscheck (cgns-convert) checks what
+# it writes.
+pkg-config --exists hdf5 2>/dev/null || need+=(libhdf5-dev pkg-config)
+command -v cgnscheck >/dev/null 2>&1 || need+=(cgns-convert)
 [ -d /usr/share/doc/openfoam-examples/examples ] || need+=(openfoam-examples)
 if [ ${#need[@]} -gt 0 ] && [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null 2>&1; then
   echo "scripts/test.sh: installing Debian's ${need[*]}"
@@ -47,8 +51,11 @@ fi
 if command -v checkMesh >/dev/null 2>&1 && [ -d /usr/share/doc/openfoam-examples/examples ]; then
   export MESHMORPH_REQUIRE_OPENFOAM=1
 fi
+if command -v cgnscheck >/dev/null 2>&1; then
+  export MESHMORPH_REQUIRE_CGNS=1
+fi
 
-cargo test --workspace --locked "$@"
+cargo test --workspace --locked --features meshmorph/cgns "$@"
 
 # The Python package (python/): built into the venv (a debug build: the tests are
 # small) when its sources or the crates under it changed, then its pytest suite,

@@ -68,26 +68,28 @@ pub fn non_empty(mesh: Mesh, path: &Path, format: &dyn MeshFormat) -> Result<Mes
 
 impl Default for Registry {
     fn default() -> Self {
-        Registry {
-            formats: vec![
-                Box::new(meshmorph_nastran::NastranFormat),
-                Box::new(meshmorph_vtk::XmlVtkFormat::UNSTRUCTURED),
-                Box::new(meshmorph_vtk::XmlVtkFormat::POLYDATA),
-                Box::new(meshmorph_vtk::XmlVtkFormat::STRUCTURED),
-                Box::new(meshmorph_vtk::XmlLatticeFormat::RECTILINEAR),
-                Box::new(meshmorph_vtk::XmlLatticeFormat::IMAGE),
-                Box::new(meshmorph_vtk::LegacyVtkFormat),
-                Box::new(meshmorph_gmsh::GmshFormat),
-                Box::new(meshmorph_fluent::FluentFormat),
-                Box::new(meshmorph_openfoam::OpenFoamFormat),
-                Box::new(meshmorph_su2::Su2Format),
-                Box::new(meshmorph_abaqus::AbaqusFormat),
-                Box::new(meshmorph_stl::StlFormat),
-                Box::new(meshmorph_obj::ObjFormat),
-                Box::new(meshmorph_gltf::GltfFormat::GLTF),
-                Box::new(meshmorph_gltf::GltfFormat::GLB),
-            ],
-        }
+        #[allow(unused_mut)]
+        let mut formats: Vec<Box<dyn MeshFormat>> = vec![
+            Box::new(meshmorph_nastran::NastranFormat),
+            Box::new(meshmorph_vtk::XmlVtkFormat::UNSTRUCTURED),
+            Box::new(meshmorph_vtk::XmlVtkFormat::POLYDATA),
+            Box::new(meshmorph_vtk::XmlVtkFormat::STRUCTURED),
+            Box::new(meshmorph_vtk::XmlLatticeFormat::RECTILINEAR),
+            Box::new(meshmorph_vtk::XmlLatticeFormat::IMAGE),
+            Box::new(meshmorph_vtk::LegacyVtkFormat),
+            Box::new(meshmorph_gmsh::GmshFormat),
+            Box::new(meshmorph_fluent::FluentFormat),
+            Box::new(meshmorph_openfoam::OpenFoamFormat),
+            Box::new(meshmorph_su2::Su2Format),
+            Box::new(meshmorph_abaqus::AbaqusFormat),
+            Box::new(meshmorph_stl::StlFormat),
+            Box::new(meshmorph_obj::ObjFormat),
+            Box::new(meshmorph_gltf::GltfFormat::GLTF),
+            Box::new(meshmorph_gltf::GltfFormat::GLB),
+        ];
+        #[cfg(feature = "cgns")]
+        formats.push(Box::new(meshmorph_cgns::CgnsFormat));
+        Registry { formats }
     }
 }
 

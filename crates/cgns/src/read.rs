@@ -1,0 +1,409 @@
+//! Reading a CGNS/HDF5 file (see the crate doc).
+
+use std::collections::BTreeMap;
+use std::path::Path;
+
+use meshmorph_core::faces::{cell_from_shell, CellGroups, ShellCell};
+use meshmorph_core::{CellType, FormatError, Mesh, MeshParts};
+
+use crate::elements::{cell_type, to_vtk, MIXED, NFACE, NGON};
+use crate::tree::{h5, Node};
+
+/// One zone's elements before they become blocks: by element number (1-based
+/// within the zone), the cell, or for an NGON face its nodes (faces are no cells
+/// unless a boundary condition names them).
+#[derive(Default)]
+struct ZoneElements {
+    /// element number -> cell
+    cells: BTreeMap<i64, ShellCell>,
+    faces: BTreeMap<i64, Vec<usize>>,
+    /// The numbers of the elements of the zone's own dimension (the volume).
+    volume: Vec<i64>,
+}
+
+fn bad(node: &Node, message: impl Into<String>) -> FormatError {
+    FormatError::Unsupported(format!(
+        "{} ({}): {}",
+        node.name,
+        node.label,
+        message.into()
+    ))
+}
+
+fn index(node: &Node, v: i64, count: usize, what: &str) -> Result<usize, FormatError> {
+    if v < 1 || v as usize > count {
+        return Err(bad(node, format!("{what} {v} is outside 1..={count}")));
+    }
+    Ok(v as usize - 1)
+}
+
+/// An unstructured zone's element sections.
+fn sections(
+    zone: &Node,
+    base: usize,
+    npoints: usize,
+    cell_dim: i64,
+) -> Result<ZoneElements, FormatError> {
+    let mut out = ZoneElements::default();
+    let mut nface_sections = Vec::new();
+    for section in zone.by_label("Elements_t")? {
+        let head = section.ints()?;
+        let etype = *head
+            .first()
+            .ok_or_else(|| bad(&section, "no element type"))?;
+        let range = section
+            .child("ElementRange")?
+            .ok_or_else(|| bad(&section, "no ElementRange"))?
+            .ints()?;
+        let (first, last) = match range.as_slice() {
+            [a, b, ..] if a <= b && *a >= 1 => (*a, *b),
+            _ => return Err(bad(&section, format!("ElementRange {range:?}"))),
+        };
+        let count = (last - first + 1) as usize;
+        let conn_node = section
+            .child("ElementConnectivity")?
+            .ok_or_else(|| bad(&section, "no ElementConnectivity"))?;
+        let conn = conn_node.ints()?;
+        let offsets = match section.child("ElementStartOffset")? {
+            Some(o) => Some(o.ints()?),
+            None => None,
+        };
+        let point = |v: i64| index(&conn_node, v, npoints, "node").map(|p| p + base);
+        match etype {
+            NFACE => nface_sections.push((first, count, conn, offsets, conn_node)),
+            NGON => {
+                let mut at = 0usize;
+                for e in 0..count {
+                    let (start, end) = match &offsets {
+                        Some(o) => (o[e] as usize, o[e + 1] as usize),
+                        None => {
+                            let n = *conn.get(at).ok_or_else(|| bad(&conn_node, "ends early"))?
+                                as usize;
+                            at += 1;
+                            (at, at + n)
+                        }
+                    };
+                    if end > conn.len() || start > end {
+                        return Err(bad(&conn_node, "ends early"));
+                    }
+                    let face: Vec<usize> = conn[start..end]
+                        .iter()
+                        .map(|&v| point(v))
+                        .collect::<Result<_, _>>()?;
+                    at = end;
+                    out.faces.insert(first + e as i64, face);
+                }
+            }
+            _ => {
+                let mut at = 0usize;
+                for e in 0..count {
+                    let (t, start) = if etype == MIXED {
+                        let s = match &offsets {
+                            Some(o) => *o
+                                .get(e)
+                                .ok_or_else(|| bad(&section, "ElementStartOffset too short"))?
+                                as usize,
+                            None => at,
+                        };
+                        let code = *conn.get(s).ok_or_else(|| bad(&conn_node, "ends early"))?;
+                        let t = cell_type(code).ok_or_else(|| {
+                            bad(
+                                &section,
+                                format!("element type {code} in MIXED is not read"),
+                            )
+                        })?;
+                        (t, s + 1)
+                    } else {
+                        let t = cell_type(etype).ok_or_else(|| {
+                            bad(&section, format!("element type {etype} is not read"))
+                        })?;
+                        (t, at)
+                    };
+                    let n = t.node_count().unwrap_or(0);
+                    if start + n > conn.len() {
+                        return Err(bad(&conn_node, "ends early"));
+                    }
+                    let mut nodes: Vec<usize> = conn[start..start + n]
+                        .iter()
+                        .map(|&v| point(v))
+                        .collect::<Result<_, _>>()?;
+                    at = start + n;
+                    to_vtk(t, &mut nodes);
+                    let number = first + e as i64;
+                    if t.dimension() as i64 == cell_dim {
+                        out.volume.push(number);
+                    }
+                    out.cells.insert(number, ShellCell::Fixed(t, nodes));
+                }
+            }
+        }
+    }
+    // NFACE_n: cells of NGON faces, a negative number a face turned inward.
+    for (first, count, conn, offsets, conn_node) in nface_sections {
+        let mut at = 0usize;
+        for e in 0..count {
+            let (start, end) = match &offsets {
+                Some(o) => (o[e] as usize, o[e + 1] as usize),
+                None => {
+                    let n = *conn.get(at).ok_or_else(|| bad(&conn_node, "ends early"))? as usize;
+                    at += 1;
+                    (at, at + n)
+                }
+            };
+            if end > conn.len() || start > end {
+                return Err(bad(&conn_node, "ends early"));
+            }
+            at = end;
+            let mut shell = Vec::with_capacity(end - start);
+            for &f in &conn[start..end] {
+                let face = out
+                    .faces
+                    .get(&f.abs())
+                    .ok_or_else(|| bad(&conn_node, format!("face {f} is no NGON element")))?;
+                shell.push(match f > 0 {
+                    true => face.clone(),
+                    false => face.iter().rev().copied().collect(),
+                });
+            }
+            let cell = cell_from_shell(shell, 3).ok_or_else(|| {
+                bad(
+                    &conn_node,
+                    format!("cell {} does not close", first + e as i64),
+                )
+            })?;
+            out.volume.push(first + e as i64);
+            out.cells.insert(first + e as i64, cell);
+        }
+    }
+    Ok(out)
+}
+
+/// Read a CGNS/HDF5 file: every base's every zone, points after the last zone's.
+pub fn read_cgns(path: &Path) -> Result<(Mesh, Vec<String>), FormatError> {
+    let file = hdf5::File::open(path).map_err(h5)?;
+    let root = Node::open(file.group("/").map_err(h5)?)?;
+    let mut notes = Vec::new();
+    let mut points: Vec<[f64; 3]> = Vec::new();
+    let mut blocks = Vec::new();
+    let mut cell_sets: BTreeMap<String, Vec<usize>> = BTreeMap::new();
+    let mut point_sets: BTreeMap<String, Vec<usize>> = BTreeMap::new();
+    let mut total = 0usize;
+    let mut structure = None;
+    let mut zones_seen = 0usize;
+    let bases = root.by_label("CGNSBase_t")?;
+    if bases.is_empty() {
+        return Err(FormatError::Unsupported(
+            "no CGNSBase_t node: not a CGNS file".into(),
+        ));
+    }
+    let zone_count: usize = bases
+        .iter()
+        .map(|b| b.by_label("Zone_t").map_or(0, |z| z.len()))
+        .sum();
+    for b in &bases {
+        let dims = b.ints()?;
+        let cell_dim = *dims.first().unwrap_or(&3);
+        for zone in b.by_label("Zone_t")? {
+            zones_seen += 1;
+            let kind = match zone.child("ZoneType")? {
+                Some(t) => t.string()?,
+                None => "Unstructured".to_string(),
+            };
+            let size = zone.ints()?;
+            let coords = zone
+                .by_label("GridCoordinates_t")?
+                .into_iter()
+                .find(|g| g.name == "GridCoordinates")
+                .ok_or_else(|| bad(&zone, "no GridCoordinates"))?;
+            let mut xyz: [Vec<f64>; 3] = [Vec::new(), Vec::new(), Vec::new()];
+            for (k, name) in ["CoordinateX", "CoordinateY", "CoordinateZ"]
+                .iter()
+                .enumerate()
+            {
+                if let Some(c) = coords.child(name)? {
+                    xyz[k] = c.reals()?;
+                }
+            }
+            let n = xyz[0].len();
+            if xyz[1].len() != n || (!xyz[2].is_empty() && xyz[2].len() != n) {
+                return Err(bad(&coords, "coordinate arrays of different lengths"));
+            }
+            let base = points.len();
+            for i in 0..n {
+                points.push([xyz[0][i], xyz[1][i], xyz[2].get(i).copied().unwrap_or(0.0)]);
+            }
+            let start = total;
+            if kind == "Structured" {
+                let d = (size.len() / 3).max(1);
+                let lattice: Vec<usize> = size[..d].iter().map(|&v| v.max(1) as usize).collect();
+                let [ni, nj, nk] = [
+                    lattice[0],
+                    *lattice.get(1).unwrap_or(&1),
+                    *lattice.get(2).unwrap_or(&1),
+                ];
+                if ni * nj * nk != n {
+                    return Err(bad(
+                        &zone,
+                        format!("a {ni} x {nj} x {nk} lattice of {n} points"),
+                    ));
+                }
+                let block = lattice_block(base, [ni, nj, nk])?;
+                total += block.len();
+                blocks.push(block);
+                if zone_count == 1 {
+                    structure = Some([ni, nj, nk]);
+                }
+            } else {
+                let elements = sections(&zone, base, n, cell_dim)?;
+                let mut groups = CellGroups::new();
+                let mut numbers = Vec::new();
+                for (number, cell) in elements.cells.iter() {
+                    groups.push(cell.clone(), *number as u64);
+                    numbers.push(*number);
+                }
+                let mut position: BTreeMap<i64, usize> = BTreeMap::new();
+                for block in groups.into_blocks()? {
+                    for (k, &id) in block.ids().unwrap_or(&[]).iter().enumerate() {
+                        position.insert(id as i64, total + k);
+                    }
+                    total += block.len();
+                    blocks.push(block);
+                }
+                // Boundary conditions: vertices as point sets, faces (elements, or
+                // NGON faces as new surface cells) as cell sets.
+                let mut face_cells = CellGroups::new();
+                let mut face_sets: Vec<(String, i64)> = Vec::new();
+                for zbc in zone.by_label("ZoneBC_t")? {
+                    for bc in zbc.by_label("BC_t")? {
+                        let location = match bc.child("GridLocation")? {
+                            Some(l) => l.string()?,
+                            None => "Vertex".to_string(),
+                        };
+                        let members: Vec<i64> = if let Some(r) = bc.child("PointRange")? {
+                            match r.ints()?.as_slice() {
+                                [a, b] if a <= b && b - a < 1 << 31 => (*a..=*b).collect(),
+                                other => return Err(bad(&r, format!("PointRange {other:?}"))),
+                            }
+                        } else if let Some(l) = bc.child("PointList")? {
+                            l.ints()?
+                        } else {
+                            continue;
+                        };
+                        let family = match bc.child("FamilyName")? {
+                            Some(f) => Some(f.string()?),
+                            None => None,
+                        };
+                        let names: Vec<String> =
+                            std::iter::once(bc.name.clone()).chain(family).collect();
+                        if location == "Vertex" {
+                            let list: Vec<usize> = members
+                                .iter()
+                                .map(|&v| index(&bc, v, n, "vertex").map(|p| p + base))
+                                .collect::<Result<_, _>>()?;
+                            for name in &names {
+                                point_sets.entry(name.clone()).or_default().extend(&list);
+                            }
+                            continue;
+                        }
+                        for &m in &members {
+                            if let Some(&c) = position.get(&m) {
+                                for name in &names {
+                                    cell_sets.entry(name.clone()).or_default().push(c);
+                                }
+                            } else if let Some(face) = elements.faces.get(&m) {
+                                face_cells.push(ShellCell::surface(face.clone()), m as u64);
+                                for name in &names {
+                                    face_sets.push((name.clone(), m));
+                                }
+                            } else {
+                                return Err(bad(&bc, format!("element {m} is in no section")));
+                            }
+                        }
+                    }
+                }
+                let mut face_position: BTreeMap<i64, usize> = BTreeMap::new();
+                for block in face_cells.into_blocks()? {
+                    for (k, &id) in block.ids().unwrap_or(&[]).iter().enumerate() {
+                        face_position.entry(id as i64).or_insert(total + k);
+                    }
+                    total += block.len();
+                    blocks.push(block);
+                }
+                for (name, m) in face_sets {
+                    if let Some(&c) = face_position.get(&m) {
+                        cell_sets.entry(name).or_default().push(c);
+                    }
+                }
+            }
+            if zone_count > 1 {
+                cell_sets
+                    .entry(zone.name.clone())
+                    .or_default()
+                    .extend(start..total);
+            }
+        }
+    }
+    if zones_seen > 1 && structure.is_none() && bases.iter().any(|_| false) {
+        notes.push("several zones: read as one unstructured mesh".into());
+    }
+    for set in cell_sets.values_mut().chain(point_sets.values_mut()) {
+        set.sort_unstable();
+        set.dedup();
+    }
+    let mesh = Mesh::try_new(MeshParts {
+        points,
+        cells: blocks,
+        cell_sets,
+        point_sets,
+        structure,
+        ..MeshParts::default()
+    })?;
+    Ok((mesh, notes))
+}
+
+/// The cells of a lattice of points (i fastest): hexahedra, or quads for a flat
+/// one, or lines.
+fn lattice_block(
+    base: usize,
+    [ni, nj, nk]: [usize; 3],
+) -> Result<meshmorph_core::CellBlock, FormatError> {
+    let id = |i: usize, j: usize, k: usize| base + i + ni * (j + nj * k);
+    let mut conn = Vec::new();
+    let t = if nk > 1 {
+        for k in 0..nk - 1 {
+            for j in 0..nj - 1 {
+                for i in 0..ni - 1 {
+                    conn.extend([
+                        id(i, j, k),
+                        id(i + 1, j, k),
+                        id(i + 1, j + 1, k),
+                        id(i, j + 1, k),
+                        id(i, j, k + 1),
+                        id(i + 1, j, k + 1),
+                        id(i + 1, j + 1, k + 1),
+                        id(i, j + 1, k + 1),
+                    ]);
+                }
+            }
+        }
+        CellType::Hexahedron
+    } else if nj > 1 {
+        for j in 0..nj - 1 {
+            for i in 0..ni - 1 {
+                conn.extend([
+                    id(i, j, 0),
+                    id(i + 1, j, 0),
+                    id(i + 1, j + 1, 0),
+                    id(i, j + 1, 0),
+                ]);
+            }
+        }
+        CellType::Quad
+    } else {
+        for i in 0..ni.saturating_sub(1) {
+            conn.extend([id(i, 0, 0), id(i + 1, 0, 0)]);
+        }
+        CellType::Line
+    };
+    Ok(meshmorph_core::CellBlock::new(t, conn)?)
+}
