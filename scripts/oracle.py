@@ -321,139 +321,87 @@ def gmsh_msh(out):
     return paths
 
 
-def gmsh_su2(out):
-    """SU2 files written by gmsh: tetrahedra, hexahedra and prisms in 3D, triangles
-    and quads in 2D, each with its physical surfaces (curves) as markers."""
+def gmsh_model(shape, size):
+    """One of the exchange formats' test models in an initialised gmsh: an OCC box
+    of tetrahedra or (transfinite, recombined) hexahedra with physical groups "body",
+    "ends" (x faces) and "sides"; an extruded disc of prisms ("disc", "skin"); a unit
+    square of triangles or quads ("plate", "bottom_top", "sides"). Meshed."""
+    import gmsh
+    gmsh.option.setNumber("Mesh.MeshSizeMax", size)
+    if shape in ("tet", "hex"):
+        gmsh.model.occ.addBox(0, 0, 0, 1, 0.5, 0.5)
+        gmsh.model.occ.synchronize()
+        if shape == "hex":
+            for _, t in gmsh.model.getEntities(1):
+                gmsh.model.mesh.setTransfiniteCurve(t, 4)
+            for _, t in gmsh.model.getEntities(2):
+                gmsh.model.mesh.setTransfiniteSurface(t)
+                gmsh.model.mesh.setRecombine(2, t)
+            gmsh.model.mesh.setTransfiniteVolume(1)
+        gmsh.model.addPhysicalGroup(3, [1], 1, "body")
+        gmsh.model.addPhysicalGroup(2, [1, 2], 2, "ends")
+        gmsh.model.addPhysicalGroup(2, [3, 4, 5, 6], 3, "sides")
+        gmsh.model.mesh.generate(3)
+    elif shape == "wedge":
+        d = gmsh.model.occ.addDisk(0, 0, 0, 1, 1)
+        gmsh.model.occ.extrude([(2, d)], 0, 0, 0.3, numElements=[2], recombine=True)
+        gmsh.model.occ.synchronize()
+        gmsh.model.addPhysicalGroup(3, [1], 1, "disc")
+        gmsh.model.addPhysicalGroup(2, [t for _, t in gmsh.model.getEntities(2)], 2, "skin")
+        gmsh.model.mesh.generate(3)
+    else:
+        gmsh.model.occ.addRectangle(0, 0, 0, 1, 1)
+        gmsh.model.occ.synchronize()
+        if shape == "quad":
+            gmsh.model.mesh.setRecombine(2, 1)
+        gmsh.model.addPhysicalGroup(2, [1], 1, "plate")
+        gmsh.model.addPhysicalGroup(1, [1, 3], 2, "bottom_top")
+        gmsh.model.addPhysicalGroup(1, [2, 4], 3, "sides")
+        gmsh.model.mesh.generate(2)
+
+
+def gmsh_files(out, ext, cases, options=()):
+    """Each of `cases` ((shape, order, mesh size)) meshed by gmsh_model and written
+    by gmsh as `out/SHAPEORDER.ext`, with gmsh's `options` set."""
     import gmsh
     os.makedirs(out, exist_ok=True)
     paths = []
-    for name in ["tet", "hex", "wedge", "tri", "quad"]:
+    for shape, order, size in cases:
         gmsh.initialize()
         gmsh.option.setNumber("General.Terminal", 0)
-        gmsh.option.setNumber("Mesh.SaveAll", 0)
-        if name in ("tet", "hex"):
-            gmsh.model.occ.addBox(0, 0, 0, 1, 0.5, 0.5)
-            gmsh.model.occ.synchronize()
-            if name == "hex":
-                for _, t in gmsh.model.getEntities(1):
-                    gmsh.model.mesh.setTransfiniteCurve(t, 4)
-                for _, t in gmsh.model.getEntities(2):
-                    gmsh.model.mesh.setTransfiniteSurface(t)
-                    gmsh.model.mesh.setRecombine(2, t)
-                gmsh.model.mesh.setTransfiniteVolume(1)
-            gmsh.model.addPhysicalGroup(3, [1], 1, "body")
-            gmsh.model.addPhysicalGroup(2, [1, 2], 2, "ends")
-            gmsh.model.addPhysicalGroup(2, [3, 4, 5, 6], 3, "sides")
-            gmsh.option.setNumber("Mesh.MeshSizeMax", 0.25)
-            gmsh.model.mesh.generate(3)
-        elif name == "wedge":
-            d = gmsh.model.occ.addDisk(0, 0, 0, 1, 1)
-            ext = gmsh.model.occ.extrude([(2, d)], 0, 0, 0.3, numElements=[2], recombine=True)
-            gmsh.model.occ.synchronize()
-            gmsh.option.setNumber("Mesh.MeshSizeMax", 0.4)
-            gmsh.model.addPhysicalGroup(3, [1], 1, "disc")
-            surfaces = [t for _, t in gmsh.model.getEntities(2)]
-            gmsh.model.addPhysicalGroup(2, surfaces, 2, "skin")
-            gmsh.model.mesh.generate(3)
-        else:
-            gmsh.model.occ.addRectangle(0, 0, 0, 1, 1)
-            gmsh.model.occ.synchronize()
-            if name == "quad":
-                gmsh.model.mesh.setRecombine(2, 1)
-            gmsh.model.addPhysicalGroup(2, [1], 1, "plate")
-            gmsh.model.addPhysicalGroup(1, [1, 3], 2, "bottom_top")
-            gmsh.model.addPhysicalGroup(1, [2, 4], 3, "sides")
-            gmsh.option.setNumber("Mesh.MeshSizeMax", 0.2)
-            gmsh.model.mesh.generate(2)
-        p = os.path.join(out, f"{name}.su2")
+        for name, value in options:
+            gmsh.option.setNumber(name, value)
+        gmsh_model(shape, size)
+        if order > 1:
+            gmsh.model.mesh.setOrder(order)
+        p = os.path.join(out, f"{shape}{order if order > 1 or ext == 'inp' else ''}.{ext}")
         gmsh.write(p)
         paths.append(p)
         gmsh.finalize()
     return paths
+
+
+def gmsh_su2(out):
+    """SU2 files written by gmsh: tetrahedra, hexahedra and prisms in 3D, triangles
+    and quads in 2D, each with its physical surfaces (curves) as markers."""
+    return gmsh_files(out, "su2", [("tet", 1, 0.25), ("hex", 1, 0.25), ("wedge", 1, 0.4),
+                                   ("tri", 1, 0.2), ("quad", 1, 0.2)],
+                      [("Mesh.SaveAll", 0)])
 
 
 def gmsh_inp(out):
     """Abaqus decks written by gmsh: first- and second-order tetrahedra and
     hexahedra, prisms, and a 2D plate of triangles, each with physical groups as
     element and node sets."""
-    import gmsh
-    os.makedirs(out, exist_ok=True)
-    paths = []
-    for name, order in [("tet", 1), ("tet", 2), ("hex", 1), ("hex", 2), ("wedge", 1), ("tri", 1)]:
-        gmsh.initialize()
-        gmsh.option.setNumber("General.Terminal", 0)
-        gmsh.option.setNumber("Mesh.SecondOrderIncomplete", 1)
-        gmsh.option.setNumber("Mesh.SaveGroupsOfNodes", 1)
-        if name in ("tet", "hex"):
-            gmsh.model.occ.addBox(0, 0, 0, 1, 0.5, 0.5)
-            gmsh.model.occ.synchronize()
-            if name == "hex":
-                for _, t in gmsh.model.getEntities(1):
-                    gmsh.model.mesh.setTransfiniteCurve(t, 3)
-                for _, t in gmsh.model.getEntities(2):
-                    gmsh.model.mesh.setTransfiniteSurface(t)
-                    gmsh.model.mesh.setRecombine(2, t)
-                gmsh.model.mesh.setTransfiniteVolume(1)
-            gmsh.model.addPhysicalGroup(3, [1], 1, "body")
-            gmsh.model.addPhysicalGroup(2, [1, 2], 2, "ends")
-            gmsh.option.setNumber("Mesh.MeshSizeMax", 0.3)
-            gmsh.model.mesh.generate(3)
-        elif name == "wedge":
-            d = gmsh.model.occ.addDisk(0, 0, 0, 1, 1)
-            gmsh.model.occ.extrude([(2, d)], 0, 0, 0.3, numElements=[2], recombine=True)
-            gmsh.model.occ.synchronize()
-            gmsh.option.setNumber("Mesh.MeshSizeMax", 0.4)
-            gmsh.model.addPhysicalGroup(3, [1], 1, "disc")
-            gmsh.model.mesh.generate(3)
-        else:
-            gmsh.model.occ.addRectangle(0, 0, 0, 1, 1)
-            gmsh.model.occ.synchronize()
-            gmsh.model.addPhysicalGroup(2, [1], 1, "plate")
-            gmsh.model.addPhysicalGroup(1, [1, 3], 2, "edges")
-            gmsh.option.setNumber("Mesh.MeshSizeMax", 0.2)
-            gmsh.model.mesh.generate(2)
-        gmsh.model.mesh.setOrder(order)
-        p = os.path.join(out, f"{name}{order}.inp")
-        gmsh.write(p)
-        paths.append(p)
-        gmsh.finalize()
-    return paths
+    return gmsh_files(out, "inp", [("tet", 1, 0.3), ("tet", 2, 0.3), ("hex", 1, 0.3), ("hex", 2, 0.3),
+                                   ("wedge", 1, 0.4), ("tri", 1, 0.2)],
+                      [("Mesh.SecondOrderIncomplete", 1), ("Mesh.SaveGroupsOfNodes", 1)])
 
 
 def gmsh_cgns(out):
     """CGNS files written by gmsh: tetrahedra, hexahedra and prisms, each with
     physical surfaces."""
-    import gmsh
-    os.makedirs(out, exist_ok=True)
-    paths = []
-    for name in ["tet", "hex", "wedge"]:
-        gmsh.initialize()
-        gmsh.option.setNumber("General.Terminal", 0)
-        if name == "wedge":
-            d = gmsh.model.occ.addDisk(0, 0, 0, 1, 1)
-            gmsh.model.occ.extrude([(2, d)], 0, 0, 0.3, numElements=[2], recombine=True)
-            gmsh.model.occ.synchronize()
-            gmsh.option.setNumber("Mesh.MeshSizeMax", 0.4)
-            gmsh.model.addPhysicalGroup(3, [1], 1, "disc")
-        else:
-            gmsh.model.occ.addBox(0, 0, 0, 1, 0.5, 0.5)
-            gmsh.model.occ.synchronize()
-            if name == "hex":
-                for _, t in gmsh.model.getEntities(1):
-                    gmsh.model.mesh.setTransfiniteCurve(t, 4)
-                for _, t in gmsh.model.getEntities(2):
-                    gmsh.model.mesh.setTransfiniteSurface(t)
-                    gmsh.model.mesh.setRecombine(2, t)
-                gmsh.model.mesh.setTransfiniteVolume(1)
-            gmsh.model.addPhysicalGroup(3, [1], 1, "body")
-            gmsh.model.addPhysicalGroup(2, [1, 2], 2, "ends")
-            gmsh.option.setNumber("Mesh.MeshSizeMax", 0.3)
-        gmsh.model.mesh.generate(3)
-        p = os.path.join(out, f"{name}.cgns")
-        gmsh.write(p)
-        paths.append(p)
-        gmsh.finalize()
-    return paths
+    return gmsh_files(out, "cgns", [("tet", 1, 0.3), ("hex", 1, 0.3), ("wedge", 1, 0.4)])
 
 
 def read_cgns_vtk(path):

@@ -541,7 +541,10 @@ pub fn model_to_mesh(
                 instance: *instance,
             });
         }
-        let mut groups = CellGroups::new();
+        // Blocks in the deck's order: a new one where the element type changes
+        // (each *ELEMENT keyword holds one type), as meshio reads them.
+        let mut runs: Vec<CellGroups> = Vec::new();
+        let mut last_type = None;
         for (id, t, nodes, at) in &part.elements {
             let mut cell = Vec::with_capacity(nodes.len());
             for n in nodes {
@@ -557,10 +560,20 @@ pub fn model_to_mesh(
                     )
                 })?);
             }
-            groups.push(ShellCell::Fixed(*t, cell), *id);
+            if last_type != Some(*t) {
+                runs.push(CellGroups::new());
+                last_type = Some(*t);
+            }
+            if let Some(run) = runs.last_mut() {
+                run.push(ShellCell::Fixed(*t, cell), *id);
+            }
         }
         let mut by_id: FxHashMap<u64, usize> = FxHashMap::default();
-        for block in groups.into_blocks()? {
+        let mut blocks_here = Vec::new();
+        for run in runs {
+            blocks_here.extend(run.into_blocks()?);
+        }
+        for block in blocks_here {
             for (k, &id) in block.ids().unwrap_or(&[]).iter().enumerate() {
                 by_id.insert(id, total + k);
                 cell_ids.push(id);
