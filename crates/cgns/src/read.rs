@@ -165,7 +165,7 @@ fn sections(
                     false => face.iter().rev().copied().collect(),
                 });
             }
-            let cell = cell_from_shell(shell, 3).ok_or_else(|| {
+            let cell = cell_from_shell(&shell, 3).ok_or_else(|| {
                 bad(
                     &conn_node,
                     format!("cell {} does not close", first + e as i64),

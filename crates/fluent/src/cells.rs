@@ -125,7 +125,7 @@ pub(crate) fn rebuild(mesh: &FluentMesh, cell: u32, faces: &[u32]) -> Option<She
         outward(mesh, f, cell, &mut buf);
         shell.push(buf.clone());
     }
-    cell_from_shell(shell, mesh.dimension)
+    cell_from_shell(&shell, mesh.dimension)
 }
 
 /// Convert to a [`Mesh`]: cells rebuilt from faces, grouped by zone and then by

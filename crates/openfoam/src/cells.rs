@@ -66,22 +66,24 @@ pub fn polymesh_to_mesh(poly: &PolyMesh) -> Result<(Mesh, Vec<String>), FormatEr
         )));
     }
     let mut groups = CellGroups::new();
+    // One shell buffer for every cell: its faces keep their capacity.
+    let mut shell: Vec<Vec<usize>> = Vec::new();
     for c in 0..ncells {
-        let shell: Vec<Vec<usize>> = cell_faces[offsets[c]..offsets[c + 1]]
-            .iter()
-            .map(|&tagged| {
-                let face = poly
-                    .face((tagged & !(1 << 31)) as usize)
-                    .iter()
-                    .map(|&p| p as usize);
-                match tagged >> 31 {
-                    0 => face.collect(),
-                    _ => face.rev().collect(),
-                }
-            })
-            .collect();
+        let faces = &cell_faces[offsets[c]..offsets[c + 1]];
+        shell.resize_with(faces.len(), Vec::new);
+        for (slot, &tagged) in shell.iter_mut().zip(faces) {
+            let face = poly
+                .face((tagged & !(1 << 31)) as usize)
+                .iter()
+                .map(|&p| p as usize);
+            slot.clear();
+            match tagged >> 31 {
+                0 => slot.extend(face),
+                _ => slot.extend(face.rev()),
+            }
+        }
         let count = shell.len();
-        let cell = cell_from_shell(shell, 3).ok_or_else(|| {
+        let cell = cell_from_shell(&shell, 3).ok_or_else(|| {
             let (file, line) = &poly.owner_at;
             FormatError::at_line(
                 *line,

@@ -150,14 +150,17 @@ impl<'a> Lexer<'a> {
             .ok_or_else(|| self.error(format!("the file ends where {wanted} should be")))
     }
 
+    /// The punctuation `c` next (its description formatted only on an error: this
+    /// runs twice per face and per point).
     pub fn expect_punct(&mut self, c: u8) -> Result<(), FormatError> {
         let at = self.pos;
-        match self.expect_token(&format!("'{}'", c as char))? {
-            Token::Punct(p) if p == c => Ok(()),
-            t => Err(self.error_at(
+        match self.next_token()? {
+            Some(Token::Punct(p)) if p == c => Ok(()),
+            Some(t) => Err(self.error_at(
                 at,
                 format!("expected '{}', found {}", c as char, t.describe()),
             )),
+            None => Err(self.error(format!("the file ends where '{}' should be", c as char))),
         }
     }
 

@@ -48,10 +48,11 @@ impl ShellCell {
 
 /// The cell whose outward faces are `shell` (point indices; in 2D, `dimension` 2,
 /// its outward edges), or `None` when they close no cell (fewer than four faces in
-/// 3D, edges that do not chain into one loop in 2D).
-pub fn cell_from_shell(shell: Vec<Vec<usize>>, dimension: u8) -> Option<ShellCell> {
+/// 3D, edges that do not chain into one loop in 2D). The shell is borrowed, so a
+/// reader can reuse one buffer for every cell; only a polyhedron copies it.
+pub fn cell_from_shell(shell: &[Vec<usize>], dimension: u8) -> Option<ShellCell> {
     if dimension == 2 {
-        return chain(&shell).map(|loop_| match loop_.len() {
+        return chain(shell).map(|loop_| match loop_.len() {
             3 => ShellCell::Fixed(CellType::Triangle, loop_),
             4 => ShellCell::Fixed(CellType::Quad, loop_),
             _ => ShellCell::Polygon(loop_),
@@ -62,27 +63,27 @@ pub fn cell_from_shell(shell: Vec<Vec<usize>>, dimension: u8) -> Option<ShellCel
     let fixed = match (shell.len(), tris.len(), quads.len()) {
         (4, 4, 0) => {
             let b = tris[0];
-            apex(&shell, b).map(|a| ShellCell::Fixed(CellType::Tetra, vec![b[0], b[2], b[1], a]))
+            apex(shell, b).map(|a| ShellCell::Fixed(CellType::Tetra, vec![b[0], b[2], b[1], a]))
         }
         (5, 4, 1) => {
             let b = quads[0];
-            apex(&shell, b)
+            apex(shell, b)
                 .map(|a| ShellCell::Fixed(CellType::Pyramid, vec![b[0], b[3], b[2], b[1], a]))
         }
         (5, 2, 3) => {
             let b = tris[0];
-            prism(&shell, &[b[0], b[2], b[1]]).map(|n| ShellCell::Fixed(CellType::Wedge, n))
+            prism(shell, &[b[0], b[2], b[1]]).map(|n| ShellCell::Fixed(CellType::Wedge, n))
         }
         (6, 0, 6) => {
             let b = quads[0];
-            prism(&shell, &[b[0], b[3], b[2], b[1]])
+            prism(shell, &[b[0], b[3], b[2], b[1]])
                 .map(|n| ShellCell::Fixed(CellType::Hexahedron, n))
         }
         _ => None,
     };
     match fixed {
         Some(c) => Some(c),
-        None if shell.len() >= 4 && closed(&shell) => Some(ShellCell::Polyhedron(shell)),
+        None if shell.len() >= 4 && closed(shell) => Some(ShellCell::Polyhedron(shell.to_vec())),
         None => None,
     }
 }
@@ -136,38 +137,42 @@ fn apex(shell: &[Vec<usize>], base: &[usize]) -> Option<usize> {
     apex
 }
 
-/// Bottom nodes then, for each, its partner along the edge leaving the bottom.
+/// Bottom nodes then, for each, its partner along the edge leaving the bottom: one
+/// pass over the shell's edges, no allocation but the result's.
 fn prism(shell: &[Vec<usize>], bottom: &[usize]) -> Option<Vec<usize>> {
-    let mut out = bottom.to_vec();
-    for &b in bottom {
-        let mut partner = None;
-        for face in shell {
-            let n = face.len();
-            for i in 0..n {
-                let (p, q) = (face[i], face[(i + 1) % n]);
-                let other = if p == b {
-                    q
-                } else if q == b {
-                    p
-                } else {
-                    continue;
-                };
-                if bottom.contains(&other) {
-                    continue;
-                }
-                match partner {
-                    None => partner = Some(other),
-                    Some(x) if x == other => {}
-                    Some(_) => return None,
-                }
+    let n = bottom.len();
+    let mut partner = [usize::MAX; 4];
+    let slot = |p: usize| bottom.iter().position(|&b| b == p);
+    for face in shell {
+        let k = face.len();
+        for i in 0..k {
+            let (p, q) = (face[i], face[(i + 1) % k]);
+            let (b, other) = match (slot(p), slot(q)) {
+                (Some(b), None) => (b, q),
+                (None, Some(b)) => (b, p),
+                _ => continue,
+            };
+            match partner[b] {
+                usize::MAX => partner[b] = other,
+                x if x == other => {}
+                _ => return None,
             }
         }
-        out.push(partner?);
     }
-    let mut sorted = out.clone();
-    sorted.sort_unstable();
-    sorted.dedup();
-    (sorted.len() == out.len()).then_some(out)
+    let partners = &partner[..n];
+    if partners.contains(&usize::MAX) {
+        return None;
+    }
+    // Each bottom node its own partner, none on the bottom (checked above).
+    for i in 0..n {
+        if partners[i + 1..].contains(&partners[i]) {
+            return None;
+        }
+    }
+    let mut out = Vec::with_capacity(2 * n);
+    out.extend_from_slice(bottom);
+    out.extend_from_slice(partners);
+    Some(out)
 }
 
 /// Cells gathered into one block per type, the types in the order first met (the
