@@ -4,6 +4,7 @@ use std::collections::BTreeMap;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
+use meshmorph_core::text::round_trip_real as real;
 use meshmorph_core::{FormatError, Mesh, RewrittenFile};
 
 use crate::deck::Deck;
@@ -14,16 +15,6 @@ fn io(e: std::io::Error) -> FormatError {
     FormatError::Io {
         path: None,
         source: e,
-    }
-}
-
-/// A coordinate as text that reads back to the same `f64`.
-pub fn real(v: f64) -> String {
-    let a = v.abs();
-    if a == 0.0 || (1e-4..1e15).contains(&a) {
-        format!("{v}")
-    } else {
-        format!("{v:e}")
     }
 }
 

@@ -10,7 +10,7 @@
 //!   coordinates in single or double precision; `ZoneBC` boundary conditions by
 //!   `PointRange` or `PointList` as cell sets (faces) or point sets (vertices),
 //!   under their names and their families'; several zones as cell sets by name.
-//! - Written ([`write`]): one base, one unstructured zone, a section per cell
+//! - Written (`write`): one base, one unstructured zone, a section per cell
 //!   block, a `FamilySpecified` boundary condition and family per cell set of
 //!   boundary cells (element numbers at face centres), which `cgnscheck` reads
 //!   clean.
@@ -28,7 +28,7 @@
 pub mod elements;
 pub mod read;
 pub mod tree;
-pub mod write;
+mod write;
 
 use std::path::Path;
 
@@ -37,7 +37,6 @@ use meshmorph_core::{
 };
 
 pub use read::read_cgns;
-pub use write::write_cgns;
 
 /// The registry entry for CGNS files.
 pub struct CgnsFormat;
@@ -129,7 +128,7 @@ impl MeshFormat for CgnsFormat {
             source: e,
         })?;
         let path = dir.path().join("mesh.cgns");
-        let notes = write_cgns(mesh, &path)?;
+        let notes = write::write_scratch(mesh, &path)?;
         let bytes = std::fs::read(&path).map_err(|e| FormatError::Io {
             path: None,
             source: e,

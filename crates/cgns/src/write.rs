@@ -9,8 +9,11 @@ use meshmorph_core::{FormatError, Mesh};
 use crate::elements::{code, to_cgns};
 use crate::tree::{create, h5, Data};
 
-/// What the writer left out, for the caller to say.
-pub fn write_cgns(mesh: &Mesh, path: &Path) -> Result<Vec<String>, FormatError> {
+/// Write `mesh` to `path`, a scratch file in a private temporary folder: HDF5
+/// writes only to a file it can seek in, so [`crate::CgnsFormat`] writes here and
+/// then copies the bytes into the run's output (the one write path). What the
+/// writer left out is returned, for the caller to say.
+pub(crate) fn write_scratch(mesh: &Mesh, path: &Path) -> Result<Vec<String>, FormatError> {
     let mut notes = Vec::new();
     let dim = mesh.dimension().max(1) as i32;
     let npoints = mesh.points().len();

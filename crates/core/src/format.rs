@@ -70,6 +70,20 @@ pub struct Rewritten {
     pub notes: Vec<String>,
 }
 
+impl Rewritten {
+    /// A source that is one file, written again as `output`.
+    pub fn single(output: &Path, bytes: Vec<u8>, notes: Vec<String>) -> Rewritten {
+        Rewritten {
+            files: vec![RewrittenFile {
+                source: Default::default(),
+                output: output.to_path_buf(),
+                bytes,
+            }],
+            notes,
+        }
+    }
+}
+
 /// A file read whole into its format's own model, so that it can be written again
 /// with only its points moved (an in-place morph) and asked what it states besides
 /// the mesh (see [`crate::stated`]), all from one parse. Made by

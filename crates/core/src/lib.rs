@@ -24,6 +24,7 @@ pub mod markup;
 mod mesh;
 pub mod stated;
 pub mod surface;
+pub mod text;
 pub mod vec3;
 
 pub use cell::{unique_in_order, CellBlock, CellType, PolyhedronFaces};

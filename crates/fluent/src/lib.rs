@@ -38,8 +38,8 @@ mod write;
 use std::path::Path;
 
 use meshmorph_core::{
-    FormatError, FormatInfo, Input, Mesh, MeshFormat, ReadNotes, ReadOptions, Rewritten,
-    RewrittenFile, Source, WriteOptions,
+    FormatError, FormatInfo, Input, Mesh, MeshFormat, ReadNotes, ReadOptions, Rewritten, Source,
+    WriteOptions,
 };
 
 pub use cells::{fluent_to_mesh, ZONE, ZONE_TYPE};
@@ -98,14 +98,7 @@ impl Source for CaseSource {
                 "format={f} not applied: the case is rewritten in its own encoding"
             ));
         }
-        Ok(Rewritten {
-            files: vec![RewrittenFile {
-                source: Default::default(),
-                output: output.to_path_buf(),
-                bytes,
-            }],
-            notes,
-        })
+        Ok(Rewritten::single(output, bytes, notes))
     }
 }
 

@@ -19,6 +19,7 @@ use std::io::Write;
 use rustc_hash::FxHashMap;
 
 use meshmorph_core::faces::{face_key, face_table, FaceKey};
+use meshmorph_core::text::round_trip_real as real;
 use meshmorph_core::{CellType, FormatError, Mesh};
 
 use crate::cells::{ZONE, ZONE_TYPE};
@@ -602,16 +603,6 @@ fn trim_zeros(s: &str) -> &str {
         s.trim_end_matches('0').trim_end_matches('.')
     } else {
         s
-    }
-}
-
-/// Shortest text that reads back to the same value.
-fn real(v: f64) -> String {
-    let a = v.abs();
-    if v == 0.0 || (1e-4..1e15).contains(&a) {
-        format!("{v}")
-    } else {
-        format!("{v:e}")
     }
 }
 

@@ -17,6 +17,7 @@ use std::collections::BTreeMap;
 use std::io::Write;
 
 use meshmorph_core::faces::{face_key, face_table, FaceKey};
+use meshmorph_core::text::round_trip_real as real;
 use meshmorph_core::{FormatError, Mesh};
 
 use crate::model::patch_type_name;
@@ -51,16 +52,6 @@ pub fn header(binary: bool, class: &str, object: &str, note: Option<&str>) -> St
         "    location    \"constant/polyMesh\";\n    object      {object};\n}}\n{RULE}\n"
     ));
     h
-}
-
-/// A coordinate as text that reads back to the same `f64`.
-pub fn real(v: f64) -> String {
-    let a = v.abs();
-    if a == 0.0 || (1e-4..1e15).contains(&a) {
-        format!("{v}")
-    } else {
-        format!("{v:e}")
-    }
 }
 
 /// The body of a `points` file: the count and the list, ASCII or binary with

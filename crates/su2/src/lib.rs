@@ -33,8 +33,8 @@ mod write;
 use std::path::Path;
 
 use meshmorph_core::{
-    FormatError, FormatInfo, Input, Mesh, MeshFormat, ReadNotes, ReadOptions, Rewritten,
-    RewrittenFile, Source, WriteOptions,
+    FormatError, FormatInfo, Input, Mesh, MeshFormat, ReadNotes, ReadOptions, Rewritten, Source,
+    WriteOptions,
 };
 
 pub use read::{read_su2, Su2Mesh};
@@ -85,14 +85,7 @@ impl Source for Su2Source {
     ) -> Result<Rewritten, FormatError> {
         options.check_known(&INFO)?;
         let bytes = rewrite_points(&self.data, mesh.points())?;
-        Ok(Rewritten {
-            files: vec![RewrittenFile {
-                source: Default::default(),
-                output: output.to_path_buf(),
-                bytes,
-            }],
-            notes: Vec::new(),
-        })
+        Ok(Rewritten::single(output, bytes, Vec::new()))
     }
 }
 

@@ -3,6 +3,7 @@
 use std::collections::BTreeMap;
 use std::io::Write;
 
+use meshmorph_core::text::round_trip_real as real;
 use meshmorph_core::{CellType, FormatError, Mesh};
 
 use crate::code_of;
@@ -11,16 +12,6 @@ fn io(e: std::io::Error) -> FormatError {
     FormatError::Io {
         path: None,
         source: e,
-    }
-}
-
-/// A coordinate as text that reads back to the same `f64`.
-fn real(v: f64) -> String {
-    let a = v.abs();
-    if a == 0.0 || (1e-4..1e15).contains(&a) {
-        format!("{v}")
-    } else {
-        format!("{v:e}")
     }
 }
 
