@@ -28,6 +28,7 @@
 //! meshio's `su2` reader and writer.
 
 mod read;
+mod stream;
 mod write;
 
 use std::path::Path;
@@ -65,9 +66,37 @@ pub fn code_of(t: meshmorph_core::CellType) -> Option<u8> {
     ELEMENT_TYPES.iter().find(|(x, _)| *x == t).map(|(_, c)| *c)
 }
 
-/// Read an SU2 file straight into a [`Mesh`].
+/// Read an SU2 file straight into a [`Mesh`]: the fast read, and on any doubt the
+/// located one (whose errors name the line and block).
 pub fn read_mesh(data: &[u8]) -> Result<Mesh, FormatError> {
+    match stream::read_bytes(data) {
+        Some(mesh) => Ok(mesh),
+        None => read_mesh_located(data),
+    }
+}
+
+/// [`read_mesh`] through [`read_su2`] and [`Su2Mesh::to_mesh`] alone: the reference
+/// the fast read is held to.
+pub fn read_mesh_located(data: &[u8]) -> Result<Mesh, FormatError> {
     read_su2(data)?.to_mesh()
+}
+
+/// Read an SU2 file from disk, streamed (the file is not held whole); a file the
+/// fast read doubts is read again whole with the located reader.
+pub fn read_mesh_file(path: &Path) -> Result<Mesh, FormatError> {
+    let io = |e: std::io::Error| FormatError::Io {
+        path: Some(path.to_path_buf()),
+        source: e,
+    };
+    let file = meshmorph_core::files::open_input(path).map_err(io)?;
+    let size = file.metadata().map_err(io)?.len();
+    match stream::read_stream(file, size).map_err(io)? {
+        Some(mesh) => Ok(mesh),
+        None => {
+            let data = meshmorph_core::files::read_format_input(path)?;
+            read_mesh_located(&data).map_err(|e| e.in_file(path))
+        }
+    }
 }
 
 /// An SU2 file kept as its bytes, for an in-place morph.
@@ -122,6 +151,10 @@ impl MeshFormat for Su2Format {
 
     fn read(&self, input: Input<'_>) -> Result<Mesh, FormatError> {
         read_mesh(input.data)
+    }
+
+    fn read_path(&self, path: &Path) -> Result<Mesh, FormatError> {
+        read_mesh_file(path)
     }
 
     fn open_source(
