@@ -40,21 +40,13 @@ pub use deck::{parse_deck, Deck};
 pub use read::{model_to_mesh, read_model, Model};
 pub use write::write_deck;
 
-/// A deck read: its keywords, model, mesh and what the read said.
-pub fn read_deck(
-    path: Option<&Path>,
-    data: Vec<u8>,
-) -> Result<(Deck, Model, Mesh, Vec<read::PointOrigin>, ReadNotes), FormatError> {
-    let deck = parse_deck(path, data)?;
-    let model = read_model(&deck)?;
-    let (mesh, origins, notes) = model_to_mesh(&deck, &model)?;
-    let read = ReadNotes {
-        files: deck
-            .files
-            .iter()
-            .skip(1)
-            .filter_map(|f| f.path.clone())
-            .collect(),
+use deck::{Both, Files};
+use read::ModelReader;
+
+/// What a read says besides the mesh: the files it read, the keywords it kept.
+fn notes_of(files: &Files, model: &Model, notes: Vec<String>) -> ReadNotes {
+    ReadNotes {
+        files: files.0.iter().skip(1).flatten().cloned().collect(),
         left_out: model
             .kept
             .iter()
@@ -67,14 +59,53 @@ pub fn read_deck(
             .collect(),
         notes,
         ..ReadNotes::default()
-    };
+    }
+}
+
+/// A deck read whole, for a rewrite in place: its keywords and text, model (every
+/// node's line kept), mesh, each point's origin and what the read said.
+pub fn read_deck(
+    path: Option<&Path>,
+    data: Vec<u8>,
+) -> Result<(Deck, Model, Mesh, Vec<read::PointOrigin>, ReadNotes), FormatError> {
+    let mut deck = Deck::default();
+    let mut reader = ModelReader::new(true);
+    let files = deck::scan_bytes(path, data, &mut Both(&mut deck, &mut reader))?;
+    let mut model = reader.into_model(&files)?;
+    let (mesh, origins, notes) = model_to_mesh(&files, &mut model)?;
+    let read = notes_of(&files, &model, notes);
     Ok((deck, model, mesh, origins, read))
 }
 
 /// Read a deck straight into a [`Mesh`] (includes resolved against the working
 /// folder).
 pub fn read_mesh(data: &[u8]) -> Result<Mesh, FormatError> {
-    Ok(read_deck(None, data.to_vec())?.2)
+    let mut reader = ModelReader::new(false);
+    let read = deck::scan_bytes(None, data.to_vec(), &mut reader)
+        .and_then(|files| mesh_of(&files, reader));
+    match read {
+        Ok((mesh, _)) => Ok(mesh),
+        // Again keeping lines, for an error that names its line.
+        Err(_) => Ok(read_deck(None, data.to_vec())?.2),
+    }
+}
+
+/// A deck file streamed into a mesh: no text kept, nor any line (so that the read
+/// holds about the mesh alone); on an error it is read again keeping lines, so
+/// that the error names its line.
+pub fn read_mesh_file(path: &Path) -> Result<(Mesh, ReadNotes), FormatError> {
+    let streamed = |keep_lines: bool| {
+        let mut reader = ModelReader::new(keep_lines);
+        let files = deck::scan_file(path, &mut reader)?;
+        mesh_of(&files, reader)
+    };
+    streamed(false).or_else(|_| streamed(true))
+}
+
+fn mesh_of(files: &Files, reader: ModelReader) -> Result<(Mesh, ReadNotes), FormatError> {
+    let mut model = reader.into_model(files)?;
+    let (mesh, _, notes) = model_to_mesh(files, &mut model)?;
+    Ok((mesh, notes_of(files, &model, notes)))
 }
 
 /// A deck opened for an in-place morph.
@@ -209,7 +240,14 @@ impl MeshFormat for AbaqusFormat {
     }
 
     fn read(&self, input: Input<'_>) -> Result<Mesh, FormatError> {
-        Ok(read_deck(input.path, input.data.to_vec())?.2)
+        match input.path {
+            Some(path) => Ok(read_deck(Some(path), input.data.to_vec())?.2),
+            None => read_mesh(input.data),
+        }
+    }
+
+    fn read_path(&self, path: &Path) -> Result<Mesh, FormatError> {
+        Ok(read_mesh_file(path)?.0)
     }
 
     fn read_path_noted(
@@ -218,9 +256,7 @@ impl MeshFormat for AbaqusFormat {
         options: &ReadOptions,
     ) -> Result<(Mesh, ReadNotes), FormatError> {
         options.check_known_read(&INFO)?;
-        let data = meshmorph_core::files::read_format_input(path)?;
-        let (_, _, mesh, _, notes) = read_deck(Some(path), data)?;
-        Ok((mesh, notes))
+        read_mesh_file(path)
     }
 
     fn open_source(

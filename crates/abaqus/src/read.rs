@@ -10,29 +10,51 @@
 
 use std::collections::BTreeMap;
 
-use meshmorph_core::faces::{CellGroups, ShellCell};
-use meshmorph_core::{FormatError, Mesh, MeshParts};
+use std::path::Path;
+
+use meshmorph_core::{CellBlock, FormatError, Mesh, MeshParts};
 use rustc_hash::FxHashMap;
 
-use crate::deck::{Deck, Keyword, LineAt};
+use crate::deck::{Deck, DeckSink, Files, Keyword, LineAt};
 use crate::elements::cell_type;
 
-/// One node as the deck defines it.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Node {
-    pub id: u64,
+/// A part's nodes as the deck defines them, in its order.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Nodes {
+    pub ids: Vec<u64>,
     /// In its part's (or the model's) frame.
-    pub position: [f64; 3],
-    pub at: LineAt,
+    pub positions: Vec<[f64; 3]>,
+    /// Each node's line, when the read keeps lines (for a rewrite in place).
+    pub lines: Vec<LineAt>,
+}
+
+impl Nodes {
+    pub fn len(&self) -> usize {
+        self.ids.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.ids.is_empty()
+    }
+}
+
+/// A part's elements in the deck's order: runs of one type, their node labels flat.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Elements {
+    pub ids: Vec<u64>,
+    /// `(type, count)` for each run of elements of one type.
+    pub runs: Vec<(meshmorph_core::CellType, usize)>,
+    pub labels: Vec<u64>,
+    /// Each element's first line, when the read keeps lines.
+    pub lines: Vec<LineAt>,
 }
 
 /// A part's (or a flat deck's) own definitions.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Part {
     pub name: String,
-    pub nodes: Vec<Node>,
-    /// `(id, cell type, node ids, where its first line is)`.
-    pub elements: Vec<(u64, meshmorph_core::CellType, Vec<u64>, LineAt)>,
+    pub nodes: Nodes,
+    pub elements: Elements,
     pub node_sets: BTreeMap<String, Vec<u64>>,
     pub element_sets: BTreeMap<String, Vec<u64>>,
     /// Elements of types meshmorph does not model, by type.
@@ -128,78 +150,137 @@ fn fields(line: &str) -> impl Iterator<Item = &str> {
     line.split(',').map(str::trim).filter(|f| !f.is_empty())
 }
 
-fn number(deck: &Deck, at: LineAt, keyword: &str, field: &str) -> Result<f64, FormatError> {
+fn number(files: &Files, at: LineAt, keyword: &str, field: &str) -> Result<f64, FormatError> {
     lexical_core::parse::<f64>(field.as_bytes())
         .ok()
         .filter(|v| v.is_finite())
-        .ok_or_else(|| deck.error(at, keyword, format!("expected a number, found {field:?}")))
+        .ok_or_else(|| files.error(at, keyword, format!("expected a number, found {field:?}")))
 }
 
-fn label(deck: &Deck, at: LineAt, keyword: &str, field: &str) -> Result<u64, FormatError> {
+fn label(files: &Files, at: LineAt, keyword: &str, field: &str) -> Result<u64, FormatError> {
     lexical_core::parse::<u64>(field.as_bytes())
         .ok()
-        .ok_or_else(|| deck.error(at, keyword, format!("expected a label, found {field:?}")))
+        .ok_or_else(|| files.error(at, keyword, format!("expected a label, found {field:?}")))
 }
 
-/// The members of a set's data lines: labels, `GENERATE` triples, or other sets'
-/// names (their members).
-fn set_members(
-    deck: &Deck,
-    k: &Keyword,
+/// The members one data line of a set adds: labels, a `GENERATE` triple, or other
+/// sets' names (their members).
+fn set_line(
+    files: &Files,
+    at: LineAt,
+    line: &str,
+    keyword: &str,
+    generate: bool,
     known: &BTreeMap<String, Vec<u64>>,
-) -> Result<Vec<u64>, FormatError> {
-    let mut out = Vec::new();
-    let generate = k.has("GENERATE");
-    for &at in &k.data {
-        let f: Vec<&str> = fields(deck.text(at)).collect();
-        if generate {
-            let (a, b) = match f.as_slice() {
-                [a, b] | [a, b, _] => (label(deck, at, &k.name, a)?, label(deck, at, &k.name, b)?),
-                _ => return Err(deck.error(at, &k.name, "GENERATE takes first, last[, step]")),
-            };
-            let step = match f.get(2) {
-                Some(s) => label(deck, at, &k.name, s)?,
-                None => 1,
-            };
-            if step == 0 || b < a || (b - a) / step > 100_000_000 {
-                return Err(deck.error(
-                    at,
-                    &k.name,
-                    format!("GENERATE {a}, {b}, {step}: not a range"),
-                ));
-            }
-            out.extend((a..=b).step_by(step as usize));
-            continue;
+    out: &mut Vec<u64>,
+) -> Result<(), FormatError> {
+    let label = |field: &str| label(files, at, keyword, field);
+    if generate {
+        let f: Vec<&str> = fields(line).collect();
+        let (a, b) = match f.as_slice() {
+            [a, b] | [a, b, _] => (label(a)?, label(b)?),
+            _ => return Err(files.error(at, keyword, "GENERATE takes first, last[, step]")),
+        };
+        let step = match f.get(2) {
+            Some(s) => label(s)?,
+            None => 1,
+        };
+        if step == 0 || b < a || (b - a) / step > 100_000_000 {
+            return Err(files.error(
+                at,
+                keyword,
+                format!("GENERATE {a}, {b}, {step}: not a range"),
+            ));
         }
-        for field in f {
-            match lexical_core::parse::<u64>(field.as_bytes()) {
-                Ok(l) => out.push(l),
-                Err(_) => match known.get(field) {
-                    Some(members) => out.extend_from_slice(members),
-                    None => {
-                        return Err(deck.error(
-                            at,
-                            &k.name,
-                            format!("{field:?} is neither a label nor a set"),
-                        ))
-                    }
-                },
-            }
+        out.extend((a..=b).step_by(step as usize));
+        return Ok(());
+    }
+    for field in fields(line) {
+        match lexical_core::parse::<u64>(field.as_bytes()) {
+            Ok(l) => out.push(l),
+            Err(_) => match known.get(field) {
+                Some(members) => out.extend_from_slice(members),
+                None => {
+                    return Err(files.error(
+                        at,
+                        keyword,
+                        format!("{field:?} is neither a label nor a set"),
+                    ))
+                }
+            },
         }
     }
-    Ok(out)
+    Ok(())
 }
 
-/// Read the keywords into parts and instances.
-pub fn read_model(deck: &Deck) -> Result<Model, FormatError> {
-    let mut model = Model {
-        parts: vec![Part::default()],
-        ..Model::default()
-    };
-    // The part being defined (0: the flat model), and the instance being placed.
-    let mut part = 0usize;
-    let mut in_assembly = false;
-    for k in &deck.keywords {
+/// What the last keyword (not an `*INCLUDE`) makes of its data lines.
+enum Current {
+    /// Data lines read as nothing (`*HEADING`, kept keywords).
+    Nothing,
+    Node {
+        set: Option<String>,
+    },
+    Element {
+        cell_type: meshmorph_core::CellType,
+        kind: String,
+        per: usize,
+        set: Option<String>,
+        /// The labels of an element whose lines continue, and its first line.
+        pending: Vec<u64>,
+        first: Option<LineAt>,
+    },
+    /// An element type meshmorph does not model: its lines counted.
+    Unmodelled(String),
+    Instance {
+        line: usize,
+    },
+    /// A part's set: the members gathered, added to the set at the keyword's end
+    /// (so that a set naming itself reads its earlier members).
+    Set {
+        is_node: bool,
+        name: String,
+        generate: bool,
+        members: Vec<u64>,
+    },
+    /// An assembly's set: members of instances.
+    AssemblySet {
+        is_node: bool,
+        name: String,
+        instance: Option<String>,
+    },
+    Boundary,
+}
+
+/// The model, read from the scanner's keywords and data lines as they come.
+pub struct ModelReader {
+    pub model: Model,
+    /// Whether each node's and element's line is kept.
+    keep_lines: bool,
+    /// The part being defined (0: the flat model).
+    part: usize,
+    in_assembly: bool,
+    current: Current,
+    name: String,
+}
+
+impl DeckSink for ModelReader {
+    fn file(
+        &mut self,
+        _: Option<&Path>,
+        _: Option<&str>,
+        _: Option<usize>,
+    ) -> Result<(), FormatError> {
+        Ok(())
+    }
+
+    fn keyword(&mut self, files: &Files, k: &Keyword) -> Result<(), FormatError> {
+        if k.name == "INCLUDE" {
+            return Ok(());
+        }
+        self.finish(files)?;
+        self.name = k.name.clone();
+        self.current = Current::Nothing;
+        let model = &mut self.model;
         match k.name.as_str() {
             "PART" => {
                 let name = k.param("NAME").unwrap_or("part").to_string();
@@ -207,224 +288,357 @@ pub fn read_model(deck: &Deck) -> Result<Model, FormatError> {
                     name,
                     ..Part::default()
                 });
-                part = model.parts.len() - 1;
+                self.part = model.parts.len() - 1;
             }
-            "ENDPART" => part = 0,
-            "ASSEMBLY" => in_assembly = true,
-            "ENDASSEMBLY" => in_assembly = false,
+            "ENDPART" => self.part = 0,
+            "ASSEMBLY" => self.in_assembly = true,
+            "ENDASSEMBLY" => self.in_assembly = false,
             "INSTANCE" => {
                 let name = k.param("NAME").unwrap_or("instance").to_string();
                 let of = k
                     .param("PART")
-                    .ok_or_else(|| deck.error(k.at, "INSTANCE", "no PART= named"))?;
+                    .ok_or_else(|| files.error(k.at, "INSTANCE", "no PART= named"))?;
                 let p = model
                     .parts
                     .iter()
                     .position(|p| p.name.eq_ignore_ascii_case(of))
                     .ok_or_else(|| {
-                        deck.error(k.at, "INSTANCE", format!("no *PART named {of:?} before it"))
+                        files.error(k.at, "INSTANCE", format!("no *PART named {of:?} before it"))
                     })?;
-                let mut transform = Transform::default();
-                for (n, &at) in k.data.iter().enumerate() {
-                    let v: Vec<f64> = fields(deck.text(at))
-                        .map(|f| number(deck, at, "INSTANCE", f))
-                        .collect::<Result<_, _>>()?;
-                    match (n, v.as_slice()) {
-                        (0, [x, y, z, ..]) => transform.translation = [*x, *y, *z],
-                        (1, [ax, ay, az, bx, by, bz, angle, ..]) => {
-                            let a = [*ax, *ay, *az];
-                            let d = sub([*bx, *by, *bz], a);
-                            let len = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
-                            if len == 0.0 {
-                                return Err(deck.error(
-                                    at,
-                                    "INSTANCE",
-                                    "the rotation axis's two points are one",
-                                ));
-                            }
-                            transform.rotation = Some((a, d.map(|c| c / len), angle.to_radians()));
-                        }
-                        _ => {
-                            return Err(deck.error(
-                                at,
-                                "INSTANCE",
-                                "expected a translation (3 numbers), then a rotation (7)",
-                            ))
-                        }
-                    }
-                }
                 model.instances.push(Instance {
                     name,
                     part: p,
-                    transform,
+                    transform: Transform::default(),
                 });
+                self.current = Current::Instance { line: 0 };
             }
-            "ENDINSTANCE" => {}
             "NODE" => {
                 if let Some(system) = k.param("SYSTEM").filter(|s| !s.eq_ignore_ascii_case("R")) {
-                    return Err(deck.error(
+                    return Err(files.error(
                         k.at,
                         "NODE",
                         format!("SYSTEM={system}: only rectangular coordinates are read"),
                     ));
                 }
-                let set = k.param("NSET").map(str::to_string);
-                let target = &mut model.parts[part];
-                for &at in &k.data {
-                    let f: Vec<&str> = fields(deck.text(at)).collect();
-                    if f.len() < 2 || f.len() > 4 {
-                        return Err(deck.error(
-                            at,
-                            "NODE",
-                            "expected a label and 1 to 3 coordinates",
-                        ));
-                    }
-                    let id = label(deck, at, "NODE", f[0])?;
-                    let mut position = [0.0; 3];
-                    for (c, field) in f[1..].iter().enumerate() {
-                        position[c] = number(deck, at, "NODE", field)?;
-                    }
-                    target.nodes.push(Node { id, position, at });
-                    if let Some(s) = &set {
-                        target.node_sets.entry(s.clone()).or_default().push(id);
-                    }
-                }
+                self.current = Current::Node {
+                    set: k.param("NSET").map(str::to_string),
+                };
             }
             "ELEMENT" => {
                 let kind = k
                     .param("TYPE")
-                    .ok_or_else(|| deck.error(k.at, "ELEMENT", "no TYPE= given"))?;
-                let set = k.param("ELSET").map(str::to_string);
-                let target = &mut model.parts[part];
-                let Some(t) = cell_type(kind) else {
-                    *target
-                        .unmodelled
-                        .entry(kind.to_ascii_uppercase())
-                        .or_default() += k.data.len();
-                    continue;
+                    .ok_or_else(|| files.error(k.at, "ELEMENT", "no TYPE= given"))?;
+                self.current = match cell_type(kind) {
+                    None => {
+                        let kind = kind.to_ascii_uppercase();
+                        model.parts[self.part]
+                            .unmodelled
+                            .entry(kind.clone())
+                            .or_default();
+                        Current::Unmodelled(kind)
+                    }
+                    Some(t) => Current::Element {
+                        cell_type: t,
+                        kind: kind.to_string(),
+                        per: t.node_count().unwrap_or(0),
+                        set: k.param("ELSET").map(str::to_string),
+                        pending: Vec::new(),
+                        first: None,
+                    },
                 };
-                let per = t.node_count().unwrap_or(0);
-                // An element's labels may run over several lines (a line ending in
-                // a comma continues).
-                let mut pending: Vec<u64> = Vec::new();
-                let mut first = None;
-                for &at in &k.data {
-                    first.get_or_insert(at);
-                    for field in fields(deck.text(at)) {
-                        pending.push(label(deck, at, "ELEMENT", field)?);
-                    }
-                    if pending.len() > per + 1 {
-                        return Err(deck.error(
-                            at,
-                            "ELEMENT",
-                            format!("{} labels for a {kind} of {per} nodes", pending.len() - 1),
-                        ));
-                    }
-                    if pending.len() == per + 1 {
-                        let id = pending[0];
-                        let at = first.unwrap_or(at);
-                        target.elements.push((id, t, pending[1..].to_vec(), at));
-                        if let Some(s) = &set {
-                            target.element_sets.entry(s.clone()).or_default().push(id);
-                        }
-                        pending.clear();
-                        first = None;
-                    }
-                }
-                if let (false, Some(at)) = (pending.is_empty(), first) {
-                    return Err(deck.error(
-                        at,
-                        "ELEMENT",
-                        format!(
-                            "an element of {} labels: a {kind} needs {}",
-                            pending.len(),
-                            per + 1
-                        ),
-                    ));
-                }
             }
             "NSET" | "ELSET" => {
                 let is_node = k.name == "NSET";
                 let name = k
                     .param(&k.name)
-                    .ok_or_else(|| deck.error(k.at, &k.name, format!("no {}= named", k.name)))?
+                    .ok_or_else(|| files.error(k.at, &k.name, format!("no {}= named", k.name)))?
                     .to_string();
-                if in_assembly && part == 0 {
-                    // An assembly set: members of an instance.
-                    let inst = k.param("INSTANCE");
-                    let mut members = Vec::new();
-                    for &at in &k.data {
-                        for field in fields(deck.text(at)) {
-                            let (i, l) = match (inst, field.split_once('.')) {
-                                (Some(i), _) => (i, field),
-                                (None, Some((i, l))) => (i, l),
-                                (None, None) => return Err(deck.error(at, &k.name, format!("{field:?}: an assembly set names instance.label, or INSTANCE=",))),
-                            };
-                            let n = model
-                                .instances
-                                .iter()
-                                .position(|x| x.name.eq_ignore_ascii_case(i))
-                                .ok_or_else(|| {
-                                    deck.error(at, &k.name, format!("no instance {i:?}"))
-                                })?;
-                            members.push((n, label(deck, at, &k.name, l)?));
-                        }
-                    }
-                    let sets = if is_node {
-                        &mut model.node_sets
-                    } else {
-                        &mut model.element_sets
+                self.current = if self.in_assembly && self.part == 0 {
+                    let sets = match is_node {
+                        true => &mut model.node_sets,
+                        false => &mut model.element_sets,
                     };
-                    sets.entry(name).or_default().extend(members);
-                    continue;
-                }
-                let target = &mut model.parts[part];
-                let known = if is_node {
-                    &target.node_sets
+                    sets.entry(name.clone()).or_default();
+                    Current::AssemblySet {
+                        is_node,
+                        name,
+                        instance: k.param("INSTANCE").map(str::to_string),
+                    }
                 } else {
-                    &target.element_sets
+                    Current::Set {
+                        is_node,
+                        name,
+                        generate: k.has("GENERATE"),
+                        members: Vec::new(),
+                    }
                 };
-                let members = set_members(deck, k, known)?;
-                let sets = if is_node {
-                    &mut target.node_sets
-                } else {
-                    &mut target.element_sets
-                };
-                sets.entry(name).or_default().extend(members);
             }
             "BOUNDARY" => {
                 *model.kept.entry("BOUNDARY".into()).or_default() += 1;
-                for &at in &k.data {
-                    let f: Vec<&str> = fields(deck.text(at)).collect();
-                    let Some(target) = f.first() else { continue };
-                    let dof = |i: usize| {
-                        f.get(i)
-                            .and_then(|v| lexical_core::parse::<usize>(v.as_bytes()).ok())
-                    };
-                    let (first, last) = match (dof(1), dof(2)) {
-                        (Some(a), Some(b)) => (a, b),
-                        (Some(a), None) => (a, a),
-                        // A type (ENCASTRE, PINNED, XSYMM, ...): held.
-                        _ => (1, 6),
-                    };
-                    let magnitude = match f.get(3) {
-                        Some(v) => Some(number(deck, at, "BOUNDARY", v)?),
-                        None => None,
-                    };
-                    model.boundary.push(Boundary {
-                        target: target.to_string(),
-                        first,
-                        last,
-                        magnitude,
-                        at,
-                    });
-                }
+                self.current = Current::Boundary;
             }
-            "INCLUDE" | "HEADING" => {}
+            "ENDINSTANCE" | "HEADING" => {}
             other => *model.kept.entry(other.to_string()).or_default() += 1,
         }
+        Ok(())
     }
-    Ok(model)
+
+    fn data(&mut self, files: &Files, at: LineAt, line: &str) -> Result<(), FormatError> {
+        let model = &mut self.model;
+        let target = &mut model.parts[self.part];
+        match &mut self.current {
+            Current::Nothing => {}
+            Current::Node { set } => {
+                let mut f = [""; 4];
+                let mut count = 0;
+                for field in fields(line) {
+                    if count < 4 {
+                        f[count] = field;
+                    }
+                    count += 1;
+                }
+                if !(2..=4).contains(&count) {
+                    return Err(files.error(at, "NODE", "expected a label and 1 to 3 coordinates"));
+                }
+                let id = label(files, at, "NODE", f[0])?;
+                let mut position = [0.0; 3];
+                for (c, field) in f[1..count].iter().enumerate() {
+                    position[c] = number(files, at, "NODE", field)?;
+                }
+                target.nodes.ids.push(id);
+                target.nodes.positions.push(position);
+                if self.keep_lines {
+                    target.nodes.lines.push(at);
+                }
+                if let Some(s) = set {
+                    target.node_sets.entry(s.clone()).or_default().push(id);
+                }
+            }
+            Current::Element {
+                cell_type,
+                kind,
+                per,
+                set,
+                pending,
+                first,
+            } => {
+                // An element's labels may run over several lines (a line ending in
+                // a comma continues).
+                first.get_or_insert(at);
+                for field in fields(line) {
+                    pending.push(label(files, at, "ELEMENT", field)?);
+                }
+                if pending.len() > *per + 1 {
+                    return Err(files.error(
+                        at,
+                        "ELEMENT",
+                        format!("{} labels for a {kind} of {per} nodes", pending.len() - 1),
+                    ));
+                }
+                if pending.len() == *per + 1 {
+                    let id = pending[0];
+                    let e = &mut target.elements;
+                    e.ids.push(id);
+                    e.labels.extend_from_slice(&pending[1..]);
+                    match e.runs.last_mut() {
+                        Some((t, n)) if t == cell_type => *n += 1,
+                        _ => e.runs.push((*cell_type, 1)),
+                    }
+                    if self.keep_lines {
+                        e.lines.push(first.unwrap_or(at));
+                    }
+                    if let Some(s) = set {
+                        target.element_sets.entry(s.clone()).or_default().push(id);
+                    }
+                    pending.clear();
+                    *first = None;
+                }
+            }
+            Current::Unmodelled(kind) => {
+                *target.unmodelled.entry(kind.clone()).or_default() += 1;
+            }
+            Current::Instance { line: n } => {
+                let v: Vec<f64> = fields(line)
+                    .map(|f| number(files, at, "INSTANCE", f))
+                    .collect::<Result<_, _>>()?;
+                let Some(instance) = model.instances.last_mut() else {
+                    return Ok(());
+                };
+                let transform = &mut instance.transform;
+                match (*n, v.as_slice()) {
+                    (0, [x, y, z, ..]) => transform.translation = [*x, *y, *z],
+                    (1, [ax, ay, az, bx, by, bz, angle, ..]) => {
+                        let a = [*ax, *ay, *az];
+                        let d = sub([*bx, *by, *bz], a);
+                        let len = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
+                        if len == 0.0 {
+                            return Err(files.error(
+                                at,
+                                "INSTANCE",
+                                "the rotation axis's two points are one",
+                            ));
+                        }
+                        transform.rotation = Some((a, d.map(|c| c / len), angle.to_radians()));
+                    }
+                    _ => {
+                        return Err(files.error(
+                            at,
+                            "INSTANCE",
+                            "expected a translation (3 numbers), then a rotation (7)",
+                        ))
+                    }
+                }
+                *n += 1;
+            }
+            Current::Set {
+                is_node,
+                generate,
+                members,
+                ..
+            } => {
+                let known = match is_node {
+                    true => &target.node_sets,
+                    false => &target.element_sets,
+                };
+                set_line(files, at, line, &self.name, *generate, known, members)?;
+            }
+            Current::AssemblySet {
+                is_node,
+                name,
+                instance,
+            } => {
+                let mut members = Vec::new();
+                for field in fields(line) {
+                    let (i, l) = match (instance.as_deref(), field.split_once('.')) {
+                        (Some(i), _) => (i, field),
+                        (None, Some((i, l))) => (i, l),
+                        (None, None) => {
+                            return Err(files.error(
+                                at,
+                                &self.name,
+                                format!(
+                                    "{field:?}: an assembly set names instance.label, or INSTANCE=",
+                                ),
+                            ))
+                        }
+                    };
+                    let n = model
+                        .instances
+                        .iter()
+                        .position(|x| x.name.eq_ignore_ascii_case(i))
+                        .ok_or_else(|| files.error(at, &self.name, format!("no instance {i:?}")))?;
+                    members.push((n, label(files, at, &self.name, l)?));
+                }
+                let sets = match is_node {
+                    true => &mut model.node_sets,
+                    false => &mut model.element_sets,
+                };
+                sets.entry(name.clone()).or_default().extend(members);
+            }
+            Current::Boundary => {
+                let f: Vec<&str> = fields(line).collect();
+                let Some(target) = f.first() else {
+                    return Ok(());
+                };
+                let dof = |i: usize| {
+                    f.get(i)
+                        .and_then(|v| lexical_core::parse::<usize>(v.as_bytes()).ok())
+                };
+                let (first, last) = match (dof(1), dof(2)) {
+                    (Some(a), Some(b)) => (a, b),
+                    (Some(a), None) => (a, a),
+                    // A type (ENCASTRE, PINNED, XSYMM, ...): held.
+                    _ => (1, 6),
+                };
+                let magnitude = match f.get(3) {
+                    Some(v) => Some(number(files, at, "BOUNDARY", v)?),
+                    None => None,
+                };
+                model.boundary.push(Boundary {
+                    target: target.to_string(),
+                    first,
+                    last,
+                    magnitude,
+                    at,
+                });
+            }
+        }
+        Ok(())
+    }
+}
+
+impl ModelReader {
+    /// A reader of a model; `keep_lines` keeps each node's and element's line (for
+    /// a rewrite in place, and errors that name them).
+    pub fn new(keep_lines: bool) -> ModelReader {
+        ModelReader {
+            model: Model {
+                parts: vec![Part::default()],
+                ..Model::default()
+            },
+            keep_lines,
+            part: 0,
+            in_assembly: false,
+            current: Current::Nothing,
+            name: String::new(),
+        }
+    }
+
+    /// The last keyword's end: an element cut short is an error; a set's members
+    /// join it.
+    fn finish(&mut self, files: &Files) -> Result<(), FormatError> {
+        match std::mem::replace(&mut self.current, Current::Nothing) {
+            Current::Element {
+                kind,
+                per,
+                pending,
+                first: Some(at),
+                ..
+            } if !pending.is_empty() => Err(files.error(
+                at,
+                "ELEMENT",
+                format!(
+                    "an element of {} labels: a {kind} needs {}",
+                    pending.len(),
+                    per + 1
+                ),
+            )),
+            Current::Set {
+                is_node,
+                name,
+                members,
+                ..
+            } => {
+                let target = &mut self.model.parts[self.part];
+                let sets = match is_node {
+                    true => &mut target.node_sets,
+                    false => &mut target.element_sets,
+                };
+                sets.entry(name).or_default().extend(members);
+                Ok(())
+            }
+            _ => Ok(()),
+        }
+    }
+
+    /// The model, once the scan has ended.
+    pub fn into_model(mut self, files: &Files) -> Result<Model, FormatError> {
+        self.finish(files)?;
+        Ok(self.model)
+    }
+}
+
+/// Read a deck's keywords into parts and instances.
+pub fn read_model(deck: &Deck) -> Result<Model, FormatError> {
+    let files = Files(deck.files.iter().map(|f| f.path.clone()).collect());
+    let mut reader = ModelReader::new(true);
+    for k in &deck.keywords {
+        reader.keyword(&files, k)?;
+        for &at in &k.data {
+            reader.data(&files, at, deck.text(at))?;
+        }
+    }
+    reader.into_model(&files)
 }
 
 /// The motion the deck's `*BOUNDARY` lines state, as one set (1): every node they
@@ -482,12 +696,71 @@ pub struct PointOrigin {
     pub instance: Option<usize>,
 }
 
-/// The model as a mesh, and each point's origin (for an in-place rewrite).
+/// Labels to their places: a table when the labels are dense (as most decks number
+/// them), else a hash map.
+enum LabelIndex {
+    Dense(Vec<usize>),
+    Sparse(FxHashMap<u64, usize>),
+}
+
+impl LabelIndex {
+    /// The index of `labels` (place `k` at `base + k`; a repeated label takes its
+    /// last place), and the place of the first label met twice.
+    fn new(labels: &[u64], base: usize) -> (LabelIndex, Option<usize>) {
+        let mut repeated = None;
+        let max = labels.iter().copied().max().unwrap_or(0);
+        // Dense: at most twice as many slots as labels (and a few).
+        if max <= 2 * labels.len() as u64 + 1024 {
+            let mut table = vec![usize::MAX; max as usize + 1];
+            for (k, &l) in labels.iter().enumerate() {
+                let slot = &mut table[l as usize];
+                if *slot != usize::MAX && repeated.is_none() {
+                    repeated = Some(k);
+                }
+                *slot = base + k;
+            }
+            (LabelIndex::Dense(table), repeated)
+        } else {
+            let mut map = FxHashMap::default();
+            map.reserve(labels.len());
+            for (k, &l) in labels.iter().enumerate() {
+                if map.insert(l, base + k).is_some() && repeated.is_none() {
+                    repeated = Some(k);
+                }
+            }
+            (LabelIndex::Sparse(map), repeated)
+        }
+    }
+
+    fn get(&self, label: u64) -> Option<usize> {
+        match self {
+            LabelIndex::Dense(t) => t
+                .get(usize::try_from(label).ok()?)
+                .copied()
+                .filter(|&i| i != usize::MAX),
+            LabelIndex::Sparse(m) => m.get(&label).copied(),
+        }
+    }
+}
+
+/// The located error for a line the read did not keep: the caller reads the deck
+/// again keeping lines (see [`crate::read_mesh_file`]).
+fn unlocated(message: String) -> FormatError {
+    FormatError::Unsupported(message)
+}
+
+/// The model as a mesh, and each point's origin (for an in-place rewrite; empty
+/// unless the model kept its lines). A part placed once gives its arrays to the
+/// mesh unless the model kept its lines (a rewrite needs them after).
 pub fn model_to_mesh(
-    deck: &Deck,
-    model: &Model,
+    files: &Files,
+    model: &mut Model,
 ) -> Result<(Mesh, Vec<PointOrigin>, Vec<String>), FormatError> {
     let mut notes = Vec::new();
+    let keep = model
+        .parts
+        .iter()
+        .any(|p| !p.nodes.lines.is_empty() || !p.elements.lines.is_empty());
     // What is placed: each instance, else every part with nodes as it is.
     let placed: Vec<(Option<usize>, usize, Transform, String)> = if model.instances.is_empty() {
         model
@@ -511,73 +784,101 @@ pub fn model_to_mesh(
         v
     };
     let several = placed.len() > 1;
-    let mut points = Vec::new();
-    let mut point_ids = Vec::new();
+    let mut points: Vec<[f64; 3]> = Vec::new();
+    let mut point_ids: Vec<u64> = Vec::new();
     let mut origins = Vec::new();
     let mut point_sets: BTreeMap<String, Vec<usize>> = BTreeMap::new();
     let mut cell_sets: BTreeMap<String, Vec<usize>> = BTreeMap::new();
     let mut blocks = Vec::new();
-    let mut cell_ids = Vec::new();
+    let mut cell_ids: Vec<u64> = Vec::new();
+    let mut cells_repeat = false;
     let mut total = 0usize;
-    // Per placed entry: node id -> point index, element id -> cell index.
-    let mut point_of: Vec<FxHashMap<u64, usize>> = Vec::new();
-    let mut cell_of: Vec<FxHashMap<u64, usize>> = Vec::new();
-    for (instance, p, transform, name) in &placed {
-        let part = &model.parts[*p];
-        let mut index: FxHashMap<u64, usize> = FxHashMap::default();
-        for (n, node) in part.nodes.iter().enumerate() {
-            if index.insert(node.id, points.len()).is_some() {
-                return Err(deck.error(
-                    node.at,
-                    "NODE",
-                    format!("node {} is defined twice", node.id),
-                ));
-            }
-            points.push(transform.apply(node.position));
-            point_ids.push(node.id);
-            origins.push(PointOrigin {
+    let wants_cells = !model.element_sets.is_empty();
+    // Per placed entry: node label -> point index, element label -> cell index.
+    let mut point_of: Vec<LabelIndex> = Vec::new();
+    let mut cell_of: Vec<Option<LabelIndex>> = Vec::new();
+    for (k, (instance, p, transform, name)) in placed.iter().enumerate() {
+        let last_use = !keep && !placed[k + 1..].iter().any(|(_, q, ..)| q == p);
+        let part = &mut model.parts[*p];
+        let base = points.len();
+        let (index, repeated) = LabelIndex::new(&part.nodes.ids, base);
+        if let Some(n) = repeated {
+            let message = format!("node {} is defined twice", part.nodes.ids[n]);
+            return Err(match part.nodes.lines.get(n) {
+                Some(&at) => files.error(at, "NODE", message),
+                None => unlocated(message),
+            });
+        }
+        if last_use && points.is_empty() {
+            points = std::mem::take(&mut part.nodes.positions);
+            points.iter_mut().for_each(|q| *q = transform.apply(*q));
+        } else {
+            points.extend(part.nodes.positions.iter().map(|&q| transform.apply(q)));
+        }
+        point_ids.extend_from_slice(&part.nodes.ids);
+        if keep {
+            origins.extend((0..part.nodes.len()).map(|n| PointOrigin {
                 part: *p,
                 node: n,
                 instance: *instance,
-            });
+            }));
         }
         // Blocks in the deck's order: a new one where the element type changes
         // (each *ELEMENT keyword holds one type), as meshio reads them.
-        let mut runs: Vec<CellGroups> = Vec::new();
-        let mut last_type = None;
-        for (id, t, nodes, at) in &part.elements {
-            let mut cell = Vec::with_capacity(nodes.len());
-            for n in nodes {
-                cell.push(*index.get(n).ok_or_else(|| {
-                    let of = match name.is_empty() {
-                        true => String::new(),
-                        false => format!(" of {name}"),
-                    };
-                    deck.error(
-                        *at,
-                        "ELEMENT",
-                        format!("element {id}{of} refers to node {n}, which is not defined"),
-                    )
-                })?);
+        let elements = &mut part.elements;
+        let missing = |e: usize, label: u64| {
+            let of = match name.is_empty() {
+                true => String::new(),
+                false => format!(" of {name}"),
+            };
+            let message = format!(
+                "element {}{of} refers to node {label}, which is not defined",
+                elements.ids[e]
+            );
+            match elements.lines.get(e) {
+                Some(&at) => files.error(at, "ELEMENT", message),
+                None => unlocated(message),
             }
-            if last_type != Some(*t) {
-                runs.push(CellGroups::new());
-                last_type = Some(*t);
-            }
-            if let Some(run) = runs.last_mut() {
-                run.push(ShellCell::Fixed(*t, cell), *id);
+        };
+        let mut connectivity: Vec<usize> = if last_use && elements.runs.len() == 1 {
+            // One run: its labels become its indices in place.
+            std::mem::take(&mut elements.labels)
+                .into_iter()
+                .map(|l| l as usize)
+                .collect()
+        } else {
+            elements.labels.iter().map(|&l| l as usize).collect()
+        };
+        let mut e = 0usize;
+        let mut at = 0usize;
+        for &(t, n) in &elements.runs {
+            let per = t.node_count().unwrap_or(0);
+            for _ in 0..n {
+                for slot in &mut connectivity[at..at + per] {
+                    let label = *slot as u64;
+                    *slot = index.get(label).ok_or_else(|| missing(e, label))?;
+                }
+                at += per;
+                e += 1;
             }
         }
-        let mut by_id: FxHashMap<u64, usize> = FxHashMap::default();
-        let mut blocks_here = Vec::new();
-        for run in runs {
-            blocks_here.extend(run.into_blocks()?);
-        }
-        for block in blocks_here {
-            for (k, &id) in block.ids().unwrap_or(&[]).iter().enumerate() {
-                by_id.insert(id, total + k);
-                cell_ids.push(id);
-            }
+        let (element_index, repeated) = LabelIndex::new(&elements.ids, total);
+        cells_repeat |= repeated.is_some();
+        let mut start = 0usize;
+        let mut id_at = 0usize;
+        let runs = elements.runs.clone();
+        let single = runs.len() == 1;
+        for (t, n) in runs {
+            let per = t.node_count().unwrap_or(0);
+            let conn = if single {
+                std::mem::take(&mut connectivity)
+            } else {
+                connectivity[start..start + n * per].to_vec()
+            };
+            start += n * per;
+            let ids = elements.ids[id_at..id_at + n].to_vec();
+            id_at += n;
+            let block = CellBlock::new(t, conn)?.with_ids(ids)?;
             if several && !name.is_empty() {
                 cell_sets
                     .entry(name.clone())
@@ -587,17 +888,18 @@ pub fn model_to_mesh(
             total += block.len();
             blocks.push(block);
         }
+        cell_ids.extend_from_slice(&elements.ids);
         let prefix = |set: &str| match name.is_empty() || !several && instance.is_none() {
             true => set.to_string(),
             false => format!("{name}.{set}"),
         };
         for (set, ids) in &part.node_sets {
             let list = point_sets.entry(prefix(set)).or_default();
-            list.extend(ids.iter().filter_map(|id| index.get(id).copied()));
+            list.extend(ids.iter().filter_map(|&id| index.get(id)));
         }
         for (set, ids) in &part.element_sets {
             let list = cell_sets.entry(prefix(set)).or_default();
-            list.extend(ids.iter().filter_map(|id| by_id.get(id).copied()));
+            list.extend(ids.iter().filter_map(|&id| element_index.get(id)));
         }
         for (t, n) in &part.unmodelled {
             notes.push(format!(
@@ -605,7 +907,7 @@ pub fn model_to_mesh(
             ));
         }
         point_of.push(index);
-        cell_of.push(by_id);
+        cell_of.push(wants_cells.then_some(element_index));
     }
     for (sets, out, is_node) in [
         (&model.node_sets, &mut point_sets, true),
@@ -617,8 +919,11 @@ pub fn model_to_mesh(
                 let Some(k) = placed.iter().position(|(i, ..)| *i == Some(*instance)) else {
                     continue;
                 };
-                let map = if is_node { &point_of[k] } else { &cell_of[k] };
-                list.extend(map.get(l).copied());
+                let found = match is_node {
+                    true => point_of[k].get(*l),
+                    false => cell_of[k].as_ref().and_then(|m| m.get(*l)),
+                };
+                list.extend(found);
             }
         }
     }
@@ -626,18 +931,19 @@ pub fn model_to_mesh(
         list.sort_unstable();
         list.dedup();
     }
-    // Ids: the deck's own when each is used once.
+    // Ids: the deck's own when each is used once (within one placement the index
+    // has found any repeat; across several, a sort does).
     let unique = |ids: &[u64]| {
         let mut s = ids.to_vec();
         s.sort_unstable();
         s.windows(2).all(|w| w[0] != w[1])
     };
-    let keep_point_ids = unique(&point_ids);
+    let keep_point_ids = !several || unique(&point_ids);
     if !keep_point_ids {
         notes
             .push("node labels repeat across instances: the mesh numbers its points afresh".into());
     }
-    if !unique(&cell_ids) {
+    if cells_repeat || several && !unique(&cell_ids) {
         for b in &mut blocks {
             b.clear_ids();
         }
@@ -645,6 +951,7 @@ pub fn model_to_mesh(
             "element labels repeat across instances: the mesh numbers its cells afresh".into(),
         );
     }
+    drop(cell_ids);
     let mesh = Mesh::try_new(MeshParts {
         points,
         point_ids: keep_point_ids.then_some(point_ids),

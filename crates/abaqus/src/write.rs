@@ -136,12 +136,13 @@ pub fn rewrite_nodes(
     // part is placed several times (then every placement must agree).
     let mut by_line: BTreeMap<(usize, usize), (usize, [f64; 3])> = BTreeMap::new();
     for (p, o) in origins.iter().enumerate() {
-        let node = &model.parts[o.part].nodes[o.node];
+        let nodes = &model.parts[o.part].nodes;
+        let (id, at) = (nodes.ids[o.node], nodes.lines[o.node]);
         let local = match o.instance {
             Some(i) => model.instances[i].transform.invert(mesh.points()[p]),
             None => mesh.points()[p],
         };
-        let key = (node.at.file, node.at.start);
+        let key = (at.file, at.start);
         if let Some((_, earlier)) = by_line.get(&key) {
             let d = (0..3)
                 .map(|k| (earlier[k] - local[k]).abs())
@@ -153,11 +154,11 @@ pub fn rewrite_nodes(
                 .fold(1.0, f64::max);
             if d > 1e-9 * size {
                 return Err(deck.error(
-                    node.at,
+                    at,
                     "NODE",
                     format!(
                         "node {} of part {:?} moves differently in two instances: a part's one definition cannot hold both",
-                        node.id, model.parts[o.part].name
+                        id, model.parts[o.part].name
                     ),
                 ));
             }
@@ -169,11 +170,11 @@ pub fn rewrite_nodes(
     let mut edits: Vec<Vec<(usize, usize, String)>> = vec![Vec::new(); deck.files.len()];
     for (&(file, _), &(p, local)) in &by_line {
         let o = &origins[p];
-        let node = &model.parts[o.part].nodes[o.node];
-        if local == node.position {
+        let nodes = &model.parts[o.part].nodes;
+        if local == nodes.positions[o.node] {
             continue;
         }
-        let at = node.at;
+        let at = nodes.lines[o.node];
         let old = &deck.files[file].text[at.start..at.end];
         let id_field = old.split(',').next().unwrap_or("").trim_end();
         let count = old.split(',').filter(|f| !f.trim().is_empty()).count() - 1;
