@@ -37,6 +37,36 @@ fn index(node: &Node, v: i64, count: usize, what: &str) -> Result<usize, FormatE
     Ok(v as usize - 1)
 }
 
+/// Element `e`'s range in a polygonal section's connectivity: from its
+/// `ElementStartOffset` entries, or (without them, the CGNS 3 layout) from the
+/// count before its nodes at `at`, which moves past it.
+fn element_span(
+    section: &Node,
+    conn_node: &Node,
+    conn: &[i64],
+    offsets: &Option<Vec<i64>>,
+    e: usize,
+    at: &mut usize,
+) -> Result<(usize, usize), FormatError> {
+    let (start, end) = match offsets {
+        Some(o) => match (o.get(e), o.get(e + 1)) {
+            (Some(&a), Some(&b)) if a >= 0 && b >= 0 => (a as usize, b as usize),
+            _ => return Err(bad(section, "ElementStartOffset too short or negative")),
+        },
+        None => {
+            let n = *conn.get(*at).ok_or_else(|| bad(conn_node, "ends early"))?;
+            let n = usize::try_from(n).map_err(|_| bad(conn_node, format!("a count of {n}")))?;
+            *at += 1;
+            (*at, at.saturating_add(n))
+        }
+    };
+    if end > conn.len() || start > end {
+        return Err(bad(conn_node, "ends early"));
+    }
+    *at = end;
+    Ok((start, end))
+}
+
 /// An unstructured zone's element sections.
 fn sections(
     zone: &Node,
@@ -70,27 +100,16 @@ fn sections(
         };
         let point = |v: i64| index(&conn_node, v, npoints, "node").map(|p| p + base);
         match etype {
-            NFACE => nface_sections.push((first, count, conn, offsets, conn_node)),
+            NFACE => nface_sections.push((first, count, conn, offsets, conn_node, section)),
             NGON => {
                 let mut at = 0usize;
                 for e in 0..count {
-                    let (start, end) = match &offsets {
-                        Some(o) => (o[e] as usize, o[e + 1] as usize),
-                        None => {
-                            let n = *conn.get(at).ok_or_else(|| bad(&conn_node, "ends early"))?
-                                as usize;
-                            at += 1;
-                            (at, at + n)
-                        }
-                    };
-                    if end > conn.len() || start > end {
-                        return Err(bad(&conn_node, "ends early"));
-                    }
+                    let (start, end) =
+                        element_span(&section, &conn_node, &conn, &offsets, e, &mut at)?;
                     let face: Vec<usize> = conn[start..end]
                         .iter()
                         .map(|&v| point(v))
                         .collect::<Result<_, _>>()?;
-                    at = end;
                     out.faces.insert(first + e as i64, face);
                 }
             }
@@ -120,7 +139,7 @@ fn sections(
                         (t, at)
                     };
                     let n = t.node_count().unwrap_or(0);
-                    if start + n > conn.len() {
+                    if start.checked_add(n).is_none_or(|end| end > conn.len()) {
                         return Err(bad(&conn_node, "ends early"));
                     }
                     let mut nodes: Vec<usize> = conn[start..start + n]
@@ -139,21 +158,10 @@ fn sections(
         }
     }
     // NFACE_n: cells of NGON faces, a negative number a face turned inward.
-    for (first, count, conn, offsets, conn_node) in nface_sections {
+    for (first, count, conn, offsets, conn_node, section) in nface_sections {
         let mut at = 0usize;
         for e in 0..count {
-            let (start, end) = match &offsets {
-                Some(o) => (o[e] as usize, o[e + 1] as usize),
-                None => {
-                    let n = *conn.get(at).ok_or_else(|| bad(&conn_node, "ends early"))? as usize;
-                    at += 1;
-                    (at, at + n)
-                }
-            };
-            if end > conn.len() || start > end {
-                return Err(bad(&conn_node, "ends early"));
-            }
-            at = end;
+            let (start, end) = element_span(&section, &conn_node, &conn, &offsets, e, &mut at)?;
             let mut shell = Vec::with_capacity(end - start);
             for &f in &conn[start..end] {
                 let face = out
@@ -234,14 +242,15 @@ pub fn read_cgns(path: &Path) -> Result<(Mesh, Vec<String>), FormatError> {
             }
             let start = total;
             if kind == "Structured" {
-                let d = (size.len() / 3).max(1);
-                let lattice: Vec<usize> = size[..d].iter().map(|&v| v.max(1) as usize).collect();
-                let [ni, nj, nk] = [
-                    lattice[0],
-                    *lattice.get(1).unwrap_or(&1),
-                    *lattice.get(2).unwrap_or(&1),
-                ];
-                if ni * nj * nk != n {
+                let d = (size.len() / 3).clamp(1, 3);
+                let lattice: Vec<usize> = size
+                    .iter()
+                    .take(d)
+                    .map(|&v| usize::try_from(v.max(1)).unwrap_or(usize::MAX))
+                    .collect();
+                let [ni, nj, nk] = [0, 1, 2].map(|k| *lattice.get(k).unwrap_or(&1));
+                let points_claimed = ni.checked_mul(nj).and_then(|p| p.checked_mul(nk));
+                if points_claimed != Some(n) {
                     return Err(bad(
                         &zone,
                         format!("a {ni} x {nj} x {nk} lattice of {n} points"),
@@ -280,8 +289,12 @@ pub fn read_cgns(path: &Path) -> Result<(Mesh, Vec<String>), FormatError> {
                             None => "Vertex".to_string(),
                         };
                         let members: Vec<i64> = if let Some(r) = bc.child("PointRange")? {
+                            // A range is two numbers in the file: no longer than
+                            // the zone's points or elements, so that it is not an
+                            // allocation of any size.
+                            let most = n.max(elements.cells.len() + elements.faces.len()) as i64;
                             match r.ints()?.as_slice() {
-                                [a, b] if a <= b && b - a < 1 << 31 => (*a..=*b).collect(),
+                                [a, b] if a <= b && b - a < most => (*a..=*b).collect(),
                                 other => return Err(bad(&r, format!("PointRange {other:?}"))),
                             }
                         } else if let Some(l) = bc.child("PointList")? {

@@ -84,16 +84,36 @@ impl Node {
         })
     }
 
+    /// The node's dataset, once its size is one the file can hold: a dataset's
+    /// shape is a size read from the file, and a chunked dataset with no chunks
+    /// written (or a compressed one) can claim far more than the file's bytes.
+    /// zlib expands at most 1032-fold, so a larger claim is an error, not an
+    /// allocation.
+    fn sized_data(&self, element_bytes: u64) -> Result<hdf5::Dataset, FormatError> {
+        let data = self.data()?;
+        let claimed = (data.size() as u64).saturating_mul(element_bytes);
+        let stored = data.storage_size();
+        if claimed > stored.saturating_mul(1032).saturating_add(1 << 20) {
+            return Err(FormatError::Unsupported(format!(
+                "node {:?} ({}) claims {} values in {stored} stored bytes",
+                self.name,
+                self.label,
+                data.size()
+            )));
+        }
+        Ok(data)
+    }
+
     pub fn ints(&self) -> Result<Vec<i64>, FormatError> {
-        self.data()?.read_raw::<i64>().map_err(h5)
+        self.sized_data(8)?.read_raw::<i64>().map_err(h5)
     }
 
     pub fn reals(&self) -> Result<Vec<f64>, FormatError> {
-        self.data()?.read_raw::<f64>().map_err(h5)
+        self.sized_data(8)?.read_raw::<f64>().map_err(h5)
     }
 
     pub fn string(&self) -> Result<String, FormatError> {
-        let bytes = self.data()?.read_raw::<i8>().map_err(h5)?;
+        let bytes = self.sized_data(1)?.read_raw::<i8>().map_err(h5)?;
         let bytes: Vec<u8> = bytes
             .into_iter()
             .map(|b| b as u8)
