@@ -49,7 +49,11 @@ fn bad_decks_give_the_located_error() {
         let (streamed, whole) = both(&path);
         assert!(streamed.starts_with("error"), "{name}: {streamed}");
         // Located: the file and its line.
-        let file = path.file_name().expect("a file name").to_string_lossy().into_owned();
+        let file = path
+            .file_name()
+            .expect("a file name")
+            .to_string_lossy()
+            .into_owned();
         assert!(streamed.contains(&format!("{file}:")), "{name}: {streamed}");
         assert_eq!(streamed, whole, "{name}");
     }
