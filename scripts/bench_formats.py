@@ -9,7 +9,8 @@ and peak resident memory, with the ratio to meshmorph.
 
   scripts/bench_formats.py [--n 100] [--repeat 3] [--peer-repeat 1] [--only TASK]
 
-Run from the repository root after `cargo build --release`. Uses the oracle venv.
+Run from the repository root after `cargo build --release` (with `--features
+meshmorph/cgns` for the CGNS task). Uses the oracle venv.
 """
 import argparse
 import json
@@ -190,6 +191,15 @@ def main():
         ours(task, ["info", "--json", case], poly)
         peer(task, "VTK", "import time,vtk; r=vtk.vtkOpenFOAMReader(); r.SetFileName(%r); "
              "t=time.perf_counter(); r.Update(); print(time.perf_counter()-t)" % os.path.join(case, "case.foam"), poly)
+    # CGNS (a release build with `--features meshmorph/cgns`): meshio reads CGNS
+    # through h5py, which the venv does not have, so VTK's vtkCGNSReader is the peer.
+    cgns = os.path.join(args.data, f"hex{n}.cgns")
+    if wanted("cgns read"):
+        if not os.path.exists(cgns):
+            subprocess.run([BIN, "convert", vturaw, cgns], check=True, stderr=subprocess.DEVNULL)
+        ours("cgns read", ["info", "--json", cgns], cgns)
+        peer("cgns read", "VTK", "import time,vtk; r=vtk.vtkCGNSReader(); r.SetFileName(%r); r.UpdateInformation(); "
+             "t=time.perf_counter(); r.Update(); print(time.perf_counter()-t)" % cgns, cgns)
     # Writes: ours is the whole convert process (its read included); the peers' time
     # is their write call alone.
     ours("nastran write", ["convert", vturaw, out + ".bdf"], out + ".bdf")

@@ -67,6 +67,72 @@ fn element_span(
     Ok((start, end))
 }
 
+/// A zone whose sections are each of one fixed type, numbered without overlap
+/// (as most writers write them): its blocks, each section's connectivity turned
+/// into point indices in place rather than a cell at a time. `None` for any other
+/// zone, and for a section with anything wrong, which [`sections`] then reads
+/// (and names).
+fn simple_sections(
+    zone: &Node,
+    base: usize,
+    npoints: usize,
+) -> Result<Option<Vec<meshmorph_core::CellBlock>>, FormatError> {
+    let mut found = Vec::new();
+    for section in zone.by_label("Elements_t")? {
+        let Some(&etype) = section.ints()?.first() else {
+            return Ok(None);
+        };
+        let Some(t) = cell_type(etype).filter(|_| ![MIXED, NGON, NFACE].contains(&etype)) else {
+            return Ok(None);
+        };
+        let Some(range) = section.child("ElementRange")? else {
+            return Ok(None);
+        };
+        match range.ints()?.as_slice() {
+            [a, b, ..] if a <= b && *a >= 1 => found.push((*a, *b, t, section)),
+            _ => return Ok(None),
+        }
+    }
+    found.sort_by_key(|s| s.0);
+    if found.windows(2).any(|w| w[0].1 >= w[1].0) {
+        return Ok(None);
+    }
+    // Blocks by type, in the order first met by number.
+    let mut by_type: Vec<(CellType, Vec<usize>, Vec<u64>)> = Vec::new();
+    for (first, last, t, section) in found {
+        let Some(conn_node) = section.child("ElementConnectivity")? else {
+            return Ok(None);
+        };
+        let per = t.node_count().unwrap_or(0);
+        let count = (last - first + 1) as u64;
+        let conn = conn_node.ints()?;
+        if per == 0 || conn.len() as u64 != count.saturating_mul(per as u64) {
+            return Ok(None);
+        }
+        if conn.iter().any(|&v| v < 1 || v as u64 > npoints as u64) {
+            return Ok(None);
+        }
+        // i64 to usize of the same size: the allocation is reused.
+        let mut nodes: Vec<usize> = conn.into_iter().map(|v| v as usize - 1 + base).collect();
+        for cell in nodes.chunks_exact_mut(per) {
+            to_vtk(t, cell);
+        }
+        let ids = (first as u64..=last as u64).collect::<Vec<_>>();
+        match by_type.iter_mut().find(|(x, ..)| *x == t) {
+            Some((_, c, i)) => {
+                c.append(&mut nodes);
+                i.extend(ids);
+            }
+            None => by_type.push((t, nodes, ids)),
+        }
+    }
+    let mut blocks = Vec::new();
+    for (t, conn, ids) in by_type {
+        blocks.push(meshmorph_core::CellBlock::new(t, conn)?.with_ids(ids)?);
+    }
+    Ok(Some(blocks))
+}
+
 /// An unstructured zone's element sections.
 fn sections(
     zone: &Node,
@@ -263,26 +329,41 @@ pub fn read_cgns(path: &Path) -> Result<(Mesh, Vec<String>), FormatError> {
                     structure = Some([ni, nj, nk]);
                 }
             } else {
-                let elements = sections(&zone, base, n, cell_dim)?;
-                let mut groups = CellGroups::new();
-                let mut numbers = Vec::new();
-                for (number, cell) in elements.cells.iter() {
-                    groups.push(cell.clone(), *number as u64);
-                    numbers.push(*number);
-                }
-                let mut position: BTreeMap<i64, usize> = BTreeMap::new();
-                for block in groups.into_blocks()? {
-                    for (k, &id) in block.ids().unwrap_or(&[]).iter().enumerate() {
-                        position.insert(id as i64, total + k);
+                let zone_first = blocks.len();
+                let elements = match simple_sections(&zone, base, n)? {
+                    Some(zone_blocks) => {
+                        blocks.extend(zone_blocks);
+                        ZoneElements::default()
                     }
-                    total += block.len();
-                    blocks.push(block);
+                    None => {
+                        let elements = sections(&zone, base, n, cell_dim)?;
+                        let mut groups = CellGroups::new();
+                        for (number, cell) in elements.cells.iter() {
+                            groups.push(cell.clone(), *number as u64);
+                        }
+                        blocks.extend(groups.into_blocks()?);
+                        elements
+                    }
+                };
+                let zone_cells: usize = blocks[zone_first..].iter().map(|b| b.len()).sum();
+                // Where each element number went, for boundary conditions.
+                let zbcs = zone.by_label("ZoneBC_t")?;
+                let mut position: BTreeMap<i64, usize> = BTreeMap::new();
+                if !zbcs.is_empty() {
+                    let mut k = total;
+                    for block in &blocks[zone_first..] {
+                        for &id in block.ids().unwrap_or(&[]) {
+                            position.insert(id as i64, k);
+                            k += 1;
+                        }
+                    }
                 }
+                total += zone_cells;
                 // Boundary conditions: vertices as point sets, faces (elements, or
                 // NGON faces as new surface cells) as cell sets.
                 let mut face_cells = CellGroups::new();
                 let mut face_sets: Vec<(String, i64)> = Vec::new();
-                for zbc in zone.by_label("ZoneBC_t")? {
+                for zbc in zbcs {
                     for bc in zbc.by_label("BC_t")? {
                         let location = match bc.child("GridLocation")? {
                             Some(l) => l.string()?,
@@ -292,7 +373,7 @@ pub fn read_cgns(path: &Path) -> Result<(Mesh, Vec<String>), FormatError> {
                             // A range is two numbers in the file: no longer than
                             // the zone's points or elements, so that it is not an
                             // allocation of any size.
-                            let most = n.max(elements.cells.len() + elements.faces.len()) as i64;
+                            let most = n.max(zone_cells + elements.faces.len()) as i64;
                             match r.ints()?.as_slice() {
                                 [a, b] if a <= b && b - a < most => (*a..=*b).collect(),
                                 other => return Err(bad(&r, format!("PointRange {other:?}"))),
