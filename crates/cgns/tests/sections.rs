@@ -86,8 +86,11 @@ const HEX: [i32; 8] = [1, 2, 3, 4, 5, 6, 7, 8];
 const PYRAMID: [i32; 5] = [5, 6, 7, 8, 9];
 const TOP: [i32; 4] = [5, 6, 7, 8];
 
-/// Cells as (type, nodes, id) in block order, and the cells of set `top`.
-fn cells_of(path: &Path) -> (Vec<(CellType, Vec<usize>, u64)>, Vec<usize>) {
+/// A cell as read: its type, nodes and id.
+type Cell = (CellType, Vec<usize>, u64);
+
+/// Cells in block order, and the cells of set `top`.
+fn cells_of(path: &Path) -> (Vec<Cell>, Vec<usize>) {
     let mesh = CgnsFormat.read_path(path).expect("read");
     assert_eq!(mesh.points(), points().as_slice());
     let mut out = Vec::new();
