@@ -21,6 +21,15 @@ use crate::PATCH_TYPE;
 /// as cell sets, pointZones as point sets, faceZones as the point sets of their
 /// faces' nodes (their faces and flip maps are not kept: said in the notes).
 pub fn polymesh_to_mesh(poly: &PolyMesh) -> Result<(Mesh, Vec<String>), FormatError> {
+    polymesh_to_mesh_with(poly, poly.points.clone())
+}
+
+/// [`polymesh_to_mesh`] with the points given (taken from the polyMesh by a
+/// read that needs them nowhere else).
+pub(crate) fn polymesh_to_mesh_with(
+    poly: &PolyMesh,
+    points: Vec<[f64; 3]>,
+) -> Result<(Mesh, Vec<String>), FormatError> {
     let invalid = |e| FormatError::InvalidMesh {
         file: None,
         source: e,
@@ -147,7 +156,7 @@ pub fn polymesh_to_mesh(poly: &PolyMesh) -> Result<(Mesh, Vec<String>), FormatEr
         }
     }
     let mut point_sets: BTreeMap<String, Vec<usize>> = BTreeMap::new();
-    let npoints = poly.points.len();
+    let npoints = points.len();
     for zone in &poly.point_zones {
         if let Some(p) = zone.labels.iter().find(|&&p| p as usize >= npoints) {
             return Err(FormatError::at_line(
@@ -192,7 +201,7 @@ pub fn polymesh_to_mesh(poly: &PolyMesh) -> Result<(Mesh, Vec<String>), FormatEr
         set.dedup();
     }
     let mesh = Mesh::try_new(MeshParts {
-        points: poly.points.clone(),
+        points,
         cells: blocks,
         cell_data: vec![Field::i64(PATCH_TYPE, 1, patch_type)],
         cell_sets: sets,

@@ -60,6 +60,15 @@ pub struct Lexer<'a> {
     what: &'static str,
 }
 
+/// One binary label of its width (1, 4 or 8 bytes, little-endian).
+fn binary_label(c: &[u8]) -> i64 {
+    match c.len() {
+        1 => c[0] as i64,
+        8 => i64::from_le_bytes(c.try_into().unwrap_or([0; 8])),
+        _ => i32::from_le_bytes(c.try_into().unwrap_or([0; 4])) as i64,
+    }
+}
+
 impl<'a> Lexer<'a> {
     pub fn new(data: &'a [u8], what: &'static str) -> Lexer<'a> {
         Lexer { data, pos: 0, what }
@@ -224,23 +233,86 @@ impl<'a> Lexer<'a> {
         if header.encoding == Encoding::Binary {
             let w = header.label_bytes;
             let body = self.binary_body(count, w)?;
-            return Ok(body
-                .chunks_exact(w)
-                .map(|c| match w {
-                    1 => c[0] as i64,
-                    8 => i64::from_le_bytes(c.try_into().unwrap_or([0; 8])),
-                    _ => i32::from_le_bytes(c.try_into().unwrap_or([0; 4])) as i64,
-                })
-                .collect());
+            return Ok(body.chunks_exact(w).map(binary_label).collect());
         }
         self.expect_punct(b'(')?;
         self.check_fits(count, 2)?;
         let mut out = Vec::with_capacity(count);
         for _ in 0..count {
-            out.push(self.label("a label")?);
+            let v = match self.digits() {
+                Some(v) => v,
+                None => self.label("a label")?,
+            };
+            out.push(v);
         }
         self.expect_punct(b')')?;
         Ok(out)
+    }
+
+    /// Labels appended to `out` as `u32` (OpenFOAM's own are 32-bit by default; a
+    /// 64-bit file's labels must still fit): [`Lexer::label_list`] without a list
+    /// of its own, for the million lists of a `faces` file.
+    pub fn label_list_u32(
+        &mut self,
+        header: &Header,
+        count: usize,
+        what: &str,
+        out: &mut Vec<u32>,
+    ) -> Result<(), FormatError> {
+        let fits = |lx: &Lexer<'_>, v: i64| {
+            u32::try_from(v).map_err(|_| lx.error(format!("{what} {v} is not a label (0 to 2^32)")))
+        };
+        self.skip_space();
+        if header.encoding == Encoding::Ascii && self.data.get(self.pos) == Some(&b'(') {
+            self.pos += 1;
+            self.check_fits(count, 2)?;
+            out.reserve(count);
+            for _ in 0..count {
+                let v = match self.digits() {
+                    Some(v) => v,
+                    None => self.label("a label")?,
+                };
+                out.push(fits(self, v)?);
+            }
+            return self.expect_punct(b')');
+        }
+        if header.encoding == Encoding::Binary && self.data.get(self.pos) != Some(&b'{') {
+            let w = header.label_bytes;
+            let body = self.binary_body(count, w)?;
+            out.reserve(count);
+            for c in body.chunks_exact(w) {
+                out.push(fits(self, binary_label(c))?);
+            }
+            return Ok(());
+        }
+        for v in self.label_list(header, count)? {
+            out.push(fits(self, v)?);
+        }
+        Ok(())
+    }
+
+    /// A label of plain digits ending as a word ends, read without the tokeniser;
+    /// `None` (nothing read) for anything else, which [`Lexer::label`] then reads.
+    fn digits(&mut self) -> Option<i64> {
+        self.skip_space();
+        let start = self.pos;
+        let mut v: i64 = 0;
+        while let Some(&b) = self.data.get(self.pos) {
+            if !b.is_ascii_digit() {
+                break;
+            }
+            v = v.checked_mul(10)?.checked_add(i64::from(b - b'0'))?;
+            self.pos += 1;
+        }
+        let ends = match self.data.get(self.pos) {
+            None => true,
+            Some(&b) => b.is_ascii_whitespace() || b"(){};[]\"".contains(&b),
+        };
+        if self.pos == start || !ends {
+            self.pos = start;
+            return None;
+        }
+        Some(v)
     }
 
     /// One integer.

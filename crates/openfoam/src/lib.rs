@@ -52,9 +52,11 @@ pub use write::write_polymesh;
 pub const PATCH_TYPE: &str = "openfoam:patch_type";
 
 /// Read a case into a [`Mesh`], with what the conversion said.
+/// The polyMesh comes back without its points (they are the mesh's).
 pub fn read_case(path: &Path) -> Result<(Mesh, PolyMesh, ReadNotes), FormatError> {
-    let poly = read_polymesh(path)?;
-    let (mesh, notes) = polymesh_to_mesh(&poly)?;
+    let mut poly = read_polymesh(path)?;
+    let points = std::mem::take(&mut poly.points);
+    let (mesh, notes) = cells::polymesh_to_mesh_with(&poly, points)?;
     let left_out = if poly.face_zones.is_empty() {
         Vec::new()
     } else {
@@ -259,7 +261,7 @@ impl MeshFormat for OpenFoamFormat {
                 .map(Path::to_path_buf)
                 .unwrap_or_default();
             let source: Box<dyn Source> = Box::new(PolyMeshSource {
-                point_count: poly.points.len(),
+                point_count: mesh.points().len(),
                 others: poly.files[1..].to_vec(),
                 points: poly.points_file,
                 folder,

@@ -217,8 +217,9 @@ fn labels(
             return Err(lx.error_at(at, format!("{n} labels, for {want} faces")));
         }
     }
-    let list = lx.label_list(&h, n)?;
-    Ok((to_u32(&lx, list, "label")?, lx.line_at(at)))
+    let mut list = Vec::new();
+    lx.label_list_u32(&h, n, "label", &mut list)?;
+    Ok((list, lx.line_at(at)))
 }
 
 /// `faces`: a `faceList` (`N ( k(a b c) ... )`, ASCII) or a `faceCompactList` (two
@@ -242,8 +243,8 @@ fn read_faces(data: &[u8], npoints: usize) -> Result<(Vec<usize>, Vec<u32>), For
         let m = lx.expect_count("the label count")?;
         lx.skip_space();
         let at = lx.position();
-        let nodes = lx.label_list(&h, m)?;
-        let nodes = to_u32(&lx, nodes, "point label")?;
+        let mut nodes = Vec::new();
+        lx.label_list_u32(&h, m, "point label", &mut nodes)?;
         in_range(&lx, at, &nodes)?;
         let offsets: Vec<usize> = offsets
             .into_iter()
@@ -282,10 +283,9 @@ fn read_faces(data: &[u8], npoints: usize) -> Result<(Vec<usize>, Vec<u32>), For
         if k < 3 {
             return Err(lx.error_at(at, format!("a face of {k} points (a face has 3 at least)")));
         }
-        let list = lx.label_list(&h, k)?;
-        let face = to_u32(&lx, list, "point label")?;
-        in_range(&lx, at, &face)?;
-        nodes.extend(face);
+        let from = nodes.len();
+        lx.label_list_u32(&h, k, "point label", &mut nodes)?;
+        in_range(&lx, at, &nodes[from..])?;
         offsets.push(nodes.len());
     }
     lx.expect_punct(b')')?;
