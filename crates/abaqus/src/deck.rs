@@ -175,9 +175,6 @@ impl<A: DeckSink, B: DeckSink> DeckSink for Both<'_, A, B> {
 /// How deep `*INCLUDE`s may nest.
 const MAX_DEPTH: usize = 16;
 
-/// The bytes read from a streamed file at a time (more only for a longer line).
-const CHUNK: usize = 4 << 20;
-
 fn split_param(p: &str) -> (String, String) {
     match p.split_once('=') {
         Some((k, v)) => (
@@ -310,7 +307,7 @@ impl Scan {
     fn file_stream(
         &mut self,
         path: PathBuf,
-        mut reader: impl Read,
+        reader: impl Read,
         included_by: Option<usize>,
         sink: &mut dyn DeckSink,
     ) -> Result<(), FormatError> {
@@ -319,40 +316,13 @@ impl Scan {
             source: e,
         };
         let mut f = self.begin(Some(path.clone()), None, included_by, sink)?;
-        let mut buf = vec![0u8; CHUNK];
-        let mut filled = 0;
-        // The file offset of buf[0].
-        let mut base = 0usize;
-        loop {
-            if filled == buf.len() {
-                buf.resize(buf.len() * 2, 0);
-            }
-            let n = match reader.read(&mut buf[filled..]) {
-                Ok(n) => n,
-                Err(e) if e.kind() == std::io::ErrorKind::Interrupted => continue,
-                Err(e) => return Err(io(e)),
-            };
-            let start = filled;
-            filled += n;
-            let end = if n == 0 {
-                filled
-            } else {
-                match memchr::memrchr(b'\n', &buf[start..filled]) {
-                    Some(last) => start + last + 1,
-                    None => continue,
-                }
-            };
+        meshmorph_core::files::read_line_blocks(reader, io, |bytes, base| {
             // Whole lines only: a character's bytes never hold a line end.
-            let text = std::str::from_utf8(&buf[..end])
+            let text = std::str::from_utf8(bytes)
                 .map_err(|e| self.utf8_error(f.file, base + e.valid_up_to()))?;
-            self.lines(&mut f, text, base, sink)?;
-            if n == 0 {
-                return self.end(&mut f, sink);
-            }
-            buf.copy_within(end..filled, 0);
-            filled -= end;
-            base += end;
-        }
+            self.lines(&mut f, text, base, sink)
+        })?;
+        self.end(&mut f, sink)
     }
 
     /// The lines of `text` (whole lines; at `base` in the file).

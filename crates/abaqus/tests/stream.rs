@@ -124,7 +124,7 @@ fn a_deck_past_the_stream_buffer_reads_whole() {
     }
     text += &format!("*Nset, nset=Low, generate\n 1, {}, 1\n", m * m);
     text += "*Elset, elset=Two\n 1, 2\n*End Part\n*Assembly, name=A\n*Instance, name=I, part=P\n 1., 2., 3.\n*End Instance\n*End Assembly\n";
-    assert!(text.len() > 4 << 20);
+    assert!(text.len() > meshmorph_core::files::LINE_BLOCK);
     let dir = tempfile::tempdir().expect("temp dir");
     let path = dir.path().join("big.inp");
     std::fs::write(&path, &text).expect("write");

@@ -143,28 +143,37 @@ fn a_dataset_claiming_more_than_the_file_holds_is_an_error_not_an_allocation() {
     assert!(e.contains("CoordinateX") && e.contains("claims"), "{e}");
 }
 
+/// The zone made structured, of the sizes given (its coordinates left as they are).
+fn structured(zone: &hdf5::Group, sizes: &[i64], shape: &[usize]) {
+    let t = zone.group("ZoneType").expect("type");
+    t.unlink(" data").expect("unlink");
+    let bytes: Vec<i8> = b"Structured".iter().map(|&b| b as i8).collect();
+    t.new_dataset::<i8>()
+        .shape([bytes.len()])
+        .create(" data")
+        .expect("dataset")
+        .write_raw(&bytes)
+        .expect("write");
+    zone.unlink(" data").expect("unlink");
+    zone.new_dataset::<i64>()
+        .shape(shape)
+        .create(" data")
+        .expect("dataset")
+        .write_raw(sizes)
+        .expect("write");
+}
+
 #[test]
 fn a_structured_zone_of_impossible_size_is_an_error() {
     let dir = tempfile::tempdir().expect("tmp");
     let e = broken(dir.path(), |zone| {
-        let t = zone.group("ZoneType").expect("type");
-        t.unlink(" data").expect("unlink");
-        let bytes: Vec<i8> = b"Structured".iter().map(|&b| b as i8).collect();
-        t.new_dataset::<i8>()
-            .shape([bytes.len()])
-            .create(" data")
-            .expect("dataset")
-            .write_raw(&bytes)
-            .expect("write");
-        zone.unlink(" data").expect("unlink");
         // 2^40 points a side: the product overflows.
         let huge = 1i64 << 40;
-        zone.new_dataset::<i64>()
-            .shape([3, 3])
-            .create(" data")
-            .expect("dataset")
-            .write_raw(&[huge, huge, huge, huge - 1, huge - 1, huge - 1, 0, 0, 0])
-            .expect("write");
+        structured(
+            zone,
+            &[huge, huge, huge, huge - 1, huge - 1, huge - 1, 0, 0, 0],
+            &[3, 3],
+        );
     });
     assert!(e.contains("lattice"), "{e}");
 }
@@ -173,20 +182,7 @@ fn a_structured_zone_of_impossible_size_is_an_error() {
 fn an_empty_structured_size_is_an_error() {
     let dir = tempfile::tempdir().expect("tmp");
     let e = broken(dir.path(), |zone| {
-        let t = zone.group("ZoneType").expect("type");
-        t.unlink(" data").expect("unlink");
-        let bytes: Vec<i8> = b"Structured".iter().map(|&b| b as i8).collect();
-        t.new_dataset::<i8>()
-            .shape([bytes.len()])
-            .create(" data")
-            .expect("dataset")
-            .write_raw(&bytes)
-            .expect("write");
-        zone.unlink(" data").expect("unlink");
-        zone.new_dataset::<i64>()
-            .shape([0])
-            .create(" data")
-            .expect("an empty size");
+        structured(zone, &[], &[0]);
     });
     assert!(e.contains("lattice"), "{e}");
 }

@@ -82,6 +82,48 @@ pub fn read_input(path: &Path) -> io::Result<Vec<u8>> {
     Ok(data)
 }
 
+/// The bytes a text reader reads from a stream at a time (a block grows past it only
+/// for a longer line).
+pub const LINE_BLOCK: usize = 4 << 20;
+
+/// Read `reader` to its end in blocks of whole lines (about [`LINE_BLOCK`] bytes
+/// each; the last may end without a line end), handing each to `block` with the
+/// offset of its first byte: a text format's reader streams its file this way
+/// rather than holding it whole. A read error goes through `io`; `block`'s error
+/// ends the read.
+pub fn read_line_blocks<E>(
+    mut reader: impl Read,
+    io: impl Fn(io::Error) -> E,
+    mut block: impl FnMut(&[u8], usize) -> Result<(), E>,
+) -> Result<(), E> {
+    let mut buf = vec![0u8; LINE_BLOCK];
+    let mut filled = 0;
+    let mut base = 0usize;
+    loop {
+        if filled == buf.len() {
+            buf.resize(buf.len() * 2, 0);
+        }
+        let n = match reader.read(&mut buf[filled..]) {
+            Ok(n) => n,
+            Err(e) if e.kind() == io::ErrorKind::Interrupted => continue,
+            Err(e) => return Err(io(e)),
+        };
+        let start = filled;
+        filled += n;
+        if n == 0 {
+            return block(&buf[..filled], base);
+        }
+        let Some(last) = buf[start..filled].iter().rposition(|&b| b == b'\n') else {
+            continue;
+        };
+        let end = start + last + 1;
+        block(&buf[..end], base)?;
+        buf.copy_within(end..filled, 0);
+        filled -= end;
+        base += end;
+    }
+}
+
 /// The name a copy of `path` takes in `folder` when a rewrite must change it (an
 /// included file with moved points): the first of `NAME.morphed.EXT`,
 /// `NAME.morphed1.EXT`, ... that is not in `taken` and that `is_free` accepts (the

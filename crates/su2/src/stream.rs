@@ -19,42 +19,25 @@ use meshmorph_core::{CellBlock, CellType, Mesh, MeshParts};
 
 use crate::cell_type_of;
 
-/// The bytes read from a file at a time (a buffer grows past it only for a longer
-/// line).
-const CHUNK: usize = 4 << 20;
-
 /// The mesh of a file streamed from `reader` (`size` bytes long, for the counts'
 /// plausibility check); `Ok(None)` when the file needs the located read.
-pub(crate) fn read_stream(mut reader: impl Read, size: u64) -> std::io::Result<Option<Mesh>> {
+pub(crate) fn read_stream(reader: impl Read, size: u64) -> std::io::Result<Option<Mesh>> {
+    /// Why the stream stopped early.
+    enum Stop {
+        Io(std::io::Error),
+        Doubt,
+    }
     let mut state = State::new(size);
-    let mut buf = vec![0u8; CHUNK];
-    let mut filled = 0;
-    loop {
-        if filled == buf.len() {
-            buf.resize(buf.len() * 2, 0);
+    let read = meshmorph_core::files::read_line_blocks(reader, Stop::Io, |text, _| {
+        match state.lines(text) {
+            true => Ok(()),
+            false => Err(Stop::Doubt),
         }
-        let n = match reader.read(&mut buf[filled..]) {
-            Ok(n) => n,
-            Err(e) if e.kind() == std::io::ErrorKind::Interrupted => continue,
-            Err(e) => return Err(e),
-        };
-        if n == 0 {
-            if !state.lines(&buf[..filled]) {
-                return Ok(None);
-            }
-            return Ok(state.finish());
-        }
-        let start = filled;
-        filled += n;
-        let Some(last) = memchr::memrchr(b'\n', &buf[start..filled]) else {
-            continue;
-        };
-        let end = start + last + 1;
-        if !state.lines(&buf[..end]) {
-            return Ok(None);
-        }
-        buf.copy_within(end..filled, 0);
-        filled -= end;
+    });
+    match read {
+        Ok(()) => Ok(state.finish()),
+        Err(Stop::Doubt) => Ok(None),
+        Err(Stop::Io(e)) => Err(e),
     }
 }
 

@@ -150,7 +150,7 @@ fn blocks_across_the_stream_buffer_read_whole() {
         );
     }
     text += "NMARK= 1\nMARKER_TAG= bottom\nMARKER_ELEMS= 1\n9 0 1 42 41\n";
-    assert!(text.len() > 4 << 20);
+    assert!(text.len() > meshmorph_core::files::LINE_BLOCK);
     let (streamed, located) = both(text.as_bytes());
     assert!(!streamed.starts_with("error"), "{}", &streamed[..200]);
     assert_eq!(streamed, located);
