@@ -117,10 +117,142 @@ pub struct BoundaryFace {
 /// kept this is [`boundary_faces`]; with a subset it is the surface of that subset,
 /// as a crinkle clip shows it.
 ///
-/// Faces are matched by their sorted corners: faces of up to four corners (every
-/// fixed type) through one sort of fixed-size keys, larger polyhedron faces through
-/// a map. Boundary faces come out in the order their cells list them.
+/// Faces are matched by their sorted corners. Boundary faces come out in the order
+/// their cells list them.
 pub fn boundary_faces_where(mesh: &Mesh, keep: impl Fn(usize) -> bool) -> Vec<BoundaryFace> {
+    let fits = |n: usize| n < u32::MAX as usize;
+    let polyhedra = mesh
+        .cells()
+        .iter()
+        .any(|b| b.cell_type() == CellType::Polyhedron);
+    if polyhedra || !fits(mesh.points().len()) || !fits(mesh.cell_count()) {
+        return boundary_faces_general(mesh, keep);
+    }
+    boundary_faces_bucketed(mesh, &keep).unwrap_or_else(|| boundary_faces_general(mesh, &keep))
+}
+
+/// One face in its smallest corner's bucket: its other sorted corners (`u32::MAX`
+/// past a triangle's), and where it is (cell, face of the cell).
+#[derive(Debug, Clone, Copy, Default)]
+struct BucketFace {
+    rest: [u32; 3],
+    cell: u32,
+    local: u32,
+}
+
+/// [`boundary_faces_where`] for meshes of fixed types (no polyhedron) under 2^32
+/// points and cells: faces go into buckets by their smallest corner (a counting
+/// sort, two passes over the cells) and match within a bucket, which holds a
+/// few dozen. Twenty bytes a face and no sort of them all: a face list of an 8 M
+/// hexahedron mesh is 47 M faces, which the general path holds at 80 bytes each
+/// and sorts. `None` past 2^32 faces.
+fn boundary_faces_bucketed(mesh: &Mesh, keep: impl Fn(usize) -> bool) -> Option<Vec<BoundaryFace>> {
+    let n = mesh.points().len();
+    // Each kept 3D cell's faces, as (cell, local face, sorted corners).
+    let each_face = |visit: &mut dyn FnMut(u32, u32, [u32; 4])| {
+        let mut first = 0;
+        for b in mesh.cells() {
+            let t = b.cell_type();
+            if t.dimension() == 3 {
+                let faces = outward_faces(t);
+                for (c, cell) in b.iter().enumerate().filter(|&(c, _)| keep(first + c)) {
+                    for (l, face) in faces.iter().enumerate() {
+                        let mut key = [u32::MAX; 4];
+                        for (k, &i) in face.iter().enumerate() {
+                            key[k] = cell[i] as u32;
+                        }
+                        key.sort_unstable();
+                        visit((first + c) as u32, l as u32, key);
+                    }
+                }
+            }
+            first += b.len();
+        }
+    };
+    let mut start = vec![0u32; n + 1];
+    let mut total: u64 = 0;
+    each_face(&mut |_, _, key| {
+        start[key[0] as usize + 1] += 1;
+        total += 1;
+    });
+    if total >= u32::MAX as u64 {
+        return None;
+    }
+    for i in 1..start.len() {
+        start[i] += start[i - 1];
+    }
+    let mut next = start[..n].to_vec();
+    let mut buckets = vec![BucketFace::default(); total as usize];
+    each_face(&mut |cell, local, key| {
+        let at = &mut next[key[0] as usize];
+        buckets[*at as usize] = BucketFace {
+            rest: [key[1], key[2], key[3]],
+            cell,
+            local,
+        };
+        *at += 1;
+    });
+    drop(next);
+    let mut kept: Vec<(u32, u32)> = Vec::new();
+    for m in 0..n {
+        let bucket = &mut buckets[start[m] as usize..start[m + 1] as usize];
+        bucket.sort_unstable_by_key(|f| f.rest);
+        let mut i = 0;
+        while i < bucket.len() {
+            let mut j = i + 1;
+            while j < bucket.len() && bucket[j].rest == bucket[i].rest {
+                j += 1;
+            }
+            if j == i + 1 {
+                kept.push((bucket[i].cell, bucket[i].local));
+            }
+            i = j;
+        }
+    }
+    drop(buckets);
+    kept.sort_unstable();
+    // The kept faces' nodes, walking the blocks in cell order.
+    let mut out = Vec::with_capacity(kept.len());
+    let mut block = 0;
+    let mut first = 0;
+    for (cell, local) in kept {
+        let cell = cell as usize;
+        while cell >= first + mesh.cells()[block].len() {
+            first += mesh.cells()[block].len();
+            block += 1;
+        }
+        let b = &mesh.cells()[block];
+        let nodes = b.cell(cell - first);
+        out.push(BoundaryFace {
+            nodes: outward_faces(b.cell_type())[local as usize]
+                .iter()
+                .map(|&k| nodes[k])
+                .collect(),
+            cell,
+            of_volume: true,
+        });
+    }
+    let mut first = 0;
+    for b in mesh.cells() {
+        let t = b.cell_type();
+        if t.dimension() == 2 {
+            let corners = t.corner_count().unwrap_or(usize::MAX);
+            for (c, cell) in b.iter().enumerate().filter(|&(c, _)| keep(first + c)) {
+                out.push(BoundaryFace {
+                    nodes: cell[..corners.min(cell.len())].to_vec(),
+                    cell: first + c,
+                    of_volume: false,
+                });
+            }
+        }
+        first += b.len();
+    }
+    Some(out)
+}
+
+/// [`boundary_faces_where`] for any mesh: faces of up to four corners (every fixed
+/// type) through one sort of fixed-size keys, larger polyhedron faces through a map.
+fn boundary_faces_general(mesh: &Mesh, keep: impl Fn(usize) -> bool) -> Vec<BoundaryFace> {
     // Every face, flat: nodes[offsets[f]..offsets[f + 1]], of cell face_cell[f].
     let mut nodes: Vec<usize> = Vec::new();
     let mut offsets: Vec<usize> = vec![0];
@@ -273,6 +405,89 @@ pub fn triangles(mesh: &Mesh) -> Vec<[usize; 3]> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A 3 x 3 x 3 lattice of cubes, each by its index a hexahedron, six
+    /// tetrahedra, two wedges or a pyramid (so that some neighbours' faces match and
+    /// some do not), and a quad on the bottom.
+    fn mixed_lattice() -> Mesh {
+        let m = 4;
+        let id = |i: usize, j: usize, k: usize| (k * m + j) * m + i;
+        let mut points = Vec::new();
+        for k in 0..m {
+            for j in 0..m {
+                for i in 0..m {
+                    points.push([i as f64, j as f64, k as f64]);
+                }
+            }
+        }
+        let (mut hexes, mut tets, mut wedges, mut pyramids) = (vec![], vec![], vec![], vec![]);
+        for k in 0..m - 1 {
+            for j in 0..m - 1 {
+                for i in 0..m - 1 {
+                    let c = [
+                        id(i, j, k),
+                        id(i + 1, j, k),
+                        id(i + 1, j + 1, k),
+                        id(i, j + 1, k),
+                        id(i, j, k + 1),
+                        id(i + 1, j, k + 1),
+                        id(i + 1, j + 1, k + 1),
+                        id(i, j + 1, k + 1),
+                    ];
+                    match (i + 2 * j + 3 * k) % 4 {
+                        0 => hexes.extend(c),
+                        1 => {
+                            for t in [
+                                [0, 1, 2, 6],
+                                [0, 2, 3, 6],
+                                [0, 3, 7, 6],
+                                [0, 7, 4, 6],
+                                [0, 4, 5, 6],
+                                [0, 5, 1, 6],
+                            ] {
+                                tets.extend(t.map(|v| c[v]));
+                            }
+                        }
+                        2 => {
+                            wedges.extend([0, 1, 2, 4, 5, 6].map(|v| c[v]));
+                            wedges.extend([0, 2, 3, 4, 6, 7].map(|v| c[v]));
+                        }
+                        _ => pyramids.extend([0, 1, 2, 3, 6].map(|v| c[v])),
+                    }
+                }
+            }
+        }
+        let block = |t, conn| CellBlock::new(t, conn).expect("block");
+        Mesh::try_new(MeshParts {
+            points,
+            cells: vec![
+                block(CellType::Hexahedron, hexes),
+                block(CellType::Tetra, tets),
+                block(CellType::Wedge, wedges),
+                block(CellType::Pyramid, pyramids),
+                block(
+                    CellType::Quad,
+                    vec![id(0, 0, 0), id(1, 0, 0), id(1, 1, 0), id(0, 1, 0)],
+                ),
+            ],
+            ..MeshParts::default()
+        })
+        .expect("mesh")
+    }
+
+    #[test]
+    fn bucketed_boundary_faces_are_the_general_ones() {
+        let mesh = mixed_lattice();
+        for every in [1, 2, 3, 5] {
+            let keep = |c: usize| c % every == 0;
+            let fast = boundary_faces_bucketed(&mesh, keep).expect("fits");
+            let general = boundary_faces_general(&mesh, keep);
+            assert!(!fast.is_empty());
+            assert_eq!(fast, general, "every {every}th cell");
+        }
+        // The whole lattice's boundary: its six sides' faces and the quad, at least.
+        assert!(boundary_faces(&mesh).len() > 6 * 9);
+    }
 
     /// Two hexahedra side by side: 10 outer quads, the shared one gone, all outward.
     #[test]
