@@ -1,4 +1,13 @@
-//! A [`Deck`]'s keywords to a mesh: nodes, elements and sets, by part and instance.
+//! A deck's keywords to a mesh: nodes, elements and sets, by part and instance.
+//!
+//! [`ModelReader`] is a [`DeckSink`]: it reads the model from the keywords and data
+//! lines as the scanner meets them, so that a streamed deck is never held as text.
+//! Nodes and elements are flat arrays (a million-element deck's model is then about
+//! its mesh's size); their lines are kept only for a rewrite in place, and a read
+//! without them that meets an error it cannot place reads again with them.
+//! [`model_to_mesh`] places the parts: labels resolve through a dense table when
+//! they are dense (most decks number 1..n), else a hash map, and a part placed once
+//! gives its arrays to the mesh.
 //!
 //! A flat deck (no `*PART`) is one mesh. A deck of parts is the union of its
 //! instances (`*INSTANCE, NAME=i, PART=p` in the `*ASSEMBLY`), each part's nodes
