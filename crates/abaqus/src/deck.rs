@@ -210,10 +210,7 @@ pub fn scan_bytes(
 /// block at a time, and no text is kept. The paths of the files read.
 pub fn scan_file(path: &Path, sink: &mut dyn DeckSink) -> Result<Files, FormatError> {
     let mut scan = Scan::new(false);
-    let file = meshmorph_core::files::open_input(path).map_err(|e| FormatError::Io {
-        path: Some(path.to_path_buf()),
-        source: e,
-    })?;
+    let file = meshmorph_core::files::open_format_input(path)?;
     scan.file_stream(path.to_path_buf(), file, None, sink)?;
     Ok(scan.files)
 }
@@ -311,10 +308,7 @@ impl Scan {
         included_by: Option<usize>,
         sink: &mut dyn DeckSink,
     ) -> Result<(), FormatError> {
-        let io = |e: std::io::Error| FormatError::Io {
-            path: Some(path.clone()),
-            source: e,
-        };
+        let io = |e| meshmorph_core::files::format_io_error(&path, e);
         let mut f = self.begin(Some(path.clone()), None, included_by, sink)?;
         meshmorph_core::files::read_line_blocks(reader, io, |bytes, base| {
             // Whole lines only: a character's bytes never hold a line end.

@@ -87,11 +87,7 @@ impl MeshFormat for CgnsFormat {
     }
 
     fn read_path(&self, path: &Path) -> Result<Mesh, FormatError> {
-        meshmorph_core::files::open_input(path).map_err(|e| FormatError::Io {
-            path: Some(path.to_path_buf()),
-            source: e,
-        })?;
-        Ok(read_cgns(path).map_err(|e| named(e, path))?.0)
+        Ok(self.read_path_noted(path, &ReadOptions::default())?.0)
     }
 
     fn read_path_noted(
@@ -100,10 +96,8 @@ impl MeshFormat for CgnsFormat {
         options: &ReadOptions,
     ) -> Result<(Mesh, ReadNotes), FormatError> {
         options.check_known_read(&INFO)?;
-        meshmorph_core::files::open_input(path).map_err(|e| FormatError::Io {
-            path: Some(path.to_path_buf()),
-            source: e,
-        })?;
+        // A FIFO or device is refused before HDF5 opens it.
+        meshmorph_core::files::open_format_input(path)?;
         let (mesh, notes) = read_cgns(path).map_err(|e| named(e, path))?;
         Ok((
             mesh,

@@ -58,10 +58,21 @@ pub fn open_input(path: &Path) -> io::Result<File> {
 
 /// [`read_input`], its error a format's read error naming the file.
 pub fn read_format_input(path: &Path) -> Result<Vec<u8>, crate::FormatError> {
-    read_input(path).map_err(|e| crate::FormatError::Io {
+    read_input(path).map_err(|e| format_io_error(path, e))
+}
+
+/// [`open_input`], its error a format's read error naming the file: for readers
+/// that stream a file rather than read it whole.
+pub fn open_format_input(path: &Path) -> Result<File, crate::FormatError> {
+    open_input(path).map_err(|e| format_io_error(path, e))
+}
+
+/// An I/O error of reading `path`, as a format's read error.
+pub fn format_io_error(path: &Path, source: io::Error) -> crate::FormatError {
+    crate::FormatError::Io {
         path: Some(path.to_path_buf()),
-        source: e,
-    })
+        source,
+    }
 }
 
 /// The whole of a regular file (see [`open_input`]). The buffer is reserved from the

@@ -84,11 +84,8 @@ pub fn read_mesh_located(data: &[u8]) -> Result<Mesh, FormatError> {
 /// Read an SU2 file from disk, streamed (the file is not held whole); a file the
 /// fast read doubts is read again whole with the located reader.
 pub fn read_mesh_file(path: &Path) -> Result<Mesh, FormatError> {
-    let io = |e: std::io::Error| FormatError::Io {
-        path: Some(path.to_path_buf()),
-        source: e,
-    };
-    let file = meshmorph_core::files::open_input(path).map_err(io)?;
+    let io = |e| meshmorph_core::files::format_io_error(path, e);
+    let file = meshmorph_core::files::open_format_input(path)?;
     let size = file.metadata().map_err(io)?.len();
     match stream::read_stream(file, size).map_err(io)? {
         Some(mesh) => Ok(mesh),
