@@ -834,7 +834,13 @@ pub fn model_to_mesh(
         }
         // Blocks in the deck's order: a new one where the element type changes
         // (each *ELEMENT keyword holds one type), as meshio reads them.
-        let elements = &mut part.elements;
+        // A part placed once in one run gives its labels, which become its indices
+        // in place; any other run is copied out of the part.
+        let mut owned = match last_use && part.elements.runs.len() == 1 {
+            true => Some(std::mem::take(&mut part.elements.labels)),
+            false => None,
+        };
+        let elements = &part.elements;
         let missing = |e: usize, label: u64| {
             let of = match name.is_empty() {
                 true => String::new(),
@@ -849,44 +855,26 @@ pub fn model_to_mesh(
                 None => unlocated(message),
             }
         };
-        let mut connectivity: Vec<usize> = if last_use && elements.runs.len() == 1 {
-            // One run: its labels become its indices in place.
-            std::mem::take(&mut elements.labels)
-                .into_iter()
-                .map(|l| l as usize)
-                .collect()
-        } else {
-            elements.labels.iter().map(|&l| l as usize).collect()
-        };
-        let mut e = 0usize;
-        let mut at = 0usize;
-        for &(t, n) in &elements.runs {
-            let per = t.node_count().unwrap_or(0);
-            for _ in 0..n {
-                for slot in &mut connectivity[at..at + per] {
-                    let label = *slot as u64;
-                    *slot = index.get(label).ok_or_else(|| missing(e, label))?;
-                }
-                at += per;
-                e += 1;
-            }
-        }
         let (element_index, repeated) = LabelIndex::new(&elements.ids, total);
         cells_repeat |= repeated.is_some();
+        let mut e = 0usize;
         let mut start = 0usize;
-        let mut id_at = 0usize;
-        let runs = elements.runs.clone();
-        let single = runs.len() == 1;
-        for (t, n) in runs {
+        for &(t, n) in &elements.runs {
             let per = t.node_count().unwrap_or(0);
-            let conn = if single {
-                std::mem::take(&mut connectivity)
-            } else {
-                connectivity[start..start + n * per].to_vec()
-            };
+            let labels = owned
+                .take()
+                .unwrap_or_else(|| elements.labels[start..start + n * per].to_vec());
             start += n * per;
-            let ids = elements.ids[id_at..id_at + n].to_vec();
-            id_at += n;
+            // u64 to usize of the same size: the allocation is reused.
+            let mut conn: Vec<usize> = labels.into_iter().map(|l| l as usize).collect();
+            for c in 0..n {
+                for slot in &mut conn[c * per..(c + 1) * per] {
+                    let label = *slot as u64;
+                    *slot = index.get(label).ok_or_else(|| missing(e + c, label))?;
+                }
+            }
+            let ids = elements.ids[e..e + n].to_vec();
+            e += n;
             let block = CellBlock::new(t, conn)?.with_ids(ids)?;
             if several && !name.is_empty() {
                 cell_sets
@@ -897,7 +885,10 @@ pub fn model_to_mesh(
             total += block.len();
             blocks.push(block);
         }
-        cell_ids.extend_from_slice(&elements.ids);
+        // Repeats across placements are found by a sort of them all, so only then.
+        if several {
+            cell_ids.extend_from_slice(&elements.ids);
+        }
         let prefix = |set: &str| match name.is_empty() || !several && instance.is_none() {
             true => set.to_string(),
             false => format!("{name}.{set}"),
@@ -960,7 +951,6 @@ pub fn model_to_mesh(
             "element labels repeat across instances: the mesh numbers its cells afresh".into(),
         );
     }
-    drop(cell_ids);
     let mesh = Mesh::try_new(MeshParts {
         points,
         point_ids: keep_point_ids.then_some(point_ids),

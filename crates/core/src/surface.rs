@@ -232,6 +232,14 @@ fn boundary_faces_bucketed(mesh: &Mesh, keep: impl Fn(usize) -> bool) -> Option<
             of_volume: true,
         });
     }
+    out.extend(surface_cells(mesh, &keep));
+    Some(out)
+}
+
+/// The kept 2D cells as boundary faces (their corners), in block order: they come
+/// after the 3D cells' faces on both paths.
+fn surface_cells(mesh: &Mesh, keep: impl Fn(usize) -> bool) -> Vec<BoundaryFace> {
+    let mut out = Vec::new();
     let mut first = 0;
     for b in mesh.cells() {
         let t = b.cell_type();
@@ -247,7 +255,7 @@ fn boundary_faces_bucketed(mesh: &Mesh, keep: impl Fn(usize) -> bool) -> Option<
         }
         first += b.len();
     }
-    Some(out)
+    out
 }
 
 /// [`boundary_faces_where`] for any mesh: faces of up to four corners (every fixed
@@ -259,7 +267,6 @@ fn boundary_faces_general(mesh: &Mesh, keep: impl Fn(usize) -> bool) -> Vec<Boun
     let mut face_cell: Vec<usize> = Vec::new();
     let mut small: Vec<([usize; 4], usize)> = Vec::new();
     let mut large: HashMap<Vec<usize>, (usize, usize)> = HashMap::new();
-    let mut surface: Vec<BoundaryFace> = Vec::new();
     let mut add = |face: &mut dyn Iterator<Item = usize>, cell: usize| {
         let f = offsets.len() - 1;
         nodes.extend(face);
@@ -297,16 +304,6 @@ fn boundary_faces_general(mesh: &Mesh, keep: impl Fn(usize) -> bool) -> Vec<Boun
                     }
                 }
             }
-            2 => {
-                let corners = t.corner_count().unwrap_or(usize::MAX);
-                for (c, cell) in b.iter().enumerate().filter(|&(c, _)| keep(first + c)) {
-                    surface.push(BoundaryFace {
-                        nodes: cell[..corners.min(cell.len())].to_vec(),
-                        cell: first + c,
-                        of_volume: false,
-                    });
-                }
-            }
             _ => {}
         }
         first += b.len();
@@ -334,7 +331,7 @@ fn boundary_faces_general(mesh: &Mesh, keep: impl Fn(usize) -> bool) -> Vec<Boun
             of_volume: true,
         })
         .collect();
-    out.extend(surface);
+    out.extend(surface_cells(mesh, &keep));
     out
 }
 

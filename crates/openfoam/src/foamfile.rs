@@ -222,30 +222,11 @@ impl<'a> Lexer<'a> {
 
     /// A list of labels after its count: `( ... )` or `{v}`, binary as `header` says.
     pub fn label_list(&mut self, header: &Header, count: usize) -> Result<Vec<i64>, FormatError> {
-        self.skip_space();
-        if self.data.get(self.pos) == Some(&b'{') {
-            self.pos += 1;
-            let v = self.label("a label")?;
-            self.expect_punct(b'}')?;
-            self.check_fits(count / 64, 1)?;
-            return Ok(vec![v; count]);
-        }
-        if header.encoding == Encoding::Binary {
-            let w = header.label_bytes;
-            let body = self.binary_body(count, w)?;
-            return Ok(body.chunks_exact(w).map(binary_label).collect());
-        }
-        self.expect_punct(b'(')?;
-        self.check_fits(count, 2)?;
-        let mut out = Vec::with_capacity(count);
-        for _ in 0..count {
-            let v = match self.digits() {
-                Some(v) => v,
-                None => self.label("a label")?,
-            };
+        let mut out = Vec::new();
+        self.each_label(header, count, |_, v| {
             out.push(v);
-        }
-        self.expect_punct(b')')?;
+            Ok(())
+        })?;
         Ok(out)
     }
 
@@ -259,36 +240,53 @@ impl<'a> Lexer<'a> {
         what: &str,
         out: &mut Vec<u32>,
     ) -> Result<(), FormatError> {
-        let fits = |lx: &Lexer<'_>, v: i64| {
-            u32::try_from(v).map_err(|_| lx.error(format!("{what} {v} is not a label (0 to 2^32)")))
-        };
+        out.reserve(count.min(self.data.len() - self.pos));
+        self.each_label(header, count, |lx, v| {
+            let v = u32::try_from(v)
+                .map_err(|_| lx.error(format!("{what} {v} is not a label (0 to 2^32)")))?;
+            out.push(v);
+            Ok(())
+        })
+    }
+
+    /// A label list's `count` labels, each handed to `each` as it is read: uniform
+    /// (`{v}`), binary (the header's width), or ASCII in parentheses (plain digits
+    /// without the tokeniser).
+    fn each_label(
+        &mut self,
+        header: &Header,
+        count: usize,
+        mut each: impl FnMut(&Lexer<'a>, i64) -> Result<(), FormatError>,
+    ) -> Result<(), FormatError> {
         self.skip_space();
-        if header.encoding == Encoding::Ascii && self.data.get(self.pos) == Some(&b'(') {
+        if self.data.get(self.pos) == Some(&b'{') {
             self.pos += 1;
-            self.check_fits(count, 2)?;
-            out.reserve(count);
+            let v = self.label("a label")?;
+            self.expect_punct(b'}')?;
+            self.check_fits(count / 64, 1)?;
             for _ in 0..count {
-                let v = match self.digits() {
-                    Some(v) => v,
-                    None => self.label("a label")?,
-                };
-                out.push(fits(self, v)?);
-            }
-            return self.expect_punct(b')');
-        }
-        if header.encoding == Encoding::Binary && self.data.get(self.pos) != Some(&b'{') {
-            let w = header.label_bytes;
-            let body = self.binary_body(count, w)?;
-            out.reserve(count);
-            for c in body.chunks_exact(w) {
-                out.push(fits(self, binary_label(c))?);
+                each(self, v)?;
             }
             return Ok(());
         }
-        for v in self.label_list(header, count)? {
-            out.push(fits(self, v)?);
+        if header.encoding == Encoding::Binary {
+            let w = header.label_bytes;
+            let body = self.binary_body(count, w)?;
+            for c in body.chunks_exact(w) {
+                each(self, binary_label(c))?;
+            }
+            return Ok(());
         }
-        Ok(())
+        self.expect_punct(b'(')?;
+        self.check_fits(count, 2)?;
+        for _ in 0..count {
+            let v = match self.digits() {
+                Some(v) => v,
+                None => self.label("a label")?,
+            };
+            each(self, v)?;
+        }
+        self.expect_punct(b')')
     }
 
     /// A label of plain digits ending as a word ends, read without the tokeniser;

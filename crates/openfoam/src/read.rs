@@ -185,17 +185,6 @@ fn within<T>(
     body(data).map_err(|e| e.in_file(path))
 }
 
-/// Labels as `u32` (OpenFOAM's own are 32-bit by default; a 64-bit file's labels
-/// must still fit).
-fn to_u32(lx: &Lexer<'_>, values: Vec<i64>, what: &str) -> Result<Vec<u32>, FormatError> {
-    values
-        .into_iter()
-        .map(|v| {
-            u32::try_from(v).map_err(|_| lx.error(format!("{what} {v} is not a label (0 to 2^32)")))
-        })
-        .collect()
-}
-
 /// A label list, and the line its count is on; with `expected`, its length must
 /// lie in that range (inclusive: one label per face, or per internal face).
 fn labels(
@@ -426,8 +415,8 @@ fn read_zones(
                         lx.label_list(&bool_header, count)?;
                     }
                 } else {
-                    let list = lx.label_list(&h, count)?;
-                    labels = to_u32(&lx, list, "label")?;
+                    labels.clear();
+                    lx.label_list_u32(&h, count, "label", &mut labels)?;
                 }
                 lx.expect_punct(b';')?;
             } else {

@@ -419,10 +419,10 @@ impl State {
         let mut sets: BTreeMap<String, Vec<usize>> = BTreeMap::new();
         let mut total = 0usize;
         let mut next_id = 1u64;
-        let last = self.zones.len().saturating_sub(1);
         for (k, mut z) in self.zones.into_iter().enumerate() {
             let n = z.points.len();
-            if several || k != last {
+            // One zone's points are the mesh's as they are.
+            if several {
                 points.extend_from_slice(&z.points);
             } else {
                 points = std::mem::take(&mut z.points);
