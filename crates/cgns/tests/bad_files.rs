@@ -5,8 +5,11 @@
 //! (Binary HDF5 fixtures would need a generator beside them; the files are made
 //! here instead, from our writer's output and HDF5's own calls.)
 
+mod common;
+
 use std::path::{Path, PathBuf};
 
+use common::structured;
 use meshmorph_cgns::tree::{create, Data};
 use meshmorph_cgns::CgnsFormat;
 use meshmorph_core::{CellBlock, CellType, Mesh, MeshFormat, MeshParts};
@@ -143,26 +146,6 @@ fn a_dataset_claiming_more_than_the_file_holds_is_an_error_not_an_allocation() {
     assert!(e.contains("CoordinateX") && e.contains("claims"), "{e}");
 }
 
-/// The zone made structured, of the sizes given (its coordinates left as they are).
-fn structured(zone: &hdf5::Group, sizes: &[i64], shape: &[usize]) {
-    let t = zone.group("ZoneType").expect("type");
-    t.unlink(" data").expect("unlink");
-    let bytes: Vec<i8> = b"Structured".iter().map(|&b| b as i8).collect();
-    t.new_dataset::<i8>()
-        .shape([bytes.len()])
-        .create(" data")
-        .expect("dataset")
-        .write_raw(&bytes)
-        .expect("write");
-    zone.unlink(" data").expect("unlink");
-    zone.new_dataset::<i64>()
-        .shape(shape)
-        .create(" data")
-        .expect("dataset")
-        .write_raw(sizes)
-        .expect("write");
-}
-
 #[test]
 fn a_structured_zone_of_impossible_size_is_an_error() {
     let dir = tempfile::tempdir().expect("tmp");
@@ -182,7 +165,7 @@ fn a_structured_zone_of_impossible_size_is_an_error() {
 fn an_empty_structured_size_is_an_error() {
     let dir = tempfile::tempdir().expect("tmp");
     let e = broken(dir.path(), |zone| {
-        structured(zone, &[], &[0]);
+        structured::<i64>(zone, &[], &[0]);
     });
     assert!(e.contains("lattice"), "{e}");
 }

@@ -3,8 +3,11 @@
 //! cells, and sections out of number order; element boundary conditions find
 //! their cells in each. A structured zone reads as its lattice's hexahedra.
 
+mod common;
+
 use std::path::Path;
 
+use common::structured;
 use meshmorph_cgns::tree::{create, Data};
 use meshmorph_cgns::CgnsFormat;
 use meshmorph_core::{CellBlock, CellType, Mesh, MeshFormat, MeshParts};
@@ -208,23 +211,8 @@ fn ngon_faces_with_nface_cells_read_as_cells_of_their_shape() {
 fn a_structured_zone_reads_as_its_lattice() {
     let dir = tempfile::tempdir().expect("tmp");
     let path = file_with(dir.path(), "structured.cgns", |zone| {
-        let t = zone.group("ZoneType").expect("type");
-        t.unlink(" data").expect("unlink");
-        let bytes: Vec<i8> = b"Structured".iter().map(|&b| b as i8).collect();
-        t.new_dataset::<i8>()
-            .shape([bytes.len()])
-            .create(" data")
-            .expect("dataset")
-            .write_raw(&bytes)
-            .expect("write");
         // 9 points as a 3 x 3 x 1 lattice: a flat one, four quads.
-        zone.unlink(" data").expect("unlink");
-        zone.new_dataset::<i32>()
-            .shape([3, 3])
-            .create(" data")
-            .expect("dataset")
-            .write_raw(&[3, 3, 1, 2, 2, 0, 0, 0, 0])
-            .expect("write");
+        structured(zone, &[3i32, 3, 1, 2, 2, 0, 0, 0, 0], &[3, 3]);
     });
     let mesh = CgnsFormat.read_path(&path).expect("read");
     assert_eq!(mesh.cells().len(), 1);
