@@ -205,6 +205,21 @@ pub struct MethodArgs {
     /// instead of a lattice.
     #[arg(long, value_name = "FILE")]
     pub background: Option<PathBuf>,
+    /// RBF-MSA: add to the background the sources it misses by more than TOL
+    /// times the largest displacement (a few passes, each on a finer grid; 0: none).
+    #[arg(long, default_value_t = DEFAULTS.background_tolerance, value_name = "TOL")]
+    pub background_tolerance: f64,
+    /// Greedy RBF and RBF-MSA: carry the error the fit leaves at the sources into
+    /// the volume, faded over a radius that keeps the added strain below 10%
+    /// (on), or put it all in the first cell off each source (off).
+    #[arg(
+        long,
+        default_value_t = DEFAULTS.residual_correction,
+        action = clap::ArgAction::Set,
+        value_parser = clap::builder::BoolishValueParser::new(),
+        value_name = "on|off"
+    )]
+    pub residual_correction: bool,
 }
 
 #[derive(Serialize)]
@@ -286,6 +301,8 @@ pub(crate) fn chosen(
         background_cells: args.background_cells,
         background_spacing: args.background_spacing,
         background,
+        background_tolerance: args.background_tolerance,
+        residual_correction: args.residual_correction,
     };
     Choice::new(name, &options, dimension)
         .map_err(|e| anyhow!("--{}: {}", e.option.replace('_', "-"), e.message))

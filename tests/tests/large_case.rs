@@ -3,7 +3,8 @@
 //! by VTK's measure (hexahedra and the tetrahedra split from them), the spec's box
 //! holds the wing's whole surface and the CSV has a row for each of its nodes, and
 //! the spec drives a morph that ends with no inverted cell and the tip moved by the
-//! promised deflection.
+//! promised deflection, RBF-MSA's background refined to its tolerance and the
+//! error left carried into the volume within its bound.
 
 use std::collections::BTreeSet;
 use std::path::Path;
@@ -81,18 +82,59 @@ fn the_generated_wing_case_is_valid_and_its_spec_covers_the_wing() {
         return;
     }
     let hex = dir.path().join("hex");
+    let morph = |out: &Path, extra: &[&str]| {
+        let report = out.with_extension("json");
+        let run = Command::new(&binary)
+            .args(["morph", "--method", "rbf-msa", "--motion"])
+            .arg(hex.join("motion.toml"))
+            .arg(hex.join("wing.vtu"))
+            .arg("-o")
+            .arg(out)
+            .arg("--report")
+            .arg(&report)
+            .args(extra)
+            .output()
+            .expect("run meshmorph");
+        let said = String::from_utf8_lossy(&run.stderr).to_string();
+        assert!(run.status.success(), "{said}");
+        assert!(said.contains("inverted cells 0 of 92502"), "{said}");
+        let report: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(&report).expect("report")).expect("json");
+        report
+    };
     let morphed = hex.join("morphed.vtu");
-    let run = Command::new(&binary)
-        .args(["morph", "--method", "rbf-msa", "--motion"])
-        .arg(hex.join("motion.toml"))
-        .arg(hex.join("wing.vtu"))
-        .arg("-o")
-        .arg(&morphed)
-        .output()
-        .expect("run meshmorph");
-    let said = String::from_utf8_lossy(&run.stderr);
-    assert!(run.status.success(), "{said}");
-    assert!(said.contains("inverted cells 0 of 92502"), "{said}");
+    let report = morph(&morphed, &[]);
+    // The background refined to 1% of the largest displacement (0.2 of bending and
+    // the twist's share), and the correction's radius from what error is left:
+    // 135/64 (Wendland C2's steepest slope) times it over the 10% strain bound.
+    let error = report["max_source_error"].as_f64().expect("error");
+    let largest = report["max_displacement"].as_f64().expect("largest");
+    assert!(
+        error > 0.0 && error <= 1e-2 * largest,
+        "{error} of {largest}"
+    );
+    let radius = report["correction_radius"].as_f64().expect("radius");
+    assert!(
+        (radius - 135.0 / 64.0 * error / 0.1).abs() < 1e-12 * radius,
+        "{radius}"
+    );
+    assert_eq!(report["final_source_error"], 0.0);
+    // Without the correction every node but the sources lands where the field put
+    // it: the correction is what differs, never more than the largest error, and
+    // not zero.
+    let plain = hex.join("plain.vtu");
+    morph(&plain, &["--residual-correction", "off"]);
+    let corrected = registry.read(&morphed, None).expect("corrected");
+    let uncorrected = registry.read(&plain, None).expect("plain");
+    let mut largest_change: f64 = 0.0;
+    for (p, q) in corrected.points().iter().zip(uncorrected.points()) {
+        let change = ((p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2) + (p[2] - q[2]).powi(2)).sqrt();
+        largest_change = largest_change.max(change);
+    }
+    assert!(
+        largest_change > 0.1 * error && largest_change <= error * (1.0 + 1e-9),
+        "the correction moved a node by {largest_change}, the error {error}"
+    );
     let before = registry.read(&hex.join("wing.vtu"), None).expect("before");
     let after = registry.read(&morphed, None).expect("after");
     // The tip's trailing edge, upper side: the wing's node at the tip of largest x,

@@ -190,6 +190,7 @@ fn greedy_with_zero_tolerance_uses_every_source_and_the_full_field() {
             &GreedySettings {
                 tolerance: 0.0,
                 max_centres: 10_000,
+                residual_correction: true,
             },
             &c.sources,
             &c.displacements,
@@ -222,6 +223,7 @@ fn greedy_with_zero_tolerance_uses_every_source_and_the_full_field() {
             &GreedySettings {
                 tolerance: 0.05,
                 max_centres: 10_000,
+                residual_correction: true,
             },
             &c.sources,
             &c.displacements,

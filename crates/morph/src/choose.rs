@@ -25,7 +25,15 @@ impl MethodName {
         use MethodName as M;
         const SOLVE: &[&str] = &["solver", "tolerance"];
         match self {
-            M::Rbf => &["kernel", "shape", "radius", "poly", "greedy", "max_centres"],
+            M::Rbf => &[
+                "kernel",
+                "shape",
+                "radius",
+                "poly",
+                "greedy",
+                "max_centres",
+                "residual_correction",
+            ],
             M::RbfMsa => &[
                 "kernel",
                 "shape",
@@ -35,6 +43,8 @@ impl MethodName {
                 "background_cells",
                 "background_spacing",
                 "background",
+                "background_tolerance",
+                "residual_correction",
             ],
             M::Idw => &["weights", "power", "tree_tolerance", "rotations"],
             M::DelaunayGraph => &["max_substeps"],
@@ -108,6 +118,12 @@ pub struct MethodOptions {
     pub background_spacing: Option<f64>,
     /// RBF-MSA: the background's nodes (instead of a lattice).
     pub background: Option<Vec<[f64; 3]>>,
+    /// RBF-MSA: refine the background where it misses a source by more than this
+    /// times the largest displacement (0: never).
+    pub background_tolerance: f64,
+    /// Greedy RBF and RBF-MSA: carry the error left at the sources into the volume
+    /// (Rendall and Allen's correction) rather than into the first cell off them.
+    pub residual_correction: bool,
 }
 
 impl Default for MethodOptions {
@@ -139,6 +155,8 @@ impl Default for MethodOptions {
             background_cells: 16,
             background_spacing: None,
             background: None,
+            background_tolerance: 1e-2,
+            residual_correction: true,
         }
     }
 }
@@ -195,6 +213,19 @@ impl MethodOptions {
             "max_substeps" => num!(max_substeps),
             "background_cells" => num!(background_cells),
             "background_spacing" => opt!(background_spacing),
+            "background_tolerance" => num!(background_tolerance),
+            "residual_correction" => {
+                self.residual_correction = match v.to_ascii_lowercase().as_str() {
+                    "true" | "on" | "yes" | "1" => true,
+                    "false" | "off" | "no" | "0" => false,
+                    _ => {
+                        return Err(bad(
+                            "residual_correction",
+                            format!("{v:?} is not on or off"),
+                        ))
+                    }
+                }
+            }
             _ => return Err(bad("option", format!("{key:?} is not a method option"))),
         }
         Ok(())
@@ -360,6 +391,7 @@ fn meshless(name: &str, o: &MethodOptions, dimension: usize) -> Result<Method, O
             greedy: o.greedy.map(|tolerance| crate::greedy::GreedySettings {
                 tolerance,
                 max_centres: o.max_centres.max(1),
+                residual_correction: o.residual_correction,
             }),
         }),
         M::DelaunayGraph => Ok(Method::DelaunayGraph {
@@ -382,6 +414,8 @@ fn meshless(name: &str, o: &MethodOptions, dimension: usize) -> Result<Method, O
                     cells: o.background_cells.max(1),
                     background: o.background.clone(),
                     max_substeps: o.max_substeps.max(1),
+                    tolerance: non_negative("background_tolerance", o.background_tolerance)?,
+                    residual_correction: o.residual_correction,
                 },
             })
         }

@@ -131,6 +131,19 @@ impl GraphInterpolant {
         at
     }
 
+    /// The displacement of every point by the graph as it is (one piece, no
+    /// check for inverted elements): the background's own interpolation, to
+    /// measure how closely it follows the sources.
+    pub fn interpolate(&self, points: &[V]) -> Vec<V> {
+        let located = self.graph.locate_all(points);
+        let mut x = points.to_vec();
+        move_points(&self.graph, &located, &self.at(1.0, &self.graph), &mut x);
+        x.par_iter_mut()
+            .zip(points)
+            .for_each(|(x, p)| *x = [x[0] - p[0], x[1] - p[1], x[2] - p[2]]);
+        x
+    }
+
     /// Displacement of every point.
     pub fn eval(&self, points: &[V], out: &mut [V]) {
         let mut x = points.to_vec();

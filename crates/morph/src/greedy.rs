@@ -44,6 +44,9 @@ pub struct GreedySettings {
     /// Stop when every source's error is at most this times the largest displacement.
     pub tolerance: f64,
     pub max_centres: usize,
+    /// Carry the error left at the sources that are not centres into the volume
+    /// ([`crate::correction`]) rather than into the first cell off the wall.
+    pub residual_correction: bool,
 }
 
 pub fn fit(

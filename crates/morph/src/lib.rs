@@ -17,7 +17,9 @@
 //!   drive the method. With sliding nodes (set B) it is the two-step strategy of the
 //!   seed: B is first moved by the field built on A alone, projected onto its
 //!   surface, and then A and B together drive every other node; B ends exactly on
-//!   its surface and A exactly on its target.
+//!   its surface and A exactly on its target. After a reduced method's fit (greedy
+//!   RBF, RBF-MSA) the error it leaves at the sources is carried into the volume
+//!   ([`correction`]) before the sources are set to their targets.
 //!
 //! # References
 //! A. de Boer, M. van der Schoot, H. Bijl, "Mesh deformation based on radial basis
@@ -27,6 +29,7 @@
 
 pub mod checks;
 pub mod choose;
+pub mod correction;
 mod damping;
 mod delaunay;
 pub mod elements;
@@ -195,6 +198,18 @@ impl Method {
         .name()
     }
 
+    /// Whether the driver carries the fit's error at the sources into the volume:
+    /// the reduced methods, whose fit leaves one, unless turned off.
+    pub fn corrects_residual(&self) -> bool {
+        match self {
+            Method::Rbf {
+                greedy: Some(g), ..
+            } => g.residual_correction,
+            Method::RbfMsa { settings } => settings.residual_correction,
+            _ => false,
+        }
+    }
+
     /// The parameters, for reports.
     pub fn parameters(&self) -> BTreeMap<String, String> {
         let mut p = BTreeMap::new();
@@ -223,6 +238,14 @@ impl Method {
             Method::RbfMsa { settings } => {
                 kernel(&mut p, &settings.rbf);
                 p.insert("max_substeps".into(), settings.max_substeps.to_string());
+                p.insert(
+                    "residual_correction".into(),
+                    on_off(settings.residual_correction),
+                );
+                p.insert(
+                    "background_tolerance".into(),
+                    settings.tolerance.to_string(),
+                );
                 match (&settings.background, settings.spacing) {
                     (Some(b), _) => p.insert("background_nodes".into(), b.len().to_string()),
                     (None, Some(h)) => p.insert("background_spacing".into(), h.to_string()),
@@ -234,6 +257,7 @@ impl Method {
                 if let Some(g) = greedy {
                     p.insert("greedy".into(), g.tolerance.to_string());
                     p.insert("max_centres".into(), g.max_centres.to_string());
+                    p.insert("residual_correction".into(), on_off(g.residual_correction));
                 }
             }
             Method::Idw {
@@ -384,6 +408,11 @@ pub struct MorphReport {
     /// The largest |field - prescribed| at the sources, over all steps, before the
     /// sources are set to their targets.
     pub max_source_error: f64,
+    /// Greedy RBF and RBF-MSA: the radius over which the sources' error was carried
+    /// into the volume ([`correction`]), the largest over the steps; absent when
+    /// the error was negligible or the correction is off.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub correction_radius: Option<f64>,
     /// Graph methods: the pieces the increments were split into so that no graph
     /// element inverted (one per increment when none would).
     #[serde(skip_serializing_if = "is_zero")]
@@ -394,6 +423,10 @@ pub struct MorphReport {
     pub notes: Vec<String>,
     /// Seconds per phase, summed over steps.
     pub seconds: BTreeMap<String, f64>,
+}
+
+fn on_off(on: bool) -> String {
+    if on { "on" } else { "off" }.into()
 }
 
 fn is_zero(n: &usize) -> bool {
@@ -565,7 +598,24 @@ fn morph_steps(
         report.max_source_error = report
             .max_source_error
             .max(max_error(&source_field, &wanted));
-        let _ = sources;
+        if method.corrects_residual() {
+            let started = Instant::now();
+            let errors: Vec<[f64; 3]> = wanted
+                .iter()
+                .zip(&source_field)
+                .map(|(w, f)| meshmorph_core::vec3::sub(*w, *f))
+                .collect();
+            let scale = wanted
+                .iter()
+                .map(|w| meshmorph_core::vec3::norm(*w))
+                .fold(0.0, f64::max);
+            if let Some(r) =
+                correction::correct(&current, &mut increments, &sources, &errors, scale)
+            {
+                report.correction_radius = Some(report.correction_radius.unwrap_or(0.0).max(r));
+            }
+            add_time(&mut report, "correct", started);
+        }
         for (p, d) in current.iter_mut().zip(&increments) {
             for k in 0..3 {
                 p[k] += d[k];

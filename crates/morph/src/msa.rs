@@ -10,8 +10,17 @@
 //! solve has hundreds of unknowns where full RBF has every source, and evaluated
 //! at the lattice points only; the background is the Delaunay graph of all of
 //! them ([`crate::graph`]), which carries every node, splitting the motion if a
-//! background element that holds nodes would invert. Sources end on their targets
-//! (the driver sets them), the rest to the background's accuracy: exactly for an
+//! background element that holds nodes would invert.
+//!
+//! A background sized from the box misses a thin moving body's motion (a wing 0.12
+//! thick in a box of 8 with 16 cells: half the thickness at the surface's nodes
+//! between the background's). So the background is refined: the sources it misses
+//! by more than a tolerance (relative to the largest displacement) join it with
+//! their own displacement, the worst per cell of a grid of a quarter of the spacing,
+//! then an eighth, ..., until it follows every source to the tolerance (or a few
+//! passes, or [`MAX_REFINED`] sources, are spent). Sources end on their targets (the
+//! driver sets them, and carries what error is left into the volume,
+//! [`crate::correction`]), the rest to the background's accuracy: exactly for an
 //! affine (rigid) motion.
 //!
 //! # Formula
@@ -19,6 +28,8 @@
 //! background nodes  B = S' (subset of the sources) + L (lattice)
 //! d(b) = d_prescribed(b) for b in S',  RBF_{S'}(b) for b in L
 //! d(x) = sum_k l_k(x) d(B_k)   (the background element holding x)
+//! refinement: B += { s : |d(s) - d_prescribed(s)| > tol max|d_prescribed| }
+//!             (the worst per cell of spacing h / 2^(p+2) in pass p)
 //! ```
 //!
 //! # References
@@ -46,14 +57,29 @@ pub struct MsaSettings {
     /// The background's nodes when given (`--background`), instead of the lattice.
     pub background: Option<Vec<V>>,
     pub max_substeps: usize,
+    /// Refine the background where it misses a source's displacement by more than
+    /// this times the largest displacement (0: no refinement).
+    pub tolerance: f64,
+    /// Carry the error left at the sources that are not background nodes into the
+    /// volume ([`crate::correction`]).
+    pub residual_correction: bool,
 }
 
-/// Nodes in the background: the subset of sources and the interior points.
+/// Nodes in the background: the subset of sources, the interior points, and the
+/// sources refinement added.
 #[derive(Debug, Clone, Copy, Default)]
 pub struct BackgroundSize {
     pub boundary: usize,
     pub interior: usize,
+    pub refined: usize,
 }
+
+/// Refinement passes at most, each on a grid of half the last one's spacing.
+const REFINE_PASSES: usize = 8;
+
+/// The most sources refinement adds: the background stays a coarse mesh (its
+/// Delaunay graph is built once per pass and per piece of a split motion).
+pub const MAX_REFINED: usize = 20_000;
 
 fn spacing_of(settings: &MsaSettings, low: V, high: V) -> f64 {
     let extent = (0..settings.rbf.dimension)
@@ -108,21 +134,99 @@ pub fn fit(
     let field = rbf::fit(&settings.rbf, &centres, &wanted)?;
     let interior: Vec<V> = match &settings.background {
         Some(points) => points.clone(),
-        None => lattice(low, high, &centres, dim, h)?,
+        None => lattice(low, high, sources, dim, h)?,
     };
     let mut moved = vec![[0.0; 3]; interior.len()];
     field.eval(&interior, &mut moved);
-    let size = BackgroundSize {
+    let mut size = BackgroundSize {
         boundary: centres.len(),
         interior: interior.len(),
+        refined: 0,
     };
     let mut nodes = centres;
     nodes.extend_from_slice(&interior);
     let mut motion = wanted;
     motion.extend_from_slice(&moved);
+    let mut in_background = vec![false; sources.len()];
+    for &i in &kept {
+        in_background[i] = true;
+    }
+    let largest = displacements
+        .iter()
+        .map(|d| meshmorph_core::vec3::norm(*d))
+        .fold(0.0, f64::max);
+    let tolerance = settings.tolerance * largest;
     let mut g = graph::fit(dim, &nodes, &motion, settings.max_substeps)?;
+    for pass in 0..REFINE_PASSES {
+        if tolerance <= 0.0 || tolerance.is_nan() || size.refined >= MAX_REFINED {
+            break;
+        }
+        let added = worst_followed(
+            &g,
+            sources,
+            displacements,
+            &in_background,
+            tolerance,
+            dim,
+            low,
+            h / f64::powi(2.0, pass as i32 + 2),
+            MAX_REFINED - size.refined,
+        );
+        if added.is_empty() {
+            break;
+        }
+        for &i in &added {
+            in_background[i] = true;
+            nodes.push(sources[i]);
+            motion.push(displacements[i]);
+        }
+        size.refined += added.len();
+        g = graph::fit(dim, &nodes, &motion, settings.max_substeps)?;
+    }
     g.centres = size.boundary;
     Ok((g, size))
+}
+
+/// The sources, not yet in the background, that it misses by more than
+/// `tolerance`: the worst one per cell of spacing `cell`, at most `room` of them.
+#[allow(clippy::too_many_arguments)]
+fn worst_followed(
+    g: &GraphInterpolant,
+    sources: &[V],
+    displacements: &[V],
+    in_background: &[bool],
+    tolerance: f64,
+    dim: usize,
+    low: V,
+    cell: f64,
+    room: usize,
+) -> Vec<usize> {
+    let got = g.interpolate(sources);
+    let mut missed: Vec<(f64, usize)> = (0..sources.len())
+        .filter(|&i| !in_background[i])
+        .map(|i| {
+            let e = meshmorph_core::vec3::sub(got[i], displacements[i]);
+            (meshmorph_core::vec3::norm(e), i)
+        })
+        .filter(|&(e, _)| e > tolerance)
+        .collect();
+    missed.sort_unstable_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
+    let mut taken: HashMap<[i64; 3], ()> = HashMap::default();
+    missed
+        .into_iter()
+        .filter(|&(_, i)| {
+            let key = [0, 1, 2].map(|k| {
+                if k < dim {
+                    ((sources[i][k] - low[k]) / cell).floor() as i64
+                } else {
+                    0
+                }
+            });
+            taken.insert(key, ()).is_none()
+        })
+        .take(room)
+        .map(|(_, i)| i)
+        .collect()
 }
 
 /// The most lattice points a background may have: the background is meant to be
@@ -131,8 +235,11 @@ pub fn fit(
 pub const MAX_LATTICE_POINTS: usize = 4_000_000;
 
 /// Lattice points of spacing `h` over the sources' box `low`..`high` (and half a
-/// spacing beyond), none nearer than h/2 to a background boundary node.
-fn lattice(low: V, high: V, centres: &[V], dim: usize, h: f64) -> Result<Vec<V>, MorphError> {
+/// spacing beyond), none nearer than h/2 to a source. Every source counts, not
+/// only the background's: a lattice point left on a wall between the few wall
+/// sources the background keeps is coplanar with them but for round-off, and
+/// their Delaunay graph then has elements of no volume that any motion inverts.
+fn lattice(low: V, high: V, sources: &[V], dim: usize, h: f64) -> Result<Vec<V>, MorphError> {
     let count = |k: usize| -> f64 {
         if k < dim {
             ((high[k] - low[k]) / h).ceil().max(1.0) + 1.0
@@ -156,7 +263,8 @@ fn lattice(low: V, high: V, centres: &[V], dim: usize, h: f64) -> Result<Vec<V>,
             0.5 * (low[k] + high[k])
         }
     });
-    let tree: kiddo::ImmutableKdTree<f64, 3> = kiddo::ImmutableKdTree::new_from_slice(centres);
+    let tree: kiddo::ImmutableKdTree<f64, 3> = kiddo::ImmutableKdTree::new_from_slice(sources);
+    let one = std::num::NonZero::new(1).expect("nonzero");
     let mut out = Vec::with_capacity(n[0] * n[1] * n[2]);
     for k in 0..n[2] {
         for j in 0..n[1] {
@@ -172,8 +280,11 @@ fn lattice(low: V, high: V, centres: &[V], dim: usize, h: f64) -> Result<Vec<V>,
                     origin[1] + j as f64 * h,
                     origin[2] + k as f64 * h,
                 ];
-                let near = tree.nearest_one::<kiddo::SquaredEuclidean>(&p);
-                if near.distance >= 0.25 * h * h {
+                // A search bounded by h/2: unbounded nearest-point searches from
+                // far off a surface's sources are slow in a k-d tree.
+                let near =
+                    tree.nearest_n_within::<kiddo::SquaredEuclidean>(&p, 0.25 * h * h, one, false);
+                if near.is_empty() {
                     out.push(p);
                 }
             }
@@ -187,6 +298,64 @@ mod tests {
     use super::*;
     use crate::kernel::{Kernel, ThinPlateSpline};
     use crate::rbf::Polynomial;
+
+    /// A thin plate (0.1 thick, 4 long) in a fixed 8 x 8 square, in a wave of
+    /// wavelength 1 along it: 8 cells along the square keep a plate node every
+    /// half unit, where the wave is zero, so the coarse background misses the rest
+    /// by up to the wave's height; refinement adds plate nodes until the background
+    /// follows every source to 1% of the largest displacement.
+    #[test]
+    fn refinement_follows_a_thin_body_to_the_tolerance() {
+        let mut sources = Vec::new();
+        let mut d = Vec::new();
+        for i in 0..=80 {
+            let t = i as f64 * 0.1;
+            for p in [[t, 0.0], [t, 8.0], [0.0, t], [8.0, t]] {
+                sources.push([p[0], p[1], 0.0]);
+                d.push([0.0; 3]);
+            }
+        }
+        for i in 0..=200 {
+            let x = 2.0 + i as f64 * 0.02;
+            let wave = 0.1 * (std::f64::consts::TAU * (x - 2.0)).sin();
+            for y in [3.95, 4.05] {
+                sources.push([x, y, 0.0]);
+                d.push([0.0, wave, 0.0]);
+            }
+        }
+        let mut settings = MsaSettings {
+            rbf: RbfSettings {
+                kernel: Kernel::ThinPlateSpline(ThinPlateSpline { shape: 1.0 }),
+                polynomial: Polynomial::Linear,
+                dimension: 2,
+            },
+            spacing: None,
+            cells: 8,
+            background: None,
+            max_substeps: 8,
+            tolerance: 0.0,
+            residual_correction: true,
+        };
+        let worst = |g: &GraphInterpolant| {
+            let got = g.interpolate(&sources);
+            got.iter()
+                .zip(&d)
+                .map(|(a, b)| meshmorph_core::vec3::norm(meshmorph_core::vec3::sub(*a, *b)))
+                .fold(0.0, f64::max)
+        };
+        let (coarse, size) = fit(&settings, &sources, &d).expect("msa");
+        assert_eq!(size.refined, 0);
+        let missed = worst(&coarse);
+        assert!(missed > 0.05, "the coarse background misses by {missed}");
+        settings.tolerance = 1e-2;
+        let (fine, size) = fit(&settings, &sources, &d).expect("msa");
+        assert!(size.refined > 0 && size.refined < 402, "{size:?}");
+        let missed = worst(&fine);
+        assert!(
+            missed <= 1e-2 * 0.1,
+            "the refined background misses by {missed}"
+        );
+    }
 
     /// A rigid turn of a square's boundary: the background (subset, lattice, RBF
     /// with the linear term) carries interior points rigidly, as the RBF with a
@@ -221,6 +390,8 @@ mod tests {
             cells: 5,
             background: None,
             max_substeps: 8,
+            tolerance: 0.0,
+            residual_correction: true,
         };
         let (g, size) = fit(&settings, &sources, &d).expect("msa");
         // A subset of the 80 boundary nodes, at 0.1 spacing: 40 of them.

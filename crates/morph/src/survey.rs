@@ -60,6 +60,8 @@ fn methods(dimension: usize) -> Vec<(&'static str, Way)> {
                     cells: 16,
                     background: None,
                     max_substeps: 64,
+                    tolerance: 1e-2,
+                    residual_correction: true,
                 },
             }),
         ),
