@@ -606,6 +606,48 @@ def rbf_cases(path):
     return out
 
 
+def ffd_cases(path):
+    """Free-form deformation by its formula (Sederberg and Parry): each box's local
+    coordinates by numpy's solve, Bernstein polynomials from math.comb, B-splines
+    from scipy's design matrix on clamped uniform knots; displacements summed over
+    the boxes that hold a point."""
+    import math
+    import numpy as np
+    from scipy.interpolate import BSpline
+    case = json.load(open(path))
+    x = np.array(case["points"], float)
+    total = np.zeros_like(x)
+    for b in case["boxes"]:
+        axes = np.array(b["axes"], float)
+        axes = axes / np.linalg.norm(axes, axis=1)[:, None]
+        m = (axes * np.array(b["lengths"], float)[:, None]).T
+        local = np.linalg.solve(m, (x - np.array(b["origin"], float)).T).T
+        inside = np.all((local >= -1e-12) & (local <= 1 + 1e-12), axis=1)
+        local = np.clip(local, 0.0, 1.0)
+        degrees = b["lattice"]
+        basis = []
+        for k, l in enumerate(degrees):
+            s = local[:, k]
+            if b.get("blending", "bernstein") == "bernstein":
+                basis.append(np.stack([math.comb(l, i) * s**i * (1 - s)**(l - i)
+                                       for i in range(l + 1)], axis=1))
+            else:
+                p = min(3, l)
+                if p == 0:
+                    basis.append(np.ones((len(s), 1)))
+                    continue
+                interior = np.linspace(0, 1, l - p + 2)[1:-1]
+                t = np.concatenate([np.zeros(p + 1), interior, np.ones(p + 1)])
+                basis.append(BSpline.design_matrix(s, t, p).toarray())
+        moves = np.zeros((degrees[0] + 1, degrees[1] + 1, degrees[2] + 1, 3))
+        for mv in b["moves"]:
+            i, j, k = mv["at"]
+            moves[i, j, k] += mv["by"]
+        d = np.einsum("ni,nj,nk,ijkc->nc", basis[0], basis[1], basis[2], moves)
+        total += np.where(inside[:, None], d, 0.0)
+    return as_list(total)
+
+
 VTK_SHAPES = {5: "Triangle", 9: "Quad", 10: "Tet", 14: "Pyramid", 13: "Wedge", 12: "Hex"}
 
 
@@ -860,6 +902,9 @@ def main():
         return
     if cmd == "delaunay":
         print(json.dumps(delaunay_cases(args[0])))
+        return
+    if cmd == "ffd":
+        print(json.dumps(ffd_cases(args[0])))
         return
     if cmd == "gmsh-cgns":
         print(json.dumps(gmsh_cgns(args[0])))

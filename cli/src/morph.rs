@@ -36,8 +36,11 @@ pub struct MorphArgs {
     /// laplacian, spring (Batina),
     /// torsional-spring (Farhat; Degand and Farhat in 3D), semi-torsional-spring (Zeng and Ethier),
     /// ball-vertex-spring (Bottasso), ortho-semi-torsional-spring (Markou),
-    /// algebraic-damping (Zhao and Forhad) or tfi (transfinite interpolation of a
-    /// structured grid, .vts or legacy STRUCTURED_GRID).
+    /// algebraic-damping (Zhao and Forhad), tfi (transfinite interpolation of a
+    /// structured grid, .vts or legacy STRUCTURED_GRID) or ffd (every node moved by
+    /// the spec's [[ffd]] boxes, Sederberg and Parry). ffd+METHOD (ffd+rbf): the
+    /// boxes move the boundary nodes in them and METHOD the rest, as any method
+    /// does with a spec that has boxes.
     #[arg(long, default_value = "rbf")]
     pub method: String,
     #[command(flatten)]

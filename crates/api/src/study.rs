@@ -47,6 +47,9 @@ pub fn morph_at_extent(
     for (_, m) in scaled.prescribed.iter_mut() {
         *m = m.scaled(extent);
     }
+    for b in scaled.ffd.iter_mut() {
+        *b = b.scaled(extent);
+    }
     let started = Instant::now();
     let outcome = crate::morph(mesh, choice, &scaled, None, &|_| {});
     let seconds = started.elapsed().as_secs_f64();

@@ -60,7 +60,7 @@ impl MethodName {
             M::SemiTorsionalSpring => &["torsion_coefficient", "solver", "tolerance"],
             M::OrthoSemiTorsionalSpring => &["k1", "k2", "solver", "tolerance"],
             M::AlgebraicDamping => &["decay_exponent", "smoothing_passes"],
-            M::Tfi => &[],
+            M::Tfi | M::Ffd => &[],
         }
     }
 }
@@ -274,6 +274,14 @@ impl Choice {
         options: &MethodOptions,
         dimension: usize,
     ) -> Result<Choice, OptionError> {
+        // `ffd+rbf`: the spec's FFD boxes move the boundary nodes in them (as
+        // every spec with boxes does), and the method after the `+` the rest.
+        if let Some(then) = name.strip_prefix("ffd+") {
+            if then == "ffd" || then.starts_with("ffd+") {
+                return Err(bad("method", format!("{name}: ffd+ takes another method")));
+            }
+            return Choice::new(then, options, dimension);
+        }
         if let Some(p) = physical(name, options)? {
             if !(options.nu > -1.0 && options.nu < 0.5) {
                 return Err(bad(
@@ -371,7 +379,7 @@ fn physical(name: &str, o: &MethodOptions) -> Result<Option<Physical>, OptionErr
             orthogonal: non_negative("k1", o.k1)?,
             torsional: non_negative("k2", o.k2)?,
         },
-        M::Rbf | M::Idw | M::DelaunayGraph | M::RbfMsa => return Ok(None),
+        M::Rbf | M::Idw | M::DelaunayGraph | M::RbfMsa | M::Ffd => return Ok(None),
     }))
 }
 
@@ -394,6 +402,7 @@ fn meshless(name: &str, o: &MethodOptions, dimension: usize) -> Result<Method, O
                 residual_correction: o.residual_correction,
             }),
         }),
+        M::Ffd => Ok(Method::Ffd),
         M::DelaunayGraph => Ok(Method::DelaunayGraph {
             dimension,
             max_substeps: o.max_substeps.max(1),

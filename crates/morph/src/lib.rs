@@ -34,6 +34,7 @@ mod damping;
 mod delaunay;
 pub mod elements;
 pub mod fem;
+pub mod ffd;
 pub mod graph;
 pub mod greedy;
 pub mod idw;
@@ -170,6 +171,9 @@ pub enum Method {
     },
     /// RBF on a coarse background mesh ([`msa`]).
     RbfMsa { settings: msa::MsaSettings },
+    /// Free-form deformation: every node moved by the motion's FFD boxes
+    /// ([`ffd`]), no sources fitted.
+    Ffd,
 }
 
 names::named! {
@@ -194,6 +198,7 @@ impl Method {
             Method::Idw { .. } => N::Idw,
             Method::DelaunayGraph { .. } => N::DelaunayGraph,
             Method::RbfMsa { .. } => N::RbfMsa,
+            Method::Ffd => N::Ffd,
         }
         .name()
     }
@@ -286,6 +291,7 @@ impl Method {
                     p.insert("ldef_factor".into(), ldef_factor.to_string());
                 }
             },
+            Method::Ffd => {}
         }
         p
     }
@@ -390,6 +396,9 @@ pub fn fit_turning(
         )?)),
         Method::RbfMsa { settings } => Ok(Interpolant::Graph(
             msa::fit(settings, sources, displacements)?.0,
+        )),
+        Method::Ffd => Err(MorphError::input(
+            "FFD moves the nodes by its boxes and fits no field to sources".into(),
         )),
     }
 }
@@ -512,6 +521,9 @@ fn morph_steps(
     method: &Method,
     progress: &(dyn Fn(Progress) + Sync),
 ) -> Result<(Vec<[f64; 3]>, MorphReport), MorphError> {
+    if let Method::Ffd = method {
+        return ffd_morph(points, motion, progress);
+    }
     let steps = motion.steps.max(1);
     checks::validate(points, motion)?;
     let mut report = MorphReport {
@@ -635,6 +647,48 @@ fn morph_steps(
         });
     }
     Ok((current, report))
+}
+
+/// Every node moved by the motion's FFD boxes at once (the map is explicit: no
+/// increments, no sources).
+fn ffd_morph(
+    points: &[[f64; 3]],
+    motion: &BoundaryMotion,
+    progress: &(dyn Fn(Progress) + Sync),
+) -> Result<(Vec<[f64; 3]>, MorphReport), MorphError> {
+    if motion.ffd.is_empty() {
+        return Err(MorphError::spec(
+            "the ffd method needs [[ffd]] boxes in the motion spec".into(),
+        ));
+    }
+    let started = Instant::now();
+    progress(Progress {
+        step: 1,
+        steps: 1,
+        phase: Phase::Evaluate,
+    });
+    let moved = ffd::deform(&motion.ffd, points);
+    let out: Vec<[f64; 3]> = points
+        .iter()
+        .zip(&moved)
+        .map(|(p, d)| [p[0] + d[0], p[1] + d[1], p[2] + d[2]])
+        .collect();
+    let mut report = MorphReport {
+        method: Method::Ffd.name().into(),
+        steps: 1,
+        sources: motion.prescribed.len(),
+        ..MorphReport::default()
+    };
+    report
+        .parameters
+        .insert("boxes".into(), motion.ffd.len().to_string());
+    add_time(&mut report, "evaluate", started);
+    progress(Progress {
+        step: 1,
+        steps: 1,
+        phase: Phase::Done,
+    });
+    Ok((out, report))
 }
 
 /// Per prescribed source, its rotation in this increment (as R - I), for the methods

@@ -201,9 +201,11 @@ pub struct BoundaryMotion {
     pub facets: Vec<Vec<usize>>,
     /// Per group of the motion spec, what it selected (empty without a spec).
     pub groups: Vec<GroupCount>,
-    /// Per mesh node, the 1-based group whose motion it takes (0: free), when a spec
-    /// gave the motion (empty otherwise).
+    /// Per mesh node, the 1-based group whose motion it takes (0: free, or moved
+    /// by an FFD box), when a spec gave the motion (empty otherwise).
     pub node_groups: Vec<u32>,
+    /// The spec's FFD boxes (`--method ffd` moves every node by them).
+    pub ffd: Vec<crate::ffd::FfdBox>,
 }
 
 /// Area-weighted normals (not normalised) at every point from oriented boundary

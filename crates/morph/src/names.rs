@@ -81,6 +81,7 @@ named! {
         OrthoSemiTorsionalSpring = "ortho-semi-torsional-spring",
         AlgebraicDamping = "algebraic-damping",
         Tfi = "tfi",
+        Ffd = "ffd",
     }
 }
 

@@ -38,6 +38,81 @@ pub struct MotionSpec {
     pub steps: Option<usize>,
     #[serde(default, rename = "group")]
     pub groups: Vec<Group>,
+    /// Free-form deformation boxes ([`crate::ffd`]): the boundary nodes inside one
+    /// move by its lattice (after every group, so they take the box's motion), and
+    /// `--method ffd` moves every node by them.
+    #[serde(default, rename = "ffd")]
+    pub ffd: Vec<FfdSpec>,
+}
+
+/// One `[[ffd]]` table: the box (`box`, or `origin`, `axes` and `lengths`), its
+/// lattice's degrees, the blending and the control points' moves.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FfdSpec {
+    #[serde(rename = "box")]
+    pub bbox: Option<[f64; 6]>,
+    pub origin: Option<[f64; 3]>,
+    pub axes: Option<[[f64; 3]; 3]>,
+    pub lengths: Option<[f64; 3]>,
+    pub lattice: [usize; 3],
+    #[serde(default)]
+    pub blending: Option<String>,
+    /// Refuse moves of the control points on the box's faces, so that the box's
+    /// faces stay where they are and the deformation is continuous across them.
+    #[serde(default)]
+    pub fix_faces: bool,
+    #[serde(default)]
+    pub moves: Vec<FfdMove>,
+}
+
+/// A control point's move: `at = [i, j, k]`, `by = [dx, dy, dz]`.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FfdMove {
+    pub at: [usize; 3],
+    pub by: [f64; 3],
+}
+
+impl FfdSpec {
+    /// The box with its moves; errors name the box (1-based) and what is wrong.
+    pub fn to_box(&self, index: usize) -> Result<crate::ffd::FfdBox, MorphError> {
+        use crate::ffd::{Blending, FfdBox};
+        let named =
+            |e: MorphError| MorphError::spec(format!("ffd box {}: {}", index + 1, e.message));
+        let blending: Blending = match &self.blending {
+            Some(b) => b
+                .parse()
+                .map_err(|e: crate::names::UnknownName| named(MorphError::input(e.to_string())))?,
+            None => Blending::Bernstein,
+        };
+        let mut b = match (self.bbox, self.origin, self.axes, self.lengths) {
+            (Some(bounds), None, None, None) => FfdBox::aligned(bounds, self.lattice, blending),
+            (None, Some(origin), axes, Some(lengths)) => FfdBox::new(
+                origin,
+                axes.unwrap_or([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]),
+                lengths,
+                self.lattice,
+                blending,
+            ),
+            _ => Err(MorphError::input(
+                "give either box = [xmin, ymin, zmin, xmax, ymax, zmax] or origin and \
+                 lengths (and axes)"
+                    .into(),
+            )),
+        }
+        .map_err(named)?;
+        for m in &self.moves {
+            if self.fix_faces && b.on_face(m.at) && m.by != [0.0; 3] {
+                return Err(named(MorphError::input(format!(
+                    "control point {:?} is on the box's face, which fix_faces keeps",
+                    m.at
+                ))));
+            }
+            b.move_point(m.at, m.by).map_err(named)?;
+        }
+        Ok(b)
+    }
 }
 
 #[derive(Debug, Deserialize)]
@@ -369,10 +444,11 @@ impl MotionSpec {
     ) -> Result<BoundaryMotion, MorphError> {
         let points = mesh.points();
         // The boundary only when a group asks for it (a sort of every face).
-        let wants_boundary = self
-            .groups
-            .iter()
-            .any(|g| g.boundary_only || g.select.all_boundary == Some(true));
+        let wants_boundary = !self.ffd.is_empty()
+            || self
+                .groups
+                .iter()
+                .any(|g| g.boundary_only || g.select.all_boundary == Some(true));
         let boundary = if wants_boundary {
             crate::boundary_nodes(mesh)
         } else {
@@ -403,6 +479,24 @@ impl MotionSpec {
                 selected: selected.len(),
                 owned: 0,
             });
+        }
+        // The boundary nodes in an FFD box take the boxes' motion, whatever group
+        // selected them.
+        let boxes: Vec<crate::ffd::FfdBox> = self
+            .ffd
+            .iter()
+            .enumerate()
+            .map(|(i, f)| f.to_box(i))
+            .collect::<Result<_, _>>()?;
+        let in_a_box: Vec<usize> = if boxes.is_empty() {
+            Vec::new()
+        } else {
+            (0..points.len())
+                .filter(|&n| boundary[n] && boxes.iter().any(|b| b.contains(points[n])))
+                .collect()
+        };
+        for &n in &in_a_box {
+            owner[n] = None;
         }
         for g in owner.iter().flatten() {
             counts[*g].owned += 1;
@@ -465,6 +559,17 @@ impl MotionSpec {
                 }
                 (None, None) => {}
             }
+        }
+        if !boxes.is_empty() {
+            let at: Vec<[f64; 3]> = in_a_box.iter().map(|&n| points[n]).collect();
+            let moved = crate::ffd::deform(&boxes, &at);
+            motion.prescribed.extend(
+                in_a_box
+                    .iter()
+                    .zip(moved)
+                    .map(|(&n, d)| (n, Motion::Displacement(d))),
+            );
+            motion.ffd = boxes;
         }
         Ok(motion)
     }

@@ -1,0 +1,162 @@
+//! Free-form deformation against its formula computed by numpy and scipy
+//! (`scripts/oracle.py ffd`): `meshmorph morph --method ffd` on gmsh's block with a
+//! cavity, with two boxes (an axis-aligned Bernstein lattice, and a turned box with
+//! B-spline blending) that overlap, moves every node by the boxes' summed map to
+//! 1e-12 and leaves the nodes outside both where they were; `ffd+rbf` puts the
+//! boundary nodes in a box where the box's map does and fits the rest.
+
+use std::path::Path;
+use std::process::Command;
+
+use meshmorph_io::Registry;
+use meshmorph_tests::*;
+
+const SPEC: &str = r#"
+[[group]]
+select = { all_boundary = true }
+motion = "fixed"
+
+[[ffd]]
+box = [0.1, 0.15, 0.2, 0.8, 0.9, 0.75]
+lattice = [2, 3, 1]
+moves = [
+  { at = [1, 1, 0], by = [0.02, -0.01, 0.05] },
+  { at = [1, 2, 1], by = [0.0, 0.03, -0.02] },
+  { at = [2, 3, 1], by = [0.01, 0.01, 0.01] },
+]
+
+[[ffd]]
+origin = [0.5, 0.05, 0.1]
+axes = [[1, 1, 0], [-1, 1, 0], [0, 0, 3]]
+lengths = [0.5, 0.4, 0.7]
+lattice = [5, 4, 3]
+blending = "bspline"
+moves = [
+  { at = [2, 2, 1], by = [0.0, 0.0, 0.04] },
+  { at = [4, 1, 2], by = [-0.03, 0.02, 0.0] },
+  { at = [1, 3, 3], by = [0.01, 0.0, 0.02] },
+]
+"#;
+
+/// The boxes as the oracle reads them (the spec's, written out).
+fn oracle_case(points: &[[f64; 3]]) -> serde_json::Value {
+    serde_json::json!({
+        "points": points,
+        "boxes": [
+            {
+                "origin": [0.1, 0.15, 0.2],
+                "axes": [[1, 0, 0], [0, 1, 0], [0, 0, 1]],
+                "lengths": [0.7, 0.75, 0.55],
+                "lattice": [2, 3, 1],
+                "moves": [
+                    {"at": [1, 1, 0], "by": [0.02, -0.01, 0.05]},
+                    {"at": [1, 2, 1], "by": [0.0, 0.03, -0.02]},
+                    {"at": [2, 3, 1], "by": [0.01, 0.01, 0.01]},
+                ],
+            },
+            {
+                "origin": [0.5, 0.05, 0.1],
+                "axes": [[1, 1, 0], [-1, 1, 0], [0, 0, 3]],
+                "lengths": [0.5, 0.4, 0.7],
+                "lattice": [5, 4, 3],
+                "blending": "bspline",
+                "moves": [
+                    {"at": [2, 2, 1], "by": [0.0, 0.0, 0.04]},
+                    {"at": [4, 1, 2], "by": [-0.03, 0.02, 0.0]},
+                    {"at": [1, 3, 3], "by": [0.01, 0.0, 0.02]},
+                ],
+            },
+        ],
+    })
+}
+
+fn run(binary: &Path, dir: &Path, method: &str) -> Vec<[f64; 3]> {
+    let out = dir.join(format!("{method}.vtu"));
+    let run = Command::new(binary)
+        .args(["morph", "--method", method, "--motion"])
+        .arg(dir.join("ffd.toml"))
+        .arg(root().join("examples/hole3d/block_with_cavity.msh"))
+        .arg("-o")
+        .arg(&out)
+        .output()
+        .expect("run meshmorph");
+    let said = String::from_utf8_lossy(&run.stderr);
+    assert!(run.status.success(), "{method}: {said}");
+    Registry::default()
+        .read(&out, None)
+        .expect("read")
+        .points()
+        .to_vec()
+}
+
+#[test]
+fn ffd_moves_every_node_by_the_formula() {
+    let Some(python) = oracle_python() else {
+        return;
+    };
+    let binary = root().join("target/debug/meshmorph");
+    if !binary.exists() {
+        eprintln!("skipped: no {}", binary.display());
+        return;
+    }
+    let dir = tempfile::tempdir().expect("tmp");
+    std::fs::write(dir.path().join("ffd.toml"), SPEC).expect("spec");
+    let mesh = Registry::default()
+        .read(&root().join("examples/hole3d/block_with_cavity.msh"), None)
+        .expect("mesh");
+    let before = mesh.points().to_vec();
+    let case = dir.path().join("case.json");
+    std::fs::write(&case, oracle_case(&before).to_string()).expect("case");
+    let want: Vec<[f64; 3]> = floats(&oracle(&python, "ffd", &[case]))
+        .chunks(3)
+        .map(|r| [r[0], r[1], r[2]])
+        .collect();
+    assert_eq!(want.len(), before.len());
+
+    let after = run(&binary, dir.path(), "ffd");
+    let (mut moved, mut still, mut both) = (0, 0, 0);
+    for ((p, q), d) in before.iter().zip(&after).zip(&want) {
+        for c in 0..3 {
+            assert!(
+                (q[c] - p[c] - d[c]).abs() < 1e-12,
+                "{p:?}: {q:?} against {d:?}"
+            );
+        }
+        if d == &[0.0; 3] {
+            still += 1;
+            assert_eq!(p, q);
+        } else {
+            moved += 1;
+        }
+        let in_first = (0..3).all(|k| {
+            let (lo, hi) = ([0.1, 0.15, 0.2][k], [0.8, 0.9, 0.75][k]);
+            p[k] > lo && p[k] < hi
+        });
+        if in_first && p[0] > 0.6 && p[1] > 0.3 && p[1] < 0.5 && p[2] > 0.3 && p[2] < 0.6 {
+            both += 1;
+        }
+    }
+    assert!(moved > 100 && still > 100, "{moved} moved, {still} still");
+    assert!(both > 0, "no node in both boxes");
+
+    // ffd+rbf: the boundary nodes in a box (the cavity's) where the boxes put them,
+    // the outer faces fixed, the rest by RBF.
+    let boundary = meshmorph_morph::boundary_nodes(&mesh);
+    let after = run(&binary, dir.path(), "ffd+rbf");
+    let mut on_cavity = 0;
+    for (n, ((p, q), d)) in before.iter().zip(&after).zip(&want).enumerate() {
+        if !boundary[n] {
+            continue;
+        }
+        for c in 0..3 {
+            assert!(
+                (q[c] - p[c] - d[c]).abs() < 1e-12,
+                "{p:?}: {q:?} against {d:?}"
+            );
+        }
+        if d != &[0.0; 3] {
+            on_cavity += 1;
+        }
+    }
+    assert!(on_cavity > 20, "{on_cavity} cavity nodes moved");
+}
