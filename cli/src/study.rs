@@ -17,8 +17,13 @@ pub struct StudyArgs {
     /// The mesh to morph.
     pub input: PathBuf,
     /// The motion spec (TOML), scaled by each extent.
-    #[arg(long, value_name = "SPEC.toml")]
+    #[arg(long, visible_alias = "parameters", value_name = "SPEC.toml")]
     pub motion: PathBuf,
+    /// Sweep one number of the spec, a design variable, instead of scaling the
+    /// whole motion: PATH=START:STOP:N or PATH=V1,V2,... (the table's extent
+    /// column is the value), e.g. --sweep "ffd[0].moves[0].by[2]=0:0.1:5".
+    #[arg(long, value_name = "PATH=START:STOP:N")]
+    pub sweep: Option<String>,
     /// Methods to compare, comma separated (any of `morph --method`).
     #[arg(
         long,
@@ -52,7 +57,7 @@ pub struct StudyArgs {
 }
 
 /// START:STOP:N as its N + 1 values, or a comma-separated list of values.
-fn extents(text: &str) -> anyhow::Result<Vec<f64>> {
+fn extents(text: &str, flag: &str) -> anyhow::Result<Vec<f64>> {
     if text.contains(',') || !text.contains(':') {
         let values: Vec<f64> = text
             .split(',')
@@ -61,29 +66,29 @@ fn extents(text: &str) -> anyhow::Result<Vec<f64>> {
                     .parse::<f64>()
                     .ok()
                     .filter(|v| v.is_finite())
-                    .with_context(|| format!("--scale value {v:?} is not a number"))
+                    .with_context(|| format!("{flag} value {v:?} is not a number"))
             })
             .collect::<anyhow::Result<_>>()?;
         return Ok(values);
     }
     let parts: Vec<&str> = text.split(':').collect();
     let [start, stop, n] = parts[..] else {
-        bail!("--scale must be START:STOP:N, not {text:?}");
+        bail!("{flag} must be START:STOP:N, not {text:?}");
     };
     let start: f64 = start
         .trim()
         .parse()
-        .with_context(|| format!("--scale start {start:?}"))?;
+        .with_context(|| format!("{flag} start {start:?}"))?;
     let stop: f64 = stop
         .trim()
         .parse()
-        .with_context(|| format!("--scale stop {stop:?}"))?;
+        .with_context(|| format!("{flag} stop {stop:?}"))?;
     let n: usize = n
         .trim()
         .parse()
-        .with_context(|| format!("--scale count {n:?}"))?;
+        .with_context(|| format!("{flag} count {n:?}"))?;
     if n == 0 || !start.is_finite() || !stop.is_finite() {
-        bail!("--scale needs finite ends and N >= 1, not {text:?}");
+        bail!("{flag} needs finite ends and N >= 1, not {text:?}");
     }
     Ok((0..=n)
         .map(|k| start + (stop - start) * k as f64 / n as f64)
@@ -122,8 +127,37 @@ pub fn run(registry: &Registry, args: &StudyArgs) -> anyhow::Result<ExitCode> {
     let mesh =
         registry.read_into_run(&mut run, &args.input, args.from.as_deref(), &read_options)?;
     let dimension = mesh.dimension() as usize;
-    let motion = motion_from_spec(registry, &mut run, &args.motion, &mesh, args.steps)?;
-    let extents = extents(&args.scale)?;
+    // (extent or swept value, the motion at it, the extent it is scaled by)
+    let points: Vec<(f64, meshmorph_morph::BoundaryMotion, f64)> = match &args.sweep {
+        None => {
+            let motion = motion_from_spec(registry, &mut run, &args.motion, &mesh, args.steps)?;
+            extents(&args.scale, "--scale")?
+                .into_iter()
+                .map(|e| (e, motion.clone(), e))
+                .collect()
+        }
+        Some(sweep) => {
+            let Some((variable, values)) = sweep.split_once('=') else {
+                bail!("--sweep must be PATH=START:STOP:N, not {sweep:?}");
+            };
+            let mut out = Vec::new();
+            for v in extents(values, "--sweep")? {
+                let spec = meshmorph_api::motion_with_value(
+                    registry,
+                    &args.motion,
+                    variable.trim(),
+                    v,
+                    &mesh,
+                    args.steps,
+                )?;
+                for f in &spec.files {
+                    run.input(f)?;
+                }
+                out.push((v, spec.motion, 1.0));
+            }
+            out
+        }
+    };
     let background = background_points(registry, &mut run, &args.how)?;
     let mut rows = Vec::new();
     // Each method's mesh at its largest extent that morphed, for the page's pictures.
@@ -138,11 +172,13 @@ pub fn run(registry: &Registry, args: &StudyArgs) -> anyhow::Result<ExitCode> {
         .map(|name| chosen(name, &args.how, dimension, background.clone()))
         .collect::<anyhow::Result<_>>()?;
     for (name, method) in args.methods.iter().zip(methods) {
-        let mut base = motion.clone();
-        method.add_facets(&mesh, &mut base);
-        for &extent in &extents {
-            let done = meshmorph_api::study::morph_at_extent(&mesh, name, &method, &base, extent);
+        for (at, motion, scale) in &points {
+            let extent = *at;
+            let mut base = motion.clone();
+            method.add_facets(&mesh, &mut base);
+            let done = meshmorph_api::study::morph_at_extent(&mesh, name, &method, &base, *scale);
             let mut row = done.row;
+            row.extent = extent;
             match done.outcome {
                 Ok(moved) => {
                     if args.html.is_some() {
@@ -218,12 +254,15 @@ mod tests {
     #[test]
     fn extents_include_both_ends() {
         assert_eq!(
-            super::extents("0:1:4").expect("scale"),
+            super::extents("0:1:4", "--scale").expect("scale"),
             [0.0, 0.25, 0.5, 0.75, 1.0]
         );
-        assert!(super::extents("0:1").is_err());
-        assert_eq!(super::extents("0, 1,-0.5").expect("list"), [0.0, 1.0, -0.5]);
-        assert!(super::extents("0,x").is_err());
-        assert!(super::extents("0:1:0").is_err());
+        assert!(super::extents("0:1", "--scale").is_err());
+        assert_eq!(
+            super::extents("0, 1,-0.5", "--scale").expect("list"),
+            [0.0, 1.0, -0.5]
+        );
+        assert!(super::extents("0,x", "--scale").is_err());
+        assert!(super::extents("0:1:0", "--scale").is_err());
     }
 }

@@ -160,3 +160,85 @@ fn ffd_moves_every_node_by_the_formula() {
     }
     assert!(on_cavity > 20, "{on_cavity} cavity nodes moved");
 }
+
+/// `study --sweep` over one control point's move: each row is the morph of the
+/// spec with that value written in (the same quality as `morph` of the edited
+/// spec), and the value is the row's extent.
+#[test]
+fn a_study_sweeps_a_design_variable() {
+    let binary = root().join("target/debug/meshmorph");
+    if !binary.exists() {
+        eprintln!("skipped: no {}", binary.display());
+        return;
+    }
+    let dir = tempfile::tempdir().expect("tmp");
+    let spec = dir.path().join("ffd.toml");
+    std::fs::write(&spec, SPEC).expect("spec");
+    let mesh = root().join("examples/hole3d/block_with_cavity.msh");
+    let json = dir.path().join("study.json");
+    let run = Command::new(&binary)
+        .args([
+            "study",
+            "--methods",
+            "ffd",
+            "--sweep",
+            "ffd[0].moves[0].by[2]=0,0.3",
+        ])
+        .arg(&mesh)
+        .arg("--parameters")
+        .arg(&spec)
+        .arg("--json")
+        .arg(&json)
+        .output()
+        .expect("run the study");
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    let study: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&json).expect("json")).expect("parse");
+    let rows = study["rows"].as_array().expect("rows");
+    assert_eq!(rows.len(), 2);
+    let mut least = Vec::new();
+    for (row, value) in rows.iter().zip(["0.0", "0.3"]) {
+        assert_eq!(row["extent"].as_f64(), value.parse().ok());
+        let edited = dir.path().join(format!("edited_{value}.toml"));
+        let text = SPEC.replacen(
+            "by = [0.02, -0.01, 0.05]",
+            &format!("by = [0.02, -0.01, {value}]"),
+            1,
+        );
+        assert_ne!(text, SPEC);
+        std::fs::write(&edited, text).expect("edited");
+        let report = dir.path().join(format!("report_{value}.json"));
+        let out = dir.path().join(format!("out_{value}.vtu"));
+        let morph = Command::new(&binary)
+            .args(["morph", "--method", "ffd", "--motion"])
+            .arg(&edited)
+            .arg(&mesh)
+            .arg("-o")
+            .arg(&out)
+            .arg("--report")
+            .arg(&report)
+            .output()
+            .expect("morph");
+        assert!(
+            morph.status.success(),
+            "{}",
+            String::from_utf8_lossy(&morph.stderr)
+        );
+        let report: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(&report).expect("report")).expect("json");
+        let want = report["quality_after"]["min_scaled_jacobian"]
+            .as_f64()
+            .expect("sj");
+        let got = row["min_scaled_jacobian"].as_f64().expect("sj");
+        assert!((got - want).abs() < 1e-12, "{value}: {got} against {want}");
+        least.push(got);
+    }
+    assert!(
+        least[0] != least[1],
+        "the variable changed nothing: {least:?}"
+    );
+}

@@ -93,6 +93,23 @@ pub fn motion_from_spec(
     motion_from_toml(registry, &text, path, base, mesh, steps)
 }
 
+/// [`motion_from_spec`] with the number at `variable` (a path such as
+/// `ffd[0].moves[1].by[2]`, see [`meshmorph_morph::spec::with_value`]) set to
+/// `value`: one point of a study's sweep of a design variable.
+pub fn motion_with_value(
+    registry: &Registry,
+    path: &Path,
+    variable: &str,
+    value: f64,
+    mesh: &Mesh,
+    steps: Option<usize>,
+) -> Result<SpecMotion, ApiError> {
+    let text = read_text(path)?;
+    let text = meshmorph_morph::spec::with_value(&text, variable, value).map_err(in_file(path))?;
+    let base = path.parent().unwrap_or(Path::new("."));
+    motion_from_toml(registry, &text, path, base, mesh, steps)
+}
+
 /// [`motion_from_spec`] on spec text (from a file at `origin`, or made in memory)
 /// whose file names are relative to `base`.
 pub fn motion_from_toml(

@@ -318,6 +318,75 @@ fn group_error(g: usize, message: String) -> MorphError {
     MorphError::spec(message).in_group(g + 1)
 }
 
+/// The spec `text` with the number at `path` set to `value`: a design variable of
+/// a study (`ffd[0].moves[1].by[2]`). A path's parts are keys, each with any number
+/// of `[i]` indices; a key naming an array of tables without one means its first
+/// (`ffd.moves[0].by[2]` is the first box's). The spec's comments are not kept.
+pub fn with_value(text: &str, path: &str, value: f64) -> Result<String, MorphError> {
+    let bad = |m: String| MorphError::spec(format!("{path}: {m}"));
+    let mut root: toml::Table = toml::from_str(text).map_err(|e| bad(e.to_string()))?;
+    let mut steps: Vec<(String, Vec<usize>)> = Vec::new();
+    for part in path.split('.') {
+        let (key, rest) = part.split_at(part.find('[').unwrap_or(part.len()));
+        let mut indices = Vec::new();
+        let mut rest = rest;
+        while let Some(inner) = rest.strip_prefix('[') {
+            let Some((i, after)) = inner.split_once(']') else {
+                return Err(bad(format!("{part:?} has an unclosed [")));
+            };
+            indices.push(
+                i.trim()
+                    .parse()
+                    .map_err(|_| bad(format!("{i:?} is not an index")))?,
+            );
+            rest = after;
+        }
+        if key.is_empty() || !rest.is_empty() {
+            return Err(bad(format!("{part:?} is not a key with [index]es")));
+        }
+        steps.push((key.to_string(), indices));
+    }
+    let last = steps.len() - 1;
+    let mut here: &mut toml::Value = root
+        .get_mut(&steps[0].0)
+        .ok_or_else(|| bad(format!("the spec has no {:?}", steps[0].0)))?;
+    for (n, (key, indices)) in steps.iter().enumerate() {
+        if n > 0 {
+            let table = here
+                .as_table_mut()
+                .ok_or_else(|| bad(format!("{key:?} is not in a table")))?;
+            here = table
+                .get_mut(key)
+                .ok_or_else(|| bad(format!("there is no {key:?}")))?;
+        }
+        let mut indices = indices.clone();
+        // An array of tables without an index: its first (not at the path's end,
+        // where an index picks the number).
+        if indices.is_empty()
+            && n < last
+            && here
+                .as_array()
+                .is_some_and(|a| a.iter().all(|v| v.is_table()))
+        {
+            indices.push(0);
+        }
+        for i in indices {
+            let array = here
+                .as_array_mut()
+                .ok_or_else(|| bad(format!("{key:?} is not an array")))?;
+            let len = array.len();
+            here = array
+                .get_mut(i)
+                .ok_or_else(|| bad(format!("{key:?} has {len} entries, no [{i}]")))?;
+        }
+    }
+    if !(here.is_float() || here.is_integer()) {
+        return Err(bad(format!("is {}, not a number", here.type_str())));
+    }
+    *here = toml::Value::Float(value);
+    toml::to_string(&root).map_err(|e| bad(e.to_string()))
+}
+
 impl MotionSpec {
     /// Parse a spec; errors name the line (TOML's own messages).
     pub fn from_toml(text: &str) -> Result<MotionSpec, MorphError> {
@@ -866,6 +935,28 @@ fn slide_surface(sl: &Slide, resources: &Resources, g: usize) -> Result<SlideSur
 #[cfg(test)]
 mod tests {
     use super::NodeIndex;
+
+    #[test]
+    fn a_design_variable_is_set_by_its_path() {
+        let text = "[[ffd]]\nbox = [0, 0, 0, 1, 1, 1]\nlattice = [1, 1, 1]\n\
+                    moves = [{ at = [1, 1, 1], by = [0.0, 0.0, 0.5] }, { at = [0, 0, 0], by = [1, 2, 3] }]\n";
+        for path in ["ffd[0].moves[1].by[2]", "ffd.moves[1].by[2]"] {
+            let out = super::with_value(text, path, 0.25).expect("set");
+            let spec = super::MotionSpec::from_toml(&out).expect("parse");
+            assert_eq!(spec.ffd[0].moves[1].by, [1.0, 2.0, 0.25], "{path}");
+            assert_eq!(spec.ffd[0].moves[0].by, [0.0, 0.0, 0.5], "{path}");
+        }
+        for (path, says) in [
+            ("ffd[1].moves[0].by[0]", "1 entries, no [1]"),
+            ("ffd.moves[0].at", "not a number"),
+            ("ffd.lattice[7]", "no [7]"),
+            ("group.select", "no \"group\""),
+            ("ffd.moves[0.by", "unclosed"),
+        ] {
+            let e = super::with_value(text, path, 1.0).expect_err(path);
+            assert!(e.message.contains(says), "{path}: {}", e.message);
+        }
+    }
 
     fn range(index: &NodeIndex, lo: u64, hi: u64) -> Vec<usize> {
         let mut out = Vec::new();
