@@ -4,8 +4,9 @@
 //! The background's nodes are a subset of the sources (one moving source per cell
 //! of a grid of half the background spacing, so every moving part keeps nodes,
 //! and one fixed source per cell of the spacing) and, unless a
-//! background is given, interior points on a lattice of that spacing, leaving out
-//! the ones nearer than half a spacing to a boundary node (they would make sliver
+//! background is given, points on a lattice of that spacing over the sources' box
+//! and a spacing beyond it, leaving out
+//! the ones nearer than half a spacing to a source (they would make sliver
 //! elements against the wall). The RBF is fitted on the subset alone, so its dense
 //! solve has hundreds of unknowns where full RBF has every source, and evaluated
 //! at the lattice points only; the background is the Delaunay graph of all of
@@ -234,15 +235,16 @@ fn worst_followed(
 /// (`--background-cells 100000000`) must not allocate without bound.
 pub const MAX_LATTICE_POINTS: usize = 4_000_000;
 
-/// Lattice points of spacing `h` over the sources' box `low`..`high` (and half a
-/// spacing beyond), none nearer than h/2 to a source. Every source counts, not
+/// Lattice points of spacing `h` over the sources' box `low`..`high` and at least a
+/// spacing beyond (so that the background's hull holds every source: a source
+/// outside it would be extrapolated, wildly), none nearer than h/2 to a source. Every source counts, not
 /// only the background's: a lattice point left on a wall between the few wall
 /// sources the background keeps is coplanar with them but for round-off, and
 /// their Delaunay graph then has elements of no volume that any motion inverts.
 fn lattice(low: V, high: V, sources: &[V], dim: usize, h: f64) -> Result<Vec<V>, MorphError> {
     let count = |k: usize| -> f64 {
         if k < dim {
-            ((high[k] - low[k]) / h).ceil().max(1.0) + 1.0
+            ((high[k] - low[k]) / h).ceil().max(1.0) + 3.0
         } else {
             1.0
         }
@@ -396,7 +398,9 @@ mod tests {
         let (g, size) = fit(&settings, &sources, &d).expect("msa");
         // A subset of the 80 boundary nodes, at 0.1 spacing: 40 of them.
         assert_eq!(size.boundary, 40);
-        assert!(size.interior > 0 && size.interior < 36, "{}", size.interior);
+        // An 8 x 8 lattice (the 5 cells and a spacing beyond each side), less the
+        // points within half a spacing of the square's sides.
+        assert!(size.interior > 0 && size.interior < 64, "{}", size.interior);
         let points: Vec<V> = (0..30)
             .map(|k| [0.05 + 0.03 * k as f64, 0.9 - 0.025 * k as f64, 0.0])
             .collect();
