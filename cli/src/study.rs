@@ -226,6 +226,11 @@ pub fn run(registry: &Registry, args: &StudyArgs) -> anyhow::Result<ExitCode> {
         Vec::new()
     };
     let study = Study {
+        sweep: args
+            .sweep
+            .as_ref()
+            .and_then(|s| s.split_once('='))
+            .map(|(path, _)| path.trim().to_string()),
         input: args.input.display().to_string(),
         motion: args.motion.display().to_string(),
         methods: args.methods.clone(),

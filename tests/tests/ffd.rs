@@ -198,6 +198,7 @@ fn a_study_sweeps_a_design_variable() {
     );
     let study: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&json).expect("json")).expect("parse");
+    assert_eq!(study["sweep"], "ffd[0].moves[0].by[2]");
     let rows = study["rows"].as_array().expect("rows");
     assert_eq!(rows.len(), 2);
     let mut least = Vec::new();

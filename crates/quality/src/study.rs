@@ -33,6 +33,10 @@ pub struct Study {
     pub motion: String,
     pub methods: Vec<String>,
     pub rows: Vec<StudyRow>,
+    /// The spec's number the rows sweep (their `extent` is its value), when a
+    /// design variable was swept rather than the whole motion scaled.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub sweep: Option<String>,
     /// HTML fragments (each a `<figure>`: a method's mesh at the largest extent)
     /// the page shows beside the charts; made by the caller, as this crate draws
     /// nothing.
@@ -117,9 +121,13 @@ fn chart(
         ));
     }
     svg.push_str(&format!(
-        "<text x=\"{}\" y=\"{}\" text-anchor=\"middle\">deformation extent</text>",
+        "<text x=\"{}\" y=\"{}\" text-anchor=\"middle\">{}</text>",
         0.5 * (left + w - right),
-        h - 4.0
+        h - 4.0,
+        study
+            .sweep
+            .as_deref()
+            .map_or("deformation extent".to_string(), escape)
     ));
     for (m, method) in study.methods.iter().enumerate() {
         let colour = COLOURS[m % COLOURS.len()];
@@ -245,6 +253,7 @@ mod tests {
             error: None,
         };
         let study = Study {
+            sweep: None,
             input: "a<b>.vtu".into(),
             motion: "m.toml".into(),
             methods: vec!["rbf".into(), "quaternion".into()],
