@@ -91,6 +91,18 @@ fn spacing_of(settings: &MsaSettings, low: V, high: V) -> f64 {
         .unwrap_or(extent / settings.cells.max(1) as f64)
 }
 
+/// The cell of a grid of spacing `cell` from `low` that holds `p` (in the first
+/// `dim` axes).
+fn grid_cell(p: V, low: V, cell: f64, dim: usize) -> [i64; 3] {
+    [0, 1, 2].map(|k| {
+        if k < dim {
+            ((p[k] - low[k]) / cell).floor() as i64
+        } else {
+            0
+        }
+    })
+}
+
 /// One moving source per cell of a grid of spacing `h / 2` and one fixed source
 /// per cell of spacing `h`: the moving surface is what the background must follow.
 fn subset(sources: &[V], displacements: &[V], dim: usize, low: V, h: f64) -> Vec<usize> {
@@ -100,14 +112,8 @@ fn subset(sources: &[V], displacements: &[V], dim: usize, low: V, h: f64) -> Vec
             let p = sources[i];
             let moving = displacements[i] != [0.0; 3];
             let cell = if moving { 0.5 * h } else { 2.0 * h };
-            let key = [0, 1, 2].map(|k| {
-                if k < dim {
-                    ((p[k] - low[k]) / cell).floor() as i64
-                } else {
-                    0
-                }
-            });
-            seen.insert((moving, key), ()).is_none()
+            seen.insert((moving, grid_cell(p, low, cell, dim)), ())
+                .is_none()
         })
         .collect()
 }
@@ -216,14 +222,9 @@ fn worst_followed(
     missed
         .into_iter()
         .filter(|&(_, i)| {
-            let key = [0, 1, 2].map(|k| {
-                if k < dim {
-                    ((sources[i][k] - low[k]) / cell).floor() as i64
-                } else {
-                    0
-                }
-            });
-            taken.insert(key, ()).is_none()
+            taken
+                .insert(grid_cell(sources[i], low, cell, dim), ())
+                .is_none()
         })
         .take(room)
         .map(|(_, i)| i)
@@ -237,8 +238,8 @@ pub const MAX_LATTICE_POINTS: usize = 4_000_000;
 
 /// Lattice points of spacing `h` over the sources' box `low`..`high` and at least a
 /// spacing beyond (so that the background's hull holds every source: a source
-/// outside it would be extrapolated, wildly), none nearer than h/2 to a source. Every source counts, not
-/// only the background's: a lattice point left on a wall between the few wall
+/// outside it would be extrapolated, wildly), none nearer than h/2 to a source.
+/// Every source counts, not only the background's: a lattice point left on a wall between the few wall
 /// sources the background keeps is coplanar with them but for round-off, and
 /// their Delaunay graph then has elements of no volume that any motion inverts.
 fn lattice(low: V, high: V, sources: &[V], dim: usize, h: f64) -> Result<Vec<V>, MorphError> {
