@@ -127,37 +127,45 @@ pub fn run(registry: &Registry, args: &StudyArgs) -> anyhow::Result<ExitCode> {
     let mesh =
         registry.read_into_run(&mut run, &args.input, args.from.as_deref(), &read_options)?;
     let dimension = mesh.dimension() as usize;
-    // (extent or swept value, the motion at it, the extent it is scaled by)
-    let points: Vec<(f64, meshmorph_morph::BoundaryMotion, f64)> = match &args.sweep {
-        None => {
-            let motion = motion_from_spec(registry, &mut run, &args.motion, &mesh, args.steps)?;
-            extents(&args.scale, "--scale")?
-                .into_iter()
-                .map(|e| (e, motion.clone(), e))
-                .collect()
-        }
-        Some(sweep) => {
-            let Some((variable, values)) = sweep.split_once('=') else {
-                bail!("--sweep must be PATH=START:STOP:N, not {sweep:?}");
-            };
-            let mut out = Vec::new();
-            for v in extents(values, "--sweep")? {
-                let spec = meshmorph_api::motion_with_value(
-                    registry,
-                    &args.motion,
-                    variable.trim(),
-                    v,
-                    &mesh,
-                    args.steps,
-                )?;
-                for f in &spec.files {
-                    run.input(f)?;
-                }
-                out.push((v, spec.motion, 1.0));
-            }
-            out
-        }
+    // The motions (one, or one per swept value), and per row: the extent or swept
+    // value it shows, its motion, and the extent that motion is scaled by.
+    let sweep = match &args.sweep {
+        None => None,
+        Some(sweep) => match sweep.split_once('=') {
+            Some((variable, values)) => Some((variable.trim(), values)),
+            None => bail!("--sweep must be PATH=START:STOP:N, not {sweep:?}"),
+        },
     };
+    let (motions, points): (Vec<meshmorph_morph::BoundaryMotion>, Vec<(f64, usize, f64)>) =
+        match sweep {
+            None => {
+                let motion = motion_from_spec(registry, &mut run, &args.motion, &mesh, args.steps)?;
+                let rows = extents(&args.scale, "--scale")?
+                    .into_iter()
+                    .map(|e| (e, 0, e))
+                    .collect();
+                (vec![motion], rows)
+            }
+            Some((variable, values)) => {
+                let (mut motions, mut rows) = (Vec::new(), Vec::new());
+                for v in extents(values, "--sweep")? {
+                    let spec = meshmorph_api::motion_with_value(
+                        registry,
+                        &args.motion,
+                        variable,
+                        v,
+                        &mesh,
+                        args.steps,
+                    )?;
+                    for f in &spec.files {
+                        run.input(f)?;
+                    }
+                    rows.push((v, motions.len(), 1.0));
+                    motions.push(spec.motion);
+                }
+                (motions, rows)
+            }
+        };
     let background = background_points(registry, &mut run, &args.how)?;
     let mut rows = Vec::new();
     // Each method's mesh at its largest extent that morphed, for the page's pictures.
@@ -171,12 +179,26 @@ pub fn run(registry: &Registry, args: &StudyArgs) -> anyhow::Result<ExitCode> {
         .iter()
         .map(|name| chosen(name, &args.how, dimension, background.clone()))
         .collect::<anyhow::Result<_>>()?;
+    // The boundary facets, for the methods that turn sources with their surface:
+    // found once, not per method and motion.
+    let facets = methods
+        .iter()
+        .any(|m| m.needs_facets())
+        .then(|| meshmorph_morph::boundary_facets(&mesh));
     for (name, method) in args.methods.iter().zip(methods) {
-        for (at, motion, scale) in &points {
-            let extent = *at;
-            let mut base = motion.clone();
-            method.add_facets(&mesh, &mut base);
-            let done = meshmorph_api::study::morph_at_extent(&mesh, name, &method, &base, *scale);
+        let bases: Vec<meshmorph_morph::BoundaryMotion> = motions
+            .iter()
+            .map(|m| {
+                let mut base = m.clone();
+                if let (true, Some(f)) = (method.needs_facets(), &facets) {
+                    base.facets = f.clone();
+                }
+                base
+            })
+            .collect();
+        for &(extent, motion, scale) in &points {
+            let done =
+                meshmorph_api::study::morph_at_extent(&mesh, name, &method, &bases[motion], scale);
             let mut row = done.row;
             row.extent = extent;
             match done.outcome {
@@ -226,11 +248,7 @@ pub fn run(registry: &Registry, args: &StudyArgs) -> anyhow::Result<ExitCode> {
         Vec::new()
     };
     let study = Study {
-        sweep: args
-            .sweep
-            .as_ref()
-            .and_then(|s| s.split_once('='))
-            .map(|(path, _)| path.trim().to_string()),
+        sweep: sweep.map(|(variable, _)| variable.to_string()),
         input: args.input.display().to_string(),
         motion: args.motion.display().to_string(),
         methods: args.methods.clone(),
