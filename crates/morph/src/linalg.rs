@@ -462,6 +462,20 @@ pub(crate) fn solve_system(
     positions: &[V],
     dim: usize,
 ) -> Result<(Vec<f64>, usize, bool), MorphError> {
+    solve_system_to(k, rhs, components, solver, positions, dim, 1e-10)
+}
+
+/// [`solve_system`], with CG's relative tolerance `auto_tolerance` when the
+/// solver is left to choose (`Solver::Auto`) and it iterates.
+pub(crate) fn solve_system_to(
+    k: &Bsr,
+    rhs: &[f64],
+    components: usize,
+    solver: Solver,
+    positions: &[V],
+    dim: usize,
+    auto_tolerance: f64,
+) -> Result<(Vec<f64>, usize, bool), MorphError> {
     let unknowns = k.rows() * k.bs;
     let unknown_nodes = positions.len();
     let direct = match solver {
@@ -528,7 +542,7 @@ pub(crate) fn solve_system(
                     k,
                     b,
                     vec![0.0; unknowns],
-                    1e-10,
+                    auto_tolerance,
                     20 * unknowns.max(100),
                     coarse.as_ref(),
                 )?,

@@ -10,13 +10,17 @@
 //! closed form below); Q = Q2 Q1. A node without a normal (an interior control
 //! point) and every fixed node take the identity.
 //!
-//! The quaternions' four components are smoothed into the free nodes by the graph
-//! Laplacian (edge weights 1/(|e| d), d the distance to the nearest moving node,
-//! the prescribed values held), then normalised.
+//! The quaternions' four components are spread into the free nodes by least
+//! squares on the graph Laplacian (edge weights 1/(|e| (d + d0)), d the distance to
+//! the nearest moving node, d0 an eighth of the moving nodes' box diagonal), the
+//! Laplacian counted at every node, held or free, then normalised: a discrete
+//! biharmonic, which leaves a turning body flat (the nodes next to it turn with
+//! it) and spreads the drop to the walls evenly, where harmonic smoothing drops it
+//! at the body's corners and bunches it at the walls ([`spread_rotations`]).
 //! The translation T = Xd - Q Xu Q* depends on where the origin is, so it is not
 //! smoothed itself (Maruyama's point); its coordinate-free form is: each edge
 //! carries its neighbour by the edges' mean rotation, and the free nodes solve the
-//! same Laplacian with those rotated edges on the right. A rigid motion of every
+//! Laplacian with those rotated edges on the right. A rigid motion of every
 //! prescribed node is then reproduced exactly, whatever the origin.
 //!
 //! # Formula
@@ -24,8 +28,9 @@
 //! Q1 = arc(n_u -> n_d),  theta = atan2(sum (a_k x b_k) . n_d, sum a_k . b_k),
 //!   a_k, b_k: Q1 e_k^u and e_k^d projected on the plane normal to n_d;  Q2 = (n_d, theta)
 //! Q = Q2 Q1,  sign chosen with w >= 0
-//! w_ij = 1 / (|x_i - x_j| d_ij)
-//! sum_j w_ij (q_i - q_j) = 0                       (free i), then q_i / |q_i|
+//! w_ij = 1 / (|x_i - x_j| (d_ij + d0))
+//! (L q)_i = q_i - sum_j w_ij q_j / sum_j w_ij
+//! q_free = argmin sum_i |(L q)_i|^2   (i over all nodes), then q_i / |q_i|
 //! sum_j w_ij (u_i - u_j) = sum_j w_ij (R_ij - I)(x_i - x_j),  R_ij = rot((q_i + q_j)/|.|)
 //! x_i' = x_i + u_i
 //! ```
@@ -34,13 +39,14 @@
 //! J. A. Samareh, "Application of quaternions for mesh deformation", NASA
 //! TM-2002-211646 (2002); D. Maruyama, D. Bailly, G. Carrier, "High-quality mesh
 //! deformation using quaternions for orthogonality preservation", AIAA J. 52
-//! (2014) 2712-2729.
+//! (2014) 2712-2729; B. T. Helenbrook, "Mesh deformation using the biharmonic
+//! operator", Int. J. Numer. Meth. Engng 56 (2003) 1007-1021.
 
 use glam::{DQuat, DVec3};
 use rayon::prelude::*;
 
 use crate::fem::{Elements, SolveInfo, Solver};
-use crate::linalg::{solve_system, Bsr};
+use crate::linalg::{solve_system, solve_system_to, Bsr};
 use crate::motion::facet_normals;
 use crate::MorphError;
 
@@ -133,98 +139,66 @@ pub(crate) fn solve(
             None => *p,
         })
         .collect();
-    let fixed_rotations = boundary_rotations(dim, points, &moved, known, facets);
+    let rotations = boundary_rotations(dim, points, &moved, known, facets);
+    propagate(dim, points, &elements.edges, known, &rotations, solver)
+}
+
+/// The displacement of every node over the graph `edges`, from each prescribed
+/// node's displacement `known[n]` and rotation `rotations[n]` (identity when
+/// `None`): the rotations spread to the free nodes by least squares on the
+/// Laplacian, then the positions recovered from the edges turned by them.
+pub(crate) fn propagate(
+    dim: usize,
+    points: &[V],
+    edges: &[[usize; 2]],
+    known: &[Option<V>],
+    rotations: &[Option<DQuat>],
+    solver: Solver,
+) -> Result<(Vec<V>, SolveInfo), MorphError> {
+    let n = points.len();
+    let held = |m: usize| -> Option<DQuat> {
+        known[m]?;
+        Some(rotations[m].unwrap_or(DQuat::IDENTITY))
+    };
     // Unknowns: free nodes on some edge.
-    let mut index = vec![u32::MAX; points.len()];
+    let mut index = vec![u32::MAX; n];
     let mut unknowns = 0usize;
-    for &[a, b] in &elements.edges {
-        for n in [a, b] {
-            if known[n].is_none() && index[n] == u32::MAX {
-                index[n] = unknowns as u32;
+    for &[a, b] in edges {
+        for m in [a, b] {
+            if known[m].is_none() && index[m] == u32::MAX {
+                index[m] = unknowns as u32;
                 unknowns += 1;
             }
         }
     }
-    // Stiffer near the moving boundary (weight 1/(|e| d), d the edge midpoint's
-    // distance to the nearest moving node), so the region next to a turning body
-    // turns with it instead of shearing at its corners. Measured on the survey's
-    // block turned 90 degrees: d^0 folds 10 quads (2D) and 56 hexahedra (3D), d^1
-    // none, d^2 turns the far field too and folds ~200.
-    let moving: Vec<V> = (0..points.len())
-        .filter(|&n| known[n].is_some_and(|d| d != [0.0; 3]))
-        .map(|n| points[n])
-        .collect();
-    let tree: Option<kiddo::ImmutableKdTree<f64, 3>> =
-        (!moving.is_empty()).then(|| kiddo::ImmutableKdTree::new_from_slice(&moving));
-    let weight = |a: usize, b: usize| {
-        let l = meshmorph_core::vec3::norm(meshmorph_core::vec3::sub(points[a], points[b]));
-        if l.is_nan() || l <= 0.0 {
-            return 0.0;
-        }
-        let near = tree.as_ref().map_or(1.0, |t| {
-            let m = [0, 1, 2].map(|k| 0.5 * (points[a][k] + points[b][k]));
-            t.nearest_one::<kiddo::SquaredEuclidean>(&m)
-                .distance
-                .sqrt()
-                .max(0.5 * l)
-        });
-        1.0 / (l * near)
-    };
-    let items: Vec<Vec<u32>> = elements
-        .edges
-        .par_iter()
-        .map(|&[a, b]| {
-            [index[a], index[b]]
-                .into_iter()
-                .filter(|&i| i != u32::MAX)
-                .collect()
-        })
-        .collect();
-    let mut k = Bsr::pattern(unknowns, 1, &items);
-    drop(items);
-    // Once per edge: both solves use them (each is a nearest-node query).
-    let weights: Vec<f64> = elements
-        .edges
-        .par_iter()
-        .map(|&[a, b]| weight(a, b))
-        .collect();
-    let mut rhs = vec![0.0; 4 * unknowns];
-    for (&[a, b], &w) in elements.edges.iter().zip(&weights) {
-        for (i, j) in [(a, b), (b, a)] {
-            let ii = index[i];
-            if ii == u32::MAX {
-                continue;
-            }
-            k.block(ii, ii)[0] += w;
-            match (index[j], fixed_rotations[j]) {
-                (jj, _) if jj != u32::MAX => k.block(ii, jj)[0] -= w,
-                (_, Some(q)) => {
-                    let c = [q.w, q.x, q.y, q.z];
-                    for (comp, value) in c.iter().enumerate() {
-                        rhs[comp * unknowns + ii as usize] += w * value;
-                    }
-                }
-                _ => {}
-            }
-        }
-    }
     let mut positions = vec![[0.0; 3]; unknowns];
-    for n in 0..points.len() {
-        if index[n] != u32::MAX {
-            positions[index[n] as usize] = points[n];
+    for m in 0..n {
+        if index[m] != u32::MAX {
+            positions[index[m] as usize] = points[m];
         }
     }
-    let (smoothed, first_iterations, direct) = solve_system(&k, &rhs, 4, solver, &positions, dim)?;
-    let rotation: Vec<DQuat> = (0..points.len())
-        .map(|n| match (fixed_rotations[n], index[n]) {
+    let weights = edge_weights(points, edges, known);
+    let (spread, first_iterations, direct) = spread_rotations(
+        points.len(),
+        edges,
+        &weights,
+        &index,
+        unknowns,
+        &held,
+        solver,
+        &positions,
+        dim,
+    )?;
+    let rotation: Vec<DQuat> = (0..n)
+        .map(|m| match (held(m), index[m]) {
             (Some(q), _) => q,
             (None, i) if i != u32::MAX => {
                 let i = i as usize;
                 let q = DQuat::from_xyzw(
-                    smoothed[unknowns + i],
-                    smoothed[2 * unknowns + i],
-                    smoothed[3 * unknowns + i],
-                    smoothed[i],
+                    spread[unknowns + i],
+                    spread[2 * unknowns + i],
+                    spread[3 * unknowns + i],
+                    spread[i],
                 );
                 if q.length() > 1e-12 {
                     q.normalize()
@@ -235,9 +209,20 @@ pub(crate) fn solve(
             _ => DQuat::IDENTITY,
         })
         .collect();
-    // The translations, edge by edge: sum_j w (u_i - u_j) = sum_j w (R_ij - I) e_ij.
+    // The positions, edge by edge: sum_j w (u_i - u_j) = sum_j w (R_ij - I) e_ij.
+    let items: Vec<Vec<u32>> = edges
+        .par_iter()
+        .map(|&[a, b]| {
+            [index[a], index[b]]
+                .into_iter()
+                .filter(|&i| i != u32::MAX)
+                .collect()
+        })
+        .collect();
+    let mut k = Bsr::pattern(unknowns, 1, &items);
+    drop(items);
     let mut rhs = vec![0.0; 3 * unknowns];
-    for (&[a, b], &w) in elements.edges.iter().zip(&weights) {
+    for (&[a, b], &w) in edges.iter().zip(&weights) {
         let mean = rotation[a] + rotation[b];
         let mean = if mean.length() > 1e-12 {
             mean.normalize()
@@ -248,6 +233,10 @@ pub(crate) fn solve(
             let ii = index[i];
             if ii == u32::MAX {
                 continue;
+            }
+            k.block(ii, ii)[0] += w;
+            if index[j] != u32::MAX {
+                k.block(ii, index[j])[0] -= w;
             }
             let e = vec3(points[i]) - vec3(points[j]);
             let turned = mean * e - e;
@@ -263,8 +252,8 @@ pub(crate) fn solve(
         }
     }
     let (u, second_iterations, _) = solve_system(&k, &rhs, 3, solver, &positions, dim)?;
-    let displacement: Vec<V> = (0..points.len())
-        .map(|n| match (known[n], index[n]) {
+    let displacement: Vec<V> = (0..n)
+        .map(|m| match (known[m], index[m]) {
             (Some(d), _) => d,
             (None, i) if i != u32::MAX => {
                 let i = i as usize;
@@ -286,6 +275,132 @@ pub(crate) fn solve(
             iterations: first_iterations + second_iterations,
         },
     ))
+}
+
+/// The four components of the free nodes' quaternions (component-major), the
+/// minimiser of sum_i (L q)_i^2 over every node i with the held ones fixed, L the
+/// Laplacian with rows normalised (1 on the diagonal). Harmonic smoothing (L q = 0
+/// at the free nodes only) drops the rotation at a body's corners within a
+/// cell or two and, with weights stiff near the body, bunches the rest of the
+/// drop at the far walls: the gmsh block's triangles and tetrahedra folded by 60
+/// degrees, the tetrahedra in cells 6 to 8 units out. With the rows at the held
+/// nodes in the sum the field leaves the body flat and spreads its drop evenly
+/// (a discrete biharmonic, Helenbrook's operator for mesh motion).
+#[allow(clippy::too_many_arguments)]
+fn spread_rotations(
+    n: usize,
+    edges: &[[usize; 2]],
+    weights: &[f64],
+    index: &[u32],
+    unknowns: usize,
+    held: &(dyn Fn(usize) -> Option<DQuat> + Sync),
+    solver: Solver,
+    positions: &[V],
+    dim: usize,
+) -> Result<(Vec<f64>, usize, bool), MorphError> {
+    let mut neighbours: Vec<Vec<(u32, f64)>> = vec![Vec::new(); n];
+    for (&[a, b], &w) in edges.iter().zip(weights) {
+        neighbours[a].push((b as u32, w));
+        neighbours[b].push((a as u32, w));
+    }
+    let row = |i: usize| -> Vec<(usize, f64)> {
+        let total: f64 = neighbours[i].iter().map(|x| x.1).sum();
+        if total.is_nan() || total <= 0.0 {
+            return Vec::new();
+        }
+        std::iter::once((i, 1.0))
+            .chain(neighbours[i].iter().map(|&(j, w)| (j as usize, -w / total)))
+            .collect()
+    };
+    let items: Vec<Vec<u32>> = (0..n)
+        .into_par_iter()
+        .map(|i| {
+            row(i)
+                .into_iter()
+                .map(|(j, _)| index[j])
+                .filter(|&j| j != u32::MAX)
+                .collect()
+        })
+        .collect();
+    let mut k = Bsr::pattern(unknowns, 1, &items);
+    drop(items);
+    let mut rhs = vec![0.0; 4 * unknowns];
+    for i in 0..n {
+        let coefficients = row(i);
+        let mut fixed = [0.0; 4];
+        for &(m, c) in &coefficients {
+            if let (u32::MAX, Some(q)) = (index[m], held(m)) {
+                for (f, v) in fixed.iter_mut().zip([q.w, q.x, q.y, q.z]) {
+                    *f += c * v;
+                }
+            }
+        }
+        for &(a, ca) in &coefficients {
+            let ia = index[a];
+            if ia == u32::MAX {
+                continue;
+            }
+            for &(b, cb) in &coefficients {
+                let ib = index[b];
+                if ib != u32::MAX {
+                    k.block(ia, ib)[0] += ca * cb;
+                }
+            }
+            for (c, f) in fixed.iter().enumerate() {
+                rhs[c * unknowns + ia as usize] -= ca * f;
+            }
+        }
+    }
+    // A smooth field needs no more: 1e-6 and 1e-10 gave the same cells on the
+    // 100 k wing, in half the iterations (the squared operator converges slowly).
+    solve_system_to(&k, &rhs, 4, solver, positions, dim, 1e-6)
+}
+
+/// Edge weights 1/(|e| d), d the edge midpoint's distance to the nearest moving
+/// node (at least half the edge): stiffer near the moving boundary, so the region
+/// next to a turning body turns with it instead of shearing at its corners.
+/// Measured on the survey's block turned 90 degrees (harmonic smoothing then):
+/// d^0 folded 10 quads (2D) and 56 hexahedra (3D), d^1 none, d^2 turned the far
+/// field too and folded ~200.
+fn edge_weights(points: &[V], edges: &[[usize; 2]], known: &[Option<V>]) -> Vec<f64> {
+    let moving: Vec<V> = (0..points.len())
+        .filter(|&n| known[n].is_some_and(|d| d != [0.0; 3]))
+        .map(|n| points[n])
+        .collect();
+    let tree: Option<kiddo::ImmutableKdTree<f64, 3>> =
+        (!moving.is_empty()).then(|| kiddo::ImmutableKdTree::new_from_slice(&moving));
+    // The floor a quarter of the moving nodes' half-diagonal: without it the first
+    // layer's stiffness is set by its cells' size (coarse cells next to a body made
+    // it soft), and the gmsh block's tetrahedra folded in the far field at 90.
+    let floor = match moving.split_first() {
+        Some((first, rest)) => {
+            let (lo, hi) = rest.iter().fold((*first, *first), |(lo, hi), p| {
+                (
+                    [0, 1, 2].map(|k| lo[k].min(p[k])),
+                    [0, 1, 2].map(|k| hi[k].max(p[k])),
+                )
+            });
+            0.125 * meshmorph_core::vec3::norm(meshmorph_core::vec3::sub(hi, lo))
+        }
+        None => 0.0,
+    };
+    edges
+        .par_iter()
+        .map(|&[a, b]| {
+            let l = meshmorph_core::vec3::norm(meshmorph_core::vec3::sub(points[a], points[b]));
+            if l.is_nan() || l <= 0.0 {
+                return 0.0;
+            }
+            let near = tree.as_ref().map_or(1.0, |t| {
+                let m = [0, 1, 2].map(|k| 0.5 * (points[a][k] + points[b][k]));
+                t.nearest_one::<kiddo::SquaredEuclidean>(&m)
+                    .distance
+                    .sqrt()
+                    .max(0.5 * l)
+            });
+            1.0 / (l * (near + floor))
+        })
+        .collect()
 }
 
 #[cfg(test)]
