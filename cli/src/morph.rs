@@ -223,6 +223,17 @@ pub struct MethodArgs {
         value_name = "on|off"
     )]
     pub residual_correction: bool,
+    /// Delaunay graph: interior nodes drawn from the mesh and moved by quaternion
+    /// propagation, so a turn falls off over several graph elements (on), or the
+    /// graph of the boundary's nodes alone (off).
+    #[arg(
+        long,
+        default_value_t = DEFAULTS.graph_interior,
+        action = clap::ArgAction::Set,
+        value_parser = clap::builder::BoolishValueParser::new(),
+        value_name = "on|off"
+    )]
+    pub graph_interior: bool,
 }
 
 #[derive(Serialize)]
@@ -306,6 +317,7 @@ pub(crate) fn chosen(
         background,
         background_tolerance: args.background_tolerance,
         residual_correction: args.residual_correction,
+        graph_interior: args.graph_interior,
     };
     Choice::new(name, &options, dimension)
         .map_err(|e| anyhow!("--{}: {}", e.option.replace('_', "-"), e.message))

@@ -152,14 +152,14 @@ fn a_bad_scale_or_method_is_a_usage_error() {
 }
 
 /// The survey's rotating block from the command line, turned 30, 60 and 90 degrees
-/// (9 increments each): RBF, RBF-MSA and quaternions keep every quad convex (minimum
-/// scaled Jacobian above 0) all the way; the Delaunay graph does up to 60 degrees
-/// and at 90 folds the quads at the block's corners (the shortfall the morph crate's
-/// survey tests explain): those 4 folded quads count as inverted (issue 16: one
-/// definition of an inverted cell), so the study exits 1.
+/// (9 increments each): RBF, RBF-MSA, quaternions and the Delaunay graph keep every
+/// quad convex (minimum scaled Jacobian above 0) all the way, so the study exits 0.
+/// The graph of the boundary's nodes alone (`--graph-interior off`) folds the 4
+/// quads at the block's corners at 90 degrees (the shortfall its interior nodes
+/// remove, crates/morph/src/graph/interior.rs): the study then exits 1.
 #[test]
 fn the_survey_block_turns_90_degrees() {
-    let (out, json) = study(&[
+    let args = [
         "examples/rotating_block/block2d.vtk",
         "--motion",
         "examples/rotating_block/motion.toml",
@@ -167,24 +167,35 @@ fn the_survey_block_turns_90_degrees() {
         "rbf,rbf-msa,quaternion,delaunay-graph",
         "--scale",
         "0:1:3",
-    ]);
+    ];
+    let (out, json) = study(&args);
     assert_eq!(
         out.status.code(),
-        Some(1),
+        Some(0),
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
     let rows = json["rows"].as_array().expect("rows");
     assert_eq!(rows.len(), 16);
     for r in rows {
-        let extent = r["extent"].as_f64().expect("extent");
         let min = r["min_scaled_jacobian"].as_f64().expect("min");
-        if r["method"] == "delaunay-graph" && extent == 1.0 {
-            assert!(min < 0.0, "{r}");
-            assert_eq!(r["inverted"], 4, "{r}");
+        // Measured: 0.11 for the graph at 90 degrees, 0.43 and more for the others.
+        let floor = if r["method"] == "delaunay-graph" {
+            0.05
         } else {
-            assert!(min > 0.2, "{r}");
-            assert_eq!(r["inverted"], 0, "{r}");
-        }
+            0.2
+        };
+        assert!(min > floor, "{r}");
+        assert_eq!(r["inverted"], 0, "{r}");
     }
+    let mut plain = args.to_vec();
+    plain[4] = "delaunay-graph";
+    plain.extend(["--graph-interior", "off"]);
+    let (out, json) = study(&plain);
+    assert_eq!(out.status.code(), Some(1));
+    let rows = json["rows"].as_array().expect("rows");
+    let last = &rows[rows.len() - 1];
+    assert_eq!(last["extent"].as_f64(), Some(1.0));
+    assert_eq!(last["inverted"], 4, "{last}");
+    assert!(last["min_scaled_jacobian"].as_f64().expect("min") < 0.0);
 }

@@ -47,7 +47,7 @@ impl MethodName {
                 "residual_correction",
             ],
             M::Idw => &["weights", "power", "tree_tolerance", "rotations"],
-            M::DelaunayGraph => &["max_substeps"],
+            M::DelaunayGraph => &["max_substeps", "graph_interior"],
             M::Elastic => &[
                 "nu",
                 "stiffness",
@@ -124,6 +124,10 @@ pub struct MethodOptions {
     /// Greedy RBF and RBF-MSA: carry the error left at the sources into the volume
     /// (Rendall and Allen's correction) rather than into the first cell off them.
     pub residual_correction: bool,
+    /// Delaunay graph: interior nodes drawn from the mesh, moved by quaternion
+    /// propagation, so a turn falls off over several graph elements (off: the
+    /// graph of the sources alone, Liu et al.'s).
+    pub graph_interior: bool,
 }
 
 impl Default for MethodOptions {
@@ -157,6 +161,7 @@ impl Default for MethodOptions {
             background: None,
             background_tolerance: 1e-2,
             residual_correction: true,
+            graph_interior: true,
         }
     }
 }
@@ -214,21 +219,20 @@ impl MethodOptions {
             "background_cells" => num!(background_cells),
             "background_spacing" => opt!(background_spacing),
             "background_tolerance" => num!(background_tolerance),
-            "residual_correction" => {
-                self.residual_correction = match v.to_ascii_lowercase().as_str() {
-                    "true" | "on" | "yes" | "1" => true,
-                    "false" | "off" | "no" | "0" => false,
-                    _ => {
-                        return Err(bad(
-                            "residual_correction",
-                            format!("{v:?} is not on or off"),
-                        ))
-                    }
-                }
-            }
+            "residual_correction" => self.residual_correction = on_off("residual_correction", v)?,
+            "graph_interior" => self.graph_interior = on_off("graph_interior", v)?,
             _ => return Err(bad("option", format!("{key:?} is not a method option"))),
         }
         Ok(())
+    }
+}
+
+/// A switch's value: on or off (true, yes, 1; false, no, 0).
+fn on_off(option: &'static str, v: &str) -> Result<bool, OptionError> {
+    match v.to_ascii_lowercase().as_str() {
+        "true" | "on" | "yes" | "1" => Ok(true),
+        "false" | "off" | "no" | "0" => Ok(false),
+        _ => Err(bad(option, format!("{v:?} is not on or off"))),
     }
 }
 
@@ -406,6 +410,7 @@ fn meshless(name: &str, o: &MethodOptions, dimension: usize) -> Result<Method, O
         M::DelaunayGraph => Ok(Method::DelaunayGraph {
             dimension,
             max_substeps: o.max_substeps.max(1),
+            interior: o.graph_interior,
         }),
         M::RbfMsa => {
             if let Some(h) = o.background_spacing {

@@ -168,6 +168,9 @@ pub enum Method {
         dimension: usize,
         /// At most this many pieces per increment when the graph would invert.
         max_substeps: usize,
+        /// Interior nodes drawn from the mesh and moved by quaternion propagation
+        /// ([`graph`]'s `interior`), so a turn falls off over several elements.
+        interior: bool,
     },
     /// RBF on a coarse background mesh ([`msa`]).
     RbfMsa { settings: msa::MsaSettings },
@@ -237,8 +240,13 @@ impl Method {
             p.insert("poly".into(), settings.polynomial.name().into());
         };
         match self {
-            Method::DelaunayGraph { max_substeps, .. } => {
+            Method::DelaunayGraph {
+                max_substeps,
+                interior,
+                ..
+            } => {
                 p.insert("max_substeps".into(), max_substeps.to_string());
+                p.insert("graph_interior".into(), interior.to_string());
             }
             Method::RbfMsa { settings } => {
                 kernel(&mut p, &settings.rbf);
@@ -346,15 +354,18 @@ pub fn fit(
     sources: &[[f64; 3]],
     displacements: &[[f64; 3]],
 ) -> Result<Interpolant, MorphError> {
-    fit_turning(method, sources, displacements, None)
+    fit_turning(method, sources, displacements, None, &[])
 }
 
-/// [`fit`], with each source's rotation (as R - I) for the methods that use it (IDW).
+/// [`fit`], with each source's rotation (as R - I) for the methods that use it
+/// (IDW, the Delaunay graph's interior nodes), and `volume`, the points the field
+/// will be evaluated at (the Delaunay graph draws its interior nodes from them).
 pub fn fit_turning(
     method: &Method,
     sources: &[[f64; 3]],
     displacements: &[[f64; 3]],
     spins: Option<&[idw::Spin]>,
+    volume: &[[f64; 3]],
 ) -> Result<Interpolant, MorphError> {
     match method {
         Method::Rbf {
@@ -388,12 +399,20 @@ pub fn fit_turning(
         Method::DelaunayGraph {
             dimension,
             max_substeps,
-        } => Ok(Interpolant::Graph(graph::fit(
-            *dimension,
-            sources,
-            displacements,
-            *max_substeps,
-        )?)),
+            interior,
+        } => {
+            let (nodes, moved) = if *interior {
+                graph::with_interior(*dimension, sources, displacements, spins, volume)?
+            } else {
+                (sources.to_vec(), displacements.to_vec())
+            };
+            Ok(Interpolant::Graph(graph::fit(
+                *dimension,
+                &nodes,
+                &moved,
+                *max_substeps,
+            )?))
+        }
         Method::RbfMsa { settings } => Ok(Interpolant::Graph(
             msa::fit(settings, sources, displacements)?.0,
         )),
@@ -556,7 +575,7 @@ fn morph_steps(
         let started = Instant::now();
         let phase = |phase| progress(Progress { step, steps, phase });
         phase(Phase::Fit);
-        let first = fit_turning(method, &a_pos, &a_disp, spins.as_deref())?;
+        let first = fit_turning(method, &a_pos, &a_disp, spins.as_deref(), &current)?;
         add_time(&mut report, "fit", started);
         let (field, sources, wanted) = if b_nodes.is_empty() {
             (first, a_pos, a_disp)
@@ -587,7 +606,7 @@ fn morph_steps(
                 all.resize(sources.len(), [[0.0; 3]; 3]);
                 all
             });
-            let both = fit_turning(method, &sources, &wanted, both_spins.as_deref())?;
+            let both = fit_turning(method, &sources, &wanted, both_spins.as_deref(), &current)?;
             add_time(&mut report, "fit", started);
             (both, sources, wanted)
         };
@@ -702,8 +721,10 @@ fn source_spins(
     a_nodes: &[usize],
     targets: &[[f64; 3]],
 ) -> Option<Vec<idw::Spin>> {
-    let Method::Idw { rotations, .. } = method else {
-        return None;
+    let rotations = match method {
+        Method::Idw { rotations, .. } => rotations,
+        Method::DelaunayGraph { interior: true, .. } => &Rotations::Normals,
+        _ => return None,
     };
     let steps = motion.steps.max(1);
     let mut spins: Vec<Option<idw::Spin>> = motion

@@ -4,12 +4,14 @@
 //! block's nodes exactly turned and the box's where they were.
 //!
 //! The one shortfall, measured and kept here so that a change shows: the Delaunay
-//! graph is valid at 30 and 60 degrees but at 90 folds the cells at the block's
-//! corners (4 quads in 2D, 16 hexahedra in 3D), whatever the increments (9, 18 or
-//! 45 gave the same). In the graph elements that join a block corner to the far
-//! box the map is nearly a translation, so a cell edge leaving the corner does not
-//! turn while the block's own edge does: the corner angle closes as the block turns
-//! and reaches zero at 90 degrees. RBF, RBF-MSA and quaternions turn that region.
+//! graph in 3D is valid at 60 degrees but at 90 folds 6 hexahedra (2 x 0.5 x 0.5
+//! cells 3 to 5 units past the block's ends, where its interior nodes are a cell
+//! or more apart and the turn's arc is not a chord). The graph of the boundary's nodes alone
+//! folded the cells at the block's corners (4 quads in 2D, 16 hexahedra in 3D)
+//! whatever the increments: in the graph elements that join a block corner to the
+//! far box the map is nearly a translation, so a cell edge leaving the corner does
+//! not turn while the block's own edge does. Its interior nodes (graph/interior.rs)
+//! turn that region; RBF, RBF-MSA and quaternions do too.
 
 use crate::fem::tests::solve::{block_in_box_for, inverted_quads_for, turned_block};
 use crate::fem::tests::torsion_3d::inverted_hexes;
@@ -49,6 +51,7 @@ fn methods(dimension: usize) -> Vec<(&'static str, Way)> {
             Way::Meshless(Method::DelaunayGraph {
                 dimension,
                 max_substeps: 64,
+                interior: true,
             }),
         ),
         (
@@ -121,13 +124,6 @@ fn the_survey_block_turned_in_2d() {
             let moved = run(&way, &mesh, &motion);
             check(name, &moved, mesh.points(), &outer, &block, degrees);
             let folded = inverted_quads_for(&mesh, &moved);
-            if name == "delaunay-graph" && degrees == 90.0 {
-                assert!(
-                    folded <= 4,
-                    "{name} at {degrees} degrees folds {folded} quads"
-                );
-                continue;
-            }
             assert_eq!(
                 folded, 0,
                 "{name} at {degrees} degrees folds {folded} quads"
@@ -211,7 +207,7 @@ fn the_survey_block_turned_in_3d() {
             let folded = inverted_hexes(&mesh, &moved);
             if name == "delaunay-graph" && degrees == 90.0 {
                 assert!(
-                    folded <= 16,
+                    folded <= 6,
                     "{name} at {degrees} degrees folds {folded} hexahedra"
                 );
                 continue;

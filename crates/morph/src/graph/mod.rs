@@ -1,6 +1,7 @@
 //! Delaunay-graph mapping (Liu, Qin and Xia): the sources (every moving node and
-//! the fixed ones that close the domain) are triangulated in 2D or
-//! tetrahedralised in 3D; each point is located in that graph once and keeps its
+//! the fixed ones that close the domain), and for a turning boundary interior
+//! nodes drawn from the mesh and moved by quaternion propagation ([`interior`]),
+//! are triangulated in 2D or tetrahedralised in 3D; each point is located in that graph once and keeps its
 //! barycentric coefficients; the graph moves with the sources and each point is
 //! put back from its coefficients. A point outside the graph's hull is
 //! extrapolated from the nearest graph element.
@@ -28,6 +29,10 @@ use rustc_hash::FxHashMap as HashMap;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 use rayon::prelude::*;
+
+mod interior;
+
+pub(crate) use interior::with_interior;
 
 use crate::delaunay::{Location, Simplices};
 use crate::MorphError;
