@@ -199,3 +199,74 @@ fn the_survey_block_turns_90_degrees() {
     assert_eq!(last["inverted"], 4, "{last}");
     assert!(last["min_scaled_jacobian"].as_f64().expect("min") < 0.0);
 }
+
+/// Issue 24: the same block as gmsh meshes it, unstructured (`block2d_tri.msh`,
+/// 1,587 nodes; `block3d_tet.msh`, 6,557 nodes, its worst tetrahedron's scaled
+/// Jacobian 0.156 to start with), turned 30, 60 and 90 degrees in 9 increments.
+/// Every method keeps every cell valid; the quaternions and the Delaunay graph did
+/// not (harmonic quaternions folded triangles at 90 degrees and tetrahedra by 60,
+/// 6 to 8 units out; the boundary's graph alone folds the tetrahedra next to the
+/// block's edges, checked here with `--graph-interior off`). Measured minima at 90
+/// degrees: 2D rbf 0.228, rbf-msa 0.216, quaternion 0.156, graph 0.258; 3D
+/// quaternion 0.0136, graph 0.0103 (rbf 0.037, rbf-msa 0.0098: the 3D block at 90
+/// degrees is at the edge for every method).
+#[test]
+fn gmsh_unstructured_block_turns_90_degrees() {
+    let motion = "examples/rotating_block/motion.toml";
+    // (mesh, methods, extents, rows, floor of the minimum scaled Jacobian)
+    let cases: [(&str, &str, &str, usize, f64); 2] = [
+        (
+            "examples/rotating_block/block2d_tri.msh",
+            "rbf,rbf-msa,quaternion,delaunay-graph",
+            "0:1:3",
+            16,
+            0.1,
+        ),
+        (
+            "examples/rotating_block/block3d_tet.msh",
+            "quaternion,delaunay-graph",
+            "0.6667,1",
+            4,
+            0.0,
+        ),
+    ];
+    for (mesh, methods, scale, count, floor) in cases {
+        let (out, json) = study(&[
+            mesh,
+            "--motion",
+            motion,
+            "--methods",
+            methods,
+            "--scale",
+            scale,
+        ]);
+        assert_eq!(
+            out.status.code(),
+            Some(0),
+            "{mesh}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let rows = json["rows"].as_array().expect("rows");
+        assert_eq!(rows.len(), count, "{mesh}");
+        for r in rows {
+            assert_eq!(r["inverted"], 0, "{mesh}: {r}");
+            let min = r["min_scaled_jacobian"].as_f64().expect("min");
+            assert!(min > floor, "{mesh}: {r}");
+        }
+    }
+    let (out, json) = study(&[
+        "examples/rotating_block/block3d_tet.msh",
+        "--motion",
+        motion,
+        "--methods",
+        "delaunay-graph",
+        "--graph-interior",
+        "off",
+        "--scale",
+        "1",
+    ]);
+    assert_eq!(out.status.code(), Some(1));
+    // Measured: 100 folded tetrahedra.
+    let folded = json["rows"][0]["inverted"].as_u64().expect("inverted");
+    assert!(folded > 50, "the boundary's graph alone folds {folded}");
+}
