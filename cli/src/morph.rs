@@ -576,7 +576,16 @@ pub fn run(registry: &Registry, args: &MorphArgs) -> anyhow::Result<ExitCode> {
     // of it than the mesh: to write it back with only its points moved, for the
     // motion it states (a deck's SPC/SPCD), or for its materials.
     let same_format = in_format == out_format && output != Path::new("-");
-    let elastic = args.method.parse() == Ok(meshmorph_morph::names::MethodName::Elastic);
+    // `--method ffd` with a spec's `then = "rbf"` is `ffd+rbf`.
+    let method_name = match &args.motion {
+        Some(spec) if args.method == "ffd" => meshmorph_api::method_with_spec(spec, &args.method)?,
+        _ => args.method.clone(),
+    };
+    let elastic = method_name
+        .strip_prefix("ffd+")
+        .unwrap_or(&method_name)
+        .parse()
+        == Ok(meshmorph_morph::names::MethodName::Elastic);
     let wants_source = same_format || args.motion.is_none() || elastic;
     let opened = if wants_source {
         registry.open_source_into_run(&mut run, &args.input, args.from.as_deref(), &read_options)?
@@ -594,7 +603,7 @@ pub fn run(registry: &Registry, args: &MorphArgs) -> anyhow::Result<ExitCode> {
     let read_seconds = started.elapsed().as_secs_f64();
     let dimension = mesh.dimension() as usize;
     let background = background_points(registry, &mut run, &args.how)?;
-    let method = chosen(&args.method, &args.how, dimension, background)?;
+    let method = chosen(&method_name, &args.how, dimension, background)?;
     let motion_started = Instant::now();
     let mut motion = match (&args.motion, &source) {
         (Some(spec), _) => motion_from_spec(registry, &mut run, spec, &mesh, args.steps)?,
@@ -616,7 +625,7 @@ pub fn run(registry: &Registry, args: &MorphArgs) -> anyhow::Result<ExitCode> {
     say!(
         "morphing {} by {}: {} prescribed nodes, {} sliding, {} step(s)",
         args.input.display(),
-        args.method,
+        method_name,
         motion.prescribed.len(),
         motion.sliding.len(),
         motion.steps
@@ -701,7 +710,7 @@ pub fn run(registry: &Registry, args: &MorphArgs) -> anyhow::Result<ExitCode> {
         }
         Err(e) => {
             return Err(anyhow::Error::new(e))
-                .with_context(|| format!("{} (--method {})", args.input.display(), args.method))
+                .with_context(|| format!("{} (--method {})", args.input.display(), method_name))
         }
     };
     let meshmorph_api::Morphed {

@@ -174,8 +174,16 @@ pub fn run(registry: &Registry, args: &StudyArgs) -> anyhow::Result<ExitCode> {
     let json_to_stdout = crate::quality::any_to_stdout(&[args.html.as_ref(), args.json.as_ref()]);
     // Every method and its options checked before the first morph: a typo in the
     // last one must not cost the time of the others.
-    let methods: Vec<_> = args
-        .methods
+    // `ffd` with the spec's `then = "rbf"` is `ffd+rbf`.
+    let names: Vec<String> = if args.methods.iter().any(|m| m == "ffd") {
+        args.methods
+            .iter()
+            .map(|m| meshmorph_api::method_with_spec(&args.motion, m))
+            .collect::<Result<_, _>>()?
+    } else {
+        args.methods.clone()
+    };
+    let methods: Vec<_> = names
         .iter()
         .map(|name| chosen(name, &args.how, dimension, background.clone()))
         .collect::<anyhow::Result<_>>()?;
@@ -185,7 +193,7 @@ pub fn run(registry: &Registry, args: &StudyArgs) -> anyhow::Result<ExitCode> {
         .iter()
         .any(|m| m.needs_facets())
         .then(|| meshmorph_morph::boundary_facets(&mesh));
-    for (name, method) in args.methods.iter().zip(methods) {
+    for (name, method) in names.iter().zip(methods) {
         let bases: Vec<meshmorph_morph::BoundaryMotion> = motions
             .iter()
             .map(|m| {
@@ -251,7 +259,7 @@ pub fn run(registry: &Registry, args: &StudyArgs) -> anyhow::Result<ExitCode> {
         sweep: sweep.map(|(variable, _)| variable.to_string()),
         input: args.input.display().to_string(),
         motion: args.motion.display().to_string(),
-        methods: args.methods.clone(),
+        methods: names.clone(),
         rows,
         pictures,
     };

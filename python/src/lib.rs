@@ -656,27 +656,33 @@ fn _morph(
     let options = method_options(options)?;
     let registry = meshmorph_io::Registry::default();
     let m = &mesh.inner;
+    // A spec's `then = "rbf"` makes `ffd` mean `ffd+rbf`.
+    let mut then: Option<String> = None;
     let motion: BoundaryMotion =
         match (spec_json, spec_path, sources, displacements) {
             (Some(json), None, None, None) => {
                 let toml = json_to_toml(&json).map_err(MeshmorphError::new_err)?;
-                py.detach(|| {
-                    meshmorph_api::motion_from_toml(
-                        &registry,
-                        &toml,
-                        std::path::Path::new("<motion dict>"),
-                        std::path::Path::new("."),
-                        m,
-                        steps,
-                    )
-                })
-                .map_err(|e| api_error(py, e))?
-                .motion
+                let spec = py
+                    .detach(|| {
+                        meshmorph_api::motion_from_toml(
+                            &registry,
+                            &toml,
+                            std::path::Path::new("<motion dict>"),
+                            std::path::Path::new("."),
+                            m,
+                            steps,
+                        )
+                    })
+                    .map_err(|e| api_error(py, e))?;
+                then = spec.then;
+                spec.motion
             }
             (None, Some(path), None, None) => {
-                py.detach(|| meshmorph_api::motion_from_spec(&registry, &path, m, steps))
-                    .map_err(|e| api_error(py, e))?
-                    .motion
+                let spec = py
+                    .detach(|| meshmorph_api::motion_from_spec(&registry, &path, m, steps))
+                    .map_err(|e| api_error(py, e))?;
+                then = spec.then;
+                spec.motion
             }
             (None, None, Some(sources), Some(d)) => {
                 let d = d.as_array();
@@ -708,6 +714,7 @@ fn _morph(
                 "give the motion as a spec (a path or a dict), or as sources with displacements",
             )),
         };
+    let method = meshmorph_morph::spec::method_after_ffd(then.as_deref(), &method);
     let choice =
         Choice::new(&method, &options, m.dimension() as usize).map_err(|e| option_error(py, &e))?;
     let owned = m.clone();

@@ -243,3 +243,49 @@ fn a_study_sweeps_a_design_variable() {
         "the variable changed nothing: {least:?}"
     );
 }
+
+/// A spec's `then = "rbf"` with `--method ffd` is `--method ffd+rbf`: the same
+/// nodes, to the bit; `then` without a box is a spec error (exit 2).
+#[test]
+fn a_specs_then_names_the_method_after_the_boxes() {
+    let binary = root().join("target/debug/meshmorph");
+    if !binary.exists() {
+        eprintln!("skipped: no {}", binary.display());
+        return;
+    }
+    let plain = tempfile::tempdir().expect("tmp");
+    std::fs::write(plain.path().join("ffd.toml"), SPEC).expect("spec");
+    let plus = run(&binary, plain.path(), "ffd+rbf");
+    let alone = run(&binary, plain.path(), "ffd");
+    let dir = tempfile::tempdir().expect("tmp");
+    std::fs::write(
+        dir.path().join("ffd.toml"),
+        format!("then = \"rbf\"\n{SPEC}"),
+    )
+    .expect("spec");
+    let then = run(&binary, dir.path(), "ffd");
+    assert_eq!(plus, then);
+    assert_ne!(
+        alone, then,
+        "ffd without then moved the volume the same way"
+    );
+    std::fs::write(
+        dir.path().join("ffd.toml"),
+        "then = \"rbf\"\n[[group]]\nselect = { all_boundary = true }\nmotion = \"fixed\"\n",
+    )
+    .expect("spec");
+    let out = Command::new(&binary)
+        .args(["morph", "--method", "ffd", "--motion"])
+        .arg(dir.path().join("ffd.toml"))
+        .arg(root().join("examples/hole3d/block_with_cavity.msh"))
+        .arg("-o")
+        .arg(dir.path().join("x.vtu"))
+        .output()
+        .expect("run meshmorph");
+    let said = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{said}");
+    assert!(
+        said.contains("then names the method after the [[ffd]] boxes"),
+        "{said}"
+    );
+}

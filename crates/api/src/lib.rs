@@ -77,6 +77,9 @@ fn in_file(path: &Path) -> impl Fn(MorphError) -> ApiError + '_ {
 pub struct SpecMotion {
     pub motion: BoundaryMotion,
     pub files: Vec<PathBuf>,
+    /// The spec's `then`: the method after its FFD boxes when `ffd` is asked for
+    /// ([`meshmorph_morph::spec::method_after_ffd`]).
+    pub then: Option<String>,
 }
 
 /// The motion of the spec at `path` on `mesh`: the spec parsed, the displacement
@@ -91,6 +94,18 @@ pub fn motion_from_spec(
     let text = read_text(path)?;
     let base = path.parent().unwrap_or(Path::new("."));
     motion_from_toml(registry, &text, path, base, mesh, steps)
+}
+
+/// The method a run asked for as `method` does with the spec at `path`: `ffd`
+/// with the spec's `then = "rbf"` is `ffd+rbf`
+/// ([`meshmorph_morph::spec::method_after_ffd`]).
+pub fn method_with_spec(path: &Path, method: &str) -> Result<String, ApiError> {
+    let text = read_text(path)?;
+    let spec = MotionSpec::from_toml(&text).map_err(in_file(path))?;
+    Ok(meshmorph_morph::spec::method_after_ffd(
+        spec.then.as_deref(),
+        method,
+    ))
 }
 
 /// [`motion_from_spec`] with the number at `variable` (a path such as
@@ -153,7 +168,11 @@ pub fn motion_from_toml(
     let motion = spec
         .resolve(mesh, &resources, steps)
         .map_err(in_file(origin))?;
-    Ok(SpecMotion { motion, files })
+    Ok(SpecMotion {
+        motion,
+        files,
+        then: spec.then.clone(),
+    })
 }
 
 /// A morphed mesh and what the morph did.

@@ -43,6 +43,11 @@ pub struct MotionSpec {
     /// `--method ffd` moves every node by them.
     #[serde(default, rename = "ffd")]
     pub ffd: Vec<FfdSpec>,
+    /// With `--method ffd`: the method that moves the rest once the boxes have
+    /// moved the boundary nodes in them (`then = "rbf"` is `--method ffd+rbf`, the
+    /// way SU2 moves the wall by FFD and the volume by elasticity).
+    #[serde(default)]
+    pub then: Option<String>,
 }
 
 /// One `[[ffd]]` table: the box (`box`, or `origin`, `axes` and `lengths`), its
@@ -387,6 +392,15 @@ pub fn with_value(text: &str, path: &str, value: f64) -> Result<String, MorphErr
     toml::to_string(&root).map_err(|e| bad(e.to_string()))
 }
 
+/// The method a run asked for as `method` does with a spec whose `then` is
+/// `then`: `ffd` is `ffd+then` when the spec names one, else `method` itself.
+pub fn method_after_ffd(then: Option<&str>, method: &str) -> String {
+    match (then, method) {
+        (Some(then), "ffd") => format!("ffd+{then}"),
+        _ => method.to_string(),
+    }
+}
+
 impl MotionSpec {
     /// Parse a spec; errors name the line (TOML's own messages).
     pub fn from_toml(text: &str) -> Result<MotionSpec, MorphError> {
@@ -410,6 +424,11 @@ impl MotionSpec {
                 _ => error,
             }
         })?;
+        if spec.then.is_some() && spec.ffd.is_empty() {
+            return Err(MorphError::spec(
+                "then names the method after the [[ffd]] boxes, and the spec has none".into(),
+            ));
+        }
         for (g, group) in spec.groups.iter().enumerate() {
             let s = &group.select;
             let chosen = [
