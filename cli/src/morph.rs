@@ -453,7 +453,8 @@ pub(crate) fn print_groups(groups: &[meshmorph_morph::motion::GroupCount]) {
             "group {} ({}): {} nodes, {} moved by it",
             c.group, c.selector, c.selected, c.owned
         );
-        if c.owned == 0 {
+        // A box moves every boundary node in it; only a group can be overridden.
+        if c.owned == 0 && c.selector != "ffd" {
             eprintln!(
                 "warning: group {} ({}) is wholly overridden: later groups select all {} of \
                  its nodes, so its motion is never used",

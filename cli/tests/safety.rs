@@ -630,7 +630,8 @@ fn folded_cells_fail_the_audit_and_the_morph() {
     let report: serde_json::Value = serde_json::from_slice(&o.stdout).expect("json");
     assert_eq!(report["files"][0]["inverted"], 1);
     assert_eq!(report["files"][0]["status"], "failed");
-    // The survey's block turned 90 degrees by the Delaunay graph folds 4 quads.
+    // The survey's block turned 90 degrees by the boundary's Delaunay graph alone
+    // folds 4 quads.
     let examples = Path::new(env!("CARGO_MANIFEST_DIR")).join("../examples/rotating_block");
     let o = run_in(
         d,
@@ -643,6 +644,8 @@ fn folded_cells_fail_the_audit_and_the_morph() {
             examples.join("motion.toml").to_str().expect("path"),
             "--method",
             "delaunay-graph",
+            "--graph-interior",
+            "off",
         ],
     );
     let e = stderr(&o);

@@ -289,3 +289,48 @@ fn a_specs_then_names_the_method_after_the_boxes() {
         "{said}"
     );
 }
+
+/// The boxes are numbered after the groups: a dry run's `group` array gives every
+/// boundary node in a box that box's number (the first box's where they overlap),
+/// none of them 0, and the run names each box with its count.
+#[test]
+fn a_dry_run_numbers_the_boxes_after_the_groups() {
+    let binary = root().join("target/debug/meshmorph");
+    if !binary.exists() {
+        eprintln!("skipped: no {}", binary.display());
+        return;
+    }
+    let dir = tempfile::tempdir().expect("tmp");
+    std::fs::write(dir.path().join("ffd.toml"), SPEC).expect("spec");
+    let mesh_path = root().join("examples/hole3d/block_with_cavity.msh");
+    let out = Command::new(&binary)
+        .args(["morph", "--method", "ffd+rbf", "--dry-run", "--motion"])
+        .arg(dir.path().join("ffd.toml"))
+        .arg(&mesh_path)
+        .arg("-o")
+        .arg(dir.path().join("dry.vtu"))
+        .output()
+        .expect("run meshmorph");
+    let said = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{said}");
+    let registry = Registry::default();
+    let mesh = registry.read(&mesh_path, None).expect("read");
+    let dry = registry
+        .read(&dir.path().join("dry.vtu"), None)
+        .expect("read");
+    let group = dry.point_field("group").expect("group array");
+    let boundary = meshmorph_morph::boundary_nodes(&mesh);
+    let mut per_group = [0usize; 4];
+    for n in 0..mesh.points().len() {
+        let g = group.values.get_f64(n) as usize;
+        assert!(g <= 3, "node {n} in group {g}");
+        if boundary[n] {
+            assert_ne!(g, 0, "boundary node {n} is free");
+        }
+        per_group[g] += 1;
+    }
+    // 60 boundary nodes lie in a box; the rest of the boundary is the fixed group.
+    assert_eq!(per_group[2] + per_group[3], 60, "{per_group:?}");
+    assert!(said.contains("group 2 (ffd): 60 nodes"), "{said}");
+    assert!(said.contains("group 3 (ffd):"), "{said}");
+}

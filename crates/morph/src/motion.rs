@@ -199,10 +199,11 @@ pub struct BoundaryMotion {
     /// The mesh's boundary facets, oriented (faces in 3D, edges in 2D), for methods
     /// that turn sources with their surface's normal (IDW); empty when not needed.
     pub facets: Vec<Vec<usize>>,
-    /// Per group of the motion spec, what it selected (empty without a spec).
+    /// Per group of the motion spec, then per FFD box, what it selected (empty
+    /// without a spec).
     pub groups: Vec<GroupCount>,
-    /// Per mesh node, the 1-based group whose motion it takes (0: free, or moved
-    /// by an FFD box), when a spec gave the motion (empty otherwise).
+    /// Per mesh node, the 1-based group whose motion it takes (the boxes numbered
+    /// after the groups; 0: free), when a spec gave the motion (empty otherwise).
     pub node_groups: Vec<u32>,
     /// The spec's FFD boxes (`--method ffd` moves every node by them).
     pub ffd: Vec<crate::ffd::FfdBox>,

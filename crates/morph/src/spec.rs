@@ -589,13 +589,36 @@ impl MotionSpec {
         for g in owner.iter().flatten() {
             counts[*g].owned += 1;
         }
+        // The boxes are numbered after the groups (in the counts and a dry run's
+        // `group` array): a box's node is its first box's, and every box moves all
+        // the boundary nodes in it (overlapping boxes add).
+        let mut node_groups: Vec<u32> = owner
+            .iter()
+            .map(|g| g.map_or(0, |g| g as u32 + 1))
+            .collect();
+        for (b, ffd_box) in boxes.iter().enumerate() {
+            let number = self.groups.len() + b + 1;
+            let mine: Vec<usize> = in_a_box
+                .iter()
+                .copied()
+                .filter(|&n| ffd_box.contains(points[n]))
+                .collect();
+            for &n in &mine {
+                if node_groups[n] == 0 {
+                    node_groups[n] = number as u32;
+                }
+            }
+            counts.push(GroupCount {
+                group: number,
+                selector: "ffd",
+                selected: mine.len(),
+                owned: mine.len(),
+            });
+        }
         let mut motion = BoundaryMotion {
             steps: checked_steps(steps.or(self.steps).unwrap_or(1))?,
             groups: counts,
-            node_groups: owner
-                .iter()
-                .map(|g| g.map_or(0, |g| g as u32 + 1))
-                .collect(),
+            node_groups,
             ..BoundaryMotion::default()
         };
         // One surface per sliding group.
