@@ -70,16 +70,29 @@ fn oracle_case(points: &[[f64; 3]]) -> serde_json::Value {
     })
 }
 
-fn run(binary: &Path, dir: &Path, method: &str) -> Vec<[f64; 3]> {
-    let out = dir.join(format!("{method}.vtu"));
-    let run = Command::new(binary)
+/// `meshmorph morph` of gmsh's block with a cavity by `method` and `dir`'s
+/// ffd.toml, written to `dir`/`output`, with `extra` flags.
+fn morph(
+    binary: &Path,
+    dir: &Path,
+    method: &str,
+    extra: &[&str],
+    output: &str,
+) -> std::process::Output {
+    Command::new(binary)
         .args(["morph", "--method", method, "--motion"])
         .arg(dir.join("ffd.toml"))
         .arg(root().join("examples/hole3d/block_with_cavity.msh"))
         .arg("-o")
-        .arg(&out)
+        .arg(dir.join(output))
+        .args(extra)
         .output()
-        .expect("run meshmorph");
+        .expect("run meshmorph")
+}
+
+fn run(binary: &Path, dir: &Path, method: &str) -> Vec<[f64; 3]> {
+    let out = dir.join(format!("{method}.vtu"));
+    let run = morph(binary, dir, method, &[], &format!("{method}.vtu"));
     let said = String::from_utf8_lossy(&run.stderr);
     assert!(run.status.success(), "{method}: {said}");
     Registry::default()
@@ -274,14 +287,7 @@ fn a_specs_then_names_the_method_after_the_boxes() {
         "then = \"rbf\"\n[[group]]\nselect = { all_boundary = true }\nmotion = \"fixed\"\n",
     )
     .expect("spec");
-    let out = Command::new(&binary)
-        .args(["morph", "--method", "ffd", "--motion"])
-        .arg(dir.path().join("ffd.toml"))
-        .arg(root().join("examples/hole3d/block_with_cavity.msh"))
-        .arg("-o")
-        .arg(dir.path().join("x.vtu"))
-        .output()
-        .expect("run meshmorph");
+    let out = morph(&binary, dir.path(), "ffd", &[], "x.vtu");
     let said = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(2), "{said}");
     assert!(
@@ -303,14 +309,7 @@ fn a_dry_run_numbers_the_boxes_after_the_groups() {
     let dir = tempfile::tempdir().expect("tmp");
     std::fs::write(dir.path().join("ffd.toml"), SPEC).expect("spec");
     let mesh_path = root().join("examples/hole3d/block_with_cavity.msh");
-    let out = Command::new(&binary)
-        .args(["morph", "--method", "ffd+rbf", "--dry-run", "--motion"])
-        .arg(dir.path().join("ffd.toml"))
-        .arg(&mesh_path)
-        .arg("-o")
-        .arg(dir.path().join("dry.vtu"))
-        .output()
-        .expect("run meshmorph");
+    let out = morph(&binary, dir.path(), "ffd+rbf", &["--dry-run"], "dry.vtu");
     let said = String::from_utf8_lossy(&out.stderr);
     assert!(out.status.success(), "{said}");
     let registry = Registry::default();
@@ -321,10 +320,10 @@ fn a_dry_run_numbers_the_boxes_after_the_groups() {
     let group = dry.point_field("group").expect("group array");
     let boundary = meshmorph_morph::boundary_nodes(&mesh);
     let mut per_group = [0usize; 4];
-    for n in 0..mesh.points().len() {
+    for (n, &on_boundary) in boundary.iter().enumerate() {
         let g = group.values.get_f64(n) as usize;
         assert!(g <= 3, "node {n} in group {g}");
-        if boundary[n] {
+        if on_boundary {
             assert_ne!(g, 0, "boundary node {n} is free");
         }
         per_group[g] += 1;

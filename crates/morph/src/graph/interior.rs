@@ -63,12 +63,7 @@ fn distinct(
     let mut seen: HashMap<[u64; 3], ()> = HashMap::default();
     let (mut nodes, mut moved, mut rotations) = (Vec::new(), Vec::new(), Vec::new());
     for (i, (p, d)) in sources.iter().zip(displacements).enumerate() {
-        let key = [
-            p[0].to_bits(),
-            p[1].to_bits(),
-            if dim == 2 { 0 } else { p[2].to_bits() },
-        ];
-        if seen.insert(key, ()).is_none() {
+        if seen.insert(super::coincidence_key(*p, dim), ()).is_none() {
             nodes.push(*p);
             moved.push(*d);
             rotations.push(spins.map(|s| rotation_of(&s[i])));

@@ -72,12 +72,7 @@ pub fn fit(
     let mut points = Vec::with_capacity(sources.len());
     let mut displacement = Vec::with_capacity(sources.len());
     for (p, d) in sources.iter().zip(displacements) {
-        let key = [
-            p[0].to_bits(),
-            p[1].to_bits(),
-            if dimension == 2 { 0 } else { p[2].to_bits() },
-        ];
-        if seen.insert(key, ()).is_none() {
+        if seen.insert(coincidence_key(*p, dimension), ()).is_none() {
             points.push(*p);
             displacement.push(*d);
         }
@@ -99,6 +94,15 @@ pub fn fit(
         centres: 0,
         substeps: AtomicUsize::new(0),
     })
+}
+
+/// Sources with equal keys coincide (bit for bit, z ignored in 2D).
+pub(crate) fn coincidence_key(p: V, dimension: usize) -> [u64; 3] {
+    [
+        p[0].to_bits(),
+        p[1].to_bits(),
+        if dimension == 2 { 0 } else { p[2].to_bits() },
+    ]
 }
 
 /// The Delaunay triangulation (2D, in the xy-plane) or tetrahedralisation (3D) of
