@@ -3,8 +3,9 @@
 //! The graph of the boundary nodes alone carries a turn rigidly only inside an
 //! element whose corners all turn: an element joining moving nodes to fixed ones
 //! shears at the body's own rate of turn, however large it is. The cells next to a
-//! turning body lie in such elements, and gmsh's block folded by 60 degrees (3D)
-//! and 90 (2D). Interior nodes let the turn fall off over several elements: they
+//! turning body lie in such elements: gmsh's tetrahedral block folded by 60
+//! degrees, the survey's quads by 90 (gmsh's triangles kept 0.055). Interior
+//! nodes let the turn fall off over several elements: they
 //! are drawn from the mesh's own nodes, graded (one per cell of a grid whose
 //! spacing is half the distance to the nearest moving source, and at least
 //! 1/[`FINEST_CELLS`] of the sources' extent, none nearer than half a cell to a
