@@ -339,21 +339,21 @@ pub(crate) fn background_points(
     Ok(Some(mesh.points().to_vec()))
 }
 
-/// The motion from a spec file, with the files it names loaded (relative to it),
-/// each declared to `run` as an input no output may replace.
+/// The motion from a spec file (and its `then`), with the files it names loaded
+/// (relative to it), each declared to `run` as an input no output may replace.
 pub(crate) fn motion_from_spec(
     registry: &Registry,
     run: &mut Outputs,
     path: &Path,
     mesh: &Mesh,
     steps: Option<usize>,
-) -> anyhow::Result<BoundaryMotion> {
+) -> anyhow::Result<meshmorph_api::SpecMotion> {
     run.input(path)?;
     let spec = meshmorph_api::motion_from_spec(registry, path, mesh, steps)?;
     for f in &spec.files {
         run.input(f)?;
     }
-    Ok(spec.motion)
+    Ok(spec)
 }
 
 /// The motion the input states (a deck's SPC set and SPCD cards), with the flag
@@ -454,7 +454,7 @@ pub(crate) fn print_groups(groups: &[meshmorph_morph::motion::GroupCount]) {
             c.group, c.selector, c.selected, c.owned
         );
         // A box moves every boundary node in it; only a group can be overridden.
-        if c.owned == 0 && c.selector != "ffd" {
+        if c.owned == 0 && c.selector != meshmorph_morph::motion::FFD_SELECTOR {
             eprintln!(
                 "warning: group {} ({}) is wholly overridden: later groups select all {} of \
                  its nodes, so its motion is never used",
@@ -582,10 +582,7 @@ pub fn run(registry: &Registry, args: &MorphArgs) -> anyhow::Result<ExitCode> {
         Some(spec) if args.method == "ffd" => meshmorph_api::method_with_spec(spec, &args.method)?,
         _ => args.method.clone(),
     };
-    let elastic = method_name
-        .strip_prefix("ffd+")
-        .unwrap_or(&method_name)
-        .parse()
+    let elastic = meshmorph_morph::choose::after_ffd(&method_name).parse()
         == Ok(meshmorph_morph::names::MethodName::Elastic);
     let wants_source = same_format || args.motion.is_none() || elastic;
     let opened = if wants_source {
@@ -607,7 +604,7 @@ pub fn run(registry: &Registry, args: &MorphArgs) -> anyhow::Result<ExitCode> {
     let method = chosen(&method_name, &args.how, dimension, background)?;
     let motion_started = Instant::now();
     let mut motion = match (&args.motion, &source) {
-        (Some(spec), _) => motion_from_spec(registry, &mut run, spec, &mesh, args.steps)?,
+        (Some(spec), _) => motion_from_spec(registry, &mut run, spec, &mesh, args.steps)?.motion,
         (None, Some(source)) => motion_from_source(&args.input, source.as_ref(), &mesh, args)?,
         (None, None) => bail!(
             "{}: without --motion, only a file that states its constraints (a Nastran \

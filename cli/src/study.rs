@@ -136,15 +136,18 @@ pub fn run(registry: &Registry, args: &StudyArgs) -> anyhow::Result<ExitCode> {
             None => bail!("--sweep must be PATH=START:STOP:N, not {sweep:?}"),
         },
     };
+    // The spec's `then` (the method after its FFD boxes), the same for every value.
+    let mut then: Option<String> = None;
     let (motions, points): (Vec<meshmorph_morph::BoundaryMotion>, Vec<(f64, usize, f64)>) =
         match sweep {
             None => {
-                let motion = motion_from_spec(registry, &mut run, &args.motion, &mesh, args.steps)?;
+                let spec = motion_from_spec(registry, &mut run, &args.motion, &mesh, args.steps)?;
+                then = spec.then;
                 let rows = extents(&args.scale, "--scale")?
                     .into_iter()
                     .map(|e| (e, 0, e))
                     .collect();
-                (vec![motion], rows)
+                (vec![spec.motion], rows)
             }
             Some((variable, values)) => {
                 let (mut motions, mut rows) = (Vec::new(), Vec::new());
@@ -161,6 +164,7 @@ pub fn run(registry: &Registry, args: &StudyArgs) -> anyhow::Result<ExitCode> {
                         run.input(f)?;
                     }
                     rows.push((v, motions.len(), 1.0));
+                    then = spec.then;
                     motions.push(spec.motion);
                 }
                 (motions, rows)
@@ -175,14 +179,11 @@ pub fn run(registry: &Registry, args: &StudyArgs) -> anyhow::Result<ExitCode> {
     // Every method and its options checked before the first morph: a typo in the
     // last one must not cost the time of the others.
     // `ffd` with the spec's `then = "rbf"` is `ffd+rbf`.
-    let names: Vec<String> = if args.methods.iter().any(|m| m == "ffd") {
-        args.methods
-            .iter()
-            .map(|m| meshmorph_api::method_with_spec(&args.motion, m))
-            .collect::<Result<_, _>>()?
-    } else {
-        args.methods.clone()
-    };
+    let names: Vec<String> = args
+        .methods
+        .iter()
+        .map(|m| meshmorph_morph::spec::method_after_ffd(then.as_deref(), m))
+        .collect();
     let methods: Vec<_> = names
         .iter()
         .map(|name| chosen(name, &args.how, dimension, background.clone()))

@@ -227,6 +227,12 @@ impl MethodOptions {
     }
 }
 
+/// The method of `name` that moves what FFD boxes leave: `rbf` of `ffd+rbf`, or
+/// `name` itself.
+pub fn after_ffd(name: &str) -> &str {
+    name.strip_prefix("ffd+").unwrap_or(name)
+}
+
 /// A switch's value: on or off (true, yes, 1; false, no, 0).
 fn on_off(option: &'static str, v: &str) -> Result<bool, OptionError> {
     match v.to_ascii_lowercase().as_str() {
@@ -280,7 +286,8 @@ impl Choice {
     ) -> Result<Choice, OptionError> {
         // `ffd+rbf`: the spec's FFD boxes move the boundary nodes in them (as
         // every spec with boxes does), and the method after the `+` the rest.
-        if let Some(then) = name.strip_prefix("ffd+") {
+        let then = after_ffd(name);
+        if then != name {
             if then == "ffd" || then.starts_with("ffd+") {
                 return Err(bad("method", format!("{name}: ffd+ takes another method")));
             }

@@ -102,6 +102,18 @@ fn morton(p: V, low: V, scale: f64) -> u64 {
         | (spread((p[2] - low[2]) * scale) << 2)
 }
 
+/// The cell of a grid of spacing `cell` from `low` that holds `p` (in the first
+/// `dim` axes).
+pub(crate) fn grid_cell(p: V, low: V, cell: f64, dim: usize) -> [i64; 3] {
+    [0, 1, 2].map(|k| {
+        if k < dim {
+            ((p[k] - low[k]) / cell).floor() as i64
+        } else {
+            0
+        }
+    })
+}
+
 /// The points' bounding box (low and high corners).
 pub(crate) fn bounds(points: &[V]) -> (V, V) {
     let mut low = [f64::INFINITY; 3];

@@ -163,6 +163,10 @@ impl SlideSurface {
 /// count beyond this is a typo (or `u64::MAX`), not a plan.
 pub const MAX_STEPS: usize = 10_000;
 
+/// The selector a [`GroupCount`] of an FFD box names (boxes are counted after the
+/// groups).
+pub const FFD_SELECTOR: &str = "ffd";
+
 /// `steps` (0 read as 1) if at most [`MAX_STEPS`].
 pub fn checked_steps(steps: usize) -> Result<usize, crate::MorphError> {
     if steps > MAX_STEPS {

@@ -41,7 +41,7 @@
 
 use rustc_hash::FxHashMap as HashMap;
 
-use crate::delaunay::bounds;
+use crate::delaunay::{bounds, grid_cell};
 use crate::graph::{self, GraphInterpolant};
 use crate::rbf::{self, RbfSettings};
 use crate::MorphError;
@@ -89,18 +89,6 @@ fn spacing_of(settings: &MsaSettings, low: V, high: V) -> f64 {
     settings
         .spacing
         .unwrap_or(extent / settings.cells.max(1) as f64)
-}
-
-/// The cell of a grid of spacing `cell` from `low` that holds `p` (in the first
-/// `dim` axes).
-fn grid_cell(p: V, low: V, cell: f64, dim: usize) -> [i64; 3] {
-    [0, 1, 2].map(|k| {
-        if k < dim {
-            ((p[k] - low[k]) / cell).floor() as i64
-        } else {
-            0
-        }
-    })
 }
 
 /// One moving source per cell of a grid of spacing `h / 2` and one fixed source

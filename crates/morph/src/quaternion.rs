@@ -303,21 +303,26 @@ fn spread_rotations(
         neighbours[a].push((b as u32, w));
         neighbours[b].push((a as u32, w));
     }
-    let row = |i: usize| -> Vec<(usize, f64)> {
-        let total: f64 = neighbours[i].iter().map(|x| x.1).sum();
-        if total.is_nan() || total <= 0.0 {
-            return Vec::new();
-        }
-        std::iter::once((i, 1.0))
-            .chain(neighbours[i].iter().map(|&(j, w)| (j as usize, -w / total)))
-            .collect()
-    };
-    let items: Vec<Vec<u32>> = (0..n)
+    // Each node's row of the normalised Laplacian: itself 1, each neighbour
+    // -w / sum w (empty for a node on no weighted edge).
+    let rows: Vec<Vec<(usize, f64)>> = (0..n)
         .into_par_iter()
         .map(|i| {
-            row(i)
-                .into_iter()
-                .map(|(j, _)| index[j])
+            let total: f64 = neighbours[i].iter().map(|x| x.1).sum();
+            if total.is_nan() || total <= 0.0 {
+                return Vec::new();
+            }
+            std::iter::once((i, 1.0))
+                .chain(neighbours[i].iter().map(|&(j, w)| (j as usize, -w / total)))
+                .collect()
+        })
+        .collect();
+    drop(neighbours);
+    let items: Vec<Vec<u32>> = rows
+        .par_iter()
+        .map(|row| {
+            row.iter()
+                .map(|&(j, _)| index[j])
                 .filter(|&j| j != u32::MAX)
                 .collect()
         })
@@ -325,22 +330,21 @@ fn spread_rotations(
     let mut k = Bsr::pattern(unknowns, 1, &items);
     drop(items);
     let mut rhs = vec![0.0; 4 * unknowns];
-    for i in 0..n {
-        let coefficients = row(i);
+    for coefficients in &rows {
         let mut fixed = [0.0; 4];
-        for &(m, c) in &coefficients {
+        for &(m, c) in coefficients {
             if let (u32::MAX, Some(q)) = (index[m], held(m)) {
                 for (f, v) in fixed.iter_mut().zip([q.w, q.x, q.y, q.z]) {
                     *f += c * v;
                 }
             }
         }
-        for &(a, ca) in &coefficients {
+        for &(a, ca) in coefficients {
             let ia = index[a];
             if ia == u32::MAX {
                 continue;
             }
-            for &(b, cb) in &coefficients {
+            for &(b, cb) in coefficients {
                 let ib = index[b];
                 if ib != u32::MAX {
                     k.block(ia, ib)[0] += ca * cb;
@@ -356,8 +360,9 @@ fn spread_rotations(
     solve_system_to(&k, &rhs, 4, solver, positions, dim, 1e-6)
 }
 
-/// Edge weights 1/(|e| d), d the edge midpoint's distance to the nearest moving
-/// node (at least half the edge): stiffer near the moving boundary, so the region
+/// Edge weights 1/(|e| (d + d0)), d the edge midpoint's distance to the nearest
+/// moving node (at least half the edge), d0 below: stiffer near the moving
+/// boundary, so the region
 /// next to a turning body turns with it instead of shearing at its corners.
 /// Measured on the survey's block turned 90 degrees (harmonic smoothing then):
 /// d^0 folded 10 quads (2D) and 56 hexahedra (3D), d^1 none, d^2 turned the far
@@ -372,17 +377,11 @@ fn edge_weights(points: &[V], edges: &[[usize; 2]], known: &[Option<V>]) -> Vec<
     // The floor a quarter of the moving nodes' half-diagonal: without it the first
     // layer's stiffness is set by its cells' size (coarse cells next to a body made
     // it soft), and the gmsh block's tetrahedra folded in the far field at 90.
-    let floor = match moving.split_first() {
-        Some((first, rest)) => {
-            let (lo, hi) = rest.iter().fold((*first, *first), |(lo, hi), p| {
-                (
-                    [0, 1, 2].map(|k| lo[k].min(p[k])),
-                    [0, 1, 2].map(|k| hi[k].max(p[k])),
-                )
-            });
-            0.125 * meshmorph_core::vec3::norm(meshmorph_core::vec3::sub(hi, lo))
-        }
-        None => 0.0,
+    let floor = if moving.is_empty() {
+        0.0
+    } else {
+        let (lo, hi) = crate::delaunay::bounds(&moving);
+        0.125 * meshmorph_core::vec3::norm(meshmorph_core::vec3::sub(hi, lo))
     };
     edges
         .par_iter()

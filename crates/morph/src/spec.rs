@@ -610,7 +610,7 @@ impl MotionSpec {
             }
             counts.push(GroupCount {
                 group: number,
-                selector: "ffd",
+                selector: crate::motion::FFD_SELECTOR,
                 selected: mine.len(),
                 owned: mine.len(),
             });

@@ -29,6 +29,7 @@ use glam::{DMat3, DQuat, DVec3};
 use rayon::prelude::*;
 use rustc_hash::FxHashMap as HashMap;
 
+use crate::delaunay::{bounds, grid_cell};
 use crate::fem::Solver;
 use crate::idw::Spin;
 use crate::MorphError;
@@ -84,7 +85,7 @@ fn graded(dim: usize, nodes: &[V], displacements: &[V], volume: &[V]) -> Vec<V> 
     if moving.is_empty() || volume.is_empty() {
         return Vec::new();
     }
-    let (low, high) = crate::delaunay::bounds(nodes);
+    let (low, high) = bounds(nodes);
     let extent = (0..dim).map(|k| high[k] - low[k]).fold(0.0, f64::max);
     let finest = extent / FINEST_CELLS;
     if !(finest.is_finite() && finest > 0.0) {
@@ -97,7 +98,11 @@ fn graded(dim: usize, nodes: &[V], displacements: &[V], volume: &[V]) -> Vec<V> 
     let mut thinned: HashMap<[i64; 3], ()> = HashMap::default();
     let moving: Vec<V> = moving
         .into_iter()
-        .filter(|p| thinned.insert(cell_of(*p, low, finest, dim), ()).is_none())
+        .filter(|p| {
+            thinned
+                .insert(grid_cell(*p, low, finest, dim), ())
+                .is_none()
+        })
         .collect();
     let to_moving: kiddo::ImmutableKdTree<f64, 3> = kiddo::ImmutableKdTree::new_from_slice(&moving);
     let to_source: kiddo::ImmutableKdTree<f64, 3> = kiddo::ImmutableKdTree::new_from_slice(nodes);
@@ -115,7 +120,7 @@ fn graded(dim: usize, nodes: &[V], displacements: &[V], volume: &[V]) -> Vec<V> 
             let r = 0.5 * cell;
             let near = to_source.nearest_n_within::<kiddo::SquaredEuclidean>(p, r * r, one, false);
             near.is_empty()
-                .then(|| (level, cell_of(*p, low, cell, dim)))
+                .then(|| (level, grid_cell(*p, low, cell, dim)))
         })
         .collect();
     let mut taken: HashMap<(i32, [i64; 3]), ()> = HashMap::default();
@@ -124,17 +129,6 @@ fn graded(dim: usize, nodes: &[V], displacements: &[V], volume: &[V]) -> Vec<V> 
         .zip(cells)
         .filter_map(|(p, c)| c.filter(|c| taken.insert(*c, ()).is_none()).map(|_| *p))
         .collect()
-}
-
-/// The cell of a grid of spacing `cell` from `low` that holds `p`.
-fn cell_of(p: V, low: V, cell: f64, dim: usize) -> [i64; 3] {
-    [0, 1, 2].map(|k| {
-        if k < dim {
-            ((p[k] - low[k]) / cell).floor() as i64
-        } else {
-            0
-        }
-    })
 }
 
 /// The unique edges of `simplices`.
