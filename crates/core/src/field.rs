@@ -72,4 +72,12 @@ pub mod names {
     pub const GMSH_PHYSICAL: &str = "gmsh:physical";
     /// Cell data: each cell's (or boundary face's) Fluent zone id.
     pub const FLUENT_ZONE: &str = "fluent:zone";
+    /// Point data: each point's 0-based position in the whole mesh, in a piece of
+    /// it (VTK's `vtkGenerateGlobalIds` name).
+    pub const GLOBAL_POINT_IDS: &str = "GlobalPointIds";
+    /// Cell data: each cell's 0-based position in the whole mesh, in a piece of it.
+    pub const GLOBAL_CELL_IDS: &str = "GlobalCellIds";
+    /// Point and cell data: VTK's ghost flags (bit 0: a duplicate, owned by
+    /// another piece).
+    pub const VTK_GHOST_TYPE: &str = "vtkGhostType";
 }
