@@ -65,7 +65,15 @@ def field_strings(values):
 def read_pyvista(path):
     import numpy as np
     import pyvista as pv
-    mesh = pv.read(path)
+    if str(path).endswith(".pvtp"):
+        # pyvista has no reader for parallel polydata; VTK's own.
+        import vtk
+        r = vtk.vtkXMLPPolyDataReader()
+        r.SetFileName(str(path))
+        r.Update()
+        mesh = pv.wrap(r.GetOutput())
+    else:
+        mesh = pv.read(path)
     if not isinstance(mesh, pv.UnstructuredGrid):
         mesh = mesh.cast_to_unstructured_grid()
     types = np.asarray(mesh.celltypes).copy()
@@ -772,6 +780,49 @@ def vtk_xml(out):
     return paths
 
 
+def vtk_pvtu(out):
+    """Parallel files as VTK writes them: an unstructured grid cut into three pieces
+    by vtkExtractUnstructuredGridPiece, without and with a ghost level (its ghost
+    cells flagged in vtkGhostType), and a sphere's polydata in two pieces."""
+    import numpy as np
+    import pyvista as pv
+    import vtk
+    os.makedirs(out, exist_ok=True)
+    rng = np.random.default_rng(11)
+    grid = pv.ImageData(dimensions=(7, 6, 5)).triangulate().cast_to_unstructured_grid()
+    grid.points = grid.points + rng.uniform(-0.05, 0.05, grid.points.shape)
+    grid.point_data["velocity"] = rng.uniform(size=(grid.n_points, 3))
+    grid.cell_data["zone"] = np.arange(grid.n_cells, dtype=np.int32) % 5
+    paths = []
+    for ghost in (0, 1):
+        piece = vtk.vtkExtractUnstructuredGridPiece()
+        piece.SetInputData(grid)
+        w = vtk.vtkXMLPUnstructuredGridWriter()
+        w.SetInputConnection(piece.GetOutputPort())
+        path = os.path.join(out, f"tets_ghost{ghost}.pvtu")
+        w.SetFileName(path)
+        w.SetNumberOfPieces(3)
+        w.SetStartPiece(0)
+        w.SetEndPiece(2)
+        w.SetGhostLevel(ghost)
+        w.Write()
+        paths.append(path)
+    sphere = pv.Sphere(theta_resolution=12, phi_resolution=8)
+    sphere.point_data["height"] = np.asarray(sphere.points)[:, 2].copy()
+    piece = vtk.vtkExtractPolyDataPiece()
+    piece.SetInputData(sphere)
+    w = vtk.vtkXMLPPolyDataWriter()
+    w.SetInputConnection(piece.GetOutputPort())
+    path = os.path.join(out, "sphere.pvtp")
+    w.SetFileName(path)
+    w.SetNumberOfPieces(2)
+    w.SetStartPiece(0)
+    w.SetEndPiece(1)
+    w.Write()
+    paths.append(path)
+    return paths
+
+
 def fem_case(path):
     """scikit-fem: P1/Q1 elasticity or Laplacian with prescribed displacements."""
     import numpy as np
@@ -866,6 +917,9 @@ def main():
         return
     if cmd == "vtk-xml":
         print(json.dumps(vtk_xml(args[0])))
+        return
+    if cmd == "vtk-pvtu":
+        print(json.dumps(vtk_pvtu(args[0])))
         return
     if cmd == "vtk-stl":
         import pyvista as pv

@@ -103,7 +103,7 @@ pub(crate) fn print_warnings(run: &mut meshmorph_io::Outputs) {
 enum Command {
     /// Convert a mesh from one format to another (formats from the extensions).
     #[command(
-        after_help = "Examples:\n  meshmorph convert fixtures/plate_spcd.bdf plate.vtu\n  meshmorph convert --batch examples/ --recursive --to vtu --out-dir vtu/\n  meshmorph convert fixtures/bracket.bdf bracket-large.bdf -O field=large\n  meshmorph convert examples/rotating_block/block2d.vtk block.vtk -O format=ascii -O version=4.2\n  meshmorph convert examples/hole2d/plate_with_hole.msh plate.stl && meshmorph convert plate.stl plate.vtu -I tolerance=1e-6\n  meshmorph convert examples/hole3d/block_with_cavity.msh block.cas -O format=binary\n  meshmorph convert - bracket.vtu --from nastran < fixtures/bracket.bdf"
+        after_help = "Examples:\n  meshmorph convert fixtures/plate_spcd.bdf plate.vtu\n  meshmorph convert --batch examples/ --recursive --to vtu --out-dir vtu/\n  meshmorph convert fixtures/bracket.bdf bracket-large.bdf -O field=large\n  meshmorph convert examples/rotating_block/block2d.vtk block.vtk -O format=ascii -O version=4.2\n  meshmorph convert examples/hole2d/plate_with_hole.msh plate.stl && meshmorph convert plate.stl plate.vtu -I tolerance=1e-6\n  meshmorph convert examples/hole3d/block_with_cavity.msh block.cas -O format=binary\n  meshmorph convert - bracket.vtu --from nastran < fixtures/bracket.bdf\n  meshmorph convert examples/hole3d/block_with_cavity.msh block.pvtu --pieces 4 && meshmorph convert block.pvtu block.vtu"
     )]
     Convert {
         /// INPUT OUTPUT (- for standard input or output); with --batch, every path is an
@@ -123,6 +123,10 @@ enum Command {
         /// tolerance=1e-6 for STL).
         #[arg(short = 'I', long = "read-option", value_name = "KEY=VALUE")]
         read_options: Vec<String>,
+        /// Cut the output into N pieces along a Hilbert curve, about equal in points
+        /// (formats with pieces: .pvtu, .pvtp); the same as -O pieces=N.
+        #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..))]
+        pieces: Option<u32>,
         /// Convert every mesh in the given files, folders and globs, in parallel.
         #[arg(long)]
         batch: bool,
@@ -292,8 +296,9 @@ fn main() -> ExitCode {
             paths,
             from,
             to,
-            options,
+            mut options,
             read_options,
+            pieces,
             batch,
             out_dir,
             recursive,
@@ -303,6 +308,9 @@ fn main() -> ExitCode {
             json,
             verify,
         } => {
+            if let Some(n) = pieces {
+                options.push(format!("pieces={n}"));
+            }
             if batch {
                 batch::run(
                     &registry,

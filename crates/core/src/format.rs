@@ -219,6 +219,22 @@ impl FormatOptions {
         }
     }
 
+    /// The value of `key` as a whole number from 1 to `max`, or `default` when unset.
+    pub fn count(&self, key: &str, default: usize, max: usize) -> Result<usize, FormatError> {
+        match self.get(key) {
+            None => Ok(default),
+            Some(v) => v
+                .parse::<usize>()
+                .ok()
+                .filter(|n| (1..=max).contains(n))
+                .ok_or_else(|| {
+                    FormatError::Unsupported(format!(
+                        "option {key}={v}: expected a whole number from 1 to {max}"
+                    ))
+                }),
+        }
+    }
+
     /// The value of `key` as a finite, non-negative number, or `default` when unset.
     pub fn non_negative(&self, key: &str, default: f64) -> Result<f64, FormatError> {
         match self.get(key) {

@@ -74,6 +74,8 @@ impl Default for Registry {
             Box::new(meshmorph_vtk::XmlVtkFormat::UNSTRUCTURED),
             Box::new(meshmorph_vtk::XmlVtkFormat::POLYDATA),
             Box::new(meshmorph_vtk::XmlVtkFormat::STRUCTURED),
+            Box::new(meshmorph_vtk::ParallelVtkFormat::UNSTRUCTURED),
+            Box::new(meshmorph_vtk::ParallelVtkFormat::POLYDATA),
             Box::new(meshmorph_vtk::XmlLatticeFormat::RECTILINEAR),
             Box::new(meshmorph_vtk::XmlLatticeFormat::IMAGE),
             Box::new(meshmorph_vtk::LegacyVtkFormat),

@@ -526,6 +526,12 @@ impl VtkGrid {
 
     /// The VTK layout of a mesh, with ids added as `node_id` / `element_id` arrays.
     pub fn from_mesh(mesh: &Mesh) -> VtkGrid {
+        VtkGrid::from_mesh_with(mesh, sets::mesh_layers(mesh))
+    }
+
+    /// [`VtkGrid::from_mesh`] with the sets laid out in `layers` (the mesh's own
+    /// sets are not used; see [`crate::vtu_writer::write_vtu_with`]).
+    pub fn from_mesh_with(mesh: &Mesh, layers: sets::Layers) -> VtkGrid {
         let mut cells = VtkCells {
             offsets: vec![0],
             ..VtkCells::default()
@@ -567,21 +573,11 @@ impl VtkGrid {
         }
         cell_data.extend(mesh.cell_data().iter().cloned());
         let mut string_tables = Vec::new();
-        for (sets, n, base, data) in [
-            (
-                mesh.point_sets(),
-                mesh.points().len(),
-                sets::POINT_SET,
-                &mut point_data,
-            ),
-            (
-                mesh.cell_sets(),
-                mesh.cell_count(),
-                sets::CELL_SET,
-                &mut cell_data,
-            ),
+        for (layers, data) in [
+            (layers.points, &mut point_data),
+            (layers.cells, &mut cell_data),
         ] {
-            for layer in sets::encode(sets, n, base) {
+            for layer in layers {
                 data.push(layer.array);
                 string_tables.push(layer.table);
             }

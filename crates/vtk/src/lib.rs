@@ -34,6 +34,7 @@
 pub mod array;
 pub mod grid;
 pub mod legacy;
+pub mod parallel;
 pub mod polydata;
 pub mod sets;
 pub mod vtu_writer;
@@ -223,21 +224,140 @@ impl MeshFormat for XmlVtkFormat {
         options: &WriteOptions,
     ) -> Result<(), FormatError> {
         options.check_known(self.info())?;
-        let enc = match options.choice(
-            "encoding",
-            &["base64", "raw", "appended-base64", "ascii"],
-            "base64",
-        )? {
-            "raw" => XmlEncoding::Raw,
-            "appended-base64" => XmlEncoding::AppendedBase64,
-            "ascii" => XmlEncoding::Ascii,
-            _ => XmlEncoding::Base64,
-        };
-        let zlib = options.choice("compress", &["none", "zlib"], "none")? == "zlib";
+        let (enc, zlib) = xml_encoding(options)?;
         match self.kind {
             XmlKind::UnstructuredGrid => vtu_writer::write_vtu(mesh, out, enc, zlib),
             kind => write_xml_as(&VtkGrid::from_mesh(mesh), out, enc, zlib, kind),
         }
+    }
+}
+
+/// The encoding and compression `options` ask an XML file for.
+fn xml_encoding(options: &WriteOptions) -> Result<(XmlEncoding, bool), FormatError> {
+    let enc = match options.choice(
+        "encoding",
+        &["base64", "raw", "appended-base64", "ascii"],
+        "base64",
+    )? {
+        "raw" => XmlEncoding::Raw,
+        "appended-base64" => XmlEncoding::AppendedBase64,
+        "ascii" => XmlEncoding::Ascii,
+        _ => XmlEncoding::Base64,
+    };
+    let zlib = options.choice("compress", &["none", "zlib"], "none")? == "zlib";
+    Ok((enc, zlib))
+}
+
+/// Parallel XML `.pvtu` and `.pvtp`: an index and its pieces ([`parallel`]).
+pub struct ParallelVtkFormat {
+    kind: XmlKind,
+}
+
+impl ParallelVtkFormat {
+    pub const UNSTRUCTURED: ParallelVtkFormat = ParallelVtkFormat {
+        kind: XmlKind::UnstructuredGrid,
+    };
+    pub const POLYDATA: ParallelVtkFormat = ParallelVtkFormat {
+        kind: XmlKind::PolyData,
+    };
+}
+
+/// The most pieces a write cuts a mesh into.
+const MAX_PIECES: usize = 1 << 16;
+
+const PARALLEL_OPTIONS: &[(&str, &str)] = &[
+    (
+        "pieces",
+        "how many pieces (default 1), cut along a Hilbert curve with about equal point counts",
+    ),
+    (
+        "encoding",
+        "the pieces' encoding: base64 (default), raw, appended-base64 or ascii",
+    ),
+    (
+        "compress",
+        "the pieces' compression: none (default) or zlib",
+    ),
+];
+
+static PVTU: FormatInfo = FormatInfo {
+    name: "pvtu",
+    description: "VTK parallel XML UnstructuredGrid (an index and its .vtu pieces)",
+    extensions: &["pvtu"],
+    can_read: true,
+    can_write: true,
+    write_options: PARALLEL_OPTIONS,
+    read_options: &[],
+    surface_only: false,
+};
+
+static PVTP: FormatInfo = FormatInfo {
+    name: "pvtp",
+    description: "VTK parallel XML PolyData (an index and its .vtp pieces)",
+    extensions: &["pvtp"],
+    can_read: true,
+    can_write: true,
+    write_options: PARALLEL_OPTIONS,
+    read_options: &[],
+    surface_only: false,
+};
+
+impl MeshFormat for ParallelVtkFormat {
+    fn info(&self) -> &FormatInfo {
+        match self.kind {
+            XmlKind::PolyData => &PVTP,
+            _ => &PVTU,
+        }
+    }
+    fn score(&self, head: &[u8]) -> u8 {
+        xml_score(
+            head,
+            match self.kind {
+                XmlKind::PolyData => "type=\"PPolyData\"",
+                _ => "type=\"PUnstructuredGrid\"",
+            },
+        )
+    }
+    fn read(&self, _input: Input<'_>) -> Result<Mesh, FormatError> {
+        Err(FormatError::Unsupported(format!(
+            "a .{} names its pieces relative to its own folder: read it from a file",
+            self.info().name
+        )))
+    }
+    fn read_path(&self, path: &std::path::Path) -> Result<Mesh, FormatError> {
+        Ok(parallel::read_parallel(path, self.kind)?.0)
+    }
+    fn read_path_noted(
+        &self,
+        path: &std::path::Path,
+        options: &meshmorph_core::ReadOptions,
+    ) -> Result<(Mesh, meshmorph_core::ReadNotes), FormatError> {
+        options.check_known_read(self.info())?;
+        parallel::read_parallel(path, self.kind)
+    }
+    fn write_files(
+        &self,
+        mesh: &Mesh,
+        output: &std::path::Path,
+        options: &WriteOptions,
+    ) -> Option<Result<meshmorph_core::Rewritten, FormatError>> {
+        Some((|| {
+            options.check_known(self.info())?;
+            let (enc, zlib) = xml_encoding(options)?;
+            let pieces = options.count("pieces", 1, MAX_PIECES)?;
+            parallel::write_parallel(mesh, output, self.kind, pieces, enc, zlib)
+        })())
+    }
+    fn write(
+        &self,
+        _mesh: &Mesh,
+        _out: &mut dyn Write,
+        _options: &WriteOptions,
+    ) -> Result<(), FormatError> {
+        Err(FormatError::Unsupported(format!(
+            "a .{} is an index and its pieces: it cannot go to one stream",
+            self.info().name
+        )))
     }
 }
 

@@ -82,6 +82,48 @@ pub fn encode(sets: &BTreeMap<String, Vec<usize>>, n: usize, base: &str) -> Vec<
         .collect()
 }
 
+/// The layers of a mesh's point sets and of its cell sets.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Layers {
+    pub points: Vec<SetLayer>,
+    pub cells: Vec<SetLayer>,
+}
+
+/// The layers of `mesh`'s sets.
+pub fn mesh_layers(mesh: &meshmorph_core::Mesh) -> Layers {
+    Layers {
+        points: encode(mesh.point_sets(), mesh.points().len(), POINT_SET),
+        cells: encode(mesh.cell_sets(), mesh.cell_count(), CELL_SET),
+    }
+}
+
+impl Layers {
+    /// The layers at the entities `points` and `cells` (indices into what the
+    /// layers cover), every name table whole: a piece's layers, laid out as the
+    /// whole mesh's are.
+    pub fn restricted(&self, points: &[usize], cells: &[usize]) -> Layers {
+        let at = |layers: &[SetLayer], keep: &[usize]| -> Vec<SetLayer> {
+            layers
+                .iter()
+                .map(|l| {
+                    let values = match &l.array.values {
+                        FieldValues::I64(v) => keep.iter().map(|&i| v[i]).collect(),
+                        FieldValues::F64(v) => keep.iter().map(|&i| v[i] as i64).collect(),
+                    };
+                    SetLayer {
+                        array: Field::i64(l.array.name.clone(), 1, values),
+                        table: l.table.clone(),
+                    }
+                })
+                .collect()
+        };
+        Layers {
+            points: at(&self.points, points),
+            cells: at(&self.cells, cells),
+        }
+    }
+}
+
 /// The sets of the layers named from `base` among `fields` (which loses them) and
 /// `tables` (the FieldData string arrays). A layer without its table stays an
 /// ordinary array.

@@ -359,9 +359,23 @@ pub fn write_vtu(
     enc: XmlEncoding,
     zlib: bool,
 ) -> Result<(), FormatError> {
+    let layers = crate::sets::mesh_layers(mesh);
+    write_vtu_with(mesh, out, enc, zlib, layers)
+}
+
+/// [`write_vtu`] with the sets already laid out in `layers` (point layers, cell
+/// layers): the mesh's own sets are not written. The pieces of a `.pvtu` take the
+/// whole mesh's layout, so that every piece has the same arrays.
+pub fn write_vtu_with(
+    mesh: &Mesh,
+    out: &mut dyn Write,
+    enc: XmlEncoding,
+    zlib: bool,
+    layers: crate::sets::Layers,
+) -> Result<(), FormatError> {
     let mut tables = Vec::new();
-    let mut layers = |sets, n, base| -> Vec<meshmorph_core::Field> {
-        crate::sets::encode(sets, n, base)
+    let mut split = |layers: Vec<crate::sets::SetLayer>| -> Vec<meshmorph_core::Field> {
+        layers
             .into_iter()
             .map(|l| {
                 tables.push(l.table);
@@ -369,12 +383,8 @@ pub fn write_vtu(
             })
             .collect()
     };
-    let point_layers = layers(
-        mesh.point_sets(),
-        mesh.points().len(),
-        crate::sets::POINT_SET,
-    );
-    let cell_layers = layers(mesh.cell_sets(), mesh.cell_count(), crate::sets::CELL_SET);
+    let point_layers = split(layers.points);
+    let cell_layers = split(layers.cells);
     let (point_arrays, cell_arrays, points, cells) = arrays(mesh, point_layers, cell_layers);
     let zlib = zlib && enc != XmlEncoding::Ascii;
     let compressor = if zlib {

@@ -127,14 +127,19 @@ fn extent_dims(text: &str) -> Option<[usize; 3]> {
     Some(dims)
 }
 
-fn attr(e: &BytesStart, key: &str) -> Option<String> {
+pub(crate) fn attr(e: &BytesStart, key: &str) -> Option<String> {
     e.attributes()
         .flatten()
         .find(|a| a.key.as_ref() == key)
         .map(|a| a.value.to_string())
 }
 
-fn err_at(data: &[u8], pos: usize, context: &str, message: impl Into<String>) -> FormatError {
+pub(crate) fn err_at(
+    data: &[u8],
+    pos: usize,
+    context: &str,
+    message: impl Into<String>,
+) -> FormatError {
     let line = 1 + data[..pos.min(data.len())]
         .iter()
         .filter(|&&b| b == b'\n')
@@ -236,6 +241,21 @@ struct AppendedFile<'a> {
 /// Parse the XML part of `data`; appended data is in `data` itself, or, when `file`
 /// is given, raw in the file after `data`.
 fn read_xml_from(data: &[u8], file: Option<AppendedFile<'_>>) -> Result<VtkGrid, FormatError> {
+    read_xml_part(data, file, false)
+}
+
+/// The string tables (set names) in a parallel index's FieldData, where VTK's
+/// writers put the dataset's FieldData rather than in the pieces.
+pub(crate) fn index_tables(data: &[u8]) -> Result<Vec<(String, Vec<String>)>, FormatError> {
+    Ok(read_xml_part(data, None, true)?.string_tables)
+}
+
+/// [`read_xml_from`]; of a parallel index (`index`), only its FieldData.
+fn read_xml_part(
+    data: &[u8],
+    file: Option<AppendedFile<'_>>,
+    index: bool,
+) -> Result<VtkGrid, FormatError> {
     let appended_at = find(data, b"<AppendedData");
     let head = &data[..appended_at.unwrap_or(data.len())];
     let mut reader = quick_xml::Reader::from_reader(head);
@@ -309,6 +329,7 @@ fn read_xml_from(data: &[u8], file: Option<AppendedFile<'_>>) -> Result<VtkGrid,
                             direction: numbers(&direction.0).ok_or_else(|| bad(direction))?,
                         });
                     }
+                    "Piece" if index => {}
                     "Piece" => {
                         let n = |k: &str| {
                             attr(e, k)
@@ -430,7 +451,10 @@ fn read_xml_from(data: &[u8], file: Option<AppendedFile<'_>>) -> Result<VtkGrid,
         }
     }
     let lattice = LATTICE_TYPES.contains(&file_type.as_str());
-    if file_type != "UnstructuredGrid" && file_type != "PolyData" && !lattice {
+    let parallel = matches!(file_type.as_str(), "PUnstructuredGrid" | "PPolyData");
+    if index != parallel
+        || (file_type != "UnstructuredGrid" && file_type != "PolyData" && !lattice && !parallel)
+    {
         return Err(err_at(
             data,
             0,
