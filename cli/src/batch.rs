@@ -23,6 +23,7 @@ pub(crate) struct Job {
     pub recursive: bool,
     pub follow: bool,
     pub jobs: Option<usize>,
+    pub shard: Option<meshmorph_api::shard::Shard>,
     pub force: bool,
     pub json: bool,
     /// Verify each output against this reference once written.
@@ -70,8 +71,12 @@ pub(crate) fn run(registry: &Registry, job: &Job) -> anyhow::Result<ExitCode> {
     };
     let options = crate::parse_options(&job.options)?;
     let read_options = crate::parse_options(&job.read_options)?;
-    let found = crate::walk::expand_said(registry, &job.inputs, job.recursive, job.follow)?;
-    let files = found.files;
+    let mut found = crate::walk::expand_said(registry, &job.inputs, job.recursive, job.follow)?;
+    let (files, _) = crate::take_shard(found.files, |(f, _)| f.as_path(), job.shard);
+    // Folders that could not be listed are every shard's; the first reports them.
+    if job.shard.is_some_and(|s| s.index > 0) {
+        found.unreadable.clear();
+    }
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(job.jobs.unwrap_or(0))
         .build()?;

@@ -103,7 +103,7 @@ pub(crate) fn print_warnings(run: &mut meshmorph_io::Outputs) {
 enum Command {
     /// Convert a mesh from one format to another (formats from the extensions).
     #[command(
-        after_help = "Examples:\n  meshmorph convert fixtures/plate_spcd.bdf plate.vtu\n  meshmorph convert --batch examples/ --recursive --to vtu --out-dir vtu/\n  meshmorph convert fixtures/bracket.bdf bracket-large.bdf -O field=large\n  meshmorph convert examples/rotating_block/block2d.vtk block.vtk -O format=ascii -O version=4.2\n  meshmorph convert examples/hole2d/plate_with_hole.msh plate.stl && meshmorph convert plate.stl plate.vtu -I tolerance=1e-6\n  meshmorph convert examples/hole3d/block_with_cavity.msh block.cas -O format=binary\n  meshmorph convert - bracket.vtu --from nastran < fixtures/bracket.bdf\n  meshmorph convert examples/hole3d/block_with_cavity.msh block.pvtu --pieces 4 && meshmorph convert block.pvtu block.vtu"
+        after_help = "Examples:\n  meshmorph convert fixtures/plate_spcd.bdf plate.vtu\n  meshmorph convert --batch examples/ --recursive --to vtu --out-dir vtu/\n  SLURM_ARRAY_TASK_ID=0 SLURM_ARRAY_TASK_COUNT=4 meshmorph convert --batch examples/ --recursive --to vtu --out-dir vtu/ --shard auto\n  meshmorph convert fixtures/bracket.bdf bracket-large.bdf -O field=large\n  meshmorph convert examples/rotating_block/block2d.vtk block.vtk -O format=ascii -O version=4.2\n  meshmorph convert examples/hole2d/plate_with_hole.msh plate.stl && meshmorph convert plate.stl plate.vtu -I tolerance=1e-6\n  meshmorph convert examples/hole3d/block_with_cavity.msh block.cas -O format=binary\n  meshmorph convert - bracket.vtu --from nastran < fixtures/bracket.bdf\n  meshmorph convert examples/hole3d/block_with_cavity.msh block.pvtu --pieces 4 && meshmorph convert block.pvtu block.vtu"
     )]
     Convert {
         /// INPUT OUTPUT (- for standard input or output); with --batch, every path is an
@@ -142,6 +142,11 @@ enum Command {
         /// Conversions at once (default: one per core).
         #[arg(long, value_name = "N", requires = "batch")]
         jobs: Option<usize>,
+        /// Convert only shard I of N of the inputs (I from 1), the shards balanced
+        /// by file size, or `auto` in a Slurm array job (from SLURM_ARRAY_TASK_ID
+        /// and SLURM_ARRAY_TASK_COUNT).
+        #[arg(long, value_name = "I/N|auto", requires = "batch", value_parser = parse_shard)]
+        shard: Option<meshmorph_api::shard::Shard>,
         /// Replace batch outputs that exist (a single conversion always replaces).
         #[arg(long, requires = "batch")]
         force: bool,
@@ -200,6 +205,10 @@ Exit 0 when every file agrees, 1 when one differs, 2 when one cannot be read.")]
         /// Files checked at once (default: one per core).
         #[arg(long, value_name = "N")]
         jobs: Option<usize>,
+        /// Check only shard I of N of the files (I from 1), balanced by file size,
+        /// or `auto` in a Slurm array job.
+        #[arg(long, value_name = "I/N|auto", value_parser = parse_shard)]
+        shard: Option<meshmorph_api::shard::Shard>,
     },
     /// Deform a mesh: the boundary moves as a motion spec (or a deck's SPC/SPCD)
     /// says, the interior follows (RBF, IDW, Delaunay graph, RBF-MSA, quaternions,
@@ -224,7 +233,7 @@ Exit 0 when every file agrees, 1 when one differs, 2 when one cannot be read.")]
     /// Check meshes before a run: statistics per measure, inverted cells, worst
     /// cells, thresholds; text, JSON, CSV and HTML reports.
     #[command(
-        after_help = "Examples:\n  meshmorph audit examples/ --recursive --html report.html\n  meshmorph audit examples/hole3d/block_with_cavity.msh fixtures/bracket.bdf --html report.html --pictures\n  meshmorph audit examples/*/*.msh --fail-if 'scaled_jacobian<0.2' --fail-if 'non_orthogonality>70'\n  meshmorph audit fixtures/bracket.bdf --json - | jq '.files[0].metrics.scaled_jacobian.p50'\n  meshmorph audit examples/ --recursive --metrics all --csv quality.csv\n\nExit codes: 0 every file readable, without inverted cells and within every --fail-if;\n1 a file failed a check; 2 a file could not be read."
+        after_help = "Examples:\n  meshmorph audit examples/ --recursive --html report.html\n  meshmorph audit examples/hole3d/block_with_cavity.msh fixtures/bracket.bdf --html report.html --pictures\n  meshmorph audit examples/*/*.msh --fail-if 'scaled_jacobian<0.2' --fail-if 'non_orthogonality>70'\n  meshmorph audit fixtures/bracket.bdf --json - | jq '.files[0].metrics.scaled_jacobian.p50'\n  meshmorph audit examples/ --recursive --metrics all --csv quality.csv\n  meshmorph audit examples/*/*.msh --shard 1/2 --json part-1.json && meshmorph audit examples/*/*.msh --shard 2/2 --json part-2.json && meshmorph audit --merge part-*.json --html report.html\n\nExit codes: 0 every file readable, without inverted cells and within every --fail-if;\n1 a file failed a check; 2 a file could not be read."
     )]
     Audit(Box<quality::AuditArgs>),
     /// Draw a mesh as PNG or SVG: 2D cells as they are, 3D cells as their boundary
@@ -304,6 +313,7 @@ fn main() -> ExitCode {
             recursive,
             follow,
             jobs,
+            shard,
             force,
             json,
             verify,
@@ -324,6 +334,7 @@ fn main() -> ExitCode {
                         recursive,
                         follow,
                         jobs,
+                        shard,
                         force,
                         json,
                         verify,
@@ -371,9 +382,10 @@ fn main() -> ExitCode {
             against,
             json,
             jobs,
+            shard,
         } => verify::run(
             &registry,
-            &paths,
+            &take_shard(paths, |p| p.as_path(), shard).0,
             &verify::Options {
                 reference: &reference,
                 python: python.as_deref(),
@@ -469,6 +481,45 @@ pub(crate) fn note_surface(registry: &Registry, mesh: &Mesh, output: &Path, to: 
             output.display()
         );
     }
+}
+
+/// What `--shard` takes: `I/N` (from 1) or `auto` (a Slurm array task's).
+pub(crate) fn parse_shard(text: &str) -> Result<meshmorph_api::shard::Shard, String> {
+    text.parse()
+        .map_err(|e: meshmorph_api::shard::ShardError| e.to_string())
+}
+
+/// The items of `shard` among `items` (every item without a shard), balanced by
+/// the bytes at each item's path, and their positions in `items`.
+pub(crate) fn take_shard<T>(
+    items: Vec<T>,
+    path: impl Fn(&T) -> &Path,
+    shard: Option<meshmorph_api::shard::Shard>,
+) -> (Vec<T>, Vec<usize>) {
+    let Some(shard) = shard else {
+        let all = (0..items.len()).collect();
+        return (items, all);
+    };
+    let sizes: Vec<u64> = items
+        .iter()
+        .map(|i| meshmorph_api::shard::input_bytes(path(i)))
+        .collect();
+    let mine = shard.select(&sizes);
+    let mut keep = vec![false; items.len()];
+    for &i in &mine {
+        keep[i] = true;
+    }
+    let taken = items
+        .into_iter()
+        .zip(keep)
+        .filter_map(|(item, k)| k.then_some(item))
+        .collect();
+    say!(
+        "meshmorph: shard {shard}: {} of the {} inputs",
+        mine.len(),
+        sizes.len()
+    );
+    (taken, mine)
 }
 
 pub(crate) fn parse_options(options: &[String]) -> anyhow::Result<WriteOptions> {

@@ -85,6 +85,14 @@ pub(crate) struct AuditArgs {
     /// Read option KEY=VALUE, repeatable (see `meshmorph formats`).
     #[arg(short = 'I', long = "read-option", value_name = "KEY=VALUE")]
     pub read_options: Vec<String>,
+    /// Audit only shard I of N of the inputs (I from 1), balanced by file size, or
+    /// `auto` in a Slurm array job; its --json is a part for --merge.
+    #[arg(long, value_name = "I/N|auto", value_parser = crate::parse_shard)]
+    pub shard: Option<meshmorph_api::shard::Shard>,
+    /// PATHS are the --json reports of every shard of one sharded audit: write
+    /// the report the whole audit gives (--json, --csv, --html; without pictures).
+    #[arg(long, conflicts_with_all = ["shard", "pictures", "recursive", "follow", "fail_if"])]
+    pub merge: bool,
 }
 
 fn metric_list(list: &str) -> Vec<&str> {
@@ -176,7 +184,7 @@ fn csv_text(report: &Report) -> anyhow::Result<String> {
         let Some(a) = &f.audit else {
             w.write_record([
                 f.path.as_str(),
-                f.status,
+                &f.status,
                 "",
                 "",
                 "",
@@ -266,6 +274,9 @@ fn print_text(report: &Report) -> anyhow::Result<()> {
 }
 
 pub(crate) fn audit(registry: &Registry, args: &AuditArgs) -> anyhow::Result<ExitCode> {
+    if args.merge {
+        return merge(args);
+    }
     let thresholds: Vec<Threshold> = args
         .fail_if
         .iter()
@@ -287,8 +298,16 @@ pub(crate) fn audit(registry: &Registry, args: &AuditArgs) -> anyhow::Result<Exi
         strict: crate::new_run().strict(),
     };
     options.check()?;
-    let found = crate::walk::expand_said(registry, &args.paths, args.recursive, args.follow)?;
-    let files: Vec<PathBuf> = found.files.into_iter().map(|(f, _)| f).collect();
+    let mut found = crate::walk::expand_said(registry, &args.paths, args.recursive, args.follow)?;
+    let listed: Vec<PathBuf> = found.files.into_iter().map(|(f, _)| f).collect();
+    let whole = listed.len() + found.unreadable.len();
+    let (files, mut positions) = crate::take_shard(listed, |f| f.as_path(), args.shard);
+    // Folders that could not be listed are every shard's; the first reports them,
+    // after the files.
+    match args.shard {
+        Some(s) if s.index > 0 => found.unreadable.clear(),
+        _ => positions.extend(whole - found.unreadable.len()..whole),
+    }
     let mut run = crate::new_run();
     for f in &files {
         // A file that is no file (a FIFO) is reported with the audit's results.
@@ -332,6 +351,15 @@ pub(crate) fn audit(registry: &Registry, args: &AuditArgs) -> anyhow::Result<Exi
     for (file, deck) in &audited.included {
         say!("{}: audited as part of {deck}", file.display());
     }
+    // The reports leave out the files audited as part of another.
+    let included: std::collections::HashSet<&Path> =
+        audited.included.iter().map(|(f, _)| f.as_path()).collect();
+    let mut k = 0;
+    positions.retain(|_| {
+        let keep = files.get(k).is_none_or(|f| !included.contains(f.as_path()));
+        k += 1;
+        keep
+    });
     let mut files_reported = audited.report.files;
     // Folders the walk could not read are reported as unreadable files.
     files_reported.extend(found.unreadable.iter().map(|(p, e)| {
@@ -340,21 +368,123 @@ pub(crate) fn audit(registry: &Registry, args: &AuditArgs) -> anyhow::Result<Exi
             format!("cannot read the folder: {e}"),
         )
     }));
-    let report = Report::new(files_reported);
+    let mut report = Report::new(files_reported);
+    report.shard = args.shard.map(|s| audit::ShardPart {
+        index: s.index + 1,
+        count: s.count,
+        of: whole,
+        positions,
+    });
+    write_report(run, &report, args, outputs)
+}
+
+/// `audit --merge`: the parts of a sharded audit (each shard's --json) as the
+/// whole audit's report. Every shard must be there, once, from one audit.
+fn merge(args: &AuditArgs) -> anyhow::Result<ExitCode> {
+    let mut run = crate::new_run();
+    let mut parts: Vec<(&PathBuf, audit::ShardPart, Report)> = Vec::new();
+    for path in &args.paths {
+        run.input(path)?;
+        let text = meshmorph_core::files::read_input(path)
+            .map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
+        let mut report: Report = serde_json::from_slice(&text)
+            .map_err(|e| anyhow::anyhow!("{}: not an audit's JSON report: {e}", path.display()))?;
+        let part = report.shard.take().ok_or_else(|| {
+            anyhow::anyhow!(
+                "{}: a whole audit's report, not a shard's (audit --shard I/N --json FILE)",
+                path.display()
+            )
+        })?;
+        if part.positions.len() != report.files.len() {
+            anyhow::bail!(
+                "{}: {} files but {} positions: not as an audit writes it",
+                path.display(),
+                report.files.len(),
+                part.positions.len()
+            );
+        }
+        parts.push((path, part, report));
+    }
+    let (count, of) = match parts.first() {
+        Some((_, p, _)) => (p.count, p.of),
+        None => anyhow::bail!("--merge needs the shards' reports"),
+    };
+    let mut given: Vec<Option<&PathBuf>> = vec![None; count];
+    for (path, part, _) in &parts {
+        if part.count != count || part.of != of {
+            anyhow::bail!(
+                "{}: shard {}/{} of {} inputs, but {} is of {count} shards of {of} inputs:                  not parts of one audit",
+                path.display(),
+                part.index,
+                part.count,
+                part.of,
+                parts[0].0.display()
+            );
+        }
+        let slot = part
+            .index
+            .checked_sub(1)
+            .and_then(|i| given.get_mut(i))
+            .ok_or_else(|| {
+                anyhow::anyhow!("{}: shard {} of {count}", path.display(), part.index)
+            })?;
+        if let Some(first) = slot.replace(path) {
+            anyhow::bail!(
+                "shard {}/{count} given twice: {} and {}",
+                part.index,
+                first.display(),
+                path.display()
+            );
+        }
+    }
+    let missing: Vec<String> = (1..=count)
+        .filter(|i| given[i - 1].is_none())
+        .map(|i| i.to_string())
+        .collect();
+    if !missing.is_empty() {
+        anyhow::bail!(
+            "shard {} of {count} missing: the merge would leave out their files",
+            missing.join(", ")
+        );
+    }
+    let mut files: Vec<(usize, audit::FileReport)> = Vec::new();
+    for (_, part, report) in parts {
+        files.extend(part.positions.into_iter().zip(report.files));
+    }
+    files.sort_by_key(|(at, _)| *at);
+    if let Some(w) = files.windows(2).find(|w| w[0].0 == w[1].0) {
+        anyhow::bail!("two shards both hold input {} ({})", w[0].0, w[0].1.path);
+    }
+    let report = Report::new(files.into_iter().map(|(_, f)| f).collect());
+    let outputs = declare_outputs(
+        &mut run,
+        &[args.json.as_ref(), args.csv.as_ref(), args.html.as_ref()],
+    )?;
+    write_report(run, &report, args, outputs)
+}
+
+/// The report written to the outputs asked for (or printed), and the exit code
+/// of its files: 2 when one could not be read, 1 when one failed a check.
+fn write_report(
+    mut run: meshmorph_io::Outputs,
+    report: &Report,
+    args: &AuditArgs,
+    outputs: Vec<Option<meshmorph_io::OutputId>>,
+) -> anyhow::Result<ExitCode> {
     let to_stdout = any_to_stdout(&[args.json.as_ref(), args.csv.as_ref(), args.html.as_ref()]);
     if let Some(id) = outputs[0] {
-        let json = serde_json::to_string_pretty(&report)?;
+        let json = serde_json::to_string_pretty(report)?;
         run.stage_bytes(id, (json + "\n").as_bytes())?;
     }
     if let Some(id) = outputs[1] {
-        run.stage_bytes(id, csv_text(&report)?.as_bytes())?;
+        run.stage_bytes(id, csv_text(report)?.as_bytes())?;
     }
     if let Some(id) = outputs[2] {
-        run.stage_bytes(id, audit::render_html(&report).as_bytes())?;
+        run.stage_bytes(id, audit::render_html(report).as_bytes())?;
     }
     run.commit()?;
     if !to_stdout {
-        print_text(&report)?;
+        print_text(report)?;
     }
     let s = &report.summary;
     Ok(if s.error > 0 {

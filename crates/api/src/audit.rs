@@ -79,7 +79,7 @@ pub struct Audited {
 pub fn unreadable(path: String, error: String) -> FileReport {
     FileReport {
         path,
-        status: "error",
+        status: "error".into(),
         error: Some(error),
         failed_checks: Vec::new(),
         warnings: Vec::new(),
@@ -124,7 +124,7 @@ pub fn audit_file(
                 }
                 FileReport {
                     path: display,
-                    status: if failed.is_empty() { "ok" } else { "failed" },
+                    status: if failed.is_empty() { "ok" } else { "failed" }.into(),
                     error: None,
                     failed_checks: failed,
                     warnings,

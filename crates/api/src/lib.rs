@@ -12,6 +12,7 @@
 //! (a caller adds its own hint).
 
 pub mod audit;
+pub mod shard;
 pub mod study;
 pub mod verify;
 

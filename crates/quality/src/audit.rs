@@ -8,11 +8,12 @@
 //! in the mean, which is over finite values; `infinite` says how many there were.
 //! Percentiles interpolate linearly between order statistics (numpy's default).
 
+use std::borrow::Cow;
 use std::collections::BTreeMap;
 
 use meshmorph_core::Mesh;
 use rayon::prelude::*;
-use serde::Serialize;
+use serde::{Deserialize, Deserializer, Serialize};
 
 use crate::{acceptable_range, evaluate, inverted_cells, UnknownMeasure, VERDICT_DBL_MAX};
 
@@ -21,20 +22,22 @@ pub const HISTOGRAM_BINS: usize = 20;
 /// How many of the worst cells each measure lists.
 pub const WORST_CELLS: usize = 10;
 
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct Histogram {
     /// `HISTOGRAM_BINS + 1` bin edges over the finite values' range.
+    #[serde(deserialize_with = "numbers_of")]
     pub edges: Vec<f64>,
     pub counts: Vec<usize>,
 }
 
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct WorstCell {
     pub id: u64,
+    #[serde(deserialize_with = "number_of")]
     pub value: f64,
 }
 
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct MetricStats {
     /// Cells the measure is defined for.
     pub cells: usize,
@@ -51,7 +54,11 @@ pub struct MetricStats {
     pub outside_acceptable: Option<usize>,
     /// The acceptable range `[lo, hi]` when every measured cell's shape has the same
     /// one (`None` when they differ or none has one).
-    #[serde(skip_serializing_if = "Option::is_none")]
+    #[serde(
+        default,
+        skip_serializing_if = "Option::is_none",
+        deserialize_with = "range_of"
+    )]
     pub acceptable: Option<[f64; 2]>,
     pub histogram: Histogram,
     /// Whether a higher value is a worse cell (so `worst` lists the highest).
@@ -60,7 +67,7 @@ pub struct MetricStats {
 }
 
 /// A mesh's audit: its cells, its inverted cells and its statistics per measure.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct MeshAudit {
     pub points: usize,
     pub cells: BTreeMap<String, usize>,
@@ -69,7 +76,8 @@ pub struct MeshAudit {
     /// 0-based cell indices (see `ids`).
     pub inverted_ids: Vec<u64>,
     /// `"element"` or `"index"`: what the ids in this audit are.
-    pub ids: &'static str,
+    #[serde(deserialize_with = "ids_of")]
+    pub ids: Cow<'static, str>,
     pub metrics: BTreeMap<String, MetricStats>,
 }
 
@@ -434,24 +442,25 @@ pub fn audit_mesh_scoped(
             .collect(),
         inverted: inverted_ids.len(),
         inverted_ids,
-        ids: kind,
+        ids: kind.into(),
         metrics,
     };
     Ok((audit, broken))
 }
 
 /// One file's line in a report.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct FileReport {
     pub path: String,
     /// `"ok"`, `"failed"` (a check failed) or `"error"` (the file could not be read).
-    pub status: &'static str,
-    #[serde(skip_serializing_if = "Option::is_none")]
+    #[serde(deserialize_with = "status_of")]
+    pub status: Cow<'static, str>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub error: Option<String>,
     /// The checks this file failed, as text (`inverted cells: 3`, `scaled_jacobian < 0.2: 12 cells`).
     pub failed_checks: Vec<String>,
     /// What its reader let pass (a deck without ENDDATA).
-    #[serde(skip_serializing_if = "Vec::is_empty")]
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub warnings: Vec<String>,
     #[serde(flatten)]
     pub audit: Option<MeshAudit>,
@@ -461,7 +470,7 @@ pub struct FileReport {
     pub picture: Option<String>,
 }
 
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct ReportSummary {
     pub files: usize,
     pub ok: usize,
@@ -471,10 +480,65 @@ pub struct ReportSummary {
     pub inverted: usize,
 }
 
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct Report {
     pub files: Vec<FileReport>,
     pub summary: ReportSummary,
+    /// Which share of a sharded audit this report is (absent from a whole one).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub shard: Option<ShardPart>,
+}
+
+/// A sharded audit's part: shard `index` (from 1) of `count`, over a list of
+/// `of` inputs, its files at `positions` in that list (for the merge to put them
+/// back in the whole audit's order).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ShardPart {
+    pub index: usize,
+    pub count: usize,
+    pub of: usize,
+    pub positions: Vec<usize>,
+}
+
+// JSON writes a non-finite number as null, and the statuses and id kinds are
+// fixed words: the readers below take them back so that a report read from its
+// JSON writes the same JSON again.
+
+fn one_of<'de, D: Deserializer<'de>>(
+    d: D,
+    words: &'static [&'static str],
+) -> Result<Cow<'static, str>, D::Error> {
+    let text = String::deserialize(d)?;
+    words
+        .iter()
+        .find(|w| **w == text)
+        .map(|w| Cow::Borrowed(*w))
+        .ok_or_else(|| serde::de::Error::unknown_variant(&text, words))
+}
+
+fn status_of<'de, D: Deserializer<'de>>(d: D) -> Result<Cow<'static, str>, D::Error> {
+    one_of(d, &["ok", "failed", "error"])
+}
+
+fn ids_of<'de, D: Deserializer<'de>>(d: D) -> Result<Cow<'static, str>, D::Error> {
+    one_of(d, &["element", "index"])
+}
+
+fn number_of<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+    Ok(Option::<f64>::deserialize(d)?.unwrap_or(f64::NAN))
+}
+
+fn numbers_of<'de, D: Deserializer<'de>>(d: D) -> Result<Vec<f64>, D::Error> {
+    Ok(Vec::<Option<f64>>::deserialize(d)?
+        .into_iter()
+        .map(|x| x.unwrap_or(f64::NAN))
+        .collect())
+}
+
+/// An acceptable range, its unbounded ends (null) infinite.
+fn range_of<'de, D: Deserializer<'de>>(d: D) -> Result<Option<[f64; 2]>, D::Error> {
+    Ok(Option::<[Option<f64>; 2]>::deserialize(d)?
+        .map(|[lo, hi]| [lo.unwrap_or(f64::NEG_INFINITY), hi.unwrap_or(f64::INFINITY)]))
 }
 
 impl Report {
@@ -496,7 +560,11 @@ impl Report {
                 .map(|a| a.inverted)
                 .sum(),
         };
-        Report { files, summary }
+        Report {
+            files,
+            summary,
+            shard: None,
+        }
     }
 }
 
