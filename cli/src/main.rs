@@ -266,6 +266,16 @@ Exit 0 when every file agrees, 1 when one differs, 2 when one cannot be read.")]
     /// Print the manual page (roff), for `man`.
     #[command(after_help = "Examples:\n  meshmorph man > meshmorph.1 && man ./meshmorph.1")]
     Man,
+    /// Read one file and write it to standard output for a parent meshmorph: the
+    /// child process crash-prone readers (CGNS's libhdf5) run in.
+    #[command(name = "__read-isolated", hide = true)]
+    ReadIsolated {
+        #[arg(long)]
+        format: String,
+        #[arg(short = 'I', value_name = "KEY=VALUE")]
+        read_options: Vec<String>,
+        path: PathBuf,
+    },
 }
 
 fn main() -> ExitCode {
@@ -299,7 +309,30 @@ fn main() -> ExitCode {
     if let Err(e) = meshmorph_io::remove_temporaries_on_signals() {
         eprintln!("meshmorph: warning: temporaries will not be removed on signals: {e}");
     }
-    let registry = Registry::default();
+    if let Command::ReadIsolated {
+        format,
+        read_options,
+        path,
+    } = &cli.command
+    {
+        let options = match parse_options(read_options) {
+            Ok(o) => o,
+            Err(_) => return ExitCode::from(2),
+        };
+        let mut out = std::io::stdout().lock();
+        let code =
+            meshmorph_io::isolated::serve(&Registry::default(), format, path, &options, &mut out);
+        return ExitCode::from(code as u8);
+    }
+    // Readers a corrupt file can crash (CGNS's libhdf5) read in a child: this
+    // binary again, its hidden __read-isolated command.
+    let registry = match std::env::current_exe() {
+        Ok(exe) => Registry::default().isolating(meshmorph_io::isolated::Isolation::new(
+            exe,
+            ["__read-isolated"],
+        )),
+        Err(_) => Registry::default(),
+    };
     let result = match cli.command {
         Command::Convert {
             paths,
@@ -406,6 +439,7 @@ fn main() -> ExitCode {
             Ok(ExitCode::SUCCESS)
         }
         Command::Man => man(),
+        Command::ReadIsolated { .. } => Ok(ExitCode::from(2)),
     };
     match result {
         Ok(code) => code,

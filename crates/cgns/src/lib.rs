@@ -86,6 +86,12 @@ impl MeshFormat for CgnsFormat {
         }
     }
 
+    fn crash_prone(&self) -> bool {
+        // libhdf5 1.10 over-reads its heap on a corrupt attribute message
+        // (H5Aopen, found by the cgns_read fuzz target): no check of ours can come first.
+        true
+    }
+
     fn read_path(&self, path: &Path) -> Result<Mesh, FormatError> {
         Ok(self.read_path_noted(path, &ReadOptions::default())?.0)
     }

@@ -170,6 +170,11 @@ impl FormatOptions {
         self.values.is_empty()
     }
 
+    /// Every `(key, value)`, by key.
+    pub fn iter(&self) -> impl Iterator<Item = (&str, &str)> {
+        self.values.iter().map(|(k, v)| (k.as_str(), v.as_str()))
+    }
+
     /// Fail on any key the format does not take for writing.
     pub fn check_known(&self, info: &FormatInfo) -> Result<(), FormatError> {
         self.check_keys(info.name, "write", info.write_options)
@@ -330,6 +335,13 @@ pub trait MeshFormat: Send + Sync {
     /// folders.
     fn claims_folder(&self, path: &Path) -> bool {
         let _ = path;
+        false
+    }
+
+    /// Whether the format's reader is a C library that a corrupt file can crash
+    /// (CGNS through libhdf5): a registry that can read in a child process does so
+    /// for it, so that a crash is that file's error and not the end of the run.
+    fn crash_prone(&self) -> bool {
         false
     }
 

@@ -19,6 +19,7 @@ use meshmorph_core::{
     FormatError, Input, Mesh, MeshFormat, ReadNotes, ReadOptions, Source, WriteOptions,
 };
 
+pub mod isolated;
 pub mod outputs;
 
 pub use outputs::signals::remove_temporaries_on_signals;
@@ -27,6 +28,8 @@ pub use outputs::{check_input, FileError, FileErrorKind, OutputId, Outputs};
 /// Every format meshmorph knows.
 pub struct Registry {
     formats: Vec<Box<dyn MeshFormat>>,
+    /// The child process crash-prone formats are read in, when there is one.
+    isolation: Option<isolated::Isolation>,
 }
 
 /// How many bytes content sniffing looks at.
@@ -91,7 +94,10 @@ impl Default for Registry {
         ];
         #[cfg(feature = "cgns")]
         formats.push(Box::new(meshmorph_cgns::CgnsFormat));
-        Registry { formats }
+        Registry {
+            formats,
+            isolation: None,
+        }
     }
 }
 
@@ -120,6 +126,27 @@ fn extension(path: &Path) -> Option<String> {
 }
 
 impl Registry {
+    /// Read the formats whose reader a corrupt file can crash
+    /// ([`MeshFormat::crash_prone`]) in a child process, `isolation`'s program (see
+    /// [`isolated`]).
+    pub fn isolating(mut self, isolation: isolated::Isolation) -> Registry {
+        self.isolation = Some(isolation);
+        self
+    }
+
+    /// Read `path` with `f`: in the isolating child when `f` can crash.
+    fn read_file(
+        &self,
+        f: &dyn MeshFormat,
+        path: &Path,
+        options: &ReadOptions,
+    ) -> Result<(Mesh, ReadNotes), FormatError> {
+        match &self.isolation {
+            Some(iso) if f.crash_prone() => isolated::read_in_child(iso, f, path, options),
+            _ => f.read_path_noted(path, options),
+        }
+    }
+
     pub fn formats(&self) -> impl Iterator<Item = &dyn MeshFormat> {
         self.formats.iter().map(|f| f.as_ref())
     }
@@ -251,9 +278,11 @@ impl Registry {
         }
         let head = read_head(path)?;
         let f = self.detect_read(path, &head, format)?;
-        let mesh = f
-            .read_path_with(path, options)
-            .map_err(|e| IoError::Format(e.in_file(path)))?;
+        let mesh = match &self.isolation {
+            Some(_) if f.crash_prone() => self.read_file(f, path, options).map(|(m, _)| m),
+            _ => f.read_path_with(path, options),
+        }
+        .map_err(|e| IoError::Format(e.in_file(path)))?;
         non_empty(mesh, path, f)
     }
 
@@ -344,8 +373,8 @@ impl Registry {
         }
         let head = read_head(path)?;
         let f = self.detect_read(path, &head, format)?;
-        let (mesh, mut notes) = f
-            .read_path_noted(path, options)
+        let (mesh, mut notes) = self
+            .read_file(f, path, options)
             .map_err(|e| IoError::Format(e.in_file(path)))?;
         let mesh = non_empty(mesh, path, f)?;
         let kept = std::mem::take(&mut notes.kept);
