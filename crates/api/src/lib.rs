@@ -201,9 +201,24 @@ pub fn morph(
     materials: Option<&[Option<meshmorph_morph::fem::Material>]>,
     progress: &(dyn Fn(Progress) + Sync),
 ) -> Result<Morphed, ApiError> {
+    morph_among(mesh, choice, motion, materials, progress, None)
+}
+
+/// [`morph`] as one of the processes sharing it (`share`, see
+/// [`meshmorph_morph::shared`]): each process ends with the whole morphed mesh,
+/// the single process's.
+pub fn morph_among(
+    mesh: &Mesh,
+    choice: &Choice,
+    motion: &BoundaryMotion,
+    materials: Option<&[Option<meshmorph_morph::fem::Material>]>,
+    progress: &(dyn Fn(Progress) + Sync),
+    share: Option<meshmorph_morph::shared::Shared>,
+) -> Result<Morphed, ApiError> {
     let original = mesh.points();
-    let (points, report, solve) =
-        meshmorph_morph::morph_mesh(mesh, original, choice, motion, materials, progress)?;
+    let (points, report, solve) = meshmorph_morph::choose::morph_mesh_among(
+        mesh, original, choice, motion, materials, progress, share,
+    )?;
     let problems = meshmorph_morph::checks::check_result(original, &points, motion);
     if !problems.is_empty() {
         return Err(ApiError::Unsound {

@@ -480,6 +480,27 @@ pub fn morph_mesh(
     materials: Option<&[Option<fem::Material>]>,
     progress: &(dyn Fn(Progress) + Sync),
 ) -> Result<Morphed, MorphError> {
+    morph_mesh_among(mesh, original, choice, motion, materials, progress, None)
+}
+
+/// [`morph_mesh`] as one of the processes sharing the morph (`share`, see
+/// [`crate::shared`]); the connectivity methods' solves run in one process only.
+pub fn morph_mesh_among(
+    mesh: &Mesh,
+    original: &[[f64; 3]],
+    choice: &Choice,
+    motion: &BoundaryMotion,
+    materials: Option<&[Option<fem::Material>]>,
+    progress: &(dyn Fn(Progress) + Sync),
+    share: Option<crate::shared::Shared>,
+) -> Result<Morphed, MorphError> {
+    if let (Choice::Connected(..), Some(_)) = (choice, share) {
+        return Err(MorphError::input(
+            "the methods that solve on the mesh's cells (elastic, laplacian, springs, ...) \
+             run in one process, not shared among several"
+                .into(),
+        ));
+    }
     let with_facets;
     let motion = if choice.needs_facets() && motion.facets.is_empty() {
         let mut m = motion.clone();
@@ -491,7 +512,10 @@ pub fn morph_mesh(
     };
     Ok(match choice {
         Choice::Meshless(m) => {
-            let (points, report) = crate::morph(original, motion, m, progress)?;
+            let (points, report) = match share {
+                None => crate::morph(original, motion, m, progress)?,
+                Some(s) => crate::morph_among(original, motion, m, progress, s)?,
+            };
             (points, report, None)
         }
         Choice::Connected(p, solver) => {

@@ -46,6 +46,7 @@ pub mod msa;
 pub mod names;
 mod quaternion;
 pub mod rbf;
+pub mod shared;
 pub mod spec;
 pub mod springs;
 pub mod surface;
@@ -314,10 +315,22 @@ pub enum Interpolant {
 
 impl Interpolant {
     pub fn eval(&self, points: &[[f64; 3]], out: &mut [[f64; 3]]) {
+        self.eval_among(points, out, None)
+    }
+
+    /// [`Interpolant::eval`] of this process's share of the points of a morph
+    /// shared with others ([`shared`]): what is decided across all points is
+    /// decided through `collective`.
+    pub fn eval_among(
+        &self,
+        points: &[[f64; 3]],
+        out: &mut [[f64; 3]],
+        collective: Option<&dyn shared::Collective>,
+    ) {
         match self {
             Interpolant::Rbf(r) => r.eval(points, out),
             Interpolant::Idw(i) => i.eval(points, out),
-            Interpolant::Graph(g) => g.eval(points, out),
+            Interpolant::Graph(g) => g.eval_among(points, out, collective),
         }
     }
 
@@ -512,7 +525,22 @@ pub fn morph(
     progress: &(dyn Fn(Progress) + Sync),
 ) -> Result<(Vec<[f64; 3]>, MorphReport), MorphError> {
     placed_in_step(motion, progress, |progress| {
-        morph_steps(points, motion, method, progress)
+        morph_steps(points, motion, method, progress, None)
+    })
+}
+
+/// [`morph`] as one of the processes sharing it ([`shared`]): this process
+/// evaluates the field at `share.own` only, and every process ends with every
+/// point's new position, the single process's result.
+pub fn morph_among(
+    points: &[[f64; 3]],
+    motion: &BoundaryMotion,
+    method: &Method,
+    progress: &(dyn Fn(Progress) + Sync),
+    share: shared::Shared,
+) -> Result<(Vec<[f64; 3]>, MorphReport), MorphError> {
+    placed_in_step(motion, progress, |progress| {
+        morph_steps(points, motion, method, progress, Some(share))
     })
 }
 
@@ -539,8 +567,10 @@ fn morph_steps(
     motion: &BoundaryMotion,
     method: &Method,
     progress: &(dyn Fn(Progress) + Sync),
+    share: Option<shared::Shared>,
 ) -> Result<(Vec<[f64; 3]>, MorphReport), MorphError> {
     if let Method::Ffd = method {
+        // An explicit map, cheap at every point: each process computes it whole.
         return ffd_morph(points, motion, progress);
     }
     let steps = motion.steps.max(1);
@@ -558,6 +588,17 @@ fn morph_steps(
     let a_nodes: Vec<usize> = motion.prescribed.iter().map(|(n, _)| *n).collect();
     let b_nodes: Vec<usize> = motion.sliding.iter().map(|(n, _)| *n).collect();
     let mut increments = vec![[0.0; 3]; points.len()];
+    // The points this process evaluates: its own and the sources (whose field
+    // values the report and the residual correction need); all without a share.
+    let evaluated: Option<Vec<usize>> = share.map(|s| {
+        let mut at: Vec<usize> = s.own.to_vec();
+        at.extend(&a_nodes);
+        at.extend(&b_nodes);
+        at.sort_unstable();
+        at.dedup();
+        at
+    });
+    let collective = share.map(|s| s.collective);
     for step in 1..=steps {
         let t = step as f64 / steps as f64;
         let targets: Vec<[f64; 3]> = motion
@@ -618,7 +659,17 @@ fn morph_steps(
         }
         let started = Instant::now();
         phase(Phase::Evaluate);
-        field.eval(&current, &mut increments);
+        match &evaluated {
+            None => field.eval(&current, &mut increments),
+            Some(at) => {
+                let here: Vec<[f64; 3]> = at.iter().map(|&i| current[i]).collect();
+                let mut moved = vec![[0.0; 3]; at.len()];
+                field.eval_among(&here, &mut moved, collective);
+                for (&i, d) in at.iter().zip(moved) {
+                    increments[i] = d;
+                }
+            }
+        }
         add_time(&mut report, "evaluate", started);
         report.graph_pieces += field.pieces();
         let source_field: Vec<[f64; 3]> = a_nodes
@@ -640,16 +691,37 @@ fn morph_steps(
                 .iter()
                 .map(|w| meshmorph_core::vec3::norm(*w))
                 .fold(0.0, f64::max);
-            if let Some(r) =
-                correction::correct(&current, &mut increments, &sources, &errors, scale)
-            {
+            let radius = match &evaluated {
+                None => correction::correct(&current, &mut increments, &sources, &errors, scale),
+                Some(at) => {
+                    let here: Vec<[f64; 3]> = at.iter().map(|&i| current[i]).collect();
+                    let mut moved: Vec<[f64; 3]> = at.iter().map(|&i| increments[i]).collect();
+                    let r = correction::correct(&here, &mut moved, &sources, &errors, scale);
+                    for (&i, d) in at.iter().zip(moved) {
+                        increments[i] = d;
+                    }
+                    r
+                }
+            };
+            if let Some(r) = radius {
                 report.correction_radius = Some(report.correction_radius.unwrap_or(0.0).max(r));
             }
             add_time(&mut report, "correct", started);
         }
-        for (p, d) in current.iter_mut().zip(&increments) {
-            for k in 0..3 {
-                p[k] += d[k];
+        match &evaluated {
+            None => {
+                for (p, d) in current.iter_mut().zip(&increments) {
+                    for k in 0..3 {
+                        p[k] += d[k];
+                    }
+                }
+            }
+            Some(at) => {
+                for &i in at {
+                    for k in 0..3 {
+                        current[i][k] += increments[i][k];
+                    }
+                }
             }
         }
         // Sources end exactly where they must.
@@ -658,6 +730,12 @@ fn morph_steps(
         }
         for (n, s) in &motion.sliding {
             current[*n] = motion.surfaces[*s].project(current[*n]);
+        }
+        if let Some(s) = share {
+            let started = Instant::now();
+            let own: Vec<[f64; 3]> = s.own.iter().map(|&i| current[i]).collect();
+            s.collective.gather(&own, &mut current);
+            add_time(&mut report, "exchange", started);
         }
         progress(Progress {
             step,

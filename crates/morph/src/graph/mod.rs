@@ -155,6 +155,18 @@ impl GraphInterpolant {
 
     /// Displacement of every point.
     pub fn eval(&self, points: &[V], out: &mut [V]) {
+        self.eval_among(points, out, None)
+    }
+
+    /// [`GraphInterpolant::eval`] of this process's share of a morph's points: the
+    /// elements that hold points, on which each sub-step is chosen, are every
+    /// process's together (`collective`), so every process chooses as one would.
+    pub fn eval_among(
+        &self,
+        points: &[V],
+        out: &mut [V],
+        collective: Option<&dyn crate::shared::Collective>,
+    ) {
         let mut x = points.to_vec();
         let mut done = 0.0;
         let mut pieces = 0;
@@ -166,6 +178,9 @@ impl GraphInterpolant {
             let mut used = vec![false; graph.len()];
             for l in &located {
                 used[l.simplex as usize] = true;
+            }
+            if let Some(c) = collective {
+                c.any(&mut used);
             }
             let mut step = 1.0 - done;
             let mut target = self.at(done + step, graph);
