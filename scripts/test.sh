@@ -35,6 +35,10 @@ command -v checkMesh >/dev/null 2>&1 || need+=(openfoam)
 pkg-config --exists hdf5 2>/dev/null || need+=(libhdf5-dev pkg-config)
 command -v cgnscheck >/dev/null 2>&1 || need+=(cgns-convert)
 [ -d /usr/share/doc/openfoam-examples/examples ] || need+=(openfoam-examples)
+# MPI: the mpi feature builds on Open MPI (rsmpi's bindings are made with libclang),
+# and its tests run mpirun.
+command -v mpicc >/dev/null 2>&1 || need+=(libopenmpi-dev openmpi-bin)
+ls /usr/lib/llvm-*/lib/libclang.so* >/dev/null 2>&1 || need+=(libclang-dev)
 if [ ${#need[@]} -gt 0 ] && [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null 2>&1; then
   echo "scripts/test.sh: installing Debian's ${need[*]}"
   export DEBIAN_FRONTEND=noninteractive
@@ -72,3 +76,7 @@ fi
 # Issue 16's fault probes against the binary the tests built: devices, symlinks,
 # FIFOs, read-only files, a full tmpfs, SIGTERM mid-write; inputs checksummed.
 bash scripts/probe_faults.sh target/debug/meshmorph
+
+# Morphs over MPI ranks (the mpi feature, on Open MPI): built and tested last, as
+# the feature rebuilds the binary.
+cargo test --locked -p meshmorph --features cgns,mpi --test mpi

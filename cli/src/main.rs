@@ -64,6 +64,13 @@ struct Cli {
 }
 
 static QUIET: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+/// A rank other than 0 of a run over several MPI processes: it says nothing that
+/// rank 0 says for the run.
+static SECONDARY: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+
+pub(crate) fn secondary_rank() -> bool {
+    SECONDARY.load(std::sync::atomic::Ordering::Relaxed)
+}
 
 pub(crate) fn quiet() -> bool {
     QUIET.load(std::sync::atomic::Ordering::Relaxed)
@@ -214,7 +221,7 @@ Exit 0 when every file agrees, 1 when one differs, 2 when one cannot be read.")]
     /// says, the interior follows (RBF, IDW, Delaunay graph, RBF-MSA, quaternions,
     /// elasticity, Laplacian, springs, TFI).
     #[command(
-        after_help = "Examples:\n  meshmorph morph fixtures/plate_spcd.bdf -o plate-morphed.bdf   # SPC nodes move by SPCD\n  meshmorph morph examples/cylinder_slide/cylinder_with_hole.msh -o cylinder.vtu --motion examples/cylinder_slide/motion.toml --kernel wendland-c2 --radius 1.5 --poly none\n  meshmorph morph examples/hole3d/block_with_cavity.msh -o block.vtu --motion examples/hole3d/motion.toml --steps 4 --report report.json --html report.html\n  meshmorph morph examples/hole3d/block_with_cavity.msh -o block-greedy.vtu --motion examples/hole3d/motion.toml --greedy 1e-3\n  meshmorph morph examples/hole2d/plate_with_hole.msh -o plate.vtu --motion examples/hole2d/motion.toml --method idw --weights shepard --power 3\n  meshmorph morph examples/rotating_block/block2d.vtk -o turned.vtu --motion examples/rotating_block/motion.toml --method rbf-msa --background-cells 12\n  meshmorph morph examples/bent_wing/wing.vtk -o wing.vtu --motion examples/bent_wing/motion.toml --method quaternion\n  meshmorph morph examples/hole2d/plate_with_hole.msh -o groups.vtu --motion examples/hole2d/motion.toml --dry-run\n\nMotion specs (selectors, motions, slides, examples): docs/motion-spec.md"
+        after_help = "Examples:\n  meshmorph morph fixtures/plate_spcd.bdf -o plate-morphed.bdf   # SPC nodes move by SPCD\n  meshmorph morph examples/cylinder_slide/cylinder_with_hole.msh -o cylinder.vtu --motion examples/cylinder_slide/motion.toml --kernel wendland-c2 --radius 1.5 --poly none\n  meshmorph morph examples/hole3d/block_with_cavity.msh -o block.vtu --motion examples/hole3d/motion.toml --steps 4 --report report.json --html report.html\n  meshmorph morph examples/hole3d/block_with_cavity.msh -o block-greedy.vtu --motion examples/hole3d/motion.toml --greedy 1e-3\n  meshmorph morph examples/hole2d/plate_with_hole.msh -o plate.vtu --motion examples/hole2d/motion.toml --method idw --weights shepard --power 3\n  meshmorph morph examples/rotating_block/block2d.vtk -o turned.vtu --motion examples/rotating_block/motion.toml --method rbf-msa --background-cells 12\n  meshmorph morph examples/bent_wing/wing.vtk -o wing.vtu --motion examples/bent_wing/motion.toml --method quaternion\n  meshmorph morph examples/hole2d/plate_with_hole.msh -o groups.vtu --motion examples/hole2d/motion.toml --dry-run\n\nMotion specs (selectors, motions, slides, examples): docs/motion-spec.md\n\nOver MPI ranks (a build with the mpi feature; docs/cluster.md): mpirun -n 4 meshmorph morph IN -o OUT.pvtu ...\nevery rank fits the field and evaluates it at its piece's points, and writes its piece. rbf (and --greedy),\nrbf-msa, idw and delaunay-graph share the work; the FEM methods (elastic, laplacian, springs, ...) run in one process."
     )]
     Morph(Box<morph::MorphArgs>),
     /// Compare morphing methods: each at increasing fractions of one motion, with
@@ -324,6 +331,30 @@ fn main() -> ExitCode {
             meshmorph_io::isolated::serve(&Registry::default(), format, path, &options, &mut out);
         return ExitCode::from(code as u8);
     }
+    // Under mpirun: MPI, and only the morph shares work among the ranks.
+    let cluster = match meshmorph_cluster::Cluster::init() {
+        Ok(c) => c,
+        Err(e) => {
+            eprintln!("meshmorph: {e}");
+            return ExitCode::from(2);
+        }
+    };
+    if let Some(c) = &cluster {
+        if !matches!(cli.command, Command::Morph(_)) {
+            if c.rank() == 0 {
+                eprintln!(
+                    "meshmorph: only morph runs over several MPI ranks (this run has {})",
+                    c.size()
+                );
+            }
+            return ExitCode::from(2);
+        }
+        // One rank speaks for the run.
+        if c.rank() > 0 {
+            QUIET.store(true, std::sync::atomic::Ordering::Relaxed);
+            SECONDARY.store(true, std::sync::atomic::Ordering::Relaxed);
+        }
+    }
     // Readers a corrupt file can crash (CGNS's libhdf5) read in a child: this
     // binary again, its hidden __read-isolated command.
     let registry = match std::env::current_exe() {
@@ -427,7 +458,7 @@ fn main() -> ExitCode {
                 jobs,
             },
         ),
-        Command::Morph(args) => morph::run(&registry, &args),
+        Command::Morph(args) => morph::run(&registry, &args, cluster.as_ref()),
         Command::Study(args) => study::run(&registry, &args),
         Command::Render(args) => render::run(&registry, &args),
         Command::Quality(args) => quality::quality(&registry, &args),

@@ -16,7 +16,7 @@ use meshmorph_morph::fem;
 use meshmorph_morph::{BoundaryMotion, Choice, Method, MethodOptions};
 use serde::Serialize;
 
-#[derive(clap::Args, Debug)]
+#[derive(clap::Args, Debug, Clone)]
 pub struct MorphArgs {
     /// The mesh to morph (a Nastran deck drives itself through its SPC/SPCD cards).
     pub input: PathBuf,
@@ -448,6 +448,9 @@ fn warn_dense_fit(method: &Choice, motion: &BoundaryMotion) {
 /// Each group's count on stderr, and a warning for a group that later groups took
 /// every node of (its motion is never used).
 pub(crate) fn print_groups(groups: &[meshmorph_morph::motion::GroupCount]) {
+    if crate::secondary_rank() {
+        return;
+    }
     for c in groups {
         eprintln!(
             "group {} ({}): {} nodes, {} moved by it",
@@ -516,10 +519,77 @@ fn declare_output(run: &mut Outputs, path: &Path) -> anyhow::Result<OutputId> {
     })
 }
 
-pub fn run(registry: &Registry, args: &MorphArgs) -> anyhow::Result<ExitCode> {
+/// A rank of a morph over several MPI processes, and how many of the run's two
+/// agreements (after reading, before committing) it has taken part in.
+struct Ranked<'a> {
+    cluster: &'a meshmorph_cluster::Cluster,
+    agreed: std::cell::Cell<usize>,
+}
+
+/// The places every rank agrees at: a rank that fails takes part in the rest
+/// with a no, so that no rank waits for it.
+const AGREEMENTS: usize = 2;
+
+impl Ranked<'_> {
+    fn agree(&self, ok: bool) -> anyhow::Result<()> {
+        self.agreed.set(self.agreed.get() + 1);
+        if self.cluster.agree(ok) {
+            Ok(())
+        } else {
+            Err(meshmorph_cluster::ClusterError::AnotherRankFailed.into())
+        }
+    }
+}
+
+pub fn run(
+    registry: &Registry,
+    args: &MorphArgs,
+    cluster: Option<&meshmorph_cluster::Cluster>,
+) -> anyhow::Result<ExitCode> {
+    let Some(cluster) = cluster else {
+        return run_ranked(registry, args, None);
+    };
+    // Rank 0 writes the reports; every rank its piece.
+    let mine = match cluster.rank() {
+        0 => args.clone(),
+        _ => MorphArgs {
+            report: None,
+            json: false,
+            html: None,
+            f06: None,
+            verify: None,
+            ..args.clone()
+        },
+    };
+    let ranked = Ranked {
+        cluster,
+        agreed: std::cell::Cell::new(0),
+    };
+    let result = run_ranked(registry, &mine, Some(&ranked));
+    while ranked.agreed.get() < AGREEMENTS {
+        let _ = ranked.agree(false);
+    }
+    result
+}
+
+fn run_ranked(
+    registry: &Registry,
+    args: &MorphArgs,
+    ranked: Option<&Ranked>,
+) -> anyhow::Result<ExitCode> {
     let output = output_path(args)?;
     let read_options = crate::parse_options(&args.read_options)?;
-    let options = crate::parse_options(&args.options)?;
+    let mut options = crate::parse_options(&args.options)?;
+    if let Some(r) = ranked {
+        if args.in_place || output == Path::new("-") {
+            bail!(
+                "over several MPI ranks, the output is a .pvtu of one piece per rank (-o OUT.pvtu)"
+            );
+        }
+        // Each rank writes its own piece; rank 0 also the index.
+        options.set("pieces", r.cluster.size().to_string());
+        options.set("piece", r.cluster.rank().to_string());
+    }
     // Every file the run reads and writes, checked before any work.
     let mut run = crate::new_run();
     run.input(&args.input)?;
@@ -573,6 +643,11 @@ pub fn run(registry: &Registry, args: &MorphArgs) -> anyhow::Result<ExitCode> {
         args.to.as_deref()
     };
     let out_format = registry.detect_write(&output, to)?.info().name;
+    if ranked.is_some() && out_format != "pvtu" {
+        bail!(
+            "over several MPI ranks, the output is a .pvtu of one piece per rank, not {out_format}"
+        );
+    }
     // The file as its format's own model, parsed once, when the morph needs more
     // of it than the mesh: to write it back with only its points moved, for the
     // motion it states (a deck's SPC/SPCD), or for its materials.
@@ -615,6 +690,10 @@ pub fn run(registry: &Registry, args: &MorphArgs) -> anyhow::Result<ExitCode> {
     method.add_facets(&mesh, &mut motion);
     print_groups(&motion.groups);
     let motion_seconds = motion_started.elapsed().as_secs_f64();
+    // Every rank has read the mesh and made the motion, or none goes on.
+    if let Some(r) = ranked {
+        r.agree(true)?;
+    }
     // Said in a dry run too: how long the fit would take is what a dry run is for.
     warn_dense_fit(&method, &motion);
     if args.dry_run {
@@ -664,30 +743,48 @@ pub fn run(registry: &Registry, args: &MorphArgs) -> anyhow::Result<ExitCode> {
         ),
     };
     let original = mesh.points().to_vec();
-    let morph = || {
+    // Over several ranks: the points this rank evaluates.
+    let sharing = ranked.map(|r| r.cluster.sharing(&mesh)).transpose()?;
+    let morph = |share: Option<meshmorph_morph::shared::Shared>| {
         let materials = match (&method, &source) {
             (Choice::Connected(fem::Physical::Elastic { .. }, _), Some(source)) => {
                 Some(meshmorph_api::materials_from_source(source.as_ref(), &mesh))
             }
             _ => None,
         };
-        meshmorph_api::morph(&mesh, &method, &motion, materials.as_deref(), &progress)
+        meshmorph_api::morph_among(
+            &mesh,
+            &method,
+            &motion,
+            materials.as_deref(),
+            &progress,
+            share,
+        )
     };
-    // The quality before is measured while the morph runs (it only reads the mesh),
-    // and said as soon as it is known, while the fit runs.
-    let ((before, before_seconds), outcome) = rayon::join(
-        || {
-            let started = Instant::now();
-            let q = meshmorph_quality::summary(&mesh);
-            // Above the bar, not through it.
-            match &bar {
-                Some(b) => b.suspend(|| print_quality("before", &q)),
-                None => print_quality("before", &q),
-            }
-            (q, started.elapsed().as_secs_f64())
-        },
-        morph,
-    );
+    let measure_before = || {
+        let started = Instant::now();
+        let q = meshmorph_quality::summary(&mesh);
+        // Above the bar, not through it.
+        match &bar {
+            Some(b) => b.suspend(|| print_quality("before", &q)),
+            None => print_quality("before", &q),
+        }
+        (q, started.elapsed().as_secs_f64())
+    };
+    let ((before, before_seconds), outcome) = match &sharing {
+        // The quality before is measured while the morph runs (it only reads the
+        // mesh), and said as soon as it is known, while the fit runs.
+        None => rayon::join(measure_before, || morph(None)),
+        // MPI's communicator stays on this thread.
+        Some(s) => {
+            let before = measure_before();
+            let share = meshmorph_morph::shared::Shared {
+                own: &s.own,
+                collective: s,
+            };
+            (before, morph(Some(share)))
+        }
+    };
     let mut quality_seconds = before_seconds;
     if let Some(b) = &bar {
         b.finish_and_clear();
@@ -804,8 +901,16 @@ pub fn run(registry: &Registry, args: &MorphArgs) -> anyhow::Result<ExitCode> {
             run.stage_bytes(id, page.as_bytes())?;
         }
     }
-    // Every file of the run at once, or none.
+    // Every file of the run at once, or none; over several ranks, every rank's.
     crate::print_warnings(&mut run);
+    if let Some(r) = ranked {
+        r.agree(true)?;
+        say!(
+            "{} ranks, each evaluating its piece's points; rank 0 sent {:.3} MB to the others",
+            r.cluster.size(),
+            r.cluster.bytes_sent() as f64 / 1e6
+        );
+    }
     run.commit()?;
     say!(
         "{} -> {}: {} method, {} sources ({} sliding), {} centres, source error {:.2e} in the fit and {:.2e} after, max displacement {:.4e}",

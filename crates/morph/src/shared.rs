@@ -11,7 +11,7 @@
 //! MPI.
 
 /// What the processes of a shared morph do together.
-pub trait Collective: Sync {
+pub trait Collective {
     /// Every process's `flags` or-ed together, in place (each process passes its
     /// own, all of the same length).
     fn any(&self, flags: &mut [bool]);

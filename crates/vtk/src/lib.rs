@@ -278,6 +278,10 @@ const PARALLEL_OPTIONS: &[(&str, &str)] = &[
         "compress",
         "the pieces' compression: none (default) or zlib",
     ),
+    (
+        "piece",
+        "write only piece K (from 0) and, for K = 0, the index: each rank of a run over several processes writes its own",
+    ),
 ];
 
 static PVTU: FormatInfo = FormatInfo {
@@ -345,7 +349,18 @@ impl MeshFormat for ParallelVtkFormat {
             options.check_known(self.info())?;
             let (enc, zlib) = xml_encoding(options)?;
             let pieces = options.count("pieces", 1, MAX_PIECES)?;
-            parallel::write_parallel(mesh, output, self.kind, pieces, enc, zlib)
+            let only = match options.get("piece") {
+                None => None,
+                Some(k) => Some(k.parse::<usize>().ok().filter(|k| *k < pieces).ok_or_else(
+                    || {
+                        FormatError::Unsupported(format!(
+                            "option piece={k}: expected a piece from 0 to {}",
+                            pieces - 1
+                        ))
+                    },
+                )?),
+            };
+            parallel::write_parallel(mesh, output, self.kind, pieces, enc, zlib, only)
         })())
     }
     fn write(

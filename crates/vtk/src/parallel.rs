@@ -256,7 +256,8 @@ fn index_bytes(kind: XmlKind, arrays: &(Declared, Declared), sources: &[String])
     s.into_bytes()
 }
 
-/// The index `output` and its `pieces` pieces (see the module doc).
+/// The index `output` and its `pieces` pieces (see the module doc); with `only`,
+/// that piece alone, and the index with piece 0.
 pub fn write_parallel(
     mesh: &Mesh,
     output: &Path,
@@ -264,6 +265,7 @@ pub fn write_parallel(
     pieces: usize,
     enc: XmlEncoding,
     zlib: bool,
+    only: Option<usize>,
 ) -> Result<Rewritten, FormatError> {
     let (_, _, ext) = names_of(kind);
     let stem = output
@@ -277,13 +279,21 @@ pub fn write_parallel(
             ))
         })?;
     let folder = output.parent().unwrap_or(Path::new(""));
-    let parts = meshmorph_partition::split(mesh, pieces)
+    let shares = meshmorph_partition::assign(mesh, pieces)
         .map_err(|e| FormatError::Unsupported(e.to_string()))?;
     let layers: Layers = sets::mesh_layers(mesh);
-    let mut files = Vec::with_capacity(parts.len() + 1);
-    let mut sources = Vec::with_capacity(parts.len());
+    let mut files = Vec::with_capacity(shares.len() + 1);
+    let mut sources = Vec::with_capacity(shares.len());
     let mut arrays = None;
-    for (k, piece) in parts.iter().enumerate() {
+    for (k, share) in shares.iter().enumerate() {
+        let name = format!("{stem}_{k}.{ext}");
+        sources.push(format!("{stem}/{name}"));
+        // Asked for one piece: only it (piece 0 also gives the index its arrays).
+        if only.is_some_and(|o| o != k) {
+            continue;
+        }
+        let piece = &meshmorph_partition::extract(mesh, share)
+            .map_err(|e| FormatError::Unsupported(e.to_string()))?;
         let (points, cells) = positions(piece);
         let piece_layers = layers.restricted(&points, &cells);
         let mut bytes = Vec::new();
@@ -300,23 +310,23 @@ pub fn write_parallel(
         if arrays.is_none() {
             arrays = Some(declared(&bytes));
         }
-        let name = format!("{stem}_{k}.{ext}");
-        sources.push(format!("{stem}/{name}"));
         files.push(RewrittenFile {
             source: PathBuf::new(),
             output: folder.join(stem).join(name),
             bytes,
         });
     }
-    let index = index_bytes(kind, &arrays.unwrap_or_default(), &sources);
-    files.insert(
-        0,
-        RewrittenFile {
-            source: PathBuf::new(),
-            output: output.to_path_buf(),
-            bytes: index,
-        },
-    );
+    if only.is_none_or(|o| o == 0) {
+        let index = index_bytes(kind, &arrays.unwrap_or_default(), &sources);
+        files.insert(
+            0,
+            RewrittenFile {
+                source: PathBuf::new(),
+                output: output.to_path_buf(),
+                bytes: index,
+            },
+        );
+    }
     Ok(Rewritten {
         files,
         notes: Vec::new(),

@@ -1,0 +1,174 @@
+//! Morphs over MPI ranks (`mpirun -n K meshmorph morph IN -o OUT.pvtu`, a build
+//! with the mpi feature): for K = 1 to 4 and every method that shares its work,
+//! the pieces joined are the single process's result to 1e-12; one rank's failure
+//! ends every rank, with nothing written; the FEM methods and the other commands
+//! refuse to run over several ranks.
+#![cfg(feature = "mpi")]
+
+#[allow(dead_code)]
+mod common;
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output, Stdio};
+use std::time::{Duration, Instant};
+
+use common::{root, s};
+use meshmorph_io::Registry;
+
+fn bin() -> &'static str {
+    env!("CARGO_BIN_EXE_meshmorph")
+}
+
+/// `mpirun -n k meshmorph ARGS`, ended (and failed) if it runs past a minute: a
+/// run whose ranks wait for each other forever is a hang.
+fn mpirun(dir: &Path, k: usize, args: &[&str]) -> Output {
+    let mut child = Command::new("mpirun")
+        .current_dir(dir)
+        // Open MPI's: CI runs as root, and 2 cores take up to 4 ranks.
+        .env("OMPI_ALLOW_RUN_AS_ROOT", "1")
+        .env("OMPI_ALLOW_RUN_AS_ROOT_CONFIRM", "1")
+        .env("OMPI_MCA_rmaps_base_oversubscribe", "1")
+        .args(["-n", &k.to_string(), bin()])
+        .args(args)
+        .stdin(Stdio::null())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("mpirun (scripts/test.sh installs Open MPI)");
+    let started = Instant::now();
+    while child.try_wait().expect("wait").is_none() {
+        if started.elapsed() > Duration::from_secs(60) {
+            let _ = child.kill();
+            panic!("mpirun -n {k} {args:?} hung");
+        }
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    child.wait_with_output().expect("output")
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+fn example() -> (PathBuf, PathBuf) {
+    let dir = root().join("examples/hole3d");
+    (dir.join("block_with_cavity.msh"), dir.join("motion.toml"))
+}
+
+#[test]
+fn ranks_sharing_a_morph_give_the_single_process_result() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let d = dir.path();
+    let (mesh, motion) = example();
+    let registry = Registry::default();
+    let methods: [&[&str]; 5] = [
+        &["--method", "rbf"],
+        &["--method", "rbf", "--greedy", "1e-3"],
+        &["--method", "rbf-msa"],
+        &["--method", "idw"],
+        &["--method", "delaunay-graph"],
+    ];
+    for (m, method) in methods.iter().enumerate() {
+        let serial = d.join(format!("serial_{m}.vtu"));
+        let mut args = vec![
+            "--quiet",
+            "morph",
+            s(&mesh),
+            "-o",
+            s(&serial),
+            "--motion",
+            s(&motion),
+        ];
+        args.extend_from_slice(method);
+        let o = Command::new(bin()).args(&args).output().expect("serial");
+        assert!(o.status.success(), "{method:?}: {}", stderr(&o));
+        let want = registry.read(&serial, None).expect("serial result");
+        for k in 1..=4 {
+            let out = d.join(format!("m{m}_k{k}.pvtu"));
+            let mut args = vec![
+                "--quiet",
+                "morph",
+                s(&mesh),
+                "-o",
+                s(&out),
+                "--motion",
+                s(&motion),
+            ];
+            args.extend_from_slice(method);
+            let o = mpirun(d, k, &args);
+            assert!(o.status.success(), "{method:?} over {k}: {}", stderr(&o));
+            let pieces = std::fs::read_dir(d.join(format!("m{m}_k{k}")))
+                .expect("pieces")
+                .count();
+            assert_eq!(pieces, k, "{method:?}: a piece per rank");
+            let got = registry.read(&out, None).expect("the pieces joined");
+            assert_eq!(got.points().len(), want.points().len());
+            assert_eq!(got.cell_count(), want.cell_count());
+            let worst = got
+                .points()
+                .iter()
+                .zip(want.points())
+                .flat_map(|(a, b)| (0..3).map(move |i| (a[i] - b[i]).abs()))
+                .fold(0.0, f64::max);
+            assert!(
+                worst <= 1e-12,
+                "{method:?} over {k} ranks: {worst:e} from the serial morph"
+            );
+        }
+    }
+}
+
+#[test]
+fn one_ranks_failure_ends_every_rank_and_nothing_is_written() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let d = dir.path();
+    let (mesh, motion) = example();
+    // Rank 2's piece cannot be written: a folder stands where it goes.
+    std::fs::create_dir_all(d.join("out/out_2.vtu")).expect("mkdir");
+    let o = mpirun(
+        d,
+        3,
+        &["morph", s(&mesh), "-o", "out.pvtu", "--motion", s(&motion)],
+    );
+    assert!(!o.status.success());
+    let e = stderr(&o);
+    assert!(
+        e.contains("out_2.vtu") && e.contains("another rank failed"),
+        "{e}"
+    );
+    assert!(!d.join("out.pvtu").exists(), "no index");
+    let left: Vec<_> = std::fs::read_dir(d.join("out"))
+        .expect("out")
+        .map(|e| e.expect("entry").file_name())
+        .collect();
+    assert_eq!(left, ["out_2.vtu"], "no piece written");
+}
+
+#[test]
+fn what_does_not_share_refuses_to_run_over_ranks() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let d = dir.path();
+    let (mesh, motion) = example();
+    let cases: [(&[&str], &str); 3] = [
+        (&["--method", "elastic"], "run in one process"),
+        (&["-o", "x.vtu"], "a .pvtu of one piece per rank"),
+        (&["--in-place"], "a .pvtu of one piece per rank"),
+    ];
+    for (extra, want) in cases {
+        let mut args = vec!["morph", s(&mesh), "--motion", s(&motion)];
+        if !extra.contains(&"-o") && !extra.contains(&"--in-place") {
+            args.extend(["-o", "x.pvtu"]);
+        }
+        args.extend_from_slice(extra);
+        let o = mpirun(d, 2, &args);
+        assert!(!o.status.success(), "{extra:?}");
+        assert!(stderr(&o).contains(want), "{extra:?}: {}", stderr(&o));
+    }
+    let o = mpirun(d, 2, &["info", s(&mesh)]);
+    assert!(!o.status.success());
+    assert!(
+        stderr(&o).contains("only morph runs over several MPI ranks"),
+        "{}",
+        stderr(&o)
+    );
+}

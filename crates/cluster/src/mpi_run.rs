@@ -1,0 +1,138 @@
+//! The MPI side (rsmpi): the world's ranks, their agreement, and the collective of
+//! a shared morph (an or-reduction of flags, an all-gather of the points each
+//! rank owns).
+
+use std::cell::Cell;
+
+use meshmorph_core::Mesh;
+use mpi::collective::SystemOperation;
+use mpi::datatype::PartitionMut;
+use mpi::topology::SimpleCommunicator;
+use mpi::traits::*;
+
+use crate::{launched_ranks, ClusterError};
+
+/// This process's place among the ranks of an MPI run.
+pub struct Cluster {
+    /// MPI stays up while this lives (dropping it finalises MPI).
+    _universe: mpi::environment::Universe,
+    world: SimpleCommunicator,
+    sent: Cell<u64>,
+}
+
+impl Cluster {
+    /// MPI started when an MPI launcher started this process as one of several;
+    /// `None` when it runs alone (no MPI is started then).
+    pub fn init() -> Result<Option<Cluster>, ClusterError> {
+        if launched_ranks().is_none_or(|n| n < 2) {
+            return Ok(None);
+        }
+        // One thread at a time calls MPI (the morph may run on a rayon thread).
+        let (universe, _) = mpi::initialize_with_threading(mpi::Threading::Serialized)
+            .ok_or(ClusterError::NotStarted)?;
+        let world = universe.world();
+        if world.size() < 2 {
+            return Ok(None);
+        }
+        Ok(Some(Cluster {
+            _universe: universe,
+            world,
+            sent: Cell::new(0),
+        }))
+    }
+
+    pub fn rank(&self) -> usize {
+        self.world.rank() as usize
+    }
+
+    pub fn size(&self) -> usize {
+        self.world.size() as usize
+    }
+
+    /// Whether every rank says `ok` (each rank must call this the same number of
+    /// times, in the same places).
+    pub fn agree(&self, ok: bool) -> bool {
+        let mine = u8::from(ok);
+        let mut all = 0u8;
+        self.world
+            .all_reduce_into(&mine, &mut all, SystemOperation::min());
+        all == 1
+    }
+
+    /// The bytes this rank has sent in the gathers so far.
+    pub fn bytes_sent(&self) -> u64 {
+        self.sent.get()
+    }
+
+    /// This rank's share of a morph of `mesh` (see [`crate::owners`]).
+    pub fn sharing(&self, mesh: &Mesh) -> Result<Sharing<'_>, meshmorph_partition::PartitionError> {
+        let owners = crate::owners(mesh, self.size())?;
+        let counts: Vec<i32> = owners.iter().map(|o| (3 * o.len()) as i32).collect();
+        let displs: Vec<i32> = counts
+            .iter()
+            .scan(0i32, |at, &c| {
+                let d = *at;
+                *at += c;
+                Some(d)
+            })
+            .collect();
+        let own = owners[self.rank()].clone();
+        Ok(Sharing {
+            cluster: self,
+            owners,
+            counts,
+            displs,
+            own,
+        })
+    }
+}
+
+/// A rank's share of a morph: its own points, and everyone's (to put gathered
+/// positions where they belong).
+pub struct Sharing<'a> {
+    cluster: &'a Cluster,
+    owners: Vec<Vec<usize>>,
+    counts: Vec<i32>,
+    displs: Vec<i32>,
+    /// This rank's points, ascending.
+    pub own: Vec<usize>,
+}
+
+impl meshmorph_morph::shared::Collective for Sharing<'_> {
+    fn any(&self, flags: &mut [bool]) {
+        let mine: Vec<u8> = flags.iter().map(|&f| u8::from(f)).collect();
+        let mut all = vec![0u8; mine.len()];
+        self.cluster
+            .world
+            .all_reduce_into(&mine[..], &mut all[..], SystemOperation::max());
+        self.cluster
+            .sent
+            .set(self.cluster.sent.get() + mine.len() as u64);
+        for (f, a) in flags.iter_mut().zip(all) {
+            *f = a == 1;
+        }
+    }
+
+    fn gather(&self, own: &[[f64; 3]], all: &mut [[f64; 3]]) {
+        let mine: Vec<f64> = own.iter().flatten().copied().collect();
+        let total: usize = self.counts.iter().map(|&c| c as usize).sum();
+        let mut everyone = vec![0.0f64; total];
+        {
+            let mut parts =
+                PartitionMut::new(&mut everyone[..], self.counts.clone(), &self.displs[..]);
+            self.cluster
+                .world
+                .all_gather_varcount_into(&mine[..], &mut parts);
+        }
+        self.cluster
+            .sent
+            .set(self.cluster.sent.get() + 8 * mine.len() as u64);
+        for (r, list) in self.owners.iter().enumerate() {
+            let from = self.displs[r] as usize;
+            for (k, &p) in list.iter().enumerate() {
+                let at = from + 3 * k;
+                all[p] = [everyone[at], everyone[at + 1], everyone[at + 2]];
+            }
+        }
+    }
+}
