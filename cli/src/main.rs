@@ -277,10 +277,13 @@ Exit 0 when every file agrees, 1 when one differs, 2 when one cannot be read.")]
     /// child process crash-prone readers (CGNS's libhdf5) run in.
     #[command(name = "__read-isolated", hide = true)]
     ReadIsolated {
+        /// The format to read the file as.
         #[arg(long)]
         format: String,
+        /// Read option KEY=VALUE, repeatable.
         #[arg(short = 'I', value_name = "KEY=VALUE")]
         read_options: Vec<String>,
+        /// The file.
         path: PathBuf,
     },
 }

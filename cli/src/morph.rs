@@ -775,9 +775,16 @@ fn run_ranked(
         // The quality before is measured while the morph runs (it only reads the
         // mesh), and said as soon as it is known, while the fit runs.
         None => rayon::join(measure_before, || morph(None)),
-        // MPI's communicator stays on this thread.
+        // MPI's communicator stays on this thread; each rank measures its piece,
+        // the figures reduced.
         Some(s) => {
-            let before = measure_before();
+            let started = Instant::now();
+            let q = match ranked {
+                Some(r) => r.cluster.summary(&mesh)?,
+                None => meshmorph_quality::summary(&mesh),
+            };
+            print_quality("before", &q);
+            let before = (q, started.elapsed().as_secs_f64());
             let share = meshmorph_morph::shared::Shared {
                 own: &s.own,
                 collective: s,
@@ -833,7 +840,7 @@ fn run_ranked(
         };
         (after, distortion, started.elapsed().as_secs_f64())
     };
-    let write = || -> anyhow::Result<f64> {
+    let mut write = || -> anyhow::Result<f64> {
         let started = Instant::now();
         match (&source, same_format) {
             (Some(source), true) => {
@@ -854,7 +861,19 @@ fn run_ranked(
         Ok(started.elapsed().as_secs_f64())
     };
     say!("writing {}", output.display());
-    let ((after, distortion, after_seconds), written) = rayon::join(measure, write);
+    let ((after, distortion, after_seconds), written) = match ranked {
+        None => rayon::join(measure, write),
+        // MPI's communicator stays on this thread.
+        Some(r) => {
+            let written = write();
+            let started = Instant::now();
+            let after = r.cluster.summary(&mesh)?;
+            (
+                (after, Default::default(), started.elapsed().as_secs_f64()),
+                written,
+            )
+        }
+    };
     print_quality("after", &after);
     quality_seconds += after_seconds;
     report.seconds.insert("read".into(), read_seconds);

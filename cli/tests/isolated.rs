@@ -139,3 +139,30 @@ fn a_crashing_read_is_the_files_error_and_the_batch_goes_on() {
     assert!(String::from_utf8_lossy(&o.stderr).contains("bracket.cgns"));
     assert!(!out.exists());
 }
+
+/// A file the fuzzer corrupted so that libhdf5 asks for 2^61 bytes: an error
+/// naming the file, in the child as in the process.
+#[test]
+fn a_corrupt_file_libhdf5_cannot_open_is_an_error() {
+    let bad = root().join("fixtures/cgns/hdf5_alloc_too_big.cgns");
+    let here = Registry::default()
+        .read(&bad, None)
+        .map(|_| ())
+        .expect_err("an error")
+        .to_string();
+    let there = isolating()
+        .read(&bad, None)
+        .map(|_| ())
+        .expect_err("an error")
+        .to_string();
+    assert_eq!(here, there);
+    assert!(
+        there.contains("hdf5_alloc_too_big.cgns") && there.contains("HDF5"),
+        "{there}"
+    );
+    let o = Command::new(bin())
+        .args(["info", s(&bad)])
+        .output()
+        .expect("run");
+    assert_eq!(o.status.code(), Some(2));
+}

@@ -172,3 +172,50 @@ fn what_does_not_share_refuses_to_run_over_ranks() {
         stderr(&o)
     );
 }
+
+/// The quality the ranks report together (each measuring its piece) is the single
+/// process's, before and after.
+#[test]
+fn the_ranks_quality_is_the_whole_meshs() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let d = dir.path();
+    let (mesh, motion) = example();
+    let o = Command::new(bin())
+        .args([
+            "--quiet",
+            "morph",
+            s(&mesh),
+            "-o",
+            s(&d.join("one.vtu")),
+            "--motion",
+            s(&motion),
+        ])
+        .args(["--report", s(&d.join("one.json"))])
+        .output()
+        .expect("serial");
+    assert!(o.status.success(), "{}", stderr(&o));
+    let o = mpirun(
+        d,
+        3,
+        &[
+            "--quiet",
+            "morph",
+            s(&mesh),
+            "-o",
+            "three.pvtu",
+            "--motion",
+            s(&motion),
+            "--report",
+            "three.json",
+        ],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let read = |p: &str| -> serde_json::Value {
+        serde_json::from_slice(&std::fs::read(d.join(p)).expect("report")).expect("json")
+    };
+    let (one, three) = (read("one.json"), read("three.json"));
+    for key in ["quality_before", "quality_after"] {
+        assert_eq!(one[key], three[key], "{key}");
+    }
+    assert_eq!(one["quality_after"]["cells"], 3441);
+}

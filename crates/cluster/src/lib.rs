@@ -114,6 +114,12 @@ impl Cluster {
     ) -> Result<Sharing<'_>, meshmorph_partition::PartitionError> {
         match *self {}
     }
+    pub fn summary(
+        &self,
+        _mesh: &Mesh,
+    ) -> Result<meshmorph_quality::Summary, meshmorph_partition::PartitionError> {
+        match *self {}
+    }
 }
 
 /// Without MPI there is nothing to share.
