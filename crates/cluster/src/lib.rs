@@ -48,19 +48,11 @@ pub fn owners(
     let shares = meshmorph_partition::assign(mesh, ranks)?;
     let n = mesh.points().len();
     let mut owner = vec![usize::MAX; n];
-    let starts: Vec<usize> = mesh
-        .cells()
-        .iter()
-        .scan(0, |at, b| {
-            let s = *at;
-            *at += b.len();
-            Some(s)
-        })
-        .collect();
+    let starts = meshmorph_partition::block_starts(mesh);
     for (rank, share) in shares.iter().enumerate().rev() {
         for &c in &share.cells {
-            let b = starts.partition_point(|&s| s <= c) - 1;
-            for &p in mesh.cells()[b].cell(c - starts[b]) {
+            let (b, i) = meshmorph_partition::locate(&starts, c);
+            for &p in mesh.cells()[b].cell(i) {
                 owner[p] = rank;
             }
         }

@@ -206,6 +206,93 @@ impl PolyhedronFaces {
     }
 }
 
+/// Cells of one type gathered one by one into a [`CellBlock`]: a reader's cells as
+/// it meets them, or a block's cells picked out of others (with their points
+/// renumbered).
+#[derive(Debug)]
+pub struct CellBlockBuilder {
+    cell_type: CellType,
+    connectivity: Vec<usize>,
+    offsets: Vec<usize>,
+    faces: PolyhedronFaces,
+    ids: Vec<u64>,
+}
+
+impl CellBlockBuilder {
+    pub fn new(cell_type: CellType) -> CellBlockBuilder {
+        CellBlockBuilder {
+            cell_type,
+            connectivity: Vec::new(),
+            offsets: vec![0],
+            faces: PolyhedronFaces {
+                face_connectivity: Vec::new(),
+                face_offsets: vec![0],
+                cell_face_offsets: vec![0],
+            },
+            ids: Vec::new(),
+        }
+    }
+
+    pub fn cell_type(&self) -> CellType {
+        self.cell_type
+    }
+
+    /// A cell of a fixed-size type, or a polygon, by its nodes.
+    pub fn push_nodes(&mut self, nodes: impl IntoIterator<Item = usize>) {
+        self.connectivity.extend(nodes);
+        if self.cell_type == CellType::Polygon {
+            self.offsets.push(self.connectivity.len());
+        }
+    }
+
+    /// A polyhedron, by its faces.
+    pub fn push_faces<F: IntoIterator<Item = usize>>(
+        &mut self,
+        faces: impl IntoIterator<Item = F>,
+    ) {
+        for f in faces {
+            self.faces.face_connectivity.extend(f);
+            self.faces
+                .face_offsets
+                .push(self.faces.face_connectivity.len());
+        }
+        self.faces
+            .cell_face_offsets
+            .push(self.faces.face_offsets.len() - 1);
+    }
+
+    /// Cell `i` of `block` (of this builder's type), its points renumbered by `map`.
+    pub fn push_cell_of(&mut self, block: &CellBlock, i: usize, map: impl Fn(usize) -> usize) {
+        match block.faces() {
+            Some(faces) if self.cell_type == CellType::Polyhedron => self.push_faces(
+                faces
+                    .cell_faces(i)
+                    .map(|face| face.iter().map(|&p| map(p)).collect::<Vec<_>>()),
+            ),
+            _ => self.push_nodes(block.cell(i).iter().map(|&p| map(p))),
+        }
+    }
+
+    /// The id of the cell pushed last.
+    pub fn push_id(&mut self, id: u64) {
+        self.ids.push(id);
+    }
+
+    /// The block, with the ids pushed when `with_ids` (one per cell).
+    pub fn into_block(self, with_ids: bool) -> Result<CellBlock, MeshError> {
+        let block = match self.cell_type {
+            CellType::Polygon => CellBlock::polygons(self.connectivity, self.offsets)?,
+            CellType::Polyhedron => CellBlock::polyhedra(self.faces)?,
+            t => CellBlock::new(t, self.connectivity)?,
+        };
+        if with_ids {
+            block.with_ids(self.ids)
+        } else {
+            Ok(block)
+        }
+    }
+}
+
 /// Cells of one type. Fixed-size types store `node_count` indices per cell;
 /// polygons and polyhedra store `offsets` (`cells + 1` entries, starting at 0) into
 /// `connectivity`, polyhedra their point lists there and their faces in `faces`.

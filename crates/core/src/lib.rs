@@ -27,7 +27,7 @@ pub mod surface;
 pub mod text;
 pub mod vec3;
 
-pub use cell::{unique_in_order, CellBlock, CellType, PolyhedronFaces};
+pub use cell::{unique_in_order, CellBlock, CellBlockBuilder, CellType, PolyhedronFaces};
 pub use error::{FormatError, Location, MeshError};
 pub use field::{names, Field, FieldValues};
 pub use format::{

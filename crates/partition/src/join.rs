@@ -20,7 +20,7 @@ use meshmorph_core::{names, Field, FieldValues, Mesh, MeshParts};
 use rustc_hash::FxHashMap;
 
 use crate::runs::Runs;
-use crate::split::block_starts;
+use crate::split::{block_starts, locate};
 use crate::PartitionError;
 
 /// A joined mesh and what the join did that a user should hear of.
@@ -245,10 +245,9 @@ pub fn join(pieces: Vec<Mesh>) -> Result<Joined, PartitionError> {
         pieces.iter().map(|m| vec![None; m.cell_count()]).collect();
     let mut runs = Runs::new();
     for (joined, &(_, p, c)) in order.iter().enumerate() {
-        let s = &starts[p];
-        let b = s.partition_point(|&x| x <= c) - 1;
+        let (b, i) = locate(&starts[p], c);
         let map = &point_maps[p];
-        runs.push(&pieces[p].cells()[b], c - s[b], |q| map[q])?;
+        runs.push(&pieces[p].cells()[b], i, |q| map[q])?;
         cell_maps[p][c] = Some(joined);
     }
     let ncells = runs.len();

@@ -28,7 +28,7 @@ mod runs;
 mod split;
 
 pub use join::{join, Joined};
-pub use split::{assign, extract, split, Share};
+pub use split::{assign, block_starts, extract, locate, split, Share};
 
 use meshmorph_core::MeshError;
 

@@ -95,7 +95,7 @@ pub fn assign(mesh: &Mesh, pieces: usize) -> Result<Vec<Share>, PartitionError> 
 }
 
 /// The first global cell index of each block, and the cell count after the last.
-pub(crate) fn block_starts(mesh: &Mesh) -> Vec<usize> {
+pub fn block_starts(mesh: &Mesh) -> Vec<usize> {
     let mut starts = Vec::with_capacity(mesh.cells().len() + 1);
     let mut at = 0;
     for b in mesh.cells() {
@@ -106,8 +106,9 @@ pub(crate) fn block_starts(mesh: &Mesh) -> Vec<usize> {
     starts
 }
 
-/// The block of global cell `cell`, and its index in that block.
-pub(crate) fn locate(starts: &[usize], cell: usize) -> (usize, usize) {
+/// The block of global cell `cell` (among blocks starting at `starts`, from
+/// [`block_starts`]), and its index in that block.
+pub fn locate(starts: &[usize], cell: usize) -> (usize, usize) {
     let b = starts.partition_point(|&s| s <= cell) - 1;
     (b, cell - starts[b])
 }

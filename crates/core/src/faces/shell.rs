@@ -14,7 +14,7 @@
 //! The shape comes from the faces themselves (4 triangles, 6 quads, 2 triangles and
 //! 3 quads, 1 quad and 4 triangles), so files that omit the cell type still read.
 
-use crate::{CellBlock, CellType, MeshError, PolyhedronFaces};
+use crate::{CellBlock, CellBlockBuilder, CellType, MeshError};
 
 /// A cell recognised from its faces: its type and VTK-ordered nodes, or a polygon's
 /// loop, or a polyhedron's outward faces.
@@ -190,7 +190,7 @@ impl CellGroups {
     /// Add a cell with its id.
     pub fn push(&mut self, cell: ShellCell, id: u64) {
         let kind = cell.cell_type();
-        let g = match self.groups.iter().position(|g| g.cell_type == kind) {
+        let g = match self.groups.iter().position(|g| g.0.cell_type() == kind) {
             Some(g) => g,
             None => {
                 self.groups.push(Group::new(kind));
@@ -208,57 +208,22 @@ impl CellGroups {
 
 /// Cells of one type gathered for a block.
 #[derive(Debug)]
-struct Group {
-    cell_type: CellType,
-    connectivity: Vec<usize>,
-    offsets: Vec<usize>,
-    faces: PolyhedronFaces,
-    ids: Vec<u64>,
-}
+struct Group(CellBlockBuilder);
 
 impl Group {
     fn new(cell_type: CellType) -> Group {
-        Group {
-            cell_type,
-            connectivity: Vec::new(),
-            offsets: vec![0],
-            faces: PolyhedronFaces {
-                face_connectivity: Vec::new(),
-                face_offsets: vec![0],
-                cell_face_offsets: vec![0],
-            },
-            ids: Vec::new(),
-        }
+        Group(CellBlockBuilder::new(cell_type))
     }
 
     fn push(&mut self, cell: ShellCell, id: u64) {
         match cell {
-            ShellCell::Fixed(_, nodes) => self.connectivity.extend(nodes),
-            ShellCell::Polygon(nodes) => {
-                self.connectivity.extend(nodes);
-                self.offsets.push(self.connectivity.len());
-            }
-            ShellCell::Polyhedron(faces) => {
-                for f in faces {
-                    self.faces.face_connectivity.extend(f);
-                    self.faces
-                        .face_offsets
-                        .push(self.faces.face_connectivity.len());
-                }
-                self.faces
-                    .cell_face_offsets
-                    .push(self.faces.face_offsets.len() - 1);
-            }
+            ShellCell::Fixed(_, nodes) | ShellCell::Polygon(nodes) => self.0.push_nodes(nodes),
+            ShellCell::Polyhedron(faces) => self.0.push_faces(faces),
         }
-        self.ids.push(id);
+        self.0.push_id(id);
     }
 
     fn into_block(self) -> Result<CellBlock, MeshError> {
-        let block = match self.cell_type {
-            CellType::Polygon => CellBlock::polygons(self.connectivity, self.offsets)?,
-            CellType::Polyhedron => CellBlock::polyhedra(self.faces)?,
-            t => CellBlock::new(t, self.connectivity)?,
-        };
-        block.with_ids(self.ids)
+        self.0.into_block(true)
     }
 }
