@@ -78,5 +78,6 @@ fi
 bash scripts/probe_faults.sh target/debug/meshmorph
 
 # Morphs over MPI ranks (the mpi feature, on Open MPI): built and tested last, as
-# the feature rebuilds the binary.
-cargo test --locked -p meshmorph --features cgns,mpi --test mpi
+# the feature rebuilds the binary. The workspace's features as above plus mpi, so
+# that only the crates under the feature build again.
+cargo test --workspace --locked --features meshmorph/cgns,meshmorph/mpi --test mpi
