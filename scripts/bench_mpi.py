@@ -29,10 +29,13 @@ def once(case, out_dir, ranks, method):
     report = os.path.join(out_dir, f"report_{ranks}.json")
     cmd = [BIN, "morph", os.path.join(case, "wing.vtu"), "-o", out, "--motion",
            os.path.join(case, "motion.toml"), "--method", method, "--report", report]
+    env = dict(ENV)
     if ranks > 1:
         cmd = ["mpirun", "-n", str(ranks)] + cmd
+        # The machine's cores shared among the ranks (at least one thread each).
+        env["RAYON_NUM_THREADS"] = str(max(1, (os.cpu_count() or 1) // ranks))
     t = time.perf_counter()
-    r = subprocess.run(cmd, env=ENV, capture_output=True, text=True)
+    r = subprocess.run(cmd, env=env, capture_output=True, text=True)
     took = time.perf_counter() - t
     if r.returncode not in (0, 1):
         raise SystemExit(f"{' '.join(cmd)} failed:\n{r.stderr[-2000:]}")
@@ -64,23 +67,25 @@ def main():
     base = results[1][0]
     print(f"{'ranks':>5} {'median s':>9} {'speed-up':>9} {'MB sent (rank 0)':>17}  phases of rank 0 (s)")
     for k, (t, sent, rep) in results.items():
-        phases = rep["morph"]["seconds"]
-        shown = ", ".join(f"{p} {phases[p]:.2f}" for p in ("read", "fit", "evaluate", "exchange",
-                                                            "quality", "write") if p in phases)
+        phases = rep["seconds"]
+        shown = ", ".join(f"{p} {phases[p]:.2f}" for p in ("read", "motion", "fit", "evaluate",
+                                                            "correct", "exchange", "quality",
+                                                            "write") if p in phases)
         print(f"{k:>5} {t:>9.2f} {base / t:>9.2f} {sent if sent is not None else 0:>17.1f}  {shown}")
     # The estimate: what stays whole on every rank (read, motion, fit, quality) at
     # its measured cost times the case's growth, what is shared divided by the ranks,
     # and the all-gather's bytes at a cluster's 10 GB/s.
     rep = results[1][2]
-    s = rep["morph"]["seconds"]
+    s = rep["seconds"]
     points = 8.5e6 / 1.05e6
-    sources = 135e3 / rep["morph"]["sources"]
-    whole = (s.get("read", 0) + s.get("motion", 0) + s.get("quality", 0)) * points + s.get("fit", 0) * sources
-    shared = (s.get("evaluate", 0) + s.get("write", 0)) * points / a.estimate
-    steps = rep["morph"]["steps"]
+    sources = 135e3 / rep["sources"]
+    whole = (s.get("read", 0) + s.get("motion", 0)) * points + s.get("fit", 0) * sources
+    shared = (s.get("evaluate", 0) + s.get("correct", 0) + s.get("quality", 0)
+              + s.get("write", 0)) * points / a.estimate
+    steps = rep["steps"]
     exchange = steps * 8.5e6 * 24 / 10e9
     print(f"estimate, {a.estimate} ranks on the 8.5 M case: {whole:.1f} s on every rank "
-          f"(read, motion, quality, fit) + {shared:.1f} s shared (evaluate, write) + "
+          f"(read, motion, fit) + {shared:.1f} s shared (evaluate, correct, quality, write) + "
           f"{exchange:.2f} s all-gather = {whole + shared + exchange:.1f} s")
 
 

@@ -6,9 +6,10 @@
 //! points of its piece along the Hilbert curve, [`meshmorph_partition`]), and
 //! after each increment gets every point's new position from its owner
 //! ([`meshmorph_morph::shared`]); then each rank writes its own piece of a
-//! `.pvtu`, and rank 0 the index. The fit is made on every rank: it is over the
-//! sources, a small part of the work at scale, and making it once and sending it
-//! would send more bytes than it saves seconds.
+//! `.pvtu`, and rank 0 the index. The fit is made on every rank, over the sources:
+//! for RBF-MSA a tenth of the morph of the scale case's million points, for the
+//! Delaunay graph with its interior nodes half (BENCHMARKS.md), so that is where a
+//! fit made once and broadcast would pay first.
 //!
 //! Without the feature, [`Cluster::init`] only tells a process an MPI launcher
 //! started from one started alone, so that a build without MPI refuses to run
