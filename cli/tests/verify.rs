@@ -286,3 +286,36 @@ fn outputs_are_verified_once_written() {
     assert_eq!(out.status.code(), Some(0), "{stderr}");
     assert!(stderr.contains("verified, agrees with pyvista"), "{stderr}");
 }
+
+/// `--shard I/N` checks that shard's files: two shards of three files, each file
+/// in one, the largest alone.
+#[test]
+fn shards_of_a_verify_take_each_file_once() {
+    let Some(py) = python() else {
+        return;
+    };
+    let files = [
+        root().join("examples/hole3d/block_with_cavity.msh"),
+        root().join("examples/hole2d/plate_with_hole.msh"),
+        root().join("examples/rotating_block/block2d.vtk"),
+    ];
+    let mut seen = Vec::new();
+    for shard in ["1/2", "2/2"] {
+        let mut args: Vec<&std::ffi::OsStr> = files.iter().map(|f| f.as_os_str()).collect();
+        args.extend([std::ffi::OsStr::new("--shard"), std::ffi::OsStr::new(shard)]);
+        let (code, json, stderr) = verify(&py, &args);
+        assert_eq!(code, Some(0), "{shard}: {stderr}");
+        for e in json.as_array().expect("entries") {
+            assert_eq!(e["status"], "agrees");
+            seen.push(e["path"].as_str().expect("path").to_string());
+        }
+        if shard == "1/2" {
+            // The gmsh block is the largest file: shard 1 takes it alone.
+            assert_eq!(json.as_array().map(Vec::len), Some(1), "{json}");
+        }
+    }
+    seen.sort();
+    let mut want: Vec<String> = files.iter().map(|f| f.display().to_string()).collect();
+    want.sort();
+    assert_eq!(seen, want);
+}
