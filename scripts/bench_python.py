@@ -2,7 +2,7 @@
 """Python package benchmark: `meshmorph.read` of a 1,026,895-tetrahedron VTU (with
 its points and cells handed to numpy) against `meshmorph info` on the same file
 (the whole command) and against `meshio.read`, in the same run: the file as
-pyvista writes it (appended raw binary) and as meshmorph writes it by default
+pyvista writes it (inline base64, zlib-compressed: pyvista's default) and as meshmorph writes it by default
 (inline base64).
 
 The package is built as a release wheel (maturin) into target/bench-venv, beside
