@@ -16,6 +16,16 @@ use meshmorph_morph::fem;
 use meshmorph_morph::{BoundaryMotion, Choice, Method, MethodOptions};
 use serde::Serialize;
 
+/// A switch's default as `--help` shows it (the switches take on/off, yes/no,
+/// true/false).
+fn on_off(on: bool) -> &'static str {
+    if on {
+        "on"
+    } else {
+        "off"
+    }
+}
+
 #[derive(clap::Args, Debug, Clone)]
 pub struct MorphArgs {
     /// The mesh to morph (a Nastran deck drives itself through its SPC/SPCD cards).
@@ -217,9 +227,10 @@ pub struct MethodArgs {
     /// (on), or put it all in the first cell off each source (off).
     #[arg(
         long,
-        default_value_t = DEFAULTS.residual_correction,
+        default_value = on_off(DEFAULTS.residual_correction),
         action = clap::ArgAction::Set,
         value_parser = clap::builder::BoolishValueParser::new(),
+        hide_possible_values = true,
         value_name = "on|off"
     )]
     pub residual_correction: bool,
@@ -228,9 +239,10 @@ pub struct MethodArgs {
     /// graph of the boundary's nodes alone (off).
     #[arg(
         long,
-        default_value_t = DEFAULTS.graph_interior,
+        default_value = on_off(DEFAULTS.graph_interior),
         action = clap::ArgAction::Set,
         value_parser = clap::builder::BoolishValueParser::new(),
+        hide_possible_values = true,
         value_name = "on|off"
     )]
     pub graph_interior: bool,
