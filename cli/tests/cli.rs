@@ -487,3 +487,33 @@ fn info_says_composite_cells_were_split() {
         "{stderr}"
     );
 }
+
+/// A build without MPI that an MPI launcher started as one of several processes
+/// refuses (its processes would all write the same files), unless told the launcher's
+/// variables are not its own (a child of an MPI program).
+#[cfg(not(feature = "mpi"))]
+#[test]
+fn a_build_without_mpi_refuses_to_run_as_one_of_several_ranks() {
+    let mesh = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../examples/hole3d/block_with_cavity.msh");
+    let o = bin()
+        .env("OMPI_COMM_WORLD_SIZE", "4")
+        .arg("info")
+        .arg(&mesh)
+        .output()
+        .expect("run");
+    assert_eq!(o.status.code(), Some(2));
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        e.contains("built without MPI") && e.contains("MESHMORPH_MPI=off"),
+        "{e}"
+    );
+    let o = bin()
+        .env("OMPI_COMM_WORLD_SIZE", "4")
+        .env("MESHMORPH_MPI", "off")
+        .arg("info")
+        .arg(&mesh)
+        .output()
+        .expect("run");
+    assert!(o.status.success());
+}

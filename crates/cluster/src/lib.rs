@@ -22,7 +22,8 @@ use meshmorph_core::Mesh;
 pub enum ClusterError {
     #[error(
         "started by an MPI launcher as one of {0} processes, but this meshmorph was built \
-         without MPI (build it with the mpi feature), so every process would write the same files"
+         without MPI (build it with the mpi feature), so every process would write the same \
+         files (a meshmorph that an MPI program runs as a child: set MESHMORPH_MPI=off)"
     )]
     NoMpi(usize),
     #[error("MPI did not start")]
@@ -31,9 +32,18 @@ pub enum ClusterError {
     AnotherRankFailed,
 }
 
+/// The variable that, set to `off`, makes meshmorph ignore an MPI launcher's
+/// variables: for a meshmorph that an MPI program (an mpi4py script, say) runs as a
+/// child, which inherits them.
+pub const MPI_VARIABLE: &str = "MESHMORPH_MPI";
+
 /// How many processes the MPI launcher that started this one started, when one
-/// did (Open MPI's `OMPI_COMM_WORLD_SIZE`, MPICH's and Slurm's PMI `PMI_SIZE`).
+/// did (Open MPI's `OMPI_COMM_WORLD_SIZE`, MPICH's and Slurm's PMI `PMI_SIZE`),
+/// unless [`MPI_VARIABLE`] is `off`.
 pub fn launched_ranks() -> Option<usize> {
+    if std::env::var(MPI_VARIABLE).as_deref() == Ok("off") {
+        return None;
+    }
     ["OMPI_COMM_WORLD_SIZE", "PMI_SIZE"]
         .iter()
         .find_map(|v| std::env::var(v).ok()?.trim().parse().ok())
