@@ -38,7 +38,8 @@ command -v cgnscheck >/dev/null 2>&1 || need+=(cgns-convert)
 # MPI: the mpi feature builds on Open MPI (rsmpi's bindings are made with libclang),
 # and its tests run mpirun.
 command -v mpicc >/dev/null 2>&1 || need+=(libopenmpi-dev openmpi-bin)
-ls /usr/lib/llvm-*/lib/libclang.so* >/dev/null 2>&1 || need+=(libclang-dev)
+# (The unversioned libclang.so and clang's headers come with libclang-dev only.)
+ls /usr/lib/llvm-*/lib/libclang.so >/dev/null 2>&1 || need+=(libclang-dev)
 if [ ${#need[@]} -gt 0 ] && [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null 2>&1; then
   echo "scripts/test.sh: installing Debian's ${need[*]}"
   export DEBIAN_FRONTEND=noninteractive
