@@ -791,10 +791,7 @@ fn run_ranked(
         // the figures reduced.
         Some(s) => {
             let started = Instant::now();
-            let q = match ranked {
-                Some(r) => r.cluster.summary(&mesh)?,
-                None => meshmorph_quality::summary(&mesh),
-            };
+            let q = s.summary(&mesh)?;
             print_quality("before", &q);
             let before = (q, started.elapsed().as_secs_f64());
             let share = meshmorph_morph::shared::Shared {
@@ -873,13 +870,13 @@ fn run_ranked(
         Ok(started.elapsed().as_secs_f64())
     };
     say!("writing {}", output.display());
-    let ((after, distortion, after_seconds), written) = match ranked {
+    let ((after, distortion, after_seconds), written) = match &sharing {
         None => rayon::join(measure, write),
         // MPI's communicator stays on this thread.
-        Some(r) => {
+        Some(s) => {
             let written = write();
             let started = Instant::now();
-            let after = r.cluster.summary(&mesh)?;
+            let after = s.summary(&mesh)?;
             (
                 (after, Default::default(), started.elapsed().as_secs_f64()),
                 written,

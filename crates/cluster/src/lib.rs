@@ -56,7 +56,12 @@ pub fn owners(
     mesh: &Mesh,
     ranks: usize,
 ) -> Result<Vec<Vec<usize>>, meshmorph_partition::PartitionError> {
-    let shares = meshmorph_partition::assign(mesh, ranks)?;
+    Ok(owners_of(mesh, &meshmorph_partition::assign(mesh, ranks)?))
+}
+
+/// [`owners`] of the pieces `shares`, one per rank.
+pub fn owners_of(mesh: &Mesh, shares: &[meshmorph_partition::Share]) -> Vec<Vec<usize>> {
+    let ranks = shares.len();
     let n = mesh.points().len();
     let mut owner = vec![usize::MAX; n];
     let starts = meshmorph_partition::block_starts(mesh);
@@ -77,7 +82,7 @@ pub fn owners(
             list.push(p);
         }
     }
-    Ok(out)
+    out
 }
 
 #[cfg(feature = "mpi")]
@@ -117,27 +122,35 @@ impl Cluster {
     ) -> Result<Sharing<'_>, meshmorph_partition::PartitionError> {
         match *self {}
     }
+}
+
+/// Without MPI there is nothing to share: no value of this type is ever made.
+#[cfg(not(feature = "mpi"))]
+pub struct Sharing<'a> {
+    never: Cluster,
+    lives: std::marker::PhantomData<&'a Cluster>,
+    pub own: Vec<usize>,
+}
+
+#[cfg(not(feature = "mpi"))]
+impl Sharing<'_> {
     pub fn summary(
         &self,
         _mesh: &Mesh,
     ) -> Result<meshmorph_quality::Summary, meshmorph_partition::PartitionError> {
-        match *self {}
+        let _ = self.lives;
+        match self.never {}
     }
-}
-
-/// Without MPI there is nothing to share.
-#[cfg(not(feature = "mpi"))]
-pub struct Sharing<'a> {
-    never: std::marker::PhantomData<&'a Cluster>,
-    pub own: Vec<usize>,
 }
 
 #[cfg(not(feature = "mpi"))]
 impl meshmorph_morph::shared::Collective for Sharing<'_> {
     fn any(&self, _flags: &mut [bool]) {
-        let _ = self.never;
+        match self.never {}
     }
-    fn gather(&self, _own: &[[f64; 3]], _all: &mut [[f64; 3]]) {}
+    fn gather(&self, _own: &[[f64; 3]], _all: &mut [[f64; 3]]) {
+        match self.never {}
+    }
 }
 
 #[cfg(test)]

@@ -64,34 +64,10 @@ impl Cluster {
         self.sent.get()
     }
 
-    /// The quality summary of `mesh`, each rank measuring the cells of its piece
-    /// (the pieces of [`crate::owners`]) and the ranks' figures reduced: the least
-    /// scaled Jacobian of all, the inverted and measured cells summed.
-    pub fn summary(
-        &self,
-        mesh: &Mesh,
-    ) -> Result<meshmorph_quality::Summary, meshmorph_partition::PartitionError> {
-        let shares = meshmorph_partition::assign(mesh, self.size())?;
-        let piece = meshmorph_partition::extract(mesh, &shares[self.rank()])?;
-        let mine = meshmorph_quality::summary(&piece);
-        let least = mine.min_scaled_jacobian.unwrap_or(f64::INFINITY);
-        let mut all_least = 0.0f64;
-        self.world
-            .all_reduce_into(&least, &mut all_least, SystemOperation::min());
-        let counts = [mine.inverted as u64, mine.cells as u64];
-        let mut all_counts = [0u64; 2];
-        self.world
-            .all_reduce_into(&counts[..], &mut all_counts[..], SystemOperation::sum());
-        Ok(meshmorph_quality::Summary {
-            min_scaled_jacobian: all_least.is_finite().then_some(all_least),
-            inverted: all_counts[0] as usize,
-            cells: all_counts[1] as usize,
-        })
-    }
-
     /// This rank's share of a morph of `mesh` (see [`crate::owners`]).
     pub fn sharing(&self, mesh: &Mesh) -> Result<Sharing<'_>, meshmorph_partition::PartitionError> {
-        let owners = crate::owners(mesh, self.size())?;
+        let mut shares = meshmorph_partition::assign(mesh, self.size())?;
+        let owners = crate::owners_of(mesh, &shares);
         let counts: Vec<i32> = owners.iter().map(|o| (3 * o.len()) as i32).collect();
         let displs: Vec<i32> = counts
             .iter()
@@ -104,6 +80,7 @@ impl Cluster {
         let own = owners[self.rank()].clone();
         Ok(Sharing {
             cluster: self,
+            piece: shares.swap_remove(self.rank()),
             owners,
             counts,
             displs,
@@ -116,11 +93,43 @@ impl Cluster {
 /// positions where they belong).
 pub struct Sharing<'a> {
     cluster: &'a Cluster,
+    /// This rank's cells (and loose points), whose quality it measures.
+    piece: meshmorph_partition::Share,
     owners: Vec<Vec<usize>>,
     counts: Vec<i32>,
     displs: Vec<i32>,
     /// This rank's points, ascending.
     pub own: Vec<usize>,
+}
+
+impl Sharing<'_> {
+    /// The quality summary of `mesh` (this morph's, its points where they are),
+    /// each rank measuring the cells of its piece and the ranks' figures reduced:
+    /// the least scaled Jacobian of all, the inverted and measured cells summed.
+    pub fn summary(
+        &self,
+        mesh: &Mesh,
+    ) -> Result<meshmorph_quality::Summary, meshmorph_partition::PartitionError> {
+        let piece = meshmorph_partition::extract(mesh, &self.piece)?;
+        let mine = meshmorph_quality::summary(&piece);
+        let least = mine.min_scaled_jacobian.unwrap_or(f64::INFINITY);
+        let mut all_least = 0.0f64;
+        self.cluster
+            .world
+            .all_reduce_into(&least, &mut all_least, SystemOperation::min());
+        let counts = [mine.inverted as u64, mine.cells as u64];
+        let mut all_counts = [0u64; 2];
+        self.cluster.world.all_reduce_into(
+            &counts[..],
+            &mut all_counts[..],
+            SystemOperation::sum(),
+        );
+        Ok(meshmorph_quality::Summary {
+            min_scaled_jacobian: all_least.is_finite().then_some(all_least),
+            inverted: all_counts[0] as usize,
+            cells: all_counts[1] as usize,
+        })
+    }
 }
 
 impl meshmorph_morph::shared::Collective for Sharing<'_> {

@@ -134,6 +134,12 @@ impl Registry {
         self
     }
 
+    /// The child process to read `f`'s files in, when `f` can crash and the
+    /// registry isolates.
+    fn isolation_for(&self, f: &dyn MeshFormat) -> Option<&isolated::Isolation> {
+        self.isolation.as_ref().filter(|_| f.crash_prone())
+    }
+
     /// Read `path` with `f`: in the isolating child when `f` can crash.
     fn read_file(
         &self,
@@ -141,9 +147,9 @@ impl Registry {
         path: &Path,
         options: &ReadOptions,
     ) -> Result<(Mesh, ReadNotes), FormatError> {
-        match &self.isolation {
-            Some(iso) if f.crash_prone() => isolated::read_in_child(iso, f, path, options),
-            _ => f.read_path_noted(path, options),
+        match self.isolation_for(f) {
+            Some(iso) => isolated::read_in_child(iso, f, path, options),
+            None => f.read_path_noted(path, options),
         }
     }
 
@@ -278,9 +284,9 @@ impl Registry {
         }
         let head = read_head(path)?;
         let f = self.detect_read(path, &head, format)?;
-        let mesh = match &self.isolation {
-            Some(_) if f.crash_prone() => self.read_file(f, path, options).map(|(m, _)| m),
-            _ => f.read_path_with(path, options),
+        let mesh = match self.isolation_for(f) {
+            Some(iso) => isolated::read_in_child(iso, f, path, options).map(|(m, _)| m),
+            None => f.read_path_with(path, options),
         }
         .map_err(|e| IoError::Format(e.in_file(path)))?;
         non_empty(mesh, path, f)

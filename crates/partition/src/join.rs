@@ -116,58 +116,53 @@ fn ghosts(mesh: &Mesh) -> Vec<bool> {
     }
 }
 
-/// The names (with components and kind) of the fields every piece has.
-fn common(lists: &[&[Field]], skip: &[&str]) -> (Vec<(String, usize, bool)>, Vec<String>) {
-    let sig = |f: &Field| {
-        (
-            f.name.clone(),
-            f.components,
-            matches!(f.values, FieldValues::F64(_)),
-        )
-    };
-    let mut all: Vec<(String, usize, bool)> = Vec::new();
+/// A field's name, components and kind: what must agree for pieces' fields to be
+/// one field.
+fn signature(f: &Field) -> (&str, usize, bool) {
+    (
+        f.name.as_str(),
+        f.components,
+        matches!(f.values, FieldValues::F64(_)),
+    )
+}
+
+/// The fields every piece has, each as its piece-by-piece copies, and the names of
+/// those some piece lacks.
+fn common<'a>(lists: &[&'a [Field]], skip: &[&str]) -> (Vec<Vec<&'a Field>>, Vec<String>) {
+    let mut all: Vec<(&str, usize, bool)> = Vec::new();
     for list in lists {
         for f in list.iter() {
-            if !skip.contains(&f.name.as_str()) && !all.contains(&sig(f)) {
-                all.push(sig(f));
+            if !skip.contains(&f.name.as_str()) && !all.contains(&signature(f)) {
+                all.push(signature(f));
             }
         }
     }
-    let (kept, lost): (Vec<_>, Vec<_>) = all
-        .into_iter()
-        .partition(|s| lists.iter().all(|l| l.iter().any(|f| sig(f) == *s)));
-    (kept, lost.into_iter().map(|s| s.0).collect())
+    let mut kept = Vec::new();
+    let mut lost = Vec::new();
+    for sig in all {
+        let copies: Option<Vec<&Field>> = lists
+            .iter()
+            .map(|l| l.iter().find(|f| signature(f) == sig))
+            .collect();
+        match copies {
+            Some(c) => kept.push(c),
+            None => lost.push(sig.0.to_string()),
+        }
+    }
+    (kept, lost)
 }
 
-fn field_of<'a>(list: &'a [Field], sig: &(String, usize, bool)) -> &'a Field {
-    list.iter()
-        .find(|f| {
-            f.name == sig.0
-                && f.components == sig.1
-                && matches!(f.values, FieldValues::F64(_)) == sig.2
-        })
-        .expect("common() found it in every piece")
-}
-
-/// A field of `len` entities filled from the pieces' fields, entity `j` of piece
-/// `p` going to `maps[p][j]` (`None`: left out); the first piece to fill an entity
-/// gives its values.
-fn place(
-    sig: &(String, usize, bool),
-    lists: &[&[Field]],
-    maps: &[Vec<Option<usize>>],
-    len: usize,
-) -> Field {
-    let c = sig.1;
+/// A field of `len` entities filled from its pieces' copies `copies`, entity `j` of
+/// piece `p` going to `maps[p][j]` (`None`: left out); the first piece to fill an
+/// entity gives its values.
+fn place(copies: &[&Field], maps: &[Vec<Option<usize>>], len: usize) -> Field {
+    let first = copies[0];
+    let c = first.components;
+    let real = matches!(first.values, FieldValues::F64(_));
     let mut filled = vec![false; len];
-    let mut f64s = if sig.2 {
-        vec![0.0; len * c]
-    } else {
-        Vec::new()
-    };
-    let mut i64s = if sig.2 { Vec::new() } else { vec![0; len * c] };
-    for (list, map) in lists.iter().zip(maps) {
-        let f = field_of(list, sig);
+    let mut f64s = if real { vec![0.0; len * c] } else { Vec::new() };
+    let mut i64s = if real { Vec::new() } else { vec![0; len * c] };
+    for (f, map) in copies.iter().zip(maps) {
         for (j, to) in map.iter().enumerate() {
             let Some(to) = *to else { continue };
             if std::mem::replace(&mut filled[to], true) {
@@ -184,9 +179,9 @@ fn place(
         }
     }
     Field {
-        name: sig.0.clone(),
+        name: first.name.clone(),
         components: c,
-        values: if sig.2 {
+        values: if real {
             FieldValues::F64(f64s)
         } else {
             FieldValues::I64(i64s)
@@ -287,7 +282,7 @@ pub fn join(pieces: Vec<Mesh>) -> Result<Joined, PartitionError> {
     let (kept, lost) = common(&lists, &skip_points);
     let point_data = kept
         .iter()
-        .map(|s| place(s, &lists, &point_maps, npoints))
+        .map(|copies| place(copies, &point_maps, npoints))
         .collect();
     for name in lost {
         notes.push(format!(
@@ -298,7 +293,7 @@ pub fn join(pieces: Vec<Mesh>) -> Result<Joined, PartitionError> {
     let (kept, lost) = common(&lists, &skip_cells);
     let cell_data = kept
         .iter()
-        .map(|s| place(s, &lists, &cell_maps, ncells))
+        .map(|copies| place(copies, &cell_maps, ncells))
         .collect();
     for name in lost {
         notes.push(format!(

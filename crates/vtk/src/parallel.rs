@@ -29,10 +29,10 @@ use crate::sets::{self, Layers};
 use crate::xml::{attr, err_at, escape, read_xml_file, XmlEncoding, XmlKind};
 
 /// The index's dataset element and a piece's file extension, by kind.
-fn names_of(kind: XmlKind) -> (&'static str, &'static str, &'static str) {
+fn names_of(kind: XmlKind) -> (&'static str, &'static str) {
     match kind {
-        XmlKind::PolyData => ("PPolyData", "PolyData", "vtp"),
-        _ => ("PUnstructuredGrid", "UnstructuredGrid", "vtu"),
+        XmlKind::PolyData => ("PPolyData", "vtp"),
+        _ => ("PUnstructuredGrid", "vtu"),
     }
 }
 
@@ -44,7 +44,7 @@ struct Index {
 }
 
 fn parse_index(data: &[u8], kind: XmlKind) -> Result<Index, FormatError> {
-    let (dataset, _, _) = names_of(kind);
+    let (dataset, _) = names_of(kind);
     let mut reader = quick_xml::Reader::from_reader(data);
     let mut pieces = Vec::new();
     let mut ghost_level = 0;
@@ -224,7 +224,7 @@ fn declared(piece: &[u8]) -> (Declared, Declared) {
 
 /// The index file of `sources` whose pieces declare `arrays`.
 fn index_bytes(kind: XmlKind, arrays: &(Declared, Declared), sources: &[String]) -> Vec<u8> {
-    let (dataset, _, _) = names_of(kind);
+    let (dataset, _) = names_of(kind);
     let mut s = String::new();
     s.push_str("<?xml version=\"1.0\"?>\n");
     s.push_str(&format!(
@@ -267,7 +267,7 @@ pub fn write_parallel(
     zlib: bool,
     only: Option<usize>,
 ) -> Result<Rewritten, FormatError> {
-    let (_, _, ext) = names_of(kind);
+    let (_, ext) = names_of(kind);
     let stem = output
         .file_stem()
         .and_then(|s| s.to_str())
