@@ -90,7 +90,8 @@ pub fn correct(
     }
     let radius = radius_for(largest);
     let tree: kiddo::ImmutableKdTree<f64, 3> = kiddo::ImmutableKdTree::new_from_slice(sources);
-    let wanted = NonZero::new(NEIGHBOURS + 1).expect("nonzero");
+    // The point itself plus its neighbours: at least one, so never zero.
+    let wanted = NonZero::<usize>::MIN.saturating_add(NEIGHBOURS);
     increments
         .par_iter_mut()
         .zip(points.par_iter())

@@ -255,7 +255,7 @@ fn lattice(low: V, high: V, sources: &[V], dim: usize, h: f64) -> Result<Vec<V>,
         }
     });
     let tree: kiddo::ImmutableKdTree<f64, 3> = kiddo::ImmutableKdTree::new_from_slice(sources);
-    let one = std::num::NonZero::new(1).expect("nonzero");
+    let one = std::num::NonZero::<usize>::MIN;
     let mut out = Vec::with_capacity(n[0] * n[1] * n[2]);
     for k in 0..n[2] {
         for j in 0..n[1] {

@@ -106,7 +106,7 @@ fn graded(dim: usize, nodes: &[V], displacements: &[V], volume: &[V]) -> Vec<V> 
         .collect();
     let to_moving: kiddo::ImmutableKdTree<f64, 3> = kiddo::ImmutableKdTree::new_from_slice(&moving);
     let to_source: kiddo::ImmutableKdTree<f64, 3> = kiddo::ImmutableKdTree::new_from_slice(nodes);
-    let one = std::num::NonZero::new(1).expect("nonzero");
+    let one = std::num::NonZero::<usize>::MIN;
     let cells: Vec<Option<(i32, [i64; 3])>> = volume
         .par_iter()
         .map(|p| {
