@@ -438,6 +438,74 @@ fn sigterm_while_writing_leaves_no_temporary() {
     assert_eq!(bytes(&deck), original);
 }
 
+/// HDF5 writes a CGNS file to a scratch file first (it must seek); a SIGTERM while it
+/// does must remove that too, not only the run's staged outputs.
+#[cfg(all(unix, feature = "cgns"))]
+#[test]
+fn sigterm_while_writing_cgns_leaves_no_scratch_file() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let d = dir.path();
+    let scratch = d.join("scratch");
+    std::fs::create_dir(&scratch).expect("scratch folder");
+    std::fs::write(d.join("cube.vtk"), cube_vtk(40)).expect("mesh");
+    std::fs::write(
+        d.join("slide.toml"),
+        "[[group]]\nselect = { plane = { point = [0, 0, 0], normal = [0, 0, 1] } }\n\
+         motion = { translate = [0.1, 0, 0] }\n",
+    )
+    .expect("spec");
+    // The report goes to a FIFO nobody reads, so the run is still alive (blocked in its
+    // commit) whenever the kill lands after the scratch file is gone.
+    mkfifo(&d.join("report.fifo"));
+    let mut child = bin()
+        .current_dir(d)
+        .env("TMPDIR", &scratch)
+        .args([
+            "morph",
+            "cube.vtk",
+            "-o",
+            "out.cgns",
+            "--motion",
+            "slide.toml",
+            "--report",
+            "report.fifo",
+        ])
+        .stdin(Stdio::null())
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("spawn");
+    let started = Instant::now();
+    let anything_in = |folder: &Path| {
+        std::fs::read_dir(folder)
+            .expect("list")
+            .filter_map(|e| e.ok())
+            .map(|e| e.file_name().to_string_lossy().into_owned())
+            .collect::<Vec<_>>()
+    };
+    while anything_in(&scratch).is_empty() && leftovers(d).is_empty() {
+        assert!(
+            started.elapsed() < Duration::from_secs(60),
+            "no scratch file appeared"
+        );
+        std::thread::sleep(Duration::from_millis(1));
+    }
+    let killed = Command::new("kill")
+        .args(["-TERM", &child.id().to_string()])
+        .status()
+        .expect("kill");
+    assert!(killed.success());
+    let status = child.wait().expect("wait");
+    assert_eq!(status.code(), Some(128 + 15), "exit 143 after SIGTERM");
+    assert!(
+        anything_in(&scratch).is_empty(),
+        "{:?}",
+        anything_in(&scratch)
+    );
+    assert!(leftovers(d).is_empty(), "{:?}", leftovers(d));
+    assert!(!d.join("out.cgns").exists());
+}
+
 #[test]
 fn each_error_is_said_once_with_its_path() {
     let dir = tempfile::tempdir().expect("tempdir");

@@ -32,6 +32,7 @@ mod write;
 
 use std::path::Path;
 
+use meshmorph_core::scratch::ScratchFile;
 use meshmorph_core::{
     FormatError, FormatInfo, Input, Mesh, MeshFormat, ReadNotes, ReadOptions, WriteOptions,
 };
@@ -121,15 +122,15 @@ impl MeshFormat for CgnsFormat {
         options: &WriteOptions,
     ) -> Result<Vec<String>, FormatError> {
         options.check_known(&INFO)?;
-        // HDF5 writes a file it can seek in: a temporary, then copied to `out`
-        // (the run's own temporary, renamed at its commit).
-        let dir = tempfile::tempdir().map_err(|e| FormatError::Io {
+        // HDF5 writes a file it can seek in: a scratch file (removed if a signal stops
+        // the run), then copied to `out` (the run's own temporary, renamed at its commit).
+        let scratch = ScratchFile::new("cgns", ".cgns").map_err(|e| FormatError::Io {
             path: None,
             source: e,
         })?;
-        let path = dir.path().join("mesh.cgns");
-        let notes = write::write_scratch(mesh, &path)?;
-        let bytes = std::fs::read(&path).map_err(|e| FormatError::Io {
+        let path = scratch.path();
+        let notes = write::write_scratch(mesh, path)?;
+        let bytes = std::fs::read(path).map_err(|e| FormatError::Io {
             path: None,
             source: e,
         })?;

@@ -22,6 +22,7 @@ pub mod files;
 mod format;
 pub mod markup;
 mod mesh;
+pub mod scratch;
 pub mod stated;
 pub mod surface;
 pub mod text;

@@ -1,6 +1,7 @@
 //! Temporary files are removed when the run is stopped by SIGINT, SIGTERM or SIGHUP.
 //!
-//! Every temporary (and every backup made while committing) is listed in [`LIVE`]
+//! Every temporary (and every backup made while committing, and a format's scratch
+//! file) is listed in `meshmorph_core::scratch`
 //! from its creation until it is renamed or removed. A thread started by
 //! [`remove_temporaries_on_signals`] waits for the signals (signal-hook's iterator:
 //! the handler itself only writes to a pipe, and the cleanup runs on an ordinary
@@ -9,28 +10,9 @@
 //! so a signal that lands mid-commit waits for the commit to end: the files are
 //! then all old or all new, never a mix.
 
-use std::path::{Path, PathBuf};
-use std::sync::{Mutex, MutexGuard, OnceLock};
+use std::sync::OnceLock;
 
-static LIVE: Mutex<Vec<PathBuf>> = Mutex::new(Vec::new());
-
-pub(crate) fn live() -> MutexGuard<'static, Vec<PathBuf>> {
-    LIVE.lock().unwrap_or_else(|e| e.into_inner())
-}
-
-pub(crate) fn track(path: &Path) {
-    live().push(path.to_path_buf());
-}
-
-pub(crate) fn untrack_in(list: &mut Vec<PathBuf>, path: &Path) {
-    if let Some(i) = list.iter().position(|p| p == path) {
-        list.swap_remove(i);
-    }
-}
-
-pub(crate) fn untrack(path: &Path) {
-    untrack_in(&mut live(), path);
-}
+pub(crate) use meshmorph_core::scratch::{live, track, untrack, untrack_in};
 
 /// Install the cleanup (once per process; later calls do nothing). Commands that
 /// write files call it first thing.
