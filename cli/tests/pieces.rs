@@ -110,3 +110,30 @@ fn pieces_only_where_a_format_has_them() {
     assert!(stderr(&o).contains("from 3441"), "{}", stderr(&o));
     assert!(!dir.path().join("many.pvtu").exists() && !dir.path().join("many").exists());
 }
+
+#[test]
+fn fewer_pieces_over_more_name_the_old_pieces_left() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let index = four_pieces(dir.path());
+    let gmsh = root().join("examples/hole3d/block_with_cavity.msh");
+    let o = meshmorph(&["convert", s(&gmsh), s(&index), "--pieces", "2"]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let e = stderr(&o);
+    assert!(
+        e.contains("block_2.vtu, block_3.vtu (of an earlier write) left as they are")
+            && e.contains("pieces 0 to 1 only"),
+        "{e}"
+    );
+    // The new index reads as the whole mesh, the old pieces unread.
+    let o = meshmorph(&["info", s(&index), "--json"]);
+    let info: serde_json::Value = serde_json::from_slice(&o.stdout).expect("json");
+    assert_eq!(info["points"], 909);
+    assert_eq!(info["cells"], meshmorph_cells(&gmsh));
+}
+
+/// The cell count meshmorph reads from `path`.
+fn meshmorph_cells(path: &Path) -> serde_json::Value {
+    let o = meshmorph(&["info", s(path), "--json"]);
+    let info: serde_json::Value = serde_json::from_slice(&o.stdout).expect("json");
+    info["cells"].clone()
+}

@@ -327,10 +327,46 @@ pub fn write_parallel(
             },
         );
     }
-    Ok(Rewritten {
-        files,
-        notes: Vec::new(),
-    })
+    let notes = match only {
+        Some(_) => Vec::new(),
+        None => stale_pieces(&folder.join(stem), stem, ext, shares.len()),
+    };
+    Ok(Rewritten { files, notes })
+}
+
+/// A note naming the pieces `{stem}_{k}.{ext}` with `k >= count` that an earlier write
+/// left in `folder`. They are left there, as VTK's writers leave them: the new index
+/// does not name them, so no reader of it reads them, but a script that globs the
+/// folder would.
+fn stale_pieces(folder: &Path, stem: &str, ext: &str, count: usize) -> Vec<String> {
+    let Ok(entries) = std::fs::read_dir(folder) else {
+        return Vec::new();
+    };
+    let prefix = format!("{stem}_");
+    let suffix = format!(".{ext}");
+    let mut stale: Vec<(usize, String)> = entries
+        .filter_map(|e| e.ok())
+        .filter_map(|e| {
+            let name = e.file_name().into_string().ok()?;
+            let k: usize = name
+                .strip_prefix(&prefix)?
+                .strip_suffix(&suffix)?
+                .parse()
+                .ok()?;
+            (k >= count).then_some((k, name))
+        })
+        .collect();
+    if stale.is_empty() {
+        return Vec::new();
+    }
+    stale.sort();
+    let names: Vec<&str> = stale.iter().map(|(_, n)| n.as_str()).collect();
+    vec![format!(
+        "{}: {} (of an earlier write) left as they are; the new index names pieces 0 to {} only",
+        folder.display(),
+        names.join(", "),
+        count.saturating_sub(1),
+    )]
 }
 
 #[cfg(test)]
