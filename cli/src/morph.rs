@@ -756,8 +756,10 @@ fn run_ranked(
     };
     let original = mesh.points().to_vec();
     // Over several ranks: the points this rank evaluates.
-    let sharing = ranked.map(|r| r.cluster.sharing(&mesh)).transpose()?;
-    let morph = |share: Option<meshmorph_morph::shared::Shared>| {
+    let sharing = ranked
+        .map(|r| r.cluster.sharing(&mesh).map(|s| (r.cluster, s)))
+        .transpose()?;
+    let morph = |share: Option<meshmorph_morph::shared::Among>| {
         let materials = match (&method, &source) {
             (Choice::Connected(fem::Physical::Elastic { .. }, _), Some(source)) => {
                 Some(meshmorph_api::materials_from_source(source.as_ref(), &mesh))
@@ -789,15 +791,16 @@ fn run_ranked(
         None => rayon::join(measure_before, || morph(None)),
         // MPI's communicator stays on this thread; each rank measures its piece,
         // the figures reduced.
-        Some(s) => {
+        Some((cluster, s)) => {
             let started = Instant::now();
             let q = s.summary(&mesh)?;
             print_quality("before", &q);
             let before = (q, started.elapsed().as_secs_f64());
-            let share = meshmorph_morph::shared::Shared {
+            let share = meshmorph_morph::shared::Among::Owned(meshmorph_morph::shared::Shared {
                 own: &s.own,
-                collective: s,
-            };
+                collective: *cluster,
+                gather: s,
+            });
             (before, morph(Some(share)))
         }
     };
@@ -873,7 +876,7 @@ fn run_ranked(
     let ((after, distortion, after_seconds), written) = match &sharing {
         None => rayon::join(measure, write),
         // MPI's communicator stays on this thread.
-        Some(s) => {
+        Some((_, s)) => {
             let written = write();
             let started = Instant::now();
             let after = s.summary(&mesh)?;

@@ -213,7 +213,7 @@ pub fn morph_among(
     motion: &BoundaryMotion,
     materials: Option<&[Option<meshmorph_morph::fem::Material>]>,
     progress: &(dyn Fn(Progress) + Sync),
-    share: Option<meshmorph_morph::shared::Shared>,
+    share: Option<meshmorph_morph::shared::Among>,
 ) -> Result<Morphed, ApiError> {
     let original = mesh.points();
     let (points, report, solve) = meshmorph_morph::choose::morph_mesh_among(

@@ -144,10 +144,24 @@ impl Sharing<'_> {
 }
 
 #[cfg(not(feature = "mpi"))]
-impl meshmorph_morph::shared::Collective for Sharing<'_> {
-    fn any(&self, _flags: &mut [bool]) {
-        match self.never {}
+impl Cluster {
+    pub fn summary_of_all(&self, _mine: meshmorph_quality::Summary) -> meshmorph_quality::Summary {
+        match *self {}
     }
+}
+
+#[cfg(not(feature = "mpi"))]
+impl meshmorph_morph::shared::Collective for Cluster {
+    fn any(&self, _flags: &mut [bool]) {
+        match *self {}
+    }
+    fn all_gather(&self, _mine: &[u8]) -> Vec<Vec<u8>> {
+        match *self {}
+    }
+}
+
+#[cfg(not(feature = "mpi"))]
+impl meshmorph_morph::shared::Gather for Sharing<'_> {
     fn gather(&self, _own: &[[f64; 3]], _all: &mut [[f64; 3]]) {
         match self.never {}
     }

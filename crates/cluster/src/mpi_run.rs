@@ -104,49 +104,93 @@ pub struct Sharing<'a> {
 
 impl Sharing<'_> {
     /// The quality summary of `mesh` (this morph's, its points where they are),
-    /// each rank measuring the cells of its piece and the ranks' figures reduced:
-    /// the least scaled Jacobian of all, the inverted and measured cells summed.
+    /// each rank measuring the cells of its piece and the ranks' figures reduced
+    /// ([`Cluster::summary_of_all`]).
     pub fn summary(
         &self,
         mesh: &Mesh,
     ) -> Result<meshmorph_quality::Summary, meshmorph_partition::PartitionError> {
         let piece = meshmorph_partition::extract(mesh, &self.piece)?;
-        let mine = meshmorph_quality::summary(&piece);
-        let least = mine.min_scaled_jacobian.unwrap_or(f64::INFINITY);
-        let mut all_least = 0.0f64;
-        self.cluster
-            .world
-            .all_reduce_into(&least, &mut all_least, SystemOperation::min());
-        let counts = [mine.inverted as u64, mine.cells as u64];
-        let mut all_counts = [0u64; 2];
-        self.cluster.world.all_reduce_into(
-            &counts[..],
-            &mut all_counts[..],
-            SystemOperation::sum(),
-        );
-        Ok(meshmorph_quality::Summary {
-            min_scaled_jacobian: all_least.is_finite().then_some(all_least),
-            inverted: all_counts[0] as usize,
-            cells: all_counts[1] as usize,
-        })
+        Ok(self
+            .cluster
+            .summary_of_all(meshmorph_quality::summary(&piece)))
     }
 }
 
-impl meshmorph_morph::shared::Collective for Sharing<'_> {
+impl Cluster {
+    /// Every rank's quality summary of its own cells made one: the least scaled
+    /// Jacobian of all, the inverted and measured cells summed.
+    pub fn summary_of_all(&self, mine: meshmorph_quality::Summary) -> meshmorph_quality::Summary {
+        let least = mine.min_scaled_jacobian.unwrap_or(f64::INFINITY);
+        let mut all_least = 0.0f64;
+        self.world
+            .all_reduce_into(&least, &mut all_least, SystemOperation::min());
+        let counts = [mine.inverted as u64, mine.cells as u64];
+        let mut all_counts = [0u64; 2];
+        self.world
+            .all_reduce_into(&counts[..], &mut all_counts[..], SystemOperation::sum());
+        meshmorph_quality::Summary {
+            min_scaled_jacobian: all_least.is_finite().then_some(all_least),
+            inverted: all_counts[0] as usize,
+            cells: all_counts[1] as usize,
+        }
+    }
+}
+
+impl meshmorph_morph::shared::Collective for Cluster {
     fn any(&self, flags: &mut [bool]) {
         let mine: Vec<u8> = flags.iter().map(|&f| u8::from(f)).collect();
         let mut all = vec![0u8; mine.len()];
-        self.cluster
-            .world
+        self.world
             .all_reduce_into(&mine[..], &mut all[..], SystemOperation::max());
-        self.cluster
-            .sent
-            .set(self.cluster.sent.get() + mine.len() as u64);
+        self.sent.set(self.sent.get() + mine.len() as u64);
         for (f, a) in flags.iter_mut().zip(all) {
             *f = a == 1;
         }
     }
 
+    fn all_gather(&self, mine: &[u8]) -> Vec<Vec<u8>> {
+        let size = self.size();
+        let length = mine.len() as u64;
+        let mut lengths = vec![0u64; size];
+        self.world.all_gather_into(&length, &mut lengths[..]);
+        // MPI counts are i32: a rank's part past 2 GiB goes in several rounds.
+        const ROUND: u64 = 1 << 30;
+        let mut out: Vec<Vec<u8>> = lengths
+            .iter()
+            .map(|&l| Vec::with_capacity(l as usize))
+            .collect();
+        let rounds = lengths.iter().map(|l| l.div_ceil(ROUND)).max().unwrap_or(0);
+        for round in 0..rounds {
+            let from = round * ROUND;
+            let part = |l: u64| l.saturating_sub(from).min(ROUND);
+            let counts: Vec<i32> = lengths.iter().map(|&l| part(l) as i32).collect();
+            let displs: Vec<i32> = counts
+                .iter()
+                .scan(0i32, |at, &c| {
+                    let d = *at;
+                    *at += c;
+                    Some(d)
+                })
+                .collect();
+            let total: usize = counts.iter().map(|&c| c as usize).sum();
+            let mine_part = &mine[(from.min(length) as usize)..((from + part(length)) as usize)];
+            let mut everyone = vec![0u8; total];
+            {
+                let mut parts = PartitionMut::new(&mut everyone[..], counts.clone(), &displs[..]);
+                self.world.all_gather_varcount_into(mine_part, &mut parts);
+            }
+            for (r, o) in out.iter_mut().enumerate() {
+                let at = displs[r] as usize;
+                o.extend_from_slice(&everyone[at..at + counts[r] as usize]);
+            }
+        }
+        self.sent.set(self.sent.get() + length);
+        out
+    }
+}
+
+impl meshmorph_morph::shared::Gather for Sharing<'_> {
     fn gather(&self, own: &[[f64; 3]], all: &mut [[f64; 3]]) {
         let mine: Vec<f64> = own.iter().flatten().copied().collect();
         let total: usize = self.counts.iter().map(|&c| c as usize).sum();

@@ -492,7 +492,7 @@ pub fn morph_mesh_among(
     motion: &BoundaryMotion,
     materials: Option<&[Option<fem::Material>]>,
     progress: &(dyn Fn(Progress) + Sync),
-    share: Option<crate::shared::Shared>,
+    share: Option<crate::shared::Among>,
 ) -> Result<Morphed, MorphError> {
     if let (Choice::Connected(..), Some(_)) = (choice, share) {
         return Err(MorphError::input(
@@ -502,13 +502,22 @@ pub fn morph_mesh_among(
         ));
     }
     let with_facets;
-    let motion = if choice.needs_facets() && motion.facets.is_empty() {
-        let mut m = motion.clone();
-        choice.add_facets(mesh, &mut m);
-        with_facets = m;
-        &with_facets
-    } else {
-        motion
+    let motion = match share {
+        // A piece's own boundary includes its cut: the whole mesh's part of it,
+        // found with every piece (each must take part, facets or none).
+        Some(crate::shared::Among::Piece(piece)) if choice.needs_facets() => {
+            let mut m = motion.clone();
+            m.facets = crate::pieces::boundary_facets(mesh, &piece);
+            with_facets = m;
+            &with_facets
+        }
+        _ if choice.needs_facets() && motion.facets.is_empty() => {
+            let mut m = motion.clone();
+            choice.add_facets(mesh, &mut m);
+            with_facets = m;
+            &with_facets
+        }
+        _ => motion,
     };
     Ok(match choice {
         Choice::Meshless(m) => {

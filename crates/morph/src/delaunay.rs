@@ -144,6 +144,85 @@ pub(crate) fn spatial_order(points: &[V]) -> Vec<usize> {
     keyed.into_iter().map(|(_, i)| i).collect()
 }
 
+/// Where walks start: a simplex per cell of a coarse grid over the
+/// triangulation's input points, found by walking to the cell's centre along its
+/// row from the row's own start (a walk from the first real simplex). A function
+/// of the triangulation only, as [`Simplices::locate_all`] needs.
+struct StartGrid {
+    low: V,
+    cell: [f64; 3],
+    cells: [usize; 3],
+    start: Vec<u32>,
+}
+
+impl StartGrid {
+    /// The most cells along an axis (64^3 cells in 3D, 512^2 in 2D).
+    const MOST_3D: usize = 64;
+    const MOST_2D: usize = 512;
+
+    fn new(s: &Simplices) -> StartGrid {
+        let first = (0..s.len()).find(|&t| !s.is_ghost(t)).unwrap_or(0) as u32;
+        let (low, high) = bounds(&s.points[..s.real]);
+        let per_axis = match s.dim {
+            2 => ((s.real as f64).sqrt().ceil() as usize).clamp(1, Self::MOST_2D),
+            _ => ((s.real as f64).cbrt().ceil() as usize).clamp(1, Self::MOST_3D),
+        };
+        let cells = [0, 1, 2].map(|k| if k < s.dim { per_axis } else { 1 });
+        let cell = [0, 1, 2].map(|k| {
+            let extent = high[k] - low[k];
+            if extent.is_finite() && extent > 0.0 {
+                extent / cells[k] as f64
+            } else {
+                1.0
+            }
+        });
+        let low = low.map(|v| if v.is_finite() { v } else { 0.0 });
+        let centre = |i: usize, j: usize, k: usize| {
+            [
+                low[0] + (i as f64 + 0.5) * cell[0],
+                low[1] + (j as f64 + 0.5) * cell[1],
+                if s.dim == 2 {
+                    low[2]
+                } else {
+                    low[2] + (k as f64 + 0.5) * cell[2]
+                },
+            ]
+        };
+        let rows: Vec<Vec<u32>> = (0..cells[1] * cells[2])
+            .into_par_iter()
+            .map(|row| {
+                let (j, k) = (row % cells[1], row / cells[1]);
+                let mut at = first;
+                (0..cells[0])
+                    .map(|i| {
+                        at = s.walk(centre(i, j, k), at).unwrap_or(at);
+                        at
+                    })
+                    .collect()
+            })
+            .collect();
+        StartGrid {
+            low,
+            cell,
+            cells,
+            start: rows.concat(),
+        }
+    }
+
+    fn start_for(&self, p: V) -> u32 {
+        let index = |k: usize| {
+            let f = ((p[k] - self.low[k]) / self.cell[k]).floor();
+            if f.is_finite() {
+                (f.max(0.0) as usize).min(self.cells[k] - 1)
+            } else {
+                0
+            }
+        };
+        let (i, j, k) = (index(0), index(1), index(2));
+        self.start[(k * self.cells[1] + j) * self.cells[0] + i]
+    }
+}
+
 impl Simplices {
     /// The Delaunay triangulation of `points` (distinct; the caller merges
     /// duplicates) in `dim` = 2 (x, y) or 3 dimensions.
@@ -335,36 +414,19 @@ impl Simplices {
         best.map_or(from, |(s, _)| s)
     }
 
-    /// Locate every point, in parallel: each thread walks its share in Morton
-    /// order, starting each walk where the last ended.
+    /// Locate every point, in parallel. Each point's walk starts from a simplex
+    /// that depends on the triangulation alone ([`StartGrid`]), so a point is
+    /// located as it would be among any other points: a point on a face or at a
+    /// corner, which two or more simplices hold, lands in the same one whichever
+    /// points are located with it, in whatever order, on however many threads. The
+    /// processes sharing a morph, each locating its own points, then mark the
+    /// simplices a single process marks.
     pub fn locate_all(&self, points: &[V]) -> Vec<Location> {
-        let order = spatial_order(points);
-        let start = (0..self.len()).find(|&s| !self.is_ghost(s)).unwrap_or(0) as u32;
-        let chunk = (order.len() / (4 * rayon::current_num_threads()).max(1)).max(1024);
-        let located: Vec<(usize, Location)> = order
-            .par_chunks(chunk)
-            .flat_map_iter(|part| {
-                let mut hint = start;
-                part.iter()
-                    .map(|&i| {
-                        let l = self.locate(points[i], hint);
-                        hint = l.simplex;
-                        (i, l)
-                    })
-                    .collect::<Vec<_>>()
-            })
-            .collect();
-        let mut out = vec![
-            Location {
-                simplex: 0,
-                weights: [0.0; 4]
-            };
-            points.len()
-        ];
-        for (i, l) in located {
-            out[i] = l;
-        }
-        out
+        let grid = StartGrid::new(self);
+        points
+            .par_iter()
+            .map(|p| self.locate(*p, grid.start_for(*p)))
+            .collect()
     }
 
     /// Whether any of `used` simplices is flat or inverted with its corners at `at`

@@ -44,6 +44,7 @@ pub mod morpher;
 pub mod motion;
 pub mod msa;
 pub mod names;
+pub mod pieces;
 mod quaternion;
 pub mod rbf;
 pub mod shared;
@@ -367,7 +368,15 @@ pub fn fit(
     sources: &[[f64; 3]],
     displacements: &[[f64; 3]],
 ) -> Result<Interpolant, MorphError> {
-    fit_turning(method, sources, displacements, None, &[])
+    fit_turning(method, sources, displacements, None, Volume::Whole(&[]))
+}
+
+/// The points a fit may draw nodes from (the Delaunay graph's interior nodes): the
+/// whole mesh's, or this process's piece of them, every piece choosing together.
+#[derive(Clone, Copy)]
+pub enum Volume<'a> {
+    Whole(&'a [[f64; 3]]),
+    Piece(&'a [[f64; 3]], pieces::Piece<'a>),
 }
 
 /// [`fit`], with each source's rotation (as R - I) for the methods that use it
@@ -378,7 +387,7 @@ pub fn fit_turning(
     sources: &[[f64; 3]],
     displacements: &[[f64; 3]],
     spins: Option<&[idw::Spin]>,
-    volume: &[[f64; 3]],
+    volume: Volume,
 ) -> Result<Interpolant, MorphError> {
     match method {
         Method::Rbf {
@@ -529,15 +538,18 @@ pub fn morph(
     })
 }
 
-/// [`morph`] as one of the processes sharing it ([`shared`]): this process
-/// evaluates the field at `share.own` only, and every process ends with every
-/// point's new position, the single process's result.
+/// [`morph`] as one of the processes sharing it ([`shared`]). Holding the whole
+/// mesh ([`shared::Among::Owned`]), this process evaluates the field at its own
+/// points only, and every process ends with every point's new position, the single
+/// process's result; holding its piece ([`shared::Among::Piece`], with `points` and
+/// `motion` as [`pieces::PieceMotion`] has them), it moves its piece's points as
+/// the single process moves them.
 pub fn morph_among(
     points: &[[f64; 3]],
     motion: &BoundaryMotion,
     method: &Method,
     progress: &(dyn Fn(Progress) + Sync),
-    share: shared::Shared,
+    share: shared::Among,
 ) -> Result<(Vec<[f64; 3]>, MorphReport), MorphError> {
     placed_in_step(motion, progress, |progress| {
         morph_steps(points, motion, method, progress, Some(share))
@@ -567,7 +579,7 @@ fn morph_steps(
     motion: &BoundaryMotion,
     method: &Method,
     progress: &(dyn Fn(Progress) + Sync),
-    share: Option<shared::Shared>,
+    share: Option<shared::Among>,
 ) -> Result<(Vec<[f64; 3]>, MorphReport), MorphError> {
     if let Method::Ffd = method {
         // An explicit map, cheap at every point: each process computes it whole.
@@ -590,7 +602,16 @@ fn morph_steps(
     let mut increments = vec![[0.0; 3]; points.len()];
     // The points this process evaluates: its own and the sources (whose field
     // values the report and the residual correction need); all without a share.
-    let evaluated: Option<Vec<usize>> = share.map(|s| {
+    // A piece's process evaluates every point it holds.
+    let owned = match share {
+        Some(shared::Among::Owned(s)) => Some(s),
+        _ => None,
+    };
+    let piece = match share {
+        Some(shared::Among::Piece(p)) => Some(p),
+        _ => None,
+    };
+    let evaluated: Option<Vec<usize>> = owned.map(|s| {
         let mut at: Vec<usize> = s.own.to_vec();
         at.extend(&a_nodes);
         at.extend(&b_nodes);
@@ -598,7 +619,7 @@ fn morph_steps(
         at.dedup();
         at
     });
-    let collective = share.map(|s| s.collective);
+    let collective = share.map(|s| s.collective());
     for step in 1..=steps {
         let t = step as f64 / steps as f64;
         let targets: Vec<[f64; 3]> = motion
@@ -612,11 +633,15 @@ fn morph_steps(
             .zip(&a_pos)
             .map(|(t, p)| meshmorph_core::vec3::sub(*t, *p))
             .collect();
-        let spins = source_spins(method, motion, &current, &a_nodes, &targets);
+        let spins = source_spins(method, motion, &current, &a_nodes, &targets, piece);
+        let volume = match piece {
+            None => Volume::Whole(&current),
+            Some(p) => Volume::Piece(&current, p),
+        };
         let started = Instant::now();
         let phase = |phase| progress(Progress { step, steps, phase });
         phase(Phase::Fit);
-        let first = fit_turning(method, &a_pos, &a_disp, spins.as_deref(), &current)?;
+        let first = fit_turning(method, &a_pos, &a_disp, spins.as_deref(), volume)?;
         add_time(&mut report, "fit", started);
         let (field, sources, wanted) = if b_nodes.is_empty() {
             (first, a_pos, a_disp)
@@ -647,7 +672,7 @@ fn morph_steps(
                 all.resize(sources.len(), [[0.0; 3]; 3]);
                 all
             });
-            let both = fit_turning(method, &sources, &wanted, both_spins.as_deref(), &current)?;
+            let both = fit_turning(method, &sources, &wanted, both_spins.as_deref(), volume)?;
             add_time(&mut report, "fit", started);
             (both, sources, wanted)
         };
@@ -660,7 +685,9 @@ fn morph_steps(
         let started = Instant::now();
         phase(Phase::Evaluate);
         match &evaluated {
-            None => field.eval(&current, &mut increments),
+            // Alone, or a piece's process: every point held (a piece's choices made
+            // with the other pieces).
+            None => field.eval_among(&current, &mut increments, collective),
             Some(at) => {
                 let here: Vec<[f64; 3]> = at.iter().map(|&i| current[i]).collect();
                 let mut moved = vec![[0.0; 3]; at.len()];
@@ -731,10 +758,10 @@ fn morph_steps(
         for (n, s) in &motion.sliding {
             current[*n] = motion.surfaces[*s].project(current[*n]);
         }
-        if let Some(s) = share {
+        if let Some(s) = owned {
             let started = Instant::now();
             let own: Vec<[f64; 3]> = s.own.iter().map(|&i| current[i]).collect();
-            s.collective.gather(&own, &mut current);
+            s.gather.gather(&own, &mut current);
             add_time(&mut report, "exchange", started);
         }
         progress(Progress {
@@ -798,6 +825,7 @@ fn source_spins(
     current: &[[f64; 3]],
     a_nodes: &[usize],
     targets: &[[f64; 3]],
+    piece: Option<pieces::Piece>,
 ) -> Option<Vec<idw::Spin>> {
     let rotations = match method {
         Method::Idw { rotations, .. } => rotations,
@@ -813,16 +841,25 @@ fn source_spins(
             _ => m.step_spin(steps),
         })
         .collect();
-    if *rotations == Rotations::Normals && !motion.facets.is_empty() {
+    // A piece may hold none of the boundary's facets and still share the sum.
+    if *rotations == Rotations::Normals && (piece.is_some() || !motion.facets.is_empty()) {
         let before = motion::facet_normals(current, &motion.facets);
         let mut moved = current.to_vec();
         for (&n, t) in a_nodes.iter().zip(targets) {
             moved[n] = *t;
         }
         let after = motion::facet_normals(&moved, &motion.facets);
-        for (spin, &n) in spins.iter_mut().zip(a_nodes) {
+        let mut at_sources: Vec<[f64; 3]> = a_nodes.iter().map(|&n| before[n]).collect();
+        at_sources.extend(a_nodes.iter().map(|&n| after[n]));
+        // Each facet is one piece's: a source's normal is the sum of the pieces'.
+        if let Some(p) = piece {
+            let flat = at_sources.as_flattened_mut();
+            pieces::sum(p.collective, flat);
+        }
+        let (before, after) = at_sources.split_at(a_nodes.len());
+        for ((spin, b), a) in spins.iter_mut().zip(before).zip(after) {
             if spin.is_none() {
-                *spin = motion::turn_between(before[n], after[n]);
+                *spin = motion::turn_between(*b, *a);
             }
         }
     }

@@ -7,6 +7,8 @@
 //! process contributes to. So the result is a single process's, to the last bit:
 //! each point's displacement is computed as there, every choice on the same data.
 //!
+//! A process may instead hold only its piece of the mesh ([`crate::pieces`]).
+//!
 //! The processes' transport is the caller's ([`Collective`]); this crate knows no
 //! MPI.
 
@@ -16,10 +18,33 @@ pub trait Collective {
     /// own, all of the same length).
     fn any(&self, flags: &mut [bool]);
 
+    /// Every process's `mine`, in the processes' order (this one's among them).
+    fn all_gather(&self, mine: &[u8]) -> Vec<Vec<u8>>;
+}
+
+/// How processes that each hold the whole mesh share its points' new positions.
+pub trait Gather {
     /// Every point's position from the process that owns it: this process's
     /// own points' values (in the order of [`Shared::own`]) given, `all` (one per
     /// point of the mesh) filled.
     fn gather(&self, own: &[[f64; 3]], all: &mut [[f64; 3]]);
+}
+
+/// How a process shares a morph: it holds the whole mesh and evaluates its own
+/// points ([`Shared`]), or it holds only its piece ([`crate::pieces::Piece`]).
+#[derive(Clone, Copy)]
+pub enum Among<'a> {
+    Owned(Shared<'a>),
+    Piece(crate::pieces::Piece<'a>),
+}
+
+impl<'a> Among<'a> {
+    pub fn collective(&self) -> &'a dyn Collective {
+        match self {
+            Among::Owned(s) => s.collective,
+            Among::Piece(p) => p.collective,
+        }
+    }
 }
 
 /// This process's share of a morph.
@@ -28,29 +53,29 @@ pub struct Shared<'a> {
     /// The points this process evaluates, ascending; each point is one process's.
     pub own: &'a [usize],
     pub collective: &'a dyn Collective,
+    pub gather: &'a dyn Gather,
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod testutil {
     use std::sync::{Barrier, Mutex};
 
     use super::*;
-    use crate::choose::{Choice, MethodOptions};
-    use crate::{BoundaryMotion, Motion};
 
     /// Processes as threads: flags and points met in shared buffers between
     /// barriers.
-    struct Threads {
-        barrier: Barrier,
-        flags: Mutex<Vec<bool>>,
-        points: Mutex<Vec<[f64; 3]>>,
-        owners: Vec<Vec<usize>>,
+    pub(crate) struct Threads {
+        pub barrier: Barrier,
+        pub flags: Mutex<Vec<bool>>,
+        pub points: Mutex<Vec<[f64; 3]>>,
+        pub bytes: Mutex<Vec<Vec<u8>>>,
+        pub owners: Vec<Vec<usize>>,
     }
 
     /// One thread's side, knowing its own points.
-    struct Member<'a> {
-        all: &'a Threads,
-        rank: usize,
+    pub(crate) struct Member<'a> {
+        pub all: &'a Threads,
+        pub rank: usize,
     }
 
     impl Collective for Member<'_> {
@@ -72,6 +97,25 @@ mod tests {
             self.all.barrier.wait();
         }
 
+        fn all_gather(&self, mine: &[u8]) -> Vec<Vec<u8>> {
+            {
+                let mut b = self.all.bytes.lock().expect("bytes");
+                if b.is_empty() {
+                    *b = vec![Vec::new(); self.all.owners.len()];
+                }
+                b[self.rank] = mine.to_vec();
+            }
+            self.all.barrier.wait();
+            let out = self.all.bytes.lock().expect("bytes").clone();
+            if self.all.barrier.wait().is_leader() {
+                self.all.bytes.lock().expect("bytes").clear();
+            }
+            self.all.barrier.wait();
+            out
+        }
+    }
+
+    impl Gather for Member<'_> {
         fn gather(&self, own: &[[f64; 3]], all: &mut [[f64; 3]]) {
             {
                 let mut p = self.all.points.lock().expect("points");
@@ -90,6 +134,29 @@ mod tests {
             self.all.barrier.wait();
         }
     }
+
+    impl Threads {
+        /// For `k` processes, `owners` giving each one's points (when they share
+        /// the whole mesh).
+        pub(crate) fn new(k: usize, owners: Vec<Vec<usize>>) -> Threads {
+            assert_eq!(owners.len(), k);
+            Threads {
+                barrier: Barrier::new(k),
+                flags: Mutex::new(Vec::new()),
+                points: Mutex::new(Vec::new()),
+                bytes: Mutex::new(Vec::new()),
+                owners,
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::testutil::{Member, Threads};
+    use super::*;
+    use crate::choose::{Choice, MethodOptions};
+    use crate::{BoundaryMotion, Motion};
 
     /// A 21 x 21 lattice in the unit square, its edge fixed and a block at its
     /// centre turned 40 degrees in three increments.
@@ -149,12 +216,7 @@ mod tests {
             let owners: Vec<Vec<usize>> = (0..k)
                 .map(|r| (0..points.len()).filter(|i| i % k == r).collect())
                 .collect();
-            let threads = Threads {
-                barrier: Barrier::new(k),
-                flags: Mutex::new(Vec::new()),
-                points: Mutex::new(Vec::new()),
-                owners,
-            };
+            let threads = Threads::new(k, owners);
             let results: Vec<Vec<[f64; 3]>> = std::thread::scope(|s| {
                 let handles: Vec<_> = (0..k)
                     .map(|rank| {
@@ -165,8 +227,9 @@ mod tests {
                             let share = Shared {
                                 own: &threads.owners[rank],
                                 collective: &member,
+                                gather: &member,
                             };
-                            crate::morph_among(points, motion, method, &|_| {}, share)
+                            crate::morph_among(points, motion, method, &|_| {}, Among::Owned(share))
                                 .expect("shared")
                                 .0
                         })

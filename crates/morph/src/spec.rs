@@ -530,32 +530,132 @@ impl MotionSpec {
         resources: &Resources,
         steps: Option<usize>,
     ) -> Result<BoundaryMotion, MorphError> {
-        let points = mesh.points();
         // The boundary only when a group asks for it (a sort of every face).
-        let wants_boundary = !self.ffd.is_empty()
-            || self
-                .groups
-                .iter()
-                .any(|g| g.boundary_only || g.select.all_boundary == Some(true));
-        let boundary = if wants_boundary {
+        let boundary = if self.wants_boundary() {
             crate::boundary_nodes(mesh)
         } else {
             Vec::new()
         };
         let ids: Vec<u64> = match mesh.point_ids() {
             Some(ids) => ids.to_vec(),
-            None => (1..=points.len() as u64).collect(),
+            None => (1..=mesh.points().len() as u64).collect(),
         };
-        let index_of = NodeIndex::new(&ids);
+        let (resolved, _) = self.resolve_on(mesh, resources, steps, &boundary, &ids, true)?;
+        Ok(resolved.motion)
+    }
+
+    /// Whether a group or box needs to know which nodes are on the boundary.
+    fn wants_boundary(&self) -> bool {
+        !self.ffd.is_empty()
+            || self
+                .groups
+                .iter()
+                .any(|g| g.boundary_only || g.select.all_boundary == Some(true))
+    }
+
+    /// How many `ids` items the groups list, all together.
+    fn id_items(&self) -> usize {
+        self.groups
+            .iter()
+            .map(|g| g.select.ids.as_ref().map_or(0, Vec::len))
+            .sum()
+    }
+
+    /// The motion on this process's piece of a mesh ([`crate::pieces`]): resolved
+    /// on the piece's points, then every piece's sources gathered, so that every
+    /// process holds the whole mesh's motion over its points and the sources other
+    /// pieces hold (appended). Every process sharing the morph must call this
+    /// together; an error on one is every one's.
+    pub fn resolve_piece(
+        &self,
+        mesh: &Mesh,
+        resources: &Resources,
+        steps: Option<usize>,
+        piece: &crate::pieces::Piece,
+    ) -> Result<crate::pieces::PieceMotion, MorphError> {
+        let points = mesh.points();
+        let boundary = if self.wants_boundary() {
+            crate::pieces::on_facets(points.len(), &crate::pieces::boundary_facets(mesh, piece))
+        } else {
+            Vec::new()
+        };
+        // Without node ids, a node's id is its place in the whole mesh, from 1.
+        let ids: Vec<u64> = match mesh.point_ids() {
+            Some(ids) => ids.to_vec(),
+            None => piece.global[..points.len()].iter().map(|g| g + 1).collect(),
+        };
+        let local = self.resolve_on(mesh, resources, steps, &boundary, &ids, false);
+        // Which id items some piece has a node for, and whether any piece failed.
+        let mut flags = vec![false; 1 + self.id_items()];
+        match &local {
+            Ok((_, found)) => flags[1..].copy_from_slice(found),
+            Err(_) => flags[0] = true,
+        }
+        piece.collective.any(&mut flags);
+        let local = crate::pieces::agree(
+            piece.collective,
+            match (local, flags[0]) {
+                (Ok(_), true) => Err(MorphError::input(
+                    "another process sharing the morph could not resolve the motion (its own \
+                     message says why)"
+                        .into(),
+                )),
+                (local, _) => local,
+            },
+        )?;
+        let (resolved, _) = local;
+        let gathered = crate::pieces::gather_sources(points, piece, resolved, self.groups.len());
+        // What the whole mesh's resolution checks as it selects, checked on the whole.
+        let mut item = 1;
+        for (g, group) in self.groups.iter().enumerate() {
+            for id in group.select.ids.iter().flatten() {
+                if !flags[item] {
+                    let (lo, hi) = id_range(id, g)?;
+                    return Err(group_error(g, format!("no node has an id in {lo}..={hi}")));
+                }
+                item += 1;
+            }
+            if gathered.motion.groups[g].selected == 0 {
+                return Err(empty_group(mesh, group, g));
+            }
+        }
+        Ok(gathered)
+    }
+
+    /// [`Self::resolve`] on `mesh` with its `boundary` flags and node `ids` given;
+    /// `strict`, a group that selects nothing (or an `ids` item that finds no node)
+    /// is an error, else it is for the caller to judge (on a piece, nothing is
+    /// normal). Also: per `ids` item, whether a node has one.
+    fn resolve_on(
+        &self,
+        mesh: &Mesh,
+        resources: &Resources,
+        steps: Option<usize>,
+        boundary: &[bool],
+        ids: &[u64],
+        strict: bool,
+    ) -> Result<(crate::pieces::Resolved, Vec<bool>), MorphError> {
+        let points = mesh.points();
+        let index_of = NodeIndex::new(ids);
         // Per node: the group that selected it last.
         let mut owner: Vec<Option<usize>> = vec![None; points.len()];
         let mut counts = Vec::with_capacity(self.groups.len());
+        let mut found = Vec::with_capacity(self.id_items());
+        let mut selections = Vec::with_capacity(self.groups.len() + self.ffd.len());
         for (g, group) in self.groups.iter().enumerate() {
-            let mut selected = select(mesh, &group.select, &boundary, &index_of, g)?;
+            let before = found.len();
+            let mut selected = select(mesh, &group.select, boundary, &index_of, g, &mut found)?;
+            if strict {
+                let items = group.select.ids.iter().flatten();
+                if let Some((id, _)) = items.zip(&found[before..]).find(|(_, f)| !**f) {
+                    let (lo, hi) = id_range(id, g)?;
+                    return Err(group_error(g, format!("no node has an id in {lo}..={hi}")));
+                }
+            }
             if group.boundary_only {
                 selected.retain(|&n| boundary[n]);
             }
-            if selected.is_empty() {
+            if selected.is_empty() && strict {
                 return Err(empty_group(mesh, group, g));
             }
             for &n in &selected {
@@ -567,6 +667,7 @@ impl MotionSpec {
                 selected: selected.len(),
                 owned: 0,
             });
+            selections.push(selected);
         }
         // The boundary nodes in an FFD box take the boxes' motion, whatever group
         // selected them.
@@ -614,6 +715,7 @@ impl MotionSpec {
                 selected: mine.len(),
                 owned: mine.len(),
             });
+            selections.push(mine);
         }
         let mut motion = BoundaryMotion {
             steps: checked_steps(steps.or(self.steps).unwrap_or(1))?,
@@ -682,7 +784,29 @@ impl MotionSpec {
             );
             motion.ffd = boxes;
         }
-        Ok(motion)
+        Ok((
+            crate::pieces::Resolved {
+                motion,
+                selections,
+                owner,
+            },
+            found,
+        ))
+    }
+}
+
+/// An `ids` item's first and last id.
+fn id_range(item: &IdItem, g: usize) -> Result<(u64, u64), MorphError> {
+    match item {
+        IdItem::One(i) => Ok((*i, *i)),
+        IdItem::Range(r) => {
+            let parsed = r
+                .split_once('-')
+                .and_then(|(a, b)| Some((a.trim().parse().ok()?, b.trim().parse().ok()?)));
+            parsed
+                .filter(|(a, b)| a <= b)
+                .ok_or_else(|| group_error(g, format!("ids: {r:?} is not a range like \"10-20\"")))
+        }
     }
 }
 
@@ -827,12 +951,14 @@ fn non_finite_literal(text: &str) -> Option<(usize, String)> {
     None
 }
 
+/// The nodes `s` selects; per `ids` item, whether it found a node, pushed to `found`.
 fn select(
     mesh: &Mesh,
     s: &Select,
     boundary: &[bool],
     index_of: &NodeIndex,
     g: usize,
+    found: &mut Vec<bool>,
 ) -> Result<Vec<usize>, MorphError> {
     let points = mesh.points();
     let pick = |f: &dyn Fn(&[f64; 3]) -> bool| -> Vec<usize> {
@@ -870,23 +996,10 @@ fn select(
     if let Some(items) = &s.ids {
         let mut out = Vec::new();
         for item in items {
-            let (lo, hi) = match item {
-                IdItem::One(i) => (*i, *i),
-                IdItem::Range(r) => {
-                    let parsed = r
-                        .split_once('-')
-                        .and_then(|(a, b)| Some((a.trim().parse().ok()?, b.trim().parse().ok()?)));
-                    parsed.filter(|(a, b)| a <= b).ok_or_else(|| {
-                        group_error(g, format!("ids: {r:?} is not a range like \"10-20\""))
-                    })?
-                }
-            };
+            let (lo, hi) = id_range(item, g)?;
             let before = out.len();
             index_of.extend_range(lo, hi, &mut out);
-            let found = out.len() > before;
-            if !found {
-                return Err(group_error(g, format!("no node has an id in {lo}..={hi}")));
-            }
+            found.push(out.len() > before);
         }
         return Ok(out);
     }

@@ -32,7 +32,8 @@ use rustc_hash::FxHashMap as HashMap;
 use crate::delaunay::{bounds, grid_cell};
 use crate::fem::Solver;
 use crate::idw::Spin;
-use crate::MorphError;
+use crate::pieces::{Piece, Read, Words};
+use crate::{MorphError, Volume};
 
 type V = [f64; 3];
 
@@ -74,15 +75,22 @@ fn distinct(
     (nodes, moved, rotations)
 }
 
-/// The graded choice of `volume` points (see the module doc).
-fn graded(dim: usize, nodes: &[V], displacements: &[V], volume: &[V]) -> Vec<V> {
+/// The graded choice of `volume` points (see the module doc): of the points in one
+/// cell of the grid, the first; of a piece's, the first in the whole mesh, every
+/// piece's choices met, so that the pieces choose the whole mesh's nodes.
+fn graded(dim: usize, nodes: &[V], displacements: &[V], volume: Volume) -> Vec<V> {
+    let (volume, piece) = match volume {
+        Volume::Whole(v) => (v, None),
+        Volume::Piece(v, p) => (v, Some(p)),
+    };
     let moving: Vec<V> = nodes
         .iter()
         .zip(displacements)
         .filter(|(_, d)| **d != [0.0; 3])
         .map(|(p, _)| *p)
         .collect();
-    if moving.is_empty() || volume.is_empty() {
+    // (A piece without points still takes part in the choice.)
+    if moving.is_empty() || (volume.is_empty() && piece.is_none()) {
         return Vec::new();
     }
     let (low, high) = bounds(nodes);
@@ -123,12 +131,57 @@ fn graded(dim: usize, nodes: &[V], displacements: &[V], volume: &[V]) -> Vec<V> 
                 .then(|| (level, grid_cell(*p, low, cell, dim)))
         })
         .collect();
-    let mut taken: HashMap<(i32, [i64; 3]), ()> = HashMap::default();
-    volume
-        .iter()
-        .zip(cells)
-        .filter_map(|(p, c)| c.filter(|c| taken.insert(*c, ()).is_none()).map(|_| *p))
-        .collect()
+    let Some(piece) = piece else {
+        let mut taken: HashMap<(i32, [i64; 3]), ()> = HashMap::default();
+        return volume
+            .iter()
+            .zip(cells)
+            .filter_map(|(p, c)| c.filter(|c| taken.insert(*c, ()).is_none()).map(|_| *p))
+            .collect();
+    };
+    chosen_by_pieces(volume, &cells, piece)
+}
+
+/// Per grid cell, the point first in the whole mesh (least global position) of
+/// every piece's candidates, in the whole mesh's order.
+fn chosen_by_pieces(volume: &[V], cells: &[Option<(i32, [i64; 3])>], piece: Piece) -> Vec<V> {
+    type Best = HashMap<(i32, [i64; 3]), (u64, V)>;
+    let offer = |best: &mut Best, cell: (i32, [i64; 3]), global: u64, p: V| {
+        let e = best.entry(cell).or_insert((global, p));
+        if global < e.0 {
+            *e = (global, p);
+        }
+    };
+    let mut best: Best = HashMap::default();
+    for (i, (p, c)) in volume.iter().zip(cells).enumerate() {
+        if let Some(c) = c {
+            offer(&mut best, *c, piece.global[i], *p);
+        }
+    }
+    let mut w = Words::default();
+    for (&(level, cell), &(global, p)) in &best {
+        w.u64(level as i64 as u64);
+        cell.iter().for_each(|&c| w.u64(c as u64));
+        w.u64(global);
+        p.iter().for_each(|&v| w.f64(v));
+    }
+    best.clear();
+    for part in piece.collective.all_gather(w.bytes()) {
+        let mut r = Read::new(&part);
+        while !r.done() {
+            let level = r.u64() as i64 as i32;
+            let cell = [r.u64() as i64, r.u64() as i64, r.u64() as i64];
+            let global = r.u64();
+            let p = [r.f64(), r.f64(), r.f64()];
+            offer(&mut best, (level, cell), global, p);
+        }
+    }
+    let mut chosen: Vec<(u64, V)> = best.into_values().collect();
+    chosen.sort_unstable_by_key(|(g, _)| *g);
+    // A point two pieces share is the same point (its cell, should rounding put it
+    // in two, chosen once).
+    chosen.dedup_by_key(|(g, _)| *g);
+    chosen.into_iter().map(|(_, p)| p).collect()
 }
 
 /// The unique edges of `simplices`.
@@ -155,7 +208,7 @@ pub(crate) fn with_interior(
     sources: &[V],
     displacements: &[V],
     spins: Option<&[Spin]>,
-    volume: &[V],
+    volume: Volume,
 ) -> Result<(Vec<V>, Vec<V>), MorphError> {
     let (mut nodes, moved, mut rotations) = distinct(dim, sources, displacements, spins);
     let interior = graded(dim, &nodes, &moved, volume);
@@ -209,8 +262,14 @@ mod tests {
                 ]
             })
             .collect();
-        let (nodes, moved) =
-            with_interior(2, &sources, &displacements, Some(&spins), &volume).expect("interior");
+        let (nodes, moved) = with_interior(
+            2,
+            &sources,
+            &displacements,
+            Some(&spins),
+            Volume::Whole(&volume),
+        )
+        .expect("interior");
         assert!(nodes.len() > sources.len(), "no interior node was chosen");
         for (p, d) in nodes.iter().zip(&moved) {
             let want = meshmorph_core::vec3::sub(turn(*p), *p);
