@@ -191,6 +191,17 @@ fn place(copies: &[&Field], maps: &[Vec<Option<usize>>], len: usize) -> Field {
 
 /// Join `pieces` into one mesh (see the module doc).
 pub fn join(pieces: Vec<Mesh>) -> Result<Joined, PartitionError> {
+    join_with(pieces, false)
+}
+
+/// [`join`] of some of a mesh's pieces, keeping their global ids (which a join of
+/// every piece drops when they number the whole mesh), so that the part knows
+/// where its points and cells are in the whole.
+pub fn join_part(pieces: Vec<Mesh>) -> Result<Joined, PartitionError> {
+    join_with(pieces, true)
+}
+
+fn join_with(pieces: Vec<Mesh>, keep_global_ids: bool) -> Result<Joined, PartitionError> {
     let mut notes = Vec::new();
     if pieces.is_empty() {
         return Err(PartitionError::NoPieces);
@@ -271,11 +282,11 @@ pub fn join(pieces: Vec<Mesh>) -> Result<Joined, PartitionError> {
         ids
     });
     let mut skip_points = vec![names::VTK_GHOST_TYPE];
-    if dense_points {
+    if dense_points && !keep_global_ids {
         skip_points.push(names::GLOBAL_POINT_IDS);
     }
     let mut skip_cells = vec![names::VTK_GHOST_TYPE];
-    if dense_cells {
+    if dense_cells && !keep_global_ids {
         skip_cells.push(names::GLOBAL_CELL_IDS);
     }
     let lists: Vec<&[Field]> = pieces.iter().map(|m| m.point_data()).collect();

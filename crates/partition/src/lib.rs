@@ -27,7 +27,7 @@ mod join;
 mod runs;
 mod split;
 
-pub use join::{join, Joined};
+pub use join::{join, join_part, Joined};
 pub use split::{assign, block_starts, extract, locate, split, Share};
 
 use meshmorph_core::MeshError;

@@ -282,7 +282,73 @@ const PARALLEL_OPTIONS: &[(&str, &str)] = &[
         "piece",
         "write only piece K (from 0) and, for K = 0, the index: each rank of a run over several processes writes its own",
     ),
+    (
+        "part",
+        "K/N: the mesh is the K-th part (from 0) of one that N processes write, each its own part as piece K (piece 0's also the index)",
+    ),
+    (
+        "set_layers",
+        "with part: each point set's and cell set's layer, in name order, as P;C with each list dot-separated (the N processes must agree them: the whole mesh's layout)",
+    ),
 ];
+
+const PARALLEL_READ_OPTIONS: &[(&str, &str)] = &[(
+    "part",
+    "K/N: read only the K-th (from 0) of N runs of the pieces, for one of N processes that each read their own (every piece must carry GlobalPointIds)",
+)];
+
+/// `K/N` with K < N, from an option's value.
+fn part_option(
+    options: &meshmorph_core::FormatOptions,
+) -> Result<Option<(usize, usize)>, FormatError> {
+    let Some(value) = options.get("part") else {
+        return Ok(None);
+    };
+    value
+        .split_once('/')
+        .and_then(|(k, n)| {
+            Some((
+                k.trim().parse::<usize>().ok()?,
+                n.trim().parse::<usize>().ok()?,
+            ))
+        })
+        .filter(|(k, n)| k < n && *n <= MAX_PIECES)
+        .map(Some)
+        .ok_or_else(|| {
+            FormatError::Unsupported(format!(
+                "option part={value}: expected K/N, K from 0 to N - 1 (N at most {MAX_PIECES})"
+            ))
+        })
+}
+
+/// Each point set's, then each cell set's layer.
+type SetLayerLists = (Vec<usize>, Vec<usize>);
+
+/// `P;C` of dot-separated layer numbers (see the `set_layers` option).
+fn set_layers_option(
+    options: &meshmorph_core::FormatOptions,
+) -> Result<Option<SetLayerLists>, FormatError> {
+    let Some(value) = options.get("set_layers") else {
+        return Ok(None);
+    };
+    let list = |text: &str| -> Option<Vec<usize>> {
+        if text.trim().is_empty() {
+            return Some(Vec::new());
+        }
+        text.split('.')
+            .map(|v| v.trim().parse::<usize>().ok().filter(|&l| l < 1 << 16))
+            .collect()
+    };
+    value
+        .split_once(';')
+        .and_then(|(p, c)| Some((list(p)?, list(c)?)))
+        .map(Some)
+        .ok_or_else(|| {
+            FormatError::Unsupported(format!(
+                "option set_layers={value}: expected P;C, each a dot-separated list of layers"
+            ))
+        })
+}
 
 static PVTU: FormatInfo = FormatInfo {
     name: "pvtu",
@@ -291,7 +357,7 @@ static PVTU: FormatInfo = FormatInfo {
     can_read: true,
     can_write: true,
     write_options: PARALLEL_OPTIONS,
-    read_options: &[],
+    read_options: PARALLEL_READ_OPTIONS,
     surface_only: false,
 };
 
@@ -302,7 +368,7 @@ static PVTP: FormatInfo = FormatInfo {
     can_read: true,
     can_write: true,
     write_options: PARALLEL_OPTIONS,
-    read_options: &[],
+    read_options: PARALLEL_READ_OPTIONS,
     surface_only: false,
 };
 
@@ -329,7 +395,7 @@ impl MeshFormat for ParallelVtkFormat {
         )))
     }
     fn read_path(&self, path: &std::path::Path) -> Result<Mesh, FormatError> {
-        Ok(parallel::read_parallel(path, self.kind)?.0)
+        Ok(parallel::read_parallel(path, self.kind, None)?.0)
     }
     fn read_path_noted(
         &self,
@@ -337,7 +403,7 @@ impl MeshFormat for ParallelVtkFormat {
         options: &meshmorph_core::ReadOptions,
     ) -> Result<(Mesh, meshmorph_core::ReadNotes), FormatError> {
         options.check_known_read(self.info())?;
-        parallel::read_parallel(path, self.kind)
+        parallel::read_parallel(path, self.kind, part_option(options)?)
     }
     fn write_files(
         &self,
@@ -348,6 +414,16 @@ impl MeshFormat for ParallelVtkFormat {
         Some((|| {
             options.check_known(self.info())?;
             let (enc, zlib) = xml_encoding(options)?;
+            if let Some(part) = part_option(options)? {
+                if options.get("pieces").is_some() || options.get("piece").is_some() {
+                    return Err(FormatError::Unsupported(
+                        "option part names the pieces itself: not with pieces or piece".into(),
+                    ));
+                }
+                let layers = set_layers_option(options)?;
+                let layer_of = layers.as_ref().map(|(p, c)| (p.as_slice(), c.as_slice()));
+                return parallel::write_part(mesh, output, self.kind, part, enc, zlib, layer_of);
+            }
             let pieces = options.count("pieces", 1, MAX_PIECES)?;
             let only = match options.get("piece") {
                 None => None,

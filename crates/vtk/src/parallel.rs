@@ -107,17 +107,42 @@ fn parse_index(data: &[u8], kind: XmlKind) -> Result<Index, FormatError> {
     })
 }
 
-/// Read the index at `path` and every piece it names, joined into one mesh.
-pub fn read_parallel(path: &Path, kind: XmlKind) -> Result<(Mesh, ReadNotes), FormatError> {
+/// Read the index at `path` and every piece it names, joined into one mesh; with
+/// `part = (k, n)`, only the `k`-th of `n` runs of its pieces (as even as the
+/// piece count allows), joined with their global ids kept (every piece must carry
+/// `GlobalPointIds`), for one of `n` processes that each read their own. Every
+/// piece is declared a file of the read either way.
+pub fn read_parallel(
+    path: &Path,
+    kind: XmlKind,
+    part: Option<(usize, usize)>,
+) -> Result<(Mesh, ReadNotes), FormatError> {
     let data = meshmorph_core::files::read_format_input(path)?;
     let index = parse_index(&data, kind)?;
     let folder = path.parent().unwrap_or(Path::new(""));
     let mut notes = ReadNotes::default();
+    let wanted = match part {
+        None => 0..index.pieces.len(),
+        Some((k, n)) => {
+            let p = index.pieces.len();
+            if p < n {
+                return Err(FormatError::Unsupported(format!(
+                    "{}: {p} piece(s), fewer than the {n} parts asked for",
+                    path.display()
+                )));
+            }
+            (k * p / n)..((k + 1) * p / n)
+        }
+    };
     // VTK's writers put the dataset's FieldData (the sets' names) in the index.
     let tables = crate::xml::index_tables(&data)?;
-    let mut meshes = Vec::with_capacity(index.pieces.len());
-    for (source, pos) in &index.pieces {
+    let mut meshes = Vec::with_capacity(wanted.len());
+    for (at, (source, pos)) in index.pieces.iter().enumerate() {
         let piece: PathBuf = folder.join(source);
+        if !wanted.contains(&at) {
+            notes.files.push(piece);
+            continue;
+        }
         if !piece.is_file() {
             return Err(err_at(
                 &data,
@@ -147,8 +172,24 @@ pub fn read_parallel(path: &Path, kind: XmlKind) -> Result<(Mesh, ReadNotes), Fo
         meshes.push(mesh);
         notes.files.push(piece);
     }
-    let joined = meshmorph_partition::join(meshes)
-        .map_err(|e| FormatError::Unsupported(format!("the pieces do not join: {e}")))?;
+    if part.is_some() {
+        if let Some(at) = meshes
+            .iter()
+            .position(|m| m.point_field(names::GLOBAL_POINT_IDS).is_none())
+        {
+            return Err(FormatError::Unsupported(format!(
+                "{}: a part of the pieces is read only when each carries {} ({} does not)",
+                path.display(),
+                names::GLOBAL_POINT_IDS,
+                index.pieces[wanted.start + at].0
+            )));
+        }
+    }
+    let joined = match part {
+        None => meshmorph_partition::join(meshes),
+        Some(_) => meshmorph_partition::join_part(meshes),
+    }
+    .map_err(|e| FormatError::Unsupported(format!("the pieces do not join: {e}")))?;
     let flagged = joined
         .notes
         .iter()
@@ -268,16 +309,7 @@ pub fn write_parallel(
     only: Option<usize>,
 ) -> Result<Rewritten, FormatError> {
     let (_, ext) = names_of(kind);
-    let stem = output
-        .file_stem()
-        .and_then(|s| s.to_str())
-        .filter(|s| !s.is_empty())
-        .ok_or_else(|| {
-            FormatError::Unsupported(format!(
-                "{}: the index's name must be UTF-8 (its pieces are named after it)",
-                output.display()
-            ))
-        })?;
+    let stem = stem_of(output)?;
     let folder = output.parent().unwrap_or(Path::new(""));
     let shares = meshmorph_partition::assign(mesh, pieces)
         .map_err(|e| FormatError::Unsupported(e.to_string()))?;
@@ -295,18 +327,7 @@ pub fn write_parallel(
         let piece = &meshmorph_partition::extract(mesh, share)
             .map_err(|e| FormatError::Unsupported(e.to_string()))?;
         let (points, cells) = positions(piece);
-        let piece_layers = layers.restricted(&points, &cells);
-        let mut bytes = Vec::new();
-        match kind {
-            XmlKind::PolyData => crate::xml::write_xml_as(
-                &VtkGrid::from_mesh_with(piece, piece_layers),
-                &mut bytes,
-                enc,
-                zlib,
-                XmlKind::PolyData,
-            )?,
-            _ => crate::vtu_writer::write_vtu_with(piece, &mut bytes, enc, zlib, piece_layers)?,
-        }
+        let bytes = piece_bytes(piece, layers.restricted(&points, &cells), kind, enc, zlib)?;
         if arrays.is_none() {
             arrays = Some(declared(&bytes));
         }
@@ -332,6 +353,111 @@ pub fn write_parallel(
         None => stale_pieces(&folder.join(stem), stem, ext, shares.len()),
     };
     Ok(Rewritten { files, notes })
+}
+
+/// A piece's file: `piece` with its sets laid out as `layers`.
+fn piece_bytes(
+    piece: &Mesh,
+    layers: Layers,
+    kind: XmlKind,
+    enc: XmlEncoding,
+    zlib: bool,
+) -> Result<Vec<u8>, FormatError> {
+    let mut bytes = Vec::new();
+    match kind {
+        XmlKind::PolyData => crate::xml::write_xml_as(
+            &VtkGrid::from_mesh_with(piece, layers),
+            &mut bytes,
+            enc,
+            zlib,
+            XmlKind::PolyData,
+        )?,
+        _ => crate::vtu_writer::write_vtu_with(piece, &mut bytes, enc, zlib, layers)?,
+    }
+    Ok(bytes)
+}
+
+/// The index's name before its extension, after which the pieces are named.
+fn stem_of(output: &Path) -> Result<&str, FormatError> {
+    output
+        .file_stem()
+        .and_then(|s| s.to_str())
+        .filter(|s| !s.is_empty())
+        .ok_or_else(|| {
+            FormatError::Unsupported(format!(
+                "{}: the index's name must be UTF-8 (its pieces are named after it)",
+                output.display()
+            ))
+        })
+}
+
+/// One part of a mesh that `part.1` processes write together, each its own:
+/// `mesh` itself as piece `part.0` of the index `output` (and piece 0's process
+/// writes the index too). `layer_of` gives each point set's and cell set's layer
+/// (see [`sets::layering`]), so that every piece has the same arrays; without it
+/// the part's own layout is used. The part should carry its global ids
+/// ([`meshmorph_partition::join_part`] keeps them) for the pieces to join as the
+/// whole.
+pub fn write_part(
+    mesh: &Mesh,
+    output: &Path,
+    kind: XmlKind,
+    part: (usize, usize),
+    enc: XmlEncoding,
+    zlib: bool,
+    layer_of: Option<(&[usize], &[usize])>,
+) -> Result<Rewritten, FormatError> {
+    let (index, count) = part;
+    let (_, ext) = names_of(kind);
+    let stem = stem_of(output)?;
+    let folder = output.parent().unwrap_or(Path::new(""));
+    let layers = match layer_of {
+        Some((points, cells))
+            if points.len() == mesh.point_sets().len() && cells.len() == mesh.cell_sets().len() =>
+        {
+            Layers {
+                points: sets::encode_layered(
+                    mesh.point_sets(),
+                    mesh.points().len(),
+                    sets::POINT_SET,
+                    points,
+                ),
+                cells: sets::encode_layered(
+                    mesh.cell_sets(),
+                    mesh.cell_count(),
+                    sets::CELL_SET,
+                    cells,
+                ),
+            }
+        }
+        Some(_) => {
+            return Err(FormatError::Unsupported(
+                "the set layout given is not this mesh's sets'".into(),
+            ))
+        }
+        None => sets::mesh_layers(mesh),
+    };
+    let bytes = piece_bytes(mesh, layers, kind, enc, zlib)?;
+    let mut files = Vec::with_capacity(2);
+    if index == 0 {
+        let sources: Vec<String> = (0..count)
+            .map(|k| format!("{stem}/{stem}_{k}.{ext}"))
+            .collect();
+        files.push(RewrittenFile {
+            source: PathBuf::new(),
+            output: output.to_path_buf(),
+            bytes: index_bytes(kind, &declared(&bytes), &sources),
+        });
+    }
+    files.push(RewrittenFile {
+        source: PathBuf::new(),
+        output: folder.join(stem).join(format!("{stem}_{index}.{ext}")),
+        bytes,
+    });
+    Ok(Rewritten {
+        files,
+        notes: Vec::new(),
+    })
 }
 
 /// A note naming the pieces `{stem}_{k}.{ext}` with `k >= count` that an earlier write

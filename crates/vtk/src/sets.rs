@@ -82,6 +82,77 @@ pub fn encode(sets: &BTreeMap<String, Vec<usize>>, n: usize, base: &str) -> Vec<
         .collect()
 }
 
+/// Per set of `sets` (in their order), the layer [`encode`] puts it in, from
+/// which pairs of sets share a member (`overlap[i * count + j]`, `count` sets):
+/// each set in the first layer none of whose sets it overlaps. Pieces written
+/// apart, each seeing only its members, agree on the whole mesh's layout when
+/// given the whole mesh's overlaps (or-ed over the pieces' [`overlaps`]).
+pub fn layering(overlap: &[bool], count: usize) -> Vec<usize> {
+    let mut layer_of: Vec<usize> = Vec::with_capacity(count);
+    for i in 0..count {
+        let clashes = |layer: usize| {
+            (0..i).any(|j| {
+                layer_of[j] == layer && overlap.get(i * count + j).copied().unwrap_or(true)
+            })
+        };
+        let layer = (0..).find(|&l| !clashes(l)).unwrap_or(0);
+        layer_of.push(layer);
+    }
+    layer_of
+}
+
+/// Which pairs of `sets` (over `n` entities) share a member, as [`layering`] reads
+/// them.
+pub fn overlaps(sets: &BTreeMap<String, Vec<usize>>, n: usize) -> Vec<bool> {
+    let count = sets.len();
+    let mut out = vec![false; count * count];
+    let mut memberships: Vec<(usize, usize)> = sets
+        .values()
+        .enumerate()
+        .flat_map(|(i, members)| members.iter().filter(|&&m| m < n).map(move |&m| (m, i)))
+        .collect();
+    memberships.sort_unstable();
+    memberships.dedup();
+    for group in memberships.chunk_by(|a, b| a.0 == b.0) {
+        for (a, &(_, i)) in group.iter().enumerate() {
+            for &(_, j) in &group[a + 1..] {
+                out[i * count + j] = true;
+                out[j * count + i] = true;
+            }
+        }
+    }
+    out
+}
+
+/// [`encode`] with each set's layer given (`layer_of`, as [`layering`] gives it).
+pub fn encode_layered(
+    sets: &BTreeMap<String, Vec<usize>>,
+    n: usize,
+    base: &str,
+    layer_of: &[usize],
+) -> Vec<SetLayer> {
+    let layers = layer_of.iter().copied().max().map_or(0, |m| m + 1);
+    let mut out: Vec<(Vec<i64>, Vec<String>)> = vec![(vec![0; n], Vec::new()); layers];
+    for ((name, members), &k) in sets.iter().zip(layer_of) {
+        let (values, names) = &mut out[k];
+        names.push(name.clone());
+        let code = names.len() as i64;
+        for &m in members.iter().filter(|&&m| m < n) {
+            values[m] = code;
+        }
+    }
+    out.into_iter()
+        .enumerate()
+        .map(|(k, (values, names))| {
+            let name = layer_name(base, k);
+            SetLayer {
+                table: (format!("{name}{NAMES}"), names),
+                array: Field::i64(name, 1, values),
+            }
+        })
+        .collect()
+}
+
 /// The layers of a mesh's point sets and of its cell sets.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Layers {
@@ -204,5 +275,53 @@ mod tests {
         let tables: Vec<(String, Vec<String>)> = layers.iter().map(|l| l.table.clone()).collect();
         assert_eq!(decode(&mut fields, &tables, CELL_SET), sets);
         assert!(fields.is_empty());
+    }
+
+    /// Two pieces, each seeing only its members, lay the sets out as the whole
+    /// mesh does when given the whole mesh's overlaps (their own or-ed).
+    #[test]
+    fn pieces_given_the_whole_overlaps_lay_sets_out_as_the_whole() {
+        let whole: BTreeMap<String, Vec<usize>> = [
+            ("a".to_string(), vec![0, 1, 4]),
+            ("b".to_string(), vec![2, 5]),
+            ("c".to_string(), vec![1, 2]),
+            ("d".to_string(), vec![3, 4, 5]),
+        ]
+        .into_iter()
+        .collect();
+        let part = |keep: &[usize]| -> BTreeMap<String, Vec<usize>> {
+            whole
+                .iter()
+                .map(|(k, v)| {
+                    (
+                        k.clone(),
+                        v.iter().copied().filter(|m| keep.contains(m)).collect(),
+                    )
+                })
+                .collect()
+        };
+        let (left, right) = (part(&[0, 1, 2]), part(&[3, 4, 5]));
+        let mut overlap = overlaps(&left, 6);
+        for (o, r) in overlap.iter_mut().zip(overlaps(&right, 6)) {
+            *o |= r;
+        }
+        assert_eq!(overlap, overlaps(&whole, 6));
+        let layer_of = layering(&overlap, whole.len());
+        let names = |layers: Vec<SetLayer>| -> Vec<Vec<String>> {
+            layers.into_iter().map(|l| l.table.1).collect()
+        };
+        assert_eq!(
+            names(encode_layered(&left, 6, CELL_SET, &layer_of)),
+            names(encode(&whole, 6, CELL_SET))
+        );
+        assert_eq!(
+            names(encode_layered(&right, 6, CELL_SET, &layer_of)),
+            names(encode(&whole, 6, CELL_SET))
+        );
+        // Alone, a piece would lay them out otherwise.
+        assert_ne!(
+            names(encode(&left, 6, CELL_SET)),
+            names(encode(&whole, 6, CELL_SET))
+        );
     }
 }
