@@ -531,26 +531,56 @@ fn declare_output(run: &mut Outputs, path: &Path) -> anyhow::Result<OutputId> {
     })
 }
 
-/// A rank of a morph over several MPI processes, and how many of the run's two
-/// agreements (after reading, before committing) it has taken part in.
+/// A rank of a morph over several MPI processes, how many agreements it has
+/// taken part in and how many the run has (every rank's the same).
 struct Ranked<'a> {
     cluster: &'a meshmorph_cluster::Cluster,
     agreed: std::cell::Cell<usize>,
+    expected: std::cell::Cell<usize>,
 }
 
-/// The places every rank agrees at: a rank that fails takes part in the rest
-/// with a no, so that no rank waits for it.
+/// The places every rank agrees at (after reading, before committing), and one
+/// more when the ranks try to read each its own part: a rank that fails takes
+/// part in the rest with a no, so that no rank waits for it.
 const AGREEMENTS: usize = 2;
 
 impl Ranked<'_> {
     fn agree(&self, ok: bool) -> anyhow::Result<()> {
-        self.agreed.set(self.agreed.get() + 1);
-        if self.cluster.agree(ok) {
+        if self.agree_whether(ok) {
             Ok(())
         } else {
             Err(meshmorph_cluster::ClusterError::AnotherRankFailed.into())
         }
     }
+
+    /// Whether every rank says `ok`.
+    fn agree_whether(&self, ok: bool) -> bool {
+        self.agreed.set(self.agreed.get() + 1);
+        self.cluster.agree(ok)
+    }
+}
+
+/// How a run's work is spread: one process; ranks that each hold the whole mesh
+/// and evaluate their share of it; ranks that each hold only their part.
+enum Spread<'a> {
+    Alone,
+    Owned(
+        &'a meshmorph_cluster::Cluster,
+        meshmorph_cluster::Sharing<'a>,
+    ),
+    Part(
+        &'a meshmorph_cluster::Cluster,
+        meshmorph_morph::pieces::PieceMotion,
+    ),
+}
+
+/// What a rank that reads only its part of the mesh holds: the spec loaded (every
+/// file it names read), the background's points, and where its points are in
+/// the whole mesh.
+struct Part {
+    spec: meshmorph_api::LoadedSpec,
+    background: Option<Vec<[f64; 3]>>,
+    global: Vec<u64>,
 }
 
 pub fn run(
@@ -576,9 +606,10 @@ pub fn run(
     let ranked = Ranked {
         cluster,
         agreed: std::cell::Cell::new(0),
+        expected: std::cell::Cell::new(AGREEMENTS),
     };
     let result = run_ranked(registry, &mine, Some(&ranked));
-    while ranked.agreed.get() < AGREEMENTS {
+    while ranked.agreed.get() < ranked.expected.get() {
         let _ = ranked.agree(false);
     }
     result
@@ -671,35 +702,112 @@ fn run_ranked(
     };
     let elastic = meshmorph_morph::choose::after_ffd(&method_name).parse()
         == Ok(meshmorph_morph::names::MethodName::Elastic);
-    let wants_source = same_format || args.motion.is_none() || elastic;
+    // Over several ranks, each reads only its part of an input whose format holds
+    // it in pieces (a .pvtu), when a spec gives the motion and the method needs
+    // only the points: every rank must read its part, or all read the whole.
+    let mut part: Option<(Part, Mesh)> = None;
+    if let (Some(r), Some(spec)) = (ranked, &args.motion) {
+        let parts = registry.by_name(in_format).is_ok_and(|f| {
+            f.info()
+                .read_options
+                .iter()
+                .any(|(k, _)| *k == meshmorph_core::PART_OPTION)
+        });
+        let meshless = method_name
+            .parse::<meshmorph_morph::names::MethodName>()
+            .is_ok_and(|m| m.is_meshless());
+        if parts && meshless && !args.dry_run {
+            r.expected.set(r.expected.get() + 1);
+            let mut mine = read_options.clone();
+            mine.set(
+                meshmorph_core::PART_OPTION,
+                format!("{}/{}", r.cluster.rank(), r.cluster.size()),
+            );
+            let attempt = (|| -> anyhow::Result<(Part, Mesh)> {
+                let spec = meshmorph_api::read_spec(registry, spec)?;
+                for f in &spec.files {
+                    run.input(f)?;
+                }
+                let background = background_points(registry, &mut run, &args.how)?;
+                let mesh =
+                    registry.read_into_run(&mut run, &args.input, args.from.as_deref(), &mine)?;
+                let global = meshmorph_api::pieces::global_point_ids(&mesh)?;
+                Ok((
+                    Part {
+                        spec,
+                        background,
+                        global,
+                    },
+                    mesh,
+                ))
+            })();
+            let everyone = r.agree_whether(attempt.is_ok());
+            match attempt {
+                Ok(held) if everyone => part = Some(held),
+                Ok(_) => say!(
+                    "note: every rank reads the whole of {}: another could not read its part",
+                    args.input.display()
+                ),
+                Err(e) => say!(
+                    "note: every rank reads the whole of {}: this one could not read its part ({e:#})",
+                    args.input.display()
+                ),
+            }
+        }
+    }
+    let wants_source = part.is_none() && (same_format || args.motion.is_none() || elastic);
     let opened = if wants_source {
         registry.open_source_into_run(&mut run, &args.input, args.from.as_deref(), &read_options)?
     } else {
         None
     };
-    let (mesh, source) = match opened {
-        Some(o) => (o.mesh, Some(o.source)),
-        None => (
+    let (mesh, source, part) = match (opened, part) {
+        (_, Some((held, mesh))) => (mesh, None, Some(held)),
+        (Some(o), None) => (o.mesh, Some(o.source), None),
+        (None, None) => (
             registry.read_into_run(&mut run, &args.input, args.from.as_deref(), &read_options)?,
+            None,
             None,
         ),
     };
     crate::print_warnings(&mut run);
     let read_seconds = started.elapsed().as_secs_f64();
-    let dimension = mesh.dimension() as usize;
-    let background = background_points(registry, &mut run, &args.how)?;
-    let method = chosen(&method_name, &args.how, dimension, background)?;
     let motion_started = Instant::now();
-    let mut motion = match (&args.motion, &source) {
-        (Some(spec), _) => motion_from_spec(registry, &mut run, spec, &mesh, args.steps)?.motion,
-        (None, Some(source)) => motion_from_source(&args.input, source.as_ref(), &mesh, args)?,
-        (None, None) => bail!(
-            "{}: without --motion, only a file that states its constraints (a Nastran \
-             deck's SPC/SPCD, an Abaqus deck's *BOUNDARY) says what moves",
-            args.input.display()
-        ),
+    // A part's motion is made with every rank (the spec resolved on each part,
+    // the sources gathered); an error is every rank's.
+    let (method, motion, held) = match (ranked, part) {
+        (Some(r), Some(part)) => {
+            // The whole mesh's dimension: a part alone may look flat.
+            let dimension = meshmorph_morph::pieces::max(r.cluster, f64::from(mesh.dimension()));
+            let method = chosen(&method_name, &args.how, dimension as usize, part.background)?;
+            let piece = meshmorph_morph::pieces::Piece {
+                global: &part.global,
+                collective: r.cluster,
+            };
+            let held = part.spec.resolve_piece(&mesh, args.steps, &piece)?;
+            (method, held.motion.clone(), Some(held))
+        }
+        _ => {
+            let dimension = mesh.dimension() as usize;
+            let background = background_points(registry, &mut run, &args.how)?;
+            let method = chosen(&method_name, &args.how, dimension, background)?;
+            let mut motion = match (&args.motion, &source) {
+                (Some(spec), _) => {
+                    motion_from_spec(registry, &mut run, spec, &mesh, args.steps)?.motion
+                }
+                (None, Some(source)) => {
+                    motion_from_source(&args.input, source.as_ref(), &mesh, args)?
+                }
+                (None, None) => bail!(
+                    "{}: without --motion, only a file that states its constraints (a Nastran \
+                     deck's SPC/SPCD, an Abaqus deck's *BOUNDARY) says what moves",
+                    args.input.display()
+                ),
+            };
+            method.add_facets(&mesh, &mut motion);
+            (method, motion, None)
+        }
     };
-    method.add_facets(&mesh, &mut motion);
     print_groups(&motion.groups);
     let motion_seconds = motion_started.elapsed().as_secs_f64();
     // Every rank has read the mesh and made the motion, or none goes on.
@@ -756,9 +864,11 @@ fn run_ranked(
     };
     let original = mesh.points().to_vec();
     // Over several ranks: the points this rank evaluates.
-    let sharing = ranked
-        .map(|r| r.cluster.sharing(&mesh).map(|s| (r.cluster, s)))
-        .transpose()?;
+    let spread = match (ranked, held) {
+        (None, _) => Spread::Alone,
+        (Some(r), Some(held)) => Spread::Part(r.cluster, held),
+        (Some(r), None) => Spread::Owned(r.cluster, r.cluster.sharing(&mesh)?),
+    };
     let morph = |share: Option<meshmorph_morph::shared::Among>| {
         let materials = match (&method, &source) {
             (Choice::Connected(fem::Physical::Elastic { .. }, _), Some(source)) => {
@@ -785,13 +895,22 @@ fn run_ranked(
         }
         (q, started.elapsed().as_secs_f64())
     };
-    let ((before, before_seconds), outcome) = match &sharing {
+    let ((before, before_seconds), outcome) = match &spread {
         // The quality before is measured while the morph runs (it only reads the
         // mesh), and said as soon as it is known, while the fit runs.
-        None => rayon::join(measure_before, || morph(None)),
-        // MPI's communicator stays on this thread; each rank measures its piece,
+        Spread::Alone => rayon::join(measure_before, || morph(None)),
+        // MPI's communicator stays on this thread; each rank measures its part,
         // the figures reduced.
-        Some((cluster, s)) => {
+        Spread::Part(cluster, held) => {
+            let started = Instant::now();
+            let q = cluster.summary_of_all(meshmorph_quality::summary(&mesh));
+            print_quality("before", &q);
+            let before = (q, started.elapsed().as_secs_f64());
+            let outcome =
+                meshmorph_api::pieces::morph_piece(&mesh, held, &method, &progress, *cluster);
+            (before, outcome)
+        }
+        Spread::Owned(cluster, s) => {
             let started = Instant::now();
             let q = s.summary(&mesh)?;
             print_quality("before", &q);
@@ -852,6 +971,18 @@ fn run_ranked(
         };
         (after, distortion, started.elapsed().as_secs_f64())
     };
+    // A part is written as the whole mesh's piece, its sets laid out as the
+    // whole's (agreed with every rank).
+    if let Spread::Part(cluster, _) = &spread {
+        options = crate::parse_options(&args.options)?;
+        meshmorph_api::pieces::part_write_options(
+            &mesh,
+            cluster.rank(),
+            cluster.size(),
+            *cluster,
+            &mut options,
+        );
+    }
     let mut write = || -> anyhow::Result<f64> {
         let started = Instant::now();
         match (&source, same_format) {
@@ -873,13 +1004,23 @@ fn run_ranked(
         Ok(started.elapsed().as_secs_f64())
     };
     say!("writing {}", output.display());
-    let ((after, distortion, after_seconds), written) = match &sharing {
-        None => rayon::join(measure, write),
-        // MPI's communicator stays on this thread.
-        Some((_, s)) => {
+    let ((after, distortion, after_seconds), written) = match &spread {
+        Spread::Alone => rayon::join(measure, write),
+        // MPI's communicator stays on this thread; a rank whose write failed still
+        // takes part in the reduction (and then says no at the agreement).
+        Spread::Owned(_, s) => {
             let written = write();
             let started = Instant::now();
             let after = s.summary(&mesh)?;
+            (
+                (after, Default::default(), started.elapsed().as_secs_f64()),
+                written,
+            )
+        }
+        Spread::Part(cluster, _) => {
+            let written = write();
+            let started = Instant::now();
+            let after = cluster.summary_of_all(meshmorph_quality::summary(&mesh));
             (
                 (after, Default::default(), started.elapsed().as_secs_f64()),
                 written,
@@ -936,11 +1077,34 @@ fn run_ranked(
     crate::print_warnings(&mut run);
     if let Some(r) = ranked {
         r.agree(true)?;
-        say!(
-            "{} ranks, each evaluating its piece's points; rank 0 sent {:.3} MB to the others",
-            r.cluster.size(),
-            r.cluster.bytes_sent() as f64 / 1e6
-        );
+        match &spread {
+            Spread::Part(cluster, _) => {
+                use meshmorph_morph::shared::Collective;
+                let mine = (mesh.points().len() as u64).to_le_bytes();
+                let held: Vec<String> = cluster
+                    .all_gather(&mine)
+                    .iter()
+                    .map(|b| {
+                        let mut w = [0u8; 8];
+                        w.copy_from_slice(&b[..8.min(b.len())]);
+                        u64::from_le_bytes(w).to_string()
+                    })
+                    .collect();
+                say!(
+                    "{} ranks, each reading and moving only its part of {} (points per rank: {}); \
+                     rank 0 sent {:.3} MB to the others",
+                    cluster.size(),
+                    args.input.display(),
+                    held.join(", "),
+                    cluster.bytes_sent() as f64 / 1e6
+                );
+            }
+            _ => say!(
+                "{} ranks, each evaluating its piece's points; rank 0 sent {:.3} MB to the others",
+                r.cluster.size(),
+                r.cluster.bytes_sent() as f64 / 1e6
+            ),
+        }
     }
     run.commit()?;
     say!(

@@ -219,3 +219,115 @@ fn the_ranks_quality_is_the_whole_meshs() {
     }
     assert_eq!(one["quality_after"]["cells"], 3441);
 }
+
+/// The points per rank that rank 0 says each read and moved of a part.
+fn points_per_rank(e: &str) -> Vec<usize> {
+    let Some(at) = e.find("(points per rank: ") else {
+        return Vec::new();
+    };
+    let rest = &e[at + "(points per rank: ".len()..];
+    rest[..rest.find(')').unwrap_or(0)]
+        .split(", ")
+        .filter_map(|n| n.parse().ok())
+        .collect()
+}
+
+/// Over a `.pvtu` of four pieces, each rank reads only its pieces (fewer points
+/// than the mesh's), resolves the motion there with the others, and moves its
+/// points as the single process moves them, to 1e-12, for every method that
+/// shares; with fewer pieces than ranks, every rank reads the whole (and says so).
+#[test]
+fn ranks_reading_only_their_parts_give_the_single_process_result() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let d = dir.path();
+    let (gmsh, motion) = example();
+    let registry = Registry::default();
+    let input = d.join("block.pvtu");
+    let o = Command::new(bin())
+        .args(["--quiet", "convert", s(&gmsh), s(&input), "--pieces", "4"])
+        .output()
+        .expect("convert");
+    assert!(o.status.success(), "{}", stderr(&o));
+    let whole = registry
+        .read(&input, None)
+        .expect("the pieces")
+        .points()
+        .len();
+    let methods: [&[&str]; 5] = [
+        &["--method", "rbf"],
+        &["--method", "rbf", "--greedy", "1e-3"],
+        &["--method", "rbf-msa"],
+        &["--method", "idw"],
+        &["--method", "delaunay-graph"],
+    ];
+    for (m, method) in methods.iter().enumerate() {
+        let serial = d.join(format!("serial_{m}.vtu"));
+        let mut args = vec![
+            "--quiet",
+            "morph",
+            s(&input),
+            "-o",
+            s(&serial),
+            "--motion",
+            s(&motion),
+        ];
+        args.extend_from_slice(method);
+        let o = Command::new(bin()).args(&args).output().expect("serial");
+        assert!(o.status.success(), "{method:?}: {}", stderr(&o));
+        let want = registry.read(&serial, None).expect("serial result");
+        for k in 2..=4 {
+            let out = d.join(format!("p{m}_k{k}.pvtu"));
+            let mut args = vec!["morph", s(&input), "-o", s(&out), "--motion", s(&motion)];
+            args.extend_from_slice(method);
+            let o = mpirun(d, k, &args);
+            let e = stderr(&o);
+            assert!(o.status.success(), "{method:?} over {k}: {e}");
+            let held = points_per_rank(&e);
+            assert_eq!(held.len(), k, "{method:?} over {k}: {e}");
+            assert!(
+                held.iter().all(|&n| n > 0 && n < whole),
+                "{method:?} over {k}: each rank holds only its part: {held:?} of {whole}"
+            );
+            let got = registry.read(&out, None).expect("the parts joined");
+            assert_eq!(got.points().len(), want.points().len());
+            assert_eq!(got.cell_count(), want.cell_count());
+            assert_eq!(got.cells(), want.cells(), "{method:?} over {k}: the cells");
+            let worst = got
+                .points()
+                .iter()
+                .zip(want.points())
+                .flat_map(|(a, b)| (0..3).map(move |i| (a[i] - b[i]).abs()))
+                .fold(0.0, f64::max);
+            assert!(
+                worst <= 1e-12,
+                "{method:?} over {k} ranks, each its part: {worst:e} from the serial morph"
+            );
+        }
+    }
+    // Two pieces for three ranks: each reads the whole, as without parts.
+    let two = d.join("two.pvtu");
+    let o = Command::new(bin())
+        .args(["--quiet", "convert", s(&gmsh), s(&two), "--pieces", "2"])
+        .output()
+        .expect("convert");
+    assert!(o.status.success(), "{}", stderr(&o));
+    let o = mpirun(
+        d,
+        3,
+        &[
+            "morph",
+            s(&two),
+            "-o",
+            "from_two.pvtu",
+            "--motion",
+            s(&motion),
+        ],
+    );
+    let e = stderr(&o);
+    assert!(o.status.success(), "{e}");
+    assert!(
+        e.contains("every rank reads the whole of") && e.contains("fewer than the 3 parts"),
+        "{e}"
+    );
+    assert!(points_per_rank(&e).is_empty(), "{e}");
+}

@@ -12,6 +12,7 @@
 //! (a caller adds its own hint).
 
 pub mod audit;
+pub mod pieces;
 pub mod shard;
 pub mod study;
 pub mod verify;
@@ -92,9 +93,7 @@ pub fn motion_from_spec(
     mesh: &Mesh,
     steps: Option<usize>,
 ) -> Result<SpecMotion, ApiError> {
-    let text = read_text(path)?;
-    let base = path.parent().unwrap_or(Path::new("."));
-    motion_from_toml(registry, &text, path, base, mesh, steps)
+    read_spec(registry, path)?.resolve(mesh, steps)
 }
 
 /// The method a run asked for as `method` does with the spec at `path`: `ffd`
@@ -136,6 +135,38 @@ pub fn motion_from_toml(
     mesh: &Mesh,
     steps: Option<usize>,
 ) -> Result<SpecMotion, ApiError> {
+    load_spec(registry, text, origin, base)?.resolve(mesh, steps)
+}
+
+/// A motion spec parsed, with the files it names read: what every process of a
+/// morph shared among several loads before any resolves it on its piece.
+#[derive(Debug)]
+pub struct LoadedSpec {
+    pub spec: MotionSpec,
+    pub resources: Resources,
+    /// The spec, then the files it names.
+    pub files: Vec<PathBuf>,
+}
+
+/// The spec at `path` parsed and what it names read (relative to its folder).
+pub fn read_spec(registry: &Registry, path: &Path) -> Result<LoadedSpec, ApiError> {
+    let text = read_text(path)?;
+    load_spec(
+        registry,
+        &text,
+        path,
+        path.parent().unwrap_or(Path::new(".")),
+    )
+}
+
+/// The spec `text` (from `origin`) parsed, the displacement files and slide
+/// surfaces it names read from `base`.
+pub fn load_spec(
+    registry: &Registry,
+    text: &str,
+    origin: &Path,
+    base: &Path,
+) -> Result<LoadedSpec, ApiError> {
     let spec = MotionSpec::from_toml(text).map_err(in_file(origin))?;
     let mut files = vec![origin.to_path_buf()];
     let mut resources = Resources::default();
@@ -166,14 +197,40 @@ pub fn motion_from_toml(
             }
         }
     }
-    let motion = spec
-        .resolve(mesh, &resources, steps)
-        .map_err(in_file(origin))?;
-    Ok(SpecMotion {
-        motion,
+    Ok(LoadedSpec {
+        spec,
+        resources,
         files,
-        then: spec.then.clone(),
     })
+}
+
+impl LoadedSpec {
+    /// The groups resolved to nodes of `mesh`; `steps` overrides the spec's
+    /// increments.
+    pub fn resolve(&self, mesh: &Mesh, steps: Option<usize>) -> Result<SpecMotion, ApiError> {
+        let motion = self
+            .spec
+            .resolve(mesh, &self.resources, steps)
+            .map_err(in_file(&self.files[0]))?;
+        Ok(SpecMotion {
+            motion,
+            files: self.files.clone(),
+            then: self.spec.then.clone(),
+        })
+    }
+
+    /// [`Self::resolve`] on this process's piece of a mesh, every process's
+    /// sources gathered ([`meshmorph_morph::spec::MotionSpec::resolve_piece`]).
+    pub fn resolve_piece(
+        &self,
+        mesh: &Mesh,
+        steps: Option<usize>,
+        piece: &meshmorph_morph::pieces::Piece,
+    ) -> Result<meshmorph_morph::pieces::PieceMotion, ApiError> {
+        self.spec
+            .resolve_piece(mesh, &self.resources, steps, piece)
+            .map_err(in_file(&self.files[0]))
+    }
 }
 
 /// A morphed mesh and what the morph did.

@@ -139,6 +139,11 @@ impl Cluster {
 
 impl meshmorph_morph::shared::Collective for Cluster {
     fn any(&self, flags: &mut [bool]) {
+        // Every rank passes as many flags: none, and none calls MPI (which refuses
+        // the dangling buffers of empty slices).
+        if flags.is_empty() {
+            return;
+        }
         let mine: Vec<u8> = flags.iter().map(|&f| u8::from(f)).collect();
         let mut all = vec![0u8; mine.len()];
         self.world

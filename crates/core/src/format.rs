@@ -6,6 +6,12 @@ use std::path::Path;
 
 use crate::{FormatError, Mesh};
 
+/// The read and write option (`K/N`) of a format whose files hold a mesh in
+/// pieces (VTK's parallel files): read only the `K`-th of `N` runs of the pieces,
+/// or write the mesh as the `K`-th of `N` parts, each process of a run over
+/// several its own.
+pub const PART_OPTION: &str = "part";
+
 /// What a format is called and how it is recognised.
 #[derive(Debug, Clone)]
 pub struct FormatInfo {

@@ -15,6 +15,7 @@
 //! code downstream can index points from connectivity without checking again.
 
 mod cell;
+pub mod disjoint;
 mod error;
 pub mod faces;
 mod field;
@@ -33,6 +34,6 @@ pub use error::{FormatError, Location, MeshError};
 pub use field::{names, Field, FieldValues};
 pub use format::{
     FormatInfo, FormatOptions, Input, MeshFormat, ReadNotes, ReadOptions, Rewritten, RewrittenFile,
-    Source, WriteOptions,
+    Source, WriteOptions, PART_OPTION,
 };
 pub use mesh::{Mesh, MeshParts};

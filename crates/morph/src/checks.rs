@@ -61,7 +61,7 @@ pub(crate) fn validate(points: &[[f64; 3]], motion: &BoundaryMotion) -> Result<(
 }
 
 /// The mesh's bounding-box diagonal (1 for an empty or one-point mesh).
-fn diagonal(points: &[[f64; 3]]) -> f64 {
+pub fn diagonal(points: &[[f64; 3]]) -> f64 {
     let (mut lo, mut hi) = ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]);
     for p in points {
         for k in 0..3 {
@@ -186,6 +186,17 @@ pub fn check_result(
     moved: &[[f64; 3]],
     motion: &BoundaryMotion,
 ) -> Vec<Problem> {
+    check_result_sized(original, moved, motion, diagonal(original))
+}
+
+/// [`check_result`] with the mesh's size (its bounding box's diagonal) given: a
+/// piece of a mesh judges its points by the whole mesh's size.
+pub fn check_result_sized(
+    original: &[[f64; 3]],
+    moved: &[[f64; 3]],
+    motion: &BoundaryMotion,
+    size: f64,
+) -> Vec<Problem> {
     let mut problems = Vec::new();
     let bad: Vec<usize> = moved
         .iter()
@@ -200,7 +211,6 @@ pub fn check_result(
         });
         return problems;
     }
-    let size = diagonal(original);
     let prescribed = motion
         .prescribed
         .iter()

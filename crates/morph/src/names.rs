@@ -85,6 +85,17 @@ named! {
     }
 }
 
+impl MethodName {
+    /// Whether the method moves points from the sources alone, knowing no cell: the
+    /// methods a morph over pieces of a mesh shares ([`crate::pieces`]).
+    pub fn is_meshless(self) -> bool {
+        matches!(
+            self,
+            MethodName::Rbf | MethodName::Idw | MethodName::DelaunayGraph | MethodName::RbfMsa
+        )
+    }
+}
+
 named! {
     /// The RBF kernels (see [`Kernel`](crate::Kernel)).
     pub enum KernelName: "kernel" {

@@ -283,7 +283,7 @@ const PARALLEL_OPTIONS: &[(&str, &str)] = &[
         "write only piece K (from 0) and, for K = 0, the index: each rank of a run over several processes writes its own",
     ),
     (
-        "part",
+        meshmorph_core::PART_OPTION,
         "K/N: the mesh is the K-th part (from 0) of one that N processes write, each its own part as piece K (piece 0's also the index)",
     ),
     (
@@ -293,7 +293,7 @@ const PARALLEL_OPTIONS: &[(&str, &str)] = &[
 ];
 
 const PARALLEL_READ_OPTIONS: &[(&str, &str)] = &[(
-    "part",
+    meshmorph_core::PART_OPTION,
     "K/N: read only the K-th (from 0) of N runs of the pieces, for one of N processes that each read their own (every piece must carry GlobalPointIds)",
 )];
 
@@ -301,7 +301,7 @@ const PARALLEL_READ_OPTIONS: &[(&str, &str)] = &[(
 fn part_option(
     options: &meshmorph_core::FormatOptions,
 ) -> Result<Option<(usize, usize)>, FormatError> {
-    let Some(value) = options.get("part") else {
+    let Some(value) = options.get(meshmorph_core::PART_OPTION) else {
         return Ok(None);
     };
     value
