@@ -574,13 +574,77 @@ enum Spread<'a> {
     ),
 }
 
-/// What a rank that reads only its part of the mesh holds: the spec loaded (every
-/// file it names read), the background's points, and where its points are in
-/// the whole mesh.
+/// What a rank that holds only its part of the mesh has: the spec loaded (every
+/// file it names read), the background's points, where its points are in the
+/// whole mesh, and whether it cut the part from the whole (else read it alone).
 struct Part {
     spec: meshmorph_api::LoadedSpec,
     background: Option<Vec<[f64; 3]>>,
     global: Vec<u64>,
+    cut: bool,
+}
+
+/// This rank's part of the input: its run of the file's pieces when the format
+/// reads them (`reads_parts`) and every rank could read its own (they agree it
+/// here), else the part cut from the mesh read whole. None when the whole cannot
+/// be cut into a part per rank: every rank then holds the whole, read again as
+/// without parts (so that a format's own model is there when the output needs it).
+fn hold_part(
+    registry: &Registry,
+    run: &mut meshmorph_io::Outputs,
+    args: &MorphArgs,
+    read_options: &meshmorph_core::ReadOptions,
+    r: &Ranked,
+    reads_parts: bool,
+) -> anyhow::Result<Option<(Part, Mesh)>> {
+    let (rank, ranks) = (r.cluster.rank(), r.cluster.size());
+    let spec_path = args.motion.as_deref().context("a motion spec")?;
+    let spec = meshmorph_api::read_spec(registry, spec_path)?;
+    for f in &spec.files {
+        run.input(f)?;
+    }
+    let background = background_points(registry, run, &args.how)?;
+    let part = |global, cut| Part {
+        spec,
+        background,
+        global,
+        cut,
+    };
+    if reads_parts {
+        let mut mine = read_options.clone();
+        mine.set(meshmorph_core::PART_OPTION, format!("{rank}/{ranks}"));
+        let alone = registry
+            .read_into_run(run, &args.input, args.from.as_deref(), &mine)
+            .map_err(anyhow::Error::from)
+            .and_then(|mesh| Ok((meshmorph_api::pieces::global_point_ids(&mesh)?, mesh)));
+        let everyone = r.agree_whether(alone.is_ok());
+        match alone {
+            Ok((global, mesh)) if everyone => return Ok(Some((part(global, false), mesh))),
+            Ok(_) => say!(
+                "note: every rank reads the whole of {} and cuts its part: another could not read its own",
+                args.input.display()
+            ),
+            Err(e) => say!(
+                "note: every rank reads the whole of {} and cuts its part: this one could not read its own ({e:#})",
+                args.input.display()
+            ),
+        }
+    }
+    let whole = registry.read_into_run(run, &args.input, args.from.as_deref(), read_options)?;
+    // The same whole on every rank: a mesh too small to cut is so on every one.
+    match meshmorph_api::pieces::cut_part(&whole, rank, ranks) {
+        Ok(mine) => {
+            let global = meshmorph_api::pieces::global_point_ids(&mine)?;
+            Ok(Some((part(global, true), mine)))
+        }
+        Err(e) => {
+            say!(
+                "note: every rank holds the whole of {}: it cannot be cut into a part per rank ({e})",
+                args.input.display()
+            );
+            Ok(None)
+        }
+    }
 }
 
 pub fn run(
@@ -702,59 +766,37 @@ fn run_ranked(
     };
     let elastic = meshmorph_morph::choose::after_ffd(&method_name).parse()
         == Ok(meshmorph_morph::names::MethodName::Elastic);
-    // Over several ranks, each reads only its part of an input whose format holds
-    // it in pieces (a .pvtu), when a spec gives the motion and the method needs
-    // only the points: every rank must read its part, or all read the whole.
+    // Over several ranks, each holds only its part of the mesh when a spec gives
+    // the motion and the method needs only the points: read alone where the format
+    // holds the mesh in pieces (a .pvtu's run of them) and every rank can, else cut
+    // from the mesh each reads whole.
     let mut part: Option<(Part, Mesh)> = None;
-    if let (Some(r), Some(spec)) = (ranked, &args.motion) {
-        let parts = registry.by_name(in_format).is_ok_and(|f| {
-            f.info()
-                .read_options
-                .iter()
-                .any(|(k, _)| *k == meshmorph_core::PART_OPTION)
-        });
+    if let (Some(r), Some(_)) = (ranked, &args.motion) {
         let meshless = method_name
             .parse::<meshmorph_morph::names::MethodName>()
             .is_ok_and(|m| m.is_meshless());
-        if parts && meshless && !args.dry_run {
-            r.expected.set(r.expected.get() + 1);
-            let mut mine = read_options.clone();
-            mine.set(
-                meshmorph_core::PART_OPTION,
-                format!("{}/{}", r.cluster.rank(), r.cluster.size()),
-            );
-            let attempt = (|| -> anyhow::Result<(Part, Mesh)> {
-                let spec = meshmorph_api::read_spec(registry, spec)?;
-                for f in &spec.files {
-                    run.input(f)?;
+        if meshless && !args.dry_run && args.input != Path::new("-") {
+            let reads_parts = registry.by_name(in_format).is_ok_and(|f| {
+                f.info()
+                    .read_options
+                    .iter()
+                    .any(|(k, _)| *k == meshmorph_core::PART_OPTION)
+            });
+            // Counted before anything can fail, so that a rank that fails early
+            // still meets the others at each of them.
+            r.expected
+                .set(r.expected.get() + 1 + usize::from(reads_parts));
+            let attempt = hold_part(registry, &mut run, args, &read_options, r, reads_parts);
+            part = match (r.agree_whether(attempt.is_ok()), attempt) {
+                (true, Ok(held)) => held,
+                (_, Err(e)) => return Err(e),
+                (false, Ok(_)) => {
+                    return Err(meshmorph_cluster::ClusterError::AnotherRankFailed.into())
                 }
-                let background = background_points(registry, &mut run, &args.how)?;
-                let mesh =
-                    registry.read_into_run(&mut run, &args.input, args.from.as_deref(), &mine)?;
-                let global = meshmorph_api::pieces::global_point_ids(&mesh)?;
-                Ok((
-                    Part {
-                        spec,
-                        background,
-                        global,
-                    },
-                    mesh,
-                ))
-            })();
-            let everyone = r.agree_whether(attempt.is_ok());
-            match attempt {
-                Ok(held) if everyone => part = Some(held),
-                Ok(_) => say!(
-                    "note: every rank reads the whole of {}: another could not read its part",
-                    args.input.display()
-                ),
-                Err(e) => say!(
-                    "note: every rank reads the whole of {}: this one could not read its part ({e:#})",
-                    args.input.display()
-                ),
-            }
+            };
         }
     }
+    let part_was_cut = part.as_ref().is_some_and(|(p, _)| p.cut);
     let wants_source = part.is_none() && (same_format || args.motion.is_none() || elastic);
     let opened = if wants_source {
         registry.open_source_into_run(&mut run, &args.input, args.from.as_deref(), &read_options)?
@@ -1091,9 +1133,10 @@ fn run_ranked(
                     })
                     .collect();
                 say!(
-                    "{} ranks, each reading and moving only its part of {} (points per rank: {}); \
+                    "{} ranks, each {} and moving only its part of {} (points per rank: {}); \
                      rank 0 sent {:.3} MB to the others",
                     cluster.size(),
+                    if part_was_cut { "cutting" } else { "reading" },
                     args.input.display(),
                     held.join(", "),
                     cluster.bytes_sent() as f64 / 1e6

@@ -85,18 +85,23 @@ fn ranks_sharing_a_morph_give_the_single_process_result() {
         let want = registry.read(&serial, None).expect("serial result");
         for k in 1..=4 {
             let out = d.join(format!("m{m}_k{k}.pvtu"));
-            let mut args = vec![
-                "--quiet",
-                "morph",
-                s(&mesh),
-                "-o",
-                s(&out),
-                "--motion",
-                s(&motion),
-            ];
+            let mut args = vec!["morph", s(&mesh), "-o", s(&out), "--motion", s(&motion)];
             args.extend_from_slice(method);
             let o = mpirun(d, k, &args);
-            assert!(o.status.success(), "{method:?} over {k}: {}", stderr(&o));
+            let e = stderr(&o);
+            assert!(o.status.success(), "{method:?} over {k}: {e}");
+            if k > 1 {
+                // A Gmsh file holds no pieces: each rank cuts its part from the
+                // whole and then holds only that.
+                let held = points_per_rank(&e);
+                assert_eq!(held.len(), k, "{method:?} over {k}: {e}");
+                assert!(
+                    e.contains("each cutting and moving only its part")
+                        && held.iter().all(|&n| n > 0 && n < want.points().len()),
+                    "{method:?} over {k}: {held:?} of {}: {e}",
+                    want.points().len()
+                );
+            }
             let pieces = std::fs::read_dir(d.join(format!("m{m}_k{k}")))
                 .expect("pieces")
                 .count();
@@ -235,7 +240,8 @@ fn points_per_rank(e: &str) -> Vec<usize> {
 /// Over a `.pvtu` of four pieces, each rank reads only its pieces (fewer points
 /// than the mesh's), resolves the motion there with the others, and moves its
 /// points as the single process moves them, to 1e-12, for every method that
-/// shares; with fewer pieces than ranks, every rank reads the whole (and says so).
+/// shares; with fewer pieces than ranks, every rank reads the whole and cuts its
+/// part from it (and says so).
 #[test]
 fn ranks_reading_only_their_parts_give_the_single_process_result() {
     let dir = tempfile::tempdir().expect("tempdir");
@@ -304,13 +310,14 @@ fn ranks_reading_only_their_parts_give_the_single_process_result() {
             );
         }
     }
-    // Two pieces for three ranks: each reads the whole, as without parts.
+    // Two pieces for three ranks: each reads the whole and cuts its part.
     let two = d.join("two.pvtu");
     let o = Command::new(bin())
         .args(["--quiet", "convert", s(&gmsh), s(&two), "--pieces", "2"])
         .output()
         .expect("convert");
     assert!(o.status.success(), "{}", stderr(&o));
+    let from_two = d.join("from_two.pvtu");
     let o = mpirun(
         d,
         3,
@@ -318,16 +325,68 @@ fn ranks_reading_only_their_parts_give_the_single_process_result() {
             "morph",
             s(&two),
             "-o",
-            "from_two.pvtu",
+            s(&from_two),
             "--motion",
             s(&motion),
+            "--method",
+            "rbf",
         ],
     );
     let e = stderr(&o);
     assert!(o.status.success(), "{e}");
     assert!(
-        e.contains("every rank reads the whole of") && e.contains("fewer than the 3 parts"),
+        e.contains("every rank reads the whole of")
+            && e.contains("cuts its part")
+            && e.contains("fewer than the 3 parts"),
         "{e}"
     );
-    assert!(points_per_rank(&e).is_empty(), "{e}");
+    let held = points_per_rank(&e);
+    assert!(
+        held.len() == 3 && held.iter().all(|&n| n > 0 && n < whole),
+        "{held:?} of {whole}: {e}"
+    );
+    let got = registry.read(&from_two, None).expect("the parts joined");
+    let want = registry
+        .read(&d.join("serial_0.vtu"), None)
+        .expect("serial");
+    let worst = got
+        .points()
+        .iter()
+        .zip(want.points())
+        .flat_map(|(a, b)| (0..3).map(move |i| (a[i] - b[i]).abs()))
+        .fold(0.0, f64::max);
+    assert!(worst <= 1e-12, "cut from two pieces: {worst:e}");
+}
+
+/// Without a spec (a deck's own SPCD gives the motion), every rank holds the
+/// whole and evaluates its piece's points: the single process's result still.
+#[test]
+fn ranks_holding_the_whole_deck_give_the_single_process_result() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let d = dir.path();
+    let deck = root().join("fixtures/plate_spcd.bdf");
+    let registry = Registry::default();
+    let serial = d.join("serial.vtu");
+    let o = Command::new(bin())
+        .args(["--quiet", "morph", s(&deck), "-o", s(&serial)])
+        .output()
+        .expect("serial");
+    assert!(o.status.success(), "{}", stderr(&o));
+    let want = registry.read(&serial, None).expect("serial result");
+    for k in 2..=3 {
+        let out = d.join(format!("deck_k{k}.pvtu"));
+        let o = mpirun(d, k, &["morph", s(&deck), "-o", s(&out)]);
+        let e = stderr(&o);
+        assert!(o.status.success(), "over {k}: {e}");
+        assert!(e.contains("each evaluating its piece's points"), "{e}");
+        let got = registry.read(&out, None).expect("the pieces joined");
+        assert_eq!(got.points().len(), 25);
+        let worst = got
+            .points()
+            .iter()
+            .zip(want.points())
+            .flat_map(|(a, b)| (0..3).map(move |i| (a[i] - b[i]).abs()))
+            .fold(0.0, f64::max);
+        assert!(worst <= 1e-12, "deck over {k} ranks: {worst:e}");
+    }
 }

@@ -57,6 +57,9 @@ pub enum ApiError {
     /// non-finite or runaway displacement).
     #[error("the morph's result cannot be right: {}", problems.join("; "))]
     Unsound { problems: Vec<String> },
+    /// A mesh that cannot be cut into the pieces asked for.
+    #[error(transparent)]
+    Partition(#[from] meshmorph_partition::PartitionError),
 }
 
 fn read_text(path: &Path) -> Result<String, ApiError> {

@@ -1,9 +1,9 @@
 //! A morph shared among processes that each hold only their piece of the mesh (an
-//! MPI run whose ranks read their own pieces of a `.pvtu`, see
-//! [`meshmorph_morph::pieces`]): the piece's morph with the checks the whole
-//! mesh's morph gets, judged on the whole (its size, every piece's problems), and
-//! the write options that make a piece's file one of the whole's pieces. The
-//! processes' exchanges are the caller's [`Collective`].
+//! MPI run whose ranks read their own pieces of a `.pvtu`, or cut theirs from a
+//! mesh each reads whole; see [`meshmorph_morph::pieces`]): the piece's morph with
+//! the checks the whole mesh's morph gets, judged on the whole (its size, every
+//! piece's problems), and the write options that make a piece's file one of the
+//! whole's pieces. The processes' exchanges are the caller's [`Collective`].
 
 use meshmorph_core::{FormatOptions, Mesh};
 use meshmorph_morph::pieces::{Piece, PieceMotion};
@@ -135,6 +135,31 @@ pub fn part_write_options(
             list(layering(&cells, mesh.cell_sets().len()))
         ),
     );
+}
+
+/// The `rank`-th of `ranks` pieces of `whole`, cut along the Hilbert curve as a
+/// write of `ranks` pieces cuts it ([`meshmorph_partition::assign`]), with each
+/// point's and cell's place in `whole` as its global id: the part of a process
+/// whose format holds no pieces (a single `.vtu`, a Gmsh file), or fewer than the
+/// processes.
+///
+/// A run of the file's own point numbers would be cheaper to choose but not a
+/// region: a mesher numbers its boundary's nodes before the volume's, so such a
+/// range can hold a strip of every wall and share most of its points with the
+/// others; the curve's pieces are compact, their cuts small.
+pub fn cut_part(whole: &Mesh, rank: usize, ranks: usize) -> Result<Mesh, ApiError> {
+    let mut shares = meshmorph_partition::assign(whole, ranks)?;
+    if rank >= shares.len() {
+        return Err(meshmorph_partition::PartitionError::Pieces {
+            pieces: rank + 1,
+            items: shares.len(),
+        }
+        .into());
+    }
+    Ok(meshmorph_partition::extract(
+        whole,
+        &shares.swap_remove(rank),
+    )?)
 }
 
 /// Where each point of `part` (a part read with its global ids, as
