@@ -656,6 +656,33 @@ def ffd_cases(path):
     return as_list(total)
 
 
+def pygem_ffd(path):
+    """PyGeM's FFD (mathLab's; distributed from its repository, not a package
+    registry, so often absent) on one Bernstein box turned by `rot_angle` (degrees
+    about x, y, z, PyGeM's convention): its weights are each control point's move in
+    the box's frame over the box's lengths. None when PyGeM cannot be imported (the
+    registry's `pygem` is another project, without FFD)."""
+    import numpy as np
+    try:
+        from pygem import FFD
+    except Exception:
+        return None
+    case = json.load(open(path))
+    b = case["box"]
+    ffd = FFD([l + 1 for l in b["lattice"]])
+    ffd.box_origin = np.array(b["origin"], float)
+    ffd.box_length = np.array(b["lengths"], float)
+    ffd.rot_angle = np.array(b["rot_angle"], float)
+    turn = ffd.rotation_matrix
+    for mv in b["moves"]:
+        w = turn.T @ np.array(mv["by"], float) / ffd.box_length
+        i, j, k = mv["at"]
+        ffd.array_mu_x[i, j, k] += w[0]
+        ffd.array_mu_y[i, j, k] += w[1]
+        ffd.array_mu_z[i, j, k] += w[2]
+    return as_list(ffd(np.array(case["points"], float)))
+
+
 VTK_SHAPES = {5: "Triangle", 9: "Quad", 10: "Tet", 14: "Pyramid", 13: "Wedge", 12: "Hex"}
 
 
@@ -959,6 +986,9 @@ def main():
         return
     if cmd == "ffd":
         print(json.dumps(ffd_cases(args[0])))
+        return
+    if cmd == "pygem-ffd":
+        print(json.dumps(pygem_ffd(args[0])))
         return
     if cmd == "gmsh-cgns":
         print(json.dumps(gmsh_cgns(args[0])))

@@ -333,3 +333,81 @@ fn a_dry_run_numbers_the_boxes_after_the_groups() {
     assert!(said.contains("group 2 (ffd): 60 nodes"), "{said}");
     assert!(said.contains("group 3 (ffd):"), "{said}");
 }
+
+/// PyGeM's FFD (mathLab's, the FFD shape-study users know) moves the nodes of a
+/// box turned 45 degrees about z as `--method ffd` does, to 1e-10 (PyGeM fits its
+/// frame by least squares). PyGeM is distributed from its repository, not a package
+/// registry, so the test runs where it is installed in the oracle venv and says it
+/// is skipped elsewhere; `MESHMORPH_REQUIRE_PYGEM=1` makes its absence a failure.
+#[test]
+fn pygem_moves_a_turned_box_as_we_do() {
+    let Some(python) = oracle_python() else {
+        return;
+    };
+    let binary = root().join("target/debug/meshmorph");
+    if !binary.exists() {
+        eprintln!("skipped: no {}", binary.display());
+        return;
+    }
+    let dir = tempfile::tempdir().expect("tmp");
+    let moves = [
+        ([1, 1, 0], [0.03, -0.01, 0.02]),
+        ([2, 1, 1], [0.0, 0.02, -0.03]),
+        ([0, 2, 1], [-0.01, 0.01, 0.01]),
+    ];
+    let listed: Vec<String> = moves
+        .iter()
+        .map(|(at, by)| format!("{{ at = {at:?}, by = {by:?} }}"))
+        .collect();
+    let spec = format!(
+        "[[group]]\nselect = {{ all_boundary = true }}\nmotion = \"fixed\"\n\n\
+         [[ffd]]\norigin = [0.45, 0.1, 0.15]\naxes = [[1, 1, 0], [-1, 1, 0], [0, 0, 1]]\n\
+         lengths = [0.5, 0.45, 0.55]\nlattice = [2, 2, 1]\nmoves = [{}]\n",
+        listed.join(", ")
+    );
+    std::fs::write(dir.path().join("ffd.toml"), spec).expect("spec");
+    let before = Registry::default()
+        .read(&root().join("examples/hole3d/block_with_cavity.msh"), None)
+        .expect("mesh")
+        .points()
+        .to_vec();
+    let case = dir.path().join("case.json");
+    let box_ = serde_json::json!({
+        "origin": [0.45, 0.1, 0.15],
+        "lengths": [0.5, 0.45, 0.55],
+        "rot_angle": [0.0, 0.0, 45.0],
+        "lattice": [2, 2, 1],
+        "moves": moves.iter().map(|(at, by)| serde_json::json!({"at": at, "by": by})).collect::<Vec<_>>(),
+    });
+    std::fs::write(
+        &case,
+        serde_json::json!({"points": before, "box": box_}).to_string(),
+    )
+    .expect("case");
+    let theirs = oracle(&python, "pygem-ffd", &[case]);
+    if theirs.is_null() {
+        assert!(
+            std::env::var_os("MESHMORPH_REQUIRE_PYGEM").is_none(),
+            "MESHMORPH_REQUIRE_PYGEM is set but PyGeM cannot be imported"
+        );
+        eprintln!("skipped: PyGeM (mathLab's) is not installed in the oracle venv");
+        return;
+    }
+    let want: Vec<[f64; 3]> = floats(&theirs)
+        .chunks(3)
+        .map(|r| [r[0], r[1], r[2]])
+        .collect();
+    let after = run(&binary, dir.path(), "ffd");
+    assert_eq!(want.len(), after.len());
+    let mut moved = 0;
+    for ((p, q), w) in before.iter().zip(&after).zip(&want) {
+        for c in 0..3 {
+            assert!(
+                (q[c] - w[c]).abs() < 1e-10,
+                "{p:?}: {q:?} against PyGeM's {w:?}"
+            );
+        }
+        moved += usize::from(p != q);
+    }
+    assert!(moved > 50, "{moved} nodes in the box");
+}
