@@ -50,6 +50,15 @@ fn stderr(o: &Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()
 }
 
+/// The largest difference of a coordinate between two meshes' points, in order.
+fn farthest(a: &meshmorph_core::Mesh, b: &meshmorph_core::Mesh) -> f64 {
+    a.points()
+        .iter()
+        .zip(b.points())
+        .flat_map(|(p, q)| (0..3).map(move |i| (p[i] - q[i]).abs()))
+        .fold(0.0, f64::max)
+}
+
 fn example() -> (PathBuf, PathBuf) {
     let dir = root().join("examples/hole3d");
     (dir.join("block_with_cavity.msh"), dir.join("motion.toml"))
@@ -109,12 +118,7 @@ fn ranks_sharing_a_morph_give_the_single_process_result() {
             let got = registry.read(&out, None).expect("the pieces joined");
             assert_eq!(got.points().len(), want.points().len());
             assert_eq!(got.cell_count(), want.cell_count());
-            let worst = got
-                .points()
-                .iter()
-                .zip(want.points())
-                .flat_map(|(a, b)| (0..3).map(move |i| (a[i] - b[i]).abs()))
-                .fold(0.0, f64::max);
+            let worst = farthest(&got, &want);
             assert!(
                 worst <= 1e-12,
                 "{method:?} over {k} ranks: {worst:e} from the serial morph"
@@ -298,12 +302,7 @@ fn ranks_reading_only_their_parts_give_the_single_process_result() {
             assert_eq!(got.points().len(), want.points().len());
             assert_eq!(got.cell_count(), want.cell_count());
             assert_eq!(got.cells(), want.cells(), "{method:?} over {k}: the cells");
-            let worst = got
-                .points()
-                .iter()
-                .zip(want.points())
-                .flat_map(|(a, b)| (0..3).map(move |i| (a[i] - b[i]).abs()))
-                .fold(0.0, f64::max);
+            let worst = farthest(&got, &want);
             assert!(
                 worst <= 1e-12,
                 "{method:?} over {k} ranks, each its part: {worst:e} from the serial morph"
@@ -349,12 +348,7 @@ fn ranks_reading_only_their_parts_give_the_single_process_result() {
     let want = registry
         .read(&d.join("serial_0.vtu"), None)
         .expect("serial");
-    let worst = got
-        .points()
-        .iter()
-        .zip(want.points())
-        .flat_map(|(a, b)| (0..3).map(move |i| (a[i] - b[i]).abs()))
-        .fold(0.0, f64::max);
+    let worst = farthest(&got, &want);
     assert!(worst <= 1e-12, "cut from two pieces: {worst:e}");
 }
 
@@ -381,12 +375,7 @@ fn ranks_holding_the_whole_deck_give_the_single_process_result() {
         assert!(e.contains("each evaluating its piece's points"), "{e}");
         let got = registry.read(&out, None).expect("the pieces joined");
         assert_eq!(got.points().len(), 25);
-        let worst = got
-            .points()
-            .iter()
-            .zip(want.points())
-            .flat_map(|(a, b)| (0..3).map(move |i| (a[i] - b[i]).abs()))
-            .fold(0.0, f64::max);
+        let worst = farthest(&got, &want);
         assert!(worst <= 1e-12, "deck over {k} ranks: {worst:e}");
     }
 }

@@ -439,8 +439,8 @@ mod tests {
     use meshmorph_core::{names, CellBlock, CellType, FieldValues, MeshParts};
 
     use super::*;
-    use crate::choose::{morph_mesh_among, Choice, MethodOptions};
-    use crate::shared::testutil::{Member, Threads};
+    use crate::choose::{morph_mesh_among, Choice};
+    use crate::shared::testutil::{options_of, Member, Threads, SHARED_METHODS};
     use crate::shared::Among;
     use crate::spec::{MotionSpec, Resources};
 
@@ -554,17 +554,8 @@ motion = { rotate = { axis = [0, 0, 1], origin = [0, 0, 0], degrees = 25 }, tran
         for k in [1, 2, 3] {
             let pieces = meshmorph_partition::split(&mesh, k).expect("split");
             let global: Vec<Vec<u64>> = pieces.iter().map(globals).collect();
-            for (name, option) in [
-                ("rbf", None),
-                ("rbf", Some(("greedy", "1e-4"))),
-                ("idw", None),
-                ("delaunay-graph", None),
-                ("rbf-msa", None),
-            ] {
-                let mut options = MethodOptions::default();
-                if let Some((key, value)) = option {
-                    options.set(key, value).expect("option");
-                }
+            for (name, option) in SHARED_METHODS {
+                let options = options_of(option);
                 let choice = Choice::new(name, &options, 3).expect("method");
                 let (serial, _, _) =
                     morph_mesh_among(&mesh, mesh.points(), &choice, &whole, None, &|_| {}, None)

@@ -62,6 +62,25 @@ pub(crate) mod testutil {
 
     use super::*;
 
+    /// The methods that share a morph among processes, as `Choice::new` takes
+    /// them: a name and one option.
+    pub(crate) const SHARED_METHODS: [(&str, Option<(&str, &str)>); 5] = [
+        ("rbf", None),
+        ("rbf", Some(("greedy", "1e-4"))),
+        ("idw", None),
+        ("delaunay-graph", None),
+        ("rbf-msa", None),
+    ];
+
+    /// The options of one of [`SHARED_METHODS`].
+    pub(crate) fn options_of(option: Option<(&str, &str)>) -> crate::MethodOptions {
+        let mut options = crate::MethodOptions::default();
+        if let Some((key, value)) = option {
+            options.set(key, value).expect("option");
+        }
+        options
+    }
+
     /// Processes as threads: flags and points met in shared buffers between
     /// barriers.
     pub(crate) struct Threads {
@@ -155,7 +174,7 @@ pub(crate) mod testutil {
 mod tests {
     use super::testutil::{Member, Threads};
     use super::*;
-    use crate::choose::{Choice, MethodOptions};
+    use crate::choose::Choice;
     use crate::{BoundaryMotion, Motion};
 
     /// A 21 x 21 lattice in the unit square, its edge fixed and a block at its
@@ -197,17 +216,8 @@ mod tests {
     fn a_shared_morph_is_the_single_process_morph() {
         let (points, motion) = case();
         let k = 3;
-        for (name, option) in [
-            ("rbf", None),
-            ("rbf", Some(("greedy", "1e-4"))),
-            ("idw", None),
-            ("delaunay-graph", None),
-            ("rbf-msa", None),
-        ] {
-            let mut options = MethodOptions::default();
-            if let Some((key, value)) = option {
-                options.set(key, value).expect("option");
-            }
+        for (name, option) in testutil::SHARED_METHODS {
+            let options = testutil::options_of(option);
             let Ok(Choice::Meshless(method)) = Choice::new(name, &options, 2) else {
                 panic!("{name} is meshless");
             };
