@@ -62,6 +62,21 @@ pub enum ApiError {
     Partition(#[from] meshmorph_partition::PartitionError),
 }
 
+/// Each point's move from `original`, flat (the `displacement` point field's
+/// values), and the largest move's length.
+pub(crate) fn displacement_field(points: &[[f64; 3]], original: &[[f64; 3]]) -> (Vec<f64>, f64) {
+    let displacement: Vec<f64> = points
+        .iter()
+        .zip(original)
+        .flat_map(|(p, q)| [p[0] - q[0], p[1] - q[1], p[2] - q[2]])
+        .collect();
+    let largest = displacement
+        .chunks_exact(3)
+        .map(|d| (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt())
+        .fold(0.0, f64::max);
+    (displacement, largest)
+}
+
 fn read_text(path: &Path) -> Result<String, ApiError> {
     meshmorph_core::files::read_input_text(path).map_err(|source| ApiError::Read {
         path: path.to_path_buf(),
@@ -285,15 +300,7 @@ pub fn morph_among(
             problems: problems.iter().map(ToString::to_string).collect(),
         });
     }
-    let displacement: Vec<f64> = points
-        .iter()
-        .zip(original)
-        .flat_map(|(p, q)| [p[0] - q[0], p[1] - q[1], p[2] - q[2]])
-        .collect();
-    let max_displacement = displacement
-        .chunks_exact(3)
-        .map(|d| (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt())
-        .fold(0.0, f64::max);
+    let (displacement, max_displacement) = displacement_field(&points, original);
     let final_source_error = meshmorph_morph::checks::final_source_error(original, &points, motion);
     let mut moved = mesh.clone();
     moved.set_points(points)?;

@@ -62,15 +62,7 @@ pub fn morph_piece(
     let mut moved = mesh.clone();
     let mut points = points;
     points.truncate(own);
-    let displacement: Vec<f64> = points
-        .iter()
-        .zip(mesh.points())
-        .flat_map(|(p, q)| [p[0] - q[0], p[1] - q[1], p[2] - q[2]])
-        .collect();
-    let local_max = displacement
-        .chunks_exact(3)
-        .map(|d| (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt())
-        .fold(0.0, f64::max);
+    let (displacement, local_max) = crate::displacement_field(&points, mesh.points());
     let max_displacement = meshmorph_morph::pieces::max(collective, local_max);
     moved.set_points(points)?;
     moved.set_point_field(meshmorph_core::Field::f64("displacement", 3, displacement))?;

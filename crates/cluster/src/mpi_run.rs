@@ -69,14 +69,7 @@ impl Cluster {
         let mut shares = meshmorph_partition::assign(mesh, self.size())?;
         let owners = crate::owners_of(mesh, &shares);
         let counts: Vec<i32> = owners.iter().map(|o| (3 * o.len()) as i32).collect();
-        let displs: Vec<i32> = counts
-            .iter()
-            .scan(0i32, |at, &c| {
-                let d = *at;
-                *at += c;
-                Some(d)
-            })
-            .collect();
+        let displs = offsets(&counts);
         let own = owners[self.rank()].clone();
         Ok(Sharing {
             cluster: self,
@@ -170,14 +163,7 @@ impl meshmorph_morph::shared::Collective for Cluster {
             let from = round * ROUND;
             let part = |l: u64| l.saturating_sub(from).min(ROUND);
             let counts: Vec<i32> = lengths.iter().map(|&l| part(l) as i32).collect();
-            let displs: Vec<i32> = counts
-                .iter()
-                .scan(0i32, |at, &c| {
-                    let d = *at;
-                    *at += c;
-                    Some(d)
-                })
-                .collect();
+            let displs = offsets(&counts);
             let total: usize = counts.iter().map(|&c| c as usize).sum();
             let mine_part = &mine[(from.min(length) as usize)..((from + part(length)) as usize)];
             let mut everyone = vec![0u8; total];
@@ -218,4 +204,17 @@ impl meshmorph_morph::shared::Gather for Sharing<'_> {
             }
         }
     }
+}
+
+/// Where each rank's run starts in a gathered buffer (MPI's displacements): the
+/// running sum of the counts before it.
+fn offsets(counts: &[i32]) -> Vec<i32> {
+    counts
+        .iter()
+        .scan(0i32, |at, &c| {
+            let d = *at;
+            *at += c;
+            Some(d)
+        })
+        .collect()
 }

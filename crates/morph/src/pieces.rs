@@ -110,14 +110,7 @@ pub fn max(collective: &dyn Collective, value: f64) -> f64 {
 /// The bounds of every process's `points` together (`None` when no process has one).
 pub fn bounds(collective: &dyn Collective, points: &[V]) -> Option<[V; 2]> {
     let mut w = Words::default();
-    let mut low = [f64::INFINITY; 3];
-    let mut high = [f64::NEG_INFINITY; 3];
-    for p in points {
-        for k in 0..3 {
-            low[k] = low[k].min(p[k]);
-            high[k] = high[k].max(p[k]);
-        }
-    }
+    let (mut low, mut high) = crate::delaunay::bounds(points);
     for v in low.iter().chain(&high) {
         w.f64(*v);
     }

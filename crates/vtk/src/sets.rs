@@ -69,17 +69,7 @@ pub fn encode(sets: &BTreeMap<String, Vec<usize>>, n: usize, base: &str) -> Vec<
             values[m] = code;
         }
     }
-    layers
-        .into_iter()
-        .enumerate()
-        .map(|(k, (values, names))| {
-            let name = layer_name(base, k);
-            SetLayer {
-                table: (format!("{name}{NAMES}"), names),
-                array: Field::i64(name, 1, values),
-            }
-        })
-        .collect()
+    named_layers(layers, base)
 }
 
 /// [`encode`] with each set's layer given (`layer_of`, as
@@ -101,7 +91,14 @@ pub fn encode_layered(
             values[m] = code;
         }
     }
-    out.into_iter()
+    named_layers(out, base)
+}
+
+/// Each layer's codes and names as its array (named by [`layer_name`]) and its
+/// table of names.
+fn named_layers(layers: Vec<(Vec<i64>, Vec<String>)>, base: &str) -> Vec<SetLayer> {
+    layers
+        .into_iter()
         .enumerate()
         .map(|(k, (values, names))| {
             let name = layer_name(base, k);
