@@ -537,6 +537,9 @@ struct Ranked<'a> {
     cluster: &'a meshmorph_cluster::Cluster,
     agreed: std::cell::Cell<usize>,
     expected: std::cell::Cell<usize>,
+    /// Why rank 0 needs the whole mesh (the same on every rank, though only rank
+    /// 0 has the flag): a file of rank 0's that shows every node.
+    whole_for: Option<&'static str>,
 }
 
 /// The places every rank agrees at (after reading, before committing), and one
@@ -667,10 +670,18 @@ pub fn run(
             ..args.clone()
         },
     };
+    let whole_for = if args.f06.is_some() {
+        Some("--f06 lists every node's displacement")
+    } else if args.html.is_some() {
+        Some("--html draws the whole mesh")
+    } else {
+        None
+    };
     let ranked = Ranked {
         cluster,
         agreed: std::cell::Cell::new(0),
         expected: std::cell::Cell::new(AGREEMENTS),
+        whole_for,
     };
     let result = run_ranked(registry, &mine, Some(&ranked));
     while ranked.agreed.get() < ranked.expected.get() {
@@ -775,7 +786,12 @@ fn run_ranked(
         let meshless = method_name
             .parse::<meshmorph_morph::names::MethodName>()
             .is_ok_and(|m| m.is_meshless());
-        if meshless && !args.dry_run && args.input != Path::new("-") {
+        if let (true, Some(why)) = (meshless, r.whole_for) {
+            say!(
+                "note: every rank holds the whole of {}: {why}",
+                args.input.display()
+            );
+        } else if meshless && !args.dry_run && args.input != Path::new("-") {
             let reads_parts = registry.by_name(in_format).is_ok_and(|f| {
                 f.info()
                     .read_options

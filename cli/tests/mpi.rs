@@ -379,3 +379,65 @@ fn ranks_holding_the_whole_deck_give_the_single_process_result() {
         assert!(worst <= 1e-12, "deck over {k} ranks: {worst:e}");
     }
 }
+
+/// Rank 0's `--f06` lists every node's displacement, so with it every rank holds
+/// the whole mesh (and says why): the listing is the single process's, every node
+/// of it, not rank 0's part.
+#[test]
+fn an_f06_over_ranks_lists_every_node() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let d = dir.path();
+    let (mesh, motion) = example();
+    let serial = d.join("serial.f06");
+    let o = Command::new(bin())
+        .args(["--quiet", "morph", s(&mesh), "-o", s(&d.join("serial.vtu"))])
+        .args(["--motion", s(&motion), "--f06", s(&serial)])
+        .output()
+        .expect("serial");
+    assert!(o.status.success(), "{}", stderr(&o));
+    let shared = d.join("shared.f06");
+    let o = mpirun(
+        d,
+        2,
+        &[
+            "morph",
+            s(&mesh),
+            "-o",
+            "shared.pvtu",
+            "--motion",
+            s(&motion),
+            "--f06",
+            s(&shared),
+        ],
+    );
+    let e = stderr(&o);
+    assert!(o.status.success(), "{e}");
+    assert!(
+        e.contains("every rank holds the whole of") && e.contains("every node's displacement"),
+        "{e}"
+    );
+    // Each listed node's id and its three translations.
+    let rows = |p: &Path| -> Vec<(u64, [f64; 3])> {
+        std::fs::read_to_string(p)
+            .expect("f06")
+            .lines()
+            .filter_map(|l| {
+                let f: Vec<&str> = l.split_whitespace().collect();
+                (f.len() == 8 && f[1] == "G").then(|| {
+                    let v = |i: usize| f[i].parse::<f64>().expect("a translation");
+                    (f[0].parse().expect("an id"), [v(2), v(3), v(4)])
+                })
+            })
+            .collect()
+    };
+    let (want, got) = (rows(&serial), rows(&shared));
+    assert_eq!(want.len(), 909, "the block's nodes");
+    assert_eq!(got.len(), want.len());
+    for ((i, a), (j, b)) in want.iter().zip(&got) {
+        assert_eq!(i, j);
+        assert!(
+            (0..3).all(|c| (a[c] - b[c]).abs() <= 1e-9),
+            "{i}: {a:?} {b:?}"
+        );
+    }
+}
