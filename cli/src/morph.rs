@@ -540,6 +540,9 @@ struct Ranked<'a> {
     /// Why rank 0 needs the whole mesh (the same on every rank, though only rank
     /// 0 has the flag): a file of rank 0's that shows every node.
     whole_for: Option<&'static str>,
+    /// Whether rank 0 reports the distortion, which ranks holding parts measure
+    /// together.
+    distortion: bool,
 }
 
 /// The places every rank agrees at (after reading, before committing), and one
@@ -682,6 +685,7 @@ pub fn run(
         agreed: std::cell::Cell::new(0),
         expected: std::cell::Cell::new(AGREEMENTS),
         whole_for,
+        distortion: args.report.is_some() || args.json || args.html.is_some(),
     };
     let result = run_ranked(registry, &mine, Some(&ranked));
     while ranked.agreed.get() < ranked.expected.get() {
@@ -1070,8 +1074,14 @@ fn run_ranked(
             let written = write();
             let started = Instant::now();
             let after = s.summary(&mesh)?;
+            // Rank 0 holds the whole mesh, and alone reports.
+            let distortion = if args.report.is_some() || args.json || args.html.is_some() {
+                meshmorph_quality::distortion::distortion(&mesh, &original)
+            } else {
+                Default::default()
+            };
             (
-                (after, Default::default(), started.elapsed().as_secs_f64()),
+                (after, distortion, started.elapsed().as_secs_f64()),
                 written,
             )
         }
@@ -1079,8 +1089,14 @@ fn run_ranked(
             let written = write();
             let started = Instant::now();
             let after = cluster.summary_of_all(meshmorph_quality::summary(&mesh));
+            let distortion = if ranked.is_some_and(|r| r.distortion) {
+                cluster
+                    .distortion_of_all(meshmorph_quality::distortion::distortion(&mesh, &original))
+            } else {
+                Default::default()
+            };
             (
-                (after, Default::default(), started.elapsed().as_secs_f64()),
+                (after, distortion, started.elapsed().as_secs_f64()),
                 written,
             )
         }

@@ -182,8 +182,8 @@ fn what_does_not_share_refuses_to_run_over_ranks() {
     );
 }
 
-/// The quality the ranks report together (each measuring its piece) is the single
-/// process's, before and after.
+/// The quality and the distortion the ranks report together (each measuring its
+/// part) are the single process's, as are the groups' counts.
 #[test]
 fn the_ranks_quality_is_the_whole_meshs() {
     let dir = tempfile::tempdir().expect("tempdir");
@@ -223,10 +223,30 @@ fn the_ranks_quality_is_the_whole_meshs() {
         serde_json::from_slice(&std::fs::read(d.join(p)).expect("report")).expect("json")
     };
     let (one, three) = (read("one.json"), read("three.json"));
-    for key in ["quality_before", "quality_after"] {
+    for key in ["quality_before", "quality_after", "groups"] {
         assert_eq!(one[key], three[key], "{key}");
     }
     assert_eq!(one["quality_after"]["cells"], 3441);
+    // The distortion, measured by each rank on its part, is the whole mesh's (the
+    // means summed in another order).
+    let (a, b) = (&one["distortion"], &three["distortion"]);
+    assert_eq!(a["cells"], 3441);
+    assert_eq!(
+        (&a["cells"], &a["degenerate"]),
+        (&b["cells"], &b["degenerate"])
+    );
+    for key in [
+        "max_area_change",
+        "mean_area_change",
+        "max_shape_change",
+        "mean_shape_change",
+    ] {
+        let (x, y) = (a[key].as_f64().expect(key), b[key].as_f64().expect(key));
+        assert!(
+            x > 0.0 && (x - y).abs() <= 1e-12 * x,
+            "{key}: {x} against {y}"
+        );
+    }
 }
 
 /// The points per rank that rank 0 says each read and moved of a part.
@@ -438,6 +458,70 @@ fn an_f06_over_ranks_lists_every_node() {
         assert!(
             (0..3).all(|c| (a[c] - b[c]).abs() <= 1e-9),
             "{i}: {a:?} {b:?}"
+        );
+    }
+}
+
+/// A node on the whole mesh's boundary that a rank's part touches only at a
+/// corner or edge of its cells (its boundary faces all in other parts) is on the
+/// boundary for that rank too: with a ball's nodes moved and then every boundary
+/// node fixed (the later group wins), the cavity's nodes stay fixed on every rank,
+/// and the ranks count each group's nodes as one process does.
+#[test]
+fn a_part_knows_the_boundary_nodes_it_only_touches() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let d = dir.path();
+    let (mesh, _) = example();
+    let spec = d.join("ball_then_walls.toml");
+    std::fs::write(
+        &spec,
+        "[[group]]\nselect = { ball = { center = [0.5, 0.5, 0.5], radius = 0.32 } }\n\
+         motion = { translate = [0.03, 0.01, 0] }\n\n\
+         [[group]]\nselect = { all_boundary = true }\nmotion = \"fixed\"\n",
+    )
+    .expect("spec");
+    let registry = Registry::default();
+    let o = Command::new(bin())
+        .args(["--quiet", "morph", s(&mesh), "-o", s(&d.join("one.vtu"))])
+        .args(["--motion", s(&spec), "--report", s(&d.join("one.json"))])
+        .output()
+        .expect("serial");
+    assert!(o.status.success(), "{}", stderr(&o));
+    let want = registry.read(&d.join("one.vtu"), None).expect("serial");
+    let read = |p: &Path| -> serde_json::Value {
+        serde_json::from_slice(&std::fs::read(p).expect("report")).expect("json")
+    };
+    let one = read(&d.join("one.json"));
+    for k in 2..=4 {
+        let out = d.join(format!("k{k}.pvtu"));
+        let report = d.join(format!("k{k}.json"));
+        let o = mpirun(
+            d,
+            k,
+            &[
+                "morph",
+                s(&mesh),
+                "-o",
+                s(&out),
+                "--motion",
+                s(&spec),
+                "--report",
+                s(&report),
+            ],
+        );
+        let e = stderr(&o);
+        assert!(o.status.success(), "over {k}: {e}");
+        assert!(e.contains("each cutting and moving only its part"), "{e}");
+        assert_eq!(
+            read(&report)["groups"],
+            one["groups"],
+            "over {k}: the counts"
+        );
+        let got = registry.read(&out, None).expect("the parts joined");
+        let worst = farthest(&got, &want);
+        assert!(
+            worst <= 1e-12,
+            "over {k} ranks: {worst:e} from the serial morph"
         );
     }
 }

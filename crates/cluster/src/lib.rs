@@ -148,6 +148,12 @@ impl Cluster {
     pub fn summary_of_all(&self, _mine: meshmorph_quality::Summary) -> meshmorph_quality::Summary {
         match *self {}
     }
+    pub fn distortion_of_all(
+        &self,
+        _mine: meshmorph_quality::distortion::Distortion,
+    ) -> meshmorph_quality::distortion::Distortion {
+        match *self {}
+    }
 }
 
 #[cfg(not(feature = "mpi"))]

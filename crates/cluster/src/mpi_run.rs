@@ -130,6 +130,46 @@ impl Cluster {
     }
 }
 
+impl Cluster {
+    /// The whole mesh's distortion from every rank's of its part (each cell in one
+    /// part; see [`meshmorph_quality::distortion::Distortion::combined`]).
+    pub fn distortion_of_all(
+        &self,
+        mine: meshmorph_quality::distortion::Distortion,
+    ) -> meshmorph_quality::distortion::Distortion {
+        use meshmorph_morph::shared::Collective;
+        let mut w = Vec::with_capacity(48);
+        for v in [
+            mine.max_area_change,
+            mine.mean_area_change,
+            mine.max_shape_change,
+            mine.mean_shape_change,
+            mine.cells as f64,
+            mine.degenerate as f64,
+        ] {
+            w.extend_from_slice(&v.to_le_bytes());
+        }
+        let parts = self.all_gather(&w).into_iter().map(|b| {
+            let v = |i: usize| {
+                let mut f = [0u8; 8];
+                if let Some(s) = b.get(8 * i..8 * i + 8) {
+                    f.copy_from_slice(s);
+                }
+                f64::from_le_bytes(f)
+            };
+            meshmorph_quality::distortion::Distortion {
+                max_area_change: v(0),
+                mean_area_change: v(1),
+                max_shape_change: v(2),
+                mean_shape_change: v(3),
+                cells: v(4) as usize,
+                degenerate: v(5) as usize,
+            }
+        });
+        meshmorph_quality::distortion::Distortion::combined(parts)
+    }
+}
+
 impl meshmorph_morph::shared::Collective for Cluster {
     fn any(&self, flags: &mut [bool]) {
         // Every rank passes as many flags: none, and none calls MPI (which refuses

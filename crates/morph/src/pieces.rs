@@ -186,6 +186,33 @@ pub(crate) fn on_facets(points: usize, facets: &[Vec<usize>]) -> Vec<bool> {
     on
 }
 
+/// Which of this piece's points are on the whole mesh's boundary: on one of its
+/// `facets` (the whole boundary's that lie in it), or on one another piece holds. A
+/// piece can touch a boundary node only at a corner or an edge of its cells, every
+/// boundary face at that node lying in other pieces; alone it would take the node
+/// for an interior one, select it otherwise than they do (an `all_boundary` group,
+/// `boundary_only`, an FFD box) and so give it another motion. Every piece sends
+/// its flagged points' global ids (the boundary's size in all); each process must
+/// call this at the same point.
+pub(crate) fn boundary_flags(points: usize, facets: &[Vec<usize>], piece: &Piece) -> Vec<bool> {
+    let mut on = on_facets(points, facets);
+    let mut w = Words::default();
+    for (n, _) in on.iter().enumerate().filter(|(_, &f)| f) {
+        w.u64(piece.global[n]);
+    }
+    let mut anywhere: FxHashSet<u64> = FxHashSet::default();
+    for part in piece.collective.all_gather(w.bytes()) {
+        let mut r = Read::new(&part);
+        while !r.done() {
+            anywhere.insert(r.u64());
+        }
+    }
+    for (n, f) in on.iter_mut().enumerate() {
+        *f = *f || anywhere.contains(&piece.global[n]);
+    }
+    on
+}
+
 /// A source as the pieces exchange it.
 #[derive(Debug, Clone)]
 struct Source {

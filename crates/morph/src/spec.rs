@@ -575,7 +575,8 @@ impl MotionSpec {
     ) -> Result<crate::pieces::PieceMotion, MorphError> {
         let points = mesh.points();
         let boundary = if self.wants_boundary() {
-            crate::pieces::on_facets(points.len(), &crate::pieces::boundary_facets(mesh, piece))
+            let facets = crate::pieces::boundary_facets(mesh, piece);
+            crate::pieces::boundary_flags(points.len(), &facets, piece)
         } else {
             Vec::new()
         };

@@ -33,6 +33,27 @@ pub struct Distortion {
     pub degenerate: usize,
 }
 
+impl Distortion {
+    /// The distortion of a mesh from its parts' (each cell in one part): the
+    /// largest changes, the means weighted by the cells each part measured.
+    pub fn combined(parts: impl IntoIterator<Item = Distortion>) -> Distortion {
+        let mut whole = Distortion::default();
+        let (mut area, mut shape) = (0.0, 0.0);
+        for p in parts {
+            whole.max_area_change = whole.max_area_change.max(p.max_area_change);
+            whole.max_shape_change = whole.max_shape_change.max(p.max_shape_change);
+            area += p.mean_area_change * p.cells as f64;
+            shape += p.mean_shape_change * p.cells as f64;
+            whole.cells += p.cells;
+            whole.degenerate += p.degenerate;
+        }
+        let n = whole.cells.max(1) as f64;
+        whole.mean_area_change = area / n;
+        whole.mean_shape_change = shape / n;
+        whole
+    }
+}
+
 fn size(t: CellType, p: &[V]) -> Option<f64> {
     use CellType::*;
     Some(match t {
@@ -130,5 +151,47 @@ mod tests {
         assert_eq!((d.cells, d.degenerate), (1, 0));
         assert!((d.max_area_change - 2f64.log10()).abs() < 1e-15);
         assert!((d.max_shape_change - 1.25f64.log10()).abs() < 1e-15);
+    }
+
+    /// Two quads, one stretched and one not, measured as one mesh and as two
+    /// parts combined: the same figures.
+    #[test]
+    fn parts_combine_to_the_whole() {
+        let before = vec![
+            [0.0, 0.0, 0.0],
+            [1.0, 0.0, 0.0],
+            [1.0, 1.0, 0.0],
+            [0.0, 1.0, 0.0],
+            [3.0, 0.0, 0.0],
+            [4.0, 0.0, 0.0],
+            [4.0, 1.0, 0.0],
+            [3.0, 1.0, 0.0],
+        ];
+        let after: Vec<[f64; 3]> = before
+            .iter()
+            .map(|p| {
+                if p[0] < 2.0 {
+                    [2.0 * p[0], p[1], 0.0]
+                } else {
+                    *p
+                }
+            })
+            .collect();
+        let mesh = |conn: Vec<usize>| {
+            Mesh::try_new(MeshParts {
+                points: after.clone(),
+                cells: vec![CellBlock::new(CellType::Quad, conn).expect("quads")],
+                ..MeshParts::default()
+            })
+            .expect("mesh")
+        };
+        let whole = distortion(&mesh(vec![0, 1, 2, 3, 4, 5, 6, 7]), &before);
+        let parts = [
+            distortion(&mesh(vec![0, 1, 2, 3]), &before),
+            distortion(&mesh(vec![4, 5, 6, 7]), &before),
+        ];
+        assert_eq!(whole.cells, 2);
+        assert!((whole.mean_area_change - 2f64.log10() / 2.0).abs() < 1e-15);
+        assert_eq!(Distortion::combined(parts), whole);
     }
 }
