@@ -107,6 +107,14 @@ pub struct MorphArgs {
     pub read_options: Vec<String>,
 }
 
+impl MorphArgs {
+    /// Whether a report of the run (`--report`, `--json`, `--html`) shows the
+    /// distortion, which takes a pass over every cell.
+    fn reports_distortion(&self) -> bool {
+        self.report.is_some() || self.json || self.html.is_some()
+    }
+}
+
 /// Whether the option `id` is no method option, or one that some method of
 /// `methods` uses (an unknown method is reported by its own check).
 pub(crate) fn option_applies(id: &str, methods: &[String]) -> bool {
@@ -685,7 +693,7 @@ pub fn run(
         agreed: std::cell::Cell::new(0),
         expected: std::cell::Cell::new(AGREEMENTS),
         whole_for,
-        distortion: args.report.is_some() || args.json || args.html.is_some(),
+        distortion: args.reports_distortion(),
     };
     let result = run_ranked(registry, &mine, Some(&ranked));
     while ranked.agreed.get() < ranked.expected.get() {
@@ -702,15 +710,8 @@ fn run_ranked(
     let output = output_path(args)?;
     let read_options = crate::parse_options(&args.read_options)?;
     let mut options = crate::parse_options(&args.options)?;
-    if let Some(r) = ranked {
-        if args.in_place || output == Path::new("-") {
-            bail!(
-                "over several MPI ranks, the output is a .pvtu of one piece per rank (-o OUT.pvtu)"
-            );
-        }
-        // Each rank writes its own piece; rank 0 also the index.
-        options.set("pieces", r.cluster.size().to_string());
-        options.set("piece", r.cluster.rank().to_string());
+    if ranked.is_some() && (args.in_place || output == Path::new("-")) {
+        bail!("over several MPI ranks, the output is a .pvtu of one piece per rank (-o OUT.pvtu)");
     }
     // Every file the run reads and writes, checked before any work.
     let mut run = crate::new_run();
@@ -817,6 +818,12 @@ fn run_ranked(
         }
     }
     let part_was_cut = part.as_ref().is_some_and(|(p, _)| p.cut);
+    if let (Some(r), None) = (ranked, &part) {
+        // Each rank writes its piece of the whole it holds; rank 0 also the index.
+        // (A part is written as its own piece, below.)
+        options.set("pieces", r.cluster.size().to_string());
+        options.set("piece", r.cluster.rank().to_string());
+    }
     let wants_source = part.is_none() && (same_format || args.motion.is_none() || elastic);
     let opened = if wants_source {
         registry.open_source_into_run(&mut run, &args.input, args.from.as_deref(), &read_options)?
@@ -1026,7 +1033,7 @@ fn run_ranked(
         let started = Instant::now();
         let after = meshmorph_quality::summary(&mesh);
         // Only the report shows the distortion (a pass over every cell).
-        let distortion = if args.report.is_some() || args.json || args.html.is_some() {
+        let distortion = if args.reports_distortion() {
             meshmorph_quality::distortion::distortion(&mesh, &original)
         } else {
             Default::default()
@@ -1036,7 +1043,6 @@ fn run_ranked(
     // A part is written as the whole mesh's piece, its sets laid out as the
     // whole's (agreed with every rank).
     if let Spread::Part(cluster, _) = &spread {
-        options = crate::parse_options(&args.options)?;
         meshmorph_api::pieces::part_write_options(
             &mesh,
             cluster.rank(),
@@ -1075,7 +1081,7 @@ fn run_ranked(
             let started = Instant::now();
             let after = s.summary(&mesh)?;
             // Rank 0 holds the whole mesh, and alone reports.
-            let distortion = if args.report.is_some() || args.json || args.html.is_some() {
+            let distortion = if args.reports_distortion() {
                 meshmorph_quality::distortion::distortion(&mesh, &original)
             } else {
                 Default::default()
@@ -1153,17 +1159,11 @@ fn run_ranked(
         r.agree(true)?;
         match &spread {
             Spread::Part(cluster, _) => {
-                use meshmorph_morph::shared::Collective;
-                let mine = (mesh.points().len() as u64).to_le_bytes();
-                let held: Vec<String> = cluster
-                    .all_gather(&mine)
-                    .iter()
-                    .map(|b| {
-                        let mut w = [0u8; 8];
-                        w.copy_from_slice(&b[..8.min(b.len())]);
-                        u64::from_le_bytes(w).to_string()
-                    })
-                    .collect();
+                let held: Vec<String> =
+                    meshmorph_morph::pieces::every(*cluster, &[mesh.points().len() as f64])
+                        .iter()
+                        .map(|n| n[0].to_string())
+                        .collect();
                 say!(
                     "{} ranks, each {} and moving only its part of {} (points per rank: {}); \
                      rank 0 sent {:.3} MB to the others",

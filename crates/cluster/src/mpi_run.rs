@@ -137,35 +137,24 @@ impl Cluster {
         &self,
         mine: meshmorph_quality::distortion::Distortion,
     ) -> meshmorph_quality::distortion::Distortion {
-        use meshmorph_morph::shared::Collective;
-        let mut w = Vec::with_capacity(48);
-        for v in [
+        let mine = [
             mine.max_area_change,
             mine.mean_area_change,
             mine.max_shape_change,
             mine.mean_shape_change,
             mine.cells as f64,
             mine.degenerate as f64,
-        ] {
-            w.extend_from_slice(&v.to_le_bytes());
-        }
-        let parts = self.all_gather(&w).into_iter().map(|b| {
-            let v = |i: usize| {
-                let mut f = [0u8; 8];
-                if let Some(s) = b.get(8 * i..8 * i + 8) {
-                    f.copy_from_slice(s);
-                }
-                f64::from_le_bytes(f)
-            };
-            meshmorph_quality::distortion::Distortion {
-                max_area_change: v(0),
-                mean_area_change: v(1),
-                max_shape_change: v(2),
-                mean_shape_change: v(3),
-                cells: v(4) as usize,
-                degenerate: v(5) as usize,
-            }
-        });
+        ];
+        let parts = meshmorph_morph::pieces::every(self, &mine)
+            .into_iter()
+            .map(|v| meshmorph_quality::distortion::Distortion {
+                max_area_change: v[0],
+                mean_area_change: v[1],
+                max_shape_change: v[2],
+                mean_shape_change: v[3],
+                cells: v[4] as usize,
+                degenerate: v[5] as usize,
+            });
         meshmorph_quality::distortion::Distortion::combined(parts)
     }
 }

@@ -96,6 +96,22 @@ pub fn sum(collective: &dyn Collective, values: &mut [f64]) {
     }
 }
 
+/// Every process's `values` (each sends as many), in the processes' order.
+pub fn every(collective: &dyn Collective, values: &[f64]) -> Vec<Vec<f64>> {
+    let mut w = Words::default();
+    for &v in values {
+        w.f64(v);
+    }
+    collective
+        .all_gather(w.bytes())
+        .iter()
+        .map(|part| {
+            let mut r = Read::new(part);
+            values.iter().map(|_| r.f64()).collect()
+        })
+        .collect()
+}
+
 /// The largest of `value` over every process.
 pub fn max(collective: &dyn Collective, value: f64) -> f64 {
     let mut w = Words::default();
