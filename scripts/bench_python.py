@@ -10,7 +10,7 @@ numpy and meshio at the oracle venv's versions, so the debug build the tests use
 does not count. Medians of --repeat runs; each Python read in a fresh interpreter,
 timed inside it (interpreter start and imports left out).
 
-  scripts/bench_python.py [--repeat 3] [--evals 20] [--lattice 20] [--fresh N] [--ascii] [--deck]
+  scripts/bench_python.py [--repeat 3] [--read-only] [--evals 20] [--lattice 20] [--fresh N] [--ascii] [--deck]
   scripts/bench_python.py --morpher-only --lattice 42 --evals 100 --fresh 10
 
 The Morpher part: --evals re-evaluations of one Morpher against --fresh fresh
@@ -86,6 +86,7 @@ def main():
     ap.add_argument("--lattice", type=int, default=20)
     ap.add_argument("--fresh", type=int, default=None)
     ap.add_argument("--morpher-only", action="store_true")
+    ap.add_argument("--read-only", action="store_true", help="the reads, not the Morpher")
     ap.add_argument("--ascii", action="store_true",
                     help="also the mesh as ASCII VTU (meshio's text path)")
     ap.add_argument("--deck", action="store_true",
@@ -132,7 +133,8 @@ print(time.perf_counter() - t)
 """, a.repeat)
         print(f"{os.path.basename(tets):<22} {info:>17.3f} {ours:>17.3f} {theirs:>14.3f}"
               f" {ours / info:>12.2f} {theirs / ours:>14.2f}")
-    morpher(a.evals, a.lattice, a.fresh or a.evals)
+    if not a.read_only:
+        morpher(a.evals, a.lattice, a.fresh or a.evals)
 
 
 def morpher(evals, lattice, fresh_count):

@@ -11,10 +11,15 @@
 use std::collections::HashMap;
 use std::path::PathBuf;
 
+// Reading a mesh allocates and frees arrays of tens of megabytes; mimalloc keeps the
+// pages it has touched for the next array where the system allocator returns them
+// and faults them in anew (a third of a million-cell read's time here).
+#[global_allocator]
+static GLOBAL: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
 use meshmorph_core::{CellBlock, CellType, Field, FieldValues, FormatOptions, MeshParts};
 use meshmorph_morph::{BoundaryMotion, Choice, MethodOptions, Motion};
-use numpy::ndarray::Array2;
-use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray2};
+use numpy::{IntoPyArray, PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray2};
 use pyo3::exceptions::PyException;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
@@ -264,6 +269,19 @@ fn field_of(name: &str, a: &Bound<'_, PyAny>, entities: usize) -> PyResult<Field
     })
 }
 
+/// Indices as an int64 array. They are below isize::MAX, so on a 64-bit host as i64
+/// they are the same bytes: one copy, straight into numpy's buffer.
+fn indices_array<'py>(py: Python<'py>, v: &[usize]) -> Bound<'py, PyArray1<i64>> {
+    #[cfg(target_pointer_width = "64")]
+    return PyArray1::from_slice(py, bytemuck::cast_slice(v));
+    #[cfg(not(target_pointer_width = "64"))]
+    return v
+        .iter()
+        .map(|&x| x as i64)
+        .collect::<Vec<_>>()
+        .into_pyarray(py);
+}
+
 #[pymethods]
 impl PyMesh {
     /// Mesh(points, cells, point_data=None, cell_data=None, point_ids=None,
@@ -353,11 +371,9 @@ impl PyMesh {
     /// The points, an (n, 3) float64 array (a copy).
     #[getter]
     fn points<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        let n = self.inner.points().len();
-        let flat: Vec<f64> = self.inner.points().iter().flatten().copied().collect();
-        Ok(Array2::from_shape_vec((n, 3), flat)
-            .map_err(|e| MeshmorphError::new_err(e.to_string()))?
-            .into_pyarray(py))
+        let points = self.inner.points();
+        // One copy, straight into numpy's buffer.
+        PyArray1::from_slice(py, points.as_flattened()).reshape([points.len(), 3])
     }
 
     /// The cells, a list of (type, array): a (k, nodes) int64 array per block of a
@@ -370,10 +386,8 @@ impl PyMesh {
             let name = b.cell_type().name();
             match b.cell_type().node_count() {
                 Some(k) => {
-                    let flat: Vec<i64> = b.connectivity().iter().map(|&v| v as i64).collect();
-                    let a = Array2::from_shape_vec((b.len(), k), flat)
-                        .map_err(|e| MeshmorphError::new_err(e.to_string()))?;
-                    out.append((name, a.into_pyarray(py)))?;
+                    let a = indices_array(py, b.connectivity()).reshape([b.len(), k])?;
+                    out.append((name, a))?;
                 }
                 None => {
                     let cells = PyList::empty(py);

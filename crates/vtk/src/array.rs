@@ -1,8 +1,6 @@
 //! Typed data arrays: VTK's scalar types, byte order, and the binary encodings of
 //! XML files (base64 with its byte-count header, zlib-compressed blocks).
 
-use base64::Engine;
-
 use rayon::prelude::*;
 
 /// VTK's scalar types.
@@ -167,8 +165,22 @@ pub fn decode_raw(bytes: &[u8], scalar: Scalar, big_endian: bool, count: usize) 
 /// Decode base64 that may be several streams one after another (VTK encodes the
 /// header and the data of a compressed array separately): split after each run of
 /// padding and decode the parts in turn. Whitespace is ignored.
+///
+/// Decoded by `base64-simd` (SIMD, chosen at run time), a large stream in slices of
+/// whole quads on every core: the base64 of a million-cell mesh's connectivity is most
+/// of what reading its inline VTU costs.
 pub fn decode_base64(text: &[u8]) -> Result<Vec<u8>, String> {
     let text = text.trim_ascii();
+    // One stream and no inner whitespace (meshmorph's and meshio's uncompressed
+    // arrays), tried first: the text is read once. A header stream of its own (VTK's
+    // writers, compressed arrays) shows as padding near the start.
+    let head = &text[..text.len().min(1 << 16).saturating_sub(2)];
+    if memchr::memchr(b'=', head).is_none() {
+        let mut out = zeroed::<u8>(decoded_len(text))?;
+        if decode_stream(text, &mut out).is_ok() {
+            return Ok(out);
+        }
+    }
     // Whitespace only around the data (as VTK and meshmorph write it): no copy.
     let inner_space = memchr::memchr3(b' ', b'\n', b'\r', text).is_some()
         || memchr::memchr(b'\t', text).is_some();
@@ -182,26 +194,74 @@ pub fn decode_base64(text: &[u8]) -> Result<Vec<u8>, String> {
     } else {
         std::borrow::Cow::Borrowed(text)
     };
-    let engine = base64::engine::general_purpose::STANDARD;
-    let mut out = Vec::with_capacity(clean.len() / 4 * 3);
-    let mut start = 0;
     // Each run of padding ends one stream.
+    let mut streams = Vec::new();
+    let mut start = 0;
     while let Some(i) = memchr::memchr(b'=', &clean[start..]).map(|i| start + i) {
         let mut end = i;
         while end < clean.len() && clean[end] == b'=' {
             end += 1;
         }
-        engine
-            .decode_vec(&clean[start..end], &mut out)
-            .map_err(|e| format!("bad base64: {e}"))?;
+        streams.push(&clean[start..end]);
         start = end;
     }
     if start < clean.len() {
-        engine
-            .decode_vec(&clean[start..], &mut out)
-            .map_err(|e| format!("bad base64: {e}"))?;
+        streams.push(&clean[start..]);
+    }
+    let sizes: Vec<usize> = streams.iter().map(|s| decoded_len(s)).collect();
+    let mut out = zeroed::<u8>(sizes.iter().sum())?;
+    let mut rest = out.as_mut_slice();
+    for (stream, &size) in streams.iter().zip(&sizes) {
+        let (dst, tail) = rest.split_at_mut(size);
+        decode_stream(stream, dst).map_err(|e| format!("bad base64: {e}"))?;
+        rest = tail;
     }
     Ok(out)
+}
+
+/// The bytes a base64 stream decodes to (an upper bound when it is malformed, which
+/// its decoding then reports).
+fn decoded_len(stream: &[u8]) -> usize {
+    let pad = stream
+        .iter()
+        .rev()
+        .take(2)
+        .take_while(|&&b| b == b'=')
+        .count();
+    (stream.len() / 4 * 3 + [0, 0, 1, 2][stream.len() % 4]).saturating_sub(pad)
+}
+
+/// One base64 stream into `dst` (exactly its decoded size), in parallel slices of
+/// whole quads when it is large.
+fn decode_stream(stream: &[u8], dst: &mut [u8]) -> Result<(), String> {
+    const QUADS: usize = 1 << 18;
+    let decode = |src: &[u8], dst: &mut [u8]| -> Result<(), String> {
+        let n = base64_simd::STANDARD
+            .decode(src, base64_simd::Out::from_slice(dst))
+            .map_err(|e| e.to_string())?
+            .len();
+        if n == dst.len() {
+            Ok(())
+        } else {
+            Err(format!("{n} bytes where {} were expected", dst.len()))
+        }
+    };
+    if stream.len() <= 4 * QUADS {
+        return decode(stream, dst);
+    }
+    // Every slice but the last is whole quads without padding, so decodes alone.
+    let whole = (stream.len() - 1) / (4 * QUADS) * (4 * QUADS);
+    let (head, tail) = stream.split_at(whole);
+    let (dst_head, dst_tail) = dst.split_at_mut(whole / 4 * 3);
+    let (a, b) = rayon::join(
+        || {
+            head.par_chunks(4 * QUADS)
+                .zip(dst_head.par_chunks_mut(3 * QUADS))
+                .try_for_each(|(s, d)| decode(s, d))
+        },
+        || decode(tail, dst_tail),
+    );
+    a.and(b)
 }
 
 fn read_header_int(bytes: &[u8], at: usize, header: Scalar, big_endian: bool) -> Option<usize> {
@@ -233,17 +293,18 @@ pub fn unpack_binary(
 }
 
 /// `n` zeroed values, or an error when the machine cannot hold them: a size from a
-/// file's header must not abort the process.
-fn zeroed<T: bytemuck::Pod>(n: usize) -> Result<Vec<T>, String> {
-    let mut out = Vec::new();
-    out.try_reserve_exact(n).map_err(|_| {
+/// file's header must not abort the process. The probe reserves address space only;
+/// the vector itself comes zeroed from the allocator (fresh pages, no memset).
+pub(crate) fn zeroed<T: bytemuck::Pod>(n: usize) -> Result<Vec<T>, String> {
+    let mut probe: Vec<T> = Vec::new();
+    probe.try_reserve_exact(n).map_err(|_| {
         format!(
             "the array's {} bytes do not fit in memory",
             n.saturating_mul(std::mem::size_of::<T>())
         )
     })?;
-    out.resize(n, T::zeroed());
-    Ok(out)
+    drop(probe);
+    Ok(bytemuck::zeroed_vec(n))
 }
 
 /// Where a compressed array's blocks lie (VTK's zlib layout: block count, block size,
@@ -365,17 +426,19 @@ pub fn unpack_zlib_as<T: bytemuck::Pod>(
 /// Points (three floats each) straight from binary data.
 pub fn decode_points(bytes: &[u8], scalar: Scalar, big_endian: bool) -> Option<Vec<[f64; 3]>> {
     match (scalar, big_endian) {
-        (Scalar::F64, false) => Some(
+        (Scalar::F64, false) => {
+            let mut out = Vec::new();
             bytes
-                .chunks_exact(24)
+                .par_chunks_exact(24)
                 .map(|c| {
                     let f = |k: usize| {
                         f64::from_le_bytes(c[8 * k..8 * k + 8].try_into().unwrap_or_default())
                     };
                     [f(0), f(1), f(2)]
                 })
-                .collect(),
-        ),
+                .collect_into_vec(&mut out);
+            Some(out)
+        }
         _ => {
             let v = decode_raw(bytes, scalar, big_endian, bytes.len() / scalar.size())?.into_f64();
             Some(v.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect())
@@ -385,17 +448,17 @@ pub fn decode_points(bytes: &[u8], scalar: Scalar, big_endian: bool) -> Option<V
 
 /// Non-negative integers straight from binary data (`None` if one is negative).
 pub fn decode_indices(bytes: &[u8], scalar: Scalar, big_endian: bool) -> Option<Vec<usize>> {
-    // Little-endian Int64 and Int32: one vectorised pass for the sign, then a cast.
+    // Little-endian Int64 and Int32 (what VTK, meshio and meshmorph write): one
+    // parallel pass into the indices, a negative value wrapping to above isize::MAX
+    // (so one comparison finds it).
     macro_rules! little_endian {
         ($t:ty) => {{
-            let v: Vec<$t> = bytes
-                .chunks_exact(std::mem::size_of::<$t>())
-                .map(|c| <$t>::from_le_bytes(c.try_into().unwrap_or_default()))
-                .collect();
-            if v.iter().any(|&x| x < 0) {
-                return None;
-            }
-            Some(v.into_iter().map(|x| x as usize).collect())
+            let mut out = Vec::new();
+            bytes
+                .par_chunks_exact(std::mem::size_of::<$t>())
+                .map(|c| <$t>::from_le_bytes(c.try_into().unwrap_or_default()) as i64 as usize)
+                .collect_into_vec(&mut out);
+            no_negative(out)
         }};
     }
     match (scalar, big_endian) {
@@ -407,6 +470,12 @@ pub fn decode_indices(bytes: &[u8], scalar: Scalar, big_endian: bool) -> Option<
             .map(|x| usize::try_from(x).ok())
             .collect(),
     }
+}
+
+/// Indices cast from signed values, or `None` if one was negative.
+pub(crate) fn no_negative(v: Vec<usize>) -> Option<Vec<usize>> {
+    let negative = v.par_iter().any(|&x| x > isize::MAX as usize);
+    (!negative).then_some(v)
 }
 
 /// Header and data for one binary array, little endian, UInt64 header.

@@ -15,6 +15,7 @@ use std::path::Path;
 use base64::Engine;
 use meshmorph_core::{Field, FieldValues, FormatError};
 use quick_xml::events::{BytesStart, Event};
+use rayon::prelude::*;
 use std::borrow::Cow;
 
 use crate::array::{
@@ -189,13 +190,22 @@ pub fn read_xml_file(path: &Path) -> Result<VtkGrid, FormatError> {
     }
     file.seek(SeekFrom::Start(0)).map_err(io)?;
     // Read the XML part, up to the '_' that opens raw appended data.
+    // Room for the whole file up front (address space only until read), so an
+    // inline file is read once into place, not grown and copied.
     let mut head = Vec::new();
-    let mut chunk = vec![0u8; 1 << 20];
+    let _ = head.try_reserve_exact(usize::try_from(size).unwrap_or(0));
+    // Where `<AppendedData` is, once seen (its '_' may be in a later read).
+    let mut tag_at = None;
     let marker = loop {
-        let n = file.read(&mut chunk).map_err(io)?;
         let from = head.len().saturating_sub(64);
-        head.extend_from_slice(&chunk[..n]);
-        if let Some(at) = find(&head[from..], b"<AppendedData").map(|i| from + i) {
+        let n = (&mut file)
+            .take(1 << 20)
+            .read_to_end(&mut head)
+            .map_err(io)?;
+        if tag_at.is_none() {
+            tag_at = find(&head[from..], b"<AppendedData").map(|i| from + i);
+        }
+        if let Some(at) = tag_at {
             if let Some(gt) = head[at..].iter().position(|&b| b == b'>').map(|i| at + i) {
                 if let Some(us) = head[gt..]
                     .iter()
@@ -203,7 +213,7 @@ pub fn read_xml_file(path: &Path) -> Result<VtkGrid, FormatError> {
                     .map(|i| gt + i + 1)
                 {
                     let tag = String::from_utf8_lossy(&head[at..gt]).into_owned();
-                    break Some((us, tag.contains("base64")));
+                    break Some((at, us, tag.contains("base64")));
                 }
             }
         }
@@ -212,20 +222,28 @@ pub fn read_xml_file(path: &Path) -> Result<VtkGrid, FormatError> {
         }
     };
     match marker {
-        Some((underscore, false)) => {
+        Some((at, underscore, false)) => {
             head.truncate(underscore);
-            read_xml_from(
+            head.shrink_to_fit();
+            read_xml_part(
                 &head,
+                Some(at),
                 Some(AppendedFile {
                     path,
                     start: underscore as u64,
                     end: size,
                 }),
+                false,
             )
         }
         _ => {
             file.read_to_end(&mut head).map_err(io)?;
-            read_xml(&head)
+            if !head.trim_ascii_end().ends_with(b"</VTKFile>") {
+                return read_xml(&head);
+            }
+            // Whether and where the file has appended data is known from the search
+            // above: the whole file is not scanned for it again.
+            read_xml_part(&head, tag_at, None, false)
         }
     }
 }
@@ -241,22 +259,23 @@ struct AppendedFile<'a> {
 /// Parse the XML part of `data`; appended data is in `data` itself, or, when `file`
 /// is given, raw in the file after `data`.
 fn read_xml_from(data: &[u8], file: Option<AppendedFile<'_>>) -> Result<VtkGrid, FormatError> {
-    read_xml_part(data, file, false)
+    read_xml_part(data, find(data, b"<AppendedData"), file, false)
 }
 
 /// The string tables (set names) in a parallel index's FieldData, where VTK's
 /// writers put the dataset's FieldData rather than in the pieces.
 pub(crate) fn index_tables(data: &[u8]) -> Result<Vec<(String, Vec<String>)>, FormatError> {
-    Ok(read_xml_part(data, None, true)?.string_tables)
+    Ok(read_xml_part(data, find(data, b"<AppendedData"), None, true)?.string_tables)
 }
 
-/// [`read_xml_from`]; of a parallel index (`index`), only its FieldData.
+/// [`read_xml_from`], given where `<AppendedData` is in `data` (if anywhere); of a
+/// parallel index (`index`), only its FieldData.
 fn read_xml_part(
     data: &[u8],
+    appended_at: Option<usize>,
     file: Option<AppendedFile<'_>>,
     index: bool,
 ) -> Result<VtkGrid, FormatError> {
-    let appended_at = find(data, b"<AppendedData");
     let head = &data[..appended_at.unwrap_or(data.len())];
     let mut reader = quick_xml::Reader::from_reader(head);
     let mut file_type = String::new();
@@ -543,7 +562,7 @@ struct Ctx<'a> {
 impl Ctx<'_> {
     /// The binary data of an array (`None` for ASCII arrays), borrowed from the
     /// file when it is raw and uncompressed.
-    fn binary(&self, a: &ArrayDesc) -> Result<Option<Cow<'_, [u8]>>, FormatError> {
+    fn binary(&self, a: &ArrayDesc) -> Result<Option<Payload<'_>>, FormatError> {
         let ctx = format!("DataArray {:?}", a.name);
         let fail = |m: String| err_at(self.data, a.byte_pos, &ctx, m);
         match a.format.as_str() {
@@ -552,9 +571,11 @@ impl Ctx<'_> {
                 let raw = decode_base64(&self.data[a.text.clone()]).map_err(fail)?;
                 let data =
                     into_payload(raw, self.header, self.big_endian, self.zlib).map_err(fail)?;
-                Ok(Some(Cow::Owned(data)))
+                Ok(Some(data))
             }
-            "appended" if self.file.is_some() => self.file_array(a).map(|v| Some(Cow::Owned(v))),
+            "appended" if self.file.is_some() => {
+                self.file_array(a).map(|v| Some(Payload::whole(v)))
+            }
             "appended" => {
                 let (start, tail) = self.appended.ok_or_else(|| {
                     fail("format=\"appended\" but the file has no AppendedData".into())
@@ -576,11 +597,14 @@ impl Ctx<'_> {
                         .map_err(fail)?;
                     let data =
                         into_payload(raw, self.header, self.big_endian, self.zlib).map_err(fail)?;
-                    Ok(Some(Cow::Owned(data)))
+                    Ok(Some(data))
                 } else {
                     let (data, _) = unpack_binary(from, self.header, self.big_endian, self.zlib)
                         .map_err(|m| err_at(self.data, start + off, &ctx, m))?;
-                    Ok(Some(data))
+                    Ok(Some(match data {
+                        Cow::Borrowed(b) => Payload::Borrowed(b),
+                        Cow::Owned(v) => Payload::whole(v),
+                    }))
                 }
             }
             other => Err(fail(format!("format {other:?}"))),
@@ -767,34 +791,26 @@ impl Ctx<'_> {
         // Compressed Int64 and Int32 (what VTK, meshio and meshmorph write): no byte
         // buffer between zlib and the indices.
         let native = match a.scalar {
-            Scalar::I64 => self.native::<i64>(a)?,
+            // Same size: cast in place, no second buffer.
+            Scalar::I64 => self
+                .native::<i64>(a)?
+                .map(|v| v.into_iter().map(|x| x as usize).collect::<Vec<_>>()),
             Scalar::I32 => self
                 .native::<i32>(a)?
-                .map(|v| v.into_iter().map(i64::from).collect()),
+                .map(|v| v.into_par_iter().map(|x| x as i64 as usize).collect()),
             _ => None,
+        };
+        let native = match native {
+            Some(v) => Some(v),
+            None => self
+                .file_direct::<i64>(a, Scalar::I64)?
+                .map(|v| v.into_iter().map(|x| x as usize).collect()),
         };
         if let Some(v) = native {
             if count.is_some_and(|c| c != v.len()) {
                 return Err(wrong(v.len()));
             }
-            if v.iter().any(|&x| x < 0) {
-                return Err(bad());
-            }
-            return Ok(v.into_iter().map(|x| x as usize).collect());
-        }
-        if let Some(v) = self.file_direct::<i64>(a, Scalar::I64)? {
-            if count.is_some_and(|c| c != v.len()) || v.iter().any(|&x| x < 0) {
-                return Err(if v.iter().any(|&x| x < 0) {
-                    bad()
-                } else {
-                    self.fail(
-                        a,
-                        format!("{} values expected, {} found", count.unwrap_or(0), v.len()),
-                    )
-                });
-            }
-            // Same size: collected in place, no second buffer.
-            return Ok(v.into_iter().map(|x| x as usize).collect());
+            return crate::array::no_negative(v).ok_or_else(bad);
         }
         let Some(bytes) = self.binary(a)? else {
             return self
@@ -1033,24 +1049,48 @@ impl Ctx<'_> {
     }
 }
 
+/// An array's data bytes: borrowed from the file's, or a decoded buffer with its
+/// header left in place (cutting the header off would move every byte after it).
+enum Payload<'a> {
+    Borrowed(&'a [u8]),
+    Owned(Vec<u8>, std::ops::Range<usize>),
+}
+
+impl Payload<'_> {
+    fn whole(v: Vec<u8>) -> Self {
+        let all = 0..v.len();
+        Payload::Owned(v, all)
+    }
+}
+
+impl std::ops::Deref for Payload<'_> {
+    type Target = [u8];
+    fn deref(&self) -> &[u8] {
+        match self {
+            Payload::Borrowed(b) => b,
+            Payload::Owned(v, range) => &v[range.clone()],
+        }
+    }
+}
+
 /// The data of a decoded binary array, reusing its buffer when it is not
-/// compressed (the header is cut off in place).
+/// compressed.
 fn into_payload(
-    mut raw: Vec<u8>,
+    raw: Vec<u8>,
     header: Scalar,
     big_endian: bool,
     zlib: bool,
-) -> Result<Vec<u8>, String> {
+) -> Result<Payload<'static>, String> {
     if zlib {
-        return Ok(unpack_binary(&raw, header, big_endian, true)?
-            .0
-            .into_owned());
+        return Ok(Payload::whole(
+            unpack_binary(&raw, header, big_endian, true)?
+                .0
+                .into_owned(),
+        ));
     }
     let n = unpack_binary(&raw, header, big_endian, false)?.0.len();
     let h = header.size();
-    raw.truncate(h + n);
-    raw.drain(..h);
-    Ok(raw)
+    Ok(Payload::Owned(raw, h..h + n))
 }
 
 fn parse_ascii_all(text: &[u8], scalar: Scalar, count: usize) -> Result<Values, String> {
