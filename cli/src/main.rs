@@ -3,12 +3,6 @@
 //! codes that scripts can trust: 0 success, 1 the job ran but found problems,
 //! 2 bad input or usage.
 
-// Reading a mesh allocates and frees arrays of tens of megabytes; mimalloc keeps the
-// pages it has touched for the next array where the system allocator returns them
-// and faults them in anew (a third of a million-cell read's time here).
-#[global_allocator]
-static GLOBAL: mimalloc::MiMalloc = mimalloc::MiMalloc;
-
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;

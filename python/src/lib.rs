@@ -11,12 +11,6 @@
 use std::collections::HashMap;
 use std::path::PathBuf;
 
-// Reading a mesh allocates and frees arrays of tens of megabytes; mimalloc keeps the
-// pages it has touched for the next array where the system allocator returns them
-// and faults them in anew (a third of a million-cell read's time here).
-#[global_allocator]
-static GLOBAL: mimalloc::MiMalloc = mimalloc::MiMalloc;
-
 use meshmorph_core::{CellBlock, CellType, Field, FieldValues, FormatOptions, MeshParts};
 use meshmorph_morph::{BoundaryMotion, Choice, MethodOptions, Motion};
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray2};

@@ -264,6 +264,41 @@ fn decode_stream(stream: &[u8], dst: &mut [u8]) -> Result<(), String> {
     a.and(b)
 }
 
+/// An uncompressed inline array decoded from base64 straight into a vector of `T`
+/// (native byte order assumed by the caller), header read and dropped: no byte
+/// buffer, no copy. `None` when the text is not the plain case (inner whitespace,
+/// a count the text cannot hold, bad base64): the general path then decodes it and
+/// says what is wrong.
+pub fn decode_base64_as<T: bytemuck::Pod>(text: &[u8], header: Scalar) -> Option<Vec<T>> {
+    let text = text.trim_ascii();
+    let h = header.size();
+    let groups = h.div_ceil(3);
+    let head_chars = 4 * groups;
+    let head = text.get(..head_chars)?;
+    let mut first = [0u8; 12];
+    let decoded = base64_simd::STANDARD
+        .decode(head, base64_simd::Out::from_slice(&mut first[..3 * groups]))
+        .ok()?
+        .len();
+    let n = read_header_int(&first, 0, header, false)?;
+    let size = std::mem::size_of::<T>();
+    let rest = &text[head_chars..];
+    if n % size != 0 || n > rest.len() / 4 * 3 + 3 {
+        return None;
+    }
+    let mut out = zeroed::<T>(n / size).ok()?;
+    let bytes: &mut [u8] = bytemuck::cast_slice_mut(&mut out);
+    // VTK's writers encode the header as a stream of its own (padded); meshmorph's
+    // and meshio's, header and data as one, whose first quads hold data bytes too.
+    let lead = decoded - h;
+    if lead > n || decoded_len(rest) != n - lead {
+        return None;
+    }
+    bytes[..lead].copy_from_slice(&first[h..decoded]);
+    decode_stream(rest, &mut bytes[lead..]).ok()?;
+    Some(out)
+}
+
 fn read_header_int(bytes: &[u8], at: usize, header: Scalar, big_endian: bool) -> Option<usize> {
     let v = decode_raw(bytes.get(at..)?, header, big_endian, 1)?.into_i64()?;
     usize::try_from(*v.first()?).ok()
@@ -565,4 +600,66 @@ pub fn parse_f64(t: &[u8]) -> Option<f64> {
             _ => None,
         }
     })
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod tests {
+    use super::*;
+    use base64::Engine;
+
+    fn b64(bytes: &[u8]) -> String {
+        base64::engine::general_purpose::STANDARD.encode(bytes)
+    }
+
+    /// Values, their byte-count header (`h` bytes), then base64 as one stream
+    /// (meshmorph's, meshio's) and as header and data streams (VTK's).
+    fn encodings(values: &[i64], h: usize) -> [String; 2] {
+        let data: Vec<u8> = values.iter().flat_map(|v| v.to_le_bytes()).collect();
+        let head = (data.len() as u64).to_le_bytes()[..h].to_vec();
+        let mut one = head.clone();
+        one.extend_from_slice(&data);
+        [b64(&one), format!("{}{}", b64(&head), b64(&data))]
+    }
+
+    #[test]
+    fn inline_arrays_decode_straight_into_values_in_either_layout() {
+        // Large enough for the parallel slices (over 4 * 2^18 characters).
+        let values: Vec<i64> = (0..200_000).map(|i| i * 7 - 3).collect();
+        for (h, header) in [(4, Scalar::U32), (8, Scalar::U64)] {
+            for text in encodings(&values, h) {
+                let direct = decode_base64_as::<i64>(text.as_bytes(), header);
+                assert_eq!(direct.as_deref(), Some(&values[..]), "header {h}");
+                // The general path agrees.
+                let raw = decode_base64(text.as_bytes()).unwrap();
+                assert_eq!(&raw[h..], bytemuck::cast_slice::<i64, u8>(&values));
+            }
+        }
+    }
+
+    #[test]
+    fn inline_arrays_not_in_the_plain_form_go_to_the_general_path() {
+        let [one, _] = encodings(&[1, 2, 3, 4, 5], 8);
+        // Wrapped lines: decoded by the general path only.
+        let wrapped = format!("{}\n{}", &one[..16], &one[16..]);
+        assert_eq!(
+            decode_base64_as::<i64>(wrapped.as_bytes(), Scalar::U64),
+            None
+        );
+        assert_eq!(decode_base64(wrapped.as_bytes()).unwrap().len(), 8 + 40);
+        // A header claiming more than the text holds: nothing is allocated for it.
+        let mut claim = (1u64 << 60).to_le_bytes().to_vec();
+        claim.extend_from_slice(&[0; 40]);
+        assert_eq!(
+            decode_base64_as::<i64>(b64(&claim).as_bytes(), Scalar::U64),
+            None
+        );
+        // A count that is not whole values.
+        let mut odd = 12u64.to_le_bytes().to_vec();
+        odd.extend_from_slice(&[0; 12]);
+        assert_eq!(
+            decode_base64_as::<i64>(b64(&odd).as_bytes(), Scalar::U64),
+            None
+        );
+    }
 }

@@ -780,6 +780,16 @@ impl Ctx<'_> {
             .map_err(fail)
     }
 
+    /// An uncompressed inline array decoded straight into native values, when the
+    /// file's byte order is this host's and the text is the plain case (`None`
+    /// otherwise: the general path, which also reports what is wrong).
+    fn inline<T: bytemuck::Pod>(&self, a: &ArrayDesc) -> Option<Vec<T>> {
+        if a.format != "binary" || self.zlib || self.big_endian || cfg!(target_endian = "big") {
+            return None;
+        }
+        crate::array::decode_base64_as::<T>(&self.data[a.text.clone()], self.header)
+    }
+
     fn indices(&self, a: &ArrayDesc, count: Option<usize>) -> Result<Vec<usize>, FormatError> {
         let bad = || self.fail(a, "indices must be non-negative integers");
         let wrong = |n: usize| {
@@ -797,6 +807,16 @@ impl Ctx<'_> {
                 .map(|v| v.into_iter().map(|x| x as usize).collect::<Vec<_>>()),
             Scalar::I32 => self
                 .native::<i32>(a)?
+                .map(|v| v.into_par_iter().map(|x| x as i64 as usize).collect()),
+            _ => None,
+        };
+        let native = match (native, a.scalar) {
+            (Some(v), _) => Some(v),
+            (None, Scalar::I64) => self
+                .inline::<i64>(a)
+                .map(|v| v.into_iter().map(|x| x as usize).collect()),
+            (None, Scalar::I32) => self
+                .inline::<i32>(a)
                 .map(|v| v.into_par_iter().map(|x| x as i64 as usize).collect()),
             _ => None,
         };
@@ -833,6 +853,12 @@ impl Ctx<'_> {
             return Ok(v);
         }
         if a.scalar == Scalar::F64 && a.components == 3 {
+            if let Some(v) = self.inline::<[f64; 3]>(a) {
+                if v.len() != count {
+                    return Err(self.fail(a, format!("{count} points expected, {} found", v.len())));
+                }
+                return Ok(v);
+            }
             if let Some(v) = self.native::<[f64; 3]>(a)? {
                 if v.len() != count {
                     return Err(self.fail(a, format!("{count} points expected, {} found", v.len())));
