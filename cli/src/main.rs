@@ -283,6 +283,9 @@ Exit 0 when every file agrees, 1 when one differs, 2 when one cannot be read.")]
         /// Read option KEY=VALUE, repeatable.
         #[arg(short = 'I', value_name = "KEY=VALUE")]
         read_options: Vec<String>,
+        /// The parent's scratch file to write the mesh to (else standard output).
+        #[arg(long)]
+        to: Option<PathBuf>,
         /// The file.
         path: PathBuf,
     },
@@ -322,6 +325,7 @@ fn main() -> ExitCode {
     if let Command::ReadIsolated {
         format,
         read_options,
+        to,
         path,
     } = &cli.command
     {
@@ -330,8 +334,14 @@ fn main() -> ExitCode {
             Err(_) => return ExitCode::from(2),
         };
         let mut out = std::io::stdout().lock();
-        let code =
-            meshmorph_io::isolated::serve(&Registry::default(), format, path, &options, &mut out);
+        let code = meshmorph_io::isolated::serve(
+            &Registry::default(),
+            format,
+            path,
+            &options,
+            to.as_deref(),
+            &mut out,
+        );
         return ExitCode::from(code as u8);
     }
     // Under mpirun: MPI, and only the morph shares work among the ranks.

@@ -95,9 +95,13 @@ fn a_crashing_read_is_the_files_error_and_the_batch_goes_on() {
     let gmsh = root().join("examples/hole3d/block_with_cavity.msh");
     let report = dir.path().join("audit.json");
     // The fault hook makes every isolated read abort, as libhdf5 does on the
-    // corrupt file the cgns_read fuzz target found.
+    // corrupt file the cgns_read fuzz target found. The scratch files the children
+    // were to write their meshes to go with them (TMPDIR is this test's own).
+    let scratch = dir.path().join("tmp");
+    std::fs::create_dir(&scratch).expect("tmp");
     let o = Command::new(bin())
         .env(FAULT_VARIABLE, "abort")
+        .env("TMPDIR", &scratch)
         .args([
             "audit",
             s(&files[0]),
@@ -123,6 +127,8 @@ fn a_crashing_read_is_the_files_error_and_the_batch_goes_on() {
         .map(|f| f["status"].as_str().expect("status"))
         .collect();
     assert_eq!(statuses, ["error", "ok", "error"]);
+    let left: Vec<_> = std::fs::read_dir(&scratch).expect("tmp").collect();
+    assert!(left.is_empty(), "left in TMPDIR: {left:?}");
     let error = v["files"][0]["error"].as_str().expect("error");
     assert!(
         error.contains("crashed") && error.contains("signal 6"),

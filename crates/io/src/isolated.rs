@@ -6,10 +6,14 @@
 //! The child is a program the caller names ([`Isolation`]: the meshmorph binary
 //! running its hidden `__read-isolated` command, which calls [`serve`]). It reads the
 //! file with its own registry, in-process, and writes to its standard output one
-//! line of JSON, the read's notes or its error, then the mesh as a `.vtu` with raw
-//! appended data, which holds every point, cell, id, field and set of the model.
-//! The parent reads that back. The cost is the VTU's encoding and decoding and a
-//! process start: a few tenths of a second on a million cells.
+//! line of JSON, the read's notes or its error; the mesh it writes as a `.vtu` with
+//! raw appended data (which holds every point, cell, id, field and set of the model)
+//! to a scratch file the parent named (`--to`), or after the line when none is
+//! named. The parent reads the file's arrays straight into the mesh: a pipe would
+//! have it hold the whole VTU's bytes beside the mesh it builds from them (1.66 times
+//! a million-cell mesh at its peak, against 1.5 at most for a reader). The cost is
+//! the VTU's encoding and decoding and a process start: a few tenths of a second on
+//! a million cells.
 
 use std::collections::BTreeMap;
 use std::ffi::OsString;
@@ -112,6 +116,7 @@ pub fn serve(
     format: &str,
     path: &Path,
     options: &ReadOptions,
+    mesh_to: Option<&Path>,
     out: &mut dyn Write,
 ) -> i32 {
     if std::env::var(FAULT_VARIABLE).as_deref() == Ok("abort") {
@@ -130,7 +135,28 @@ pub fn serve(
     match result {
         Ok((mesh, _)) => {
             let raw = WriteOptions::new().with("encoding", "raw");
-            match meshmorph_vtk::XmlVtkFormat::UNSTRUCTURED.write(&mesh, out, &raw) {
+            let vtu = meshmorph_vtk::XmlVtkFormat::UNSTRUCTURED;
+            let written = match mesh_to {
+                // The parent's own scratch file, made empty for this.
+                Some(to) => std::fs::OpenOptions::new()
+                    .write(true)
+                    .truncate(true)
+                    .open(to)
+                    .map_err(|e| FormatError::Io {
+                        path: Some(to.to_path_buf()),
+                        source: e,
+                    })
+                    .and_then(|f| {
+                        let mut w = std::io::BufWriter::with_capacity(1 << 20, f);
+                        vtu.write(&mesh, &mut w, &raw)?;
+                        w.flush().map_err(|e| FormatError::Io {
+                            path: Some(to.to_path_buf()),
+                            source: e,
+                        })
+                    }),
+                None => vtu.write(&mesh, out, &raw),
+            };
+            match written {
                 Ok(()) if out.flush().is_ok() => 0,
                 _ => 2,
             }
@@ -147,8 +173,19 @@ pub(crate) fn read_in_child(
     options: &ReadOptions,
 ) -> Result<(Mesh, ReadNotes), FormatError> {
     let name = format.info().name;
+    let scratch = meshmorph_core::scratch::ScratchFile::new("isolated", ".vtu").map_err(|e| {
+        FormatError::Io {
+            path: Some(std::env::temp_dir()),
+            source: e,
+        }
+    })?;
     let mut command = std::process::Command::new(&isolation.program);
-    command.args(&isolation.args).arg("--format").arg(name);
+    command
+        .args(&isolation.args)
+        .arg("--format")
+        .arg(name)
+        .arg("--to")
+        .arg(scratch.path());
     for (k, v) in options.iter() {
         command.arg("-I").arg(format!("{k}={v}"));
     }
@@ -212,11 +249,11 @@ pub(crate) fn read_in_child(
             if !output.status.success() {
                 return Err(crashed(exit_text(&output.status)));
             }
-            let body = &output.stdout[newline.map_or(0, |n| n + 1)..];
-            let grid = meshmorph_vtk::read_xml(body).map_err(|e| FormatError::Parse {
-                location: Location::default(),
-                message: format!("the isolated reader's mesh did not read back: {e}"),
-            })?;
+            let grid =
+                meshmorph_vtk::read_xml_file(scratch.path()).map_err(|e| FormatError::Parse {
+                    location: Location::default(),
+                    message: format!("the isolated reader's mesh did not read back: {e}"),
+                })?;
             let mesh = grid.into_mesh().map_err(|m| FormatError::Parse {
                 location: Location::default(),
                 message: format!("the isolated reader's mesh did not read back: {m}"),
