@@ -8,6 +8,7 @@
 use meshmorph_core::{
     names, CellBlock, CellType, Field, FieldValues, Mesh, MeshParts, PolyhedronFaces,
 };
+use rayon::prelude::*;
 
 use crate::sets;
 
@@ -176,28 +177,40 @@ impl VtkCells {
                 self.offsets.len().saturating_sub(1)
             ));
         }
+        // Parallel passes (a million-cell file's checks are a tenth of its read
+        // otherwise); the culprit is looked for only when there is one.
         if self.offsets.last().copied() != Some(self.connectivity.len())
-            || self.offsets.windows(2).any(|w| w[0] > w[1])
+            || self.offsets.par_windows(2).any(|w| w[0] > w[1])
         {
             return Err("cell offsets do not match the connectivity".into());
         }
         let table = node_counts();
-        for (i, (&vtk, w)) in self.types.iter().zip(self.offsets.windows(2)).enumerate() {
-            let count = w[1] - w[0];
-            match table[vtk as usize] {
-                None => return Err(format!("cell {i}: VTK cell type {vtk} is not supported")),
-                Some(k) if k != 0 && k != count => {
-                    return Err(format!(
-                        "cell {i}: VTK cell type {vtk} has {k} nodes, this one {count}"
-                    ));
+        let wrong = |(&vtk, w): (&u8, &[usize])| match table[vtk as usize] {
+            None => true,
+            Some(k) => k != 0 && k != w[1] - w[0],
+        };
+        if self
+            .types
+            .par_iter()
+            .zip(self.offsets.par_windows(2))
+            .any(wrong)
+        {
+            for (i, (&vtk, w)) in self.types.iter().zip(self.offsets.windows(2)).enumerate() {
+                let count = w[1] - w[0];
+                match table[vtk as usize] {
+                    None => return Err(format!("cell {i}: VTK cell type {vtk} is not supported")),
+                    Some(k) if k != 0 && k != count => {
+                        return Err(format!(
+                            "cell {i}: VTK cell type {vtk} has {k} nodes, this one {count}"
+                        ));
+                    }
+                    _ => {}
                 }
-                _ => {}
             }
         }
-        // One pass for the range; find the culprit only when there is one.
         if self
             .connectivity
-            .iter()
+            .par_iter()
             .copied()
             .max()
             .is_some_and(|m| m >= points)
