@@ -290,7 +290,8 @@ pub fn decode_base64_as<T: bytemuck::Pod>(text: &[u8], header: Scalar) -> Option
     let bytes: &mut [u8] = bytemuck::cast_slice_mut(&mut out);
     // VTK's writers encode the header as a stream of its own (padded); meshmorph's
     // and meshio's, header and data as one, whose first quads hold data bytes too.
-    let lead = decoded - h;
+    // A short first quad run (padding inside the header) is no header.
+    let lead = decoded.checked_sub(h)?;
     if lead > n || decoded_len(rest) != n - lead {
         return None;
     }
@@ -654,6 +655,9 @@ mod tests {
             decode_base64_as::<i64>(b64(&claim).as_bytes(), Scalar::U64),
             None
         );
+        // Padding inside the header's quads: seven bytes where eight are the header.
+        let short = format!("{}{}", b64(&[8, 0, 0, 0, 0, 0, 0]), b64(&[0; 8]));
+        assert_eq!(decode_base64_as::<i64>(short.as_bytes(), Scalar::U64), None);
         // A count that is not whole values.
         let mut odd = 12u64.to_le_bytes().to_vec();
         odd.extend_from_slice(&[0; 12]);
