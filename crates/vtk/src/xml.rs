@@ -790,6 +790,16 @@ impl Ctx<'_> {
         crate::array::decode_base64_as::<T>(&self.data[a.text.clone()], self.header)
     }
 
+    /// An inline array straight into native values, compressed ([`Self::native`]) or
+    /// not ([`Self::inline`]); `None` for the general path.
+    fn direct<T: bytemuck::Pod>(&self, a: &ArrayDesc) -> Result<Option<Vec<T>>, FormatError> {
+        if self.zlib {
+            self.native::<T>(a)
+        } else {
+            Ok(self.inline::<T>(a))
+        }
+    }
+
     fn indices(&self, a: &ArrayDesc, count: Option<usize>) -> Result<Vec<usize>, FormatError> {
         let bad = || self.fail(a, "indices must be non-negative integers");
         let wrong = |n: usize| {
@@ -803,20 +813,10 @@ impl Ctx<'_> {
         let native = match a.scalar {
             // Same size: cast in place, no second buffer.
             Scalar::I64 => self
-                .native::<i64>(a)?
+                .direct::<i64>(a)?
                 .map(|v| v.into_iter().map(|x| x as usize).collect::<Vec<_>>()),
             Scalar::I32 => self
-                .native::<i32>(a)?
-                .map(|v| v.into_par_iter().map(|x| x as i64 as usize).collect()),
-            _ => None,
-        };
-        let native = match (native, a.scalar) {
-            (Some(v), _) => Some(v),
-            (None, Scalar::I64) => self
-                .inline::<i64>(a)
-                .map(|v| v.into_iter().map(|x| x as usize).collect()),
-            (None, Scalar::I32) => self
-                .inline::<i32>(a)
+                .direct::<i32>(a)?
                 .map(|v| v.into_par_iter().map(|x| x as i64 as usize).collect()),
             _ => None,
         };
@@ -853,13 +853,7 @@ impl Ctx<'_> {
             return Ok(v);
         }
         if a.scalar == Scalar::F64 && a.components == 3 {
-            if let Some(v) = self.inline::<[f64; 3]>(a) {
-                if v.len() != count {
-                    return Err(self.fail(a, format!("{count} points expected, {} found", v.len())));
-                }
-                return Ok(v);
-            }
-            if let Some(v) = self.native::<[f64; 3]>(a)? {
+            if let Some(v) = self.direct::<[f64; 3]>(a)? {
                 if v.len() != count {
                     return Err(self.fail(a, format!("{count} points expected, {} found", v.len())));
                 }
