@@ -52,11 +52,11 @@ pub use write::write_polymesh;
 pub const PATCH_TYPE: &str = "openfoam:patch_type";
 
 /// Read a case into a [`Mesh`], with what the conversion said.
-/// The polyMesh comes back without its points (they are the mesh's).
+/// The polyMesh comes back without its points and faces (the points are the
+/// mesh's; the faces were let go as the cells were built).
 pub fn read_case(path: &Path) -> Result<(Mesh, PolyMesh, ReadNotes), FormatError> {
     let mut poly = read_polymesh(path)?;
-    let points = std::mem::take(&mut poly.points);
-    let (mesh, notes) = cells::polymesh_to_mesh_with(&poly, points)?;
+    let (mesh, notes) = cells::polymesh_into_mesh(&mut poly, cells::Layout::default())?;
     let left_out = if poly.face_zones.is_empty() {
         Vec::new()
     } else {

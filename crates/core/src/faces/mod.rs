@@ -13,5 +13,5 @@
 pub mod shell;
 pub mod table;
 
-pub use shell::{cell_from_shell, CellGroups, ShellCell};
+pub use shell::{cell_from_shell, shell_type, CellGroups, ShellCell};
 pub use table::{face_key, face_table, FaceKey, FaceTable, SharedFace, NO_NEIGHBOUR};

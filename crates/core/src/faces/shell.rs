@@ -58,33 +58,49 @@ pub fn cell_from_shell(shell: &[Vec<usize>], dimension: u8) -> Option<ShellCell>
             _ => ShellCell::Polygon(loop_),
         });
     }
-    let tris: Vec<&Vec<usize>> = shell.iter().filter(|f| f.len() == 3).collect();
-    let quads: Vec<&Vec<usize>> = shell.iter().filter(|f| f.len() == 4).collect();
-    let fixed = match (shell.len(), tris.len(), quads.len()) {
-        (4, 4, 0) => {
-            let b = tris[0];
+    let first = |k: usize| shell.iter().find(|f| f.len() == k);
+    let fixed = match shell_type(shell.iter().map(Vec::len)) {
+        Some(CellType::Tetra) => first(3).and_then(|b| {
             apex(shell, b).map(|a| ShellCell::Fixed(CellType::Tetra, vec![b[0], b[2], b[1], a]))
-        }
-        (5, 4, 1) => {
-            let b = quads[0];
+        }),
+        Some(CellType::Pyramid) => first(4).and_then(|b| {
             apex(shell, b)
                 .map(|a| ShellCell::Fixed(CellType::Pyramid, vec![b[0], b[3], b[2], b[1], a]))
-        }
-        (5, 2, 3) => {
-            let b = tris[0];
+        }),
+        Some(CellType::Wedge) => first(3).and_then(|b| {
             prism(shell, &[b[0], b[2], b[1]]).map(|n| ShellCell::Fixed(CellType::Wedge, n))
-        }
-        (6, 0, 6) => {
-            let b = quads[0];
+        }),
+        Some(CellType::Hexahedron) => first(4).and_then(|b| {
             prism(shell, &[b[0], b[3], b[2], b[1]])
                 .map(|n| ShellCell::Fixed(CellType::Hexahedron, n))
-        }
+        }),
         _ => None,
     };
     match fixed {
         Some(c) => Some(c),
         None if shell.len() >= 4 && closed(shell) => Some(ShellCell::Polyhedron(shell.to_vec())),
         None => None,
+    }
+}
+
+/// The fixed type a 3D cell of faces with these corner counts is tried as (4
+/// triangles, 1 quad and 4 triangles, 2 triangles and 3 quads, 6 quads), or `None`
+/// for a polyhedron. [`cell_from_shell`] gives that type or, when the faces do not
+/// fit its shape, a polyhedron (or `None`), never another fixed type: a reader can
+/// lay out its blocks from the faces' sizes before it builds any cell.
+pub fn shell_type(face_sizes: impl IntoIterator<Item = usize>) -> Option<CellType> {
+    let (mut faces, mut tris, mut quads) = (0, 0, 0);
+    for k in face_sizes {
+        faces += 1;
+        tris += usize::from(k == 3);
+        quads += usize::from(k == 4);
+    }
+    match (faces, tris, quads) {
+        (4, 4, 0) => Some(CellType::Tetra),
+        (5, 4, 1) => Some(CellType::Pyramid),
+        (5, 2, 3) => Some(CellType::Wedge),
+        (6, 0, 6) => Some(CellType::Hexahedron),
+        _ => None,
     }
 }
 

@@ -8,11 +8,15 @@
 
 use std::collections::BTreeMap;
 
-use meshmorph_core::faces::{cell_from_shell, CellGroups, ShellCell};
+mod volume;
+
+use meshmorph_core::faces::{CellGroups, ShellCell};
 use meshmorph_core::{Field, FormatError, Mesh, MeshParts};
 
 use crate::model::{patch_type_code, PolyMesh};
 use crate::PATCH_TYPE;
+pub(crate) use volume::Layout;
+use volume::{volume_cells, OwnerAt, Topology};
 
 /// Convert to a [`Mesh`]: cells grouped by type (ids are OpenFOAM's cell labels
 /// plus one), then each patch's faces as surface cells (ids continuing after the
@@ -21,14 +25,15 @@ use crate::PATCH_TYPE;
 /// as cell sets, pointZones as point sets, faceZones as the point sets of their
 /// faces' nodes (their faces and flip maps are not kept: said in the notes).
 pub fn polymesh_to_mesh(poly: &PolyMesh) -> Result<(Mesh, Vec<String>), FormatError> {
-    polymesh_to_mesh_with(poly, poly.points.clone())
+    polymesh_into_mesh(&mut poly.clone(), Layout::default())
 }
 
-/// [`polymesh_to_mesh`] with the points given (taken from the polyMesh by a
-/// read that needs them nowhere else).
-pub(crate) fn polymesh_to_mesh_with(
-    poly: &PolyMesh,
-    points: Vec<[f64; 3]>,
+/// [`polymesh_to_mesh`], consuming the polyMesh's points and connectivity (a read
+/// that needs them nowhere else): they are let go as the cells are built (see
+/// [`volume`]).
+pub(crate) fn polymesh_into_mesh(
+    poly: &mut PolyMesh,
+    layout: Layout,
 ) -> Result<(Mesh, Vec<String>), FormatError> {
     let invalid = |e| FormatError::InvalidMesh {
         file: None,
@@ -50,67 +55,35 @@ pub(crate) fn polymesh_to_mesh_with(
         )
         .in_file(file));
     }
-    // Faces per cell, by counting sort.
-    let mut offsets = vec![0usize; ncells + 1];
-    for &c in poly.owner.iter().chain(&poly.neighbour) {
-        offsets[c as usize + 1] += 1;
-    }
-    for i in 1..offsets.len() {
-        offsets[i] += offsets[i - 1];
-    }
-    let mut next = offsets.clone();
-    let mut cell_faces = vec![0u32; offsets[ncells]];
-    for (f, &c) in poly.owner.iter().enumerate() {
-        cell_faces[next[c as usize]] = f as u32;
-        next[c as usize] += 1;
-    }
-    for (f, &c) in poly.neighbour.iter().enumerate() {
-        // A neighbour's faces are marked by their high bit: reversed in its shell.
-        cell_faces[next[c as usize]] = f as u32 | 1 << 31;
-        next[c as usize] += 1;
-    }
     if nfaces >= 1 << 31 {
         return Err(FormatError::Unsupported(format!(
             "{nfaces} faces: more than meshmorph reads from one polyMesh (2^31)"
         )));
     }
-    let mut groups = CellGroups::new();
-    // One shell buffer for every cell: its faces keep their capacity.
-    let mut shell: Vec<Vec<usize>> = Vec::new();
-    for c in 0..ncells {
-        let faces = &cell_faces[offsets[c]..offsets[c + 1]];
-        shell.resize_with(faces.len(), Vec::new);
-        for (slot, &tagged) in shell.iter_mut().zip(faces) {
-            let face = poly
-                .face((tagged & !(1 << 31)) as usize)
-                .iter()
-                .map(|&p| p as usize);
-            slot.clear();
-            match tagged >> 31 {
-                0 => slot.extend(face),
-                _ => slot.extend(face.rev()),
-            }
+    let ninternal = poly.neighbour.len();
+    let points = std::mem::take(&mut poly.points);
+    let topology = Topology {
+        face_offsets: std::mem::take(&mut poly.face_offsets),
+        face_nodes: std::mem::take(&mut poly.face_nodes),
+        owner: std::mem::take(&mut poly.owner),
+        neighbour: std::mem::take(&mut poly.neighbour),
+    };
+    let keep_all = !poly.face_zones.is_empty();
+    let (mut blocks, faces_kept) =
+        volume_cells(topology, ncells, keep_all, layout, OwnerAt(&poly.owner_at))?;
+    // Where each cell label went once grouped by type (for the cellZones).
+    let mut position = vec![
+        0usize;
+        if poly.cell_zones.is_empty() {
+            0
+        } else {
+            ncells
         }
-        let count = shell.len();
-        let cell = cell_from_shell(&shell, 3).ok_or_else(|| {
-            let (file, line) = &poly.owner_at;
-            FormatError::at_line(
-                *line,
-                Some(format!("cell {c}")),
-                format!("its {count} face(s) do not close a cell"),
-            )
-            .in_file(file)
-        })?;
-        groups.push(cell, c as u64 + 1);
-    }
-    let mut blocks = groups.into_blocks().map_err(invalid)?;
-    // Where each cell label went once grouped by type.
-    let mut position = vec![0usize; ncells];
-    let mut k = 0;
-    for block in &blocks {
-        for &id in block.ids().unwrap_or(&[]) {
+    ];
+    if !position.is_empty() {
+        let ids = blocks.iter().flat_map(|b| b.ids().unwrap_or(&[]));
+        for (k, &id) in ids.enumerate() {
             position[id as usize - 1] = k;
-            k += 1;
         }
     }
     let mut patch_type = vec![-1i64; ncells];
@@ -127,10 +100,10 @@ pub(crate) fn polymesh_to_mesh_with(
         });
         let mut faces = CellGroups::new();
         for f in patch.start..patch.start + patch.count {
-            let nodes = poly.face(f).iter().map(|&p| p as usize).collect();
+            let nodes = faces_kept.face(f).iter().map(|&p| p as usize).collect();
             faces.push(
                 ShellCell::surface(nodes),
-                (ncells + 1 + f - poly.neighbour.len()) as u64,
+                (ncells + 1 + f - ninternal) as u64,
             );
         }
         let set = sets.entry(patch.name.clone()).or_default();
@@ -182,7 +155,7 @@ pub(crate) fn polymesh_to_mesh_with(
                 )
                 .in_file(&zone.file));
             }
-            nodes.extend(poly.face(f as usize).iter().map(|&p| p as usize));
+            nodes.extend(faces_kept.face(f as usize).iter().map(|&p| p as usize));
         }
         nodes.sort_unstable();
         nodes.dedup();
