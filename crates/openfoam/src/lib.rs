@@ -33,6 +33,7 @@ pub mod cells;
 pub mod foamfile;
 pub mod model;
 pub mod read;
+mod stream;
 pub mod write;
 
 use std::path::{Path, PathBuf};

@@ -7,6 +7,7 @@ use meshmorph_core::FormatError;
 
 use crate::foamfile::{header, Encoding, Header, Lexer, Token};
 use crate::model::{Patch, PointsFile, PolyMesh, Zone};
+use crate::stream;
 
 /// The polyMesh folder `path` names: a case folder (its `constant/polyMesh`), the
 /// polyMesh folder itself, a case's `constant` folder, or a `.foam` file in a case
@@ -79,11 +80,11 @@ pub fn read_bytes(path: &Path) -> Result<Vec<u8>, FormatError> {
 /// Read the polyMesh folder `path` names (see [`polymesh_folder`]).
 pub fn read_polymesh(path: &Path) -> Result<PolyMesh, FormatError> {
     let folder = polymesh_folder(path)?;
-    parse_polymesh(|name| match find(&folder, name) {
-        Some(p) => read_bytes(&p).map(|bytes| Some((p, bytes))),
-        None => Ok(None),
-    })
-    .map_err(|e| match e {
+    let mut files = Folder {
+        folder: &folder,
+        block: stream::BLOCK,
+    };
+    parse_files(&mut files).map_err(|e| match e {
         FormatError::Unsupported(m) => {
             FormatError::Unsupported(format!("{}: {m}", folder.display()))
         }
@@ -91,46 +92,132 @@ pub fn read_polymesh(path: &Path) -> Result<PolyMesh, FormatError> {
     })
 }
 
+/// Where a parse finds the polyMesh's files.
+trait Files {
+    /// File `name`'s path (for errors) and bytes (decompressed), or `None` when
+    /// the polyMesh lacks it.
+    fn bytes(&mut self, name: &'static str) -> Result<Option<(PathBuf, Vec<u8>)>, FormatError>;
+
+    /// File `name`'s path when it is a plain file on disk, which
+    /// [`stream`] reads in blocks.
+    fn plain(&mut self, _name: &'static str) -> Option<PathBuf> {
+        None
+    }
+
+    /// The size of the blocks [`stream`] reads.
+    fn block(&self) -> usize {
+        stream::BLOCK
+    }
+}
+
+/// A polyMesh folder on disk.
+struct Folder<'a> {
+    folder: &'a Path,
+    block: usize,
+}
+
+impl Files for Folder<'_> {
+    fn bytes(&mut self, name: &'static str) -> Result<Option<(PathBuf, Vec<u8>)>, FormatError> {
+        match find(self.folder, name) {
+            Some(p) => read_bytes(&p).map(|bytes| Some((p, bytes))),
+            None => Ok(None),
+        }
+    }
+
+    fn plain(&mut self, name: &'static str) -> Option<PathBuf> {
+        find(self.folder, name).filter(|p| !is_gzip(p))
+    }
+
+    fn block(&self) -> usize {
+        self.block
+    }
+}
+
+/// Files asked of a closure.
+struct Asked<F>(F);
+
+impl<F> Files for Asked<F>
+where
+    F: FnMut(&'static str) -> Result<Option<(PathBuf, Vec<u8>)>, FormatError>,
+{
+    fn bytes(&mut self, name: &'static str) -> Result<Option<(PathBuf, Vec<u8>)>, FormatError> {
+        (self.0)(name)
+    }
+}
+
 /// Parse a polyMesh from its files, each asked of `file` by name (`points`,
 /// `faces`, ...): its path (for errors) and bytes (decompressed), or `None` when
 /// the folder lacks it. The fuzz target's entry point.
 pub fn parse_polymesh(
-    mut file: impl FnMut(&'static str) -> Result<Option<(PathBuf, Vec<u8>)>, FormatError>,
+    file: impl FnMut(&'static str) -> Result<Option<(PathBuf, Vec<u8>)>, FormatError>,
 ) -> Result<PolyMesh, FormatError> {
-    let mut required = |name: &'static str| {
-        file(name)?
+    parse_files(&mut Asked(file))
+}
+
+fn parse_files(source: &mut dyn Files) -> Result<PolyMesh, FormatError> {
+    let required = |source: &mut dyn Files, name: &'static str| {
+        source
+            .bytes(name)?
             .ok_or_else(|| FormatError::Unsupported(format!("the polyMesh has no {name} file")))
     };
     let mut files = Vec::new();
-    let (points_path, data) = required("points")?;
-    let (points, points_header, prefix, suffix) = within(&points_path, &data, |data| {
-        let mut lx = Lexer::new(data, "points");
-        let h = header(&mut lx)?;
-        lx.skip_space();
-        let prefix = data[..lx.position()].to_vec();
-        let n = lx.expect_count("the point count")?;
-        let points = lx.vector_list(&h, n)?;
-        Ok((points, h, prefix, data[lx.position()..].to_vec()))
-    })?;
-    drop(data);
+    let block = source.block();
+    let streamed = source
+        .plain("points")
+        .and_then(|p| stream::points(&p, block).map(|read| (p, read)));
+    let (points_path, (points, points_header, prefix, suffix)) = match streamed {
+        Some(read) => read,
+        None => {
+            let (points_path, data) = required(source, "points")?;
+            let read = within(&points_path, &data, |data| {
+                let mut lx = Lexer::new(data, "points");
+                let h = header(&mut lx)?;
+                lx.skip_space();
+                let prefix = data[..lx.position()].to_vec();
+                let n = lx.expect_count("the point count")?;
+                let points = lx.vector_list(&h, n)?;
+                Ok((points, h, prefix, data[lx.position()..].to_vec()))
+            })?;
+            (points_path, read)
+        }
+    };
     files.push(points_path.clone());
 
-    let (faces_path, data) = required("faces")?;
     let npoints = points.len();
-    let (face_offsets, face_nodes) = within(&faces_path, &data, |d| read_faces(d, npoints))?;
+    let streamed = source
+        .plain("faces")
+        .and_then(|p| stream::faces(&p, npoints, block).map(|read| (p, read)));
+    let (faces_path, (face_offsets, face_nodes)) = match streamed {
+        Some(read) => read,
+        None => {
+            let (faces_path, data) = required(source, "faces")?;
+            let read = within(&faces_path, &data, |d| read_faces(d, npoints))?;
+            (faces_path, read)
+        }
+    };
     files.push(faces_path);
     let nfaces = face_offsets.len() - 1;
-    let (owner_path, data) = required("owner")?;
-    let (owner, owner_line) = within(&owner_path, &data, |d| {
-        labels(d, "owner", Some(nfaces..nfaces))
-    })?;
+    let label_file =
+        |source: &mut dyn Files, name: &'static str, expected: std::ops::Range<usize>| {
+            let streamed = source.plain(name).and_then(|p| {
+                stream::labels(&p, block)
+                    .filter(|(list, _)| (expected.start..=expected.end).contains(&list.len()))
+                    .map(|read| (p, read))
+            });
+            match streamed {
+                Some(read) => Ok(read),
+                None => {
+                    let (path, data) = required(source, name)?;
+                    let read = within(&path, &data, |d| labels(d, name, Some(expected)))?;
+                    Ok::<_, FormatError>((path, read))
+                }
+            }
+        };
+    let (owner_path, (owner, owner_line)) = label_file(source, "owner", nfaces..nfaces)?;
     files.push(owner_path.clone());
-    let (neighbour_path, data) = required("neighbour")?;
-    let (neighbour, _) = within(&neighbour_path, &data, |d| {
-        labels(d, "neighbour", Some(0..nfaces))
-    })?;
+    let (neighbour_path, (neighbour, _)) = label_file(source, "neighbour", 0..nfaces)?;
     files.push(neighbour_path);
-    let (boundary_path, data) = required("boundary")?;
+    let (boundary_path, data) = required(source, "boundary")?;
     let patches = within(&boundary_path, &data, |d| {
         read_boundary(d, neighbour.len(), nfaces)
     })?;
@@ -145,7 +232,7 @@ pub fn parse_polymesh(
     .into_iter()
     .enumerate()
     {
-        if let Some((p, data)) = file(name)? {
+        if let Some((p, data)) = source.bytes(name)? {
             zones[k] = within(&p, &data, |d| read_zones(d, name, key, &p))?;
             files.push(p);
         }
@@ -442,4 +529,155 @@ fn skip_binary_bools(lx: &mut Lexer<'_>, count: usize) -> Result<(), FormatError
 /// A file's bytes as they are on disk (compressed or not), for a copy.
 pub fn read_raw(path: &Path) -> Result<Vec<u8>, FormatError> {
     meshmorph_core::files::read_format_input(path)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn cavity() -> PathBuf {
+        Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../../fixtures/openfoam/cavity/constant/polyMesh")
+    }
+
+    /// The folder read whole, through the lexer alone.
+    fn whole(folder: &Path) -> PolyMesh {
+        parse_polymesh(|name| match find(folder, name) {
+            Some(p) => read_bytes(&p).map(|bytes| Some((p, bytes))),
+            None => Ok(None),
+        })
+        .expect("reads whole")
+    }
+
+    fn streamed(folder: &Path, block: usize) -> PolyMesh {
+        parse_files(&mut Folder { folder, block }).expect("reads in blocks")
+    }
+
+    /// A FoamFile's header and a binary list of `values` (each `width` bytes).
+    fn binary_file(class: &str, arch: &str, count: usize, values: &[u8]) -> Vec<u8> {
+        let mut out = format!(
+            "FoamFile\n{{\n    version 2.0;\n    format binary;\n    arch \"{arch}\";\n    \
+             class {class};\n    object x;\n}}\n// comment\n\n{count}\n("
+        )
+        .into_bytes();
+        out.extend_from_slice(values);
+        out.extend_from_slice(b")\n\n// ****** //\n");
+        out
+    }
+
+    /// The cavity's polyMesh in binary with 64-bit labels and 32-bit scalars.
+    fn wide_labels_single_scalars(poly: &PolyMesh, dir: &Path) {
+        let arch = "LSB;label=64;scalar=32";
+        let labels = |v: &mut dyn Iterator<Item = i64>| -> Vec<u8> {
+            v.flat_map(i64::to_le_bytes).collect()
+        };
+        let points: Vec<u8> = poly
+            .points
+            .iter()
+            .flatten()
+            .flat_map(|&x| (x as f32).to_le_bytes())
+            .collect();
+        let mut faces = binary_file(
+            "faceCompactList",
+            arch,
+            poly.face_offsets.len(),
+            &labels(&mut poly.face_offsets.iter().map(|&o| o as i64)),
+        );
+        // The second list, after the first's `)`.
+        let tail = faces.split_off(faces.len() - b"\n\n// ****** //\n".len());
+        faces.extend_from_slice(format!("\n{}\n(", poly.face_nodes.len()).as_bytes());
+        faces.extend(labels(&mut poly.face_nodes.iter().map(|&p| i64::from(p))));
+        faces.extend_from_slice(b")");
+        faces.extend(tail);
+        let files = [
+            (
+                "points",
+                binary_file("vectorField", arch, poly.points.len(), &points),
+            ),
+            ("faces", faces),
+            (
+                "owner",
+                binary_file(
+                    "labelList",
+                    arch,
+                    poly.owner.len(),
+                    &labels(&mut poly.owner.iter().map(|&c| i64::from(c))),
+                ),
+            ),
+            (
+                "neighbour",
+                binary_file(
+                    "labelList",
+                    arch,
+                    poly.neighbour.len(),
+                    &labels(&mut poly.neighbour.iter().map(|&c| i64::from(c))),
+                ),
+            ),
+        ];
+        for (name, bytes) in files {
+            std::fs::write(dir.join(name), bytes).expect("write");
+        }
+        std::fs::copy(cavity().join("boundary"), dir.join("boundary")).expect("copy");
+    }
+
+    #[test]
+    fn lists_read_in_blocks_equal_the_whole_file_read_in_every_encoding() {
+        let ascii = whole(&cavity());
+        assert_eq!((ascii.points.len(), ascii.owner.len()), (882, 1640));
+        for block in [1, 100, 4096, stream::BLOCK] {
+            assert!(
+                streamed(&cavity(), block) == ascii,
+                "ASCII, blocks of {block}"
+            );
+        }
+        let dir = tempfile::tempdir().expect("tmp");
+        wide_labels_single_scalars(&ascii, dir.path());
+        let wide = whole(dir.path());
+        assert_eq!(wide.face_nodes, ascii.face_nodes);
+        assert_eq!(wide.owner, ascii.owner);
+        for block in [1, 100, stream::BLOCK] {
+            let again = streamed(dir.path(), block);
+            // Read through the stream, not the fallback: same as the whole read.
+            assert!(stream::faces(&dir.path().join("faces"), 882, block).is_some());
+            assert!(stream::points(&dir.path().join("points"), block).is_some());
+            assert!(again == wide, "binary, 64-bit labels, blocks of {block}");
+        }
+    }
+
+    #[test]
+    fn what_the_blocks_do_not_expect_falls_back_to_the_whole_file_read() {
+        let dir = tempfile::tempdir().expect("tmp");
+        for name in ["points", "faces", "owner", "neighbour", "boundary"] {
+            std::fs::copy(cavity().join(name), dir.path().join(name)).expect("copy");
+        }
+        let owner = std::fs::read_to_string(cavity().join("owner")).expect("owner");
+        // A comment inside the list, and a label out of range: the first reads the
+        // same, the second is an error naming the owner file's line.
+        let commented = owner.replacen("\n0\n0\n", "\n0 // the first cell\n0\n", 1);
+        std::fs::write(dir.path().join("owner"), &commented).expect("write");
+        assert!(stream::labels(&dir.path().join("owner"), 4096).is_none());
+        let (ours, theirs) = (streamed(dir.path(), 4096), whole(&cavity()));
+        assert!(
+            (&ours.points, &ours.face_nodes, &ours.owner, &ours.neighbour)
+                == (
+                    &theirs.points,
+                    &theirs.face_nodes,
+                    &theirs.owner,
+                    &theirs.neighbour
+                ),
+            "read past the comment"
+        );
+        let short = owner.replacen("1640\n(", "1639\n(", 1);
+        std::fs::write(dir.path().join("owner"), short).expect("write");
+        let e = parse_files(&mut Folder {
+            folder: dir.path(),
+            block: 4096,
+        })
+        .expect_err("a short owner list");
+        let text = e.to_string();
+        assert!(
+            text.contains("owner:20:") && text.contains("1639 labels"),
+            "{text}"
+        );
+    }
 }
