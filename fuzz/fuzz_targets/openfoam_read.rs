@@ -1,7 +1,9 @@
 //! Any bytes, cut at `\0@@\0` into a polyMesh's points, faces, owner, neighbour,
 //! boundary, cellZones, faceZones and pointZones files: the reader returns a mesh
 //! or a located error, never panics; a mesh it returns also writes, ASCII and
-//! binary.
+//! binary. The same files written to a folder and read from there (the large lists
+//! read in blocks, the whole-file read taking over on anything unexpected) give the
+//! same polyMesh, or an error where the whole-file read gives one.
 #![no_main]
 use libfuzzer_sys::fuzz_target;
 
@@ -23,6 +25,25 @@ fuzz_target!(|data: &[u8]| {
             .get(k)
             .map(|bytes| (std::path::PathBuf::from(name), bytes.to_vec())))
     });
+    let dir = tempfile::tempdir().expect("a scratch folder");
+    for (name, bytes) in NAMES.iter().zip(&parts) {
+        std::fs::write(dir.path().join(name), bytes).expect("a scratch file");
+    }
+    let from_folder = meshmorph_openfoam::read_polymesh(dir.path());
+    match (&read, &from_folder) {
+        (Ok(a), Ok(b)) => {
+            let bits = |p: &meshmorph_openfoam::PolyMesh| -> Vec<u64> {
+                p.points.iter().flatten().map(|x| x.to_bits()).collect()
+            };
+            assert!(bits(a) == bits(b), "points differ");
+            assert!(a.face_offsets == b.face_offsets && a.face_nodes == b.face_nodes);
+            assert!(a.owner == b.owner && a.neighbour == b.neighbour);
+            assert!(a.points_file.prefix == b.points_file.prefix);
+            assert!(a.points_file.suffix == b.points_file.suffix);
+        }
+        (Err(_), Err(_)) => {}
+        (a, b) => panic!("from bytes {:?}, from a folder {:?}", a.is_ok(), b.is_ok()),
+    }
     if let Ok(poly) = read {
         if let Ok((mesh, _)) = meshmorph_openfoam::polymesh_to_mesh(&poly) {
             for binary in [false, true] {
