@@ -27,6 +27,7 @@ use crate::convert::coordinate_frames;
 use crate::error::NastranError;
 use crate::model::{BulkData, Grid};
 use crate::writer::format_real;
+use rayon::prelude::*;
 
 /// One file of the morphed deck.
 #[derive(Debug, Clone)]
@@ -184,13 +185,27 @@ fn text_error(text: &str, v: f64) -> f64 {
     }
 }
 
-/// Patches one GRID whose card starts at `lines[at]`. Returns whether it was widened.
+/// The width of the fields GRID `lines[at]` holds its coordinates in: 16 for a
+/// large-field card, else 8 (its tabs expanded first, as the fields are read).
+fn grid_width(lines: &mut [Line], at: usize) -> usize {
+    expand_tabs(&mut lines[at].body);
+    if first_field(&lines[at].body).ends_with('*') {
+        16
+    } else {
+        8
+    }
+}
+
+/// Patches one GRID whose card starts at `lines[at]`, `texts` its new local
+/// position formatted for its fields' width ([`grid_width`]). Returns whether it
+/// was widened.
 fn patch_grid(
     lines: &mut Vec<Line>,
     at: usize,
     grid: &Grid,
     local: [f64; 3],
     tolerance: f64,
+    texts: [String; 3],
 ) -> bool {
     expand_tabs(&mut lines[at].body);
     let original_len = lines[at].body.len();
@@ -205,7 +220,6 @@ fn patch_grid(
     }
     let continuation = (next < lines.len() && is_continuation(&lines[next].body)).then_some(next);
     if !large {
-        let texts = local.map(|v| format_real(v, 8));
         let fits = texts
             .iter()
             .zip(local)
@@ -224,7 +238,6 @@ fn patch_grid(
         widen(lines, at, grid, local, free);
         return true;
     }
-    let texts = local.map(|v| format_real(v, 16));
     if free {
         for k in [0, 1].into_iter().filter(|k| moved[*k]) {
             set_free_field(&mut lines[at].body, 3 + k, &texts[k]);
@@ -340,6 +353,12 @@ fn includes(lines: &[Line]) -> Vec<Include> {
     let mut i = 0;
     while i < lines.len() {
         let body = &lines[i].body;
+        // Most lines are cards: only one whose first word starts with I is read on.
+        let lead = body.iter().find(|b| !b.is_ascii_whitespace());
+        if !matches!(lead, Some(b'I' | b'i')) || body.len() < 8 {
+            i += 1;
+            continue;
+        }
         let content = String::from_utf8_lossy(&body[..content_len(body)]).into_owned();
         let lead = content.trim_start();
         let is_include = lead.len() > 7
@@ -445,13 +464,21 @@ pub fn patch_grid_positions(
         let mut lines = read(f)?;
         // Bottom up, so that lines inserted by one GRID leave the others' numbers.
         list.sort_by_key(|c| std::cmp::Reverse(c.0));
-        for (line, k, local) in list {
+        list.retain(|c| (c.0 as usize).saturating_sub(1) < lines.len());
+        let widths: Vec<usize> = list
+            .iter()
+            .map(|c| grid_width(&mut lines, (c.0 as usize).saturating_sub(1)))
+            .collect();
+        // The new fields' text, the costly part, on every core.
+        let fields: Vec<[String; 3]> = list
+            .par_iter()
+            .zip(&widths)
+            .map(|(c, &w)| c.2.map(|v| format_real(v, w)))
+            .collect();
+        for ((line, k, local), fields) in list.into_iter().zip(fields) {
             let at = (line as usize).saturating_sub(1);
-            if at >= lines.len() {
-                continue;
-            }
             let g = &model.grids[k];
-            if patch_grid(&mut lines, at, g, local, tolerance) {
+            if patch_grid(&mut lines, at, g, local, tolerance, fields) {
                 patch.widened.push(g.id);
             }
             patch.moved += 1;

@@ -416,6 +416,12 @@ fn format_field(f: &OwnedValue, width: usize, out: &mut String) {
 /// exponent, and the closer of the two is kept. A rounding that carries into one
 /// more digit (9.9996 -> 10.000) is retried with one digit less.
 pub fn format_real(v: f64, width: usize) -> String {
+    format_real_with(v, width, true)
+}
+
+/// [`format_real`], with or without the shortcut of [`finer_filled`] (which a test
+/// holds to the full weighing).
+fn format_real_with(v: f64, width: usize, shortcut: bool) -> String {
     if v == 0.0 {
         return "0.".to_string();
     }
@@ -424,30 +430,44 @@ pub fn format_real(v: f64, width: usize) -> String {
         .split_once('e')
         .and_then(|(_, e)| e.parse().ok())
         .unwrap_or(0);
-    let shortest = compact(&sci);
-    // The same digits in fixed form, when that is no longer: 0.125 -> .125.
-    let plain = if (-5..=15).contains(&exponent) {
-        compact(&format!("{v}"))
-    } else {
-        shortest.clone()
-    };
-    let best_exact = if plain.len() <= shortest.len() {
-        plain
-    } else {
-        shortest
-    };
-    if best_exact.len() <= width {
-        return best_exact;
-    }
     let sign = usize::from(v < 0.0);
-    let mut candidates: Vec<String> = Vec::with_capacity(2);
+    // Either exact form holds every digit of the shortest and a point: when those
+    // alone overflow the width (a morphed coordinate's 16 or 17 digits), neither is
+    // made.
+    let digits = sci
+        .split('e')
+        .next()
+        .map_or(0, |m| m.bytes().filter(u8::is_ascii_digit).count());
+    let exact = || exact_form(v, &sci, exponent);
+    if sign + digits < width {
+        let best_exact = exact();
+        if best_exact.len() <= width {
+            return best_exact;
+        }
+    }
     // Fixed: sign, integer digits (none below 1), the point, decimals.
     let int_digits = if exponent >= 0 {
         exponent as usize + 1
     } else {
         0
     };
-    if let Some(mut decimals) = width.checked_sub(sign + int_digits + 1) {
+    // Exponent: sign, one digit, the point, p digits, the exponent's sign and digits.
+    let e_digits = |e: i32| {
+        if e == 0 {
+            0
+        } else {
+            1 + e.unsigned_abs().to_string().len()
+        }
+    };
+    let decimals = width.checked_sub(sign + int_digits + 1);
+    let mantissa = width.checked_sub(sign + 2 + e_digits(exponent));
+    if shortcut {
+        if let Some(text) = finer_filled(v, width, exponent, decimals, mantissa) {
+            return text;
+        }
+    }
+    let mut candidates: Vec<String> = Vec::with_capacity(2);
+    if let Some(mut decimals) = decimals {
         loop {
             let s = compact(&format!("{v:.decimals$}"));
             if s.len() <= width {
@@ -460,15 +480,7 @@ pub fn format_real(v: f64, width: usize) -> String {
             decimals -= 1;
         }
     }
-    // Exponent: sign, one digit, the point, p digits, the exponent's sign and digits.
-    let e_digits = |e: i32| {
-        if e == 0 {
-            0
-        } else {
-            1 + e.unsigned_abs().to_string().len()
-        }
-    };
-    if let Some(mut p) = width.checked_sub(sign + 2 + e_digits(exponent)) {
+    if let Some(mut p) = mantissa {
         loop {
             let s = compact(&format!("{v:.p$e}"));
             if s.len() <= width {
@@ -489,7 +501,51 @@ pub fn format_real(v: f64, width: usize) -> String {
         })
         .min_by(|a, b| a.0.total_cmp(&b.0).then(a.1.len().cmp(&b.1.len())))
         .map(|(_, s)| s)
-        .unwrap_or(best_exact)
+        .unwrap_or_else(exact)
+}
+
+/// The shorter of the exact forms: the shortest round trip `sci` (`{:e}`) in
+/// Nastran's exponent form, or the same digits fixed (`0.125` -> `.125`).
+fn exact_form(v: f64, sci: &str, exponent: i32) -> String {
+    let shortest = compact(sci);
+    if !(-5..=15).contains(&exponent) {
+        return shortest;
+    }
+    let plain = compact(&format!("{v}"));
+    if plain.len() <= shortest.len() {
+        plain
+    } else {
+        shortest
+    }
+}
+
+/// The form of the two [`format_real`] weighs (fixed with `decimals`, exponent with
+/// `mantissa` digits after the point) whose decimal grid is the finer, when its text
+/// fills the width exactly: a finer grid holds every point of the coarser, so its
+/// rounding is at least as close, and a text with no trailing zero to strip is not
+/// the coarser one's point. Else `None`, and both are tried and read back (a
+/// rounding that carries, a value that ends early). This saves one formatting and
+/// two parses per value: a morphed deck's coordinates are nearly all this case.
+fn finer_filled(
+    v: f64,
+    width: usize,
+    exponent: i32,
+    decimals: Option<usize>,
+    mantissa: Option<usize>,
+) -> Option<String> {
+    let fixed_step = decimals.map(|d| -(d as i64));
+    let exp_step = mantissa.map(|p| i64::from(exponent) - p as i64);
+    let raw = match (fixed_step, exp_step) {
+        (Some(f), Some(e)) if f == e => return None,
+        (Some(f), e) if e.is_none_or(|e| f < e) => format!("{v:.*}", decimals?),
+        (_, Some(_)) => format!("{v:.*e}", mantissa?),
+        _ => return None,
+    };
+    // Its last digit (the finest place) not 0: `621000` at 8 columns is the
+    // coarser form's `6.21+5` too, which weighing prefers, being shorter.
+    let last = raw.split('e').next()?.bytes().last()?;
+    let text = compact(&raw);
+    (text.len() == width && last != b'0').then_some(text)
 }
 
 /// Rust's `1.5e-7` / `0.125` / `3` to Nastran's `1.5-7` / `.125` / `3.`.
@@ -562,6 +618,45 @@ mod tests {
         assert_eq!(format_real(1.0, 8), "1.");
         assert_eq!(format_real(-1.5e-7, 8), "-1.5-7");
         assert_eq!(format_real(1.0 / 3.0, 8), ".3333333");
+    }
+}
+
+#[cfg(test)]
+mod shortcut_tests {
+    use super::*;
+
+    #[test]
+    fn the_finer_forms_shortcut_gives_what_weighing_both_gives() {
+        // Values over 40 decades, both signs, the digits of a morphed coordinate,
+        // and the awkward ones: carries (9.9999...), round numbers, tiny and huge.
+        let mut values = vec![
+            9.99999999999999,
+            0.1,
+            1e-5,
+            99999.99999,
+            1e15,
+            1e-300,
+            6.02e23,
+        ];
+        let mut x: u64 = 0x9E37_79B9_7F4A_7C15;
+        for _ in 0..6000 {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            let unit = (x >> 11) as f64 / (1u64 << 53) as f64;
+            let decade = (x % 41) as i32 - 20;
+            let sign = if x & 1 == 0 { 1.0 } else { -1.0 };
+            values.push(sign * unit * 10f64.powi(decade));
+        }
+        for v in values {
+            for width in [8, 16] {
+                assert_eq!(
+                    format_real_with(v, width, true),
+                    format_real_with(v, width, false),
+                    "{v:e} in {width} columns"
+                );
+            }
+        }
     }
 }
 
