@@ -291,7 +291,12 @@ Exit 0 when every file agrees, 1 when one differs, 2 when one cannot be read.")]
     },
 }
 
+/// When `main` began: a report's `since_start` counts from here, so that what no
+/// phase covers (argument parsing, set-up, the report itself) shows too.
+pub static STARTED: std::sync::OnceLock<std::time::Instant> = std::sync::OnceLock::new();
+
 fn main() -> ExitCode {
+    STARTED.get_or_init(std::time::Instant::now);
     let matches = <Cli as clap::CommandFactory>::command().get_matches();
     let cli = match <Cli as clap::FromArgMatches>::from_arg_matches(&matches) {
         Ok(cli) => cli,

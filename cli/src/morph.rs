@@ -1113,6 +1113,13 @@ fn run_ranked(
     report.seconds.insert("motion".into(), motion_seconds);
     report.seconds.insert("quality".into(), quality_seconds);
     report.seconds.insert("write".into(), written?);
+    // The phases overlap (each quality pass runs beside the morph or the write), so
+    // they add up to more than this; what they leave out is the rest of it.
+    if let Some(started) = crate::STARTED.get() {
+        report
+            .seconds
+            .insert("since_start".into(), started.elapsed().as_secs_f64());
+    }
     if let (Some(f06), Some(f06_id)) = (&args.f06, f06_id) {
         run.stage(f06_id, |w| {
             meshmorph_api::write_f06_displacements(&mesh, w).map_err(|e| {

@@ -42,6 +42,16 @@ fn morph(mesh: &str, spec: &str, extra: &[&str]) -> (Mesh, Mesh, serde_json::Val
     let r: serde_json::Value =
         serde_json::from_slice(&std::fs::read(&report).expect("report")).expect("json");
     assert_eq!(r["quality_after"]["inverted"], 0, "{spec}: inverted cells");
+    // The whole run's time bounds each of its sequential phases.
+    let seconds = &r["seconds"];
+    let since_start = seconds["since_start"].as_f64().expect("since_start");
+    for phase in ["read", "motion", "write"] {
+        let t = seconds[phase].as_f64().expect(phase);
+        assert!(
+            t > 0.0 && t <= since_start,
+            "{spec}: {phase} {t} s of {since_start} s"
+        );
+    }
     (before, after, r)
 }
 
