@@ -13,10 +13,11 @@
 //! Memory: one reusable buffer holds the card being assembled, and one the line, so
 //! a deck is read in one pass with no allocation per field.
 
-use std::collections::HashMap;
 use std::io::{BufRead, BufReader};
 use std::ops::Range;
 use std::path::{Path, PathBuf};
+
+use rustc_hash::FxHashMap;
 
 use crate::error::{ErrorKind, NastranError};
 use crate::model::*;
@@ -661,10 +662,12 @@ impl<'s, S: CardSink> Lexer<'s, S> {
 #[derive(Default)]
 pub(crate) struct ModelSink {
     pub(crate) model: BulkData,
-    grid_lines: HashMap<u64, u64>,
-    element_lines: HashMap<u64, u64>,
+    // Ids to the line that gave them, for duplicates' errors: Fx hashing (one
+    // lookup per card; SipHash's guard against chosen keys buys nothing here).
+    grid_lines: FxHashMap<u64, u64>,
+    element_lines: FxHashMap<u64, u64>,
     /// CONM2 ids: their own id space.
-    mass_lines: HashMap<u64, u64>,
+    mass_lines: FxHashMap<u64, u64>,
     /// How many cards of each list `model.order` holds.
     ordered: [usize; 10],
 }
