@@ -589,30 +589,18 @@ mod tests {
         faces.extend(labels(&mut poly.face_nodes.iter().map(|&p| i64::from(p))));
         faces.extend_from_slice(b")");
         faces.extend(tail);
+        let label_list = |list: &[u32]| {
+            let bytes = labels(&mut list.iter().map(|&c| i64::from(c)));
+            binary_file("labelList", arch, list.len(), &bytes)
+        };
         let files = [
             (
                 "points",
                 binary_file("vectorField", arch, poly.points.len(), &points),
             ),
             ("faces", faces),
-            (
-                "owner",
-                binary_file(
-                    "labelList",
-                    arch,
-                    poly.owner.len(),
-                    &labels(&mut poly.owner.iter().map(|&c| i64::from(c))),
-                ),
-            ),
-            (
-                "neighbour",
-                binary_file(
-                    "labelList",
-                    arch,
-                    poly.neighbour.len(),
-                    &labels(&mut poly.neighbour.iter().map(|&c| i64::from(c))),
-                ),
-            ),
+            ("owner", label_list(&poly.owner)),
+            ("neighbour", label_list(&poly.neighbour)),
         ];
         for (name, bytes) in files {
             std::fs::write(dir.join(name), bytes).expect("write");
