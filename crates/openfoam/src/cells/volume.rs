@@ -566,8 +566,12 @@ mod tests {
     /// tetrahedron.
     fn pillows() -> PolyMesh {
         let mut poly = cavity();
-        let mut points: Vec<[f64; 3]> = (0..8)
-            .map(|i| [(i & 1) as f64, (i >> 1 & 1) as f64, (i >> 2) as f64])
+        // The unit cube's corners in VTK's order: the bottom counter-clockwise, then
+        // the top.
+        let square = [[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]];
+        let mut points: Vec<[f64; 3]> = [0.0, 1.0]
+            .iter()
+            .flat_map(|&z| square.map(|[x, y]| [x, y, z]))
             .collect();
         points.extend((0..18).map(|i| [10.0 + i as f64, 0.0, 0.0]));
         points.extend([
@@ -576,20 +580,14 @@ mod tests {
             [0.0, 1.0, 2.0],
             [0.0, 0.0, 3.0],
         ]);
-        // The cube's corners in binary order (x fastest): faces outward.
-        let hex = [
-            [0, 2, 3, 1],
-            [4, 5, 7, 6],
-            [0, 1, 5, 4],
-            [2, 6, 7, 3],
-            [0, 4, 6, 2],
-            [1, 3, 7, 5],
-        ];
+        // Its faces outward: the bottom reversed, the top, each side.
+        let mut hex = vec![vec![0, 3, 2, 1], vec![4, 5, 6, 7]];
+        hex.extend((0..4).map(|k| vec![k, (k + 1) % 4, (k + 1) % 4 + 4, k + 4]));
         let pillow = |a: u32| [vec![a, a + 1, a + 2, a + 3], vec![a + 3, a + 2, a + 1, a]];
         let tri_pillow = |a: u32| [vec![a, a + 1, a + 2], vec![a + 2, a + 1, a]];
         let mut cells: Vec<Vec<Vec<u32>>> = vec![
             [pillow(8), pillow(12), pillow(16)].concat(),
-            hex.iter().map(|f| f.to_vec()).collect(),
+            hex,
             [tri_pillow(20), tri_pillow(23)].concat(),
             vec![
                 vec![26, 28, 27],
