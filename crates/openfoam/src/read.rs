@@ -298,6 +298,14 @@ fn labels(
     Ok((list, lx.line_at(at)))
 }
 
+/// Whether face offsets start at 0, never decrease and end at `nodes`, the
+/// labels' count.
+pub(crate) fn offsets_fit(offsets: &[usize], nodes: usize) -> bool {
+    offsets.first() == Some(&0)
+        && offsets.last() == Some(&nodes)
+        && offsets.windows(2).all(|w| w[0] <= w[1])
+}
+
 /// `faces`: a `faceList` (`N ( k(a b c) ... )`, ASCII) or a `faceCompactList` (two
 /// lists: the `N + 1` offsets, then every face's labels; binary or ASCII).
 fn read_faces(data: &[u8], npoints: usize) -> Result<(Vec<usize>, Vec<u32>), FormatError> {
@@ -326,10 +334,7 @@ fn read_faces(data: &[u8], npoints: usize) -> Result<(Vec<usize>, Vec<u32>), For
             .into_iter()
             .map(|o| usize::try_from(o).unwrap_or(usize::MAX))
             .collect();
-        let ok = offsets.first() == Some(&0)
-            && offsets.last() == Some(&nodes.len())
-            && offsets.windows(2).all(|w| w[0] <= w[1]);
-        if !ok {
+        if !offsets_fit(&offsets, nodes.len()) {
             return Err(lx.error(format!(
                 "the face offsets must start at 0, never decrease and end at {}",
                 nodes.len()

@@ -71,9 +71,11 @@ impl Blocks {
         Some(&self.buf[self.start..self.end])
     }
 
-    /// Bytes left in the file from the current position.
-    fn left(&self) -> u64 {
-        (self.end - self.start) as u64 + self.unread
+    /// Whether `count` items of at least `bytes` each fit in what is left of the
+    /// file: a count read from it is checked so before anything is allocated.
+    fn holds(&self, count: usize, bytes: usize) -> bool {
+        let left = (self.end - self.start) as u64 + self.unread;
+        (count as u64).saturating_mul(bytes as u64) <= left
     }
 
     /// The text from here to the end of the window (also handed over as bytes),
@@ -286,10 +288,16 @@ fn lead_in(
         lx.expect_punct(b'(').ok()?;
         Some((h, count))
     })?;
-    if (count as u64).saturating_mul(min_bytes as u64) > blocks.left() {
-        return None;
+    blocks.holds(count, min_bytes).then_some((h, count))
+}
+
+/// The fewest bytes a label takes in the file: its width in binary, a digit and a
+/// space in ASCII.
+fn label_bytes(h: &Header) -> usize {
+    match h.encoding {
+        Encoding::Binary => h.label_bytes,
+        Encoding::Ascii => 2,
     }
-    Some((h, count))
 }
 
 /// A label list's body after its `(`, and its `)`.
@@ -333,12 +341,7 @@ pub fn labels(path: &Path, block: usize) -> Option<(Vec<u32>, u64)> {
         let count = lx.expect_count("").ok()?;
         Some((h, count, line))
     })?;
-    let min = if h.encoding == Encoding::Binary {
-        h.label_bytes
-    } else {
-        2
-    };
-    if (count as u64).saturating_mul(min as u64) > blocks.left() {
+    if !blocks.holds(count, label_bytes(&h)) {
         return None;
     }
     blocks.punct(b'(')?;
@@ -350,9 +353,7 @@ pub fn labels(path: &Path, block: usize) -> Option<(Vec<u32>, u64)> {
 /// `faces`: a `faceCompactList` (offsets, then labels) or an ASCII `faceList`.
 pub fn faces(path: &Path, npoints: usize, block: usize) -> Option<(Vec<usize>, Vec<u32>)> {
     let (offsets, nodes) = face_lists(path, block)?;
-    let fits = offsets.first() == Some(&0)
-        && offsets.last() == Some(&nodes.len())
-        && offsets.windows(2).all(|w| w[0] <= w[1])
+    let fits = crate::read::offsets_fit(&offsets, nodes.len())
         && nodes.iter().all(|&p| (p as usize) < npoints);
     fits.then_some((offsets, nodes))
 }
@@ -363,12 +364,8 @@ fn face_lists(path: &Path, block: usize) -> Option<(Vec<usize>, Vec<u32>)> {
     let h = h?;
     if h.class == "faceCompactList" {
         let mut offsets = Vec::new();
-        let min = if h.encoding == Encoding::Binary {
-            h.label_bytes
-        } else {
-            2
-        };
-        if (count as u64).saturating_mul(min as u64) > blocks.left() {
+        let min = label_bytes(&h);
+        if !blocks.holds(count, min) {
             return None;
         }
         label_body(&mut blocks, &h, count, &mut offsets)?;
@@ -378,7 +375,7 @@ fn face_lists(path: &Path, block: usize) -> Option<(Vec<usize>, Vec<u32>)> {
         let offsets: Vec<usize> = offsets.into_iter().map(|o| o as usize).collect();
         return Some((offsets, nodes));
     }
-    if h.encoding == Encoding::Binary || (count as u64).saturating_mul(8) > blocks.left() {
+    if h.encoding == Encoding::Binary || !blocks.holds(count, 8) {
         return None;
     }
     let mut offsets = Vec::with_capacity(count + 1);
@@ -424,7 +421,7 @@ pub fn points(path: &Path, block: usize) -> Option<PointsRead> {
     let mut points = Vec::new();
     if h.encoding == Encoding::Binary {
         let w = h.scalar_bytes;
-        if (count as u64).saturating_mul(3 * w as u64) > blocks.left() {
+        if !blocks.holds(count, 3 * w) {
             return None;
         }
         points.try_reserve_exact(count).ok()?;
@@ -447,7 +444,7 @@ pub fn points(path: &Path, block: usize) -> Option<PointsRead> {
             }
         }
     } else {
-        if (count as u64).saturating_mul(7) > blocks.left() {
+        if !blocks.holds(count, 7) {
             return None;
         }
         points.try_reserve_exact(count).ok()?;
