@@ -196,23 +196,22 @@ fn grid_width(lines: &mut [Line], at: usize) -> usize {
     }
 }
 
-/// Patches one GRID whose card starts at `lines[at]`, `texts` its new local
-/// position formatted for its fields' width ([`grid_width`]). Returns whether it
-/// was widened.
+/// Patches one GRID whose card starts at `lines[at]` (its tabs expanded by
+/// [`grid_width`], which gave `width`), `texts` its new local position formatted
+/// for that width. Returns whether it was widened.
 fn patch_grid(
     lines: &mut Vec<Line>,
     at: usize,
     grid: &Grid,
     local: [f64; 3],
     tolerance: f64,
-    texts: [String; 3],
+    (width, texts): (usize, [String; 3]),
 ) -> bool {
-    expand_tabs(&mut lines[at].body);
     let original_len = lines[at].body.len();
     // Components that did not move keep their text.
     let moved = [0, 1, 2].map(|k| local[k] != grid.position[k]);
     let free = is_free(&lines[at].body);
-    let large = first_field(&lines[at].body).ends_with('*');
+    let large = width == 16;
     // The continuation line, past comments and blank lines.
     let mut next = at + 1;
     while next < lines.len() && is_blank_or_comment(&lines[next].body) {
@@ -475,10 +474,10 @@ pub fn patch_grid_positions(
             .zip(&widths)
             .map(|(c, &w)| c.2.map(|v| format_real(v, w)))
             .collect();
-        for ((line, k, local), fields) in list.into_iter().zip(fields) {
+        for (((line, k, local), fields), width) in list.into_iter().zip(fields).zip(widths) {
             let at = (line as usize).saturating_sub(1);
             let g = &model.grids[k];
-            if patch_grid(&mut lines, at, g, local, tolerance, fields) {
+            if patch_grid(&mut lines, at, g, local, tolerance, (width, fields)) {
                 patch.widened.push(g.id);
             }
             patch.moved += 1;
