@@ -81,8 +81,7 @@ pub fn format_io_error(path: &Path, source: io::Error) -> crate::FormatError {
 pub fn read_input(path: &Path) -> io::Result<Vec<u8>> {
     let mut file = open_input(path)?;
     let size = file.metadata()?.len();
-    let mut data = Vec::new();
-    data.try_reserve_exact(usize::try_from(size).unwrap_or(usize::MAX))
+    let mut data = crate::buffer::try_with_capacity(usize::try_from(size).unwrap_or(usize::MAX))
         .map_err(|_| {
             io::Error::new(
                 io::ErrorKind::OutOfMemory,

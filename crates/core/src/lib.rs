@@ -14,6 +14,7 @@
 //! A `Mesh` is only built through [`Mesh::try_new`], which checks its invariants, so
 //! code downstream can index points from connectivity without checking again.
 
+pub mod buffer;
 mod cell;
 pub mod disjoint;
 mod error;

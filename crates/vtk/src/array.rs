@@ -1,5 +1,11 @@
 //! Typed data arrays: VTK's scalar types, byte order, and the binary encodings of
 //! XML files (base64 with its byte-count header, zlib-compressed blocks).
+//!
+//! Compressed blocks are inflated by libdeflate (the `libdeflater` crate), not by
+//! flate2 which writes them: each block's size is in the header, so the whole-buffer
+//! decoder fits, and it reads a compressed million-cell VTU in 0.040 s where
+//! flate2's zlib-rs takes 0.045-0.050 (medians of 15 reads, `scripts/bench_python.py`'s
+//! file; BENCHMARKS.md).
 
 use rayon::prelude::*;
 
@@ -332,15 +338,12 @@ pub fn unpack_binary(
 /// file's header must not abort the process. The probe reserves address space only;
 /// the vector itself comes zeroed from the allocator (fresh pages, no memset).
 pub(crate) fn zeroed<T: bytemuck::Pod>(n: usize) -> Result<Vec<T>, String> {
-    let mut probe: Vec<T> = Vec::new();
-    probe.try_reserve_exact(n).map_err(|_| {
+    meshmorph_core::buffer::try_zeroed(n).map_err(|_| {
         format!(
             "the array's {} bytes do not fit in memory",
             n.saturating_mul(std::mem::size_of::<T>())
         )
-    })?;
-    drop(probe);
-    Ok(bytemuck::zeroed_vec(n))
+    })
 }
 
 /// Where a compressed array's blocks lie (VTK's zlib layout: block count, block size,
@@ -417,25 +420,32 @@ fn zlib_layout(bytes: &[u8], header: Scalar, big_endian: bool) -> Result<ZlibLay
 }
 
 /// Blocks are independent streams: inflate them in parallel, each into its own slice
-/// of `out` (`layout.total` bytes).
+/// of `out` (`layout.total` bytes). A block that inflates to other than its size is
+/// an error.
 fn inflate_blocks(bytes: &[u8], layout: &ZlibLayout, out: &mut [u8]) -> Result<(), String> {
     debug_assert_eq!(out.len(), layout.total);
     out.par_chunks_mut(layout.block_size.max(1))
         .zip(layout.starts.par_iter().zip(layout.sizes.par_iter()))
-        .try_for_each(|(dst, (&start, &size))| -> Result<(), String> {
-            let src = &bytes[start..start + size];
-            let mut inflate = flate2::Decompress::new(true);
-            let status = inflate
-                .decompress(src, dst, flate2::FlushDecompress::Finish)
-                .map_err(|e| format!("zlib: {e}"))?;
-            if status != flate2::Status::StreamEnd || inflate.total_out() as usize != dst.len() {
-                return Err(format!(
-                    "a compressed block holds other than the {} bytes its header says",
-                    dst.len()
-                ));
-            }
-            Ok(())
-        })
+        // One decompressor a thread: a new one for each 32 KiB block would cost
+        // an allocation and its tables each time.
+        .try_for_each_init(
+            libdeflater::Decompressor::new,
+            |inflate, (dst, (&start, &size))| -> Result<(), String> {
+                let src = &bytes[start..start + size];
+                match inflate.zlib_decompress(src, dst) {
+                    Ok(n) if n == dst.len() => Ok(()),
+                    Ok(_) | Err(libdeflater::DecompressionError::InsufficientSpace) => {
+                        Err(format!(
+                            "a compressed block holds other than the {} bytes its header says",
+                            dst.len()
+                        ))
+                    }
+                    Err(libdeflater::DecompressionError::BadData) => {
+                        Err("zlib: a compressed block is not valid zlib data".into())
+                    }
+                }
+            },
+        )
 }
 
 /// A compressed array's values inflated straight into a vector of `T` (native byte
@@ -463,7 +473,7 @@ pub fn unpack_zlib_as<T: bytemuck::Pod>(
 pub fn decode_points(bytes: &[u8], scalar: Scalar, big_endian: bool) -> Option<Vec<[f64; 3]>> {
     match (scalar, big_endian) {
         (Scalar::F64, false) => {
-            let mut out = Vec::new();
+            let mut out = meshmorph_core::buffer::try_with_capacity(bytes.len() / 24).ok()?;
             bytes
                 .par_chunks_exact(24)
                 .map(|c| {
@@ -489,7 +499,9 @@ pub fn decode_indices(bytes: &[u8], scalar: Scalar, big_endian: bool) -> Option<
     // (so one comparison finds it).
     macro_rules! little_endian {
         ($t:ty) => {{
-            let mut out = Vec::new();
+            let mut out =
+                meshmorph_core::buffer::try_with_capacity(bytes.len() / std::mem::size_of::<$t>())
+                    .ok()?;
             bytes
                 .par_chunks_exact(std::mem::size_of::<$t>())
                 .map(|c| <$t>::from_le_bytes(c.try_into().unwrap_or_default()) as i64 as usize)

@@ -827,7 +827,7 @@ impl RbfInterpolant {
             #[cfg(target_arch = "x86_64")]
             if wide {
                 // SAFETY: has_avx512 found every feature dense_sum_avx512 is compiled
-                // for on this CPU. The only unsafe code in meshmorph.
+                // for on this CPU.
                 #[allow(unsafe_code)]
                 return unsafe { dense_sum_avx512(kernel, p, &centres) };
             }
