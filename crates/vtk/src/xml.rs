@@ -189,11 +189,23 @@ pub fn read_xml_file(path: &Path) -> Result<VtkGrid, FormatError> {
         ));
     }
     file.seek(SeekFrom::Start(0)).map_err(io)?;
+    // Room for the whole file up front (address space only until read), so a file
+    // read whole is read once into place, not grown and copied.
+    let mut head = meshmorph_core::buffer::try_with_capacity(usize::try_from(size).unwrap_or(0))
+        .unwrap_or_default();
+    // Appended data is the last element of a VTKFile: without it at the end, the
+    // file is read whole and not searched for it (a scan of every byte). One a
+    // writer put elsewhere is found by the parse.
+    let tail = last.trim_ascii_end();
+    let tail = tail[..tail.len() - b"</VTKFile>".len()].trim_ascii_end();
+    if !tail.ends_with(b"</AppendedData>") {
+        file.read_to_end(&mut head).map_err(io)?;
+        if !head.trim_ascii_end().ends_with(b"</VTKFile>") {
+            return read_xml(&head);
+        }
+        return read_xml_part(&head, None, None, false);
+    }
     // Read the XML part, up to the '_' that opens raw appended data.
-    // Room for the whole file up front (address space only until read), so an
-    // inline file is read once into place, not grown and copied.
-    let mut head = Vec::new();
-    let _ = head.try_reserve_exact(usize::try_from(size).unwrap_or(0));
     // Where `<AppendedData` is, once seen (its '_' may be in a later read).
     let mut tag_at = None;
     let marker = loop {
@@ -259,17 +271,18 @@ struct AppendedFile<'a> {
 /// Parse the XML part of `data`; appended data is in `data` itself, or, when `file`
 /// is given, raw in the file after `data`.
 fn read_xml_from(data: &[u8], file: Option<AppendedFile<'_>>) -> Result<VtkGrid, FormatError> {
-    read_xml_part(data, find(data, b"<AppendedData"), file, false)
+    read_xml_part(data, None, file, false)
 }
 
 /// The string tables (set names) in a parallel index's FieldData, where VTK's
 /// writers put the dataset's FieldData rather than in the pieces.
 pub(crate) fn index_tables(data: &[u8]) -> Result<Vec<(String, Vec<String>)>, FormatError> {
-    Ok(read_xml_part(data, find(data, b"<AppendedData"), None, true)?.string_tables)
+    Ok(read_xml_part(data, None, None, true)?.string_tables)
 }
 
-/// [`read_xml_from`], given where `<AppendedData` is in `data` (if anywhere); of a
-/// parallel index (`index`), only its FieldData.
+/// [`read_xml_from`], given where `<AppendedData` is in `data` when that is known
+/// (when not, the parse finds it); of a parallel index (`index`), only its
+/// FieldData.
 fn read_xml_part(
     data: &[u8],
     appended_at: Option<usize>,
@@ -290,8 +303,11 @@ fn read_xml_part(
     // VTK writes elements inside a DataArray after its data (`<InformationKey>` for
     // the points' L2 norm range): the data is the text before the first of them.
     let mut array_child = false;
+    // Bytes of array data stepped over past the reader (see `skip_data`): its
+    // positions are this much short of the file's.
+    let mut skipped = 0;
     loop {
-        let pos = reader.buffer_position() as usize;
+        let pos = reader.buffer_position() as usize + skipped;
         // The borrowing reader: events point into the file, text is never copied.
         let event = reader
             .read_event()
@@ -393,6 +409,10 @@ fn read_xml_part(
                             start,
                         });
                     }
+                    // Where it is was not known: parse again, up to it.
+                    "AppendedData" if appended_at.is_none() => {
+                        return read_xml_part(data, Some(pos), file, index);
+                    }
                     "Points" => section = Section::Points,
                     "Cells" => section = Section::Cells,
                     "PointData" => section = Section::PointData,
@@ -428,6 +448,11 @@ fn read_xml_part(
                             if is_empty {
                                 p.arrays.push(desc);
                             } else {
+                                let mut desc = desc;
+                                let from = reader.buffer_position() as usize + skipped;
+                                let n = skip_data(&mut reader);
+                                desc.text = from..from + n;
+                                skipped += n;
                                 current = Some(desc);
                                 array_child = false;
                             }
@@ -438,7 +463,7 @@ fn read_xml_part(
             }
             Event::Text(_) | Event::CData(_) if !array_child => {
                 if let Some(c) = current.as_mut() {
-                    let end = reader.buffer_position() as usize;
+                    let end = reader.buffer_position() as usize + skipped;
                     // CDATA's markers are not data.
                     let (from, to) = if matches!(event, Event::CData(_)) {
                         (pos + 9, end.saturating_sub(3))
@@ -543,6 +568,18 @@ fn read_xml_part(
             .push((a.name.clone(), crate::sets::table_strings(&bytes)));
     }
     Ok(grid)
+}
+
+/// Step the reader over an array's data, up to the next markup, and say how many
+/// bytes that was. quick-xml would scan the same bytes and check they are UTF-8 on
+/// the way (a tenth of reading an inline million-cell VTU, `perf`); the data is
+/// base64 or numbers, read from the file's bytes later, so only where it ends is
+/// wanted here. The reader, left at a '<', reads on as if it had read the text.
+fn skip_data(reader: &mut quick_xml::Reader<&[u8]>) -> usize {
+    let rest: &[u8] = reader.get_ref();
+    let n = memchr::memchr(b'<', rest).unwrap_or(rest.len());
+    *reader.get_mut() = &rest[n..];
+    n
 }
 
 fn find(hay: &[u8], needle: &[u8]) -> Option<usize> {
@@ -1677,6 +1714,73 @@ pub fn write_xml_as(
 
 #[cfg(test)]
 mod tests {
+    /// A triangle's VTU with raw appended data (UInt64 headers), and `after` between
+    /// `</AppendedData>` and `</VTKFile>`.
+    fn raw_appended_triangle(after: &str) -> Vec<u8> {
+        let mut text = String::from(
+            "<?xml version=\"1.0\"?>\n<VTKFile type=\"UnstructuredGrid\" version=\"1.0\" byte_order=\"LittleEndian\" header_type=\"UInt64\">\n<UnstructuredGrid><Piece NumberOfPoints=\"3\" NumberOfCells=\"1\">\n<Points><DataArray type=\"Float64\" NumberOfComponents=\"3\" format=\"appended\" offset=\"0\"/></Points>\n<Cells><DataArray type=\"Int64\" Name=\"connectivity\" format=\"appended\" offset=\"80\"/><DataArray type=\"Int64\" Name=\"offsets\" format=\"appended\" offset=\"112\"/><DataArray type=\"UInt8\" Name=\"types\" format=\"appended\" offset=\"128\"/></Cells>\n</Piece></UnstructuredGrid>\n<AppendedData encoding=\"raw\">\n_",
+        )
+        .into_bytes();
+        let mut array = |bytes: &[u8]| {
+            text.extend((bytes.len() as u64).to_le_bytes());
+            text.extend(bytes);
+        };
+        let points: Vec<u8> = [0.0f64, 0.0, 0.0, 2.5, 0.0, 0.0, 0.0, -1.5, 7.0]
+            .iter()
+            .flat_map(|x| x.to_le_bytes())
+            .collect();
+        array(&points);
+        array(
+            &[0i64, 2, 1]
+                .iter()
+                .flat_map(|x| x.to_le_bytes())
+                .collect::<Vec<_>>(),
+        );
+        array(&3i64.to_le_bytes());
+        array(&[5u8]);
+        text.extend(format!("\n</AppendedData>{after}\n</VTKFile>\n").into_bytes());
+        text
+    }
+
+    /// Appended data is looked for at the file's end; one that a comment follows is
+    /// found by the parse instead, in a file and in memory alike.
+    #[test]
+    fn appended_data_is_found_where_it_is_not_last() {
+        for after in ["", "\n<!-- written by hand -->"] {
+            let data = raw_appended_triangle(after);
+            let dir = tempfile::tempdir().expect("a temporary directory");
+            let path = dir.path().join("triangle.vtu");
+            std::fs::write(&path, &data).expect("the file written");
+            for grid in [
+                super::read_xml_file(&path).expect("the file read"),
+                super::read_xml(&data).expect("the bytes read"),
+            ] {
+                assert_eq!(
+                    grid.points,
+                    [[0.0, 0.0, 0.0], [2.5, 0.0, 0.0], [0.0, -1.5, 7.0]]
+                );
+                assert_eq!(grid.cells.connectivity, [0, 2, 1]);
+                assert_eq!(grid.cells.offsets, [0, 3]);
+                assert_eq!(grid.cells.types, [5]);
+            }
+        }
+    }
+
+    /// An array's text is stepped over to its end tag: what follows it (VTK's
+    /// `InformationKey` children, the next array) is still read.
+    #[test]
+    fn inline_arrays_are_read_around_the_skipped_text() {
+        let text = "<?xml version=\"1.0\"?>\n<VTKFile type=\"UnstructuredGrid\" version=\"1.0\" byte_order=\"LittleEndian\">\n<UnstructuredGrid><Piece NumberOfPoints=\"3\" NumberOfCells=\"1\">\n<Points><DataArray type=\"Float64\" NumberOfComponents=\"3\" format=\"ascii\">\n0 0 0 2.5 0 0\n0 -1.5 7\n<InformationKey name=\"L2_NORM_RANGE\" location=\"vtkDataArray\" length=\"2\"><Value index=\"0\">0</Value></InformationKey>\n</DataArray></Points>\n<Cells><DataArray type=\"Int64\" Name=\"connectivity\" format=\"ascii\"><![CDATA[0 2 1]]></DataArray><DataArray type=\"Int64\" Name=\"offsets\" format=\"ascii\"> 3 </DataArray><DataArray type=\"UInt8\" Name=\"types\" format=\"ascii\">5</DataArray></Cells>\n</Piece></UnstructuredGrid>\n</VTKFile>\n";
+        let grid = super::read_xml(text.as_bytes()).expect("the bytes read");
+        assert_eq!(
+            grid.points,
+            [[0.0, 0.0, 0.0], [2.5, 0.0, 0.0], [0.0, -1.5, 7.0]]
+        );
+        assert_eq!(grid.cells.connectivity, [0, 2, 1]);
+        assert_eq!(grid.cells.offsets, [0, 3]);
+        assert_eq!(grid.cells.types, [5]);
+    }
+
     /// Found by cargo fuzz: appended base64 with a zlib header whose block count
     /// was garbage looped over that count.
     #[test]
