@@ -129,7 +129,8 @@ def to_meshio(mesh):
             for k, cs in by_size.items():
                 cells.append(("polygon", np.asarray(cs)))
         else:
-            cells.append((t, data))
+            # meshio's users change a mesh's arrays in place; ours are read-only views.
+            cells.append((t, data.copy()))
         sizes.append(len(data))
     cell_data = {}
     for k, v in mesh.cell_data.items():
@@ -138,7 +139,7 @@ def to_meshio(mesh):
             split.append(v[at:at + n])
             at += n
         cell_data[k] = split
-    return meshio.Mesh(mesh.points, cells, point_data=dict(mesh.point_data),
+    return meshio.Mesh(mesh.points.copy(), cells, point_data=dict(mesh.point_data),
                        cell_data=cell_data if len(sizes) == len(cells) else {})
 
 
@@ -178,13 +179,20 @@ def to_pyvista(mesh):
     import pyvista as pv
     cells, types = [], []
     for t, data in mesh.cells:
-        rows = data if isinstance(data, list) else list(data)
-        for c in rows:
-            cells.append(len(c))
-            cells.extend(int(i) for i in c)
-            types.append(_VTK_IDS[t])
-    grid = pv.UnstructuredGrid(np.asarray(cells, dtype=np.int64),
-                               np.asarray(types, dtype=np.uint8), mesh.points)
+        if isinstance(data, list):
+            for c in data:
+                cells.append(np.concatenate(([len(c)], c)).astype(np.int64))
+            types.append(np.full(len(data), _VTK_IDS[t], dtype=np.uint8))
+        else:
+            # VTK's legacy cell array: each row led by its node count.
+            cells.append(np.column_stack((np.full(len(data), data.shape[1]), data)).ravel())
+            types.append(np.full(len(data), _VTK_IDS[t], dtype=np.uint8))
+    # VTK owns the grid's arrays and pyvista's users change them: copies, not our
+    # read-only views.
+    grid = pv.UnstructuredGrid(np.concatenate(cells).astype(np.int64) if cells else
+                               np.zeros(0, dtype=np.int64),
+                               np.concatenate(types) if types else np.zeros(0, dtype=np.uint8),
+                               mesh.points.copy())
     for k, v in mesh.point_data.items():
         grid.point_data[k] = v
     for k, v in mesh.cell_data.items():

@@ -263,17 +263,41 @@ fn field_of(name: &str, a: &Bound<'_, PyAny>, entities: usize) -> PyResult<Field
     })
 }
 
-/// Indices as an int64 array. They are below isize::MAX, so on a 64-bit host as i64
-/// they are the same bytes: one copy, straight into numpy's buffer.
-fn indices_array<'py>(py: Python<'py>, v: &[usize]) -> Bound<'py, PyArray1<i64>> {
+/// A read-only numpy view of `values` (rows of `width`), kept alive by `owner`,
+/// the frozen `Mesh` that holds them: no copy, as issue 20 asks where the layout
+/// allows. Read-only because the mesh is shared (a morph reads it with the
+/// interpreter detached); `.copy()` gives an array to change.
+fn view_of<'py, T: numpy::Element>(
+    owner: &Bound<'py, PyMesh>,
+    values: &[T],
+    width: usize,
+) -> PyResult<Bound<'py, numpy::PyArray2<T>>> {
+    let rows = values.len().checked_div(width).unwrap_or(0);
+    let view = numpy::ndarray::ArrayView2::from_shape((rows, width), values)
+        .map_err(|e| MeshmorphError::new_err(e.to_string()))?;
+    // SAFETY: `owner` is frozen, so the vectors behind `values` are never changed
+    // or reallocated while it lives, and it is the array's base, kept alive by it.
+    let array = unsafe { PyArray2::borrow_from_array(&view, owner.clone().into_any()) };
+    array.try_readwrite()?.make_nonwriteable();
+    Ok(array)
+}
+
+/// Indices as an (n, width) int64 array: on a 64-bit host they are the same bytes
+/// (below isize::MAX), so a view; elsewhere a copy.
+fn indices_view<'py>(
+    owner: &Bound<'py, PyMesh>,
+    v: &[usize],
+    width: usize,
+) -> PyResult<Bound<'py, PyArray2<i64>>> {
     #[cfg(target_pointer_width = "64")]
-    return PyArray1::from_slice(py, bytemuck::cast_slice(v));
+    return view_of(owner, bytemuck::cast_slice::<usize, i64>(v), width);
     #[cfg(not(target_pointer_width = "64"))]
     return v
         .iter()
         .map(|&x| x as i64)
         .collect::<Vec<_>>()
-        .into_pyarray(py);
+        .into_pyarray(owner.py())
+        .reshape([v.len() / width, width]);
 }
 
 #[pymethods]
@@ -362,27 +386,24 @@ impl PyMesh {
         Ok(PyMesh { inner })
     }
 
-    /// The points, an (n, 3) float64 array (a copy).
+    /// The points, an (n, 3) float64 array: a read-only view of the mesh's own
+    /// (`.copy()` to change it, `with_points` for a mesh with other points).
     #[getter]
-    fn points<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        let points = self.inner.points();
-        // One copy, straight into numpy's buffer.
-        PyArray1::from_slice(py, points.as_flattened()).reshape([points.len(), 3])
+    fn points<'py>(slf: &Bound<'py, Self>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        view_of(slf, slf.get().inner.points().as_flattened(), 3)
     }
 
     /// The cells, a list of (type, array): a (k, nodes) int64 array per block of a
-    /// fixed type; for polygons and polyhedra a list of 1D arrays (a polyhedron's
-    /// nodes, its faces in `cell_faces`).
+    /// fixed type (a read-only view of the mesh's own); for polygons and polyhedra
+    /// a list of 1D arrays (a polyhedron's nodes, its faces in `cell_faces`).
     #[getter]
-    fn cells<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyList>> {
+    fn cells<'py>(slf: &Bound<'py, Self>) -> PyResult<Bound<'py, PyList>> {
+        let py = slf.py();
         let out = PyList::empty(py);
-        for b in self.inner.cells() {
+        for b in slf.get().inner.cells() {
             let name = b.cell_type().name();
             match b.cell_type().node_count() {
-                Some(k) => {
-                    let a = indices_array(py, b.connectivity()).reshape([b.len(), k])?;
-                    out.append((name, a))?;
-                }
+                Some(k) => out.append((name, indices_view(slf, b.connectivity(), k)?))?,
                 None => {
                     let cells = PyList::empty(py);
                     for c in b.iter() {

@@ -33,6 +33,39 @@ def test_read_gives_numpy_arrays():
     assert m.n_cells == 6 and len(m.cell_ids) == 6
 
 
+def test_points_and_cells_are_read_only_views_that_outlive_their_name():
+    m = meshmorph.read(BLOCK)
+    p, (_, first) = m.points, m.cells[0]
+    # Views of one buffer, not a copy each time.
+    assert np.shares_memory(p, m.points) and np.shares_memory(first, m.cells[0][1])
+    assert not p.flags.writeable and not first.flags.writeable
+    with pytest.raises(ValueError):
+        p[0, 0] = 1.0
+    expected = meshmorph.read(BLOCK).points.copy()
+    del m
+    import gc
+    gc.collect()
+    # The arrays keep the mesh they view alive.
+    np.testing.assert_array_equal(p, expected)
+    assert first.max() < len(p)
+
+
+def test_meshio_and_pyvista_get_arrays_they_can_change():
+    meshio = pytest.importorskip("meshio")
+    pv = pytest.importorskip("pyvista")
+    ours = meshmorph.read(BLOCK)
+    m = meshmorph.to_meshio(ours)
+    m.points[0, 0] += 1.0
+    m.cells[0].data[0, 0] = m.cells[0].data[0, 0]
+    assert ours.points[0, 0] == m.points[0, 0] - 1.0
+    grid = meshmorph.to_pyvista(ours)
+    grid.points[0, 0] += 1.0
+    assert ours.points[0, 0] == grid.points[0, 0] - 1.0
+    assert grid.n_cells == ours.n_cells and grid.n_points == ours.n_points
+    # VTK's own cells: the first block's first cell, node for node.
+    assert list(grid.get_cell(0).point_ids) == ours.cells[0][1][0].tolist()
+
+
 def test_meshio_round_trip_and_meshio_reads_our_file(tmp_path):
     meshio = pytest.importorskip("meshio")
     ours = meshmorph.read(BLOCK)
