@@ -3,9 +3,9 @@
 //!
 //! Compressed blocks are inflated by libdeflate (the `libdeflater` crate), not by
 //! flate2 which writes them: each block's size is in the header, so the whole-buffer
-//! decoder fits, and it reads a compressed million-cell VTU in 0.040 s where
-//! flate2's zlib-rs takes 0.045-0.050 (medians of 15 reads, `scripts/bench_python.py`'s
-//! file; BENCHMARKS.md).
+//! decoder fits, and with it `meshmorph.read` of pyvista's compressed million-cell
+//! VTU (`scripts/bench_python.py`'s) took 0.040 s where flate2's zlib-rs took
+//! 0.044-0.050 (medians of 15 reads in one interpreter, three interleaved runs).
 
 use rayon::prelude::*;
 
