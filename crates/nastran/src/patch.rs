@@ -20,6 +20,7 @@
 //! the reader's (`reader.rs`), kept deliberately simple here because only GRID
 //! lines are touched.
 
+use std::borrow::Cow;
 use std::collections::{BTreeMap, HashMap};
 use std::path::{Path, PathBuf};
 
@@ -49,14 +50,16 @@ pub struct DeckPatch {
     pub widened: Vec<u64>,
 }
 
-/// A physical line without its ending, and the ending.
-struct Line {
-    body: Vec<u8>,
-    ending: Vec<u8>,
+/// A physical line without its ending, and the ending: borrowed from the file's
+/// bytes until a patch changes it (a copy of every line was two allocations a
+/// line, most of the rewrite's calls to malloc on a 100 k-element deck).
+struct Line<'a> {
+    body: Cow<'a, [u8]>,
+    ending: &'a [u8],
 }
 
-fn split_lines(data: &[u8]) -> Vec<Line> {
-    let mut out = Vec::new();
+fn split_lines(data: &[u8]) -> Vec<Line<'_>> {
+    let mut out = Vec::with_capacity(memchr::memchr_iter(b'\n', data).count() + 1);
     let mut start = 0;
     while start < data.len() {
         let end = memchr::memchr(b'\n', &data[start..]).map_or(data.len(), |i| start + i + 1);
@@ -68,8 +71,8 @@ fn split_lines(data: &[u8]) -> Vec<Line> {
             body_end -= 1;
         }
         out.push(Line {
-            body: data[start..body_end].to_vec(),
-            ending: data[body_end..end].to_vec(),
+            body: Cow::Borrowed(&data[start..body_end]),
+            ending: &data[body_end..end],
         });
         start = end;
     }
@@ -80,7 +83,7 @@ fn join_lines(lines: &[Line]) -> Vec<u8> {
     let mut out = Vec::with_capacity(lines.iter().map(|l| l.body.len() + 2).sum());
     for l in lines {
         out.extend_from_slice(&l.body);
-        out.extend_from_slice(&l.ending);
+        out.extend_from_slice(l.ending);
     }
     out
 }
@@ -120,7 +123,7 @@ fn is_blank_or_comment(body: &[u8]) -> bool {
 }
 
 /// Tabs to 8-column stops in the content (the comment is left as written).
-fn expand_tabs(body: &mut Vec<u8>) {
+fn expand_tabs(body: &mut Cow<'_, [u8]>) {
     let cut = content_len(body);
     if !body[..cut].contains(&b'\t') || body[..cut].contains(&b',') {
         return;
@@ -137,7 +140,7 @@ fn expand_tabs(body: &mut Vec<u8>) {
         }
     }
     out.extend_from_slice(&body[cut..]);
-    *body = out;
+    *body = Cow::Owned(out);
 }
 
 /// Writes `text` into columns `start..start + width`, aligned as the old text was.
@@ -226,12 +229,12 @@ fn patch_grid(
         if fits {
             for (k, t) in texts.iter().enumerate().filter(|(k, _)| moved[*k]) {
                 if free {
-                    set_free_field(&mut lines[at].body, 3 + k, t);
+                    set_free_field(lines[at].body.to_mut(), 3 + k, t);
                 } else {
-                    set_fixed_field(&mut lines[at].body, 24 + 8 * k, 8, t);
+                    set_fixed_field(lines[at].body.to_mut(), 24 + 8 * k, 8, t);
                 }
             }
-            trim_padding(&mut lines[at].body, original_len);
+            trim_padding(lines[at].body.to_mut(), original_len);
             return false;
         }
         widen(lines, at, grid, local, free);
@@ -239,17 +242,17 @@ fn patch_grid(
     }
     if free {
         for k in [0, 1].into_iter().filter(|k| moved[*k]) {
-            set_free_field(&mut lines[at].body, 3 + k, &texts[k]);
+            set_free_field(lines[at].body.to_mut(), 3 + k, &texts[k]);
         }
         match continuation {
             _ if !moved[2] => {}
-            Some(c) => set_free_field(&mut lines[c].body, 1, &texts[2]),
+            Some(c) => set_free_field(lines[c].body.to_mut(), 1, &texts[2]),
             None => {
-                let ending = lines[at].ending.clone();
+                let ending = lines[at].ending;
                 lines.insert(
                     at + 1,
                     Line {
-                        body: format!("*,{}", texts[2]).into_bytes(),
+                        body: format!("*,{}", texts[2]).into_bytes().into(),
                         ending,
                     },
                 );
@@ -257,23 +260,23 @@ fn patch_grid(
         }
     } else {
         for k in [0, 1].into_iter().filter(|k| moved[*k]) {
-            set_fixed_field(&mut lines[at].body, 40 + 16 * k, 16, &texts[k]);
+            set_fixed_field(lines[at].body.to_mut(), 40 + 16 * k, 16, &texts[k]);
         }
-        trim_padding(&mut lines[at].body, original_len);
+        trim_padding(lines[at].body.to_mut(), original_len);
         match continuation {
             _ if !moved[2] => {}
             Some(c) => {
                 expand_tabs(&mut lines[c].body);
                 let len = lines[c].body.len();
-                set_fixed_field(&mut lines[c].body, 8, 16, &texts[2]);
-                trim_padding(&mut lines[c].body, len);
+                set_fixed_field(lines[c].body.to_mut(), 8, 16, &texts[2]);
+                trim_padding(lines[c].body.to_mut(), len);
             }
             None => {
-                let ending = lines[at].ending.clone();
+                let ending = lines[at].ending;
                 lines.insert(
                     at + 1,
                     Line {
-                        body: format!("{:<8}{:>16}", "*", texts[2]).into_bytes(),
+                        body: format!("{:<8}{:>16}", "*", texts[2]).into_bytes().into(),
                         ending,
                     },
                 );
@@ -320,7 +323,7 @@ fn widen(lines: &mut Vec<Line>, at: usize, g: &Grid, local: [f64; 3], free: bool
             .to_string(),
         )
     };
-    let ending = lines[at].ending.clone();
+    let ending = lines[at].ending;
     // A small-field GRID may continue onto a line of its own; drop it with the card.
     let mut next = at + 1;
     while next < lines.len() && is_blank_or_comment(&lines[next].body) {
@@ -329,11 +332,11 @@ fn widen(lines: &mut Vec<Line>, at: usize, g: &Grid, local: [f64; 3], free: bool
     if next < lines.len() && is_continuation(&lines[next].body) {
         lines.remove(next);
     }
-    lines[at].body = first.into_bytes();
+    lines[at].body = Cow::Owned(first.into_bytes());
     lines.insert(
         at + 1,
         Line {
-            body: second.into_bytes(),
+            body: second.into_bytes().into(),
             ending,
         },
     );
@@ -440,27 +443,27 @@ pub fn patch_grid_positions(
         .sum::<f64>()
         .sqrt();
     let tolerance = 1e-5 * size.max(f64::MIN_POSITIVE);
-    let read = |f: usize| -> Result<Vec<Line>, NastranError> {
-        let path = &files[f];
-        meshmorph_core::files::read_input(path)
-            .map(|d| split_lines(&d))
-            .map_err(|e| NastranError {
-                file: Some(path.clone()),
-                line: 0,
-                card: None,
-                field: None,
-                kind: crate::error::ErrorKind::Include {
-                    path: path.display().to_string(),
-                    message: e.to_string(),
-                },
-            })
+    // Every file's bytes, which the lines borrow (each is read below: the
+    // INCLUDE graph needs them all).
+    let read = |path: &PathBuf| -> Result<Vec<u8>, NastranError> {
+        meshmorph_core::files::read_input(path).map_err(|e| NastranError {
+            file: Some(path.clone()),
+            line: 0,
+            card: None,
+            field: None,
+            kind: crate::error::ErrorKind::Include {
+                path: path.display().to_string(),
+                message: e.to_string(),
+            },
+        })
     };
+    let bytes: Vec<Vec<u8>> = files.iter().map(read).collect::<Result<_, _>>()?;
     let mut texts: HashMap<usize, Vec<Line>> = HashMap::new();
     let mut patch = DeckPatch::default();
     let changed: Vec<usize> = changes.keys().map(|f| *f as usize).collect();
     for (file, mut list) in changes {
         let f = file as usize;
-        let mut lines = read(f)?;
+        let mut lines = split_lines(&bytes[f]);
         // Bottom up, so that lines inserted by one GRID leave the others' numbers.
         list.sort_by_key(|c| std::cmp::Reverse(c.0));
         list.retain(|c| (c.0 as usize).saturating_sub(1) < lines.len());
@@ -490,7 +493,7 @@ pub fn patch_grid_positions(
         let lines = match texts.get(&f) {
             Some(l) => l,
             None => {
-                texts.insert(f, read(f)?);
+                texts.insert(f, split_lines(&bytes[f]));
                 &texts[&f]
             }
         };
@@ -560,11 +563,11 @@ pub fn patch_grid_positions(
                 _ => None,
             };
             if let Some(spec) = spec {
-                let ending = lines[inc.line].ending.clone();
+                let ending = lines[inc.line].ending;
                 lines.splice(
                     inc.line..inc.line + inc.span,
                     [Line {
-                        body: format!("INCLUDE '{spec}'").into_bytes(),
+                        body: format!("INCLUDE '{spec}'").into_bytes().into(),
                         ending,
                     }],
                 );
