@@ -425,7 +425,7 @@ fn format_real_with(v: f64, width: usize, shortcut: bool) -> String {
     if v == 0.0 {
         return "0.".to_string();
     }
-    let sci = format!("{v:e}");
+    let sci = text(format_args!("{v:e}"));
     let exponent: i32 = sci
         .split_once('e')
         .and_then(|(_, e)| e.parse().ok())
@@ -469,7 +469,7 @@ fn format_real_with(v: f64, width: usize, shortcut: bool) -> String {
     let mut candidates: Vec<String> = Vec::with_capacity(2);
     if let Some(mut decimals) = decimals {
         loop {
-            let s = compact(&format!("{v:.decimals$}"));
+            let s = compact(&text(format_args!("{v:.decimals$}")));
             if s.len() <= width {
                 candidates.push(s);
                 break;
@@ -482,7 +482,7 @@ fn format_real_with(v: f64, width: usize, shortcut: bool) -> String {
     }
     if let Some(mut p) = mantissa {
         loop {
-            let s = compact(&format!("{v:.p$e}"));
+            let s = compact(&text(format_args!("{v:.p$e}")));
             if s.len() <= width {
                 candidates.push(s);
                 break;
@@ -511,7 +511,7 @@ fn exact_form(v: f64, sci: &str, exponent: i32) -> String {
     if !(-5..=15).contains(&exponent) {
         return shortest;
     }
-    let plain = compact(&format!("{v}"));
+    let plain = compact(&text(format_args!("{v}")));
     if plain.len() <= shortest.len() {
         plain
     } else {
@@ -537,8 +537,8 @@ fn finer_filled(
     let exp_step = mantissa.map(|p| i64::from(exponent) - p as i64);
     let raw = match (fixed_step, exp_step) {
         (Some(f), Some(e)) if f == e => return None,
-        (Some(f), e) if e.is_none_or(|e| f < e) => format!("{v:.*}", decimals?),
-        (_, Some(_)) => format!("{v:.*e}", mantissa?),
+        (Some(f), e) if e.is_none_or(|e| f < e) => text(format_args!("{v:.*}", decimals?)),
+        (_, Some(_)) => text(format_args!("{v:.*e}", mantissa?)),
         _ => return None,
     };
     // Its last digit (the finest place) not 0: `621000` at 8 columns is the
@@ -548,7 +548,18 @@ fn finer_filled(
     (text.len() == width && last != b'0').then_some(text)
 }
 
-/// Rust's `1.5e-7` / `0.125` / `3` to Nastran's `1.5-7` / `.125` / `3.`.
+/// A number's text, in a buffer that holds it without growing: `format!` starts
+/// from no room for a lone float and grows three times (a quarter of a morphed deck's
+/// rewrite went to those reallocations, callgrind).
+fn text(args: std::fmt::Arguments<'_>) -> String {
+    use std::fmt::Write as _;
+    let mut out = String::with_capacity(32);
+    let _ = out.write_fmt(args);
+    out
+}
+
+/// Rust's `1.5e-7` / `0.125` / `3` to Nastran's `1.5-7` / `.125` / `3.`, into one
+/// buffer.
 fn compact(s: &str) -> String {
     let (mantissa, exp) = match s.find('e') {
         Some(i) => (&s[..i], Some(&s[i + 1..])),
@@ -558,28 +569,29 @@ fn compact(s: &str) -> String {
         Some(d) => (true, d),
         None => (false, mantissa),
     };
-    let mut m = digits.to_string();
-    if !m.contains('.') {
-        m.push('.');
-    } else {
-        let n = m.trim_end_matches('0').len();
-        m.truncate(n);
-    }
-    if let Some(rest) = m.strip_prefix("0.") {
-        if !rest.is_empty() {
-            m = format!(".{rest}");
-        }
-    }
-    let mut out = String::with_capacity(m.len() + 5);
+    let mut out = String::with_capacity(s.len() + 4);
     if neg {
         out.push('-');
     }
-    out.push_str(&m);
+    if digits.contains('.') {
+        let m = digits.trim_end_matches('0');
+        match m.strip_prefix("0.") {
+            Some(rest) if !rest.is_empty() => {
+                out.push('.');
+                out.push_str(rest);
+            }
+            _ => out.push_str(m),
+        }
+    } else {
+        out.push_str(digits);
+        out.push('.');
+    }
     if let Some(e) = exp {
         let e: i32 = e.parse().unwrap_or(0);
         if e != 0 {
+            use std::fmt::Write as _;
             out.push(if e < 0 { '-' } else { '+' });
-            out.push_str(&e.abs().to_string());
+            let _ = write!(out, "{}", e.unsigned_abs());
         }
     }
     out
