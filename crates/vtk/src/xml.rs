@@ -1742,6 +1742,17 @@ mod tests {
         text
     }
 
+    /// The triangle both test files hold: its points and its one cell, in order.
+    fn assert_is_the_triangle(grid: &crate::VtkGrid) {
+        assert_eq!(
+            grid.points,
+            [[0.0, 0.0, 0.0], [2.5, 0.0, 0.0], [0.0, -1.5, 7.0]]
+        );
+        assert_eq!(grid.cells.connectivity, [0, 2, 1]);
+        assert_eq!(grid.cells.offsets, [0, 3]);
+        assert_eq!(grid.cells.types, [5]);
+    }
+
     /// Appended data is looked for at the file's end; one that a comment follows is
     /// found by the parse instead, in a file and in memory alike.
     #[test]
@@ -1755,13 +1766,7 @@ mod tests {
                 super::read_xml_file(&path).expect("the file read"),
                 super::read_xml(&data).expect("the bytes read"),
             ] {
-                assert_eq!(
-                    grid.points,
-                    [[0.0, 0.0, 0.0], [2.5, 0.0, 0.0], [0.0, -1.5, 7.0]]
-                );
-                assert_eq!(grid.cells.connectivity, [0, 2, 1]);
-                assert_eq!(grid.cells.offsets, [0, 3]);
-                assert_eq!(grid.cells.types, [5]);
+                assert_is_the_triangle(&grid);
             }
         }
     }
@@ -1772,13 +1777,7 @@ mod tests {
     fn inline_arrays_are_read_around_the_skipped_text() {
         let text = "<?xml version=\"1.0\"?>\n<VTKFile type=\"UnstructuredGrid\" version=\"1.0\" byte_order=\"LittleEndian\">\n<UnstructuredGrid><Piece NumberOfPoints=\"3\" NumberOfCells=\"1\">\n<Points><DataArray type=\"Float64\" NumberOfComponents=\"3\" format=\"ascii\">\n0 0 0 2.5 0 0\n0 -1.5 7\n<InformationKey name=\"L2_NORM_RANGE\" location=\"vtkDataArray\" length=\"2\"><Value index=\"0\">0</Value></InformationKey>\n</DataArray></Points>\n<Cells><DataArray type=\"Int64\" Name=\"connectivity\" format=\"ascii\"><![CDATA[0 2 1]]></DataArray><DataArray type=\"Int64\" Name=\"offsets\" format=\"ascii\"> 3 </DataArray><DataArray type=\"UInt8\" Name=\"types\" format=\"ascii\">5</DataArray></Cells>\n</Piece></UnstructuredGrid>\n</VTKFile>\n";
         let grid = super::read_xml(text.as_bytes()).expect("the bytes read");
-        assert_eq!(
-            grid.points,
-            [[0.0, 0.0, 0.0], [2.5, 0.0, 0.0], [0.0, -1.5, 7.0]]
-        );
-        assert_eq!(grid.cells.connectivity, [0, 2, 1]);
-        assert_eq!(grid.cells.offsets, [0, 3]);
-        assert_eq!(grid.cells.types, [5]);
+        assert_is_the_triangle(&grid);
     }
 
     /// Found by cargo fuzz: appended base64 with a zlib header whose block count
