@@ -371,17 +371,31 @@ fn zlib_layout(bytes: &[u8], header: Scalar, big_endian: bool) -> Result<ZlibLay
         sizes.push(read_header_int(bytes, (3 + b) * h, header, big_endian).ok_or_else(short)?);
     }
     let at = (3 + blocks) * h;
+    // Every size is the file's claim: sums that overflow are refused, not wrapped.
+    let claimed =
+        || "the compressed array's header claims more bytes than there can be".to_string();
     let total = if blocks == 0 {
         0
     } else {
-        block_size * (blocks - 1)
-            + if last_size == 0 {
-                block_size
-            } else {
-                last_size
-            }
+        let last = if last_size == 0 {
+            block_size
+        } else {
+            last_size
+        };
+        block_size
+            .checked_mul(blocks - 1)
+            .and_then(|t| t.checked_add(last))
+            .ok_or_else(claimed)?
     };
-    let compressed: usize = sizes.iter().sum();
+    let compressed = sizes
+        .iter()
+        .try_fold(0usize, |sum, &size| sum.checked_add(size))
+        .ok_or_else(short)?;
+    let end = at.checked_add(compressed).ok_or_else(short)?;
+    if end > bytes.len() {
+        return Err(short());
+    }
+    // Each start is at most `end`, which fits.
     let starts: Vec<usize> = sizes
         .iter()
         .scan(at, |next, &size| {
@@ -390,10 +404,6 @@ fn zlib_layout(bytes: &[u8], header: Scalar, big_endian: bool) -> Result<ZlibLay
             Some(start)
         })
         .collect();
-    let end = at.checked_add(compressed).ok_or_else(short)?;
-    if end > bytes.len() {
-        return Err(short());
-    }
     // The header's total is a claim: zlib expands at most ~1032:1, so a header that
     // claims more than that of the bytes there is refused before anything is allocated.
     if total > compressed.saturating_mul(1032).saturating_add(1 << 16)

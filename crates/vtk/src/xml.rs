@@ -724,9 +724,9 @@ impl Ctx<'_> {
             .and_then(|v| v.into_i64())
             .ok_or_else(|| self.fail(a, "bad compression header"))?
             .iter()
-            .map(|&x| x.max(0) as u64)
-            .sum();
-        if f.start + off + total > f.end {
+            .try_fold(0u64, |sum, &x| sum.checked_add(x.max(0) as u64))
+            .ok_or_else(|| self.fail(a, "bad compression header"))?;
+        if (f.start + off).checked_add(total).is_none_or(|e| e > f.end) {
             return Err(self.fail(a, "the compressed blocks run past the end of the file"));
         }
         let mut all = first;

@@ -98,3 +98,17 @@ fn regression_fuzz_huge_block_size_is_an_error_not_an_overflow() {
     let message = read.expect_err("a bad header").to_string();
     assert!(!message.contains("panicked"), "{message}");
 }
+
+/// Found by cargo fuzz: compressed block sizes in a header whose sum overflowed
+/// (a panic with overflow checks, a wrapped size without), now the reader's error.
+#[test]
+fn regression_fuzz_block_size_sum_overflow_is_an_error() {
+    let data =
+        include_bytes!("../../../fuzz/seeds/vtk_xml_read/regression-zlib-block-size-sum-overflow");
+    let read = <crate::XmlVtkFormat as meshmorph_core::MeshFormat>::read(
+        &crate::XmlVtkFormat::UNSTRUCTURED,
+        meshmorph_core::Input { path: None, data },
+    );
+    let message = read.expect_err("a bad header").to_string();
+    assert!(!message.contains("panicked"), "{message}");
+}
