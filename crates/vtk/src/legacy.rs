@@ -488,7 +488,8 @@ pub fn read_legacy(data: &[u8]) -> Result<VtkGrid, FormatError> {
             .cell_data
             .iter()
             .map(|f| crate::xml::expand(f, &source))
-            .collect();
+            .collect::<Result<_, _>>()
+            .map_err(|m| cur.err(m))?;
     } else {
         let (offsets, connectivity) = cells.unwrap_or((vec![0], Vec::new()));
         let types = types.unwrap_or_default();
@@ -505,7 +506,8 @@ pub fn read_legacy(data: &[u8]) -> Result<VtkGrid, FormatError> {
                 .cell_data
                 .iter()
                 .map(|f| crate::xml::expand(f, &source))
-                .collect();
+                .collect::<Result<_, _>>()
+                .map_err(|m| cur.err(m))?;
             grid.notes.push(note);
         }
     }
@@ -885,6 +887,22 @@ impl LegacyWriter<'_> {
 
 #[cfg(test)]
 mod tests {
+    /// Found by cargo fuzz: a poly-line, a strip and a poly-vertex (each split into
+    /// pieces that repeat its cell data) with CELL_DATA for one cell only indexed
+    /// past the field. The field is now named in an error.
+    #[test]
+    fn regression_fuzz_cell_data_shorter_than_split_cells_is_an_error() {
+        let text = b"# vtk DataFile Version 4.2\nt\nASCII\nDATASET UNSTRUCTURED_GRID\nPOINTS 12 double\n0 0 0 1 0 0 2 0 0 3 0 0\n0 1 0 1 1 0 2 1 0 3 1 0\n0 0 1 1 0 1 2 0 1 3 0 1\nCELLS 3 16\n3 0 1 2 3\n6 4 5 6 7 3 2\n3 8 9 10\nCELL_TYPES 3\n4\n6\n2\nCELL_DATA 1\nSCALARS id int 1\nLOOKUP_TABLE default\n9\n";
+        let message = super::read_legacy(text)
+            .expect_err("a short field")
+            .to_string();
+        assert!(message.contains("\"id\""), "{message}");
+        let seed = include_bytes!(
+            "../../../fuzz/seeds/vtk_legacy_read/regression-cell-data-shorter-than-split-cells"
+        );
+        assert!(super::read_legacy(seed).is_err());
+    }
+
     /// Found by cargo fuzz: `CELLS 6000000008 ...` reserved memory for six billion
     /// cells before reading any (48 GB). Reservations are now capped by the data.
     #[test]

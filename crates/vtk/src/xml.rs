@@ -1097,7 +1097,7 @@ impl Ctx<'_> {
                 grid.point_data.push(f);
             } else {
                 if let Some(src) = &source {
-                    f = expand(&f, src);
+                    f = expand(&f, src).map_err(|m| self.fail(a, m))?;
                 }
                 grid.cell_data.push(f);
             }
@@ -1248,8 +1248,18 @@ fn split_faces(cell: &[usize]) -> Option<Vec<Vec<usize>>> {
     Some(faces)
 }
 
-pub(crate) fn expand(f: &Field, source: &[usize]) -> Field {
+/// `f`'s values for each entity in `source` (an index into `f` each): a split cell's
+/// data repeated for every piece, or cells reordered. A file's field may hold fewer
+/// values than its cells need: that is an error naming the field.
+pub(crate) fn expand(f: &Field, source: &[usize]) -> Result<Field, String> {
     let c = f.components;
+    let held = f.values.len().checked_div(c).unwrap_or(0);
+    if let Some(&past) = source.iter().find(|&&s| s >= held) {
+        return Err(format!(
+            "cell data {:?} holds {held} cells' values, but cell {past}'s are asked for",
+            f.name
+        ));
+    }
     let values = match &f.values {
         FieldValues::F64(v) => FieldValues::F64(
             source
@@ -1264,11 +1274,11 @@ pub(crate) fn expand(f: &Field, source: &[usize]) -> Field {
                 .collect(),
         ),
     };
-    Field {
+    Ok(Field {
         name: f.name.clone(),
         components: c,
         values,
-    }
+    })
 }
 
 /// Append piece `b` to `a`, shifting point indices.
@@ -1622,11 +1632,11 @@ pub fn write_xml_as(
             grid.points.len()
         )?;
     }
-    let reorder = |f: &Field| -> Field {
+    let reorder = |f: &Field| -> std::io::Result<Field> {
         if !polydata {
-            return f.clone();
+            return Ok(f.clone());
         }
-        expand(f, &order)
+        expand(f, &order).map_err(std::io::Error::other)
     };
     writeln!(w.out, "      <PointData>")?;
     for a in field_arrays(&grid.point_data, enc) {
@@ -1634,7 +1644,11 @@ pub fn write_xml_as(
     }
     writeln!(w.out, "      </PointData>")?;
     writeln!(w.out, "      <CellData>")?;
-    let cell_fields: Vec<Field> = grid.cell_data.iter().map(reorder).collect();
+    let cell_fields: Vec<Field> = grid
+        .cell_data
+        .iter()
+        .map(reorder)
+        .collect::<std::io::Result<_>>()?;
     for a in field_arrays(&cell_fields, enc) {
         w.array(&a, "        ")?;
     }
