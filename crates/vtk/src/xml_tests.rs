@@ -87,24 +87,23 @@ fn regression_fuzz_huge_block_count_is_an_error_not_a_hang() {
 /// seed).
 #[test]
 fn regression_fuzz_huge_block_size_is_an_error_not_an_overflow() {
-    let data =
-        include_bytes!("../../../fuzz/seeds/vtk_xml_read/regression-appended-base64-size-overflow");
-    let read = <crate::XmlVtkFormat as meshmorph_core::MeshFormat>::read(
-        &crate::XmlVtkFormat::UNSTRUCTURED,
-        meshmorph_core::Input { path: None, data },
-    );
-    // The decoders run on threads whose panics become errors: the error must be
-    // the reader's own, not a caught panic.
-    let message = read.expect_err("a bad header").to_string();
-    assert!(!message.contains("panicked"), "{message}");
+    assert_own_error(include_bytes!(
+        "../../../fuzz/seeds/vtk_xml_read/regression-appended-base64-size-overflow"
+    ));
 }
 
 /// Found by cargo fuzz: compressed block sizes in a header whose sum overflowed
 /// (a panic with overflow checks, a wrapped size without), now the reader's error.
 #[test]
 fn regression_fuzz_block_size_sum_overflow_is_an_error() {
-    let data =
-        include_bytes!("../../../fuzz/seeds/vtk_xml_read/regression-zlib-block-size-sum-overflow");
+    assert_own_error(include_bytes!(
+        "../../../fuzz/seeds/vtk_xml_read/regression-zlib-block-size-sum-overflow"
+    ));
+}
+
+/// `data` is refused with the reader's own error. The decoders run on threads whose
+/// panics become errors: the error must not be a caught panic.
+fn assert_own_error(data: &[u8]) {
     let read = <crate::XmlVtkFormat as meshmorph_core::MeshFormat>::read(
         &crate::XmlVtkFormat::UNSTRUCTURED,
         meshmorph_core::Input { path: None, data },
